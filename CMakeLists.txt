@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.25)
+project(worldsmith VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(WORLDSMITH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(WORLDSMITH_BENCH "Build the benchmarks under bench/" ON)
+
+# Outputs must be the same bits on every machine and SIMD level: never fuse a*b+c.
+add_compile_options(-ffp-contract=off -Wall -Wextra)
+if(WORLDSMITH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(hwy REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(GTest REQUIRED)
+
+add_subdirectory(mesh)
+add_subdirectory(roads)
+add_subdirectory(scatter)
+add_subdirectory(exporters)
+add_subdirectory(pipeline)
+
+enable_testing()
+add_subdirectory(tests)
+if(WORLDSMITH_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

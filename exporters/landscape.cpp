@@ -1,0 +1,141 @@
+#include "exporters/landscape.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "exporters/png.h"
+#include "mesh/error.h"
+
+namespace worldsmith::exporters {
+namespace {
+
+constexpr int kQuadsPreferred[] = {63, 127, 31, 255, 15, 7};
+
+std::optional<LandscapeLayout> try_layout(int width, int height, int q, int s) {
+  const int per = q * s;
+  if (width < 2 || height < 2 || (width - 1) % per || (height - 1) % per) return std::nullopt;
+  return LandscapeLayout{q, s, (width - 1) / per, (height - 1) / per};
+}
+
+}  // namespace
+
+std::optional<LandscapeLayout> landscape_layout(int width, int height) {
+  // Epic's table first: 2x2 sections, 63 quads, at most 32 x 32 components.
+  for (int s : {2, 1})
+    for (int q : kQuadsPreferred)
+      if (auto l = try_layout(width, height, q, s); l && l->components_x <= 32 && l->components_y <= 32) return l;
+  // Larger landscapes: the fewest components.
+  std::optional<LandscapeLayout> best;
+  for (int s : {2, 1})
+    for (int q : kQuadsPreferred)
+      if (auto l = try_layout(width, height, q, s); l && (!best || l->components_x * l->components_y < best->components_x * best->components_y))
+        best = l;
+  return best;
+}
+
+std::vector<int> nearest_landscape_sizes(int n) {
+  std::vector<int> out;
+  for (int m = n - 1; m >= 2; --m)
+    if (landscape_layout(m, m)) {
+      out.push_back(m);
+      break;
+    }
+  for (int m = n + 1; m < n + 100000; ++m)
+    if (landscape_layout(m, m)) {
+      out.push_back(m);
+      break;
+    }
+  return out;
+}
+
+std::uint16_t HeightEncoding::encode(float h) const {
+  const double v = std::round((double(h) - min_m) / (max_m - min_m) * 65535.0);
+  return std::uint16_t(std::clamp(v, 0.0, 65535.0));
+}
+
+HeightEncoding height_encoding_for(const mesh::Heightfield& heights) {
+  auto [lo, hi] = heights.range();
+  HeightEncoding e{double(lo), double(hi)};
+  if (!(e.max_m - e.min_m > 1e-6)) e.max_m = e.min_m + 1.0;
+  return e;
+}
+
+LandscapeImport landscape_import(const mesh::Heightfield& heights, const LandscapeLayout& layout,
+                                 const HeightEncoding& enc) {
+  // UE: z_cm = location_z + (v - 32768) * scale_z / 128. We want z_cm = 100 * (min + v * step).
+  LandscapeImport imp;
+  imp.layout = layout;
+  const double step_cm = 100.0 * enc.step_m();
+  imp.scale = {100.0 * heights.spacing(), 100.0 * heights.spacing(), 128.0 * step_cm};
+  const double north_y = heights.origin_y() + double(heights.height() - 1) * heights.spacing();
+  imp.location_cm = {100.0 * heights.origin_x(), -100.0 * north_y, 100.0 * enc.min_m + 32768.0 * step_cm};
+  return imp;
+}
+
+std::vector<std::uint16_t> encode_heightmap(const mesh::Heightfield& heights, const HeightEncoding& enc) {
+  const int w = heights.width(), h = heights.height();
+  std::vector<std::uint16_t> v(std::size_t(w) * std::size_t(h));
+  for (int r = 0; r < h; ++r) {
+    auto src = heights.row(h - 1 - r);
+    for (int c = 0; c < w; ++c) v[std::size_t(r) * std::size_t(w) + std::size_t(c)] = enc.encode(src[std::size_t(c)]);
+  }
+  return v;
+}
+
+LandscapeTiling landscape_tiling(int width, int height, std::array<int, 2> tiles, const std::string& field) {
+  auto union_ok = [&](int nx, int ny) {
+    const int tw = width / nx, th = height / ny;
+    return tw >= 2 && th >= 2 && landscape_layout(nx * tw, ny * th).has_value();
+  };
+  LandscapeTiling t{tiles[0], tiles[1], width / tiles[0], height / tiles[1]};
+  if (union_ok(tiles[0], tiles[1])) return t;
+  std::string ok;
+  for (int n = 1; n <= 64; ++n)
+    if (union_ok(n, n)) ok += (ok.empty() ? "" : ", ") + std::to_string(n);
+  throw InputError(field + ": expected tile counts whose equal tiles cover a valid UE landscape size, got [" +
+                   std::to_string(tiles[0]) + ", " + std::to_string(tiles[1]) + "] (tiles of " +
+                   std::to_string(t.tile_width) + " x " + std::to_string(t.tile_height) + " cover " +
+                   std::to_string(t.tile_width * tiles[0]) + " x " + std::to_string(t.tile_height * tiles[1]) +
+                   "); square counts that work here: " + ok);
+}
+
+void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const HeightEncoding& enc,
+                     const std::vector<std::string>& layer_names, const std::vector<std::vector<std::uint8_t>>& layers,
+                     const std::optional<LandscapeTiling>& tiling) {
+  const int w = heights.width(), h = heights.height();
+  const std::vector<std::uint16_t> values = encode_heightmap(heights, enc);
+  out.write("landscape/heightmap.png", encode_png_gray16(w, h, values));
+  std::vector<std::uint8_t> r16(values.size() * 2);
+  for (std::size_t i = 0; i < values.size(); ++i) r16[2 * i] = std::uint8_t(values[i]), r16[2 * i + 1] = std::uint8_t(values[i] >> 8);
+  out.write("landscape/heightmap.r16", r16);
+
+  // Layers in image order (north row first), like the heightmap.
+  std::vector<std::vector<std::uint8_t>> images(layers.size());
+  for (std::size_t b = 0; b < layers.size(); ++b) {
+    images[b].resize(layers[b].size());
+    for (int r = 0; r < h; ++r)
+      std::copy_n(layers[b].data() + std::size_t(h - 1 - r) * std::size_t(w), w, images[b].data() + std::size_t(r) * std::size_t(w));
+    out.write("landscape/layers/" + layer_names[b] + ".png", encode_png_gray8(w, h, images[b]));
+  }
+
+  if (!tiling) return;
+  const int tw = tiling->tile_width, th = tiling->tile_height;
+  for (int ty = 0; ty < tiling->ny; ++ty)
+    for (int tx = 0; tx < tiling->nx; ++tx) {
+      const std::string suffix = "_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png";
+      std::vector<std::uint16_t> tile(std::size_t(tw) * std::size_t(th));
+      for (int r = 0; r < th; ++r)
+        std::copy_n(values.data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
+                    tile.data() + std::size_t(r) * std::size_t(tw));
+      out.write("landscape/tiles/heightmap" + suffix, encode_png_gray16(tw, th, tile));
+      for (std::size_t b = 0; b < images.size(); ++b) {
+        std::vector<std::uint8_t> lt(std::size_t(tw) * std::size_t(th));
+        for (int r = 0; r < th; ++r)
+          std::copy_n(images[b].data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
+                      lt.data() + std::size_t(r) * std::size_t(tw));
+        out.write("landscape/tiles/" + layer_names[b] + suffix, encode_png_gray8(tw, th, lt));
+      }
+    }
+}
+
+}  // namespace worldsmith::exporters

@@ -1,0 +1,69 @@
+// UE5 Landscape: the size rule, the height encoding and the import settings that
+// reproduce our metres, and the heightmap / paint-layer writers.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "exporters/files.h"
+#include "mesh/heightfield.h"
+
+namespace worldsmith::exporters {
+
+// How UE cuts a landscape of a given size into components and sections.
+struct LandscapeLayout {
+  int quads_per_section = 63;
+  int sections_per_component = 2;  // per side: 1 or 2 (2x2)
+  int components_x = 0, components_y = 0;
+};
+
+// The layout UE's importer would use for a width x height sample landscape, or
+// nothing when the size is not valid ((N - 1) divisible by quads x sections).
+// Prefers Epic's recommended table (63 quads, 2x2 sections, <= 32 components).
+std::optional<LandscapeLayout> landscape_layout(int width, int height);
+
+// The nearest valid sizes below and above n (each side), for error messages.
+std::vector<int> nearest_landscape_sizes(int n);
+
+// The linear map between metres and 16-bit values: 0 -> min_m, 65535 -> max_m.
+struct HeightEncoding {
+  double min_m = 0.0, max_m = 1.0;
+  double step_m() const { return (max_m - min_m) / 65535.0; }
+  std::uint16_t encode(float h) const;
+  double decode(std::uint16_t v) const { return min_m + double(v) * step_m(); }
+};
+
+// A range covering the heightfield (widened to 1 m when flat).
+HeightEncoding height_encoding_for(const mesh::Heightfield& heights);
+
+// What to type into UE's Landscape import so that image sample (column i, row j)
+// lands at location_cm + (i * scale.x, j * scale.y, ...) and its height is reproduced.
+// Image rows run north to south; UE is left-handed, so UE Y = -(world Y).
+struct LandscapeImport {
+  LandscapeLayout layout;
+  std::array<double, 3> location_cm{};
+  std::array<double, 3> scale{};
+};
+LandscapeImport landscape_import(const mesh::Heightfield& heights, const LandscapeLayout& layout,
+                                 const HeightEncoding& encoding);
+
+// The heights as 16-bit values in image order (row 0 = north).
+std::vector<std::uint16_t> encode_heightmap(const mesh::Heightfield& heights, const HeightEncoding& encoding);
+
+// Writes landscape/heightmap.png, landscape/heightmap.r16, optional World Partition
+// tiles (tiles = [nx, ny]) and landscape/layers/<name>.png. Layers are 8-bit weights in
+// sample order (row 0 = south), summing to 255 at every sample.
+struct LandscapeTiling {
+  int nx = 1, ny = 1, tile_width = 0, tile_height = 0;
+};
+// Tiles of equal size whose union is a valid landscape size, or an InputError naming `field`.
+LandscapeTiling landscape_tiling(int width, int height, std::array<int, 2> tiles, const std::string& field);
+
+void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const HeightEncoding& encoding,
+                     const std::vector<std::string>& layer_names,
+                     const std::vector<std::vector<std::uint8_t>>& layers,
+                     const std::optional<LandscapeTiling>& tiling);
+
+}  // namespace worldsmith::exporters

@@ -1,0 +1,26 @@
+// PNG encoding and decoding (libpng), in memory, deterministic bytes.
+#pragma once
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace worldsmith::exporters {
+
+// A decoded image: `values` holds width * height * channels samples, rows top to
+// bottom, 8-bit or 16-bit samples widened to uint16. Palette images are returned
+// as their indices (channels 1, bit_depth 8).
+struct Image {
+  int width = 0, height = 0, channels = 0, bit_depth = 0;
+  bool indexed = false;
+  std::vector<std::uint16_t> values;
+};
+
+// Throws InputError naming `path` for a missing, unreadable or corrupt file.
+Image read_png(const std::string& path);
+
+std::vector<std::uint8_t> encode_png_gray16(int width, int height, std::span<const std::uint16_t> values);
+std::vector<std::uint8_t> encode_png_gray8(int width, int height, std::span<const std::uint8_t> values);
+std::vector<std::uint8_t> encode_png_rgb8(int width, int height, std::span<const std::uint8_t> rgb);
+
+}  // namespace worldsmith::exporters

@@ -1,0 +1,50 @@
+#include "exporters/preview.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "exporters/png.h"
+
+namespace worldsmith::exporters {
+
+void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vector<std::array<std::uint8_t, 3>>& colors,
+                    const std::vector<std::vector<std::uint8_t>>& layers, int max_size) {
+  const int w = hf.width(), h = hf.height();
+  const int f = std::max(1, (std::max(w, h) + max_size - 1) / max_size);
+  const int pw = (w + f - 1) / f, ph = (h + f - 1) / f;
+  std::vector<std::uint8_t> shade_rgb(std::size_t(pw) * std::size_t(ph) * 3), map_rgb(shade_rgb.size());
+  // Light from the north-west, 45 degrees up (the cartographic convention).
+  const double lx = -0.5, ly = 0.5, lz = std::sqrt(0.5);
+  const double d = 2.0 * hf.spacing() * f;
+  tbb::parallel_for(0, ph, [&](int py) {
+    for (int px = 0; px < pw; ++px) {
+      const int i = std::min(px * f + f / 2, w - 1), j = std::min(h - 1 - (py * f + f / 2), h - 1);
+      const int j0 = std::max(0, j - f), j1 = std::min(h - 1, j + f), i0 = std::max(0, i - f), i1 = std::min(w - 1, i + f);
+      const double dzdx = (hf.at(i1, j) - hf.at(i0, j)) / (d * (i1 - i0) / (2.0 * f));
+      const double dzdy = (hf.at(i, j1) - hf.at(i, j0)) / (d * (j1 - j0) / (2.0 * f));
+      const double len = std::sqrt(dzdx * dzdx + dzdy * dzdy + 1.0);
+      const double lit = std::max(0.0, (-dzdx * lx - dzdy * ly + lz) / len);
+      const double shade = 0.3 + 0.7 * lit;
+      // Biotope colour: the box average of the weight-blended colours.
+      double rgb[3] = {0, 0, 0}, n = 0;
+      for (int sj = py * f; sj < std::min(h, py * f + f); ++sj)
+        for (int si = px * f; si < std::min(w, px * f + f); ++si, ++n) {
+          const std::size_t k = std::size_t(h - 1 - sj) * std::size_t(w) + std::size_t(si);
+          for (std::size_t b = 0; b < layers.size(); ++b)
+            for (int c = 0; c < 3; ++c) rgb[c] += layers[b][k] * double(colors[b][std::size_t(c)]) / 255.0;
+        }
+      const std::size_t o = (std::size_t(py) * std::size_t(pw) + std::size_t(px)) * 3;
+      for (int c = 0; c < 3; ++c) {
+        const double base = rgb[c] / n;
+        map_rgb[o + std::size_t(c)] = std::uint8_t(std::clamp(std::lround(base), 0L, 255L));
+        shade_rgb[o + std::size_t(c)] = std::uint8_t(std::clamp(std::lround(base * shade), 0L, 255L));
+      }
+    }
+  });
+  out.write("preview/preview.png", encode_png_rgb8(pw, ph, shade_rgb));
+  out.write("preview/biotopes.png", encode_png_rgb8(pw, ph, map_rgb));
+}
+
+}  // namespace worldsmith::exporters

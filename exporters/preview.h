@@ -1,0 +1,19 @@
+// Preview images: a hillshade tinted by biotope colour, and the biotope layout map.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "exporters/files.h"
+#include "mesh/heightfield.h"
+
+namespace worldsmith::exporters {
+
+// Writes preview/preview.png and preview/biotopes.png, north up, at most max_size
+// pixels on a side (integer box downsampling). layers are per-biotope 8-bit
+// weights in sample order (row 0 = south).
+void write_previews(OutputDir& out, const mesh::Heightfield& heights,
+                    const std::vector<std::array<std::uint8_t, 3>>& colors,
+                    const std::vector<std::vector<std::uint8_t>>& layers, int max_size);
+
+}  // namespace worldsmith::exporters

@@ -1,0 +1,14 @@
+# The embedded default world: examples/default.json compiled in as a string.
+set(DEFAULT_WORLD_JSON ${PROJECT_SOURCE_DIR}/examples/default.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${DEFAULT_WORLD_JSON})
+file(READ ${DEFAULT_WORLD_JSON} WORLDSMITH_DEFAULT_WORLD)
+configure_file(default_world.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_world.cpp @ONLY)
+
+add_library(worldsmith_pipeline spec.cpp noise.cpp terrain.cpp log.cpp build.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_world.cpp)
+target_link_libraries(worldsmith_pipeline
+  PUBLIC worldsmith_mesh worldsmith_roads worldsmith_scatter worldsmith_exporters
+  PRIVATE hwy::hwy TBB::tbb nlohmann_json::nlohmann_json)
+
+add_executable(worldsmith main.cpp)
+target_link_libraries(worldsmith PRIVATE worldsmith_pipeline CLI11::CLI11 TBB::tbb)
+set_target_properties(worldsmith PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,73 @@
+// The worldsmith command line. The one place that turns errors into messages
+// and exit codes: 0 success, 1 runtime failure, 2 bad input.
+#include <tbb/global_control.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "mesh/error.h"
+#include "pipeline/build.h"
+#include "worldsmith_version.h"
+
+using namespace worldsmith;
+
+int main(int argc, char** argv) {
+  CLI::App app{"worldsmith: one JSON world description in, a terrain asset pack for UE5 and glTF out."};
+  app.set_version_flag("--version", std::string("worldsmith ") + WORLDSMITH_VERSION);
+  app.require_subcommand(1);
+
+  std::string spec_path, out_dir, log_format = "text";
+  int threads = 0, tile_size = 256;
+  bool quiet = false;
+
+  CLI::App* build = app.add_subcommand("build", "Build a world (the embedded default world when SPEC is omitted).");
+  build->add_option("SPEC", spec_path, "World spec (JSON)");
+  build->add_option("-o,--out", out_dir, "Output directory")->required();
+  build->add_option("--threads", threads, "Worker threads (0 = all cores); never changes the output")->check(CLI::Range(0, 1024));
+  build->add_option("--tile-size", tile_size, "Terrain tile size in samples; never changes the output")->check(CLI::Range(16, 8192));
+  build->add_option("--log-format", log_format, "Progress and messages on stderr")->check(CLI::IsMember({"text", "json"}));
+  build->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
+
+  CLI::App* validate = app.add_subcommand("validate", "Check a world spec completely without building it.");
+  validate->add_option("SPEC", spec_path, "World spec (JSON)")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "worldsmith: %s\nRun 'worldsmith --help' for usage.\n", e.what());
+    return 2;
+  }
+
+  try {
+    const pipeline::WorldSpec spec = spec_path.empty() ? pipeline::default_world_spec() : pipeline::load_world_spec(spec_path);
+    if (*validate) {
+      std::printf("%s: valid (%d x %d samples, %zu biotopes)\n", spec_path.c_str(), spec.width, spec.height, spec.biotopes.size());
+      return 0;
+    }
+    if (std::filesystem::exists(out_dir) && !std::filesystem::is_directory(out_dir))
+      throw InputError(out_dir + ": --out exists and is not a directory");
+    std::unique_ptr<tbb::global_control> pool;
+    if (threads > 0) pool = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    pipeline::Log log(log_format == "json" ? pipeline::LogFormat::json : pipeline::LogFormat::text, quiet);
+    pipeline::BuildOptions options;
+    options.out_dir = out_dir;
+    options.tile_size = tile_size;
+    build_world(spec, options, log);
+    log.info("wrote " + out_dir + "/manifest.json");
+    return 0;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "worldsmith: error: %s\n", e.what());
+    return 1;
+  }
+}

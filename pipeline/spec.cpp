@@ -1,0 +1,612 @@
+// Parsing and validation of the world spec. Every problem is collected with its
+// JSON path; nothing is built unless the whole spec is valid.
+#include "pipeline/spec.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "exporters/files.h"
+#include "exporters/landscape.h"
+#include "exporters/png.h"
+#include "mesh/error.h"
+
+namespace worldsmith::pipeline {
+namespace {
+
+using nlohmann::json;
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+std::string describe(const json& v) {
+  std::string s;
+  switch (v.type()) {
+    case json::value_t::object: return "an object";
+    case json::value_t::array: return "an array of " + std::to_string(v.size());
+    case json::value_t::null: return "null";
+    default: s = v.dump();
+  }
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string did_you_mean(const std::string& word, const std::vector<std::string>& choices) {
+  std::string best;
+  std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const auto& c : choices) {
+    std::size_t d = edit_distance(word, c);
+    if (d < best_d) best_d = d, best = c;
+  }
+  return best.empty() ? "" : " (did you mean \"" + best + "\"?)";
+}
+
+struct Ctx {
+  std::string source, base_dir;
+  std::vector<std::string> errors;
+  void error(const std::string& path, const std::string& message) { errors.push_back(source + ": " + path + ": " + message); }
+  void expected(const std::string& path, const std::string& what, const json* got) {
+    error(path, "expected " + what + ", got " + (got ? describe(*got) : std::string("nothing (required)")));
+  }
+};
+
+// A JSON object being read: remembers the keys asked for, so that finish() can
+// report unknown keys.
+class Obj {
+ public:
+  Obj(Ctx& ctx, const json* j, std::string path) : ctx_(ctx), path_(std::move(path)) {
+    if (j && j->is_object()) j_ = j;
+    else if (j) ctx_.expected(path_.empty() ? "/" : path_, "an object", j);
+  }
+  ~Obj() { finish(); }
+  bool ok() const { return j_ != nullptr; }
+  std::string at(const std::string& key) const { return path_ + "/" + key; }
+  const std::string& path() const { return path_; }
+  Ctx& ctx() { return ctx_; }
+
+  const json* get(const std::string& key) {
+    known_.push_back(key);
+    if (!j_) return nullptr;
+    auto it = j_->find(key);
+    return it == j_->end() ? nullptr : &*it;
+  }
+  bool has(const std::string& key) { return get(key) != nullptr; }
+
+  double number(const std::string& key, double def, double lo, double hi, bool required = false) {
+    const json* v = get(key);
+    if (!v) {
+      if (required && j_) ctx_.expected(at(key), range_text("a number", lo, hi), nullptr);
+      return def;
+    }
+    if (!v->is_number() || !std::isfinite(v->get<double>()) || v->get<double>() < lo || v->get<double>() > hi) {
+      ctx_.expected(at(key), range_text("a number", lo, hi), v);
+      return def;
+    }
+    return v->get<double>();
+  }
+  std::int64_t integer(const std::string& key, std::int64_t def, std::int64_t lo, std::int64_t hi,
+                       bool required = false) {
+    const json* v = get(key);
+    if (!v) {
+      if (required && j_) ctx_.expected(at(key), range_text("an integer", double(lo), double(hi)), nullptr);
+      return def;
+    }
+    return as_integer(*v, at(key), def, lo, hi);
+  }
+  std::int64_t as_integer(const json& v, const std::string& path, std::int64_t def, std::int64_t lo, std::int64_t hi) {
+    bool integral = v.is_number_integer() ||
+                    (v.is_number_float() && std::isfinite(v.get<double>()) && std::floor(v.get<double>()) == v.get<double>() &&
+                     std::fabs(v.get<double>()) < 9e15);
+    std::int64_t x = integral ? (v.is_number_unsigned() ? std::int64_t(std::min<std::uint64_t>(v.get<std::uint64_t>(), INT64_MAX))
+                                                         : v.is_number_integer() ? v.get<std::int64_t>()
+                                                                                 : std::int64_t(v.get<double>()))
+                              : 0;
+    if (!integral || x < lo || x > hi) {
+      ctx_.expected(path, range_text("an integer", double(lo), double(hi)), &v);
+      return def;
+    }
+    return x;
+  }
+  std::string string(const std::string& key, const std::string& def, bool required = false) {
+    const json* v = get(key);
+    if (!v) {
+      if (required && j_) ctx_.expected(at(key), "a string", nullptr);
+      return def;
+    }
+    if (!v->is_string() || v->get<std::string>().empty()) {
+      ctx_.expected(at(key), "a non-empty string", v);
+      return def;
+    }
+    return v->get<std::string>();
+  }
+  template <typename E>
+  E choice(const std::string& key, const std::vector<std::pair<std::string, E>>& names, E def) {
+    const json* v = get(key);
+    if (!v) return def;
+    std::vector<std::string> words;
+    for (auto& [n, e] : names) {
+      if (v->is_string() && v->get<std::string>() == n) return e;
+      words.push_back(n);
+    }
+    std::string list;
+    for (std::size_t i = 0; i < words.size(); ++i) list += (i ? ", \"" : "\"") + words[i] + "\"";
+    std::string hint = v->is_string() ? did_you_mean(v->get<std::string>(), words) : "";
+    ctx_.expected(at(key), "one of " + list, v);
+    if (!hint.empty()) ctx_.errors.back() += hint;
+    return def;
+  }
+  // [a, b] of numbers in lo..hi.
+  std::array<double, 2> pair(const std::string& key, std::array<double, 2> def, double lo, double hi,
+                             bool required = false) {
+    const json* v = get(key);
+    if (!v) {
+      if (required && j_) ctx_.expected(at(key), "an array of 2 numbers", nullptr);
+      return def;
+    }
+    if (!v->is_array() || v->size() != 2 || !(*v)[0].is_number() || !(*v)[1].is_number() ||
+        !std::isfinite((*v)[0].get<double>()) || !std::isfinite((*v)[1].get<double>()) ||
+        (*v)[0].get<double>() < lo || (*v)[0].get<double>() > hi || (*v)[1].get<double>() < lo || (*v)[1].get<double>() > hi) {
+      ctx_.expected(at(key), "an array of 2 numbers in " + fmt(lo) + ".." + fmt(hi), v);
+      return def;
+    }
+    return {(*v)[0].get<double>(), (*v)[1].get<double>()};
+  }
+
+  void finish() {
+    if (!j_ || finished_) return;
+    finished_ = true;
+    for (auto& [k, v] : j_->items()) {
+      if (std::find(known_.begin(), known_.end(), k) != known_.end()) continue;
+      ctx_.error(at(k), "unknown key" + did_you_mean(k, known_));
+    }
+  }
+
+ private:
+  static std::string range_text(const std::string& what, double lo, double hi) {
+    if (lo <= -1e300 && hi >= 1e300) return what;
+    if (hi >= 1e300 || hi >= double(INT64_MAX)) return what + " >= " + fmt(lo);
+    return what + " in " + fmt(lo) + ".." + fmt(hi);
+  }
+  Ctx& ctx_;
+  const json* j_ = nullptr;
+  std::string path_;
+  std::vector<std::string> known_;
+  bool finished_ = false;
+};
+
+constexpr double kInf = 1e308;
+
+std::array<std::uint8_t, 3> parse_color(Obj& o, const std::string& key, std::array<std::uint8_t, 3> def) {
+  const json* v = o.get(key);
+  if (!v) return def;
+  if (v->is_string()) {
+    const std::string s = v->get<std::string>();
+    if (s.size() == 7 && s[0] == '#' && std::all_of(s.begin() + 1, s.end(), ::isxdigit)) {
+      unsigned long x = std::stoul(s.substr(1), nullptr, 16);
+      return {std::uint8_t(x >> 16), std::uint8_t(x >> 8), std::uint8_t(x)};
+    }
+  } else if (v->is_array() && v->size() == 3 &&
+             std::all_of(v->begin(), v->end(), [](const json& c) { return c.is_number_integer() && c.get<int>() >= 0 && c.get<int>() <= 255; })) {
+    return {std::uint8_t((*v)[0].get<int>()), std::uint8_t((*v)[1].get<int>()), std::uint8_t((*v)[2].get<int>())};
+  }
+  o.ctx().expected(o.at(key), "a colour \"#rrggbb\" or [r, g, b] in 0..255", v);
+  return def;
+}
+
+WarpSpec parse_warp(Ctx& ctx, const json* j, const std::string& path) {
+  Obj o(ctx, j, path);
+  WarpSpec w;
+  w.amplitude = o.number("amplitude", 0.0, 0.0, 1e5, true);
+  w.frequency = o.number("frequency", 0.005, 1e-7, 10.0);
+  w.octaves = int(o.integer("octaves", 2, 1, 8));
+  w.persistence = o.number("persistence", 0.5, 0.0, 1.0);
+  w.lacunarity = o.number("lacunarity", 2.0, 0.1, 8.0);
+  w.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
+  return w;
+}
+
+const std::vector<std::pair<std::string, NoiseBasis>> kBases = {
+    {"perlin", NoiseBasis::perlin},   {"value", NoiseBasis::value},
+    {"simplex", NoiseBasis::simplex}, {"cellular", NoiseBasis::cellular_f1},
+    {"cellular_f1", NoiseBasis::cellular_f1}, {"cellular_f2_f1", NoiseBasis::cellular_f2f1}};
+const std::vector<std::pair<std::string, OctaveShape>> kShapes = {{"none", OctaveShape::plain},
+                                                                  {"turbulence", OctaveShape::turbulence},
+                                                                  {"ridged", OctaveShape::ridged},
+                                                                  {"billow", OctaveShape::billow}};
+
+NoiseSpec parse_noise(Ctx& ctx, const json* j, const std::string& path) {
+  Obj o(ctx, j, path);
+  NoiseSpec n;
+  n.basis = o.choice("type", kBases, NoiseBasis::perlin);
+  n.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
+  n.octaves = int(o.integer("octaves", 1, 1, 24));
+  n.amplitude = o.number("amplitude", 1.0, -1e5, 1e5);
+  n.persistence = o.number("persistence", 0.5, 0.0, 4.0);
+  n.frequency = o.number("frequency", 0.01, 1e-7, 10.0);
+  n.lacunarity = o.number("lacunarity", 2.0, 0.01, 8.0);
+  n.offset = o.pair("offset", {0.0, 0.0}, -1e7, 1e7);
+  n.modifier = o.choice("modifier", kShapes, OctaveShape::plain);
+  if (o.has("cutoff")) n.cutoff = o.number("cutoff", 0.0, -1e6, 1e6);
+  if (o.has("inverted_cutoff")) n.inverted_cutoff = o.number("inverted_cutoff", 0.0, -1e6, 1e6);
+  if (n.cutoff && n.inverted_cutoff && *n.cutoff > *n.inverted_cutoff)
+    ctx.expected(o.at("inverted_cutoff"), "a number >= cutoff (" + fmt(*n.cutoff) + ")", o.get("inverted_cutoff"));
+  if (const json* w = o.get("domain_warp")) n.domain_warp = parse_warp(ctx, w, o.at("domain_warp"));
+  if (const json* ov = o.get("octave_overrides")) {
+    if (!ov->is_array()) ctx.expected(o.at("octave_overrides"), "an array of objects", ov);
+    else
+      for (std::size_t i = 0; i < ov->size(); ++i) {
+        Obj e(ctx, &(*ov)[i], o.at("octave_overrides") + "/" + std::to_string(i));
+        OctaveOverride x;
+        x.octave = int(e.integer("octave", 0, 0, std::max(0, n.octaves - 1), true));
+        if (e.has("amplitude")) x.amplitude = e.number("amplitude", 0.0, -1e5, 1e5);
+        if (e.has("frequency")) x.frequency = e.number("frequency", 0.01, 1e-7, 10.0);
+        n.octave_overrides.push_back(x);
+      }
+  }
+  return n;
+}
+
+std::vector<NoiseSpec> parse_noise_stack(Ctx& ctx, const json* j, const std::string& path) {
+  std::vector<NoiseSpec> stack;
+  if (!j) {
+    ctx.expected(path, "a noise object or an array of them", nullptr);
+  } else if (j->is_array()) {
+    if (j->empty()) ctx.expected(path, "at least one noise layer", j);
+    for (std::size_t i = 0; i < j->size(); ++i) stack.push_back(parse_noise(ctx, &(*j)[i], path + "/" + std::to_string(i)));
+  } else {
+    stack.push_back(parse_noise(ctx, j, path));
+  }
+  return stack;
+}
+
+Raster read_raster(Ctx& ctx, const std::string& path, const std::string& file, bool want16, std::string* sha) {
+  namespace fs = std::filesystem;
+  fs::path p = fs::path(file).is_absolute() ? fs::path(file) : fs::path(ctx.base_dir) / file;
+  Raster r;
+  try {
+    const std::string ext = p.extension().string();
+    if (want16 && (ext == ".r16" || ext == ".R16" || ext == ".raw")) {
+      std::ifstream in(p, std::ios::binary);
+      if (!in) throw InputError(p.string() + ": cannot open for reading");
+      std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
+      std::size_t n = bytes.size() / 2;
+      int side = int(std::llround(std::sqrt(double(n))));
+      if (bytes.size() % 2 || std::size_t(side) * std::size_t(side) != n || side < 2)
+        throw InputError(p.string() + ": expected a square 16-bit little-endian .r16 heightmap, got " +
+                         std::to_string(bytes.size()) + " bytes");
+      r.width = r.height = side;
+      r.values.resize(n);
+      for (std::size_t i = 0; i < n; ++i)
+        r.values[i] = std::uint16_t(std::uint8_t(bytes[2 * i]) | (std::uint8_t(bytes[2 * i + 1]) << 8));
+    } else {
+      exporters::Image img = exporters::read_png(p.string());
+      if (img.channels != 1 || (want16 && img.bit_depth != 16) || (!want16 && img.bit_depth != 8))
+        throw InputError(p.string() + ": expected " + std::string(want16 ? "a 16-bit grayscale" : "an 8-bit grayscale or indexed") +
+                         " PNG, got " + std::to_string(img.bit_depth) + "-bit with " + std::to_string(img.channels) +
+                         " channel(s)");
+      r.width = img.width;
+      r.height = img.height;
+      r.values = std::move(img.values);
+    }
+    *sha = exporters::file_sha256_hex(p.string());
+  } catch (const InputError& e) {
+    ctx.error(path, e.what());
+  }
+  return r;
+}
+
+int biotope_index(Ctx& ctx, const std::vector<BiotopeSpec>& biotopes, const json* v, const std::string& path) {
+  std::vector<std::string> names;
+  for (auto& b : biotopes) names.push_back(b.name);
+  if (v && v->is_string()) {
+    auto it = std::find(names.begin(), names.end(), v->get<std::string>());
+    if (it != names.end()) return int(it - names.begin());
+  }
+  std::string hint = v && v->is_string() ? did_you_mean(v->get<std::string>(), names) : "";
+  ctx.expected(path, "the name of a biotope", v);
+  ctx.errors.back() += hint;
+  return 0;
+}
+
+NoiseSpec default_noise(std::int64_t seed, int octaves, double amplitude, double frequency) {
+  NoiseSpec n;
+  n.seed = seed;
+  n.octaves = octaves;
+  n.amplitude = amplitude;
+  n.frequency = frequency;
+  return n;
+}
+
+void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
+  LayoutSpec& l = w.layout;
+  Obj o(ctx, j, path);
+  l.kind = o.choice("type",
+                    std::vector<std::pair<std::string, LayoutKind>>{{"random_voronoi", LayoutKind::random_voronoi},
+                                                                    {"manual_voronoi", LayoutKind::manual_voronoi},
+                                                                    {"tile_grid", LayoutKind::tile_grid},
+                                                                    {"mask", LayoutKind::mask},
+                                                                    {"climate", LayoutKind::climate}},
+                    LayoutKind::random_voronoi);
+  if (j && o.ok() && !o.has("type")) ctx.expected(o.at("type"), "a layout type", nullptr);
+  if (const json* bw = o.get("border_warp")) l.border_warp = parse_warp(ctx, bw, o.at("border_warp"));
+  const double x1 = w.origin[0] + (w.width - 1) * w.spacing, y1 = w.origin[1] + (w.height - 1) * w.spacing;
+  switch (l.kind) {
+    case LayoutKind::random_voronoi:
+      l.count = int(o.integer("count", 16, 1, 4096));
+      l.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
+      break;
+    case LayoutKind::manual_voronoi: {
+      const json* s = o.get("sites");
+      if (!s || !s->is_array() || s->empty()) {
+        ctx.expected(o.at("sites"), "a non-empty array of {x, y, biotope}", s);
+        break;
+      }
+      for (std::size_t i = 0; i < s->size(); ++i) {
+        Obj e(ctx, &(*s)[i], o.at("sites") + "/" + std::to_string(i));
+        Site site;
+        site.x = e.number("x", 0.0, w.origin[0], x1, true);
+        site.y = e.number("y", 0.0, w.origin[1], y1, true);
+        site.biotope = biotope_index(ctx, w.biotopes, e.get("biotope"), e.at("biotope"));
+        l.sites.push_back(site);
+      }
+      break;
+    }
+    case LayoutKind::tile_grid: {
+      const json* t = o.get("tiles");
+      if (!t || !t->is_array() || t->empty() || !(*t)[0].is_array() || (*t)[0].empty()) {
+        ctx.expected(o.at("tiles"), "a non-empty array of rows of biotope names (north row first)", t);
+        break;
+      }
+      const std::size_t rows = t->size(), cols = (*t)[0].size();
+      for (std::size_t r = 0; r < rows; ++r) {
+        const std::string rp = o.at("tiles") + "/" + std::to_string(r);
+        if (!(*t)[r].is_array() || (*t)[r].size() != cols) {
+          ctx.expected(rp, "a row of " + std::to_string(cols) + " biotope names", &(*t)[r]);
+          continue;
+        }
+        for (std::size_t c = 0; c < cols; ++c) {
+          Site site;
+          // Tile centres: the Voronoi cells of a regular lattice are exactly its tiles.
+          site.x = w.origin[0] + (x1 - w.origin[0]) * (double(c) + 0.5) / double(cols);
+          site.y = y1 - (y1 - w.origin[1]) * (double(r) + 0.5) / double(rows);
+          site.biotope = biotope_index(ctx, w.biotopes, &(*t)[r][c], rp + "/" + std::to_string(c));
+          l.sites.push_back(site);
+        }
+      }
+      break;
+    }
+    case LayoutKind::mask: {
+      l.mask_path = o.string("image", "", true);
+      l.mask_biotope_of_value.assign(256, -1);
+      const json* vals = o.get("values");
+      if (!vals || !vals->is_object() || vals->empty()) {
+        ctx.expected(o.at("values"), "an object mapping pixel values \"0\"..\"255\" to biotope names", vals);
+      } else {
+        for (auto& [k, v] : vals->items()) {
+          const std::string vp = o.at("values") + "/" + k;
+          char* end = nullptr;
+          long value = std::strtol(k.c_str(), &end, 10);
+          if (k.empty() || *end || value < 0 || value > 255) {
+            ctx.error(vp, "expected a pixel value key \"0\"..\"255\", got \"" + k + "\"");
+            continue;
+          }
+          l.mask_biotope_of_value[std::size_t(value)] = biotope_index(ctx, w.biotopes, &v, vp);
+        }
+      }
+      if (!l.mask_path.empty()) {
+        std::string sha;
+        l.mask = read_raster(ctx, o.at("image"), l.mask_path, false, &sha);
+        if (!sha.empty()) w.inputs.push_back({l.mask_path, sha});
+        std::set<int> missing;
+        for (std::uint16_t v : l.mask.values)
+          if (l.mask_biotope_of_value[v] < 0) missing.insert(v);
+        if (!missing.empty())
+          ctx.error(o.at("values"), "the mask uses pixel value " + std::to_string(*missing.begin()) +
+                                        " that is not mapped to a biotope (" + std::to_string(missing.size()) +
+                                        " unmapped value(s))");
+      }
+      break;
+    }
+    case LayoutKind::climate: {
+      ClimateSpec& c = l.climate;
+      c.sea_level_temperature_c = o.number("sea_level_temperature_c", 15.0, -100.0, 100.0);
+      c.lapse_rate_c_per_km = o.number("lapse_rate_c_per_km", 6.5, 0.0, 50.0);
+      c.latitude_gradient_c_per_km = o.number("latitude_gradient_c_per_km", 0.0, -50.0, 50.0);
+      c.temperature_span_c = o.number("temperature_span_c", 40.0, 0.1, 200.0);
+      c.blend_width = o.number("blend_width", 0.08, 0.0, 10.0);
+      if (const json* a = o.get("altitude")) c.altitude = parse_noise(ctx, a, o.at("altitude"));
+      else c.altitude = default_noise(11, 4, 400.0, 0.0008);
+      if (const json* m = o.get("moisture")) c.moisture = parse_noise(ctx, m, o.at("moisture"));
+      else c.moisture = default_noise(12, 3, 1.0, 0.0012);
+      for (std::size_t i = 0; i < w.biotopes.size(); ++i)
+        if (!w.biotopes[i].climate)
+          ctx.expected("/biotopes/" + std::to_string(i) + "/climate", "{temperature_c, moisture} with a climate layout",
+                       nullptr);
+      break;
+    }
+  }
+}
+
+}  // namespace
+
+WorldSpec parse_world_spec(const std::string& text, const std::string& source, const std::string& base_dir) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    std::size_t line = 1, col = 1;
+    for (std::size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) text[i] == '\n' ? (++line, col = 1) : ++col;
+    std::string what = e.what();
+    auto pos = what.find("syntax error");
+    throw InputError(source + ":" + std::to_string(line) + ":" + std::to_string(col) + ": invalid JSON: " +
+                     (pos == std::string::npos ? what : what.substr(pos)));
+  }
+  Ctx ctx{source, base_dir, {}};
+  WorldSpec w;
+  w.source = source;
+  {
+    Obj o(ctx, &root, "");
+    if (!o.ok()) throw InputError(ctx.errors.front());
+    w.name = o.string("name", "world");
+    o.integer("version", 1, 1, 1);
+    if (const json* s = o.get("size")) {
+      if (s->is_array() && s->size() == 2) {
+        w.width = int(o.as_integer((*s)[0], o.at("size") + "/0", 2017, 2, 1 << 20));
+        w.height = int(o.as_integer((*s)[1], o.at("size") + "/1", 2017, 2, 1 << 20));
+      } else {
+        w.width = w.height = int(o.as_integer(*s, o.at("size"), 2017, 2, 1 << 20));
+      }
+    }
+    w.spacing = o.number("spacing", 1.0, 0.01, 1000.0);
+    w.origin = o.pair("origin", {0.0, 0.0}, -1e7, 1e7);
+    if (auto layout = exporters::landscape_layout(w.width, w.height); !layout) {
+      for (int side : {w.width, w.height}) {
+        if (exporters::landscape_layout(side, side)) continue;
+        std::string near;
+        for (int n : exporters::nearest_landscape_sizes(side)) near += (near.empty() ? "" : " or ") + std::to_string(n);
+        ctx.error(o.at("size"), "expected a valid UE landscape size ((N - 1) divisible by quads per section x "
+                                "sections per component), got " + std::to_string(side) + "; nearest valid: " + near);
+      }
+    }
+    // Refuse sizes that cannot fit in memory before anything is allocated.
+    const double samples = double(w.width) * double(w.height);
+    const double phys = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
+    const json* biotopes = o.get("biotopes");
+    const double per_sample = 4.0 /*heights*/ + 2.0 /*16-bit export*/ + 8.0 /*preview, worst case*/ +
+                              double(biotopes && biotopes->is_array() ? biotopes->size() : 1) /*8-bit layers*/;
+    if (samples * per_sample > 0.8 * phys) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "expected a size that fits in memory, got " << w.width << " x " << w.height << " samples, which need about "
+        << samples * per_sample / 1e9 << " GB; this machine has " << phys / 1e9 << " GB";
+      ctx.error(o.at("size"), m.str());
+    }
+
+    if (!biotopes || !biotopes->is_array() || biotopes->empty()) {
+      ctx.expected(o.at("biotopes"), "a non-empty array of biotopes", biotopes);
+    } else if (biotopes->size() > 64) {
+      ctx.expected(o.at("biotopes"), "at most 64 biotopes", biotopes);
+    } else {
+      for (std::size_t i = 0; i < biotopes->size(); ++i) {
+        const std::string bp = o.at("biotopes") + "/" + std::to_string(i);
+        Obj b(ctx, &(*biotopes)[i], bp);
+        BiotopeSpec bt;
+        bt.name = b.string("name", "biotope" + std::to_string(i), true);
+        if (!std::all_of(bt.name.begin(), bt.name.end(), [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; }))
+          ctx.expected(b.at("name"), "a name of letters, digits, '_' and '-' (it names a file)", b.get("name"));
+        for (auto& other : w.biotopes)
+          if (other.name == bt.name) ctx.error(b.at("name"), "expected a unique name, got \"" + bt.name + "\" twice");
+        bt.color = parse_color(b, "color", bt.color);
+        bt.base_height = b.number("base_height", 0.0, -1e5, 1e5);
+        bt.height_scale = b.number("height_scale", 1.0, -1e4, 1e4);
+        bt.base_mode = b.choice("base", std::vector<std::pair<std::string, BaseMode>>{{"add", BaseMode::add}, {"replace", BaseMode::replace}},
+                                BaseMode::add);
+        bt.noise = parse_noise_stack(ctx, b.get("noise"), b.at("noise"));
+        if (const json* c = b.get("climate")) {
+          Obj co(ctx, c, b.at("climate"));
+          bt.climate = ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true), co.number("moisture", 0.5, 0.0, 1.0, true)};
+        }
+        w.biotopes.push_back(std::move(bt));
+      }
+    }
+
+    if (const json* base = o.get("base_heightmap")) {
+      Obj bo(ctx, base, o.at("base_heightmap"));
+      BaseHeightmapSpec b;
+      b.path = bo.string("path", "", true);
+      b.range_m = bo.pair("range_m", {0.0, 1.0}, -1e5, 1e5, true);
+      if (b.range_m[1] <= b.range_m[0]) ctx.expected(bo.at("range_m"), "[min, max] with max > min", bo.get("range_m"));
+      if (!b.path.empty()) {
+        std::string sha;
+        b.raster = read_raster(ctx, bo.at("path"), b.path, true, &sha);
+        if (!sha.empty()) w.inputs.push_back({b.path, sha});
+      }
+      w.base_heightmap = std::move(b);
+    }
+
+    if (!w.biotopes.empty()) parse_layout(ctx, o.get("layout"), o.at("layout"), w);
+    else o.get("layout");
+
+    if (const json* bl = o.get("blend")) {
+      Obj b(ctx, bl, o.at("blend"));
+      BlendSpec& s = w.blend;
+      s.mode = b.choice("mode", std::vector<std::pair<std::string, BlendMode>>{{"smooth", BlendMode::smooth}, {"gaussian", BlendMode::gaussian}},
+                        BlendMode::smooth);
+      s.width = b.number("width", 120.0, 0.0, 1e5);
+      s.kernel = int(b.integer("kernel", 3, 1, 31));
+      if (s.kernel % 2 == 0) ctx.expected(b.at("kernel"), "an odd kernel size", b.get("kernel"));
+      s.sigma = b.number("sigma", 1.0, 0.01, 100.0);
+      s.range = int(b.integer("range", 30, 0, 1000));
+      s.passes = int(b.integer("passes", 20, 0, 200));
+    }
+
+    if (const json* ex = o.get("export")) {
+      Obj e(ctx, ex, o.at("export"));
+      if (const json* land = e.get("landscape")) {
+        Obj l(ctx, land, e.at("landscape"));
+        if (const json* t = l.get("tiles")) {
+          if (!t->is_array() || t->size() != 2) ctx.expected(l.at("tiles"), "[tiles_x, tiles_y]", t);
+          else {
+            std::array<int, 2> n{int(l.as_integer((*t)[0], l.at("tiles") + "/0", 1, 1, 64)),
+                                 int(l.as_integer((*t)[1], l.at("tiles") + "/1", 1, 1, 64))};
+            try {
+              exporters::landscape_tiling(w.width, w.height, n, w.source + ": " + l.at("tiles"));
+              w.exports.landscape_tiles = n;
+            } catch (const InputError& err) {
+              ctx.errors.push_back(err.what());
+            }
+          }
+        }
+      }
+      if (const json* pv = e.get("preview")) {
+        Obj p(ctx, pv, e.at("preview"));
+        w.exports.preview_max_size = int(p.integer("max_size", 2048, 16, 2048));
+      }
+    }
+  }
+  if (!ctx.errors.empty()) {
+    std::string all;
+    for (std::size_t i = 0; i < ctx.errors.size() && i < 50; ++i) all += (i ? "\n" : "") + ctx.errors[i];
+    if (ctx.errors.size() > 50) all += "\n... and " + std::to_string(ctx.errors.size() - 50) + " more";
+    throw InputError(all);
+  }
+  w.normalised_json = root.dump();
+  return w;
+}
+
+WorldSpec load_world_spec(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in || std::filesystem::is_directory(path)) throw InputError(path + ": cannot open the spec for reading");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  if (in.bad()) throw InputError(path + ": cannot read the spec");
+  std::string base = std::filesystem::path(path).parent_path().string();
+  return parse_world_spec(buf.str(), std::filesystem::path(path).filename().string(), base.empty() ? "." : base);
+}
+
+WorldSpec default_world_spec() { return parse_world_spec(default_world_json(), "default.json", "."); }
+
+}  // namespace worldsmith::pipeline

@@ -1,0 +1,494 @@
+// Terrain generation: layouts (Voronoi, tile grid, mask, climate), smooth
+// partition-of-unity blending, the thesis's Gaussian mode, base heightmaps.
+#include "pipeline/terrain.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <numeric>
+
+namespace worldsmith::pipeline {
+namespace {
+
+std::uint32_t seed_lo(std::int64_t s) { return std::uint32_t(std::uint64_t(s)); }
+std::uint32_t seed_hi(std::int64_t s) { return std::uint32_t(std::uint64_t(s) >> 32); }
+float unit(std::uint32_t h) { return float(h >> 8) * (1.0f / 16777216.0f); }  // [0, 1)
+
+// Sum of `octaves` octaves of one basis; frequencies/amplitudes per octave, each
+// octave with its own seed and lattice offset (so octaves never share lattice points).
+void fbm(NoiseBasis basis, OctaveShape shape, std::int64_t seed, int octaves, double amplitude, double persistence,
+         double frequency, double lacunarity, const std::vector<OctaveOverride>& overrides, const float* x,
+         const float* y, std::size_t n, float* acc) {
+  double amp = amplitude, freq = frequency;
+  for (int k = 0; k < octaves; ++k) {
+    Octave o;
+    o.amplitude = float(amp);
+    o.frequency = float(freq);
+    for (const auto& ov : overrides)
+      if (ov.octave == k) {
+        if (ov.amplitude) o.amplitude = float(*ov.amplitude);
+        if (ov.frequency) o.frequency = float(*ov.frequency);
+      }
+    o.seed = hash3(seed_lo(seed), seed_hi(seed), std::uint32_t(k));
+    o.offset_x = 256.0f * unit(hash3(o.seed, 1u, 0x9e37u));
+    o.offset_y = 256.0f * unit(hash3(o.seed, 2u, 0x9e37u));
+    accumulate_octave(basis, shape, o, x, y, n, acc);
+    amp *= persistence;
+    freq *= lacunarity;
+  }
+}
+
+// p += amplitude * (fbm_x(p), fbm_y(p)) with two decorrelated Perlin fields.
+void warp(const WarpSpec& w, std::size_t n, float* x, float* y) {
+  std::vector<float> dx(n, 0.0f), dy(n, 0.0f);
+  fbm(NoiseBasis::perlin, OctaveShape::plain, w.seed * 2 + 1, w.octaves, w.amplitude, w.persistence, w.frequency,
+      w.lacunarity, {}, x, y, n, dx.data());
+  fbm(NoiseBasis::perlin, OctaveShape::plain, w.seed * 2 + 2, w.octaves, w.amplitude, w.persistence, w.frequency,
+      w.lacunarity, {}, x, y, n, dy.data());
+  for (std::size_t k = 0; k < n; ++k) x[k] += dx[k], y[k] += dy[k];
+}
+
+// The largest displacement a warp can make (|noise| <= 1 per octave).
+double warp_bound(const std::optional<WarpSpec>& w) {
+  if (!w) return 0.0;
+  double a = 0.0, amp = w->amplitude;
+  for (int k = 0; k < w->octaves; ++k, amp *= w->persistence) a += amp;
+  return a * std::sqrt(2.0);
+}
+
+void evaluate_noise(const NoiseSpec& s, const float* x, const float* y, std::size_t n, float* out) {
+  std::vector<float> px(x, x + n), py(y, y + n), acc(n, 0.0f);
+  const float ox = float(s.offset[0]), oy = float(s.offset[1]);
+  for (std::size_t k = 0; k < n; ++k) px[k] += ox, py[k] += oy;
+  if (s.domain_warp) warp(*s.domain_warp, n, px.data(), py.data());
+  fbm(s.basis, s.modifier, s.seed, s.octaves, s.amplitude, s.persistence, s.frequency, s.lacunarity, s.octave_overrides,
+      px.data(), py.data(), n, acc.data());
+  if (s.cutoff)
+    for (auto& v : acc) v = std::max(v, float(*s.cutoff));
+  if (s.inverted_cutoff)
+    for (auto& v : acc) v = std::min(v, float(*s.inverted_cutoff));
+  for (std::size_t k = 0; k < n; ++k) out[k] += acc[k];
+}
+
+double smoothstep01(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
+// Weights of sites for one query point q, a partition of unity that is smooth
+// across every bisector: raw_k = prod_j S(signed distance of q to bisector(k, j) / width).
+// `cand` lists the sites that can matter; result accumulates per biotope into w.
+struct SiteSet {
+  std::vector<double> x, y;
+  std::vector<int> biotope;
+};
+
+}  // namespace
+
+void evaluate_biotope(const BiotopeSpec& b, const float* x, const float* y, std::size_t n, float* out) {
+  std::vector<float> acc(n, 0.0f);
+  for (const auto& layer : b.noise) evaluate_noise(layer, x, y, n, acc.data());
+  const float base = float(b.base_height), scale = float(b.height_scale);
+  for (std::size_t k = 0; k < n; ++k) out[k] = base + scale * acc[k];
+}
+
+struct TerrainGenerator::Prepared {
+  int nb = 0;
+  double width = 0.0;  // blend width in layout units (metres, or climate units)
+  bool hard = false;   // gaussian mode: one biotope per sample before the filter
+  SiteSet sites;       // Voronoi kinds, or climate points
+  std::vector<std::vector<float>> mask_weights;  // mask: per biotope, at mask resolution
+  int mask_w = 0, mask_h = 0;
+};
+
+namespace {
+
+// Per-biotope weights of one point from a set of candidate sites.
+void site_weights(const SiteSet& s, const std::vector<int>& cand, const std::vector<double>& inv2, double qx, double qy,
+                  double width, bool hard, std::vector<double>& d2, std::vector<double>& per_biotope) {
+  const std::size_t c = cand.size();
+  std::size_t nearest = 0;
+  for (std::size_t a = 0; a < c; ++a) {
+    const double dx = qx - s.x[std::size_t(cand[a])], dy = qy - s.y[std::size_t(cand[a])];
+    d2[a] = dx * dx + dy * dy;
+    if (d2[a] < d2[nearest]) nearest = a;
+  }
+  if (hard || width <= 0.0 || c == 1) {
+    per_biotope[std::size_t(s.biotope[std::size_t(cand[nearest])])] += 1.0;
+    return;
+  }
+  double total = 0.0;
+  for (std::size_t a = 0; a < c; ++a) {
+    double raw = 1.0;
+    for (std::size_t b = 0; b < c && raw > 0.0; ++b) {
+      if (a == b) continue;
+      const double dist = (d2[b] - d2[a]) * inv2[a * c + b];  // > 0 on a's side of the bisector
+      if (dist >= 0.5 * width) continue;
+      raw *= smoothstep01(dist / width + 0.5);
+    }
+    if (raw > 0.0) per_biotope[std::size_t(s.biotope[std::size_t(cand[a])])] += raw, total += raw;
+  }
+  for (double& w : per_biotope) w /= total;
+}
+
+// Box blur of radius r along rows then columns (clamped edges), in place.
+void box_blur(std::vector<float>& v, int w, int h, int r) {
+  if (r <= 0) return;
+  std::vector<float> tmp(v.size());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      double s = 0;
+      for (int k = -r; k <= r; ++k) s += v[std::size_t(y) * std::size_t(w) + std::size_t(std::clamp(x + k, 0, w - 1))];
+      tmp[std::size_t(y) * std::size_t(w) + std::size_t(x)] = float(s / (2 * r + 1));
+    }
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      double s = 0;
+      for (int k = -r; k <= r; ++k) s += tmp[std::size_t(std::clamp(y + k, 0, h - 1)) * std::size_t(w) + std::size_t(x)];
+      v[std::size_t(y) * std::size_t(w) + std::size_t(x)] = float(s / (2 * r + 1));
+    }
+}
+
+// Largest-remainder rounding of weights (summing to 1) to 8-bit values summing to 255.
+void quantise(const double* w, int n, std::uint8_t* q) {
+  int sum = 0;
+  double frac[64];
+  for (int b = 0; b < n; ++b) {
+    const double s = std::clamp(w[b], 0.0, 1.0) * 255.0;
+    q[b] = std::uint8_t(std::floor(s));
+    frac[b] = s - q[b];
+    sum += q[b];
+  }
+  while (sum < 255) {
+    int best = -1;
+    for (int b = 0; b < n; ++b)
+      if (q[b] < 255 && (best < 0 || frac[b] > frac[best])) best = b;
+    ++q[best];
+    frac[best] = -1.0;
+    ++sum;
+  }
+  while (sum > 255) {
+    int best = -1;
+    for (int b = 0; b < n; ++b)
+      if (q[b] > 0 && (best < 0 || frac[b] < frac[best])) best = b;
+    --q[best];
+    frac[best] = 2.0;
+    --sum;
+  }
+}
+
+float sample_base(const BaseHeightmapSpec& b, const mesh::Heightfield& hf, int i, int j) {
+  const Raster& r = b.raster;
+  const double u = hf.width() > 1 ? double(i) * (r.width - 1) / (hf.width() - 1) : 0.0;
+  const double v = hf.height() > 1 ? double(hf.height() - 1 - j) * (r.height - 1) / (hf.height() - 1) : 0.0;
+  const int u0 = std::min(int(u), r.width - 2 < 0 ? 0 : r.width - 2), v0 = std::min(int(v), r.height - 2 < 0 ? 0 : r.height - 2);
+  const int u1 = std::min(u0 + 1, r.width - 1), v1 = std::min(v0 + 1, r.height - 1);
+  const double fu = u - u0, fv = v - v0;
+  const double a = r.at(u0, v0) + fu * (r.at(u1, v0) - r.at(u0, v0));
+  const double c = r.at(u0, v1) + fu * (r.at(u1, v1) - r.at(u0, v1));
+  const double value = a + fv * (c - a);
+  return float(b.range_m[0] + value / 65535.0 * (b.range_m[1] - b.range_m[0]));
+}
+
+}  // namespace
+
+TerrainGenerator::TerrainGenerator(const WorldSpec& spec) : spec_(spec), prep_(std::make_unique<Prepared>()) {
+  Prepared& p = *prep_;
+  p.nb = int(spec.biotopes.size());
+  p.hard = spec.blend.mode == BlendMode::gaussian;
+  p.width = spec.blend.width;
+  const LayoutSpec& l = spec.layout;
+  const double x0 = spec.origin[0], y0 = spec.origin[1];
+  const double ex = (spec.width - 1) * spec.spacing, ey = (spec.height - 1) * spec.spacing;
+  switch (l.kind) {
+    case LayoutKind::random_voronoi: {
+      // Sites from a counter-based hash; every biotope gets count / nb sites, in a
+      // hashed order so that neighbouring indices are not neighbouring biotopes.
+      std::vector<int> order(std::size_t(l.count));
+      std::iota(order.begin(), order.end(), 0);
+      std::sort(order.begin(), order.end(), [&](int a, int b) {
+        return std::pair(hash3(seed_lo(l.seed), std::uint32_t(a), 77u), a) < std::pair(hash3(seed_lo(l.seed), std::uint32_t(b), 77u), b);
+      });
+      for (int k = 0; k < l.count; ++k) {
+        p.sites.x.push_back(x0 + ex * unit(hash3(seed_lo(l.seed), seed_hi(l.seed) ^ 0x51u, std::uint32_t(k))));
+        p.sites.y.push_back(y0 + ey * unit(hash3(seed_lo(l.seed), seed_hi(l.seed) ^ 0xa7u, std::uint32_t(k))));
+        p.sites.biotope.push_back(order[std::size_t(k)] % p.nb);
+      }
+      break;
+    }
+    case LayoutKind::manual_voronoi:
+    case LayoutKind::tile_grid:
+      for (const Site& s : l.sites) p.sites.x.push_back(s.x), p.sites.y.push_back(s.y), p.sites.biotope.push_back(s.biotope);
+      break;
+    case LayoutKind::climate:
+      p.width = l.climate.blend_width;
+      for (int b = 0; b < p.nb; ++b) {
+        p.sites.x.push_back(spec.biotopes[std::size_t(b)].climate->temperature_c / l.climate.temperature_span_c);
+        p.sites.y.push_back(spec.biotopes[std::size_t(b)].climate->moisture);
+        p.sites.biotope.push_back(b);
+      }
+      break;
+    case LayoutKind::mask: {
+      p.mask_w = l.mask.width;
+      p.mask_h = l.mask.height;
+      const double px_m = std::max(ex / std::max(1, p.mask_w), ey / std::max(1, p.mask_h));
+      // Three box passes of radius r approximate a Gaussian of sigma ~ r: a band ~ width wide.
+      const int r = p.hard ? 0 : int(std::lround(spec.blend.width / (4.0 * px_m)));
+      p.mask_weights.assign(std::size_t(p.nb), std::vector<float>(l.mask.values.size(), 0.0f));
+      for (std::size_t k = 0; k < l.mask.values.size(); ++k)
+        p.mask_weights[std::size_t(l.mask_biotope_of_value[l.mask.values[k]])][k] = 1.0f;
+      tbb::parallel_for(0, p.nb, [&](int b) {
+        for (int pass = 0; pass < 3; ++pass) box_blur(p.mask_weights[std::size_t(b)], p.mask_w, p.mask_h, r);
+      });
+      break;
+    }
+  }
+}
+
+TerrainGenerator::~TerrainGenerator() = default;
+
+Terrain TerrainGenerator::allocate() const {
+  Terrain t;
+  t.heights = mesh::Heightfield(spec_.width, spec_.height, spec_.spacing, spec_.origin[0], spec_.origin[1]);
+  t.layers.assign(spec_.biotopes.size(), std::vector<std::uint8_t>(t.heights.size(), 0));
+  return t;
+}
+
+void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const {
+  const Prepared& p = *prep_;
+  const mesh::Heightfield& hf = out.heights;
+  const int tw = rect.width(), th = rect.height();
+  const std::size_t n = std::size_t(tw) * std::size_t(th);
+  const std::size_t nb = std::size_t(p.nb);
+  std::vector<float> xs(n), ys(n);
+  for (int j = 0; j < th; ++j)
+    for (int i = 0; i < tw; ++i) {
+      xs[std::size_t(j) * std::size_t(tw) + std::size_t(i)] = float(hf.x_of(rect.x0 + i));
+      ys[std::size_t(j) * std::size_t(tw) + std::size_t(i)] = float(hf.y_of(rect.y0 + j));
+    }
+
+  // 1. Weights: nb x n doubles (only candidate biotopes are ever non-zero).
+  std::vector<double> w(nb * n, 0.0);
+  auto W = [&](std::size_t b, std::size_t k) -> double& { return w[b * n + k]; };
+  const LayoutSpec& l = spec_.layout;
+  std::vector<double> per(nb);
+  if (l.kind == LayoutKind::mask) {
+    const double ex = (hf.width() - 1) * hf.spacing(), ey = (hf.height() - 1) * hf.spacing();
+    for (std::size_t k = 0; k < n; ++k) {
+      const int i = rect.x0 + int(k % std::size_t(tw)), j = rect.y0 + int(k / std::size_t(tw));
+      const double u = std::clamp((hf.x_of(i) - hf.origin_x()) / std::max(ex, 1e-9) * p.mask_w - 0.5, 0.0, p.mask_w - 1.0);
+      const double v = std::clamp((hf.origin_y() + ey - hf.y_of(j)) / std::max(ey, 1e-9) * p.mask_h - 0.5, 0.0, p.mask_h - 1.0);
+      const int u0 = int(u), v0 = int(v), u1 = std::min(u0 + 1, p.mask_w - 1), v1 = std::min(v0 + 1, p.mask_h - 1);
+      const double fu = p.hard ? std::round(u - u0) : u - u0, fv = p.hard ? std::round(v - v0) : v - v0;
+      double total = 0.0;
+      for (std::size_t b = 0; b < nb; ++b) {
+        const auto& g = p.mask_weights[b];
+        auto at = [&](int x, int y) { return double(g[std::size_t(y) * std::size_t(p.mask_w) + std::size_t(x)]); };
+        const double a = at(u0, v0) + fu * (at(u1, v0) - at(u0, v0)), c = at(u0, v1) + fu * (at(u1, v1) - at(u0, v1));
+        per[b] = std::max(0.0, a + fv * (c - a));
+        total += per[b];
+      }
+      for (std::size_t b = 0; b < nb; ++b) W(b, k) = per[b] / total;
+    }
+  } else if (l.kind == LayoutKind::climate) {
+    std::vector<float> alt(n, 0.0f), moist(n, 0.0f);
+    if (spec_.base_heightmap) {
+      for (std::size_t k = 0; k < n; ++k)
+        alt[k] = sample_base(*spec_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)), rect.y0 + int(k / std::size_t(tw)));
+    } else {
+      evaluate_noise(l.climate.altitude, xs.data(), ys.data(), n, alt.data());
+    }
+    evaluate_noise(l.climate.moisture, xs.data(), ys.data(), n, moist.data());
+    std::vector<int> cand(nb);
+    std::iota(cand.begin(), cand.end(), 0);
+    std::vector<double> inv2(nb * nb, 0.0), d2(nb);
+    for (std::size_t a = 0; a < nb; ++a)
+      for (std::size_t b = 0; b < nb; ++b)
+        if (a != b) inv2[a * nb + b] = 0.5 / std::max(1e-12, std::hypot(p.sites.x[a] - p.sites.x[b], p.sites.y[a] - p.sites.y[b]));
+    const ClimateSpec& c = l.climate;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double t = c.sea_level_temperature_c - c.lapse_rate_c_per_km * std::max(0.0f, alt[k]) / 1000.0 -
+                       c.latitude_gradient_c_per_km * (ys[k] - spec_.origin[1]) / 1000.0;
+      const double m = std::clamp(0.5 + 0.5 * double(moist[k]), 0.0, 1.0);
+      std::fill(per.begin(), per.end(), 0.0);
+      site_weights(p.sites, cand, inv2, t / c.temperature_span_c, m, p.width, p.hard, d2, per);
+      for (std::size_t b = 0; b < nb; ++b) W(b, k) = per[b];
+    }
+  } else {
+    // Voronoi kinds. Sites that can have weight here, and sites that can shape those
+    // weights, are within (nearest possible + 2 * width) of the tile, widened by the warp.
+    const double R = warp_bound(l.border_warp), width = p.hard ? 0.0 : p.width;
+    const double bx0 = hf.x_of(rect.x0) - R, bx1 = hf.x_of(rect.x1 - 1) + R;
+    const double by0 = hf.y_of(rect.y0) - R, by1 = hf.y_of(rect.y1 - 1) + R;
+    const std::size_t ns = p.sites.x.size();
+    std::vector<double> mind(ns), maxd(ns);
+    double nearest_max = 1e300;
+    for (std::size_t s = 0; s < ns; ++s) {
+      const double sx = p.sites.x[s], sy = p.sites.y[s];
+      const double dx = std::max({bx0 - sx, 0.0, sx - bx1}), dy = std::max({by0 - sy, 0.0, sy - by1});
+      const double fx = std::max(std::fabs(sx - bx0), std::fabs(sx - bx1)), fy = std::max(std::fabs(sy - by0), std::fabs(sy - by1));
+      mind[s] = std::hypot(dx, dy);
+      maxd[s] = std::hypot(fx, fy);
+      nearest_max = std::min(nearest_max, maxd[s]);
+    }
+    std::vector<int> cand;
+    int only = -2;  // the single biotope that can have weight here, or -1 if several
+    for (std::size_t s = 0; s < ns; ++s) {
+      if (mind[s] <= nearest_max + 2.0 * width) cand.push_back(int(s));
+      if (mind[s] <= nearest_max + width) only = (only == -2 || only == p.sites.biotope[s]) ? p.sites.biotope[s] : -1;
+    }
+    if (only >= 0) {
+      for (std::size_t k = 0; k < n; ++k) W(std::size_t(only), k) = 1.0;
+    } else {
+      std::vector<float> qx = xs, qy = ys;
+      if (l.border_warp) warp(*l.border_warp, n, qx.data(), qy.data());
+      const std::size_t c = cand.size();
+      std::vector<double> inv2(c * c, 0.0), d2(c);
+      for (std::size_t a = 0; a < c; ++a)
+        for (std::size_t b = 0; b < c; ++b)
+          if (a != b)
+            inv2[a * c + b] = 0.5 / std::max(1e-9, std::hypot(p.sites.x[std::size_t(cand[a])] - p.sites.x[std::size_t(cand[b])],
+                                                              p.sites.y[std::size_t(cand[a])] - p.sites.y[std::size_t(cand[b])]));
+      for (std::size_t k = 0; k < n; ++k) {
+        std::fill(per.begin(), per.end(), 0.0);
+        site_weights(p.sites, cand, inv2, qx[k], qy[k], width, p.hard, d2, per);
+        for (std::size_t b = 0; b < nb; ++b) W(b, k) = per[b];
+      }
+    }
+  }
+
+  // 2. Heights: each biotope evaluated only on the row spans where its weight > 0.
+  std::vector<float> acc(n, 0.0f), base, hb(static_cast<std::size_t>(tw));
+  if (spec_.base_heightmap) {
+    base.resize(n);
+    for (std::size_t k = 0; k < n; ++k)
+      base[k] = sample_base(*spec_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)), rect.y0 + int(k / std::size_t(tw)));
+  }
+  for (std::size_t b = 0; b < nb; ++b) {
+    const BiotopeSpec& bt = spec_.biotopes[b];
+    const bool add_base = spec_.base_heightmap && bt.base_mode == BaseMode::add;
+    for (int j = 0; j < th; ++j) {
+      const std::size_t row = std::size_t(j) * std::size_t(tw);
+      int first = tw, last = -1;
+      for (int i = 0; i < tw; ++i)
+        if (W(b, row + std::size_t(i)) > 0.0) first = std::min(first, i), last = i;
+      if (last < first) continue;
+      const std::size_t len = std::size_t(last - first + 1), off = row + std::size_t(first);
+      evaluate_biotope(bt, xs.data() + off, ys.data() + off, len, hb.data());
+      for (std::size_t i = 0; i < len; ++i) {
+        const double wt = W(b, off + i);
+        if (wt > 0.0) acc[off + i] += float(wt) * (add_base ? base[off + i] + hb[i] : hb[i]);
+      }
+    }
+  }
+
+  // 3. Store heights and 8-bit layers.
+  std::vector<double> wk(nb);
+  std::vector<std::uint8_t> q(nb);
+  for (int j = 0; j < th; ++j)
+    for (int i = 0; i < tw; ++i) {
+      const std::size_t k = std::size_t(j) * std::size_t(tw) + std::size_t(i);
+      out.heights.at(rect.x0 + i, rect.y0 + j) = acc[k];
+      for (std::size_t b = 0; b < nb; ++b) wk[b] = W(b, k);
+      quantise(wk.data(), int(nb), q.data());
+      const std::size_t g = std::size_t(rect.y0 + j) * std::size_t(hf.width()) + std::size_t(rect.x0 + i);
+      for (std::size_t b = 0; b < nb; ++b) out.layers[b][g] = q[b];
+    }
+}
+
+void TerrainGenerator::finish(Terrain& t, const std::function<void(double)>& progress) const {
+  const BlendSpec& bs = spec_.blend;
+  if (bs.mode != BlendMode::gaussian || bs.passes == 0 || bs.range == 0) return;
+  const int w = t.heights.width(), h = t.heights.height();
+  const std::size_t nb = t.layers.size();
+  auto dominant = [&](std::size_t k) {
+    std::size_t best = 0;
+    for (std::size_t b = 1; b < nb; ++b)
+      if (t.layers[b][k] > t.layers[best][k]) best = b;
+    return best;
+  };
+  // Samples within `range` (Chebyshev) of a biotope border get filtered, as in the thesis.
+  std::vector<std::uint8_t> border(std::size_t(w) * std::size_t(h), 0), region(border.size(), 0), tmp(border.size(), 0);
+  tbb::parallel_for(0, h, [&](int j) {
+    for (int i = 0; i < w; ++i) {
+      const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i), d = dominant(k);
+      if ((i + 1 < w && dominant(k + 1) != d) || (j + 1 < h && dominant(k + std::size_t(w)) != d) ||
+          (i > 0 && dominant(k - 1) != d) || (j > 0 && dominant(k - std::size_t(w)) != d))
+        border[k] = 1;
+    }
+  });
+  const int r = bs.range;
+  tbb::parallel_for(0, h, [&](int j) {
+    int last = -1 << 30;
+    std::vector<int> next(std::size_t(w), 1 << 30);
+    for (int i = w - 1, nx = 1 << 30; i >= 0; --i) {
+      if (border[std::size_t(j) * std::size_t(w) + std::size_t(i)]) nx = i;
+      next[std::size_t(i)] = nx;
+    }
+    for (int i = 0; i < w; ++i) {
+      if (border[std::size_t(j) * std::size_t(w) + std::size_t(i)]) last = i;
+      tmp[std::size_t(j) * std::size_t(w) + std::size_t(i)] = (i - last <= r || next[std::size_t(i)] - i <= r) ? 1 : 0;
+    }
+  });
+  tbb::parallel_for(0, w, [&](int i) {
+    for (int j = 0; j < h; ++j) {
+      bool hit = false;
+      for (int y = std::max(0, j - r); y <= std::min(h - 1, j + r) && !hit; ++y) hit = tmp[std::size_t(y) * std::size_t(w) + std::size_t(i)];
+      region[std::size_t(j) * std::size_t(w) + std::size_t(i)] = hit;
+    }
+  });
+  const int kr = bs.kernel / 2;
+  std::vector<double> kernel(std::size_t(2 * kr + 1));
+  double ksum = 0;
+  for (int k = -kr; k <= kr; ++k) ksum += kernel[std::size_t(k + kr)] = std::exp(-0.5 * k * k / (bs.sigma * bs.sigma));
+  for (double& k : kernel) k /= ksum;
+  std::vector<float> cur(t.heights.data().begin(), t.heights.data().end()), mid(cur.size()), nxt(cur.size());
+  for (int pass = 0; pass < bs.passes; ++pass) {
+    tbb::parallel_for(0, h, [&](int j) {
+      for (int i = 0; i < w; ++i) {
+        double s = 0;
+        for (int k = -kr; k <= kr; ++k) s += kernel[std::size_t(k + kr)] * cur[std::size_t(j) * std::size_t(w) + std::size_t(std::clamp(i + k, 0, w - 1))];
+        mid[std::size_t(j) * std::size_t(w) + std::size_t(i)] = float(s);
+      }
+    });
+    tbb::parallel_for(0, h, [&](int j) {
+      for (int i = 0; i < w; ++i) {
+        const std::size_t k0 = std::size_t(j) * std::size_t(w) + std::size_t(i);
+        if (!region[k0]) {
+          nxt[k0] = cur[k0];
+          continue;
+        }
+        double s = 0;
+        for (int k = -kr; k <= kr; ++k) s += kernel[std::size_t(k + kr)] * mid[std::size_t(std::clamp(j + k, 0, h - 1)) * std::size_t(w) + std::size_t(i)];
+        nxt[k0] = float(s);
+      }
+    });
+    std::swap(cur, nxt);
+    if (progress) progress(double(pass + 1) / bs.passes);
+  }
+  std::copy(cur.begin(), cur.end(), t.heights.data().begin());
+}
+
+Terrain generate_terrain(const WorldSpec& spec, int tile_size, const std::function<void(double)>& progress) {
+  TerrainGenerator gen(spec);
+  Terrain t = gen.allocate();
+  const auto tiles = mesh::tile_grid(spec.width, spec.height, tile_size);
+  std::atomic<int> done{0};
+  const bool gaussian = spec.blend.mode == BlendMode::gaussian;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tiles.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+      gen.generate_tile(tiles[k].core, t);
+      const int d = ++done;
+      if (progress) progress((gaussian ? 0.5 : 1.0) * d / double(tiles.size()));
+    }
+  });
+  gen.finish(t, [&](double f) {
+    if (progress) progress(0.5 + 0.5 * f);
+  });
+  return t;
+}
+
+}  // namespace worldsmith::pipeline

@@ -1,0 +1,10 @@
+include(GoogleTest)
+file(GLOB WORLDSMITH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(worldsmith_tests ${WORLDSMITH_TEST_SOURCES})
+target_link_libraries(worldsmith_tests PRIVATE worldsmith_pipeline worldsmith_exporters hwy::hwy TBB::tbb
+  nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_compile_definitions(worldsmith_tests PRIVATE
+  WORLDSMITH_BINARY="$<TARGET_FILE:worldsmith>"
+  WORLDSMITH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(worldsmith_tests worldsmith)
+gtest_discover_tests(worldsmith_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
