@@ -284,7 +284,8 @@ std::vector<NoiseSpec> parse_noise_stack(Ctx& ctx, const json* j, const std::str
 
 Raster read_raster(Ctx& ctx, const std::string& path, const std::string& file, bool want16, std::string* sha) {
   namespace fs = std::filesystem;
-  fs::path p = fs::path(file).is_absolute() ? fs::path(file) : fs::path(ctx.base_dir) / file;
+  fs::path p = fs::path(file).is_absolute() || ctx.base_dir.empty() || ctx.base_dir == "." ? fs::path(file)
+                                                                                          : fs::path(ctx.base_dir) / file;
   Raster r;
   try {
     const std::string ext = p.extension().string();
@@ -434,7 +435,7 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       ClimateSpec& c = l.climate;
       c.sea_level_temperature_c = o.number("sea_level_temperature_c", 15.0, -100.0, 100.0);
       c.lapse_rate_c_per_km = o.number("lapse_rate_c_per_km", 6.5, 0.0, 50.0);
-      c.latitude_gradient_c_per_km = o.number("latitude_gradient_c_per_km", 0.0, -50.0, 50.0);
+      c.latitude_gradient_c_per_km = o.number("latitude_gradient_c_per_km", 0.0, -1000.0, 1000.0);
       c.temperature_span_c = o.number("temperature_span_c", 40.0, 0.1, 200.0);
       c.blend_width = o.number("blend_width", 0.08, 0.0, 10.0);
       if (const json* a = o.get("altitude")) c.altitude = parse_noise(ctx, a, o.at("altitude"));

@@ -1,0 +1,125 @@
+// The CLI as a user runs it: the default world end to end, determinism across
+// threads and tile sizes, exit codes, and no output on bad input.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "exporters/files.h"
+#include "exporters/png.h"
+#include "test_util.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
+  const auto dir = wstest::scratch("default");
+  const auto r = wstest::run("build -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const fs::path out = dir / "out";
+  const json m = json::parse(wstest::read_file(out / "manifest.json"));
+  for (const char* f : {"landscape/heightmap.png", "landscape/heightmap.r16", "landscape/layers/plains.png", "landscape/layers/hills.png",
+                        "landscape/layers/mountains.png", "landscape/layers/lake.png", "preview/preview.png", "preview/biotopes.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  // Every listed file exists with the listed size and hash; nothing is left half-written.
+  ASSERT_GE(m["files"].size(), 8u);
+  for (const auto& f : m["files"]) {
+    const fs::path p = out / f["path"].get<std::string>();
+    ASSERT_TRUE(fs::exists(p)) << p;
+    EXPECT_EQ(fs::file_size(p), f["bytes"].get<std::uint64_t>());
+    EXPECT_EQ(worldsmith::exporters::file_sha256_hex(p.string()), f["sha256"].get<std::string>());
+  }
+  for (const auto& e : fs::recursive_directory_iterator(out)) EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos);
+  EXPECT_EQ(m["spec_sha256"].get<std::string>().size(), 64u);
+  EXPECT_LT(m["height_range_m"][0].get<double>(), m["height_range_m"][1].get<double>());
+  const json& l = m["ue5"]["landscape"];
+  EXPECT_EQ(l["size"], json({2017, 2017}));
+  EXPECT_EQ(l["quads_per_section"], 63);
+  EXPECT_EQ(l["components"], json({16, 16}));
+  EXPECT_EQ(l["scale"][0], 100.0);
+  bool terrain_stage = false;
+  for (const auto& s : m["stages"]) terrain_stage |= s["name"].get<std::string>().find("terrain") != std::string::npos;
+  EXPECT_TRUE(terrain_stage);
+  const auto preview = worldsmith::exporters::read_png((out / "preview/preview.png").string());
+  EXPECT_LE(std::max(preview.width, preview.height), 2048);
+  EXPECT_EQ(preview.channels, 3);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, SameSpecGivesSameBytesAtAnyThreadCountAndTileSize) {
+  const auto dir = wstest::scratch("determinism");
+  wstest::write_file(dir / "w.json", wstest::plains_beside_mountains(R"({"width": 100})", 253));
+  const auto a = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "a").string() + " --threads 1 --tile-size 64 -q");
+  const auto b = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "b").string() + " --threads 2 --tile-size 100 -q");
+  ASSERT_EQ(a.status, 0) << a.output;
+  ASSERT_EQ(b.status, 0) << b.output;
+  EXPECT_EQ(a.output, "");  // --quiet
+  json ma = json::parse(wstest::read_file(dir / "a/manifest.json")), mb = json::parse(wstest::read_file(dir / "b/manifest.json"));
+  for (const auto& f : ma["files"])
+    EXPECT_EQ(wstest::read_file(dir / "a" / f["path"].get<std::string>()), wstest::read_file(dir / "b" / f["path"].get<std::string>()))
+        << f["path"];
+  // The manifest differs only in its timings.
+  ma.erase("stages"), mb.erase("stages");
+  EXPECT_EQ(ma, mb);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, BadInputExitsTwoAndWritesNothing) {
+  const auto dir = wstest::scratch("bad");
+  wstest::write_file(dir / "bad.json", R"({"size": 2017, "biotopes": [{"name": "a", "noise": {"octaves": 40}}]})");
+  auto r = wstest::run("build " + (dir / "bad.json").string() + " -o " + (dir / "out").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("bad.json: /biotopes/0/noise/octaves: expected an integer in 1..24, got 40"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+
+  r = wstest::run("build " + (dir / "missing.json").string() + " -o " + (dir / "out").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("missing.json: cannot open the spec for reading"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+
+  r = wstest::run("build -o " + (dir / "out").string() + " --threads -3");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--threads"), std::string::npos) << r.output;
+  r = wstest::run("build -o " + (dir / "out").string() + " --log-format xml");
+  EXPECT_EQ(r.status, 2);
+  r = wstest::run("build");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+  r = wstest::run("frobnicate");
+  EXPECT_EQ(r.status, 2);
+  wstest::write_file(dir / "file", "x");
+  r = wstest::run("build -o " + (dir / "file").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("not a directory"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(Cli, ValidateVersionHelpAndJsonLog) {
+  const auto dir = wstest::scratch("validate");
+  wstest::write_file(dir / "w.json", wstest::plains_beside_mountains(R"({"width": 100})", 127));
+  auto r = wstest::run("validate " + (dir / "w.json").string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("valid"), std::string::npos);
+  r = wstest::run("--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.output.find("worldsmith 0."), std::string::npos);
+  r = wstest::run("build --help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.output.find("--threads"), std::string::npos);
+  r = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "out").string() + " --log-format json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream lines(r.output);
+  std::string line;
+  int events = 0;
+  while (std::getline(lines, line)) {
+    const json e = json::parse(line);  // every line is JSON
+    EXPECT_TRUE(e.contains("event"));
+    ++events;
+  }
+  EXPECT_GE(events, 6);
+  for (const auto& ex : fs::directory_iterator(fs::path(WORLDSMITH_SOURCE_DIR) / "examples"))
+    if (ex.path().extension() == ".json") {
+      EXPECT_EQ(wstest::run("validate " + ex.path().string()).status, 0) << ex.path();
+    }
+  fs::remove_all(dir);
+}

@@ -1,0 +1,139 @@
+// UE5 export: the size rule, the height encoding round trip through the real
+// PNG and .r16 files, the import settings, layers, tiles; PNG-fed layouts.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "exporters/landscape.h"
+#include "exporters/png.h"
+#include "mesh/error.h"
+#include "pipeline/terrain.h"
+#include "test_util.h"
+
+using namespace worldsmith;
+using namespace worldsmith::exporters;
+
+TEST(Landscape, EpicsRecommendedSizesGetEpicsLayout) {
+  struct Row { int size, quads, sections, components; };
+  for (Row r : {Row{8129, 127, 2, 32}, Row{4033, 63, 2, 32}, Row{2017, 63, 2, 16}, Row{1009, 63, 2, 8},
+                Row{505, 63, 2, 4}, Row{253, 63, 2, 2}, Row{127, 63, 2, 1}}) {
+    auto l = landscape_layout(r.size, r.size);
+    ASSERT_TRUE(l) << r.size;
+    EXPECT_EQ(l->quads_per_section, r.quads) << r.size;
+    EXPECT_EQ(l->sections_per_component, r.sections) << r.size;
+    EXPECT_EQ(l->components_x, r.components) << r.size;
+  }
+  EXPECT_FALSE(landscape_layout(2000, 2000));
+  EXPECT_FALSE(landscape_layout(1000, 1000));
+  EXPECT_TRUE(landscape_layout(1024, 1024));  // 1023 = 33 x 31: valid, 33 x 33 components of 31 quads
+  EXPECT_EQ(nearest_landscape_sizes(2000), (std::vector<int>{1996, 2003}));  // 1995 = 7*285, 2002 = 7*286
+}
+
+TEST(Landscape, HeightmapPngAndR16ReproduceEverySample) {
+  const auto spec = wstest::spec_from(wstest::plains_beside_mountains(R"({"width": 80})", 253));
+  const auto t = pipeline::generate_terrain(spec, 64);
+  const auto dir = wstest::scratch("roundtrip");
+  OutputDir out(dir.string());
+  const HeightEncoding enc = height_encoding_for(t.heights);
+  write_landscape(out, t.heights, enc, {"plains", "mountains"}, t.layers, std::nullopt);
+  const Image png = read_png((dir / "landscape/heightmap.png").string());
+  ASSERT_EQ(png.bit_depth, 16);
+  ASSERT_EQ(png.channels, 1);
+  ASSERT_EQ(png.width, 253);
+  const std::string r16 = wstest::read_file(dir / "landscape/heightmap.r16");
+  ASSERT_EQ(r16.size(), 253u * 253u * 2u);
+  const LandscapeImport imp = landscape_import(t.heights, *landscape_layout(253, 253), enc);
+  double worst = 0.0, worst_ue = 0.0;
+  for (int row = 0; row < 253; ++row)
+    for (int col = 0; col < 253; ++col) {
+      const std::size_t k = std::size_t(row) * 253 + std::size_t(col);
+      const std::uint16_t v = png.values[k];
+      ASSERT_EQ(v, std::uint16_t(std::uint8_t(r16[2 * k]) | (std::uint8_t(r16[2 * k + 1]) << 8)));
+      const float h = t.heights.at(col, 252 - row);  // image row 0 is north
+      worst = std::max(worst, std::fabs(enc.decode(v) - h));
+      // What UE computes from the manifest's settings, in metres.
+      const double ue_z_m = (imp.location_cm[2] + (double(v) - 32768.0) * imp.scale[2] / 128.0) / 100.0;
+      worst_ue = std::max(worst_ue, std::fabs(ue_z_m - h));
+      // And where UE puts the sample, back in our axes (UE Y = -world Y).
+      ASSERT_NEAR((imp.location_cm[0] + col * imp.scale[0]) / 100.0, t.heights.x_of(col), 1e-9);
+      ASSERT_NEAR(-(imp.location_cm[1] + row * imp.scale[1]) / 100.0, t.heights.y_of(252 - row), 1e-9);
+    }
+  EXPECT_LE(worst, 0.5 * enc.step_m() + 1e-6);
+  EXPECT_LE(worst_ue, enc.step_m());
+  // The full 16-bit range is used.
+  EXPECT_EQ(*std::min_element(png.values.begin(), png.values.end()), 0);
+  EXPECT_EQ(*std::max_element(png.values.begin(), png.values.end()), 65535);
+
+  // Layers decode to 8-bit grey at the heightmap's size and sum to 255.
+  const Image a = read_png((dir / "landscape/layers/plains.png").string());
+  const Image b = read_png((dir / "landscape/layers/mountains.png").string());
+  ASSERT_EQ(a.bit_depth, 8);
+  ASSERT_EQ(a.width, 253);
+  for (std::size_t k = 0; k < a.values.size(); ++k) ASSERT_EQ(a.values[k] + b.values[k], 255);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Landscape, WorldPartitionTilesAreTheHeightmapCut) {
+  EXPECT_THROW(landscape_tiling(253, 253, {3, 3}, "/export/landscape/tiles"), InputError);
+  const LandscapeTiling tl = landscape_tiling(2017, 2017, {2, 2}, "x");  // 2 x 1008 = 2016: valid (2015 = 65 x 31)
+  EXPECT_EQ(tl.tile_width, 1008);
+  const auto spec = wstest::spec_from(R"({"size": 2017, "biotopes": [{"name": "a", "noise": {"amplitude": 50, "frequency": 0.01}}],
+                                          "export": {"landscape": {"tiles": [2, 2]}}})");
+  const auto t = pipeline::generate_terrain(spec, 256);
+  const auto dir = wstest::scratch("tiles");
+  OutputDir out(dir.string());
+  const HeightEncoding enc = height_encoding_for(t.heights);
+  write_landscape(out, t.heights, enc, {"a"}, t.layers, tl);
+  const Image whole = read_png((dir / "landscape/heightmap.png").string());
+  for (int ty = 0; ty < 2; ++ty)
+    for (int tx = 0; tx < 2; ++tx) {
+      const Image tile = read_png((dir / ("landscape/tiles/heightmap_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png")).string());
+      ASSERT_EQ(tile.width, 1008);
+      for (int r = 0; r < 1008; r += 13)
+        for (int c = 0; c < 1008; c += 11)
+          ASSERT_EQ(tile.values[std::size_t(r) * 1008 + std::size_t(c)], whole.values[std::size_t(ty * 1008 + r) * 2017 + std::size_t(tx * 1008 + c)]);
+      EXPECT_TRUE(std::filesystem::exists(dir / ("landscape/tiles/a_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png")));
+    }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Layouts, MaskImageAssignsBiotopesAndBlendsBorders) {
+  const auto dir = wstest::scratch("mask");
+  // 64 x 64 mask: left half value 10 (flat), right half value 200 (high).
+  std::vector<std::uint8_t> px(64 * 64);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) px[std::size_t(y * 64 + x)] = x < 32 ? 10 : 200;
+  auto bytes = encode_png_gray8(64, 64, px);
+  write_file_atomic((dir / "mask.png").string(), bytes);
+  const auto spec = wstest::spec_from(R"({"size": 253,
+    "biotopes": [{"name": "flat", "noise": {"amplitude": 0.5}}, {"name": "high", "base_height": 80, "noise": {"amplitude": 0.5}}],
+    "layout": {"type": "mask", "image": "mask.png", "values": {"10": "flat", "200": "high"}}, "blend": {"width": 40}})",
+                                      dir.string());
+  const auto t = pipeline::generate_terrain(spec, 64);
+  EXPECT_LT(t.heights.at(20, 100), 2.0f);
+  EXPECT_GT(t.heights.at(230, 100), 78.0f);
+  EXPECT_NEAR(t.heights.at(126, 100), 40.0f, 10.0f);
+  // Smooth: no step between neighbours above 80 m / 40 m * 2 (smoothstep's peak slope 1.5).
+  for (int i = 1; i < 253; ++i) EXPECT_LT(std::fabs(t.heights.at(i, 100) - t.heights.at(i - 1, 100)), 4.0f);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Layouts, BaseHeightmapIsAddedToOrReplaced) {
+  const auto dir = wstest::scratch("base");
+  std::vector<std::uint16_t> px(127 * 127);
+  for (int y = 0; y < 127; ++y)
+    for (int x = 0; x < 127; ++x) px[std::size_t(y * 127 + x)] = std::uint16_t(x * 500);  // ramp west -> east
+  write_file_atomic((dir / "base.png").string(), encode_png_gray16(127, 127, px));
+  auto spec_json = [](const std::string& mode) {
+    return R"({"size": 127, "base_heightmap": {"path": "base.png", "range_m": [0, 65535]},
+      "biotopes": [{"name": "a", "base": ")" + mode + R"(", "base_height": 3, "noise": {"amplitude": 0}}]})";
+  };
+  const auto added = pipeline::generate_terrain(wstest::spec_from(spec_json("add"), dir.string()), 64);
+  const auto replaced = pipeline::generate_terrain(wstest::spec_from(spec_json("replace"), dir.string()), 64);
+  for (int i = 0; i < 127; i += 9) {
+    EXPECT_FLOAT_EQ(added.heights.at(i, 40), float(i * 500 + 3));
+    EXPECT_FLOAT_EQ(replaced.heights.at(i, 40), 3.0f);
+  }
+  std::filesystem::remove_all(dir);
+}

@@ -1,0 +1,68 @@
+// Helpers shared by the tests: small specs, running the CLI, reading files.
+#pragma once
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+#include "pipeline/spec.h"
+
+namespace wstest {
+
+inline worldsmith::pipeline::WorldSpec spec_from(const std::string& json, const std::string& base_dir = ".") {
+  return worldsmith::pipeline::parse_world_spec(json, "test.json", base_dir);
+}
+
+// The thesis's plains (table 5.1) west of its mountains (table 5.2), 100 m per amplitude unit.
+inline std::string plains_beside_mountains(const std::string& blend, int size = 505) {
+  return R"({"size": )" + std::to_string(size) + R"(,
+    "biotopes": [
+      {"name": "plains", "height_scale": 100, "noise": {"seed": 0, "octaves": 3, "amplitude": 0.25, "persistence": 0.5, "frequency": 0.015, "lacunarity": 1.0}},
+      {"name": "mountains", "height_scale": 100, "noise": {"seed": 0, "octaves": 12, "amplitude": 7.0, "persistence": 0.5, "frequency": 0.0015, "lacunarity": 2.0, "modifier": "turbulence"}}
+    ],
+    "layout": {"type": "manual_voronoi", "sites": [{"x": )" + std::to_string(size / 5) + R"(, "y": )" + std::to_string(size / 2) +
+         R"(, "biotope": "plains"}, {"x": )" + std::to_string(4 * size / 5) + R"(, "y": )" + std::to_string(size / 2) +
+         R"(, "biotope": "mountains"}]},
+    "blend": )" + blend + "}";
+}
+
+struct RunResult {
+  int status = -1;
+  std::string output;  // stdout and stderr
+};
+
+inline RunResult run(const std::string& args) {
+  RunResult r;
+  const std::string cmd = std::string(WORLDSMITH_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+inline std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+inline void write_file(const std::filesystem::path& p, const std::string& text) {
+  std::filesystem::create_directories(p.parent_path());
+  std::ofstream(p, std::ios::binary) << text;
+}
+
+// A fresh empty directory for one test.
+inline std::filesystem::path scratch(const std::string& name) {
+  auto p = std::filesystem::temp_directory_path() / ("worldsmith-test-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p;
+}
+
+}  // namespace wstest
