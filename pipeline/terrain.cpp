@@ -106,7 +106,9 @@ struct TerrainGenerator::Prepared {
 
 namespace {
 
-// Per-biotope weights of one point from a set of candidate sites.
+// Per-biotope weights of one point from a set of candidate sites. Only sites within
+// `width` of the nearest can have weight, and only sites within `width` of those can
+// shape it (every other factor is exactly 0 or 1), so most samples touch one site.
 void site_weights(const SiteSet& s, const std::vector<int>& cand, const std::vector<double>& inv2, double qx, double qy,
                   double width, bool hard, std::vector<double>& d2, std::vector<double>& per_biotope) {
   const std::size_t c = cand.size();
@@ -116,12 +118,24 @@ void site_weights(const SiteSet& s, const std::vector<int>& cand, const std::vec
     d2[a] = dx * dx + dy * dy;
     if (d2[a] < d2[nearest]) nearest = a;
   }
+  const int nearest_biotope = s.biotope[std::size_t(cand[nearest])];
   if (hard || width <= 0.0 || c == 1) {
-    per_biotope[std::size_t(s.biotope[std::size_t(cand[nearest])])] += 1.0;
+    per_biotope[std::size_t(nearest_biotope)] = 1.0;
+    return;
+  }
+  // Generous margins: a factor the exact formula would make < 1 is never skipped.
+  const double reach = std::sqrt(d2[nearest]) + width * (1.0 + 1e-6) + 1e-6;
+  const double reach2 = reach * reach;
+  bool one_biotope = true;
+  for (std::size_t a = 0; a < c; ++a)
+    if (d2[a] < reach2 && s.biotope[std::size_t(cand[a])] != nearest_biotope) one_biotope = false;
+  if (one_biotope) {  // what the general path computes too: sum / sum == 1 exactly
+    per_biotope[std::size_t(nearest_biotope)] = 1.0;
     return;
   }
   double total = 0.0;
   for (std::size_t a = 0; a < c; ++a) {
+    if (d2[a] >= reach2) continue;  // raw is exactly 0
     double raw = 1.0;
     for (std::size_t b = 0; b < c && raw > 0.0; ++b) {
       if (a == b) continue;
@@ -153,11 +167,16 @@ void box_blur(std::vector<float>& v, int w, int h, int r) {
 }
 
 // Largest-remainder rounding of weights (summing to 1) to 8-bit values summing to 255.
-void quantise(const double* w, int n, std::uint8_t* q) {
+void quantise(const float* w, int n, std::uint8_t* q) {
+  for (int b = 0; b < n; ++b)
+    if (w[b] == 1.0f) {  // the common case: one biotope
+      for (int o = 0; o < n; ++o) q[o] = o == b ? 255 : 0;
+      return;
+    }
   int sum = 0;
   double frac[64];
   for (int b = 0; b < n; ++b) {
-    const double s = std::clamp(w[b], 0.0, 1.0) * 255.0;
+    const double s = std::clamp(double(w[b]), 0.0, 1.0) * 255.0;
     q[b] = std::uint8_t(std::floor(s));
     frac[b] = s - q[b];
     sum += q[b];
@@ -270,9 +289,10 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
       ys[std::size_t(j) * std::size_t(tw) + std::size_t(i)] = float(hf.y_of(rect.y0 + j));
     }
 
-  // 1. Weights: nb x n doubles (only candidate biotopes are ever non-zero).
-  std::vector<double> w(nb * n, 0.0);
-  auto W = [&](std::size_t b, std::size_t k) -> double& { return w[b * n + k]; };
+  // 1. Weights: nb x n (only candidate biotopes are ever non-zero).
+  std::vector<float> w(nb * n, 0.0f);
+  auto W = [&](std::size_t b, std::size_t k) -> float& { return w[b * n + k]; };
+  std::vector<char> present(nb, 0);  // biotopes with weight somewhere in the tile
   const LayoutSpec& l = spec_.layout;
   std::vector<double> per(nb);
   if (l.kind == LayoutKind::mask) {
@@ -291,7 +311,7 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
         per[b] = std::max(0.0, a + fv * (c - a));
         total += per[b];
       }
-      for (std::size_t b = 0; b < nb; ++b) W(b, k) = per[b] / total;
+      for (std::size_t b = 0; b < nb; ++b) W(b, k) = float(per[b] / total), present[b] |= per[b] > 0.0;
     }
   } else if (l.kind == LayoutKind::climate) {
     std::vector<float> alt(n, 0.0f), moist(n, 0.0f);
@@ -315,49 +335,75 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
       const double m = std::clamp(0.5 + 0.5 * double(moist[k]), 0.0, 1.0);
       std::fill(per.begin(), per.end(), 0.0);
       site_weights(p.sites, cand, inv2, t / c.temperature_span_c, m, p.width, p.hard, d2, per);
-      for (std::size_t b = 0; b < nb; ++b) W(b, k) = per[b];
+      for (std::size_t b = 0; b < nb; ++b) W(b, k) = float(per[b]), present[b] |= per[b] > 0.0;
     }
   } else {
-    // Voronoi kinds. Sites that can have weight here, and sites that can shape those
-    // weights, are within (nearest possible + 2 * width) of the tile, widened by the warp.
+    // Voronoi kinds, in blocks of 32 x 32 samples. Sites that can have weight in a
+    // block, and sites that can shape those weights, are within (nearest possible +
+    // 2 * width) of it, widened by the warp; most blocks have one biotope only.
     const double R = warp_bound(l.border_warp), width = p.hard ? 0.0 : p.width;
-    const double bx0 = hf.x_of(rect.x0) - R, bx1 = hf.x_of(rect.x1 - 1) + R;
-    const double by0 = hf.y_of(rect.y0) - R, by1 = hf.y_of(rect.y1 - 1) + R;
     const std::size_t ns = p.sites.x.size();
-    std::vector<double> mind(ns), maxd(ns);
-    double nearest_max = 1e300;
-    for (std::size_t s = 0; s < ns; ++s) {
-      const double sx = p.sites.x[s], sy = p.sites.y[s];
-      const double dx = std::max({bx0 - sx, 0.0, sx - bx1}), dy = std::max({by0 - sy, 0.0, sy - by1});
-      const double fx = std::max(std::fabs(sx - bx0), std::fabs(sx - bx1)), fy = std::max(std::fabs(sy - by0), std::fabs(sy - by1));
-      mind[s] = std::hypot(dx, dy);
-      maxd[s] = std::hypot(fx, fy);
-      nearest_max = std::min(nearest_max, maxd[s]);
-    }
+    constexpr int kBlock = 32;
+    std::vector<double> mind(ns), d2;
     std::vector<int> cand;
-    int only = -2;  // the single biotope that can have weight here, or -1 if several
-    for (std::size_t s = 0; s < ns; ++s) {
-      if (mind[s] <= nearest_max + 2.0 * width) cand.push_back(int(s));
-      if (mind[s] <= nearest_max + width) only = (only == -2 || only == p.sites.biotope[s]) ? p.sites.biotope[s] : -1;
-    }
-    if (only >= 0) {
-      for (std::size_t k = 0; k < n; ++k) W(std::size_t(only), k) = 1.0;
-    } else {
-      std::vector<float> qx = xs, qy = ys;
-      if (l.border_warp) warp(*l.border_warp, n, qx.data(), qy.data());
-      const std::size_t c = cand.size();
-      std::vector<double> inv2(c * c, 0.0), d2(c);
-      for (std::size_t a = 0; a < c; ++a)
-        for (std::size_t b = 0; b < c; ++b)
-          if (a != b)
-            inv2[a * c + b] = 0.5 / std::max(1e-9, std::hypot(p.sites.x[std::size_t(cand[a])] - p.sites.x[std::size_t(cand[b])],
-                                                              p.sites.y[std::size_t(cand[a])] - p.sites.y[std::size_t(cand[b])]));
-      for (std::size_t k = 0; k < n; ++k) {
-        std::fill(per.begin(), per.end(), 0.0);
-        site_weights(p.sites, cand, inv2, qx[k], qy[k], width, p.hard, d2, per);
-        for (std::size_t b = 0; b < nb; ++b) W(b, k) = per[b];
+    std::vector<float> qx, qy;
+    std::vector<std::size_t> idx;
+    for (int by = 0; by < th; by += kBlock)
+      for (int bx = 0; bx < tw; bx += kBlock) {
+        const int ex = std::min(bx + kBlock, tw), ey = std::min(by + kBlock, th);
+        // First against the block widened by the largest warp, then against the
+        // box of the actually warped positions.
+        auto classify = [&](double bx0, double bx1, double by0, double by1) {
+          double nearest_max = 1e300;
+          for (std::size_t s = 0; s < ns; ++s) {
+            const double sx = p.sites.x[s], sy = p.sites.y[s];
+            mind[s] = std::hypot(std::max({bx0 - sx, 0.0, sx - bx1}), std::max({by0 - sy, 0.0, sy - by1}));
+            nearest_max = std::min(nearest_max, std::hypot(std::max(std::fabs(sx - bx0), std::fabs(sx - bx1)),
+                                                           std::max(std::fabs(sy - by0), std::fabs(sy - by1))));
+          }
+          cand.clear();
+          int only = -2;  // the single biotope that can have weight here, or -1 if several
+          for (std::size_t s = 0; s < ns; ++s) {
+            if (mind[s] <= nearest_max + 2.0 * width + 1e-6) cand.push_back(int(s));
+            if (mind[s] <= nearest_max + width + 1e-6) only = (only == -2 || only == p.sites.biotope[s]) ? p.sites.biotope[s] : -1;
+          }
+          return only;
+        };
+        idx.clear();
+        for (int j = by; j < ey; ++j)
+          for (int i = bx; i < ex; ++i) idx.push_back(std::size_t(j) * std::size_t(tw) + std::size_t(i));
+        int only = classify(hf.x_of(rect.x0 + bx) - R, hf.x_of(rect.x0 + ex - 1) + R, hf.y_of(rect.y0 + by) - R,
+                            hf.y_of(rect.y0 + ey - 1) + R);
+        if (only < 0) {
+          qx.resize(idx.size());
+          qy.resize(idx.size());
+          for (std::size_t m = 0; m < idx.size(); ++m) qx[m] = xs[idx[m]], qy[m] = ys[idx[m]];
+          if (l.border_warp) {
+            warp(*l.border_warp, idx.size(), qx.data(), qy.data());
+            auto [x_lo, x_hi] = std::minmax_element(qx.begin(), qx.end());
+            auto [y_lo, y_hi] = std::minmax_element(qy.begin(), qy.end());
+            only = classify(*x_lo, *x_hi, *y_lo, *y_hi);
+          }
+        }
+        if (only >= 0) {
+          for (std::size_t k : idx) W(std::size_t(only), k) = 1.0f;
+          present[std::size_t(only)] = 1;
+          continue;
+        }
+        const std::size_t c = cand.size();
+        std::vector<double> inv2(c * c, 0.0);
+        d2.resize(c);
+        for (std::size_t u = 0; u < c; ++u)
+          for (std::size_t v = 0; v < c; ++v)
+            if (u != v)
+              inv2[u * c + v] = 0.5 / std::max(1e-9, std::hypot(p.sites.x[std::size_t(cand[u])] - p.sites.x[std::size_t(cand[v])],
+                                                                p.sites.y[std::size_t(cand[u])] - p.sites.y[std::size_t(cand[v])]));
+        for (std::size_t m = 0; m < idx.size(); ++m) {
+          std::fill(per.begin(), per.end(), 0.0);
+          site_weights(p.sites, cand, inv2, qx[m], qy[m], width, p.hard, d2, per);
+          for (std::size_t b2 = 0; b2 < nb; ++b2) W(b2, idx[m]) = float(per[b2]), present[b2] |= per[b2] > 0.0;
+        }
       }
-    }
   }
 
   // 2. Heights: each biotope evaluated only on the row spans where its weight > 0.
@@ -368,33 +414,43 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
       base[k] = sample_base(*spec_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)), rect.y0 + int(k / std::size_t(tw)));
   }
   for (std::size_t b = 0; b < nb; ++b) {
+    if (!present[b]) continue;
     const BiotopeSpec& bt = spec_.biotopes[b];
     const bool add_base = spec_.base_heightmap && bt.base_mode == BaseMode::add;
     for (int j = 0; j < th; ++j) {
       const std::size_t row = std::size_t(j) * std::size_t(tw);
       int first = tw, last = -1;
       for (int i = 0; i < tw; ++i)
-        if (W(b, row + std::size_t(i)) > 0.0) first = std::min(first, i), last = i;
+        if (W(b, row + std::size_t(i)) > 0.0f) first = std::min(first, i), last = i;
       if (last < first) continue;
       const std::size_t len = std::size_t(last - first + 1), off = row + std::size_t(first);
       evaluate_biotope(bt, xs.data() + off, ys.data() + off, len, hb.data());
       for (std::size_t i = 0; i < len; ++i) {
-        const double wt = W(b, off + i);
-        if (wt > 0.0) acc[off + i] += float(wt) * (add_base ? base[off + i] + hb[i] : hb[i]);
+        const float wt = W(b, off + i);
+        if (wt > 0.0f) acc[off + i] += wt * (add_base ? base[off + i] + hb[i] : hb[i]);
       }
     }
   }
 
   // 3. Store heights and 8-bit layers.
-  std::vector<double> wk(nb);
+  const std::size_t field_w = std::size_t(hf.width());
+  for (int j = 0; j < th; ++j)
+    std::copy_n(acc.data() + std::size_t(j) * std::size_t(tw), tw, &out.heights.at(rect.x0, rect.y0 + j));
+  if (std::count(present.begin(), present.end(), 1) == 1) {  // one biotope: 255 and zeros
+    const std::size_t only = std::size_t(std::find(present.begin(), present.end(), 1) - present.begin());
+    for (std::size_t b = 0; b < nb; ++b)
+      for (int j = 0; j < th; ++j)
+        std::fill_n(out.layers[b].data() + std::size_t(rect.y0 + j) * field_w + std::size_t(rect.x0), tw, b == only ? 255 : 0);
+    return;
+  }
+  std::vector<float> wk(nb);
   std::vector<std::uint8_t> q(nb);
   for (int j = 0; j < th; ++j)
     for (int i = 0; i < tw; ++i) {
       const std::size_t k = std::size_t(j) * std::size_t(tw) + std::size_t(i);
-      out.heights.at(rect.x0 + i, rect.y0 + j) = acc[k];
       for (std::size_t b = 0; b < nb; ++b) wk[b] = W(b, k);
       quantise(wk.data(), int(nb), q.data());
-      const std::size_t g = std::size_t(rect.y0 + j) * std::size_t(hf.width()) + std::size_t(rect.x0 + i);
+      const std::size_t g = std::size_t(rect.y0 + j) * field_w + std::size_t(rect.x0 + i);
       for (std::size_t b = 0; b < nb; ++b) out.layers[b][g] = q[b];
     }
 }
