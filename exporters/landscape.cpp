@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/task_group.h>
+
 #include "exporters/png.h"
 #include "mesh/error.h"
 
@@ -104,38 +106,45 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
                      const std::optional<LandscapeTiling>& tiling) {
   const int w = heights.width(), h = heights.height();
   const std::vector<std::uint16_t> values = encode_heightmap(heights, enc);
-  out.write("landscape/heightmap.png", encode_png_gray16(w, h, values));
-  std::vector<std::uint8_t> r16(values.size() * 2);
-  for (std::size_t i = 0; i < values.size(); ++i) r16[2 * i] = std::uint8_t(values[i]), r16[2 * i + 1] = std::uint8_t(values[i] >> 8);
-  out.write("landscape/heightmap.r16", r16);
-
   // Layers in image order (north row first), like the heightmap.
   std::vector<std::vector<std::uint8_t>> images(layers.size());
   for (std::size_t b = 0; b < layers.size(); ++b) {
     images[b].resize(layers[b].size());
     for (int r = 0; r < h; ++r)
       std::copy_n(layers[b].data() + std::size_t(h - 1 - r) * std::size_t(w), w, images[b].data() + std::size_t(r) * std::size_t(w));
-    out.write("landscape/layers/" + layer_names[b] + ".png", encode_png_gray8(w, h, images[b]));
   }
+  // Every file is independent: encode them concurrently (the bytes never depend on it).
+  tbb::task_group files;
+  files.run([&] { out.write("landscape/heightmap.png", encode_png_gray16(w, h, values)); });
+  files.run([&] {
+    std::vector<std::uint8_t> r16(values.size() * 2);
+    for (std::size_t i = 0; i < values.size(); ++i) r16[2 * i] = std::uint8_t(values[i]), r16[2 * i + 1] = std::uint8_t(values[i] >> 8);
+    out.write("landscape/heightmap.r16", r16);
+  });
+  for (std::size_t b = 0; b < images.size(); ++b)
+    files.run([&, b] { out.write("landscape/layers/" + layer_names[b] + ".png", encode_png_gray8(w, h, images[b])); });
 
-  if (!tiling) return;
-  const int tw = tiling->tile_width, th = tiling->tile_height;
-  for (int ty = 0; ty < tiling->ny; ++ty)
-    for (int tx = 0; tx < tiling->nx; ++tx) {
-      const std::string suffix = "_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png";
-      std::vector<std::uint16_t> tile(std::size_t(tw) * std::size_t(th));
-      for (int r = 0; r < th; ++r)
-        std::copy_n(values.data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
-                    tile.data() + std::size_t(r) * std::size_t(tw));
-      out.write("landscape/tiles/heightmap" + suffix, encode_png_gray16(tw, th, tile));
-      for (std::size_t b = 0; b < images.size(); ++b) {
-        std::vector<std::uint8_t> lt(std::size_t(tw) * std::size_t(th));
-        for (int r = 0; r < th; ++r)
-          std::copy_n(images[b].data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
-                      lt.data() + std::size_t(r) * std::size_t(tw));
-        out.write("landscape/tiles/" + layer_names[b] + suffix, encode_png_gray8(tw, th, lt));
-      }
-    }
+  if (tiling) {
+    const int tw = tiling->tile_width, th = tiling->tile_height;
+    for (int ty = 0; ty < tiling->ny; ++ty)
+      for (int tx = 0; tx < tiling->nx; ++tx)
+        files.run([&, tx, ty] {
+          const std::string suffix = "_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png";
+          std::vector<std::uint16_t> tile(std::size_t(tw) * std::size_t(th));
+          for (int r = 0; r < th; ++r)
+            std::copy_n(values.data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
+                        tile.data() + std::size_t(r) * std::size_t(tw));
+          out.write("landscape/tiles/heightmap" + suffix, encode_png_gray16(tw, th, tile));
+          for (std::size_t b = 0; b < images.size(); ++b) {
+            std::vector<std::uint8_t> lt(std::size_t(tw) * std::size_t(th));
+            for (int r = 0; r < th; ++r)
+              std::copy_n(images[b].data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
+                          lt.data() + std::size_t(r) * std::size_t(tw));
+            out.write("landscape/tiles/" + layer_names[b] + suffix, encode_png_gray8(tw, th, lt));
+          }
+        });
+  }
+  files.wait();
 }
 
 }  // namespace worldsmith::exporters

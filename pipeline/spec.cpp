@@ -120,10 +120,8 @@ class Obj {
     bool integral = v.is_number_integer() ||
                     (v.is_number_float() && std::isfinite(v.get<double>()) && std::floor(v.get<double>()) == v.get<double>() &&
                      std::fabs(v.get<double>()) < 9e15);
-    std::int64_t x = integral ? (v.is_number_unsigned() ? std::int64_t(std::min<std::uint64_t>(v.get<std::uint64_t>(), INT64_MAX))
-                                                         : v.is_number_integer() ? v.get<std::int64_t>()
-                                                                                 : std::int64_t(v.get<double>()))
-                              : 0;
+    if (v.is_number_unsigned() && v.get<std::uint64_t>() > std::uint64_t(INT64_MAX)) integral = false;
+    std::int64_t x = !integral ? 0 : v.is_number_integer() ? v.get<std::int64_t>() : std::int64_t(v.get<double>());
     if (!integral || x < lo || x > hi) {
       ctx_.expected(path, range_text("an integer", double(lo), double(hi)), &v);
       return def;
@@ -187,6 +185,7 @@ class Obj {
  private:
   static std::string range_text(const std::string& what, double lo, double hi) {
     if (lo <= -1e300 && hi >= 1e300) return what;
+    if (lo <= double(INT64_MIN) && hi >= double(INT64_MAX)) return what + " (64-bit)";
     if (hi >= 1e300 || hi >= double(INT64_MAX)) return what + " >= " + fmt(lo);
     return what + " in " + fmt(lo) + ".." + fmt(hi);
   }
@@ -204,7 +203,7 @@ std::array<std::uint8_t, 3> parse_color(Obj& o, const std::string& key, std::arr
   if (!v) return def;
   if (v->is_string()) {
     const std::string s = v->get<std::string>();
-    if (s.size() == 7 && s[0] == '#' && std::all_of(s.begin() + 1, s.end(), ::isxdigit)) {
+    if (s.size() == 7 && s[0] == '#' && std::all_of(s.begin() + 1, s.end(), [](char c) { return std::isxdigit((unsigned char)c) != 0; })) {
       unsigned long x = std::stoul(s.substr(1), nullptr, 16);
       return {std::uint8_t(x >> 16), std::uint8_t(x >> 8), std::uint8_t(x)};
     }
@@ -408,9 +407,9 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       } else {
         for (auto& [k, v] : vals->items()) {
           const std::string vp = o.at("values") + "/" + k;
-          char* end = nullptr;
-          long value = std::strtol(k.c_str(), &end, 10);
-          if (k.empty() || *end || value < 0 || value > 255) {
+          const bool digits = !k.empty() && k.size() <= 3 && std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; });
+          const long value = digits ? std::stol(k) : -1;
+          if (!digits || value > 255 || std::to_string(value) != k) {
             ctx.error(vp, "expected a pixel value key \"0\"..\"255\", got \"" + k + "\"");
             continue;
           }
@@ -483,14 +482,13 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
     }
     w.spacing = o.number("spacing", 1.0, 0.01, 1000.0);
     w.origin = o.pair("origin", {0.0, 0.0}, -1e7, 1e7);
-    if (auto layout = exporters::landscape_layout(w.width, w.height); !layout) {
-      for (int side : {w.width, w.height}) {
-        if (exporters::landscape_layout(side, side)) continue;
-        std::string near;
-        for (int n : exporters::nearest_landscape_sizes(side)) near += (near.empty() ? "" : " or ") + std::to_string(n);
-        ctx.error(o.at("size"), "expected a valid UE landscape size ((N - 1) divisible by quads per section x "
-                                "sections per component), got " + std::to_string(side) + "; nearest valid: " + near);
-      }
+    if (!exporters::landscape_layout(w.width, w.height)) {
+      std::string near;
+      for (int n : exporters::nearest_landscape_sizes(std::max(w.width, w.height)))
+        near += (near.empty() ? "" : " or ") + std::to_string(n);
+      const std::string got = w.width == w.height ? std::to_string(w.width) : std::to_string(w.width) + " x " + std::to_string(w.height);
+      ctx.error(o.at("size"), "expected a valid UE landscape size ((N - 1) divisible by quads per section x sections per "
+                              "component, the same for both sides), got " + got + "; nearest valid: " + near);
     }
     // Refuse sizes that cannot fit in memory before anything is allocated.
     const double samples = double(w.width) * double(w.height);

@@ -56,6 +56,8 @@ TEST(Spec, BadInputNamesTheFieldWhatWasExpectedAndWhatWasFound) {
       {"unknown top-level key", edit(R"("size": 127)", R"("size": 127, "sise": 3)"), "/sise: unknown key (did you mean \"size\"?)"},
       {"non-UE size", edit(R"("size": 127)", R"("size": 2000)"), "/size: expected a valid UE landscape size"},
       {"non-UE size lists nearest", edit(R"("size": 127)", R"("size": 2000)"), "nearest valid: 1996 or 2003"},
+      {"sides with different layouts", edit(R"("size": 127)", R"("size": [8, 16])"), "/size: expected a valid UE landscape size"},
+      {"seed beyond 64 bits", edit(R"("octaves": 3)", R"("octaves": 3, "seed": 18446744073709551615)"), "/biotopes/0/noise/seed: expected an integer (64-bit), got 18446744073709551615"},
       {"size too small", edit(R"("size": 127)", R"("size": 1)"), "/size: expected an integer in 2..1048576, got 1"},
       {"size negative", edit(R"("size": 127)", R"("size": -5)"), "/size: expected an integer"},
       {"size too large for memory", edit(R"("size": 127)", R"("size": 1000001)"), "which need about"},
