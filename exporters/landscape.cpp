@@ -1,6 +1,7 @@
 #include "exporters/landscape.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include <tbb/task_group.h>
@@ -103,7 +104,7 @@ LandscapeTiling landscape_tiling(int width, int height, std::array<int, 2> tiles
 
 void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const HeightEncoding& enc,
                      const std::vector<std::string>& layer_names, const std::vector<std::vector<std::uint8_t>>& layers,
-                     const std::optional<LandscapeTiling>& tiling) {
+                     const std::optional<LandscapeTiling>& tiling, const std::function<void(double)>& progress) {
   const int w = heights.width(), h = heights.height();
   const std::vector<std::uint16_t> values = encode_heightmap(heights, enc);
   // Layers in image order (north row first), like the heightmap.
@@ -114,15 +115,29 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
       std::copy_n(layers[b].data() + std::size_t(h - 1 - r) * std::size_t(w), w, images[b].data() + std::size_t(r) * std::size_t(w));
   }
   // Every file is independent: encode them concurrently (the bytes never depend on it).
+  const std::size_t per_tile = 1 + images.size();
+  const std::size_t total = 2 + images.size() + (tiling ? std::size_t(tiling->nx * tiling->ny) * per_tile : 0);
+  std::atomic<std::size_t> done{0};
+  auto finished = [&] {
+    const std::size_t d = ++done;
+    if (progress) progress(double(d) / double(total));
+  };
   tbb::task_group files;
-  files.run([&] { out.write("landscape/heightmap.png", encode_png_gray16(w, h, values)); });
+  files.run([&] {
+    out.write("landscape/heightmap.png", encode_png_gray16(w, h, values));
+    finished();
+  });
   files.run([&] {
     std::vector<std::uint8_t> r16(values.size() * 2);
     for (std::size_t i = 0; i < values.size(); ++i) r16[2 * i] = std::uint8_t(values[i]), r16[2 * i + 1] = std::uint8_t(values[i] >> 8);
     out.write("landscape/heightmap.r16", r16);
+    finished();
   });
   for (std::size_t b = 0; b < images.size(); ++b)
-    files.run([&, b] { out.write("landscape/layers/" + layer_names[b] + ".png", encode_png_gray8(w, h, images[b])); });
+    files.run([&, b] {
+      out.write("landscape/layers/" + layer_names[b] + ".png", encode_png_gray8(w, h, images[b]));
+      finished();
+    });
 
   if (tiling) {
     const int tw = tiling->tile_width, th = tiling->tile_height;
@@ -135,12 +150,14 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
             std::copy_n(values.data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
                         tile.data() + std::size_t(r) * std::size_t(tw));
           out.write("landscape/tiles/heightmap" + suffix, encode_png_gray16(tw, th, tile));
+          finished();
           for (std::size_t b = 0; b < images.size(); ++b) {
             std::vector<std::uint8_t> lt(std::size_t(tw) * std::size_t(th));
             for (int r = 0; r < th; ++r)
               std::copy_n(images[b].data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
                           lt.data() + std::size_t(r) * std::size_t(tw));
             out.write("landscape/tiles/" + layer_names[b] + suffix, encode_png_gray8(tw, th, lt));
+            finished();
           }
         });
   }

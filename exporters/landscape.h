@@ -3,6 +3,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -64,6 +65,7 @@ LandscapeTiling landscape_tiling(int width, int height, std::array<int, 2> tiles
 void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const HeightEncoding& encoding,
                      const std::vector<std::string>& layer_names,
                      const std::vector<std::vector<std::uint8_t>>& layers,
-                     const std::optional<LandscapeTiling>& tiling);
+                     const std::optional<LandscapeTiling>& tiling,
+                     const std::function<void(double)>& progress = {});
 
 }  // namespace worldsmith::exporters

@@ -25,7 +25,7 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
   j["ue5"]["landscape"] = {
       {"size", {m.width, m.height}},
       {"quads_per_section", l.layout.quads_per_section},
-      {"sections_per_component", {l.layout.sections_per_component, l.layout.sections_per_component}},
+      {"sections_per_component", l.layout.sections_per_component},  // per side: 2 means 2x2
       {"components", {l.layout.components_x, l.layout.components_y}},
       {"location_cm", l.location_cm},
       {"scale", l.scale},

@@ -37,7 +37,9 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
                            std::to_string(tiling->ny * tiling->tile_height) + " samples (north-west corner) of " +
                            std::to_string(spec.width) + " x " + std::to_string(spec.height));
   }
-  timed("export landscape", [&] { exporters::write_landscape(out, terrain.heights, encoding, names, terrain.layers, tiling); });
+  timed("export landscape", [&] { 
+    exporters::write_landscape(out, terrain.heights, encoding, names, terrain.layers, tiling, [&](double f) { log.progress(f); });
+  });
   timed("export previews", [&] { exporters::write_previews(out, terrain.heights, colors, terrain.layers, spec.exports.preview_max_size); });
 
   info.world_name = spec.name;

@@ -78,9 +78,10 @@ double smoothstep01(double t) {
   return t * t * (3.0 - 2.0 * t);
 }
 
-// Weights of sites for one query point q, a partition of unity that is smooth
-// across every bisector: raw_k = prod_j S(signed distance of q to bisector(k, j) / width).
-// `cand` lists the sites that can matter; result accumulates per biotope into w.
+// Voronoi sites (or climate points) with their biotopes. The weight of site k at a
+// point q is raw_k / sum(raw), raw_k = prod_j S(signed distance of q to the
+// bisector of k and j / width), S a smoothstep: a partition of unity that is
+// smooth across every bisector and exactly one deep inside a cell.
 struct SiteSet {
   std::vector<double> x, y;
   std::vector<int> biotope;
