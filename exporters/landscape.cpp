@@ -143,7 +143,7 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
     const int tw = tiling->tile_width, th = tiling->tile_height;
     for (int ty = 0; ty < tiling->ny; ++ty)
       for (int tx = 0; tx < tiling->nx; ++tx)
-        files.run([&, tx, ty] {
+        files.run([&, tx, ty, tw, th] {  // tw, th by value: the tasks outlive this scope
           const std::string suffix = "_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png";
           std::vector<std::uint16_t> tile(std::size_t(tw) * std::size_t(th));
           for (int r = 0; r < th; ++r)

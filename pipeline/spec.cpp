@@ -482,12 +482,17 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
     w.spacing = o.number("spacing", 1.0, 0.01, 1000.0);
     w.origin = o.pair("origin", {0.0, 0.0}, -1e7, 1e7);
     if (!exporters::landscape_layout(w.width, w.height)) {
-      std::string near;
-      for (int n : exporters::nearest_landscape_sizes(std::max(w.width, w.height)))
-        near += (near.empty() ? "" : " or ") + std::to_string(n);
+      std::string hint;
+      for (int side : {w.width, w.height}) {
+        if (exporters::landscape_layout(side, side) || (side == w.height && w.height == w.width)) continue;
+        std::string near;
+        for (int n : exporters::nearest_landscape_sizes(side)) near += (near.empty() ? "" : " or ") + std::to_string(n);
+        hint += "; nearest valid to " + std::to_string(side) + ": " + near;
+      }
+      if (hint.empty()) hint = "; each side is valid alone, but not with the same quads per section and sections";
       const std::string got = w.width == w.height ? std::to_string(w.width) : std::to_string(w.width) + " x " + std::to_string(w.height);
       ctx.error(o.at("size"), "expected a valid UE landscape size ((N - 1) divisible by quads per section x sections per "
-                              "component, the same for both sides), got " + got + "; nearest valid: " + near);
+                              "component, the same for both sides), got " + got + hint);
     }
     // Refuse sizes that cannot fit in memory before anything is allocated.
     const double samples = double(w.width) * double(w.height);
