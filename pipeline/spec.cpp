@@ -483,8 +483,8 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
     w.origin = o.pair("origin", {0.0, 0.0}, -1e7, 1e7);
     if (!exporters::landscape_layout(w.width, w.height)) {
       std::string hint;
-      for (int side : {w.width, w.height}) {
-        if (exporters::landscape_layout(side, side) || (side == w.height && w.height == w.width)) continue;
+      for (int side : std::set<int>{w.width, w.height}) {
+        if (exporters::landscape_layout(side, side)) continue;
         std::string near;
         for (int n : exporters::nearest_landscape_sizes(side)) near += (near.empty() ? "" : " or ") + std::to_string(n);
         hint += "; nearest valid to " + std::to_string(side) + ": " + near;
