@@ -31,7 +31,8 @@ std::optional<LandscapeLayout> landscape_layout(int width, int height) {
   std::optional<LandscapeLayout> best;
   for (int s : {2, 1})
     for (int q : kQuadsPreferred)
-      if (auto l = try_layout(width, height, q, s); l && (!best || l->components_x * l->components_y < best->components_x * best->components_y))
+      if (auto l = try_layout(width, height, q, s);
+          l && (!best || std::int64_t(l->components_x) * l->components_y < std::int64_t(best->components_x) * best->components_y))
         best = l;
   return best;
 }
