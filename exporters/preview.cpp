@@ -20,7 +20,8 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
   const double d = 2.0 * hf.spacing() * f;
   tbb::parallel_for(0, ph, [&](int py) {
     for (int px = 0; px < pw; ++px) {
-      const int i = std::min(px * f + f / 2, w - 1), j = std::min(h - 1 - (py * f + f / 2), h - 1);
+      // The block's centre sample; image row r is sample row h - 1 - r (north up).
+      const int i = std::min(px * f + f / 2, w - 1), j = h - 1 - std::min(py * f + f / 2, h - 1);
       const int j0 = std::max(0, j - f), j1 = std::min(h - 1, j + f), i0 = std::max(0, i - f), i1 = std::min(w - 1, i + f);
       const double dzdx = (hf.at(i1, j) - hf.at(i0, j)) / (d * (i1 - i0) / (2.0 * f));
       const double dzdy = (hf.at(i, j1) - hf.at(i, j0)) / (d * (j1 - j0) / (2.0 * f));

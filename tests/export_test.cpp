@@ -7,6 +7,7 @@
 
 #include "exporters/landscape.h"
 #include "exporters/png.h"
+#include "exporters/preview.h"
 #include "mesh/error.h"
 #include "pipeline/terrain.h"
 #include "test_util.h"
@@ -95,6 +96,27 @@ TEST(Landscape, WorldPartitionTilesAreTheHeightmapCut) {
           ASSERT_EQ(tile.values[std::size_t(r) * 1008 + std::size_t(c)], whole.values[std::size_t(ty * 1008 + r) * 2017 + std::size_t(tx * 1008 + c)]);
       EXPECT_TRUE(std::filesystem::exists(dir / ("landscape/tiles/a_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png")));
     }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Preview, DownsamplesToAtMostMaxSizeNorthUp) {
+  // 253 samples at max 50 px: blocks of 6, 43 px, the last block partial.
+  const auto spec = wstest::spec_from(R"({"size": 253, "biotopes": [
+    {"name": "south", "color": "#ff0000", "noise": {"amplitude": 1}}, {"name": "north", "color": "#0000ff", "noise": {"amplitude": 1}}],
+    "layout": {"type": "manual_voronoi", "sites": [{"x": 126, "y": 20, "biotope": "south"}, {"x": 126, "y": 230, "biotope": "north"}]},
+    "blend": {"width": 10}})");
+  const auto t = pipeline::generate_terrain(spec, 64);
+  const auto dir = wstest::scratch("preview");
+  OutputDir out(dir.string());
+  write_previews(out, t.heights, {{255, 0, 0}, {0, 0, 255}}, t.layers, 50);
+  for (const char* f : {"preview/preview.png", "preview/biotopes.png"}) {
+    const Image img = read_png((dir / f).string());
+    ASSERT_EQ(img.width, 43) << f;
+    ASSERT_EQ(img.height, 43) << f;
+  }
+  const Image map = read_png((dir / "preview/biotopes.png").string());
+  EXPECT_EQ(map.values[2], 255);                      // top-left pixel: north, blue
+  EXPECT_EQ(map.values[std::size_t(42 * 43) * 3], 255);  // bottom-left pixel: south, red
   std::filesystem::remove_all(dir);
 }
 
