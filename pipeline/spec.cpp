@@ -350,7 +350,12 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
                                                                     {"climate", LayoutKind::climate}},
                     LayoutKind::random_voronoi);
   if (j && o.ok() && !o.has("type")) ctx.expected(o.at("type"), "a layout type", nullptr);
-  if (const json* bw = o.get("border_warp")) l.border_warp = parse_warp(ctx, bw, o.at("border_warp"));
+  if (const json* bw = o.get("border_warp")) {
+    if (l.kind == LayoutKind::mask || l.kind == LayoutKind::climate)
+      ctx.error(o.at("border_warp"), "applies to random_voronoi, manual_voronoi and tile_grid layouts only");
+    else
+      l.border_warp = parse_warp(ctx, bw, o.at("border_warp"));
+  }
   const double x1 = w.origin[0] + (w.width - 1) * w.spacing, y1 = w.origin[1] + (w.height - 1) * w.spacing;
   switch (l.kind) {
     case LayoutKind::random_voronoi:

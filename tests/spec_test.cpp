@@ -97,6 +97,8 @@ TEST(Spec, BadInputNamesTheFieldWhatWasExpectedAndWhatWasFound) {
        "/layout/values/300: expected a pixel value key \"0\"..\"255\""},
       {"climate without climate points", edit(R"("type": "random_voronoi", "count": 4)", R"("type": "climate")"),
        "/biotopes/0/climate: expected {temperature_c, moisture} with a climate layout"},
+      {"border warp on a climate layout", edit(R"("type": "random_voronoi", "count": 4)", R"("type": "climate", "border_warp": {"amplitude": 5})"),
+       "/layout/border_warp: applies to random_voronoi, manual_voronoi and tile_grid layouts only"},
       {"blend width negative", edit(R"("layout")", R"("blend": {"width": -3}, "layout")"), "/blend/width: expected a number in 0..100000, got -3"},
       {"gaussian even kernel", edit(R"("layout")", R"("blend": {"mode": "gaussian", "kernel": 4}, "layout")"), "/blend/kernel: expected an odd kernel size, got 4"},
       {"blend mode unknown", edit(R"("layout")", R"("blend": {"mode": "smoothe"}, "layout")"), "(did you mean \"smooth\"?)"},
