@@ -117,7 +117,7 @@ TEST(Cli, ValidateVersionHelpAndJsonLog) {
     ++events;
   }
   EXPECT_GE(events, 6);
-  for (const auto& ex : fs::directory_iterator(fs::path(WORLDSMITH_SOURCE_DIR) / "examples"))
+  for (const auto& ex : fs::recursive_directory_iterator(fs::path(WORLDSMITH_SOURCE_DIR) / "examples"))
     if (ex.path().extension() == ".json") {
       EXPECT_EQ(wstest::run("validate " + ex.path().string()).status, 0) << ex.path();
     }
