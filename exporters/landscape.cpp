@@ -14,6 +14,15 @@ namespace {
 
 constexpr int kQuadsPreferred[] = {63, 127, 31, 255, 15, 7};
 
+// The cw x ch window at (x0, y0) of a row-major image of width w.
+template <typename T>
+std::vector<T> crop(const std::vector<T>& image, int w, int x0, int y0, int cw, int ch) {
+  std::vector<T> out(std::size_t(cw) * std::size_t(ch));
+  for (int r = 0; r < ch; ++r)
+    std::copy_n(image.data() + std::size_t(y0 + r) * std::size_t(w) + std::size_t(x0), cw, out.data() + std::size_t(r) * std::size_t(cw));
+  return out;
+}
+
 std::optional<LandscapeLayout> try_layout(int width, int height, int q, int s) {
   const int per = q * s;
   if (width < 2 || height < 2 || (width - 1) % per || (height - 1) % per) return std::nullopt;
@@ -146,18 +155,11 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
       for (int tx = 0; tx < tiling->nx; ++tx)
         files.run([&, tx, ty, tw, th] {  // tw, th by value: the tasks outlive this scope
           const std::string suffix = "_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png";
-          std::vector<std::uint16_t> tile(std::size_t(tw) * std::size_t(th));
-          for (int r = 0; r < th; ++r)
-            std::copy_n(values.data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
-                        tile.data() + std::size_t(r) * std::size_t(tw));
-          out.write("landscape/tiles/heightmap" + suffix, encode_png_gray16(tw, th, tile));
+          out.write("landscape/tiles/heightmap" + suffix, encode_png_gray16(tw, th, crop(values, w, tx * tw, ty * th, tw, th)));
           finished();
           for (std::size_t b = 0; b < images.size(); ++b) {
-            std::vector<std::uint8_t> lt(std::size_t(tw) * std::size_t(th));
-            for (int r = 0; r < th; ++r)
-              std::copy_n(images[b].data() + std::size_t(ty * th + r) * std::size_t(w) + std::size_t(tx * tw), tw,
-                          lt.data() + std::size_t(r) * std::size_t(tw));
-            out.write("landscape/tiles/" + layer_names[b] + suffix, encode_png_gray8(tw, th, lt));
+            out.write("landscape/tiles/" + layer_names[b] + suffix,
+                      encode_png_gray8(tw, th, crop(images[b], w, tx * tw, ty * th, tw, th)));
             finished();
           }
         });

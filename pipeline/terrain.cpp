@@ -290,6 +290,14 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
       ys[std::size_t(j) * std::size_t(tw) + std::size_t(i)] = float(hf.y_of(rect.y0 + j));
     }
 
+  // The imported base heights, read once: the climate layout and the heights use them.
+  std::vector<float> base;
+  if (spec_.base_heightmap) {
+    base.resize(n);
+    for (std::size_t k = 0; k < n; ++k)
+      base[k] = sample_base(*spec_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)), rect.y0 + int(k / std::size_t(tw)));
+  }
+
   // 1. Weights: nb x n (only candidate biotopes are ever non-zero).
   std::vector<float> w(nb * n, 0.0f);
   auto W = [&](std::size_t b, std::size_t k) -> float& { return w[b * n + k]; };
@@ -316,12 +324,8 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
     }
   } else if (l.kind == LayoutKind::climate) {
     std::vector<float> alt(n, 0.0f), moist(n, 0.0f);
-    if (spec_.base_heightmap) {
-      for (std::size_t k = 0; k < n; ++k)
-        alt[k] = sample_base(*spec_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)), rect.y0 + int(k / std::size_t(tw)));
-    } else {
-      evaluate_noise(l.climate.altitude, xs.data(), ys.data(), n, alt.data());
-    }
+    if (spec_.base_heightmap) alt = base;
+    else evaluate_noise(l.climate.altitude, xs.data(), ys.data(), n, alt.data());
     evaluate_noise(l.climate.moisture, xs.data(), ys.data(), n, moist.data());
     std::vector<int> cand(nb);
     std::iota(cand.begin(), cand.end(), 0);
@@ -408,12 +412,7 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
   }
 
   // 2. Heights: each biotope evaluated only on the row spans where its weight > 0.
-  std::vector<float> acc(n, 0.0f), base, hb(static_cast<std::size_t>(tw));
-  if (spec_.base_heightmap) {
-    base.resize(n);
-    for (std::size_t k = 0; k < n; ++k)
-      base[k] = sample_base(*spec_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)), rect.y0 + int(k / std::size_t(tw)));
-  }
+  std::vector<float> acc(n, 0.0f), hb(static_cast<std::size_t>(tw));
   for (std::size_t b = 0; b < nb; ++b) {
     if (!present[b]) continue;
     const BiotopeSpec& bt = spec_.biotopes[b];
