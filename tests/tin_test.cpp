@@ -1,0 +1,179 @@
+// Terrain TINs: the error bound is a true maximum, tiles meet exactly, output is canonical.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "mesh/terrain_mesh.h"
+#include "pipeline/noise.h"
+
+using namespace worldsmith;
+using mesh::Heightfield;
+
+namespace {
+
+// Perlin fBm with about `relief` metres between lowest and highest.
+Heightfield fbm_field(int size, double relief, std::uint32_t seed, double spacing = 1.0) {
+  Heightfield f(size, size, spacing, -100.0, 250.0);
+  for (int j = 0; j < size; ++j)
+    for (int i = 0; i < size; ++i) {
+      double z = 0, amp = 0.5, freq = 4.0 / size;
+      for (int o = 0; o < 8; ++o, amp *= 0.5, freq *= 2.0)
+        z += amp * pipeline::noise_at(pipeline::NoiseBasis::perlin, seed + std::uint32_t(o), float(i * freq), float(j * freq));
+      f.at(i, j) = float(relief * z);
+    }
+  return f;
+}
+
+// Independent of the mesher's rasteriser: exact integer inside tests over the
+// bounding box, barycentric interpolation. Returns the largest error and fails
+// if any sample of the tile is covered by no triangle.
+double brute_force_error(const Heightfield& f, const mesh::TileMesh& t) {
+  const mesh::Rect r = t.samples;
+  std::vector<char> covered(std::size_t(r.width() * r.height()), 0);
+  double worst = 0;
+  for (std::size_t k = 0; k < t.surface_triangles; ++k) {
+    const auto& tri = t.triangles[k];
+    const auto& a = t.vertices[tri[0]];
+    const auto& b = t.vertices[tri[1]];
+    const auto& c = t.vertices[tri[2]];
+    const long area = long(b.i - a.i) * (c.j - a.j) - long(c.i - a.i) * (b.j - a.j);
+    EXPECT_GT(area, 0) << "triangle " << k << " of tile " << t.tile_x << "," << t.tile_y << " is flipped or degenerate";
+    if (area <= 0) continue;
+    for (int y = std::min({a.j, b.j, c.j}); y <= std::max({a.j, b.j, c.j}); ++y)
+      for (int x = std::min({a.i, b.i, c.i}); x <= std::max({a.i, b.i, c.i}); ++x) {
+        const long w0 = long(b.i - x) * (c.j - y) - long(c.i - x) * (b.j - y);
+        const long w1 = long(c.i - x) * (a.j - y) - long(a.i - x) * (c.j - y);
+        const long w2 = area - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        const double z = (w0 * double(f.at(a.i, a.j)) + w1 * double(f.at(b.i, b.j)) + w2 * double(f.at(c.i, c.j))) / double(area);
+        worst = std::max(worst, std::fabs(double(f.at(x, y)) - z));
+        covered[std::size_t((y - r.y0) * r.width() + (x - r.x0))] = 1;
+      }
+  }
+  for (std::size_t s = 0; s < covered.size(); ++s)
+    if (!covered[s]) {
+      ADD_FAILURE() << "sample " << s << " of tile " << t.tile_x << "," << t.tile_y << " is not covered";
+      break;
+    }
+  return worst;
+}
+
+}  // namespace
+
+TEST(Tin, ProfileSimplificationKeepsEveryPointWithinTheBound) {
+  std::vector<float> h;
+  for (int k = 0; k < 500; ++k) h.push_back(float(20.0 * std::sin(k * 0.05) + 3.0 * std::sin(k * 0.7)));
+  for (double e : {0.01, 0.5, 2.0, 100.0}) {
+    const auto kept = mesh::simplify_profile(h, e);
+    ASSERT_EQ(kept.front(), 0);
+    ASSERT_EQ(kept.back(), 499);
+    for (std::size_t s = 1; s < kept.size(); ++s)
+      for (int k = kept[s - 1] + 1; k < kept[s]; ++k) {
+        const double t = double(k - kept[s - 1]) / double(kept[s] - kept[s - 1]);
+        EXPECT_LE(std::fabs(h[std::size_t(k)] - (h[std::size_t(kept[s - 1])] * (1 - t) + h[std::size_t(kept[s])] * t)), e + 1e-9);
+      }
+    if (e == 100.0) {
+      EXPECT_EQ(kept.size(), 2u);
+    }
+  }
+}
+
+TEST(Tin, ErrorBoundIsATrueMaximumOverEverySample) {
+  const Heightfield f = fbm_field(193, 120.0, 7);
+  const auto tiling = mesh::mesh_tiling(193, 193, 64);
+  for (double bound : {0.25, 1.0, 4.0}) {
+    const auto lod = mesh::mesh_lod(f, tiling, bound, 0.0f);
+    ASSERT_EQ(lod.tiles.size(), 9u);
+    for (const auto& t : lod.tiles) {
+      const double brute = brute_force_error(f, t);
+      EXPECT_LE(brute, bound + 1e-9) << "tile " << t.tile_x << "," << t.tile_y;
+      EXPECT_NEAR(brute, t.max_error, 1e-9) << "the reported error is the measured one";
+      std::vector<std::array<double, 3>> world;
+      for (const auto& v : t.vertices) world.push_back({f.x_of(v.i), f.y_of(v.j), f.at(v.i, v.j)});
+      EXPECT_NEAR(mesh::max_vertical_error(f, world, t.triangles), brute, 1e-9);
+    }
+  }
+}
+
+TEST(Tin, SmallerBoundsNeedMoreTrianglesAndFlatGroundTwo) {
+  const Heightfield f = fbm_field(129, 80.0, 3);
+  const auto tiling = mesh::mesh_tiling(129, 129, 128);
+  std::size_t previous = 0;
+  for (double bound : {16.0, 4.0, 1.0, 0.25}) {
+    const auto n = mesh::mesh_lod(f, tiling, bound, 0.0f).triangles();
+    EXPECT_GT(n, previous);
+    previous = n;
+  }
+  Heightfield flat(129, 129, 1.0, 0, 0);
+  EXPECT_EQ(mesh::mesh_lod(flat, tiling, 0.01, 0.0f).triangles(), 2u);
+}
+
+TEST(Tin, NeighbouringTilesShareTheirBorderVerticesExactly) {
+  const Heightfield f = fbm_field(161, 60.0, 11);
+  const auto tiling = mesh::mesh_tiling(161, 161, 50);  // the last row and column of tiles are narrower
+  ASSERT_EQ(tiling.nx, 4);
+  const auto lod = mesh::mesh_lod(f, tiling, 0.5, 0.0f);
+  auto on_line = [](const mesh::TileMesh& t, bool vertical, int line) {
+    std::set<std::pair<int, int>> s;
+    for (std::size_t k = 0; k < t.surface_vertices; ++k) {
+      const auto& v = t.vertices[k];
+      if ((vertical ? v.i : v.j) == line) s.insert({v.i, v.j});
+    }
+    return s;
+  };
+  std::map<std::pair<int, int>, int> edge_count;  // undirected surface edges over the whole LOD, by sample index
+  for (int ty = 0; ty < tiling.ny; ++ty)
+    for (int tx = 0; tx < tiling.nx; ++tx) {
+      const auto& t = lod.tiles[std::size_t(ty * tiling.nx + tx)];
+      if (tx + 1 < tiling.nx) {
+        const auto& e = lod.tiles[std::size_t(ty * tiling.nx + tx + 1)];
+        EXPECT_EQ(on_line(t, true, t.samples.x1 - 1), on_line(e, true, e.samples.x0));
+      }
+      if (ty + 1 < tiling.ny) {
+        const auto& n = lod.tiles[std::size_t((ty + 1) * tiling.nx + tx)];
+        EXPECT_EQ(on_line(t, false, t.samples.y1 - 1), on_line(n, false, n.samples.y0));
+      }
+      for (std::size_t k = 0; k < t.surface_triangles; ++k)
+        for (int e = 0; e < 3; ++e) {
+          const auto& a = t.vertices[t.triangles[k][std::size_t(e)]];
+          const auto& b = t.vertices[t.triangles[k][std::size_t((e + 1) % 3)]];
+          const int ia = a.j * 161 + a.i, ib = b.j * 161 + b.i;
+          ++edge_count[{std::min(ia, ib), std::max(ia, ib)}];
+        }
+    }
+  // No T-junctions or cracks: in the union of all tiles, every edge is shared by
+  // two triangles except those on the outline of the world.
+  for (const auto& [edge, count] : edge_count) {
+    const int ai = edge.first % 161, aj = edge.first / 161, bi = edge.second % 161, bj = edge.second / 161;
+    const bool outline = (ai == bi && (ai == 0 || ai == 160)) || (aj == bj && (aj == 0 || aj == 160));
+    EXPECT_EQ(count, outline ? 1 : 2) << "edge " << ai << "," << aj << " - " << bi << "," << bj;
+  }
+}
+
+TEST(Tin, OutputIsCanonicalAndIndependentOfThreads) {
+  const Heightfield f = fbm_field(129, 50.0, 5);
+  const auto tiling = mesh::mesh_tiling(129, 129, 32);
+  const auto a = mesh::mesh_lod(f, tiling, 0.3, 2.0f);
+  const auto b = mesh::mesh_lod(f, tiling, 0.3, 2.0f);
+  ASSERT_EQ(a.tiles.size(), b.tiles.size());
+  for (std::size_t t = 0; t < a.tiles.size(); ++t) {
+    EXPECT_EQ(a.tiles[t].vertices, b.tiles[t].vertices);
+    EXPECT_EQ(a.tiles[t].triangles, b.tiles[t].triangles);
+  }
+}
+
+TEST(Tin, SkirtHangsBelowTheWholeBoundary) {
+  const Heightfield f = fbm_field(65, 30.0, 9);
+  const auto lod = mesh::mesh_lod(f, mesh::mesh_tiling(65, 65, 64), 0.5, 3.0f);
+  const auto& t = lod.tiles[0];
+  std::size_t boundary = 0;
+  for (std::size_t k = 0; k < t.surface_vertices; ++k) {
+    const auto& v = t.vertices[k];
+    boundary += (v.i == 0 || v.i == 64 || v.j == 0 || v.j == 64);
+  }
+  EXPECT_EQ(t.vertices.size() - t.surface_vertices, boundary);
+  EXPECT_EQ(t.triangles.size() - t.surface_triangles, 2 * boundary);
+  for (std::size_t k = t.surface_vertices; k < t.vertices.size(); ++k) EXPECT_EQ(t.vertices[k].drop, 3.0f);
+}
