@@ -6,6 +6,10 @@
 
 #include <tbb/task_group.h>
 
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
 #include "exporters/png.h"
 #include "mesh/error.h"
 
@@ -165,6 +169,32 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
         });
   }
   files.wait();
+}
+
+Heightmap16 read_heightmap16(const std::string& path) {
+  Heightmap16 r;
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext == ".r16" || ext == ".R16" || ext == ".raw" || ext == ".RAW") {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path + ": cannot open for reading");
+    std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
+    const std::size_t n = bytes.size() / 2;
+    const int side = int(std::llround(std::sqrt(double(n))));
+    if (bytes.size() % 2 || std::size_t(side) * std::size_t(side) != n || side < 2)
+      throw InputError(path + ": expected a square 16-bit little-endian .r16 heightmap, got " + std::to_string(bytes.size()) + " bytes");
+    r.width = r.height = side;
+    r.values.resize(n);
+    for (std::size_t i = 0; i < n; ++i) r.values[i] = std::uint16_t(std::uint8_t(bytes[2 * i]) | (std::uint8_t(bytes[2 * i + 1]) << 8));
+    return r;
+  }
+  Image img = read_png(path);
+  if (img.channels != 1 || img.bit_depth != 16)
+    throw InputError(path + ": expected a 16-bit grayscale PNG, got " + std::to_string(img.bit_depth) + "-bit with " +
+                     std::to_string(img.channels) + " channel(s)");
+  r.width = img.width;
+  r.height = img.height;
+  r.values = std::move(img.values);
+  return r;
 }
 
 }  // namespace worldsmith::exporters

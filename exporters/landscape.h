@@ -53,6 +53,15 @@ LandscapeImport landscape_import(const mesh::Heightfield& heights, const Landsca
 // The heights as 16-bit values in image order (row 0 = north).
 std::vector<std::uint16_t> encode_heightmap(const mesh::Heightfield& heights, const HeightEncoding& encoding);
 
+// A 16-bit heightmap file as UE's Landscape importer reads it: a 16-bit grayscale
+// PNG, or a square little-endian .r16/.raw. Rows top (north) to bottom. Throws
+// InputError naming the file.
+struct Heightmap16 {
+  int width = 0, height = 0;
+  std::vector<std::uint16_t> values;
+};
+Heightmap16 read_heightmap16(const std::string& path);
+
 // Writes landscape/heightmap.png, landscape/heightmap.r16, optional World Partition
 // tiles (tiles = [nx, ny]) and landscape/layers/<name>.png. Layers are 8-bit weights in
 // sample order (row 0 = south), summing to 255 at every sample.

@@ -1,5 +1,6 @@
 #include <cmath>
 
+#include "mesh/error_scan.h"
 #include "mesh/raster.h"
 #include "mesh/tin.h"
 
@@ -20,8 +21,8 @@ double max_vertical_error(const Heightfield& field, std::span<const std::array<d
     const Plane plane(p, z);
     if (plane.degenerate) continue;
     for_each_row_span(p, all, [&](int y, int x0, int x1) {
-      const auto row = field.row(y);
-      for (int x = x0; x <= x1; ++x) worst = std::max(worst, std::fabs(double(row[std::size_t(x)]) - plane.at(x, y)));
+      const double c = plane.at(0.0, y);
+      worst = std::max(worst, row_max_error(field.row(y).data() + x0, x1 - x0 + 1, c, plane.dzdx, x0));
     });
   }
   return worst;

@@ -9,6 +9,7 @@
 
 #include "mesh/error.h"
 #include "pipeline/build.h"
+#include "pipeline/mesh_command.h"
 #include "worldsmith_version.h"
 
 using namespace worldsmith;
@@ -30,6 +31,27 @@ int main(int argc, char** argv) {
   build->add_option("--log-format", log_format, "Progress and messages on stderr")->check(CLI::IsMember({"text", "json"}));
   build->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
 
+  pipeline::MeshCommand mesh;
+  std::vector<double> z_range;
+  double max_error = 0.0;
+  std::size_t max_triangles = 0;
+  bool no_draco = false;
+  CLI::App* mesh_cmd = app.add_subcommand("mesh", "Mesh a 16-bit heightmap (PNG or .r16) into error-bounded LOD GLBs.");
+  mesh_cmd->add_option("HEIGHTMAP", mesh.heightmap, "16-bit grayscale PNG or square .r16")->required();
+  mesh_cmd->add_option("--z-range", z_range, "Metres for values 0 and 65535")->expected(2)->required();
+  mesh_cmd->add_option("--spacing", mesh.spacing, "Metres between samples (default 1)");
+  auto* error_opt = mesh_cmd->add_option("--max-error", max_error, "LOD0's maximum vertical error, metres");
+  auto* budget_opt = mesh_cmd->add_option("--max-triangles", max_triangles, "LOD0's triangle budget")->check(CLI::PositiveNumber);
+  error_opt->excludes(budget_opt);
+  mesh_cmd->add_option("--lods", mesh.lods, "Errors of LOD1, LOD2, ... in metres")->delimiter(',');
+  mesh_cmd->add_option("--tile", mesh.tile, "Quads per tile side (default 512)")->check(CLI::Range(1, 1 << 20));
+  mesh_cmd->add_option("--skirt", mesh.skirt, "Skirt depth in metres below tile borders (default none)")->check(CLI::Range(0.0f, 1e6f));
+  mesh_cmd->add_option("--threads", threads, "Worker threads (0 = all cores); never changes the output")->check(CLI::Range(0, 1024));
+  mesh_cmd->add_flag("--no-draco", no_draco, "Plain accessors instead of KHR_draco_mesh_compression");
+  mesh_cmd->add_option("-o,--out", mesh.out, "Output .glb (LOD k > 0 beside it as <name>_lod<k>.glb)")->required();
+  mesh_cmd->add_option("--log-format", log_format, "Progress and messages on stderr")->check(CLI::IsMember({"text", "json"}));
+  mesh_cmd->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
+
   CLI::App* validate = app.add_subcommand("validate", "Check a world spec completely without building it.");
   validate->add_option("SPEC", spec_path, "World spec (JSON)")->required();
 
@@ -46,7 +68,23 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  if (*mesh_cmd && error_opt->count() + budget_opt->count() != 1) {
+    std::fprintf(stderr, "worldsmith: mesh needs --max-error M or --max-triangles N\nRun 'worldsmith mesh --help' for usage.\n");
+    return 2;
+  }
+
+  std::unique_ptr<tbb::global_control> pool;
+  if (threads > 0) pool = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
   try {
+    if (*mesh_cmd) {
+      mesh.z_min = z_range.at(0), mesh.z_max = z_range.at(1);
+      if (error_opt->count()) mesh.max_error = max_error;
+      if (budget_opt->count()) mesh.max_triangles = max_triangles;
+      mesh.draco = !no_draco;
+      pipeline::Log log(log_format == "json" ? pipeline::LogFormat::json : pipeline::LogFormat::text, quiet);
+      pipeline::run_mesh_command(mesh, log);
+      return 0;
+    }
     const pipeline::WorldSpec spec = spec_path.empty() ? pipeline::default_world_spec() : pipeline::load_world_spec(spec_path);
     if (*validate) {
       std::printf("%s: valid (%d x %d samples, %zu biotopes)\n", spec_path.c_str(), spec.width, spec.height, spec.biotopes.size());
@@ -54,8 +92,6 @@ int main(int argc, char** argv) {
     }
     if (std::filesystem::exists(out_dir) && !std::filesystem::is_directory(out_dir))
       throw InputError(out_dir + ": --out exists and is not a directory");
-    std::unique_ptr<tbb::global_control> pool;
-    if (threads > 0) pool = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
     pipeline::Log log(log_format == "json" ? pipeline::LogFormat::json : pipeline::LogFormat::text, quiet);
     pipeline::BuildOptions options;
     options.out_dir = out_dir;

@@ -286,26 +286,16 @@ Raster read_raster(Ctx& ctx, const std::string& path, const std::string& file, b
                                                                                           : fs::path(ctx.base_dir) / file;
   Raster r;
   try {
-    const std::string ext = p.extension().string();
-    if (want16 && (ext == ".r16" || ext == ".R16" || ext == ".raw")) {
-      std::ifstream in(p, std::ios::binary);
-      if (!in) throw InputError(p.string() + ": cannot open for reading");
-      std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
-      std::size_t n = bytes.size() / 2;
-      int side = int(std::llround(std::sqrt(double(n))));
-      if (bytes.size() % 2 || std::size_t(side) * std::size_t(side) != n || side < 2)
-        throw InputError(p.string() + ": expected a square 16-bit little-endian .r16 heightmap, got " +
-                         std::to_string(bytes.size()) + " bytes");
-      r.width = r.height = side;
-      r.values.resize(n);
-      for (std::size_t i = 0; i < n; ++i)
-        r.values[i] = std::uint16_t(std::uint8_t(bytes[2 * i]) | (std::uint8_t(bytes[2 * i + 1]) << 8));
+    if (want16) {
+      exporters::Heightmap16 h = exporters::read_heightmap16(p.string());
+      r.width = h.width;
+      r.height = h.height;
+      r.values = std::move(h.values);
     } else {
       exporters::Image img = exporters::read_png(p.string());
-      if (img.channels != 1 || (want16 && img.bit_depth != 16) || (!want16 && img.bit_depth != 8))
-        throw InputError(p.string() + ": expected " + std::string(want16 ? "a 16-bit grayscale" : "an 8-bit grayscale or indexed") +
-                         " PNG, got " + std::to_string(img.bit_depth) + "-bit with " + std::to_string(img.channels) +
-                         " channel(s)");
+      if (img.channels != 1 || img.bit_depth != 8)
+        throw InputError(p.string() + ": expected an 8-bit grayscale or indexed PNG, got " + std::to_string(img.bit_depth) +
+                         "-bit with " + std::to_string(img.channels) + " channel(s)");
       r.width = img.width;
       r.height = img.height;
       r.values = std::move(img.values);

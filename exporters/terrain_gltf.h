@@ -1,0 +1,38 @@
+// Terrain LOD meshes as glTF: one GLB per LOD, one node per tile.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "mesh/terrain_mesh.h"
+
+namespace worldsmith::exporters {
+
+// Draco's position grid for an error budget: the largest power of two <= budget / 64.
+double draco_position_step(double max_error);
+// The bound the mesher must meet so that what a consumer decodes meets max_error.
+double mesher_bound(double max_error, bool draco);
+
+struct TileStats {
+  int x = 0, y = 0;  // y counts from the north, like the landscape tiles
+  std::size_t triangles = 0;
+  double max_error = 0.0;  // measured on the decoded positions, metres
+};
+
+struct TerrainLodGlb {
+  std::string bytes;
+  double error_bound = 0.0;
+  double max_error = 0.0;     // measured on the decoded positions
+  double position_step = 0.0; // Draco grid, 0 without Draco
+  std::size_t triangles = 0;  // surface triangles (skirts not counted)
+  std::vector<TileStats> tiles;
+};
+
+// Builds `meshes/terrain_lod<K>.glb`'s bytes: node `Tile_x<i>_y<j>_LOD<K>` per
+// tile, positions relative to the tile's south-west corner (the node's
+// translation), normals from the full-resolution heightfield, UVs 0..1 over
+// the world (v = 0 at the north edge). The decoded positions are measured
+// against the heightfield; a broken bound is a runtime error, never a file.
+TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& field, const mesh::LodMesh& lod, int level, double error_bound,
+                              bool draco, const std::string& generator);
+
+}  // namespace worldsmith::exporters

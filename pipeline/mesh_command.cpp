@@ -1,0 +1,64 @@
+#include "pipeline/mesh_command.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "exporters/files.h"
+#include "exporters/landscape.h"
+#include "mesh/error.h"
+#include "pipeline/terrain_meshes.h"
+#include "worldsmith_version.h"
+
+namespace worldsmith::pipeline {
+
+namespace fs = std::filesystem;
+
+void run_mesh_command(const MeshCommand& c, Log& log) {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!std::isfinite(c.z_min) || !std::isfinite(c.z_max) || !(c.z_max > c.z_min))
+    throw InputError("--z-range: expected MIN MAX with MIN < MAX, got " + std::to_string(c.z_min) + " " + std::to_string(c.z_max));
+  if (!positive(c.spacing)) throw InputError("--spacing: expected a positive number of metres, got " + std::to_string(c.spacing));
+  if (c.max_error && !positive(*c.max_error))
+    throw InputError("--max-error: expected a positive number of metres, got " + std::to_string(*c.max_error));
+  for (double e : c.lods)
+    if (!positive(e)) throw InputError("--lods: expected positive errors in metres, got " + std::to_string(e));
+  if (c.out.empty() || fs::path(c.out).extension() != ".glb") throw InputError("-o: expected a .glb file name, got '" + c.out + "'");
+  if (fs::is_directory(c.out)) throw InputError("-o: " + c.out + " is a directory");
+  if (!fs::path(c.out).parent_path().empty() && !fs::is_directory(fs::path(c.out).parent_path()))
+    throw InputError("-o: directory " + fs::path(c.out).parent_path().string() + " does not exist");
+
+  const exporters::Heightmap16 image = exporters::read_heightmap16(c.heightmap);
+  if (image.width < 2 || image.height < 2) throw InputError(c.heightmap + ": a heightmap needs at least 2 x 2 samples");
+  mesh::Heightfield field(image.width, image.height, c.spacing, 0.0, 0.0);
+  const double step = (c.z_max - c.z_min) / 65535.0;
+  for (int row = 0; row < image.height; ++row) {
+    auto dst = field.row(image.height - 1 - row);  // image row 0 is the north edge
+    for (int i = 0; i < image.width; ++i) dst[std::size_t(i)] = float(c.z_min + step * image.values[std::size_t(row) * std::size_t(image.width) + std::size_t(i)]);
+  }
+
+  TerrainMeshOptions options;
+  options.lods.push_back({c.max_error, c.max_triangles});
+  for (double e : c.lods) options.lods.push_back({e, std::nullopt});
+  options.tile_quads = c.tile > 0 ? c.tile : 512;
+  options.skirt_depth = c.skirt;
+  options.draco = c.draco;
+
+  log.stage_begin("mesh");
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto lods = build_terrain_meshes(field, options, std::string("worldsmith ") + WORLDSMITH_VERSION,
+                                         [&](double f) { log.progress(f); });
+  log.stage_end(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+
+  const fs::path out(c.out);
+  for (std::size_t k = 0; k < lods.size(); ++k) {
+    const fs::path file = k == 0 ? out : out.parent_path() / (out.stem().string() + "_lod" + std::to_string(k) + ".glb");
+    const std::string& bytes = lods[k].glb.bytes;
+    exporters::write_file_atomic(file.string(), std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+    std::printf("%s: LOD%zu, %zu triangles, max error %.4f m (bound %.4f m), %zu bytes\n", file.string().c_str(), k,
+                lods[k].glb.triangles, lods[k].glb.max_error, lods[k].glb.error_bound, lods[k].glb.bytes.size());
+  }
+}
+
+}  // namespace worldsmith::pipeline

@@ -1,0 +1,83 @@
+#include "pipeline/terrain_meshes.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "mesh/error.h"
+#include "mesh/terrain_mesh.h"
+
+namespace worldsmith::pipeline {
+
+std::vector<LodRequest> default_lods(const mesh::Heightfield& field) {
+  const auto [lo, hi] = field.range();
+  const double relief = std::max(double(hi) - double(lo), 1e-3);
+  const double lod0 = std::max(0.01, std::exp2(std::round(std::log2(relief / 2000.0))));
+  std::vector<LodRequest> lods;
+  for (int k = 0; k < 4; ++k) lods.push_back({lod0 * std::exp2(2.0 * k), std::nullopt});
+  return lods;
+}
+
+int default_tile_quads(int component_quads) {
+  return std::max(1, 512 / component_quads) * component_quads;
+}
+
+namespace {
+
+// The smallest error whose mesh fits the budget, by a bracketing secant search
+// on log(error) against log(triangles); every trial is a full, real meshing.
+mesh::LodMesh mesh_to_budget(const mesh::Heightfield& field, const mesh::MeshTiling& tiling, std::size_t budget,
+                             float skirt, bool draco, double& bound_found) {
+  const auto [lo, hi] = field.range();
+  const double relief = std::max(double(hi) - double(lo), 1e-3);
+  double ok_error = relief * 1.01;  // meets any budget of 2 triangles per tile
+  mesh::LodMesh ok = mesh::mesh_lod(field, tiling, exporters::mesher_bound(ok_error, draco), skirt);
+  if (ok.triangles() > budget)
+    throw InputError("--max-triangles " + std::to_string(budget) + " is impossible: the coarsest mesh of these " +
+                     std::to_string(tiling.nx * tiling.ny) + " tiles has " + std::to_string(ok.triangles()) + " triangles");
+  double bad_error = 0.0;
+  std::size_t ok_count = ok.triangles(), bad_count = 0;
+  double guess = relief / 1000.0;
+  for (int trial = 0; trial < 14; ++trial) {
+    if (bad_error > 0.0 && ok_error / bad_error < 1.002) break;
+    if (!(guess < ok_error && guess > bad_error)) guess = bad_error > 0.0 ? std::sqrt(ok_error * bad_error) : ok_error / 8.0;
+    mesh::LodMesh m = mesh::mesh_lod(field, tiling, exporters::mesher_bound(guess, draco), skirt);
+    const std::size_t n = m.triangles();
+    if (n <= budget) {
+      ok_error = guess, ok_count = n, ok = std::move(m);
+      if (double(n) >= 0.995 * double(budget)) break;
+    } else {
+      bad_error = guess, bad_count = n;
+    }
+    // Triangles fall roughly as a power of the error: interpolate in log-log.
+    const double e1 = ok_error, n1 = double(std::max<std::size_t>(ok_count, 1));
+    const double e2 = bad_error > 0.0 ? bad_error : guess, n2 = double(bad_error > 0.0 ? bad_count : n);
+    const double slope = (e1 != e2 && n1 != n2) ? (std::log(n1) - std::log(n2)) / (std::log(e1) - std::log(e2)) : -1.0;
+    guess = std::exp(std::log(e1) + (std::log(double(budget)) - std::log(n1)) / std::min(slope, -0.1));
+  }
+  bound_found = ok_error;
+  return ok;
+}
+
+}  // namespace
+
+std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, const TerrainMeshOptions& options,
+                                            const std::string& generator, const std::function<void(double)>& progress) {
+  const mesh::MeshTiling tiling = mesh::mesh_tiling(field.width(), field.height(), options.tile_quads);
+  std::vector<MeshedLod> out;
+  const double levels = double(options.lods.size());
+  for (std::size_t k = 0; k < options.lods.size(); ++k) {
+    const LodRequest& r = options.lods[k];
+    auto sub = [&](double f) {
+      if (progress) progress((double(k) + 0.6 * f) / levels);
+    };
+    double bound = r.max_error.value_or(0.0);
+    mesh::LodMesh lod = r.max_triangles
+                            ? mesh_to_budget(field, tiling, *r.max_triangles, options.skirt_depth, options.draco, bound)
+                            : mesh::mesh_lod(field, tiling, exporters::mesher_bound(bound, options.draco), options.skirt_depth, sub);
+    out.push_back({r, exporters::terrain_lod_glb(field, lod, int(k), bound, options.draco, generator)});
+    if (progress) progress(double(k + 1) / levels);
+  }
+  return out;
+}
+
+}  // namespace worldsmith::pipeline
