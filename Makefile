@@ -4,7 +4,7 @@ JOBS    ?= 2
 OUT     ?= out
 LAUNCHER := $(shell command -v ccache >/dev/null 2>&1 && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 
-.PHONY: all deps configure build run test bench clean
+.PHONY: all deps configure build tools run test bench clean
 
 all: build
 
@@ -22,7 +22,13 @@ build: configure
 run: build
 	./$(BUILD)/worldsmith build -o $(OUT)
 
-test: build
+# The Khronos glTF-Validator and glTF-Transform (with Google's Draco decoder), pinned by tools/package-lock.json.
+tools/node_modules/.package-lock.json: tools/package.json tools/package-lock.json | deps
+	cd tools && npm ci --no-audit --no-fund
+
+tools: tools/node_modules/.package-lock.json
+
+test: build tools
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
 bench: build

@@ -70,7 +70,8 @@ EncodedPrimitive encode_draco(const Primitive& p, const DracoSettings& s) {
   enc.SetAttributeExplicitQuantization(pos, bits, 3, origin, float(s.position_step * double((1u << bits) - 1)));
   if (nor >= 0) enc.SetAttributeQuantization(nor, s.normal_bits);
   if (tex >= 0) enc.SetAttributeQuantization(tex, s.texcoord_bits);
-  enc.SetSpeedOptions(5, 5);
+  // Speed 7 measured both smaller and faster than 5 on terrain tiles (docs/PERFORMANCE.md).
+  enc.SetSpeedOptions(7, 7);
   draco::EncoderBuffer buffer;
   const draco::Status st = enc.EncodeToBuffer(&buffer);
   if (!st.ok()) throw std::runtime_error(std::string("Draco encoding failed: ") + st.error_msg());

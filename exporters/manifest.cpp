@@ -30,6 +30,19 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
       {"location_cm", l.location_cm},
       {"scale", l.scale},
       {"heightmap", "landscape/heightmap.png"}};
+  // glTF is Y-up metres and UE's importer converts it; imported at the origin
+  // with no rotation and unit scale, the tiles land on the Landscape above.
+  j["ue5"]["meshes"] = {{"location_cm", {0, 0, 0}}, {"rotation_deg", {0, 0, 0}}, {"scale", {1, 1, 1}}};
+  j["meshes"]["tile_quads"] = m.mesh_tile_quads;
+  j["meshes"]["skirt_depth_m"] = m.mesh_skirt_depth_m;
+  j["meshes"]["terrain"] = json::array();
+  for (const auto& e : m.meshes) {
+    json x = {{"path", e.path}, {"lod", e.lod}, {"error_bound_m", e.error_bound_m}, {"max_error_m", e.max_error_m},
+              {"triangles", e.triangles}, {"tiles", e.tiles}};
+    x["draco_position_step_m"] = e.draco_position_step_m > 0.0 ? json(e.draco_position_step_m) : json(nullptr);
+    if (e.max_triangles) x["max_triangles"] = *e.max_triangles;
+    j["meshes"]["terrain"].push_back(x);
+  }
   j["stages"] = json::array();
   for (auto& s : m.stages) j["stages"].push_back({{"name", s.name}, {"seconds", s.seconds}});
   j["notes"] = m.notes;

@@ -1,5 +1,6 @@
 // manifest.json: every file written, the spec hash, the UE5 import settings, timings.
 #pragma once
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,16 @@ struct StageTime {
   double seconds = 0.0;
 };
 
+// One terrain LOD file as the manifest lists it.
+struct MeshLodEntry {
+  std::string path;
+  int lod = 0;
+  double error_bound_m = 0.0, max_error_m = 0.0;
+  std::size_t triangles = 0, tiles = 0;
+  double draco_position_step_m = 0.0;  // 0: no Draco
+  std::optional<std::size_t> max_triangles;  // when the LOD was asked for as a budget
+};
+
 struct ManifestInfo {
   std::string world_name;
   std::string spec_sha256;
@@ -22,6 +33,9 @@ struct ManifestInfo {
   double spacing = 1.0;
   HeightEncoding encoding;
   LandscapeImport landscape;
+  std::vector<MeshLodEntry> meshes;
+  int mesh_tile_quads = 0;
+  double mesh_skirt_depth_m = 0.0;
   std::vector<StageTime> stages;
   std::vector<std::string> notes;
 };

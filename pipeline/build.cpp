@@ -6,6 +6,8 @@
 #include "exporters/manifest.h"
 #include "exporters/preview.h"
 #include "pipeline/terrain.h"
+#include "pipeline/terrain_meshes.h"
+#include "worldsmith_version.h"
 
 namespace worldsmith::pipeline {
 
@@ -42,6 +44,29 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   });
   timed("export previews", [&] { exporters::write_previews(out, terrain.heights, colors, terrain.layers, spec.exports.preview_max_size); });
 
+  const auto layout = *exporters::landscape_layout(spec.width, spec.height);
+  const MeshesSpec& ms = spec.exports.meshes;
+  TerrainMeshOptions mesh_options;
+  for (const auto& l : ms.lods)
+    mesh_options.lods.push_back({l.max_error, l.max_triangles ? std::optional<std::size_t>(std::size_t(*l.max_triangles)) : std::nullopt});
+  if (mesh_options.lods.empty()) mesh_options.lods = default_lods(terrain.heights);
+  mesh_options.tile_quads = ms.tile_quads.value_or(default_tile_quads(layout.quads_per_section * layout.sections_per_component));
+  mesh_options.skirt_depth = float(ms.skirt_depth);
+  mesh_options.draco = ms.draco && !options.no_draco;
+  timed("meshes", [&] {
+    const auto lods = build_terrain_meshes(terrain.heights, mesh_options, std::string("worldsmith ") + WORLDSMITH_VERSION,
+                                           [&](double f) { log.progress(f); });
+    for (std::size_t k = 0; k < lods.size(); ++k) {
+      const auto& g = lods[k].glb;
+      const std::string path = "meshes/terrain_lod" + std::to_string(k) + ".glb";
+      out.write(path, std::span(reinterpret_cast<const std::uint8_t*>(g.bytes.data()), g.bytes.size()));
+      info.meshes.push_back({path, int(k), g.error_bound, g.max_error, g.triangles, g.tiles.size(), g.position_step,
+                             lods[k].request.max_triangles});
+    }
+  });
+  info.mesh_tile_quads = mesh_options.tile_quads;
+  info.mesh_skirt_depth_m = ms.skirt_depth;
+
   info.world_name = spec.name;
   info.spec_sha256 = exporters::sha256_hex(
       std::span(reinterpret_cast<const std::uint8_t*>(spec.normalised_json.data()), spec.normalised_json.size()));
@@ -51,7 +76,7 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   info.height = spec.height;
   info.spacing = spec.spacing;
   info.encoding = encoding;
-  info.landscape = exporters::landscape_import(terrain.heights, *exporters::landscape_layout(spec.width, spec.height), encoding);
+  info.landscape = exporters::landscape_import(terrain.heights, layout, encoding);
   out.write("manifest.json", exporters::manifest_json(info, out.files()));
 }
 

@@ -2,6 +2,8 @@
 // and exit codes: 0 success, 1 runtime failure, 2 bad input.
 #include <tbb/global_control.h>
 
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -15,13 +17,17 @@
 using namespace worldsmith;
 
 int main(int argc, char** argv) {
+  // Tiles allocate and free many large buffers: keep them in the heap instead
+  // of returning them to the kernel and faulting fresh pages in each time.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"worldsmith: one JSON world description in, a terrain asset pack for UE5 and glTF out."};
   app.set_version_flag("--version", std::string("worldsmith ") + WORLDSMITH_VERSION);
   app.require_subcommand(1);
 
   std::string spec_path, out_dir, log_format = "text";
   int threads = 0, tile_size = 256;
-  bool quiet = false;
+  bool quiet = false, no_draco = false;
 
   CLI::App* build = app.add_subcommand("build", "Build a world (the embedded default world when SPEC is omitted).");
   build->add_option("SPEC", spec_path, "World spec (JSON)");
@@ -30,12 +36,12 @@ int main(int argc, char** argv) {
   build->add_option("--tile-size", tile_size, "Terrain tile size in samples; never changes the output")->check(CLI::Range(16, 8192));
   build->add_option("--log-format", log_format, "Progress and messages on stderr")->check(CLI::IsMember({"text", "json"}));
   build->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
+  build->add_flag("--no-draco", no_draco, "Terrain meshes with plain accessors instead of KHR_draco_mesh_compression");
 
   pipeline::MeshCommand mesh;
   std::vector<double> z_range;
   double max_error = 0.0;
   std::size_t max_triangles = 0;
-  bool no_draco = false;
   CLI::App* mesh_cmd = app.add_subcommand("mesh", "Mesh a 16-bit heightmap (PNG or .r16) into error-bounded LOD GLBs.");
   mesh_cmd->add_option("HEIGHTMAP", mesh.heightmap, "16-bit grayscale PNG or square .r16")->required();
   mesh_cmd->add_option("--z-range", z_range, "Metres for values 0 and 65535")->expected(2)->required();
@@ -96,6 +102,7 @@ int main(int argc, char** argv) {
     pipeline::BuildOptions options;
     options.out_dir = out_dir;
     options.tile_size = tile_size;
+    options.no_draco = no_draco;
     build_world(spec, options, log);
     log.info("wrote " + out_dir + "/manifest.json");
     return 0;

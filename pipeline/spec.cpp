@@ -93,6 +93,15 @@ class Obj {
     return it == j_->end() ? nullptr : &*it;
   }
   bool has(const std::string& key) { return get(key) != nullptr; }
+  bool boolean(const std::string& key, bool def) {
+    const json* v = get(key);
+    if (!v) return def;
+    if (!v->is_boolean()) {
+      ctx_.expected(at(key), "true or false", v);
+      return def;
+    }
+    return v->get<bool>();
+  }
 
   double number(const std::string& key, double def, double lo, double hi, bool required = false) {
     const json* v = get(key);
@@ -327,6 +336,36 @@ NoiseSpec default_noise(std::int64_t seed, int octaves, double amplitude, double
   n.amplitude = amplitude;
   n.frequency = frequency;
   return n;
+}
+
+void parse_meshes(Ctx& ctx, const json* j, const std::string& path, MeshesSpec& m) {
+  Obj o(ctx, j, path);
+  if (const json* lods = o.get("lods")) {
+    if (!lods->is_array() || lods->empty() || lods->size() > 8) {
+      ctx.expected(o.at("lods"), "an array of 1 to 8 LODs (errors in metres, or {\"max_error\": m} / {\"max_triangles\": n})", lods);
+    } else {
+      for (std::size_t k = 0; k < lods->size(); ++k) {
+        const json& l = (*lods)[k];
+        const std::string lp = o.at("lods") + "/" + std::to_string(k);
+        MeshLodSpec lod;
+        if (l.is_number()) {
+          if (!std::isfinite(l.get<double>()) || l.get<double>() < 1e-4 || l.get<double>() > 1e5)
+            ctx.expected(lp, "a maximum error in metres in 0.0001..100000", &l);
+          else lod.max_error = l.get<double>();
+        } else {
+          Obj lo(ctx, &l, lp);
+          if (lo.ok() && lo.has("max_error") == lo.has("max_triangles"))
+            ctx.error(lp, "expected exactly one of \"max_error\" (metres) and \"max_triangles\"");
+          if (lo.has("max_error")) lod.max_error = lo.number("max_error", 1.0, 1e-4, 1e5);
+          if (lo.has("max_triangles")) lod.max_triangles = lo.integer("max_triangles", 2, 2, 2000000000);
+        }
+        m.lods.push_back(lod);
+      }
+    }
+  }
+  if (o.has("tile_quads")) m.tile_quads = int(o.integer("tile_quads", 512, 1, 8192));
+  m.skirt_depth = o.number("skirt_depth", 0.0, 0.0, 1e4);
+  m.draco = o.boolean("draco", true);
 }
 
 void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
@@ -583,6 +622,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         Obj p(ctx, pv, e.at("preview"));
         w.exports.preview_max_size = int(p.integer("max_size", 2048, 16, 2048));
       }
+      if (const json* me = e.get("meshes")) parse_meshes(ctx, me, e.at("meshes"), w.exports.meshes);
     }
   }
   if (!ctx.errors.empty()) {

@@ -110,9 +110,23 @@ struct BaseHeightmapSpec {
   Raster raster;     // decoded at validation, so a bad file is bad input
 };
 
+// One terrain mesh LOD: a maximum vertical error (metres) or a triangle budget.
+struct MeshLodSpec {
+  std::optional<double> max_error;
+  std::optional<std::int64_t> max_triangles;
+};
+
+struct MeshesSpec {
+  std::vector<MeshLodSpec> lods;  // empty: derived from the relief
+  std::optional<int> tile_quads;  // default: whole UE landscape components, <= 512 quads
+  double skirt_depth = 0.0;       // metres; 0 = no skirts
+  bool draco = true;
+};
+
 struct ExportSpec {
   std::optional<std::array<int, 2>> landscape_tiles;  // World Partition tiles [nx, ny]
   int preview_max_size = 2048;
+  MeshesSpec meshes;
 };
 
 struct InputFile {

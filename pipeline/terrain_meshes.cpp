@@ -11,7 +11,7 @@ namespace worldsmith::pipeline {
 std::vector<LodRequest> default_lods(const mesh::Heightfield& field) {
   const auto [lo, hi] = field.range();
   const double relief = std::max(double(hi) - double(lo), 1e-3);
-  const double lod0 = std::max(0.01, std::exp2(std::round(std::log2(relief / 2000.0))));
+  const double lod0 = std::max(0.01, std::exp2(std::round(std::log2(relief / 1000.0))));
   std::vector<LodRequest> lods;
   for (int k = 0; k < 4; ++k) lods.push_back({lod0 * std::exp2(2.0 * k), std::nullopt});
   return lods;

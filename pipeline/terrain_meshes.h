@@ -28,7 +28,7 @@ struct MeshedLod {
   exporters::TerrainLodGlb glb;  // error_bound: the bound that was met (for a budget, the one found)
 };
 
-// The LOD chain derived from the relief: 2^round(log2(relief / 2000)) metres
+// The LOD chain derived from the relief: 2^round(log2(relief / 1000)) metres
 // (at least 1 cm), times 4 per level, four levels.
 std::vector<LodRequest> default_lods(const mesh::Heightfield& field);
 

@@ -6,61 +6,14 @@
 #include <set>
 
 #include "mesh/terrain_mesh.h"
-#include "pipeline/noise.h"
+#include "mesh/topology.h"
+#include "mesh_check.h"
 
 using namespace worldsmith;
 using mesh::Heightfield;
+using wstest::brute_force_error;
+using wstest::fbm_field;
 
-namespace {
-
-// Perlin fBm with about `relief` metres between lowest and highest.
-Heightfield fbm_field(int size, double relief, std::uint32_t seed, double spacing = 1.0) {
-  Heightfield f(size, size, spacing, -100.0, 250.0);
-  for (int j = 0; j < size; ++j)
-    for (int i = 0; i < size; ++i) {
-      double z = 0, amp = 0.5, freq = 4.0 / size;
-      for (int o = 0; o < 8; ++o, amp *= 0.5, freq *= 2.0)
-        z += amp * pipeline::noise_at(pipeline::NoiseBasis::perlin, seed + std::uint32_t(o), float(i * freq), float(j * freq));
-      f.at(i, j) = float(relief * z);
-    }
-  return f;
-}
-
-// Independent of the mesher's rasteriser: exact integer inside tests over the
-// bounding box, barycentric interpolation. Returns the largest error and fails
-// if any sample of the tile is covered by no triangle.
-double brute_force_error(const Heightfield& f, const mesh::TileMesh& t) {
-  const mesh::Rect r = t.samples;
-  std::vector<char> covered(std::size_t(r.width() * r.height()), 0);
-  double worst = 0;
-  for (std::size_t k = 0; k < t.surface_triangles; ++k) {
-    const auto& tri = t.triangles[k];
-    const auto& a = t.vertices[tri[0]];
-    const auto& b = t.vertices[tri[1]];
-    const auto& c = t.vertices[tri[2]];
-    const long area = long(b.i - a.i) * (c.j - a.j) - long(c.i - a.i) * (b.j - a.j);
-    EXPECT_GT(area, 0) << "triangle " << k << " of tile " << t.tile_x << "," << t.tile_y << " is flipped or degenerate";
-    if (area <= 0) continue;
-    for (int y = std::min({a.j, b.j, c.j}); y <= std::max({a.j, b.j, c.j}); ++y)
-      for (int x = std::min({a.i, b.i, c.i}); x <= std::max({a.i, b.i, c.i}); ++x) {
-        const long w0 = long(b.i - x) * (c.j - y) - long(c.i - x) * (b.j - y);
-        const long w1 = long(c.i - x) * (a.j - y) - long(a.i - x) * (c.j - y);
-        const long w2 = area - w0 - w1;
-        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-        const double z = (w0 * double(f.at(a.i, a.j)) + w1 * double(f.at(b.i, b.j)) + w2 * double(f.at(c.i, c.j))) / double(area);
-        worst = std::max(worst, std::fabs(double(f.at(x, y)) - z));
-        covered[std::size_t((y - r.y0) * r.width() + (x - r.x0))] = 1;
-      }
-  }
-  for (std::size_t s = 0; s < covered.size(); ++s)
-    if (!covered[s]) {
-      ADD_FAILURE() << "sample " << s << " of tile " << t.tile_x << "," << t.tile_y << " is not covered";
-      break;
-    }
-  return worst;
-}
-
-}  // namespace
 
 TEST(Tin, ProfileSimplificationKeepsEveryPointWithinTheBound) {
   std::vector<float> h;
@@ -176,4 +129,37 @@ TEST(Tin, SkirtHangsBelowTheWholeBoundary) {
   EXPECT_EQ(t.vertices.size() - t.surface_vertices, boundary);
   EXPECT_EQ(t.triangles.size() - t.surface_triangles, 2 * boundary);
   for (std::size_t k = t.surface_vertices; k < t.vertices.size(); ++k) EXPECT_EQ(t.vertices[k].drop, 3.0f);
+}
+
+TEST(Tin, EveryTileIsAManifoldWithOneBoundaryLoopAndNoBadTriangles) {
+  const Heightfield f = fbm_field(129, 90.0, 21);
+  const auto tiling = mesh::mesh_tiling(129, 129, 40);
+  for (float skirt : {0.0f, 5.0f})
+    for (double bound : {0.2, 2.0, 50.0}) {
+      for (const auto& t : mesh::mesh_lod(f, tiling, bound, skirt).tiles) {
+        std::vector<std::array<double, 3>> p;
+        for (const auto& v : t.vertices) p.push_back({f.x_of(v.i), f.y_of(v.j), double(f.at(v.i, v.j)) - v.drop});
+        const auto r = mesh::check_topology(p, t.triangles, std::array<double, 3>{0, 0, 1}, t.surface_triangles);
+        EXPECT_TRUE(r.manifold()) << r.summary();
+        EXPECT_EQ(r.boundary_loops, 1u) << r.summary();
+        EXPECT_EQ(r.degenerate_faces, 0u) << r.summary();
+        EXPECT_EQ(r.flipped_faces, 0u) << r.summary();
+        EXPECT_EQ(r.isolated_vertices, 0u) << r.summary();
+      }
+    }
+}
+
+TEST(Tin, TopologyCheckFindsWhatItLooksFor) {
+  // Two triangles of a square, then the same with one flipped and one duplicated.
+  const std::vector<std::array<double, 3>> p{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  const std::vector<mesh::Triangle> good{{0, 1, 2}, {0, 2, 3}};
+  const auto ok = mesh::check_topology(p, good, std::array<double, 3>{0, 0, 1});
+  EXPECT_TRUE(ok.manifold());
+  EXPECT_EQ(ok.boundary_loops, 1u);
+  const std::vector<mesh::Triangle> flipped{{0, 1, 2}, {0, 3, 2}};
+  const auto bad = mesh::check_topology(p, flipped, std::array<double, 3>{0, 0, 1});
+  EXPECT_EQ(bad.flipped_faces, 1u);
+  EXPECT_EQ(bad.rejected_faces, 1u);  // winding disagrees across the shared edge
+  const std::vector<mesh::Triangle> fan{{0, 1, 2}, {0, 2, 3}, {0, 2, 1}};
+  EXPECT_FALSE(mesh::check_topology(p, fan).manifold());
 }

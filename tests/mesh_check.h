@@ -1,0 +1,62 @@
+// Mesh checks shared by the tests, written independently of the code under test.
+#pragma once
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "mesh/tin.h"
+#include "pipeline/noise.h"
+
+namespace wstest {
+using namespace worldsmith;
+
+// Perlin fBm with about `relief` metres between lowest and highest.
+inline mesh::Heightfield fbm_field(int size, double relief, std::uint32_t seed, double spacing = 1.0) {
+  mesh::Heightfield f(size, size, spacing, -100.0, 250.0);
+  for (int j = 0; j < size; ++j)
+    for (int i = 0; i < size; ++i) {
+      double z = 0, amp = 0.5, freq = 4.0 / size;
+      for (int o = 0; o < 8; ++o, amp *= 0.5, freq *= 2.0)
+        z += amp * pipeline::noise_at(pipeline::NoiseBasis::perlin, seed + std::uint32_t(o), float(i * freq), float(j * freq));
+      f.at(i, j) = float(relief * z);
+    }
+  return f;
+}
+
+// Independent of the mesher's rasteriser: exact integer inside tests over the
+// bounding box, barycentric interpolation. Returns the largest error and fails
+// if any sample of the tile is covered by no triangle.
+inline double brute_force_error(const mesh::Heightfield& f, const mesh::TileMesh& t) {
+  const mesh::Rect r = t.samples;
+  std::vector<char> covered(std::size_t(r.width() * r.height()), 0);
+  double worst = 0;
+  for (std::size_t k = 0; k < t.surface_triangles; ++k) {
+    const auto& tri = t.triangles[k];
+    const auto& a = t.vertices[tri[0]];
+    const auto& b = t.vertices[tri[1]];
+    const auto& c = t.vertices[tri[2]];
+    const long area = long(b.i - a.i) * (c.j - a.j) - long(c.i - a.i) * (b.j - a.j);
+    EXPECT_GT(area, 0) << "triangle " << k << " of tile " << t.tile_x << "," << t.tile_y << " is flipped or degenerate";
+    if (area <= 0) continue;
+    for (int y = std::min({a.j, b.j, c.j}); y <= std::max({a.j, b.j, c.j}); ++y)
+      for (int x = std::min({a.i, b.i, c.i}); x <= std::max({a.i, b.i, c.i}); ++x) {
+        const long w0 = long(b.i - x) * (c.j - y) - long(c.i - x) * (b.j - y);
+        const long w1 = long(c.i - x) * (a.j - y) - long(a.i - x) * (c.j - y);
+        const long w2 = area - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        const double z = (w0 * double(f.at(a.i, a.j)) + w1 * double(f.at(b.i, b.j)) + w2 * double(f.at(c.i, c.j))) / double(area);
+        worst = std::max(worst, std::fabs(double(f.at(x, y)) - z));
+        covered[std::size_t((y - r.y0) * r.width() + (x - r.x0))] = 1;
+      }
+  }
+  for (std::size_t s = 0; s < covered.size(); ++s)
+    if (!covered[s]) {
+      ADD_FAILURE() << "sample " << s << " of tile " << t.tile_x << "," << t.tile_y << " is not covered";
+      break;
+    }
+  return worst;
+}
+
+}  // namespace wstest
