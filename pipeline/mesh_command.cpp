@@ -8,6 +8,7 @@
 #include "exporters/files.h"
 #include "exporters/landscape.h"
 #include "mesh/error.h"
+#include "mesh/terrain_mesh.h"
 #include "pipeline/terrain_meshes.h"
 #include "worldsmith_version.h"
 
@@ -38,10 +39,14 @@ void run_mesh_command(const MeshCommand& c, Log& log) {
     for (int i = 0; i < image.width; ++i) dst[std::size_t(i)] = float(c.z_min + step * image.values[std::size_t(row) * std::size_t(image.width) + std::size_t(i)]);
   }
 
+  const auto tiling = mesh::mesh_tiling(field.width(), field.height(), c.tile > 0 ? c.tile : 512);
+  if (c.max_triangles && *c.max_triangles < std::size_t(2 * tiling.nx * tiling.ny))
+    throw InputError("--max-triangles " + std::to_string(*c.max_triangles) + " is impossible: the coarsest mesh of these " +
+                     std::to_string(tiling.nx * tiling.ny) + " tiles has " + std::to_string(2 * tiling.nx * tiling.ny) + " triangles");
   TerrainMeshOptions options;
   options.lods.push_back({c.max_error, c.max_triangles});
   for (double e : c.lods) options.lods.push_back({e, std::nullopt});
-  options.tile_quads = c.tile > 0 ? c.tile : 512;
+  options.tile_quads = tiling.tile_quads;
   options.skirt_depth = c.skirt;
   options.draco = c.draco;
 

@@ -16,6 +16,7 @@
 #include "exporters/landscape.h"
 #include "exporters/png.h"
 #include "mesh/error.h"
+#include "pipeline/terrain_meshes.h"
 
 namespace worldsmith::pipeline {
 namespace {
@@ -622,7 +623,19 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         Obj p(ctx, pv, e.at("preview"));
         w.exports.preview_max_size = int(p.integer("max_size", 2048, 16, 2048));
       }
-      if (const json* me = e.get("meshes")) parse_meshes(ctx, me, e.at("meshes"), w.exports.meshes);
+      if (const json* me = e.get("meshes")) {
+        parse_meshes(ctx, me, e.at("meshes"), w.exports.meshes);
+        // A budget below two triangles per tile cannot be met: say so now, not halfway through the build.
+        const auto layout = exporters::landscape_layout(w.width, w.height);
+        const int quads = w.exports.meshes.tile_quads.value_or(
+            layout ? default_tile_quads(layout->quads_per_section * layout->sections_per_component) : 512);
+        const std::int64_t tiles = std::int64_t((w.width - 2) / quads + 1) * std::int64_t((w.height - 2) / quads + 1);
+        for (std::size_t k = 0; k < w.exports.meshes.lods.size(); ++k)
+          if (const auto n = w.exports.meshes.lods[k].max_triangles; n && *n < 2 * tiles)
+            ctx.error(e.at("meshes") + "/lods/" + std::to_string(k) + "/max_triangles",
+                      "expected at least " + std::to_string(2 * tiles) + " (2 per tile, " + std::to_string(tiles) + " tiles), got " +
+                          std::to_string(*n));
+      }
     }
   }
   if (!ctx.errors.empty()) {

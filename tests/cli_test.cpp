@@ -39,6 +39,19 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   bool terrain_stage = false;
   for (const auto& s : m["stages"]) terrain_stage |= s["name"].get<std::string>().find("terrain") != std::string::npos;
   EXPECT_TRUE(terrain_stage);
+  // Four terrain LODs, each listed with its bound, measured error and triangles.
+  ASSERT_EQ(m["meshes"]["terrain"].size(), 4u);
+  std::size_t previous = SIZE_MAX;
+  for (int k = 0; k < 4; ++k) {
+    const json& e = m["meshes"]["terrain"][k];
+    EXPECT_EQ(e["path"], "meshes/terrain_lod" + std::to_string(k) + ".glb");
+    EXPECT_TRUE(fs::exists(out / e["path"].get<std::string>()));
+    EXPECT_LE(e["max_error_m"].get<double>(), e["error_bound_m"].get<double>());
+    EXPECT_LT(e["triangles"].get<std::size_t>(), previous);
+    previous = e["triangles"].get<std::size_t>();
+    EXPECT_EQ(e["tiles"], 16);  // 2017 samples: 4 x 4 tiles of 504 quads (4 UE components)
+  }
+  EXPECT_EQ(m["meshes"]["tile_quads"], 504);
   const auto preview = worldsmith::exporters::read_png((out / "preview/preview.png").string());
   EXPECT_LE(std::max(preview.width, preview.height), 2048);
   EXPECT_EQ(preview.channels, 3);
@@ -91,6 +104,51 @@ TEST(Cli, BadInputExitsTwoAndWritesNothing) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("not a directory"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+TEST(Cli, MeshCommandRefusesBadInputWithExitTwoAndNoFile) {
+  const auto dir = wstest::scratch("mesh-bad");
+  std::vector<std::uint16_t> v(65 * 65, 1000);
+  const auto png16 = worldsmith::exporters::encode_png_gray16(65, 65, v);
+  wstest::write_file(dir / "ok.png", std::string(png16.begin(), png16.end()));
+  const auto png8 = worldsmith::exporters::encode_png_gray8(65, 65, std::vector<std::uint8_t>(65 * 65, 7));
+  wstest::write_file(dir / "eight.png", std::string(png8.begin(), png8.end()));
+  wstest::write_file(dir / "corrupt.png", std::string(png16.begin(), png16.begin() + 100));
+  wstest::write_file(dir / "odd.r16", std::string(2 * 65 * 64, '\0'));
+  const std::string out = " -o " + (dir / "out.glb").string();
+  const std::string ok = (dir / "ok.png").string();
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {(dir / "eight.png").string() + " --z-range 0 10 --max-error 1", "expected a 16-bit grayscale PNG, got 8-bit"},
+      {(dir / "corrupt.png").string() + " --z-range 0 10 --max-error 1", "corrupt.png"},
+      {(dir / "missing.png").string() + " --z-range 0 10 --max-error 1", "missing.png"},
+      {(dir / "odd.r16").string() + " --z-range 0 10 --max-error 1", "expected a square 16-bit little-endian .r16"},
+      {ok + " --max-error 1", "--z-range"},
+      {ok + " --z-range 10 0 --max-error 1", "--z-range: expected MIN MAX with MIN < MAX"},
+      {ok + " --z-range 0 10", "--max-error M or --max-triangles N"},
+      {ok + " --z-range 0 10 --max-error 0", "--max-error: expected a positive number"},
+      {ok + " --z-range 0 10 --max-error -1", "--max-error"},
+      {ok + " --z-range 0 10 --max-error 1 --max-triangles 10", "excludes"},
+      {ok + " --z-range 0 10 --max-triangles 1", "--max-triangles 1 is impossible"},
+      {ok + " --z-range 0 10 --max-error 1 --lods 2,0", "--lods: expected positive errors"},
+      {ok + " --z-range 0 10 --max-error 1 --spacing 0", "--spacing"},
+      {ok + " --z-range 0 10 --max-error 1 --tile 0", "--tile"},
+  };
+  for (const auto& [args, message] : cases) {
+    const auto r = wstest::run("mesh " + args + out);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(dir / "out.glb")) << args;
+  }
+  auto r = wstest::run("mesh " + ok + " --z-range 0 10 --max-error 1 -o " + (dir / "out.png").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("expected a .glb file name"), std::string::npos) << r.output;
+  r = wstest::run("mesh " + ok + " --z-range 0 10 --max-error 1 -o " + (dir / "no/such/dir/x.glb").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("does not exist"), std::string::npos) << r.output;
+  r = wstest::run("mesh " + ok + " --z-range 0 10 --max-error 1" + out);
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("LOD0, 2 triangles"), std::string::npos) << r.output;  // flat ground, one tile
   fs::remove_all(dir);
 }
 

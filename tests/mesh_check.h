@@ -59,4 +59,40 @@ inline double brute_force_error(const mesh::Heightfield& f, const mesh::TileMesh
   return worst;
 }
 
+// The same check for any triangles in world metres (X east, Y north, Z up)
+// whose corners stand on samples: the largest error over every sample, and a
+// failure for a corner off the sample grid or a sample no triangle covers.
+// Vertical triangles (skirts) cover nothing.
+inline double brute_force_error_world(const mesh::Heightfield& f, const std::vector<std::array<double, 3>>& p,
+                                      const std::vector<mesh::Triangle>& tris) {
+  std::vector<std::array<long, 2>> g(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const double i = (p[k][0] - f.origin_x()) / f.spacing(), j = (p[k][1] - f.origin_y()) / f.spacing();
+    g[k] = {std::lround(i), std::lround(j)};
+    EXPECT_NEAR(i, double(g[k][0]), 1e-6) << "vertex " << k << " is off the sample grid";
+    EXPECT_NEAR(j, double(g[k][1]), 1e-6) << "vertex " << k << " is off the sample grid";
+  }
+  std::vector<char> covered(f.size(), 0);
+  double worst = 0;
+  for (const auto& t : tris) {
+    const auto &a = g[t[0]], &b = g[t[1]], &c = g[t[2]];
+    const long area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+    if (area == 0) continue;
+    EXPECT_GT(area, 0) << "a triangle faces down";
+    if (area < 0) continue;
+    for (long y = std::min({a[1], b[1], c[1]}); y <= std::max({a[1], b[1], c[1]}); ++y)
+      for (long x = std::min({a[0], b[0], c[0]}); x <= std::max({a[0], b[0], c[0]}); ++x) {
+        const long w0 = (b[0] - x) * (c[1] - y) - (c[0] - x) * (b[1] - y);
+        const long w1 = (c[0] - x) * (a[1] - y) - (a[0] - x) * (c[1] - y);
+        const long w2 = area - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        const double z = (double(w0) * p[t[0]][2] + double(w1) * p[t[1]][2] + double(w2) * p[t[2]][2]) / double(area);
+        worst = std::max(worst, std::fabs(double(f.at(int(x), int(y))) - z));
+        covered[std::size_t(y) * std::size_t(f.width()) + std::size_t(x)] = 1;
+      }
+  }
+  EXPECT_EQ(std::count(covered.begin(), covered.end(), 0), 0) << "samples no triangle covers";
+  return worst;
+}
+
 }  // namespace wstest

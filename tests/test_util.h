@@ -33,9 +33,10 @@ struct RunResult {
   std::string output;  // stdout and stderr
 };
 
-inline RunResult run(const std::string& args) {
+// Runs a shell command; stdout and stderr together.
+inline RunResult shell(const std::string& command) {
   RunResult r;
-  const std::string cmd = std::string(WORLDSMITH_BINARY) + " " + args + " 2>&1";
+  const std::string cmd = command + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   char buf[4096];
   std::size_t n;
@@ -43,6 +44,13 @@ inline RunResult run(const std::string& args) {
   int st = pclose(p);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+inline RunResult run(const std::string& args) { return shell(std::string(WORLDSMITH_BINARY) + " " + args); }
+
+// A script of tools/ (the npm glTF clients `make test` installs) run with node.
+inline RunResult node_tool(const std::string& script, const std::string& args) {
+  return shell("node " WORLDSMITH_SOURCE_DIR "/tools/" + script + " " + args);
 }
 
 inline std::string read_file(const std::filesystem::path& p) {
