@@ -58,7 +58,7 @@ std::vector<std::uint16_t> encode_heightmap(const mesh::Heightfield& heights, co
 // InputError naming the file.
 struct Heightmap16 {
   int width = 0, height = 0;
-  std::vector<std::uint16_t> values;
+  mesh::BigVector<std::uint16_t> values;
 };
 Heightmap16 read_heightmap16(const std::string& path);
 

@@ -76,8 +76,6 @@ Image read_png(const std::string& path) {
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   if (!info) throw std::runtime_error("libpng: out of memory");
   Image img;
-  std::vector<png_bytep> rows;
-  std::vector<std::uint8_t> raw;
   if (setjmp(png_jmpbuf(png))) {
     png_destroy_read_struct(&png, &info, nullptr);
     throw InputError(path + ": corrupt PNG (" + st.message + ")");
@@ -99,23 +97,19 @@ Image read_png(const std::string& path) {
   img.channels = png_get_channels(png, info);
   img.bit_depth = depth;
   const std::size_t row_bytes = png_get_rowbytes(png, info);
-  raw.resize(row_bytes * std::size_t(img.height));
-  rows.resize(std::size_t(img.height));
-  for (int y = 0; y < img.height; ++y) rows[std::size_t(y)] = raw.data() + std::size_t(y) * row_bytes;
-  png_read_image(png, rows.data());
+  const std::size_t row_values = std::size_t(img.width) * std::size_t(img.channels);
+  img.values.resize(row_values * std::size_t(img.height));
+  if (depth == 16) {  // rows decode straight into the values (already swapped to little-endian)
+    for (int y = 0; y < img.height; ++y) png_read_row(png, reinterpret_cast<png_bytep>(img.values.data() + std::size_t(y) * row_values), nullptr);
+  } else {
+    std::vector<std::uint8_t> raw(row_bytes);
+    for (int y = 0; y < img.height; ++y) {
+      png_read_row(png, raw.data(), nullptr);
+      for (std::size_t x = 0; x < row_values; ++x) img.values[std::size_t(y) * row_values + x] = raw[x];
+    }
+  }
   png_read_end(png, nullptr);
   png_destroy_read_struct(&png, &info, nullptr);
-  const std::size_t n = std::size_t(img.width) * std::size_t(img.height) * std::size_t(img.channels);
-  img.values.resize(n);
-  if (depth == 16) {
-    for (int y = 0; y < img.height; ++y)
-      std::memcpy(img.values.data() + std::size_t(y) * std::size_t(img.width) * std::size_t(img.channels),
-                  rows[std::size_t(y)], std::size_t(img.width) * std::size_t(img.channels) * 2);
-  } else {
-    for (int y = 0; y < img.height; ++y)
-      for (std::size_t x = 0; x < std::size_t(img.width) * std::size_t(img.channels); ++x)
-        img.values[std::size_t(y) * std::size_t(img.width) * std::size_t(img.channels) + x] = rows[std::size_t(y)][x];
-  }
   return img;
 }
 

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "mesh/huge_pages.h"
+
 namespace worldsmith::exporters {
 
 // A decoded image: `values` holds width * height * channels samples, rows top to
@@ -13,7 +15,7 @@ namespace worldsmith::exporters {
 struct Image {
   int width = 0, height = 0, channels = 0, bit_depth = 0;
   bool indexed = false;
-  std::vector<std::uint16_t> values;
+  mesh::BigVector<std::uint16_t> values;
 };
 
 // Throws InputError naming `path` for a missing, unreadable or corrupt file.

@@ -5,6 +5,8 @@
 #include <utility>
 #include <vector>
 
+#include "mesh/huge_pages.h"
+
 namespace worldsmith::mesh {
 
 // A half-open rectangle of sample indices: columns [x0, x1), rows [y0, y1).
@@ -47,7 +49,7 @@ class Heightfield {
   std::size_t index(int i, int j) const { return std::size_t(j) * std::size_t(width_) + std::size_t(i); }
   int width_ = 0, height_ = 0;
   double spacing_ = 1.0, origin_x_ = 0.0, origin_y_ = 0.0;
-  std::vector<float> heights_;
+  BigVector<float> heights_;
 };
 
 // A tile: a core rectangle of a heightfield plus a halo of neighbouring samples,

@@ -31,29 +31,29 @@ struct Plane {
 
 // Calls row(y, x_first, x_last) for every grid row y inside `clip` with the
 // inclusive span of grid columns inside the triangle p (sample units), edges
-// included; nothing for a triangle flat in XY.
+// included; nothing for a triangle flat in XY. The 1e-7 tolerance includes
+// samples on edges; a sample off an edge whose corners are on the grid is at
+// least 1 / (triangle height) away from it.
 template <class RowFn>
-void for_each_row_span(const std::array<std::array<double, 2>, 3>& p, Rect clip, RowFn&& row) {
+void for_each_row_span(std::array<std::array<double, 2>, 3> p, Rect clip, RowFn&& row) {
   constexpr double eps = 1e-7;
-  const double ylo = std::min({p[0][1], p[1][1], p[2][1]}), yhi = std::max({p[0][1], p[1][1], p[2][1]});
-  const int y_first = std::max(clip.y0, int(std::ceil(ylo - eps)));
-  const int y_last = std::min(clip.y1 - 1, int(std::floor(yhi + eps)));
-  const double area2 = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
-  if (std::fabs(area2) < 1e-12) return;
+  std::sort(p.begin(), p.end(), [](const auto& a, const auto& b) { return a[1] < b[1]; });
+  const auto& [x0, y0] = p[0];
+  const auto& [x1, y1] = p[1];
+  const auto& [x2, y2] = p[2];
+  const double det = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+  if (std::fabs(det) < 1e-12 || y2 - y0 < 1e-12) return;
+  const bool middle_left = det < 0.0;  // the middle corner is left of the long edge p0 -> p2
+  const double long_slope = (x2 - x0) / (y2 - y0);
+  const double low_slope = y1 - y0 > 1e-12 ? (x1 - x0) / (y1 - y0) : 0.0;
+  const double high_slope = y2 - y1 > 1e-12 ? (x2 - x1) / (y2 - y1) : 0.0;
+  const int y_first = std::max(clip.y0, int(std::ceil(y0 - eps)));
+  const int y_last = std::min(clip.y1 - 1, int(std::floor(y2 + eps)));
   for (int y = y_first; y <= y_last; ++y) {
-    double xl = 1e300, xr = -1e300;
-    for (int e = 0; e < 3; ++e) {
-      const auto& a = p[std::size_t(e)];
-      const auto& b = p[std::size_t((e + 1) % 3)];
-      if (a[1] == b[1]) {
-        if (std::fabs(double(y) - a[1]) <= eps) xl = std::min({xl, a[0], b[0]}), xr = std::max({xr, a[0], b[0]});
-        continue;
-      }
-      if (double(y) < std::min(a[1], b[1]) - eps || double(y) > std::max(a[1], b[1]) + eps) continue;
-      const double t = std::clamp((double(y) - a[1]) / (b[1] - a[1]), 0.0, 1.0);
-      const double x = a[0] + t * (b[0] - a[0]);
-      xl = std::min(xl, x), xr = std::max(xr, x);
-    }
+    const double yy = std::clamp(double(y), y0, y2);
+    const double x_long = x0 + (yy - y0) * long_slope;
+    const double x_short = yy < y1 ? x0 + (yy - y0) * low_slope : x1 + (yy - y1) * high_slope;
+    const double xl = middle_left ? x_short : x_long, xr = middle_left ? x_long : x_short;
     const int x_first = std::max(clip.x0, int(std::ceil(xl - eps)));
     const int x_last = std::min(clip.x1 - 1, int(std::floor(xr + eps)));
     if (x_first <= x_last) row(y, x_first, x_last);

@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "mesh/error_scan.h"
+#include "mesh/raster.h"
 
 namespace worldsmith::mesh {
 
@@ -92,44 +93,27 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
   // Scans the face's interior samples (tile border samples are settled by the
   // border profiles) for the one of largest error.
   auto rescan = [&](Cdt::Face_handle f) {
-    std::array<std::array<int, 2>, 3> v;
-    for (int k = 0; k < 3; ++k) v[std::size_t(k)] = {int(f->vertex(k)->point().x()), int(f->vertex(k)->point().y())};
-    std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a[1] < b[1]; });
-    const auto [x0, y0] = v[0];
-    const auto [x1, y1] = v[1];
-    const auto [x2, y2] = v[2];
-    const double z0 = height_at(x0, y0), z1 = height_at(x1, y1), z2 = height_at(x2, y2);
-    const double det = double(x1 - x0) * double(y2 - y0) - double(x2 - x0) * double(y1 - y0);
-    const double dzdx = ((z1 - z0) * double(y2 - y0) - (z2 - z0) * double(y1 - y0)) / det;
-    const double dzdy = ((z2 - z0) * double(x1 - x0) - (z1 - z0) * double(x2 - x0)) / det;
-    // det < 0: the middle vertex is left of the long edge v0 -> v2.
-    const bool middle_left = det < 0.0;
-    // Edge x at row y: xa + (y - ya) * slope. A sample off an edge is at least
-    // 1 / (tile height) away from it in x, so a 1e-9 tolerance includes exactly
-    // the samples on edges.
-    const double long_slope = double(x2 - x0) / double(y2 - y0);
-    const double low_slope = y1 > y0 ? double(x1 - x0) / double(y1 - y0) : 0.0;
-    const double high_slope = y2 > y1 ? double(x2 - x1) / double(y2 - y1) : 0.0;
+    std::array<std::array<double, 2>, 3> p;
+    std::array<double, 3> z;
+    for (int k = 0; k < 3; ++k) {
+      const auto& q = f->vertex(k)->point();
+      p[std::size_t(k)] = {q.x(), q.y()};
+      z[std::size_t(k)] = height_at(int(q.x()), int(q.y()));
+    }
+    const Plane plane(p, z);
     double worst = -1.0;
     int worst_x = 0, worst_y = 0;
-    const int row_first = std::max(y0, 1), row_last = std::min(y2, h - 2);
-    for (int y = row_first; y <= row_last; ++y) {
-      const double x_long = double(x0) + double(y - y0) * long_slope;
-      const double x_short = y < y1 ? double(x0) + double(y - y0) * low_slope : double(x1) + double(y - y1) * high_slope;
-      const double xl = middle_left ? x_short : x_long, xr = middle_left ? x_long : x_short;
-      const int first = std::max(1, int(std::ceil(xl - 1e-9)));
-      const int last = std::min(w - 2, int(std::floor(xr + 1e-9)));
-      if (first > last) continue;
+    for_each_row_span(p, Rect{1, 1, w - 1, h - 1}, [&](int y, int first, int last) {
       const float* row = field.row(samples.y0 + y).data() + samples.x0;
-      const double c = z0 + dzdy * double(y - y0) - dzdx * double(x0);
+      const double c = plane.at(0.0, y), a = plane.dzdx;
       const int n = last - first + 1;
       // Long rows: vector max first, and only a row that beats the best is searched for its sample.
-      if (n >= 16 && row_max_error(row + first, n, c, dzdx, first) <= worst) continue;
+      if (n >= 16 && row_max_error(row + first, n, c, a, first) <= worst) return;
       for (int x = first; x <= last; ++x) {
-        const double e = std::fabs(double(row[x]) - (c + dzdx * double(x)));
+        const double e = std::fabs(double(row[x]) - (c + a * double(x)));
         if (e > worst) worst = e, worst_x = x, worst_y = y;
       }
-    }
+    });
     FaceCandidate& info = f->info();
     info.stamp = next_stamp++;
     info.error = std::max(worst, 0.0);

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "mesh/huge_pages.h"
 #include "pipeline/noise.h"
 
 namespace worldsmith::pipeline {
@@ -60,7 +61,7 @@ struct BiotopeSpec {
 // A decoded single-channel image, rows top (north) to bottom.
 struct Raster {
   int width = 0, height = 0;
-  std::vector<std::uint16_t> values;
+  mesh::BigVector<std::uint16_t> values;
   std::uint16_t at(int x, int y) const { return values[std::size_t(y) * std::size_t(width) + std::size_t(x)]; }
 };
 
