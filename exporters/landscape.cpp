@@ -171,29 +171,45 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
   files.wait();
 }
 
-Heightmap16 read_heightmap16(const std::string& path) {
-  Heightmap16 r;
+Heightmap16Reader::Heightmap16Reader(const std::string& path) : path_(path) {
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext == ".r16" || ext == ".R16" || ext == ".raw" || ext == ".RAW") {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path + ": cannot open for reading");
-    std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
-    const std::size_t n = bytes.size() / 2;
-    const int side = int(std::llround(std::sqrt(double(n))));
-    if (bytes.size() % 2 || std::size_t(side) * std::size_t(side) != n || side < 2)
-      throw InputError(path + ": expected a square 16-bit little-endian .r16 heightmap, got " + std::to_string(bytes.size()) + " bytes");
-    r.width = r.height = side;
-    r.values.resize(n);
-    for (std::size_t i = 0; i < n; ++i) r.values[i] = std::uint16_t(std::uint8_t(bytes[2 * i]) | (std::uint8_t(bytes[2 * i + 1]) << 8));
-    return r;
+    raw_ = std::make_unique<std::ifstream>(path, std::ios::binary | std::ios::ate);
+    if (!*raw_) throw InputError(path + ": cannot open for reading");
+    const auto bytes = std::uint64_t(raw_->tellg());
+    raw_->seekg(0);
+    const std::uint64_t n = bytes / 2;
+    const auto side = std::uint64_t(std::llround(std::sqrt(double(n))));
+    if (bytes % 2 || side * side != n || side < 2)
+      throw InputError(path + ": expected a square 16-bit little-endian .r16 heightmap, got " + std::to_string(bytes) + " bytes");
+    width_ = height_ = int(side);
+    return;
   }
-  Image img = read_png(path);
-  if (img.channels != 1 || img.bit_depth != 16)
-    throw InputError(path + ": expected a 16-bit grayscale PNG, got " + std::to_string(img.bit_depth) + "-bit with " +
-                     std::to_string(img.channels) + " channel(s)");
-  r.width = img.width;
-  r.height = img.height;
-  r.values = std::move(img.values);
+  png_ = std::make_unique<PngRowReader>(path);
+  if (png_->channels() != 1 || png_->bit_depth() != 16 || png_->indexed())
+    throw InputError(path + ": expected a 16-bit grayscale PNG, got " + std::to_string(png_->bit_depth()) + "-bit with " +
+                     std::to_string(png_->channels()) + " channel(s)");
+  width_ = png_->width();
+  height_ = png_->height();
+}
+
+Heightmap16Reader::~Heightmap16Reader() = default;
+
+void Heightmap16Reader::read_row(std::uint16_t* out) {
+  if (png_) return png_->read_row(out);
+  std::vector<unsigned char> bytes(2 * std::size_t(width_));
+  if (!raw_->read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
+    throw InputError(path_ + ": could not read the whole .r16 file");
+  for (int i = 0; i < width_; ++i) out[i] = std::uint16_t(bytes[2 * std::size_t(i)] | (bytes[2 * std::size_t(i) + 1] << 8));
+}
+
+Heightmap16 read_heightmap16(const std::string& path) {
+  Heightmap16Reader reader(path);
+  Heightmap16 r;
+  r.width = reader.width();
+  r.height = reader.height();
+  r.values.resize(std::size_t(r.width) * std::size_t(r.height));
+  for (int y = 0; y < r.height; ++y) reader.read_row(r.values.data() + std::size_t(y) * std::size_t(r.width));
   return r;
 }
 

@@ -4,11 +4,14 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "exporters/files.h"
+#include "exporters/png.h"
 #include "mesh/heightfield.h"
 
 namespace worldsmith::exporters {
@@ -61,6 +64,22 @@ struct Heightmap16 {
   mesh::BigVector<std::uint16_t> values;
 };
 Heightmap16 read_heightmap16(const std::string& path);
+
+// The same, row by row (top first), for callers that start before the last row is in.
+class Heightmap16Reader {
+ public:
+  explicit Heightmap16Reader(const std::string& path);  // reads the header
+  ~Heightmap16Reader();
+  int width() const { return width_; }
+  int height() const { return height_; }
+  void read_row(std::uint16_t* out);  // width values
+
+ private:
+  std::string path_;
+  std::unique_ptr<PngRowReader> png_;
+  std::unique_ptr<std::ifstream> raw_;
+  int width_ = 0, height_ = 0;
+};
 
 // Writes landscape/heightmap.png, landscape/heightmap.r16, optional World Partition
 // tiles (tiles = [nx, ny]) and landscape/layers/<name>.png. Layers are 8-bit weights in

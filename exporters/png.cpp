@@ -65,51 +65,88 @@ std::vector<std::uint8_t> encode_png_rgb8(int width, int height, std::span<const
   return encode(width, height, PNG_COLOR_TYPE_RGB, 8, rgb.data(), std::size_t(width) * 3);
 }
 
-Image read_png(const std::string& path) {
-  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), std::fclose);
-  if (!f) throw InputError(path + ": cannot open for reading (" + std::strerror(errno) + ")");
+struct PngRowReader::State {
+  std::unique_ptr<FILE, int (*)(FILE*)> file{nullptr, std::fclose};
+  png_structp png = nullptr;
+  png_infop info = nullptr;
+  ErrorState error;
+  std::string path;
+  std::vector<std::uint8_t> raw;  // one decoded row
+  std::vector<std::uint8_t> whole;  // an interlaced image, decoded at once
+  std::vector<png_bytep> rows;
+  int next_row = 0;
+  ~State() {
+    if (png) png_destroy_read_struct(&png, &info, nullptr);
+  }
+};
+
+PngRowReader::PngRowReader(const std::string& path) : state_(std::make_unique<State>()) {
+  State& s = *state_;
+  s.path = path;
+  s.file.reset(std::fopen(path.c_str(), "rb"));
+  if (!s.file) throw InputError(path + ": cannot open for reading (" + std::strerror(errno) + ")");
   std::uint8_t sig[8];
-  if (std::fread(sig, 1, 8, f.get()) != 8 || png_sig_cmp(sig, 0, 8))
-    throw InputError(path + ": expected a PNG file, got something else");
-  ErrorState st;
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &st, on_error, on_warning);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (!info) throw std::runtime_error("libpng: out of memory");
-  Image img;
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_read_struct(&png, &info, nullptr);
-    throw InputError(path + ": corrupt PNG (" + st.message + ")");
+  if (std::fread(sig, 1, 8, s.file.get()) != 8 || png_sig_cmp(sig, 0, 8)) throw InputError(path + ": expected a PNG file, got something else");
+  s.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &s.error, on_error, on_warning);
+  s.info = s.png ? png_create_info_struct(s.png) : nullptr;
+  if (!s.info) throw std::runtime_error("libpng: out of memory");
+  if (setjmp(png_jmpbuf(s.png))) throw InputError(path + ": corrupt PNG (" + s.error.message + ")");
+  png_init_io(s.png, s.file.get());
+  png_set_sig_bytes(s.png, 8);
+  png_set_user_limits(s.png, 1 << 16, 1 << 16);
+  png_read_info(s.png, s.info);
+  const int ct = png_get_color_type(s.png, s.info);
+  const int depth = png_get_bit_depth(s.png, s.info);
+  const bool interlaced = png_get_interlace_type(s.png, s.info) != PNG_INTERLACE_NONE;
+  if (interlaced) png_set_interlace_handling(s.png);
+  indexed_ = ct == PNG_COLOR_TYPE_PALETTE;
+  if (ct == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(s.png);
+  if (indexed_ && depth < 8) png_set_packing(s.png);
+  if (depth == 16) png_set_swap(s.png);
+  png_read_update_info(s.png, s.info);
+  width_ = int(png_get_image_width(s.png, s.info));
+  height_ = int(png_get_image_height(s.png, s.info));
+  channels_ = png_get_channels(s.png, s.info);
+  bit_depth_ = png_get_bit_depth(s.png, s.info);
+  const std::size_t row_bytes = png_get_rowbytes(s.png, s.info);
+  s.raw.resize(row_bytes);
+  if (interlaced) {  // rows only exist once every pass is in
+    s.whole.resize(row_bytes * std::size_t(height_));
+    s.rows.resize(static_cast<std::size_t>(height_));  // in State: nothing of this frame is skipped by libpng's longjmp
+    for (int y = 0; y < height_; ++y) s.rows[std::size_t(y)] = s.whole.data() + std::size_t(y) * row_bytes;
+    png_read_image(s.png, s.rows.data());
   }
-  png_init_io(png, f.get());
-  png_set_sig_bytes(png, 8);
-  png_set_user_limits(png, 1 << 16, 1 << 16);
-  png_read_info(png, info);
-  const int ct = png_get_color_type(png, info);
-  int depth = png_get_bit_depth(png, info);
-  img.width = int(png_get_image_width(png, info));
-  img.height = int(png_get_image_height(png, info));
-  img.indexed = ct == PNG_COLOR_TYPE_PALETTE;
-  if (ct == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(png);
-  if (img.indexed && depth < 8) png_set_packing(png);
-  if (depth == 16) png_set_swap(png);
-  png_read_update_info(png, info);
-  depth = png_get_bit_depth(png, info);
-  img.channels = png_get_channels(png, info);
-  img.bit_depth = depth;
-  const std::size_t row_bytes = png_get_rowbytes(png, info);
-  const std::size_t row_values = std::size_t(img.width) * std::size_t(img.channels);
-  img.values.resize(row_values * std::size_t(img.height));
-  if (depth == 16) {  // rows decode straight into the values (already swapped to little-endian)
-    for (int y = 0; y < img.height; ++y) png_read_row(png, reinterpret_cast<png_bytep>(img.values.data() + std::size_t(y) * row_values), nullptr);
+}
+
+PngRowReader::~PngRowReader() = default;
+
+void PngRowReader::read_row(std::uint16_t* out) {
+  State& s = *state_;
+  if (setjmp(png_jmpbuf(s.png))) throw InputError(s.path + ": corrupt PNG (" + s.error.message + ")");
+  const std::size_t n = std::size_t(width_) * std::size_t(channels_);
+  if (!s.whole.empty()) {
+    const std::uint8_t* row = s.whole.data() + std::size_t(s.next_row++) * s.raw.size();
+    if (bit_depth_ == 16) std::memcpy(out, row, n * 2);
+    else for (std::size_t x = 0; x < n; ++x) out[x] = row[x];
+  } else if (bit_depth_ == 16) {  // straight into the caller's row, already little-endian
+    png_read_row(s.png, reinterpret_cast<png_bytep>(out), nullptr);
   } else {
-    std::vector<std::uint8_t> raw(row_bytes);
-    for (int y = 0; y < img.height; ++y) {
-      png_read_row(png, raw.data(), nullptr);
-      for (std::size_t x = 0; x < row_values; ++x) img.values[std::size_t(y) * row_values + x] = raw[x];
-    }
+    png_read_row(s.png, s.raw.data(), nullptr);
+    for (std::size_t x = 0; x < n; ++x) out[x] = s.raw[x];
   }
-  png_read_end(png, nullptr);
-  png_destroy_read_struct(&png, &info, nullptr);
+}
+
+Image read_png(const std::string& path) {
+  PngRowReader reader(path);
+  Image img;
+  img.width = reader.width();
+  img.height = reader.height();
+  img.channels = reader.channels();
+  img.bit_depth = reader.bit_depth();
+  img.indexed = reader.indexed();
+  const std::size_t row = std::size_t(img.width) * std::size_t(img.channels);
+  img.values.resize(row * std::size_t(img.height));
+  for (int y = 0; y < img.height; ++y) reader.read_row(img.values.data() + std::size_t(y) * row);
   return img;
 }
 

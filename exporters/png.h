@@ -1,6 +1,7 @@
 // PNG encoding and decoding (libpng), in memory, deterministic bytes.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -20,6 +21,27 @@ struct Image {
 
 // Throws InputError naming `path` for a missing, unreadable or corrupt file.
 Image read_png(const std::string& path);
+
+// Row by row decoding, for callers that start work before the whole image is
+// in: the constructor reads the header, read_row the next row (top first) of
+// width * channels values. Both throw InputError naming the file.
+class PngRowReader {
+ public:
+  explicit PngRowReader(const std::string& path);
+  ~PngRowReader();
+  int width() const { return width_; }
+  int height() const { return height_; }
+  int channels() const { return channels_; }
+  int bit_depth() const { return bit_depth_; }
+  bool indexed() const { return indexed_; }
+  void read_row(std::uint16_t* out);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+  int width_ = 0, height_ = 0, channels_ = 0, bit_depth_ = 0;
+  bool indexed_ = false;
+};
 
 std::vector<std::uint8_t> encode_png_gray16(int width, int height, std::span<const std::uint16_t> values);
 std::vector<std::uint8_t> encode_png_gray8(int width, int height, std::span<const std::uint8_t> values);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <mutex>
 #include <stdexcept>
 
 namespace worldsmith::mesh {
@@ -35,40 +36,50 @@ std::size_t LodMesh::triangles() const {
 }
 
 LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_error, float skirt_depth,
-                 const std::function<void(double)>& progress) {
+                 const std::function<void(double)>& progress, const AwaitSamples& await) {
   const int nx = tiling.nx, ny = tiling.ny;
-  // Row edges: south side of tile row ty is row line ty; column edges likewise.
-  std::vector<std::vector<int>> row_edges(std::size_t((ny + 1) * nx)), column_edges(std::size_t((nx + 1) * ny));
-  tbb::parallel_for(0, (ny + 1) * nx + (nx + 1) * ny, [&](int e) {
-    std::vector<float> line;
-    if (e < (ny + 1) * nx) {
-      const int line_y = e / nx, tx = e % nx;
+  // Row line k is the south side of tile row k (the north side of row k - 1);
+  // column lines likewise. Each edge is simplified once, by whichever of its
+  // two tiles gets there first: the same vector for both.
+  const std::size_t row_count = std::size_t((ny + 1) * nx), column_count = std::size_t((nx + 1) * ny);
+  std::vector<std::vector<int>> row_edges(row_count), column_edges(column_count);
+  std::vector<std::once_flag> row_once(row_count), column_once(column_count);
+  auto row_edge = [&](int line_y, int tx) -> const std::vector<int>& {
+    const std::size_t e = std::size_t(line_y * nx + tx);
+    std::call_once(row_once[e], [&] {
       const Rect r = tiling.tile(tx, std::min(line_y, ny - 1));
       const int j = line_y < ny ? r.y0 : r.y1 - 1;
-      for (int i = r.x0; i < r.x1; ++i) line.push_back(field.at(i, j));
-      row_edges[std::size_t(e)] = simplify_profile(line, max_error);
-    } else {
-      const int k = e - (ny + 1) * nx, line_x = k / ny, ty = k % ny;
+      const auto heights = field.row(j).subspan(std::size_t(r.x0), std::size_t(r.width()));
+      row_edges[e] = simplify_profile(heights, max_error);
+    });
+    return row_edges[e];
+  };
+  auto column_edge = [&](int line_x, int ty) -> const std::vector<int>& {
+    const std::size_t e = std::size_t(line_x * ny + ty);
+    std::call_once(column_once[e], [&] {
       const Rect r = tiling.tile(std::min(line_x, nx - 1), ty);
       const int i = line_x < nx ? r.x0 : r.x1 - 1;
+      std::vector<float> line;
       for (int j = r.y0; j < r.y1; ++j) line.push_back(field.at(i, j));
-      column_edges[std::size_t(k)] = simplify_profile(line, max_error);
-    }
-  });
+      column_edges[e] = simplify_profile(line, max_error);
+    });
+    return column_edges[e];
+  };
 
   LodMesh lod;
   lod.error_bound = max_error;
   lod.tiles.resize(std::size_t(nx * ny));
   std::atomic<int> done{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, nx * ny, 1), [&](const tbb::blocked_range<int>& range) {
-    for (int t = range.begin(); t != range.end(); ++t) {
-      const int tx = t % nx, ty = t / nx;
-      TileBorders b{row_edges[std::size_t(ty * nx + tx)], row_edges[std::size_t((ty + 1) * nx + tx)],
-                    column_edges[std::size_t(tx * ny + ty)], column_edges[std::size_t((tx + 1) * ny + ty)]};
-      TileMesh m = triangulate_tile(field, tiling.tile(tx, ty), b, max_error);
+    for (int k = range.begin(); k != range.end(); ++k) {
+      const int tx = k % nx, ty = ny - 1 - k / nx;  // north row first
+      const Rect rect = tiling.tile(tx, ty);
+      if (await) await(rect);
+      const TileBorders b{row_edge(ty, tx), row_edge(ty + 1, tx), column_edge(tx, ty), column_edge(tx + 1, ty)};
+      TileMesh m = triangulate_tile(field, rect, b, max_error);
       m.tile_x = tx, m.tile_y = ty;
       if (skirt_depth > 0.0f) add_skirt(m, skirt_depth);
-      lod.tiles[std::size_t(t)] = std::move(m);
+      lod.tiles[std::size_t(ty * nx + tx)] = std::move(m);
       if (progress) progress(double(++done) / double(nx * ny));
     }
   });

@@ -24,11 +24,16 @@ struct LodMesh {
   std::size_t triangles() const; // surface triangles, skirts not counted
 };
 
+// Blocks until the field's samples of a rectangle are filled in: lets meshing
+// start while a heightmap is still being read (rows arrive north first).
+using AwaitSamples = std::function<void(const Rect&)>;
+
 // One LOD: every tile edge is simplified once (simplify_profile) and handed to
-// both tiles that share it, then the tiles are triangulated in parallel. The
-// result does not depend on the thread count or order. skirt_depth 0 = none.
+// both tiles that share it, and the tiles are triangulated in parallel, north
+// row first. The result does not depend on the thread count or order.
+// skirt_depth 0 = none.
 LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_error, float skirt_depth,
-                 const std::function<void(double)>& progress = {});
+                 const std::function<void(double)>& progress = {}, const AwaitSamples& await = {});
 
 // A unit normal (X east, Y north, Z up) at a sample, from the full-resolution
 // heightfield by central differences (one-sided at the field's edges).

@@ -1,6 +1,9 @@
 #include "pipeline/mesh_command.h"
 
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -30,14 +33,42 @@ void run_mesh_command(const MeshCommand& c, Log& log) {
   if (!fs::path(c.out).parent_path().empty() && !fs::is_directory(fs::path(c.out).parent_path()))
     throw InputError("-o: directory " + fs::path(c.out).parent_path().string() + " does not exist");
 
-  const exporters::Heightmap16 image = exporters::read_heightmap16(c.heightmap);
-  if (image.width < 2 || image.height < 2) throw InputError(c.heightmap + ": a heightmap needs at least 2 x 2 samples");
-  mesh::Heightfield field(image.width, image.height, c.spacing, 0.0, 0.0);
+  exporters::Heightmap16Reader reader(c.heightmap);
+  const int width = reader.width(), height = reader.height();
+  if (width < 2 || height < 2) throw InputError(c.heightmap + ": a heightmap needs at least 2 x 2 samples");
+  mesh::Heightfield field(width, height, c.spacing, 0.0, 0.0);
+
+  // The image is decoded on its own thread while the first tiles (north
+  // first, as the rows arrive) are already being meshed.
+  std::mutex mutex;
+  std::condition_variable rows_arrived;
+  int rows_in = 0;
+  std::exception_ptr read_failure;
   const double step = (c.z_max - c.z_min) / 65535.0;
-  for (int row = 0; row < image.height; ++row) {
-    auto dst = field.row(image.height - 1 - row);  // image row 0 is the north edge
-    for (int i = 0; i < image.width; ++i) dst[std::size_t(i)] = float(c.z_min + step * image.values[std::size_t(row) * std::size_t(image.width) + std::size_t(i)]);
-  }
+  std::jthread decoder([&] {
+    try {
+      std::vector<std::uint16_t> row(static_cast<std::size_t>(width));
+      for (int r = 0; r < height; ++r) {
+        reader.read_row(row.data());
+        auto dst = field.row(height - 1 - r);  // image row 0 is the north edge
+        for (int i = 0; i < width; ++i) dst[std::size_t(i)] = float(c.z_min + step * row[std::size_t(i)]);
+        if (r % 32 == 31 || r == height - 1) {
+          std::lock_guard lock(mutex);
+          rows_in = r + 1;
+          rows_arrived.notify_all();
+        }
+      }
+    } catch (...) {
+      std::lock_guard lock(mutex);
+      read_failure = std::current_exception();
+      rows_arrived.notify_all();
+    }
+  });
+  const mesh::AwaitSamples await = [&](const mesh::Rect& rect) {
+    std::unique_lock lock(mutex);
+    rows_arrived.wait(lock, [&] { return read_failure || rows_in >= height - rect.y0; });
+    if (read_failure) throw std::runtime_error("the heightmap could not be read");  // the reader's own error is rethrown below
+  };
 
   const auto tiling = mesh::mesh_tiling(field.width(), field.height(), c.tile > 0 ? c.tile : 512);
   if (c.max_triangles && *c.max_triangles < std::size_t(2 * tiling.nx * tiling.ny))
@@ -52,8 +83,17 @@ void run_mesh_command(const MeshCommand& c, Log& log) {
 
   log.stage_begin("mesh");
   const auto t0 = std::chrono::steady_clock::now();
-  const auto lods = build_terrain_meshes(field, options, std::string("worldsmith ") + WORLDSMITH_VERSION,
-                                         [&](double f) { log.progress(f); });
+  std::vector<MeshedLod> lods;
+  try {
+    lods = build_terrain_meshes(field, options, std::string("worldsmith ") + WORLDSMITH_VERSION, [&](double f) { log.progress(f); },
+                                await);
+  } catch (...) {
+    decoder.join();
+    if (read_failure) std::rethrow_exception(read_failure);
+    throw;
+  }
+  decoder.join();
+  if (read_failure) std::rethrow_exception(read_failure);
   log.stage_end(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 
   const fs::path out(c.out);

@@ -61,7 +61,8 @@ mesh::LodMesh mesh_to_budget(const mesh::Heightfield& field, const mesh::MeshTil
 }  // namespace
 
 std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, const TerrainMeshOptions& options,
-                                            const std::string& generator, const std::function<void(double)>& progress) {
+                                            const std::string& generator, const std::function<void(double)>& progress,
+                                            const mesh::AwaitSamples& await) {
   const mesh::MeshTiling tiling = mesh::mesh_tiling(field.width(), field.height(), options.tile_quads);
   std::vector<MeshedLod> out;
   const double levels = double(options.lods.size());
@@ -71,9 +72,11 @@ std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, cons
       if (progress) progress((double(k) + 0.6 * f) / levels);
     };
     double bound = r.max_error.value_or(0.0);
+    if (r.max_triangles && await) await(mesh::Rect{0, 0, field.width(), field.height()});  // the search needs the relief
     mesh::LodMesh lod = r.max_triangles
                             ? mesh_to_budget(field, tiling, *r.max_triangles, options.skirt_depth, options.draco, bound)
-                            : mesh::mesh_lod(field, tiling, exporters::mesher_bound(bound, options.draco), options.skirt_depth, sub);
+                            : mesh::mesh_lod(field, tiling, exporters::mesher_bound(bound, options.draco), options.skirt_depth, sub,
+                                             k == 0 ? await : mesh::AwaitSamples{});
     out.push_back({r, exporters::terrain_lod_glb(field, lod, int(k), bound, options.draco, generator)});
     if (progress) progress(double(k + 1) / levels);
   }

@@ -7,6 +7,7 @@
 
 #include "exporters/terrain_gltf.h"
 #include "mesh/heightfield.h"
+#include "mesh/terrain_mesh.h"
 
 namespace worldsmith::pipeline {
 
@@ -38,7 +39,9 @@ int default_tile_quads(int component_quads);
 
 // Every LOD in order; each meshed from the heightfield with its own bound
 // (never from the previous LOD). Throws InputError for an impossible budget.
+// `await`: see mesh::AwaitSamples; for a field still being filled in.
 std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, const TerrainMeshOptions& options,
-                                            const std::string& generator, const std::function<void(double)>& progress = {});
+                                            const std::string& generator, const std::function<void(double)>& progress = {},
+                                            const mesh::AwaitSamples& await = {});
 
 }  // namespace worldsmith::pipeline

@@ -49,7 +49,7 @@ TEST(Gltf, AxesRoundTripAndMeetUnrealsLandscape) {
   const auto enc = exporters::height_encoding_for(f);
   const auto land = exporters::landscape_import(f, *exporters::landscape_layout(127, 127), enc);
   const auto values = exporters::encode_heightmap(f, enc);  // image rows north first
-  for (const auto [i, j] : {std::pair{0, 0}, {126, 0}, {0, 126}, {50, 77}}) {
+  for (const auto& [i, j] : {std::pair{0, 0}, {126, 0}, {0, 126}, {50, 77}}) {
     const auto ue = gltf_to_ue_cm(exporters::to_gltf({f.x_of(i), f.y_of(j), f.at(i, j)}));
     const int row = 126 - j;
     const double v = values[std::size_t(row) * 127 + std::size_t(i)];
