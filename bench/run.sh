@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The benchmarks behind docs/PERFORMANCE.md: noise kernels and the terrain stage
 # (Google Benchmark, medians of 5), then whole `worldsmith build` runs of the
-# 4033 x 4033 world (median wall time and peak memory of 3).
+# 4033 x 4033 world (median wall time and peak memory of 3), the mesher on a
+# 4097 x 4097 fBm against hmm (HMM=path) and glTF-Transform.
 set -euo pipefail
 build=${1:-build}
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,3 +27,42 @@ for i in 1 2 3; do
   python3 -c "import json,sys; m=json.load(open('$work/out/manifest.json')); print(' '.join(f\"{s['name']}={s['seconds']:.3f}s\" for s in m['stages']))"
 done
 sort -n "$work"/time* | awk 'NR==2 {printf "median wall %.2f s, peak memory %.0f MB\n", $1, $2/1024}'
+
+echo "== worldsmith mesh on the 4097 x 4097 fBm heightmap, 1000 m of relief (3 runs, median wall, peak memory)"
+"$build/bench/worldsmith_fbm_heightmap" 4097 "$work/fbm4097.png"
+mesh_runs() {  # label, then worldsmith mesh arguments
+  local label=$1; shift
+  for i in 1 2 3; do
+    /usr/bin/time -f "%e %M" -o "$work/mt$i" "$build/worldsmith" mesh "$work/fbm4097.png" --z-range 0 1000 -q "$@" > "$work/mesh.out"
+  done
+  sort -n "$work"/mt? | awk -v l="$label" -v t="$(head -1 "$work/mesh.out" | grep -o '[0-9]* triangles')" \
+    'NR==2 {printf "%-28s %s, median wall %.2f s, peak memory %.0f MB\n", l, t, $1, $2/1024}'
+  rm -f "$work"/mt?
+}
+mesh_runs "1 m (LOD0)" --max-error 1 -o "$work/m1.glb"
+mesh_runs "5 m (LOD0)" --max-error 5 -o "$work/m5.glb"
+mesh_runs "1 m + LODs 4, 16, 64 m" --max-error 1 --lods 4,16,64 -o "$work/chain.glb"
+mesh_runs "1 m, 1 thread" --max-error 1 --threads 1 -o "$work/m1t.glb"
+
+# The peer, side by side, when a build of it is given: HMM=/path/to/hmm bash bench/run.sh
+if [ -n "${HMM:-}" ]; then
+  echo "== hmm (greedy insertion, single-threaded) on the same image; its -e is a fraction of the 1000 m range"
+  for e in 0.001 0.005; do
+    "$HMM" "$work/fbm4097.png" /dev/null -z 1000 -e $e 2>&1 | grep -E 'triangles|triangulating' | tr '\n' ' '
+    /usr/bin/time -f "total %e s, peak %M KB" "$HMM" "$work/fbm4097.png" /dev/null -z 1000 -e $e -q 2>&1 | tail -1
+  done
+fi
+
+# Draco size against glTF-Transform's `draco` on the very same mesh at the same
+# quantisation: the plain mesh is made at the bound the Draco one was meshed to.
+gt="$here/tools/node_modules/.bin/gltf-transform"
+if [ -x "$gt" ]; then
+  echo "== Draco size vs glTF-Transform draco (same mesh, same quantisation bits)"
+  for spec in "1 0.9921865 16" "5 4.968745 14"; do
+    set -- $spec
+    "$build/worldsmith" mesh "$work/fbm4097.png" --z-range 0 1000 -q --max-error "$1" -o "$work/ours.glb" > /dev/null
+    "$build/worldsmith" mesh "$work/fbm4097.png" --z-range 0 1000 -q --max-error "$2" --no-draco -o "$work/plain.glb" > /dev/null
+    "$gt" draco "$work/plain.glb" "$work/theirs.glb" --quantize-position "$3" --quantize-normal 12 --quantize-texcoord 16 > /dev/null
+    echo "$1 m: worldsmith $(stat -c %s "$work/ours.glb") bytes, glTF-Transform $(stat -c %s "$work/theirs.glb") bytes (uncompressed $(stat -c %s "$work/plain.glb"))"
+  done
+fi

@@ -1,7 +1,11 @@
 #include "pipeline/terrain_meshes.h"
 
 #include <algorithm>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
 #include <cmath>
+#include <mutex>
 
 #include "mesh/error.h"
 #include "mesh/terrain_mesh.h"
@@ -64,22 +68,31 @@ std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, cons
                                             const std::string& generator, const std::function<void(double)>& progress,
                                             const mesh::AwaitSamples& await) {
   const mesh::MeshTiling tiling = mesh::mesh_tiling(field.width(), field.height(), options.tile_quads);
-  std::vector<MeshedLod> out;
-  const double levels = double(options.lods.size());
-  for (std::size_t k = 0; k < options.lods.size(); ++k) {
+  const std::size_t levels = options.lods.size();
+  std::vector<MeshedLod> out(levels);
+  // The levels run side by side: one level's serial steps (the GLB assembly)
+  // overlap another's parallel ones. Each is a pure function of the field.
+  std::vector<std::atomic<double>> done(levels);
+  std::mutex report;
+  auto advance = [&](std::size_t k, double f) {
+    done[k] = f;
+    if (!progress) return;
+    double sum = 0.0;
+    for (const auto& d : done) sum += d;
+    std::lock_guard lock(report);
+    progress(sum / double(levels));
+  };
+  tbb::parallel_for(std::size_t(0), levels, [&](std::size_t k) {
     const LodRequest& r = options.lods[k];
-    auto sub = [&](double f) {
-      if (progress) progress((double(k) + 0.6 * f) / levels);
-    };
     double bound = r.max_error.value_or(0.0);
     if (r.max_triangles && await) await(mesh::Rect{0, 0, field.width(), field.height()});  // the search needs the relief
     mesh::LodMesh lod = r.max_triangles
                             ? mesh_to_budget(field, tiling, *r.max_triangles, options.skirt_depth, options.draco, bound)
-                            : mesh::mesh_lod(field, tiling, exporters::mesher_bound(bound, options.draco), options.skirt_depth, sub,
-                                             k == 0 ? await : mesh::AwaitSamples{});
-    out.push_back({r, exporters::terrain_lod_glb(field, lod, int(k), bound, options.draco, generator)});
-    if (progress) progress(double(k + 1) / levels);
-  }
+                            : mesh::mesh_lod(field, tiling, exporters::mesher_bound(bound, options.draco), options.skirt_depth,
+                                             [&](double f) { advance(k, 0.6 * f); }, await);
+    out[k] = {r, exporters::terrain_lod_glb(field, lod, int(k), bound, options.draco, generator)};
+    advance(k, 1.0);
+  });
   return out;
 }
 

@@ -52,6 +52,10 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
     EXPECT_EQ(e["tiles"], 16);  // 2017 samples: 4 x 4 tiles of 504 quads (4 UE components)
   }
   EXPECT_EQ(m["meshes"]["tile_quads"], 504);
+  std::string glbs;
+  for (int k = 0; k < 4; ++k) glbs += " " + (out / ("meshes/terrain_lod" + std::to_string(k) + ".glb")).string();
+  const auto v = wstest::node_tool("validate.mjs", glbs);
+  EXPECT_EQ(v.status, 0) << v.output;
   const auto preview = worldsmith::exporters::read_png((out / "preview/preview.png").string());
   EXPECT_LE(std::max(preview.width, preview.height), 2048);
   EXPECT_EQ(preview.channels, 3);

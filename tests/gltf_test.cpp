@@ -144,6 +144,10 @@ TEST(Gltf, MeshCommandOutputPassesTheValidatorAndDecodesElsewhere) {
   ASSERT_EQ(wstest::run(base + "--max-error 0.5 --no-draco --skirt 3 -q -o " + (dir / "p.glb").string()).status, 0);
   const auto budget = wstest::run(base + "--max-triangles 3000 -o " + (dir / "b.glb").string());
   ASSERT_EQ(budget.status, 0) << budget.output;
+  // Thread count and tile order never change the bytes.
+  ASSERT_EQ(wstest::run(base + "--max-error 0.5 --lods 2,8 --tile 64 -q --threads 1 -o " + (dir / "t1.glb").string()).status, 0);
+  for (const char* f : {"", "_lod1", "_lod2"})
+    EXPECT_EQ(wstest::read_file(dir / ("d" + std::string(f) + ".glb")), wstest::read_file(dir / ("t1" + std::string(f) + ".glb"))) << f;
 
   std::string files;
   for (const char* f : {"d.glb", "d_lod1.glb", "d_lod2.glb", "p.glb", "b.glb"}) files += " " + (dir / f).string();
