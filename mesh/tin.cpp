@@ -129,8 +129,9 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
     std::pop_heap(queue.begin(), queue.end());
     const QueueEntry top = queue.back();
     queue.pop_back();
-    // A face destroyed or reshaped since this entry was pushed has a newer
-    // stamp (CGAL keeps erased faces' storage in its container, so reading it is safe).
+    // Inserting a point never erases a face: CGAL splits and flips faces in
+    // place, and every face it touched is incident to the new vertex, so it
+    // was rescanned and got a newer stamp than this entry's.
     if (top.face->info().stamp != top.stamp) continue;
     const int x = int(top.sample % std::uint32_t(w)), y = int(top.sample / std::uint32_t(w));
     const auto v = cdt.insert(Kernel::Point_2(x, y), top.face);
