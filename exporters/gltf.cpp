@@ -2,7 +2,6 @@
 #include "exporters/gltf.h"  // first: nlohmann::json with its default visibility
 
 #define TINYGLTF_IMPLEMENTATION
-#define TINYGLTF_ENABLE_DRACO
 #define TINYGLTF_NO_STB_IMAGE
 #define TINYGLTF_NO_STB_IMAGE_WRITE
 #define TINYGLTF_NO_EXTERNAL_IMAGE
@@ -14,6 +13,9 @@
 #include <draco/mesh/mesh.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 #include <stdexcept>
 
@@ -270,59 +272,252 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
 
 namespace {
 
-template <class T>
-std::vector<T> read_accessor(const tinygltf::Model& model, int index, int components, const std::string& what) {
-  if (index < 0 || index >= int(model.accessors.size())) throw InputError(what + ": accessor " + std::to_string(index) + " missing");
+// glTF-Validator's normalisation of integer components (glTF 2.0, 3.11 and KHR_mesh_quantization).
+double component(const unsigned char* p, int type, bool normalized) {
+  switch (type) {
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); return f; }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t u; std::memcpy(&u, p, 4); return normalized ? u / 4294967295.0 : u; }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t u; std::memcpy(&u, p, 2); return normalized ? u / 65535.0 : u; }
+    case TINYGLTF_COMPONENT_TYPE_SHORT: { std::int16_t i; std::memcpy(&i, p, 2); return normalized ? std::max(i / 32767.0, -1.0) : i; }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? *p / 255.0 : *p;
+    case TINYGLTF_COMPONENT_TYPE_BYTE: { const auto i = static_cast<std::int8_t>(*p); return normalized ? std::max(i / 127.0, -1.0) : i; }
+    default: return std::nan("");
+  }
+}
+
+// An accessor's values, every offset checked against its buffer; a defect
+// (and no values) for anything out of range.
+std::vector<double> read_accessor(const tinygltf::Model& model, int index, int components, std::vector<std::string>& defects,
+                                  const std::string& what) {
+  if (index < 0 || index >= int(model.accessors.size())) {
+    defects.push_back(what + ": accessor " + std::to_string(index) + " does not exist");
+    return {};
+  }
   const auto& a = model.accessors[std::size_t(index)];
-  if (a.bufferView < 0 || a.bufferView >= int(model.bufferViews.size())) throw InputError(what + ": accessor without data");
+  const int csize = tinygltf::GetComponentSizeInBytes(std::uint32_t(a.componentType));
+  const int ncomp = tinygltf::GetNumComponentsInType(std::uint32_t(a.type));
+  if (csize <= 0 || ncomp != components) {
+    defects.push_back(what + ": accessor " + std::to_string(index) + " has type " + std::to_string(a.type) + "/" +
+                      std::to_string(a.componentType) + ", expected " + std::to_string(components) + " components");
+    return {};
+  }
+  if (a.sparse.isSparse) {
+    defects.push_back(what + ": accessor " + std::to_string(index) + " is sparse, which is not read");
+    return {};
+  }
+  if (a.bufferView < 0) return std::vector<double>(a.count * std::size_t(components), 0.0);  // all zeros, per the spec
+  if (a.bufferView >= int(model.bufferViews.size())) {
+    defects.push_back(what + ": accessor " + std::to_string(index) + " names buffer view " + std::to_string(a.bufferView) + ", which does not exist");
+    return {};
+  }
   const auto& view = model.bufferViews[std::size_t(a.bufferView)];
-  const auto& buffer = model.buffers.at(std::size_t(view.buffer)).data;
-  const std::size_t csize = std::size_t(tinygltf::GetComponentSizeInBytes(std::uint32_t(a.componentType)));
-  const std::size_t stride = view.byteStride ? view.byteStride : csize * std::size_t(components);
-  const std::size_t start = view.byteOffset + a.byteOffset;
-  if (a.count > 0 && start + stride * (a.count - 1) + csize * std::size_t(components) > std::min(buffer.size(), view.byteOffset + view.byteLength))
-    throw InputError(what + ": accessor " + std::to_string(index) + " runs past its buffer view");
-  std::vector<T> out;
+  if (view.buffer < 0 || view.buffer >= int(model.buffers.size())) {
+    defects.push_back(what + ": buffer view " + std::to_string(a.bufferView) + " names a missing buffer");
+    return {};
+  }
+  const auto& buffer = model.buffers[std::size_t(view.buffer)].data;
+  const std::uint64_t element = std::uint64_t(csize) * std::uint64_t(components);
+  const std::uint64_t stride = view.byteStride ? view.byteStride : element;
+  const std::uint64_t start = std::uint64_t(view.byteOffset) + a.byteOffset;
+  const std::uint64_t view_end = std::uint64_t(view.byteOffset) + view.byteLength;
+  const std::uint64_t need = a.count == 0 ? 0 : std::uint64_t(a.byteOffset) + stride * (a.count - 1) + element;
+  if (a.count > (std::uint64_t(1) << 31) || view_end > buffer.size() || need > view.byteLength || start > buffer.size()) {
+    defects.push_back(what + ": accessor " + std::to_string(index) + " (" + std::to_string(a.count) + " elements) runs past its buffer view or buffer");
+    return {};
+  }
+  std::vector<double> out;
   out.reserve(a.count * std::size_t(components));
   for (std::size_t e = 0; e < a.count; ++e)
-    for (int c = 0; c < components; ++c) {
-      const unsigned char* p = buffer.data() + start + e * stride + std::size_t(c) * csize;
-      switch (a.componentType) {
-        case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); out.push_back(T(f)); break; }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t u; std::memcpy(&u, p, 4); out.push_back(T(u)); break; }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t u; std::memcpy(&u, p, 2); out.push_back(T(u)); break; }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: out.push_back(T(*p)); break;
-        default: throw InputError(what + ": unsupported component type " + std::to_string(a.componentType));
-      }
-    }
+    for (int c = 0; c < components; ++c)
+      out.push_back(component(buffer.data() + start + e * stride + std::size_t(c) * std::size_t(csize), a.componentType, a.normalized));
   return out;
 }
 
+using Matrix = std::array<double, 16>;  // column-major, as glTF writes it
+
+Matrix multiply(const Matrix& a, const Matrix& b) {
+  Matrix m{};
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      for (int k = 0; k < 4; ++k) m[std::size_t(c * 4 + r)] += a[std::size_t(k * 4 + r)] * b[std::size_t(c * 4 + k)];
+  return m;
+}
+
+Matrix local_matrix(const tinygltf::Node& n) {
+  if (n.matrix.size() == 16) {
+    Matrix m;
+    std::copy(n.matrix.begin(), n.matrix.end(), m.begin());
+    return m;
+  }
+  const double tx = n.translation.size() == 3 ? n.translation[0] : 0, ty = n.translation.size() == 3 ? n.translation[1] : 0,
+               tz = n.translation.size() == 3 ? n.translation[2] : 0;
+  double qx = 0, qy = 0, qz = 0, qw = 1;
+  if (n.rotation.size() == 4) qx = n.rotation[0], qy = n.rotation[1], qz = n.rotation[2], qw = n.rotation[3];
+  const double sx = n.scale.size() == 3 ? n.scale[0] : 1, sy = n.scale.size() == 3 ? n.scale[1] : 1, sz = n.scale.size() == 3 ? n.scale[2] : 1;
+  const Matrix r{1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw), 0,
+                 2 * (qx * qy - qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz + qx * qw), 0,
+                 2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw), 1 - 2 * (qx * qx + qy * qy), 0,
+                 0, 0, 0, 1};
+  Matrix m = r;
+  for (int k = 0; k < 3; ++k) m[std::size_t(k)] *= sx, m[std::size_t(4 + k)] *= sy, m[std::size_t(8 + k)] *= sz;
+  m[12] = tx, m[13] = ty, m[14] = tz;
+  return m;
+}
+
+// Decodes a primitive's Draco stream with Draco itself; every id and size is checked.
+void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, const tinygltf::Value& ext, ReadPrimitive& out,
+                const std::string& what) {
+  const auto& view_value = ext.Get("bufferView");
+  const auto& attributes = ext.Get("attributes");
+  if (!view_value.IsInt() || !attributes.IsObject()) {
+    out.defects.push_back(what + ": KHR_draco_mesh_compression without bufferView and attributes");
+    return;
+  }
+  const int view_index = view_value.Get<int>();
+  if (view_index < 0 || view_index >= int(model.bufferViews.size())) {
+    out.defects.push_back(what + ": Draco buffer view " + std::to_string(view_index) + " does not exist");
+    return;
+  }
+  const auto& view = model.bufferViews[std::size_t(view_index)];
+  if (view.buffer < 0 || view.buffer >= int(model.buffers.size()) ||
+      std::uint64_t(view.byteOffset) + view.byteLength > model.buffers[std::size_t(view.buffer)].data.size()) {
+    out.defects.push_back(what + ": Draco buffer view " + std::to_string(view_index) + " runs past its buffer");
+    return;
+  }
+  draco::DecoderBuffer buffer;
+  buffer.Init(reinterpret_cast<const char*>(model.buffers[std::size_t(view.buffer)].data.data() + view.byteOffset), view.byteLength);
+  draco::Decoder decoder;
+  auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+  if (!decoded.ok()) {
+    out.defects.push_back(what + ": the Draco stream does not decode (" + decoded.status().error_msg_string() + ")");
+    return;
+  }
+  const draco::Mesh& m = *decoded.value();
+  auto attribute = [&](const char* name, int components) -> std::vector<float> {
+    if (!prim.attributes.count(name)) return {};
+    const auto& id = attributes.Get(name);
+    const draco::PointAttribute* a = id.IsInt() ? m.GetAttributeByUniqueId(std::uint32_t(id.Get<int>())) : nullptr;
+    if (!a || a->num_components() != components) {
+      out.defects.push_back(what + ": " + name + " is not in the Draco stream as " + std::to_string(components) + " components");
+      return {};
+    }
+    std::vector<float> v(std::size_t(m.num_points()) * std::size_t(components));
+    for (draco::PointIndex i(0); i < m.num_points(); ++i)
+      a->ConvertValue<float>(a->mapped_index(i), std::int8_t(components), v.data() + std::size_t(i.value()) * std::size_t(components));
+    return v;
+  };
+  out.data.positions = attribute("POSITION", 3);
+  out.data.normals = attribute("NORMAL", 3);
+  out.data.texcoords = attribute("TEXCOORD_0", 2);
+  out.data.indices.reserve(std::size_t(m.num_faces()) * 3);
+  for (draco::FaceIndex f(0); f < m.num_faces(); ++f)
+    for (int c = 0; c < 3; ++c) out.data.indices.push_back(m.face(f)[c].value());
+  const auto position = prim.attributes.find("POSITION");
+  if (position != prim.attributes.end() && position->second >= 0 && position->second < int(model.accessors.size()) &&
+      model.accessors[std::size_t(position->second)].count != std::size_t(m.num_points()))
+    out.defects.push_back(what + ": POSITION count " + std::to_string(model.accessors[std::size_t(position->second)].count) +
+                          " differs from the Draco stream's " + std::to_string(m.num_points()) + " points");
+}
+
+std::vector<float> to_floats(const std::vector<double>& v) { return {v.begin(), v.end()}; }
+
 }  // namespace
 
-std::vector<Node> read_glb(std::string_view bytes, const std::string& name) {
+std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& name, const std::string& base_dir) {
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;
   std::string err, warn;
-  if (!loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
-                                   unsigned(bytes.size())))
-    throw InputError(name + ": not a readable GLB: " + (err.empty() ? warn : err));
-  std::vector<Node> nodes;
-  for (const auto& gn : model.nodes) {
-    Node n;
-    n.name = gn.name;
-    if (gn.translation.size() == 3) n.translation = {gn.translation[0], gn.translation[1], gn.translation[2]};
-    n.extras = from_value(gn.extras);
-    if (gn.mesh >= 0 && gn.mesh < int(model.meshes.size()) && !model.meshes[std::size_t(gn.mesh)].primitives.empty()) {
-      const auto& prim = model.meshes[std::size_t(gn.mesh)].primitives[0];
-      const std::string what = name + ": node " + gn.name;
-      auto attr = [&](const char* key) { auto it = prim.attributes.find(key); return it == prim.attributes.end() ? -1 : it->second; };
-      n.mesh.positions = read_accessor<float>(model, attr("POSITION"), 3, what);
-      if (attr("NORMAL") >= 0) n.mesh.normals = read_accessor<float>(model, attr("NORMAL"), 3, what);
-      if (attr("TEXCOORD_0") >= 0) n.mesh.texcoords = read_accessor<float>(model, attr("TEXCOORD_0"), 2, what);
-      n.mesh.indices = read_accessor<std::uint32_t>(model, prim.indices, 1, what);
-      if (prim.extensions.count("KHR_draco_mesh_compression")) n.draco = DracoSettings{};
+  const bool binary = bytes.size() >= 4 && bytes.substr(0, 4) == "glTF";
+  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+                                                      unsigned(bytes.size()), base_dir)
+                         : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base_dir);
+  if (!ok) throw InputError(name + ": not a readable glTF file: " + (err.empty() ? warn : err));
+
+  std::vector<ReadPrimitive> out;
+  std::vector<int> depth(model.nodes.size(), 0);
+  // Depth-first from the scene roots; a node reached twice or a cycle is read once.
+  std::vector<char> seen(model.nodes.size(), 0);
+  std::vector<std::pair<int, Matrix>> todo;
+  const Matrix identity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  std::vector<int> roots;
+  const int scene = model.defaultScene >= 0 ? model.defaultScene : 0;
+  if (scene < int(model.scenes.size())) roots = model.scenes[std::size_t(scene)].nodes;
+  else for (int k = 0; k < int(model.nodes.size()); ++k) roots.push_back(k);
+  for (auto it = roots.rbegin(); it != roots.rend(); ++it) todo.push_back({*it, identity});
+  while (!todo.empty()) {
+    auto [index, parent] = todo.back();
+    todo.pop_back();
+    if (index < 0 || index >= int(model.nodes.size()) || seen[std::size_t(index)]) continue;
+    seen[std::size_t(index)] = 1;
+    const auto& node = model.nodes[std::size_t(index)];
+    const Matrix world = multiply(parent, local_matrix(node));
+    for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) todo.push_back({*c, world});
+    if (node.mesh < 0 || node.mesh >= int(model.meshes.size())) continue;
+    const auto& mesh = model.meshes[std::size_t(node.mesh)];
+    for (std::size_t k = 0; k < mesh.primitives.size(); ++k) {
+      const auto& prim = mesh.primitives[k];
+      ReadPrimitive r;
+      r.name = node.name.empty() ? (mesh.name.empty() ? "node " + std::to_string(index) : mesh.name) : node.name;
+      if (mesh.primitives.size() > 1) r.name += " primitive " + std::to_string(k);
+      r.node = index, r.mesh = node.mesh, r.index = int(k);
+      r.to_world = world;
+      r.extras = from_value(node.extras);
+      r.mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+      const std::string what = name + ": " + r.name;
+      const auto position = prim.attributes.find("POSITION");
+      if (position == prim.attributes.end()) {
+        r.defects.push_back(what + ": no POSITION attribute");
+        out.push_back(std::move(r));
+        continue;
+      }
+      if (position->second >= 0 && position->second < int(model.accessors.size())) {
+        const auto& a = model.accessors[std::size_t(position->second)];
+        if (a.minValues.size() == 3 && a.maxValues.size() == 3)
+          r.declared_min = std::array<double, 3>{a.minValues[0], a.minValues[1], a.minValues[2]},
+          r.declared_max = std::array<double, 3>{a.maxValues[0], a.maxValues[1], a.maxValues[2]};
+      }
+      const auto draco = prim.extensions.find("KHR_draco_mesh_compression");
+      if (draco != prim.extensions.end()) {
+        r.draco = true;
+        read_draco(model, prim, draco->second, r, what);
+      } else {
+        r.data.positions = to_floats(read_accessor(model, position->second, 3, r.defects, what + " POSITION"));
+        if (prim.attributes.count("NORMAL")) r.data.normals = to_floats(read_accessor(model, prim.attributes.at("NORMAL"), 3, r.defects, what + " NORMAL"));
+        if (prim.attributes.count("TEXCOORD_0"))
+          r.data.texcoords = to_floats(read_accessor(model, prim.attributes.at("TEXCOORD_0"), 2, r.defects, what + " TEXCOORD_0"));
+        if (prim.indices >= 0) {
+          const auto idx = read_accessor(model, prim.indices, 1, r.defects, what + " indices");
+          r.data.indices.reserve(idx.size());
+          for (double v : idx) r.data.indices.push_back(v >= 0 && v < 4294967296.0 ? std::uint32_t(v) : std::uint32_t(-1));
+        } else {
+          for (std::size_t v = 0; v < r.data.vertex_count(); ++v) r.data.indices.push_back(std::uint32_t(v));
+        }
+      }
+      out.push_back(std::move(r));
     }
+  }
+  (void)depth;
+  return out;
+}
+
+std::vector<ReadPrimitive> read_gltf_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open for reading");
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  return read_gltf(bytes, path, dir.empty() ? "." : dir);
+}
+
+std::vector<Node> read_glb(std::string_view bytes, const std::string& name) {
+  std::vector<Node> nodes;
+  for (auto& r : read_gltf(bytes, name, ".")) {
+    if (!r.defects.empty()) throw InputError(r.defects.front());
+    Node n;
+    n.name = r.name;
+    n.translation = {r.to_world[12], r.to_world[13], r.to_world[14]};
+    n.extras = std::move(r.extras);
+    n.mesh = std::move(r.data);
+    if (r.draco) n.draco = DracoSettings{};
     nodes.push_back(std::move(n));
   }
   return nodes;

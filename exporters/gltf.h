@@ -55,7 +55,29 @@ EncodedPrimitive encode_primitive(const Primitive& mesh, const std::optional<Dra
 std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<EncodedPrimitive>& encoded,
                          const std::string& material_name, const std::string& generator);
 
-// Reads a GLB (Draco decoded through tinygltf). Throws InputError on anything unreadable.
+// One primitive as read from a file, in glTF axes.
+struct ReadPrimitive {
+  std::string name;  // the node's (or mesh's) name, for messages
+  int node = -1, mesh = -1, index = -1;
+  std::array<double, 16> to_world{};  // the node's world matrix, column-major
+  nlohmann::json extras;              // the node's
+  int mode = 4;                       // 4: triangles
+  Primitive data;                     // decoded; indices 0..n-1 when the file has none
+  std::optional<std::array<double, 3>> declared_min, declared_max;  // POSITION's
+  bool draco = false;
+  // What reading found wrong (an accessor past its buffer, a Draco stream that
+  // does not decode, ...); the data is then incomplete.
+  std::vector<std::string> defects;
+};
+
+// Reads a .glb or .gltf (buffers relative to base_dir) and every primitive of
+// the default scene. Draco streams are decoded by Draco with every id and size
+// checked (tinygltf's own Draco path indexes without checks). Throws
+// InputError when the file cannot be parsed at all.
+std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& name, const std::string& base_dir);
+std::vector<ReadPrimitive> read_gltf_file(const std::string& path);
+
+// The nodes of a GLB this program wrote (translation-only nodes); InputError on any defect.
 std::vector<Node> read_glb(std::string_view bytes, const std::string& name_for_messages);
 
 }  // namespace worldsmith::exporters
