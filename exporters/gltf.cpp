@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -421,20 +422,74 @@ void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, c
 
 std::vector<float> to_floats(const std::vector<double>& v) { return {v.begin(), v.end()}; }
 
+// tinygltf (2.7) insists that an indices accessor has a buffer view, which a
+// Draco primitive's has not; with its own Draco support it fills one in, but
+// that code indexes buffer views and buffers unchecked. So the JSON is read
+// here first: Draco primitives lose their "indices" (the stream has them) and
+// tinygltf parses the rest; the streams are decoded below with Draco itself.
+std::string without_draco_indices(std::string_view bytes, const std::string& name, std::map<std::pair<int, int>, int>& draco_indices) {
+  const bool binary = bytes.size() >= 4 && bytes.substr(0, 4) == "glTF";
+  auto u32 = [&](std::size_t at) {
+    std::uint32_t v;
+    std::memcpy(&v, bytes.data() + at, 4);
+    return v;
+  };
+  std::string_view json_text = bytes, rest;
+  if (binary) {
+    if (bytes.size() < 20 || u32(4) != 2) throw InputError(name + ": not a glTF 2.0 GLB (header too short or version not 2)");
+    if (u32(8) > bytes.size()) throw InputError(name + ": truncated GLB: the header says " + std::to_string(u32(8)) + " bytes, the file has " + std::to_string(bytes.size()));
+    const std::uint32_t json_length = u32(12);
+    if (u32(16) != 0x4E4F534Au || 20 + std::uint64_t(json_length) > bytes.size()) throw InputError(name + ": GLB without a complete JSON chunk");
+    json_text = bytes.substr(20, json_length);
+    rest = bytes.substr(20 + json_length, u32(8) - 20 - json_length);
+  }
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(json_text);
+  } catch (const std::exception& e) {
+    throw InputError(name + ": the glTF JSON does not parse: " + e.what());
+  }
+  if (j.contains("meshes") && j["meshes"].is_array())
+    for (std::size_t m = 0; m < j["meshes"].size(); ++m) {
+      auto& mesh = j["meshes"][m];
+      if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
+      for (std::size_t k = 0; k < mesh["primitives"].size(); ++k) {
+        auto& prim = mesh["primitives"][k];
+        if (!prim.is_object() || !prim.contains("extensions") || !prim["extensions"].is_object() ||
+            !prim["extensions"].contains("KHR_draco_mesh_compression"))
+          continue;
+        if (prim.contains("indices") && prim["indices"].is_number_integer()) draco_indices[{int(m), int(k)}] = prim["indices"].get<int>();
+        prim.erase("indices");
+      }
+    }
+  std::string text = j.dump();
+  if (!binary) return text;
+  while (text.size() % 4) text += ' ';
+  std::string glb(20, '\0');
+  auto put = [&](std::size_t at, std::uint32_t v) { std::memcpy(glb.data() + at, &v, 4); };
+  glb.replace(0, 4, "glTF");
+  put(4, 2);
+  put(8, std::uint32_t(20 + text.size() + rest.size()));
+  put(12, std::uint32_t(text.size()));
+  put(16, 0x4E4F534Au);
+  return glb + text + std::string(rest);
+}
+
 }  // namespace
 
 std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& name, const std::string& base_dir) {
+  std::map<std::pair<int, int>, int> draco_indices;
+  const std::string patched = without_draco_indices(bytes, name, draco_indices);
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;
   std::string err, warn;
-  const bool binary = bytes.size() >= 4 && bytes.substr(0, 4) == "glTF";
-  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
-                                                      unsigned(bytes.size()), base_dir)
-                         : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base_dir);
+  const bool binary = patched.size() >= 4 && patched.substr(0, 4) == "glTF";
+  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(patched.data()),
+                                                      unsigned(patched.size()), base_dir)
+                         : loader.LoadASCIIFromString(&model, &err, &warn, patched.data(), unsigned(patched.size()), base_dir);
   if (!ok) throw InputError(name + ": not a readable glTF file: " + (err.empty() ? warn : err));
 
   std::vector<ReadPrimitive> out;
-  std::vector<int> depth(model.nodes.size(), 0);
   // Depth-first from the scene roots; a node reached twice or a cycle is read once.
   std::vector<char> seen(model.nodes.size(), 0);
   std::vector<std::pair<int, Matrix>> todo;
@@ -480,6 +535,11 @@ std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& 
       if (draco != prim.extensions.end()) {
         r.draco = true;
         read_draco(model, prim, draco->second, r, what);
+        const auto idx = draco_indices.find({node.mesh, int(k)});
+        if (idx != draco_indices.end() && idx->second >= 0 && idx->second < int(model.accessors.size()) &&
+            model.accessors[std::size_t(idx->second)].count != r.data.indices.size())
+          r.defects.push_back(what + ": indices count " + std::to_string(model.accessors[std::size_t(idx->second)].count) +
+                              " differs from the Draco stream's " + std::to_string(r.data.indices.size()));
       } else {
         r.data.positions = to_floats(read_accessor(model, position->second, 3, r.defects, what + " POSITION"));
         if (prim.attributes.count("NORMAL")) r.data.normals = to_floats(read_accessor(model, prim.attributes.at("NORMAL"), 3, r.defects, what + " NORMAL"));
@@ -496,7 +556,6 @@ std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& 
       out.push_back(std::move(r));
     }
   }
-  (void)depth;
   return out;
 }
 
