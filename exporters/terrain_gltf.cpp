@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -18,18 +19,42 @@ double mesher_bound(double max_error, bool draco) {
 
 namespace {
 
-Node tile_node(const mesh::Heightfield& f, const mesh::TileMesh& t, int level, int ny, double error_bound) {
+// Local positions are all >= 0 (the node sits at the tile's north-west corner
+// at height z_base, the same for every tile of the LOD) so that Draco's
+// quantisation origin is 0: Draco adds a non-zero origin in float and lands one
+// ulp off the grid, differently in each tile, which would open hairline cracks.
+Node tile_node(const mesh::Heightfield& f, const mesh::TileMesh& t, int level, int ny, double error_bound, double z_base) {
   Node node;
   const int y_from_north = ny - 1 - t.tile_y;
   node.name = "Tile_x" + std::to_string(t.tile_x) + "_y" + std::to_string(y_from_north) + "_LOD" + std::to_string(level);
-  const double x0 = f.x_of(t.samples.x0), y0 = f.y_of(t.samples.y0);
-  node.translation = to_gltf({x0, y0, 0.0});
+  const double x0 = f.x_of(t.samples.x0), y1 = f.y_of(t.samples.y1 - 1);
+  node.translation = to_gltf({x0, y1, z_base});
   const double world_w = f.spacing() * (f.width() - 1), world_h = f.spacing() * (f.height() - 1);
+  // Where the full-resolution normal faces away from this LOD's own triangles
+  // (steep detail under a coarse facet, or a skirt), the triangles' normal is used.
+  std::vector<std::array<double, 3>> facing(t.vertices.size(), {0.0, 0.0, 0.0});
+  auto world_of = [&](const mesh::TinVertex& v) -> std::array<double, 3> {
+    return {f.x_of(v.i), f.y_of(v.j), double(f.at(v.i, v.j)) - double(v.drop)};
+  };
+  for (const auto& tri : t.triangles) {
+    const auto a = world_of(t.vertices[tri[0]]), b = world_of(t.vertices[tri[1]]), c = world_of(t.vertices[tri[2]]);
+    const std::array<double, 3> u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const std::array<double, 3> n{u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    for (auto k : tri)
+      for (int d = 0; d < 3; ++d) facing[k][std::size_t(d)] += n[std::size_t(d)];
+  }
   Primitive& p = node.mesh;
-  for (const auto& v : t.vertices) {
-    const auto g = to_gltf({f.x_of(v.i) - x0, f.y_of(v.j) - y0, double(f.at(v.i, v.j)) - double(v.drop)});
+  for (std::size_t k = 0; k < t.vertices.size(); ++k) {
+    const auto& v = t.vertices[k];
+    const auto w = world_of(v);
+    const auto g = to_gltf({w[0] - x0, w[1] - y1, w[2] - z_base});
     const auto n = mesh::sample_normal(f, v.i, v.j);
-    const auto gn = to_gltf({n[0], n[1], n[2]});
+    std::array<double, 3> wn{n[0], n[1], n[2]};
+    const auto& fa = facing[k];
+    // (Within 87 degrees of the triangles, so that Draco's normal quantisation cannot tip it over.)
+    const double len = std::sqrt(fa[0] * fa[0] + fa[1] * fa[1] + fa[2] * fa[2]);
+    if (len > 0.0 && wn[0] * fa[0] + wn[1] * fa[1] + wn[2] * fa[2] < 0.05 * len) wn = {fa[0] / len, fa[1] / len, fa[2] / len};
+    const auto gn = to_gltf(wn);
     for (int c = 0; c < 3; ++c) p.positions.push_back(float(g[std::size_t(c)])), p.normals.push_back(float(gn[std::size_t(c)]));
     p.texcoords.push_back(float(double(v.i) * f.spacing() / world_w));
     p.texcoords.push_back(float(double(f.height() - 1 - v.j) * f.spacing() / world_h));
@@ -58,8 +83,15 @@ double decoded_error(const mesh::Heightfield& f, const Node& node, const Primiti
 TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& lod, int level, double error_bound, bool draco,
                               const std::string& generator) {
   const int ny = lod.tiles.empty() ? 0 : lod.tiles.back().tile_y + 1;
+  // One base height for the LOD, below every vertex (skirts included), on the Draco grid.
+  double lowest = double(f.range().first);
+  for (const auto& t : lod.tiles)
+    for (std::size_t k = t.surface_vertices; k < t.vertices.size(); ++k)
+      lowest = std::min(lowest, double(f.at(t.vertices[k].i, t.vertices[k].j)) - double(t.vertices[k].drop));
+  const double unit = draco ? draco_position_step(error_bound) : 1.0;
+  const double z_base = std::floor(lowest / unit) * unit;
   std::vector<Node> nodes(lod.tiles.size());
-  tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t k) { nodes[k] = tile_node(f, lod.tiles[k], level, ny, error_bound); });
+  tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t k) { nodes[k] = tile_node(f, lod.tiles[k], level, ny, error_bound, z_base); });
   // Nodes in the order of their names: north row first.
   std::stable_sort(nodes.begin(), nodes.end(), [](const Node& a, const Node& b) {
     return a.extras["tile"][1] < b.extras["tile"][1] || (a.extras["tile"][1] == b.extras["tile"][1] && a.extras["tile"][0] < b.extras["tile"][0]);
@@ -73,11 +105,7 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
       node.draco.reset();
       if (!draco) continue;
       DracoSettings s;
-      s.position_step = step;
-      double ymin = 0.0, zmin = 0.0;
-      for (std::size_t v = 0; v < node.mesh.vertex_count(); ++v)
-        ymin = std::min(ymin, double(node.mesh.positions[3 * v + 1])), zmin = std::min(zmin, double(node.mesh.positions[3 * v + 2]));
-      s.position_origin = {0.0, std::floor(ymin / step) * step, std::floor(zmin / step) * step};
+      s.position_step = step;  // origin 0: every local position is >= 0
       node.draco = s;
     }
     std::vector<EncodedPrimitive> encoded(nodes.size());

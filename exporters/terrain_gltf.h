@@ -28,9 +28,9 @@ struct TerrainLodGlb {
 };
 
 // Builds `meshes/terrain_lod<K>.glb`'s bytes: node `Tile_x<i>_y<j>_LOD<K>` per
-// tile, positions relative to the tile's south-west corner (the node's
-// translation), normals from the full-resolution heightfield, UVs 0..1 over
-// the world (v = 0 at the north edge). The decoded positions are measured
+// tile, positions relative to the node's translation (the tile's north-west
+// corner at the LOD's base height), normals from the full-resolution
+// heightfield, UVs 0..1 over the world (v = 0 at the north edge). The decoded positions are measured
 // against the heightfield; a broken bound is a runtime error, never a file.
 TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& field, const mesh::LodMesh& lod, int level, double error_bound,
                               bool draco, const std::string& generator);

@@ -1,0 +1,258 @@
+#include "mesh/mesh_checks.h"
+
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <OpenMesh/Core/System/omstream.hh>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <unordered_map>
+
+namespace worldsmith::mesh {
+
+namespace {
+
+using Vec = std::array<double, 3>;
+Vec sub(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec cross(const Vec& a, const Vec& b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
+double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double length(const Vec& a) { return std::sqrt(dot(a, a)); }
+Vec centroid(const QaMesh& m, const Triangle& t) {
+  Vec c{};
+  for (auto v : t)
+    for (int k = 0; k < 3; ++k) c[std::size_t(k)] += m.positions[v][std::size_t(k)] / 3.0;
+  return c;
+}
+
+struct EdgeUse {
+  std::uint32_t count = 0, forward = 0;  // uses, and uses in the direction low -> high
+  std::uint32_t triangles[2] = {0, 0};  // the first two
+};
+
+std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) { return (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
+
+struct OmTraits : OpenMesh::DefaultTraits {
+  using Point = OpenMesh::Vec3d;
+};
+using OMesh = OpenMesh::TriMesh_ArrayKernelT<OmTraits>;
+
+}  // namespace
+
+std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
+  std::vector<QaCheck> out;
+  out.reserve(16);  // the references below stay valid
+  auto check = [&](const char* name) -> QaCheck& {
+    out.emplace_back().name = name;
+    return out.back();
+  };
+  const std::size_t nv = m.positions.size();
+
+  QaCheck& indices = check("indices");
+  std::vector<std::uint32_t> live;  // triangles that pass the checks so far
+  for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
+    const auto& tri = m.triangles[t];
+    if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv) indices.add({{t}, {}});
+    else live.push_back(t);
+  }
+  indices.summary = indices.passed ? "every index names a vertex" : std::to_string(indices.count) + " triangles index past the " + std::to_string(nv) + " vertices";
+
+  QaCheck& finite = check("finite_positions");
+  std::vector<char> bad_vertex(nv, 0);
+  for (std::uint32_t v = 0; v < nv; ++v)
+    if (!std::isfinite(m.positions[v][0]) || !std::isfinite(m.positions[v][1]) || !std::isfinite(m.positions[v][2]))
+      bad_vertex[v] = 1, finite.add({{v}, {}});
+  std::erase_if(live, [&](std::uint32_t t) { return bad_vertex[m.triangles[t][0]] || bad_vertex[m.triangles[t][1]] || bad_vertex[m.triangles[t][2]]; });
+  finite.summary = finite.passed ? "all positions finite" : std::to_string(finite.count) + " vertices are NaN or infinite";
+
+  QaCheck& degenerate = check("degenerate_triangles");
+  std::vector<Vec> face_normal(m.triangles.size());  // twice the area, along the normal
+  std::erase_if(live, [&](std::uint32_t t) {
+    const auto& tri = m.triangles[t];
+    face_normal[t] = cross(sub(m.positions[tri[1]], m.positions[tri[0]]), sub(m.positions[tri[2]], m.positions[tri[0]]));
+    if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || length(face_normal[t]) < 2e-12) {
+      degenerate.add({{t}, centroid(m, tri)});
+      return true;
+    }
+    return false;
+  });
+  degenerate.summary = degenerate.passed ? "no zero-area triangles" : std::to_string(degenerate.count) + " triangles have (nearly) zero area";
+
+  QaCheck& duplicates = check("duplicate_vertices");
+  {
+    // Same position and the same attributes: a vertex that should have been
+    // shared. Sorted by a hash of the bits, equal hashes compared exactly.
+    auto same = [&](std::uint32_t a, std::uint32_t b) {
+      return m.positions[a] == m.positions[b] && (a >= m.normals.size() || m.normals[a] == m.normals[b]) &&
+             (a >= m.texcoords.size() || m.texcoords[a] == m.texcoords[b]);
+    };
+    auto mix = [](std::uint64_t h, double d) {
+      std::uint64_t u;
+      std::memcpy(&u, &d, 8);
+      h ^= u + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+      return h;
+    };
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> order;
+    order.reserve(nv);
+    for (std::uint32_t v = 0; v < nv; ++v) {
+      if (bad_vertex[v]) continue;
+      std::uint64_t h = 0;
+      for (double c : m.positions[v]) h = mix(h, c);
+      if (v < m.normals.size()) for (double c : m.normals[v]) h = mix(h, c);
+      if (v < m.texcoords.size()) for (double c : m.texcoords[v]) h = mix(h, c);
+      order.push_back({h, v});
+    }
+    std::sort(order.begin(), order.end());
+    for (std::size_t i = 0; i < order.size();) {
+      std::size_t j = i + 1;
+      while (j < order.size() && order[j].first == order[i].first) ++j;
+      for (std::size_t a = i; a < j; ++a)
+        for (std::size_t b = i; b < a; ++b)
+          if (same(order[b].second, order[a].second)) {
+            duplicates.add({{order[b].second, order[a].second}, m.positions[order[a].second]});
+            break;
+          }
+      i = j;
+    }
+  }
+  duplicates.summary = duplicates.passed ? "no duplicate vertices" : std::to_string(duplicates.count) + " vertices repeat another's position and attributes";
+
+  QaCheck& non_manifold_edges = check("non_manifold_edges");
+  QaCheck& winding = check("winding");
+  std::unordered_map<std::uint64_t, EdgeUse> edges;
+  edges.reserve(live.size() * 2);
+  for (auto t : live)
+    for (int e = 0; e < 3; ++e) {
+      const std::uint32_t a = m.triangles[t][std::size_t(e)], b = m.triangles[t][std::size_t((e + 1) % 3)];
+      EdgeUse& u = edges[edge_key(a, b)];
+      if (u.count < 2) u.triangles[u.count] = t;
+      ++u.count;
+      u.forward += a < b;
+    }
+  std::vector<char> excluded(m.triangles.size(), 0);
+  std::vector<std::uint64_t> keys;
+  for (const auto& [k, u] : edges)
+    if (u.count > 2 || (u.count == 2 && u.forward != 1)) keys.push_back(k);
+  std::sort(keys.begin(), keys.end());  // findings in a stable order
+  // Triangles on a bad edge leave the later checks: found again by index below.
+  std::unordered_map<std::uint64_t, std::uint32_t> bad_edges;
+  for (auto k : keys) bad_edges[k] = 1;
+  if (!bad_edges.empty())
+    for (auto t : live)
+      for (int e = 0; e < 3; ++e)
+        if (bad_edges.count(edge_key(m.triangles[t][std::size_t(e)], m.triangles[t][std::size_t((e + 1) % 3)]))) excluded[t] = 1;
+  for (auto k : keys) {
+    const EdgeUse& u = edges[k];
+    const auto a = std::uint32_t(k >> 32), b = std::uint32_t(k & 0xffffffffu);
+    const Vec mid{(m.positions[a][0] + m.positions[b][0]) / 2, (m.positions[a][1] + m.positions[b][1]) / 2,
+                  (m.positions[a][2] + m.positions[b][2]) / 2};
+    std::vector<std::uint64_t> ids{u.triangles[0], u.triangles[1]};
+    if (u.count > 2) non_manifold_edges.add({ids, mid});
+    else winding.add({ids, mid});
+  }
+  non_manifold_edges.summary = non_manifold_edges.passed ? "every edge has at most two triangles"
+                                                         : std::to_string(non_manifold_edges.count) + " edges are shared by more than two triangles";
+  winding.summary = winding.passed ? "neighbours agree on winding" : std::to_string(winding.count) + " edges join triangles of opposite winding";
+  std::erase_if(live, [&](std::uint32_t t) { return excluded[t] != 0; });
+
+  // OpenMesh: the half-edge structure finds vertices whose triangles do not
+  // form one fan, and walks the boundary loops.
+  QaCheck& non_manifold_vertices = check("non_manifold_vertices");
+  QaCheck& boundaries = check("open_boundaries");
+  std::vector<std::uint32_t> in_mesh;
+  {
+    omerr().disable();
+    OMesh om;
+    std::vector<OMesh::VertexHandle> vh(nv);
+    for (std::uint32_t v = 0; v < nv; ++v)
+      if (!bad_vertex[v]) vh[v] = om.add_vertex(OMesh::Point(m.positions[v][0], m.positions[v][1], m.positions[v][2]));
+    for (auto t : live) {
+      const auto& tri = m.triangles[t];
+      if (om.add_face(vh[tri[0]], vh[tri[1]], vh[tri[2]]).is_valid()) in_mesh.push_back(t);
+      else non_manifold_vertices.add({{t}, centroid(m, tri)});  // refused: it would pinch a vertex
+    }
+    for (auto v : om.vertices())
+      if (!om.is_isolated(v) && !om.is_manifold(v)) {
+        const auto p = om.point(v);
+        non_manifold_vertices.add({{std::uint64_t(v.idx())}, {p[0], p[1], p[2]}});
+      }
+    std::vector<char> seen(om.n_halfedges(), 0);
+    std::size_t loops = 0;
+    std::vector<QaFinding> loop_findings;
+    for (auto h : om.halfedges()) {
+      if (!om.is_boundary(h) || seen[std::size_t(h.idx())]) continue;
+      ++loops;
+      const auto p = om.point(om.from_vertex_handle(h));
+      std::size_t length = 0;
+      for (auto g = h; !seen[std::size_t(g.idx())]; g = om.next_halfedge_handle(g)) seen[std::size_t(g.idx())] = 1, ++length;
+      loop_findings.push_back({{std::uint64_t(om.from_vertex_handle(h).idx()), length}, {p[0], p[1], p[2]}});
+    }
+    if (loops > rules.max_boundary_loops)
+      for (auto& f : loop_findings) boundaries.add(std::move(f));
+    boundaries.summary = std::to_string(loops) + " boundary loop" + (loops == 1 ? "" : "s") + " (at most " +
+                         std::to_string(rules.max_boundary_loops) + " allowed)";
+  }
+  non_manifold_vertices.summary = non_manifold_vertices.passed ? "every vertex has one fan of triangles"
+                                                               : std::to_string(non_manifold_vertices.count) + " vertices are pinched";
+
+  QaCheck& intersections = check("self_intersections");
+  {
+    std::vector<Triangle> tris;
+    for (auto t : in_mesh) tris.push_back(m.triangles[t]);
+    for (const auto& [a, b] : self_intersections(m.positions, tris)) {
+      const auto ta = in_mesh[a], tb = in_mesh[b];
+      intersections.add({{ta, tb}, centroid(m, m.triangles[ta])});
+    }
+    intersections.summary = intersections.passed ? "no triangles cross" : std::to_string(intersections.count) + " pairs of triangles cross";
+  }
+
+  QaCheck& normals = check("normals");
+  if (m.normals.empty()) {
+    if (rules.require_normals) normals.add({{}, {}}), normals.summary = "no NORMAL attribute";
+    else normals.summary = "no normals (not required)";
+  } else {
+    std::vector<Vec> winding_normal(nv, Vec{});
+    for (auto t : in_mesh)
+      for (auto v : m.triangles[t])
+        for (int k = 0; k < 3; ++k) winding_normal[v][std::size_t(k)] += face_normal[t][std::size_t(k)];
+    for (std::uint32_t v = 0; v < nv && v < m.normals.size(); ++v) {
+      const Vec& n = m.normals[v];
+      const bool finite_n = std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2]);
+      if (!finite_n || std::fabs(length(n) - 1.0) > rules.normal_length_tolerance || dot(n, winding_normal[v]) < 0.0)
+        normals.add({{v}, m.positions[v]});
+    }
+    normals.summary = normals.passed ? "unit normals that agree with the winding"
+                                     : std::to_string(normals.count) + " normals are not unit or point against the winding";
+  }
+
+  QaCheck& texcoords = check("texcoords");
+  if (m.texcoords.empty()) {
+    if (rules.require_texcoords) texcoords.add({{}, {}}), texcoords.summary = "no TEXCOORD_0 attribute";
+    else texcoords.summary = "no UVs (not required)";
+  } else {
+    for (std::uint32_t v = 0; v < m.texcoords.size(); ++v)
+      if (!std::isfinite(m.texcoords[v][0]) || !std::isfinite(m.texcoords[v][1])) texcoords.add({{v}, m.positions[v]});
+    texcoords.summary = texcoords.passed ? "UVs present and finite" : std::to_string(texcoords.count) + " UVs are not finite";
+  }
+
+  QaCheck& scale = check("scale");
+  {
+    Vec lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (std::uint32_t v = 0; v < nv; ++v)
+      if (!bad_vertex[v])
+        for (int k = 0; k < 3; ++k) lo[std::size_t(k)] = std::min(lo[std::size_t(k)], m.positions[v][std::size_t(k)]),
+                                    hi[std::size_t(k)] = std::max(hi[std::size_t(k)], m.positions[v][std::size_t(k)]);
+    const double diagonal = lo[0] <= hi[0] ? length(sub(hi, lo)) : 0.0;
+    if (diagonal < rules.min_extent_m || diagonal > rules.max_extent_m) scale.add({{}, lo});
+    char text[160];
+    std::snprintf(text, sizeof text, "%.3f m across (allowed %.3g..%.3g m)", diagonal, rules.min_extent_m, rules.max_extent_m);
+    scale.summary = text;
+  }
+
+  QaCheck& budget = check("triangle_budget");
+  if (m.triangles.size() > rules.max_triangles) budget.add({{m.triangles.size()}, {}});
+  budget.summary = std::to_string(m.triangles.size()) + " triangles" +
+                   (rules.max_triangles == std::numeric_limits<std::size_t>::max() ? "" : " (budget " + std::to_string(rules.max_triangles) + ")");
+  return out;
+}
+
+}  // namespace worldsmith::mesh
