@@ -82,4 +82,10 @@ std::vector<WrittenFile> OutputDir::files() const {
   return v;
 }
 
+std::string read_file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open for reading");
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
 }  // namespace worldsmith::exporters

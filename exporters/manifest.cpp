@@ -43,6 +43,14 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
     if (e.max_triangles) x["max_triangles"] = *e.max_triangles;
     j["meshes"]["terrain"].push_back(x);
   }
+  bool all = true;
+  j["qa"]["files"] = json::array();
+  for (const auto& q : m.qa) {
+    j["qa"]["files"].push_back({{"path", q.path}, {"passed", q.passed}, {"failed_checks", q.failed_checks}});
+    all = all && q.passed;
+  }
+  j["qa"]["passed"] = all;
+  j["qa"]["report"] = "qa/report.html";
   j["stages"] = json::array();
   for (auto& s : m.stages) j["stages"].push_back({{"name", s.name}, {"seconds", s.seconds}});
   j["notes"] = m.notes;

@@ -24,6 +24,13 @@ struct MeshLodEntry {
   std::optional<std::size_t> max_triangles;  // when the LOD was asked for as a budget
 };
 
+// The QA verdict on one written file (details in qa/report.json).
+struct QaSummary {
+  std::string path;
+  bool passed = true;
+  std::vector<std::string> failed_checks;
+};
+
 struct ManifestInfo {
   std::string world_name;
   std::string spec_sha256;
@@ -34,6 +41,7 @@ struct ManifestInfo {
   HeightEncoding encoding;
   LandscapeImport landscape;
   std::vector<MeshLodEntry> meshes;
+  std::vector<QaSummary> qa;
   int mesh_tile_quads = 0;
   double mesh_skirt_depth_m = 0.0;
   std::vector<StageTime> stages;

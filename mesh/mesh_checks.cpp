@@ -133,13 +133,26 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
   for (const auto& [k, u] : edges)
     if (u.count > 2 || (u.count == 2 && u.forward != 1)) keys.push_back(k);
   std::sort(keys.begin(), keys.end());  // findings in a stable order
-  // Triangles on a bad edge leave the later checks: found again by index below.
-  std::unordered_map<std::uint64_t, std::uint32_t> bad_edges;
-  for (auto k : keys) bad_edges[k] = 1;
-  if (!bad_edges.empty())
-    for (auto t : live)
-      for (int e = 0; e < 3; ++e)
-        if (bad_edges.count(edge_key(m.triangles[t][std::size_t(e)], m.triangles[t][std::size_t((e + 1) % 3)]))) excluded[t] = 1;
+  // Triangles on a bad edge leave the later checks. Across a winding edge only
+  // the one with more bad edges goes (a flipped triangle has three), so the
+  // hole it leaves is its own.
+  std::unordered_map<std::uint32_t, int> bad_edge_count;
+  for (auto k : keys) {
+    const EdgeUse& u = edges[k];
+    for (int i = 0; i < std::min<int>(int(u.count), 2); ++i) ++bad_edge_count[u.triangles[i]];
+  }
+  for (auto k : keys) {
+    const EdgeUse& u = edges[k];
+    if (u.count > 2) {
+      // every triangle on the edge: found by index below
+      for (auto t : live)
+        for (int e = 0; e < 3; ++e)
+          if (edge_key(m.triangles[t][std::size_t(e)], m.triangles[t][std::size_t((e + 1) % 3)]) == k) excluded[t] = 1;
+    } else {
+      const auto a = u.triangles[0], b = u.triangles[1];
+      excluded[bad_edge_count[a] > bad_edge_count[b] || (bad_edge_count[a] == bad_edge_count[b] && a > b) ? a : b] = 1;
+    }
+  }
   for (auto k : keys) {
     const EdgeUse& u = edges[k];
     const auto a = std::uint32_t(k >> 32), b = std::uint32_t(k & 0xffffffffu);
@@ -164,7 +177,8 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
     OMesh om;
     std::vector<OMesh::VertexHandle> vh(nv);
     for (std::uint32_t v = 0; v < nv; ++v)
-      if (!bad_vertex[v]) vh[v] = om.add_vertex(OMesh::Point(m.positions[v][0], m.positions[v][1], m.positions[v][2]));
+      vh[v] = bad_vertex[v] ? om.add_vertex(OMesh::Point(0, 0, 0))  // isolated: keeps OpenMesh's indices ours
+                            : om.add_vertex(OMesh::Point(m.positions[v][0], m.positions[v][1], m.positions[v][2]));
     for (auto t : live) {
       const auto& tri = m.triangles[t];
       if (om.add_face(vh[tri[0]], vh[tri[1]], vh[tri[2]]).is_valid()) in_mesh.push_back(t);
@@ -175,15 +189,28 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
         const auto p = om.point(v);
         non_manifold_vertices.add({{std::uint64_t(v.idx())}, {p[0], p[1], p[2]}});
       }
+    // Holes left by triangles an earlier check took out are that check's finding, not open boundaries.
+    std::vector<char> kept(m.triangles.size(), 0), near_removed(nv, 0);
+    for (auto t : in_mesh) kept[t] = 1;
+    for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+      if (!kept[t])
+        for (auto v : m.triangles[t])
+          if (v < nv) near_removed[v] = 1;
     std::vector<char> seen(om.n_halfedges(), 0);
     std::size_t loops = 0;
     std::vector<QaFinding> loop_findings;
     for (auto h : om.halfedges()) {
       if (!om.is_boundary(h) || seen[std::size_t(h.idx())]) continue;
-      ++loops;
       const auto p = om.point(om.from_vertex_handle(h));
       std::size_t length = 0;
-      for (auto g = h; !seen[std::size_t(g.idx())]; g = om.next_halfedge_handle(g)) seen[std::size_t(g.idx())] = 1, ++length;
+      bool from_removed = false;
+      for (auto g = h; !seen[std::size_t(g.idx())]; g = om.next_halfedge_handle(g)) {
+        seen[std::size_t(g.idx())] = 1, ++length;
+        const auto v = std::size_t(om.from_vertex_handle(g).idx());
+        from_removed = from_removed || (v < nv && near_removed[v]);
+      }
+      if (from_removed) continue;
+      ++loops;
       loop_findings.push_back({{std::uint64_t(om.from_vertex_handle(h).idx()), length}, {p[0], p[1], p[2]}});
     }
     if (loops > rules.max_boundary_loops)

@@ -1,10 +1,13 @@
 #include "pipeline/build.h"
 
+#include <tbb/parallel_for.h>
+
 #include <chrono>
 
 #include "exporters/landscape.h"
 #include "exporters/manifest.h"
 #include "exporters/preview.h"
+#include "pipeline/qa.h"
 #include "pipeline/terrain.h"
 #include "pipeline/terrain_meshes.h"
 #include "worldsmith_version.h"
@@ -64,6 +67,23 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
                              lods[k].request.max_triangles});
     }
   });
+  // The same checks `worldsmith qa` runs, on the files as written.
+  std::vector<exporters::QaFileReport> qa;
+  timed("qa", [&] {
+    QaSettings settings;
+    settings.heightfield = &terrain.heights;
+    qa.resize(info.meshes.size());
+    tbb::parallel_for(std::size_t(0), qa.size(), [&](std::size_t k) {
+      const std::string& path = info.meshes[k].path;
+      qa[k] = qa_file(exporters::read_file_bytes(out.root() + "/" + path), path, out.root(), settings);
+    });
+    out.write("qa/report.json", exporters::qa_json(qa));
+    out.write("qa/report.html", exporters::qa_html(qa));
+  });
+  for (const auto& r : qa) {
+    info.qa.push_back({r.path, r.passed(), {}});
+    for (const auto* c : r.failed()) info.qa.back().failed_checks.push_back(c->name);
+  }
   info.mesh_tile_quads = mesh_options.tile_quads;
   info.mesh_skirt_depth_m = ms.skirt_depth;
 
@@ -78,6 +98,8 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   info.encoding = encoding;
   info.landscape = exporters::landscape_import(terrain.heights, layout, encoding);
   out.write("manifest.json", exporters::manifest_json(info, out.files()));
+  for (const auto& r : qa)
+    if (!r.passed()) throw std::runtime_error("QA of " + r.path + " failed; see qa/report.html");
 }
 
 }  // namespace worldsmith::pipeline

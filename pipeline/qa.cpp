@@ -91,7 +91,7 @@ mesh::QaMesh world_mesh(const exporters::ReadPrimitive& r) {
 }
 
 // Reader defects and POSITION min/max, the checks a file's structure gets.
-void structure_checks(const exporters::ReadPrimitive& r, const mesh::QaMesh& local_positions_world, std::vector<mesh::QaCheck>& out) {
+void structure_checks(const exporters::ReadPrimitive& r, std::vector<mesh::QaCheck>& out) {
   mesh::QaCheck structure;
   structure.name = "structure";
   for (const auto& d : r.defects) structure.add({{}, {}}), structure.summary += (structure.summary.empty() ? "" : "; ") + d;
@@ -114,7 +114,6 @@ void structure_checks(const exporters::ReadPrimitive& r, const mesh::QaMesh& loc
       }
     bounds.summary = bounds.passed ? "POSITION min/max match the data" : "POSITION min/max differ from the data in " + std::to_string(bounds.count) + " components";
   }
-  (void)local_positions_world;
   out.push_back(bounds);
 }
 
@@ -182,7 +181,8 @@ exporters::QaFileReport qa_file(std::string_view bytes, const std::string& name,
     p.name = prims[k].name;
     p.vertices = meshes[k].positions.size();
     p.triangles = meshes[k].triangles.size();
-    structure_checks(prims[k], meshes[k], p.checks);
+    structure_checks(prims[k], p.checks);
+    if (!prims[k].defects.empty()) return;  // the data is incomplete: the structure check says why
     auto checks = mesh::check_mesh(meshes[k], s.rules);
     p.checks.insert(p.checks.end(), checks.begin(), checks.end());
   });
@@ -267,9 +267,7 @@ bool run_qa_command(const QaCommand& c, Log& log) {
   std::atomic<std::size_t> done{0};
   tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) {
     try {
-      std::ifstream in(files[k], std::ios::binary);
-      if (!in) throw InputError(files[k] + ": cannot open for reading");
-      const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+      const std::string bytes = exporters::read_file_bytes(files[k]);
       const auto dir = fs::path(files[k]).parent_path().string();
       reports[k] = qa_file(bytes, files[k], dir.empty() ? "." : dir, settings);
     } catch (const InputError& e) {

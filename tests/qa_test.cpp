@@ -1,0 +1,196 @@
+// Mesh QA: fixtures with one known defect each are found by exactly the
+// intended check; clean files pass; unreadable files are refused.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "exporters/gltf.h"
+#include "exporters/png.h"
+#include "mesh/error.h"
+#include "pipeline/qa.h"
+#include "test_util.h"
+
+using namespace worldsmith;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// An n x n quad grid in glTF axes (x east, y up, z south) at (x0, z0), 1 m
+// cells, gently sloped, normals up, UVs 0..1; counter-clockwise seen from +y.
+exporters::Node grid(const std::string& name, double x0, double z0, int n = 4) {
+  exporters::Node node;
+  node.name = name;
+  node.translation = {x0, 0.0, z0};
+  auto& p = node.mesh;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      p.positions.insert(p.positions.end(), {float(i), float(0.1 * (x0 + i)), float(j)});
+      p.normals.insert(p.normals.end(), {0.0f, 1.0f, 0.0f});
+      p.texcoords.insert(p.texcoords.end(), {float(i) / float(n), float(j) / float(n)});
+    }
+  auto at = [&](int i, int j) { return std::uint32_t(j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      // Seen from +y with z south, (i, j) -> (i, j + 1) -> (i + 1, j) is counter-clockwise.
+      p.indices.insert(p.indices.end(), {at(i, j), at(i, j + 1), at(i + 1, j)});
+      p.indices.insert(p.indices.end(), {at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)});
+    }
+  return node;
+}
+
+std::string glb(const std::vector<exporters::Node>& nodes) {
+  std::vector<exporters::EncodedPrimitive> encoded;
+  for (const auto& n : nodes) encoded.push_back(exporters::encode_primitive(n.mesh, n.draco));
+  return exporters::assemble_glb(nodes, encoded, "m", "test");
+}
+
+std::set<std::string> failed(const std::string& bytes, const pipeline::QaSettings& s = {}) {
+  std::set<std::string> names;
+  const auto report = pipeline::qa_file(bytes, "fixture.glb", ".", s);
+  for (const auto* c : report.failed()) names.insert(c->name);
+  return names;
+}
+
+}  // namespace
+
+TEST(Qa, CleanTilesPass) {
+  EXPECT_EQ(failed(glb({grid("a", 0, 0), grid("b", 4, 0), grid("c", 0, 4)})), std::set<std::string>{});
+}
+
+TEST(Qa, FlippedTriangleIsAWindingDefect) {
+  auto g = grid("a", 0, 0);
+  std::swap(g.mesh.indices[6 * 5 + 1], g.mesh.indices[6 * 5 + 2]);  // one interior triangle reversed
+  EXPECT_EQ(failed(glb({g})), std::set<std::string>{"winding"});
+}
+
+TEST(Qa, TJunctionBetweenTilesIsATileBorderDefect) {
+  // Tile b is 8 x 8 half-metre cells: on the shared side it has a vertex every
+  // 0.5 m, tile a only every metre.
+  auto b = grid("b", 4, 0, 8);
+  for (std::size_t v = 0; v < b.mesh.positions.size(); v += 3) {
+    b.mesh.positions[v] *= 0.5f, b.mesh.positions[v + 2] *= 0.5f;
+    b.mesh.positions[v + 1] = float(0.1 * (4 + b.mesh.positions[v]));
+  }
+  EXPECT_EQ(failed(glb({grid("a", 0, 0), b})), std::set<std::string>{"tile_borders"});
+}
+
+TEST(Qa, CrossingTrianglesAreASelfIntersection) {
+  exporters::Node n;
+  n.name = "crossing";
+  auto& p = n.mesh;
+  p.positions = {0, 0, 0, 2, 0, 0, 1, 0, -2,        // flat, facing +y
+                 1, -1, -1, 1, 1, -1, 1, 0.0f, 1};  // vertical, piercing the first
+  p.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, -1, 0, 0, -1, 0, 0, -1, 0, 0};
+  p.texcoords = std::vector<float>(12, 0.5f);
+  p.indices = {0, 1, 2, 3, 5, 4};
+  pipeline::QaSettings s;
+  s.rules.max_boundary_loops = 2;  // two separate triangles: two loops, allowed here
+  EXPECT_EQ(failed(glb({n}), s), std::set<std::string>{"self_intersections"});
+}
+
+TEST(Qa, NanPositionIsFound) {
+  auto g = grid("a", 0, 0);
+  g.mesh.positions.insert(g.mesh.positions.end(), {std::nanf(""), 0.0f, 0.0f});  // an extra vertex, unused
+  g.mesh.normals.insert(g.mesh.normals.end(), {0.0f, 1.0f, 0.0f});
+  g.mesh.texcoords.insert(g.mesh.texcoords.end(), {0.0f, 0.0f});
+  EXPECT_EQ(failed(glb({g})), std::set<std::string>{"finite_positions"});
+}
+
+TEST(Qa, IndexOutOfRangeIsFound) {
+  auto g = grid("a", 0, 0);
+  g.mesh.indices.insert(g.mesh.indices.end(), {0, 1, 999});  // an extra triangle past the 25 vertices
+  EXPECT_EQ(failed(glb({g})), std::set<std::string>{"indices"});
+}
+
+TEST(Qa, TruncatedGlbIsUnreadable) {
+  const std::string bytes = glb({grid("a", 0, 0)});
+  for (std::size_t cut : {std::size_t(0), std::size_t(11), std::size_t(30), bytes.size() / 2, bytes.size() - 1})
+    EXPECT_THROW(pipeline::qa_file(bytes.substr(0, cut), "cut.glb", ".", {}), InputError) << cut;
+}
+
+TEST(Qa, DracoStreamCutShortIsAStructureDefect) {
+  auto g = grid("a", 0, 0);
+  g.draco = exporters::DracoSettings{};
+  std::string bytes = glb({g});
+  EXPECT_EQ(failed(bytes), std::set<std::string>{});
+  // Halve the Draco buffer view's length in the JSON chunk (same length text, padded).
+  std::uint32_t json_length;
+  std::memcpy(&json_length, bytes.data() + 12, 4);
+  json j = json::parse(bytes.substr(20, json_length));
+  const int view = j["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]["bufferView"];
+  j["bufferViews"][view]["byteLength"] = j["bufferViews"][view]["byteLength"].get<int>() / 2;
+  std::string text = j.dump();
+  ASSERT_LE(text.size(), json_length);
+  text.resize(json_length, ' ');
+  bytes.replace(20, json_length, text);
+  const auto report = pipeline::qa_file(bytes, "cut-draco.glb", ".", {});
+  ASSERT_EQ(report.failed().size(), 1u);
+  EXPECT_EQ(report.failed()[0]->name, "structure");
+  EXPECT_NE(report.failed()[0]->summary.find("Draco stream does not decode"), std::string::npos) << report.failed()[0]->summary;
+}
+
+TEST(Qa, CommandTableReportsAndExitCodes) {
+  const auto dir = wstest::scratch("qa-cli");
+  auto g = grid("a", 0, 0);
+  wstest::write_file(dir / "in/clean.glb", glb({g, grid("b", 4, 0)}));
+  std::swap(g.mesh.indices[1], g.mesh.indices[2]);
+  wstest::write_file(dir / "in/sub/flipped.glb", glb({g}));
+  auto r = wstest::run("qa " + (dir / "in/clean.glb").string() + " -q");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("PASS"), std::string::npos);
+  r = wstest::run("qa " + (dir / "in").string() + " -q -o " + (dir / "report").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("FAIL"), std::string::npos);
+  EXPECT_NE(r.output.find("winding (1)"), std::string::npos) << r.output;
+  const json report = json::parse(wstest::read_file(dir / "report/report.json"));
+  EXPECT_EQ(report["files"].size(), 2u);
+  EXPECT_FALSE(report["passed"].get<bool>());
+  const std::string html = wstest::read_file(dir / "report/report.html");
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_NE(html.find("winding"), std::string::npos);
+  r = wstest::run("qa " + (dir / "in").string() + " --json -q");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_FALSE(json::parse(r.output)["passed"].get<bool>());
+  // Unreadable input: exit 2, the file named, nothing written.
+  wstest::write_file(dir / "bad/cut.glb", glb({grid("a", 0, 0)}).substr(0, 40));
+  r = wstest::run("qa " + (dir / "bad/cut.glb").string() + " -q -o " + (dir / "bad-report").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("cut.glb"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "bad-report"));
+  r = wstest::run("qa " + (dir / "missing.glb").string());
+  EXPECT_EQ(r.status, 2);
+  wstest::write_file(dir / "rules.json", R"({"max_triangels": 5})");
+  r = wstest::run("qa " + (dir / "in").string() + " --rules " + (dir / "rules.json").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("/max_triangels: unknown rule"), std::string::npos) << r.output;
+  wstest::write_file(dir / "rules.json", R"({"max_triangles": 5})");
+  r = wstest::run("qa " + (dir / "in/clean.glb").string() + " -q --rules " + (dir / "rules.json").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("triangle_budget"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Qa, HeightmapErrorOfAMeshedImageIsMeasured) {
+  const auto dir = wstest::scratch("qa-heightmap");
+  std::vector<std::uint16_t> v(129 * 129);
+  for (int row = 0; row < 129; ++row)
+    for (int i = 0; i < 129; ++i) v[std::size_t(row) * 129 + std::size_t(i)] = std::uint16_t(30000 + 20000 * std::sin(i * 0.07) * std::cos(row * 0.05));
+  const auto png = exporters::encode_png_gray16(129, 129, v);
+  wstest::write_file(dir / "h.png", std::string(png.begin(), png.end()));
+  ASSERT_EQ(wstest::run("mesh " + (dir / "h.png").string() + " --z-range 0 100 --max-error 0.2 --tile 64 -q -o " + (dir / "m.glb").string()).status, 0);
+  auto r = wstest::run("qa " + (dir / "m.glb").string() + " --heightmap " + (dir / "h.png").string() + " --z-range 0 100 --json -q");
+  EXPECT_EQ(r.status, 0) << r.output;
+  const json j = json::parse(r.output);
+  bool measured = false;
+  for (const auto& c : j["files"][0]["set_checks"])
+    if (c["name"] == "heightmap_error") measured = c["passed"].get<bool>() && c["summary"].get<std::string>().find("bound 0.2") != std::string::npos;
+  EXPECT_TRUE(measured) << r.output;
+  // Against a different heightmap (the range doubled) the bound is broken.
+  r = wstest::run("qa " + (dir / "m.glb").string() + " --heightmap " + (dir / "h.png").string() + " --z-range 0 200 -q");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("heightmap_error"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
