@@ -11,9 +11,14 @@ endif()
 
 option(WORLDSMITH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(WORLDSMITH_BENCH "Build the benchmarks under bench/" ON)
+option(WORLDSMITH_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 
 # Outputs must be the same bits on every machine and SIMD level: never fuse a*b+c.
 add_compile_options(-ffp-contract=off -Wall -Wextra)
+if(WORLDSMITH_FUZZ)
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(WORLDSMITH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

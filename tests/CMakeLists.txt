@@ -8,3 +8,9 @@ target_compile_definitions(worldsmith_tests PRIVATE
   WORLDSMITH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(worldsmith_tests worldsmith)
 gtest_discover_tests(worldsmith_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+if(WORLDSMITH_FUZZ)
+  add_executable(worldsmith_gltf_fuzzer fuzz/gltf_fuzzer.cpp)
+  target_link_libraries(worldsmith_gltf_fuzzer PRIVATE worldsmith_exporters)
+  target_link_options(worldsmith_gltf_fuzzer PRIVATE -fsanitize=fuzzer)
+endif()
