@@ -66,3 +66,14 @@ if [ -x "$gt" ]; then
     echo "$1 m: worldsmith $(stat -c %s "$work/ours.glb") bytes, glTF-Transform $(stat -c %s "$work/theirs.glb") bytes (uncompressed $(stat -c %s "$work/plain.glb"))"
   done
 fi
+
+echo "== worldsmith qa of a terrain file of about a million triangles (3 runs, median wall)"
+"$build/worldsmith" mesh "$work/fbm4097.png" --z-range 0 1000 -q --max-error 1.35 -o "$work/qa.glb" | head -1
+for i in 1 2 3; do
+  /usr/bin/time -f "%e %M" -o "$work/qt$i" "$build/worldsmith" qa "$work/qa.glb" -q > /dev/null
+done
+sort -n "$work"/qt? | awk 'NR==2 {printf "all checks: median wall %.2f s, peak memory %.0f MB\n", $1, $2/1024}'
+for i in 1 2 3; do
+  /usr/bin/time -f "%e %M" -o "$work/qh$i" "$build/worldsmith" qa "$work/qa.glb" -q --heightmap "$work/fbm4097.png" --z-range 0 1000 > /dev/null
+done
+sort -n "$work"/qh? | awk 'NR==2 {printf "with --heightmap (true error over 16.8 M samples): median wall %.2f s, peak memory %.0f MB\n", $1, $2/1024}'

@@ -1,5 +1,7 @@
 #include "mesh/topology.h"
 
+// OpenMesh's VectorT default constructor leaves its values unset by design; GCC 12 warns where it is inlined here.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/System/omstream.hh>
 

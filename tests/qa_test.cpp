@@ -194,3 +194,58 @@ TEST(Qa, HeightmapErrorOfAMeshedImageIsMeasured) {
   EXPECT_NE(r.output.find("heightmap_error"), std::string::npos) << r.output;
   fs::remove_all(dir);
 }
+
+// KHR_mesh_quantization: integer positions (here unsigned shorts in
+// centimetres, scaled by the node) and normalised byte normals read right.
+TEST(Qa, QuantizedAccessorsAreRead) {
+  std::string bin;
+  auto put16 = [&](std::uint16_t v) { bin.append(reinterpret_cast<const char*>(&v), 2); };
+  const std::uint16_t pos[] = {0, 0, 0, 100, 0, 0, 0, 0, 100, 100, 0, 100};  // a 1 m square, y up, in cm
+  for (auto v : pos) put16(v);                                              // 24 bytes, strided to 32 below
+  const std::int8_t nrm[] = {0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0, 0};  // VEC3 padded to 4 bytes
+  bin.append(reinterpret_cast<const char*>(nrm), sizeof nrm);               // 16 bytes
+  const std::uint16_t idx[] = {0, 2, 1, 1, 2, 3};
+  for (auto v : idx) put16(v);                                              // 12 bytes
+  const json j = {
+      {"asset", {{"version", "2.0"}}},
+      {"extensionsUsed", {"KHR_mesh_quantization"}},
+      {"extensionsRequired", {"KHR_mesh_quantization"}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", {0}}}}},
+      {"nodes", {{{"mesh", 0}, {"scale", {0.01, 0.01, 0.01}}, {"name", "q"}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}, {"indices", 2}}}}}}},
+      {"accessors",
+       {{{"bufferView", 0}, {"componentType", 5123}, {"count", 4}, {"type", "VEC3"}, {"min", {0, 0, 0}}, {"max", {100, 0, 100}}},
+        {{"bufferView", 1}, {"componentType", 5120}, {"normalized", true}, {"count", 4}, {"type", "VEC3"}},
+        {{"bufferView", 2}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}}},
+      {"bufferViews",
+       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 32}, {"byteStride", 8}},
+        {{"buffer", 0}, {"byteOffset", 32}, {"byteLength", 16}, {"byteStride", 4}},
+        {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 12}}}},
+      {"buffers", {{{"byteLength", 60}}}}};
+  // The positions' view has a stride of 8 (6 bytes of data, padded): rewrite them so.
+  std::string strided;
+  for (int v = 0; v < 4; ++v) strided += bin.substr(std::size_t(v) * 6, 6) + std::string(2, '\0');
+  bin = strided + bin.substr(24);
+  std::string text = j.dump();
+  while (text.size() % 4) text += ' ';
+  while (bin.size() % 4) bin += '\0';
+  std::string glb = "glTF";
+  auto put32 = [&](std::uint32_t v) { glb.append(reinterpret_cast<const char*>(&v), 4); };
+  put32(2), put32(std::uint32_t(12 + 8 + text.size() + 8 + bin.size()));
+  put32(std::uint32_t(text.size())), put32(0x4E4F534Au), glb += text;
+  put32(std::uint32_t(bin.size())), put32(0x004E4942u), glb += bin;
+
+  const auto prims = exporters::read_gltf(glb, "q.glb", ".");
+  ASSERT_EQ(prims.size(), 1u);
+  EXPECT_TRUE(prims[0].defects.empty()) << prims[0].defects.front();
+  EXPECT_EQ(prims[0].data.positions[3], 100.0f);
+  EXPECT_EQ(prims[0].data.positions[11], 100.0f);
+  EXPECT_NEAR(prims[0].data.normals[1], 1.0f, 1e-6);
+  EXPECT_EQ(prims[0].to_world[0], 0.01);
+  pipeline::QaSettings s;
+  s.rules.require_texcoords = false;
+  const auto report = pipeline::qa_file(glb, "q.glb", ".", s);
+  for (const auto* c : report.failed()) ADD_FAILURE() << c->name << ": " << c->summary;
+  EXPECT_NE(report.primitives[0].checks.back().summary.find("2 triangles"), std::string::npos);
+}
