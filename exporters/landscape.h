@@ -65,6 +65,12 @@ struct Heightmap16 {
 };
 Heightmap16 read_heightmap16(const std::string& path);
 
+// Metres for a heightmap value, 0 being z_min and 65535 z_max: how `worldsmith
+// mesh` and `worldsmith qa --heightmap` read a heightmap, in the same bits.
+inline float heightmap_metres(std::uint16_t value, double z_min, double z_max) {
+  return float(z_min + (z_max - z_min) / 65535.0 * value);
+}
+
 // The same, row by row (top first), for callers that start before the last row is in.
 class Heightmap16Reader {
  public:

@@ -44,14 +44,13 @@ void run_mesh_command(const MeshCommand& c, Log& log) {
   std::condition_variable rows_arrived;
   int rows_in = 0;
   std::exception_ptr read_failure;
-  const double step = (c.z_max - c.z_min) / 65535.0;
   std::jthread decoder([&] {
     try {
       std::vector<std::uint16_t> row(static_cast<std::size_t>(width));
       for (int r = 0; r < height; ++r) {
         reader.read_row(row.data());
         auto dst = field.row(height - 1 - r);  // image row 0 is the north edge
-        for (int i = 0; i < width; ++i) dst[std::size_t(i)] = float(c.z_min + step * row[std::size_t(i)]);
+        for (int i = 0; i < width; ++i) dst[std::size_t(i)] = exporters::heightmap_metres(row[std::size_t(i)], c.z_min, c.z_max);
         if (r % 32 == 31 || r == height - 1) {
           std::lock_guard lock(mutex);
           rows_in = r + 1;

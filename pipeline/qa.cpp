@@ -255,9 +255,9 @@ bool run_qa_command(const QaCommand& c, Log& log) {
     if (!(c.spacing > 0)) throw InputError("--spacing: expected a positive number of metres");
     const auto h = exporters::read_heightmap16(*c.heightmap);
     field = mesh::Heightfield(h.width, h.height, c.spacing, 0.0, 0.0);
-    const double step = (c.z_max - c.z_min) / 65535.0;
-    for (int row = 0; row < h.height; ++row)
-      for (int i = 0; i < h.width; ++i) field.at(i, h.height - 1 - row) = float(c.z_min + step * h.values[std::size_t(row) * std::size_t(h.width) + std::size_t(i)]);
+    for (int row = 0; row < h.height; ++row)  // row 0 is the north edge
+      for (int i = 0; i < h.width; ++i)
+        field.at(i, h.height - 1 - row) = exporters::heightmap_metres(h.values[std::size_t(row) * std::size_t(h.width) + std::size_t(i)], c.z_min, c.z_max);
     settings.heightfield = &field;
   }
   log.stage_begin("qa");
