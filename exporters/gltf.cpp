@@ -443,6 +443,9 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
     json_text = bytes.substr(20, json_length);
     rest = bytes.substr(20 + json_length, u32(8) - 20 - json_length);
   }
+  const auto first = json_text.find_first_not_of(" \t\r\n");
+  if (!binary && (first == std::string_view::npos || json_text[first] != '{'))
+    throw InputError(name + ": not a glTF file (neither a GLB header nor a JSON object)");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(json_text);
