@@ -1,2 +1,2 @@
-add_library(worldsmith_roads spline.cpp)
+add_library(worldsmith_roads spline.cpp profile.cpp)
 target_link_libraries(worldsmith_roads PUBLIC worldsmith_mesh)

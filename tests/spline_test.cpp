@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "roads/profile.h"
 #include "roads/spline.h"
 
 using namespace worldsmith::roads;
@@ -111,4 +112,23 @@ TEST(Spline, RefusesTooFewOrRepeatedPoints) {
   o.ends = SplineOptions::Ends::guides;
   EXPECT_THROW(CatmullRom({{0, 0}, {1, 1}, {2, 0}}, o), std::invalid_argument);
   EXPECT_THROW(CatmullRom({{0, 0}, {1, 1}}).sample(0.0), std::invalid_argument);
+}
+
+TEST(RoadProfile, NeverSteeperThanTheGradeAndCloseToGentleGround) {
+  std::vector<double> bumpy, gentle;
+  for (int k = 0; k < 500; ++k) {
+    bumpy.push_back(40.0 * std::sin(k * 0.02) + 3.0 * std::sin(k * 0.9) + (k % 7 == 0 ? 5.0 : 0.0));
+    gentle.push_back(0.03 * k * 2.0);  // 3 % over samples 2 m apart
+  }
+  const auto z = road_profile(bumpy, 2.0, 0.08, 20.0);
+  ASSERT_EQ(z.size(), bumpy.size());
+  for (std::size_t k = 1; k < z.size(); ++k) EXPECT_LE(std::fabs(z[k] - z[k - 1]) / 2.0, 0.08 + 1e-12) << k;
+  double ground_grade = 0.0;
+  for (std::size_t k = 1; k < bumpy.size(); ++k) ground_grade = std::max(ground_grade, std::fabs(bumpy[k] - bumpy[k - 1]) / 2.0);
+  EXPECT_GT(ground_grade, 0.5);  // the ground itself is far steeper
+  const auto g = road_profile(gentle, 2.0, 0.08, 20.0);
+  for (std::size_t k = 0; k < g.size(); ++k) EXPECT_NEAR(g[k], gentle[k], 1e-9);  // a plane stays a plane
+  const std::vector<double> flat(10, 7.0);
+  EXPECT_EQ(road_profile(flat, 1.0, 0.0, 5.0), flat);
+  EXPECT_THROW(road_profile(flat, 0.0, 0.1, 5.0), std::invalid_argument);
 }
