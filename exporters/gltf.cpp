@@ -85,14 +85,23 @@ EncodedPrimitive encode_draco(const Primitive& p, const DracoSettings& s) {
   return out;
 }
 
-std::vector<float> read_draco_attribute(const draco::Mesh& m, draco::GeometryAttribute::Type type, int components) {
-  const draco::PointAttribute* a = m.GetNamedAttribute(type);
+// A decoded attribute's values per point, and the faces' indices: both
+// Draco readers (our own streams, and any file's) go through these.
+std::vector<float> point_values(const draco::Mesh& m, const draco::PointAttribute* a, int components) {
   std::vector<float> v;
   if (!a) return v;
   v.resize(std::size_t(m.num_points()) * std::size_t(components));
   for (draco::PointIndex i(0); i < m.num_points(); ++i)
     a->ConvertValue<float>(a->mapped_index(i), std::int8_t(components), v.data() + std::size_t(i.value()) * std::size_t(components));
   return v;
+}
+
+std::vector<std::uint32_t> face_indices(const draco::Mesh& m) {
+  std::vector<std::uint32_t> idx;
+  idx.reserve(std::size_t(m.num_faces()) * 3);
+  for (draco::FaceIndex f(0); f < m.num_faces(); ++f)
+    for (int c = 0; c < 3; ++c) idx.push_back(m.face(f)[c].value());
+  return idx;
 }
 
 Primitive decode_draco(const std::string& bytes) {
@@ -103,11 +112,10 @@ Primitive decode_draco(const std::string& bytes) {
   if (!result.ok()) throw std::runtime_error("Draco decoding of our own stream failed: " + result.status().error_msg_string());
   const draco::Mesh& m = *result.value();
   Primitive p;
-  p.positions = read_draco_attribute(m, draco::GeometryAttribute::POSITION, 3);
-  p.normals = read_draco_attribute(m, draco::GeometryAttribute::NORMAL, 3);
-  p.texcoords = read_draco_attribute(m, draco::GeometryAttribute::TEX_COORD, 2);
-  for (draco::FaceIndex f(0); f < m.num_faces(); ++f)
-    for (int c = 0; c < 3; ++c) p.indices.push_back(m.face(f)[c].value());
+  p.positions = point_values(m, m.GetNamedAttribute(draco::GeometryAttribute::POSITION), 3);
+  p.normals = point_values(m, m.GetNamedAttribute(draco::GeometryAttribute::NORMAL), 3);
+  p.texcoords = point_values(m, m.GetNamedAttribute(draco::GeometryAttribute::TEX_COORD), 2);
+  p.indices = face_indices(m);
   return p;
 }
 
@@ -402,17 +410,12 @@ void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, c
       out.defects.push_back(what + ": " + name + " is not in the Draco stream as " + std::to_string(components) + " components");
       return {};
     }
-    std::vector<float> v(std::size_t(m.num_points()) * std::size_t(components));
-    for (draco::PointIndex i(0); i < m.num_points(); ++i)
-      a->ConvertValue<float>(a->mapped_index(i), std::int8_t(components), v.data() + std::size_t(i.value()) * std::size_t(components));
-    return v;
+    return point_values(m, a, components);
   };
   out.data.positions = attribute("POSITION", 3);
   out.data.normals = attribute("NORMAL", 3);
   out.data.texcoords = attribute("TEXCOORD_0", 2);
-  out.data.indices.reserve(std::size_t(m.num_faces()) * 3);
-  for (draco::FaceIndex f(0); f < m.num_faces(); ++f)
-    for (int c = 0; c < 3; ++c) out.data.indices.push_back(m.face(f)[c].value());
+  out.data.indices = face_indices(m);
   const auto position = prim.attributes.find("POSITION");
   if (position != prim.attributes.end() && position->second >= 0 && position->second < int(model.accessors.size()) &&
       model.accessors[std::size_t(position->second)].count != std::size_t(m.num_points()))
@@ -452,6 +455,7 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
   } catch (const std::exception& e) {
     throw InputError(name + ": the glTF JSON does not parse: " + e.what());
   }
+  bool patched = false;
   if (j.contains("meshes") && j["meshes"].is_array())
     for (std::size_t m = 0; m < j["meshes"].size(); ++m) {
       auto& mesh = j["meshes"][m];
@@ -462,9 +466,10 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
             !prim["extensions"].contains("KHR_draco_mesh_compression"))
           continue;
         if (prim.contains("indices") && prim["indices"].is_number_integer()) draco_indices[{int(m), int(k)}] = prim["indices"].get<int>();
-        prim.erase("indices");
+        patched = prim.erase("indices") > 0 || patched;
       }
     }
+  if (!patched) return std::string(bytes);
   std::string text = j.dump();
   if (!binary) return text;
   while (text.size() % 4) text += ' ';

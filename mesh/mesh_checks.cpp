@@ -143,18 +143,20 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
     const EdgeUse& u = edges[k];
     for (int i = 0; i < std::min<int>(int(u.count), 2); ++i) ++bad_edge_count[u.triangles[i]];
   }
+  std::unordered_map<std::uint64_t, char> over_shared;  // every triangle on such an edge goes
   for (auto k : keys) {
     const EdgeUse& u = edges[k];
     if (u.count > 2) {
-      // every triangle on the edge: found by index below
-      for (auto t : live)
-        for (int e = 0; e < 3; ++e)
-          if (edge_key(m.triangles[t][std::size_t(e)], m.triangles[t][std::size_t((e + 1) % 3)]) == k) excluded[t] = 1;
+      over_shared[k] = 1;
     } else {
       const auto a = u.triangles[0], b = u.triangles[1];
       excluded[bad_edge_count[a] > bad_edge_count[b] || (bad_edge_count[a] == bad_edge_count[b] && a > b) ? a : b] = 1;
     }
   }
+  if (!over_shared.empty())
+    for (auto t : live)
+      for (int e = 0; e < 3; ++e)
+        if (over_shared.count(edge_key(m.triangles[t][std::size_t(e)], m.triangles[t][std::size_t((e + 1) % 3)]))) excluded[t] = 1;
   for (auto k : keys) {
     const EdgeUse& u = edges[k];
     const auto a = std::uint32_t(k >> 32), b = std::uint32_t(k & 0xffffffffu);

@@ -629,7 +629,8 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         const auto layout = exporters::landscape_layout(w.width, w.height);
         const int quads = w.exports.meshes.tile_quads.value_or(
             layout ? default_tile_quads(layout->quads_per_section * layout->sections_per_component) : 512);
-        const std::int64_t tiles = std::int64_t((w.width - 2) / quads + 1) * std::int64_t((w.height - 2) / quads + 1);
+        const auto tiling = mesh::mesh_tiling(w.width, w.height, quads);
+        const std::int64_t tiles = std::int64_t(tiling.nx) * tiling.ny;
         for (std::size_t k = 0; k < w.exports.meshes.lods.size(); ++k)
           if (const auto n = w.exports.meshes.lods[k].max_triangles; n && *n < 2 * tiles)
             ctx.error(e.at("meshes") + "/lods/" + std::to_string(k) + "/max_triangles",
