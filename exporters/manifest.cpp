@@ -43,6 +43,12 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
     if (e.max_triangles) x["max_triangles"] = *e.max_triangles;
     j["meshes"]["terrain"].push_back(x);
   }
+  j["meshes"]["roads"] = m.roads_mesh ? json(*m.roads_mesh) : json(nullptr);
+  j["roads"] = json::array();
+  for (const auto& r : m.roads)
+    j["roads"].push_back({{"name", r.name}, {"planner", r.planner}, {"length_m", r.length_m}, {"width_m", r.width_m},
+                          {"max_grade", r.max_grade}, {"profile_max_grade", r.profile_max_grade}, {"max_cut_m", r.max_cut_m},
+                          {"max_fill_m", r.max_fill_m}, {"triangles", r.triangles}});
   bool all = true;
   j["qa"]["files"] = json::array();
   for (const auto& q : m.qa) {

@@ -24,6 +24,14 @@ struct MeshLodEntry {
   std::optional<std::size_t> max_triangles;  // when the LOD was asked for as a budget
 };
 
+// One road as the manifest lists it (its centerline is in roads/roads.json).
+struct RoadEntry {
+  std::string name, planner;
+  double length_m = 0.0, width_m = 0.0, max_grade = 0.0, profile_max_grade = 0.0;
+  double max_cut_m = 0.0, max_fill_m = 0.0;
+  std::size_t triangles = 0;
+};
+
 // The QA verdict on one written file (details in qa/report.json).
 struct QaSummary {
   std::string path;
@@ -42,6 +50,8 @@ struct ManifestInfo {
   LandscapeImport landscape;
   std::vector<MeshLodEntry> meshes;
   std::vector<QaSummary> qa;
+  std::vector<RoadEntry> roads;
+  std::optional<std::string> roads_mesh;  // meshes/roads.glb when there are roads
   int mesh_tile_quads = 0;
   double mesh_skirt_depth_m = 0.0;
   std::vector<StageTime> stages;

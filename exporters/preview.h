@@ -11,9 +11,11 @@ namespace worldsmith::exporters {
 
 // Writes preview/preview.png and preview/biotopes.png, north up, at most max_size
 // pixels on a side (integer box downsampling). layers are per-biotope 8-bit
-// weights in sample order (row 0 = south).
+// weights in sample order (row 0 = south); road_mask (same order, may be
+// empty) draws the roads on preview.png.
 void write_previews(OutputDir& out, const mesh::Heightfield& heights,
                     const std::vector<std::array<std::uint8_t, 3>>& colors,
-                    const std::vector<std::vector<std::uint8_t>>& layers, int max_size);
+                    const std::vector<std::vector<std::uint8_t>>& layers, int max_size,
+                    const std::vector<std::uint8_t>& road_mask = {});
 
 }  // namespace worldsmith::exporters

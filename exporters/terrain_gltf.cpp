@@ -34,7 +34,7 @@ Node tile_node(const mesh::Heightfield& f, const mesh::TileMesh& t, int level, i
   // (steep detail under a coarse facet, or a skirt), the triangles' normal is used.
   std::vector<std::array<double, 3>> facing(t.vertices.size(), {0.0, 0.0, 0.0});
   auto world_of = [&](const mesh::TinVertex& v) -> std::array<double, 3> {
-    return {f.x_of(v.i), f.y_of(v.j), double(f.at(v.i, v.j)) - double(v.drop)};
+    return {f.origin_x() + v.x * f.spacing(), f.origin_y() + v.y * f.spacing(), double(v.z) - double(v.drop)};
   };
   for (const auto& tri : t.triangles) {
     const auto a = world_of(t.vertices[tri[0]]), b = world_of(t.vertices[tri[1]]), c = world_of(t.vertices[tri[2]]);
@@ -48,7 +48,7 @@ Node tile_node(const mesh::Heightfield& f, const mesh::TileMesh& t, int level, i
     const auto& v = t.vertices[k];
     const auto w = world_of(v);
     const auto g = to_gltf({w[0] - x0, w[1] - y1, w[2] - z_base});
-    const auto n = mesh::sample_normal(f, v.i, v.j);
+    const auto n = v.on_sample() ? mesh::sample_normal(f, int(v.x), int(v.y)) : mesh::normal_at(f, v.x, v.y);
     std::array<double, 3> wn{n[0], n[1], n[2]};
     const auto& fa = facing[k];
     // (Within 87 degrees of the triangles, so that Draco's normal quantisation cannot tip it over.)
@@ -56,12 +56,13 @@ Node tile_node(const mesh::Heightfield& f, const mesh::TileMesh& t, int level, i
     if (len > 0.0 && wn[0] * fa[0] + wn[1] * fa[1] + wn[2] * fa[2] < 0.05 * len) wn = {fa[0] / len, fa[1] / len, fa[2] / len};
     const auto gn = to_gltf(wn);
     for (int c = 0; c < 3; ++c) p.positions.push_back(float(g[std::size_t(c)])), p.normals.push_back(float(gn[std::size_t(c)]));
-    p.texcoords.push_back(float(double(v.i) * f.spacing() / world_w));
-    p.texcoords.push_back(float(double(f.height() - 1 - v.j) * f.spacing() / world_h));
+    p.texcoords.push_back(float(v.x * f.spacing() / world_w));
+    p.texcoords.push_back(float((double(f.height() - 1) - v.y) * f.spacing() / world_h));
   }
   for (const auto& tri : t.triangles) p.indices.insert(p.indices.end(), tri.begin(), tri.end());
   node.extras = {{"tile", {t.tile_x, y_from_north}}, {"lod", level}, {"error_bound_m", error_bound},
                  {"triangles", t.surface_triangles}};
+  if (t.has_holes) node.extras["roads"] = true;
   return node;
 }
 
@@ -87,11 +88,13 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
   double lowest = double(f.range().first);
   for (const auto& t : lod.tiles)
     for (std::size_t k = t.surface_vertices; k < t.vertices.size(); ++k)
-      lowest = std::min(lowest, double(f.at(t.vertices[k].i, t.vertices[k].j)) - double(t.vertices[k].drop));
+      lowest = std::min(lowest, double(t.vertices[k].z) - double(t.vertices[k].drop));
   const double unit = draco ? draco_position_step(error_bound) : 1.0;
   const double z_base = std::floor(lowest / unit) * unit;
   std::vector<Node> nodes(lod.tiles.size());
-  tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t k) { nodes[k] = tile_node(f, lod.tiles[k], level, ny, error_bound, z_base); });
+  tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t k) {
+    nodes[k] = tile_node(f, lod.tiles[k], level, ny, error_bound, z_base);
+  });
   // Nodes in the order of their names: north row first.
   std::stable_sort(nodes.begin(), nodes.end(), [](const Node& a, const Node& b) {
     return a.extras["tile"][1] < b.extras["tile"][1] || (a.extras["tile"][1] == b.extras["tile"][1] && a.extras["tile"][0] < b.extras["tile"][0]);
@@ -99,7 +102,10 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
 
   TerrainLodGlb out;
   out.error_bound = error_bound;
-  double step = draco ? draco_position_step(error_bound) : 0.0;
+  // With roads every tile keeps the outline's grid (neighbours must quantise
+  // their shared border alike), so that seam vertices decode to the road mesh's own.
+  const bool roads = std::any_of(lod.tiles.begin(), lod.tiles.end(), [](const mesh::TileMesh& t) { return t.has_holes; });
+  double step = draco ? (roads ? std::min(draco_position_step(error_bound), mesh::kOutlineGrid) : draco_position_step(error_bound)) : 0.0;
   for (int attempt = 0; attempt < 4; ++attempt, step *= 0.5) {
     for (auto& node : nodes) {
       node.draco.reset();

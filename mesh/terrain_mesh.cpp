@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 
@@ -36,32 +37,65 @@ std::size_t LodMesh::triangles() const {
 }
 
 LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_error, float skirt_depth,
-                 const std::function<void(double)>& progress, const AwaitSamples& await) {
+                 const std::function<void(double)>& progress, const AwaitSamples& await, const Holes* holes) {
   const int nx = tiling.nx, ny = tiling.ny;
+  if (holes && holes->empty()) holes = nullptr;
+  // Outline vertices on a tile line: the crossings its edges must keep.
+  std::map<int, std::vector<BorderPoint>> on_row, on_column;  // by row j: t = x; by column i: t = y
+  if (holes)
+    for (const auto& loop : holes->loops)
+      for (const auto& p : loop) {
+        if (p[1] == std::floor(p[1]) && (int(p[1]) % tiling.tile_quads == 0 || int(p[1]) == tiling.height - 1))
+          on_row[int(p[1])].push_back({p[0], float(p[2])});
+        if (p[0] == std::floor(p[0]) && (int(p[0]) % tiling.tile_quads == 0 || int(p[0]) == tiling.width - 1))
+          on_column[int(p[0])].push_back({p[1], float(p[2])});
+      }
+  auto crossings = [](const std::map<int, std::vector<BorderPoint>>& lines, int line, int from, int to) {
+    std::vector<BorderPoint> out;
+    if (auto it = lines.find(line); it != lines.end())
+      for (const auto& b : it->second)
+        if (b.t >= from && b.t <= to) out.push_back({b.t - from, b.z});
+    std::sort(out.begin(), out.end(), [](const BorderPoint& a, const BorderPoint& b) { return a.t < b.t; });
+    out.erase(std::unique(out.begin(), out.end(), [](const BorderPoint& a, const BorderPoint& b) { return a.t == b.t; }), out.end());
+    return out;
+  };
+  auto side = [&](std::span<const float> heights, std::vector<BorderPoint> cross, double fixed, double from, bool row) {
+    if (!holes && cross.empty()) {
+      std::vector<BorderPoint> out;
+      for (int k : simplify_profile(heights, max_error)) out.push_back({double(k), heights[std::size_t(k)]});
+      return out;
+    }
+    const auto near = row ? holes->near(from, fixed, from + double(heights.size() - 1), fixed)
+                          : holes->near(fixed, from, fixed, from + double(heights.size() - 1));
+    const std::function<bool(double)> in_hole = [&](double t) {
+      return row ? holes->inside(from + t, fixed, near) : holes->inside(fixed, from + t, near);
+    };
+    return simplify_side(heights, cross, in_hole, max_error);
+  };
   // Row line k is the south side of tile row k (the north side of row k - 1);
   // column lines likewise. Each edge is simplified once, by whichever of its
   // two tiles gets there first: the same vector for both.
   const std::size_t row_count = std::size_t((ny + 1) * nx), column_count = std::size_t((nx + 1) * ny);
-  std::vector<std::vector<int>> row_edges(row_count), column_edges(column_count);
+  std::vector<std::vector<BorderPoint>> row_edges(row_count), column_edges(column_count);
   std::vector<std::once_flag> row_once(row_count), column_once(column_count);
-  auto row_edge = [&](int line_y, int tx) -> const std::vector<int>& {
+  auto row_edge = [&](int line_y, int tx) -> const std::vector<BorderPoint>& {
     const std::size_t e = std::size_t(line_y * nx + tx);
     std::call_once(row_once[e], [&] {
       const Rect r = tiling.tile(tx, std::min(line_y, ny - 1));
       const int j = line_y < ny ? r.y0 : r.y1 - 1;
       const auto heights = field.row(j).subspan(std::size_t(r.x0), std::size_t(r.width()));
-      row_edges[e] = simplify_profile(heights, max_error);
+      row_edges[e] = side(heights, crossings(on_row, j, r.x0, r.x1 - 1), j, r.x0, true);
     });
     return row_edges[e];
   };
-  auto column_edge = [&](int line_x, int ty) -> const std::vector<int>& {
+  auto column_edge = [&](int line_x, int ty) -> const std::vector<BorderPoint>& {
     const std::size_t e = std::size_t(line_x * ny + ty);
     std::call_once(column_once[e], [&] {
       const Rect r = tiling.tile(std::min(line_x, nx - 1), ty);
       const int i = line_x < nx ? r.x0 : r.x1 - 1;
       std::vector<float> line;
       for (int j = r.y0; j < r.y1; ++j) line.push_back(field.at(i, j));
-      column_edges[e] = simplify_profile(line, max_error);
+      column_edges[e] = side(line, crossings(on_column, i, r.y0, r.y1 - 1), i, r.y0, false);
     });
     return column_edges[e];
   };
@@ -76,7 +110,7 @@ LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_
       const Rect rect = tiling.tile(tx, ty);
       if (await) await(rect);
       const TileBorders b{row_edge(ty, tx), row_edge(ty + 1, tx), column_edge(tx, ty), column_edge(tx + 1, ty)};
-      TileMesh m = triangulate_tile(field, rect, b, max_error);
+      TileMesh m = triangulate_tile(field, rect, b, max_error, holes);
       m.tile_x = tx, m.tile_y = ty;
       if (skirt_depth > 0.0f) add_skirt(m, skirt_depth);
       lod.tiles[std::size_t(ty * nx + tx)] = std::move(m);
@@ -84,6 +118,19 @@ LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_
     }
   });
   return lod;
+}
+
+std::array<float, 3> normal_at(const Heightfield& field, double x, double y) {
+  const int i = std::clamp(int(std::floor(x)), 0, field.width() - 2), j = std::clamp(int(std::floor(y)), 0, field.height() - 2);
+  const double a = std::clamp(x - i, 0.0, 1.0), b = std::clamp(y - j, 0.0, 1.0);
+  std::array<double, 3> n{0, 0, 0};
+  const double weights[4] = {(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b};
+  for (int k = 0; k < 4; ++k) {
+    const auto s = sample_normal(field, i + (k & 1), j + (k >> 1));
+    for (int d = 0; d < 3; ++d) n[std::size_t(d)] += weights[k] * s[std::size_t(d)];
+  }
+  const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  return {float(n[0] / len), float(n[1] / len), float(n[2] / len)};
 }
 
 std::array<float, 3> sample_normal(const Heightfield& field, int i, int j) {

@@ -31,9 +31,15 @@ using AwaitSamples = std::function<void(const Rect&)>;
 // One LOD: every tile edge is simplified once (simplify_profile) and handed to
 // both tiles that share it, and the tiles are triangulated in parallel, north
 // row first. The result does not depend on the thread count or order.
-// skirt_depth 0 = none.
+// skirt_depth 0 = none. With holes (road decks), their outlines are kept in
+// every tile and on every shared edge they cross, and the holes are cut out.
 LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_error, float skirt_depth,
-                 const std::function<void(double)>& progress = {}, const AwaitSamples& await = {});
+                 const std::function<void(double)>& progress = {}, const AwaitSamples& await = {},
+                 const Holes* holes = nullptr);
+
+// The normal at any point (x, y in sample units): bilinear between the four
+// samples' normals, renormalised.
+std::array<float, 3> normal_at(const Heightfield& field, double x, double y);
 
 // A unit normal (X east, Y north, Z up) at a sample, from the full-resolution
 // heightfield by central differences (one-sided at the field's edges).

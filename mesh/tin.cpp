@@ -26,9 +26,18 @@ struct FaceCandidate {
   double error = 0.0;
   std::uint32_t sample = 0;
   std::uint32_t stamp = 0;
+  bool in_hole = false;
 };
 
-using VertexBase = CGAL::Triangulation_vertex_base_with_info_2<std::uint32_t, Kernel>;
+// A vertex's height, and whether it may bound a hole's face (on the tile's
+// boundary or on a hole outline): only faces of such vertices are tested.
+struct VertexInfo {
+  std::uint32_t index = 0;
+  float z = 0.0f;
+  bool rim = false;
+};
+
+using VertexBase = CGAL::Triangulation_vertex_base_with_info_2<VertexInfo, Kernel>;
 using FaceBase = CGAL::Constrained_triangulation_face_base_2<Kernel, CGAL::Triangulation_face_base_with_info_2<FaceCandidate, Kernel>>;
 using Tds = CGAL::Triangulation_data_structure_2<VertexBase, FaceBase>;
 // Exact_predicates_tag: the roads insert crossing constraints into these triangulations.
@@ -45,28 +54,31 @@ bool operator<(const QueueEntry& a, const QueueEntry& b) {
   return a.error < b.error || (a.error == b.error && a.sample > b.sample);
 }
 
-// Largest error of the samples on one side of the tile against its kept vertices.
-double profile_error(std::span<const float> heights, const std::vector<int>& kept) {
+void check_border(const std::vector<BorderPoint>& side, int length, const char* name) {
+  const bool sorted = std::is_sorted(side.begin(), side.end(), [](const BorderPoint& a, const BorderPoint& b) { return a.t < b.t; });
+  if (side.size() < 2 || side.front().t != 0.0 || side.back().t != double(length - 1) || !sorted)
+    throw std::invalid_argument(std::string("triangulate_tile: bad ") + name + " border");
+}
+
+// The largest error of a side's samples outside holes against its kept points.
+double side_error(std::span<const float> heights, const std::vector<BorderPoint>& kept, const std::function<bool(double)>& in_hole) {
   double worst = 0.0;
   for (std::size_t s = 1; s < kept.size(); ++s) {
-    const int a = kept[s - 1], b = kept[s];
-    const double ha = heights[std::size_t(a)], hb = heights[std::size_t(b)];
-    for (int k = a + 1; k < b; ++k) {
-      const double t = double(k - a) / double(b - a);
-      worst = std::max(worst, std::fabs(double(heights[std::size_t(k)]) - (ha + (hb - ha) * t)));
+    const BorderPoint a = kept[s - 1], b = kept[s];
+    if (in_hole && in_hole(0.5 * (a.t + b.t))) continue;
+    for (int k = int(std::floor(a.t)) + 1; double(k) < b.t; ++k) {
+      if (double(k) <= a.t) continue;
+      const double u = (double(k) - a.t) / (b.t - a.t);
+      worst = std::max(worst, std::fabs(double(heights[std::size_t(k)]) - (a.z + (b.z - a.z) * u)));
     }
   }
   return worst;
 }
 
-void check_border(const std::vector<int>& side, int length, const char* name) {
-  if (side.size() < 2 || side.front() != 0 || side.back() != length - 1 || !std::is_sorted(side.begin(), side.end()))
-    throw std::invalid_argument(std::string("triangulate_tile: bad ") + name + " border");
-}
-
 }  // namespace
 
-TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBorders& borders, double max_error) {
+TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBorders& borders, double max_error,
+                          const Holes* holes) {
   const int w = samples.width(), h = samples.height();
   if (w < 2 || h < 2 || samples.x0 < 0 || samples.y0 < 0 || samples.x1 > field.width() || samples.y1 > field.height())
     throw std::invalid_argument("triangulate_tile: tile outside the heightfield");
@@ -75,30 +87,68 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
   check_border(borders.west, h, "west");
   check_border(borders.east, h, "east");
 
-  // Local sample coordinates: integers, exact in doubles.
-  auto height_at = [&](int x, int y) { return double(field.at(samples.x0 + x, samples.y0 + y)); };
-  std::vector<Kernel::Point_2> border_points;
-  for (int x : borders.south) border_points.emplace_back(x, 0);
-  for (int x : borders.north) border_points.emplace_back(x, h - 1);
-  for (int y : borders.west)
-    if (y != 0 && y != h - 1) border_points.emplace_back(0, y);
-  for (int y : borders.east)
-    if (y != 0 && y != h - 1) border_points.emplace_back(w - 1, y);
+  // Coordinates local to the tile, in samples: whole numbers are exact in doubles.
+  const double ox = samples.x0, oy = samples.y0;
+  const std::vector<std::size_t> near =
+      holes ? holes->near(ox, oy, ox + w - 1, oy + h - 1) : std::vector<std::size_t>{};
+  auto in_hole = [&](double x, double y) { return !near.empty() && holes->inside(ox + x, oy + y, near); };
 
   Cdt cdt;
-  cdt.insert(border_points.begin(), border_points.end());
+  std::size_t expected_vertices = 0;
+  auto add = [&](double x, double y, float z, bool rim) {
+    const auto v = cdt.insert(Kernel::Point_2(x, y));
+    if (v->info().index == 0) ++expected_vertices;
+    v->info() = {1, z, rim};
+    return v;
+  };
+  for (const auto& b : borders.south) add(b.t, 0, b.z, true);
+  for (const auto& b : borders.north) add(b.t, h - 1, b.z, true);
+  for (const auto& b : borders.west) add(0, b.t, b.z, true);
+  for (const auto& b : borders.east) add(w - 1, b.t, b.z, true);
+  // Hole outline segments inside the tile (closed), as constraints.
+  for (std::size_t k : near) {
+    const auto& loop = holes->loops[k];
+    auto inside_tile = [&](const std::array<double, 3>& p) {
+      return p[0] >= ox && p[0] <= ox + w - 1 && p[1] >= oy && p[1] <= oy + h - 1;
+    };
+    auto on_one_side = [&](const std::array<double, 3>& p, const std::array<double, 3>& q) {
+      return (p[0] == q[0] && (p[0] == ox || p[0] == ox + w - 1)) || (p[1] == q[1] && (p[1] == oy || p[1] == oy + h - 1));
+    };
+    for (std::size_t i = 0, n = loop.size(); i < n; ++i) {
+      const auto& p = loop[i];
+      const auto& q = loop[(i + 1) % n];
+      if (!inside_tile(p) || !inside_tile(q) || on_one_side(p, q)) continue;
+      const auto a = add(p[0] - ox, p[1] - oy, float(p[2]), true);
+      const auto b = add(q[0] - ox, q[1] - oy, float(q[2]), true);
+      cdt.insert_constraint(a, b);
+    }
+  }
+  // Constraints that crossed would have made vertices of their own, with no height.
+  if (cdt.number_of_vertices() != expected_vertices)
+    throw std::runtime_error("triangulate_tile: hole outlines cross inside tile (" + std::to_string(samples.x0) + ", " +
+                             std::to_string(samples.y0) + ")");
 
   std::vector<QueueEntry> queue;
   std::uint32_t next_stamp = 1;
   // Scans the face's interior samples (tile border samples are settled by the
-  // border profiles) for the one of largest error.
+  // border profiles) for the one of largest error. A face inside a hole is
+  // not part of the surface and is never refined.
   auto rescan = [&](Cdt::Face_handle f) {
     std::array<std::array<double, 2>, 3> p;
     std::array<double, 3> z;
+    bool rim = true;
     for (int k = 0; k < 3; ++k) {
       const auto& q = f->vertex(k)->point();
       p[std::size_t(k)] = {q.x(), q.y()};
-      z[std::size_t(k)] = height_at(int(q.x()), int(q.y()));
+      z[std::size_t(k)] = f->vertex(k)->info().z;
+      rim = rim && f->vertex(k)->info().rim;
+    }
+    FaceCandidate& info = f->info();
+    info.stamp = next_stamp++;
+    info.in_hole = rim && !near.empty() && in_hole((p[0][0] + p[1][0] + p[2][0]) / 3, (p[0][1] + p[1][1] + p[2][1]) / 3);
+    if (info.in_hole) {
+      info.error = 0.0;
+      return;
     }
     const Plane plane(p, z);
     double worst = -1.0;
@@ -114,8 +164,6 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
         if (e > worst) worst = e, worst_x = x, worst_y = y;
       }
     });
-    FaceCandidate& info = f->info();
-    info.stamp = next_stamp++;
     info.error = std::max(worst, 0.0);
     if (worst > max_error) {
       info.sample = std::uint32_t(worst_y) * std::uint32_t(w) + std::uint32_t(worst_x);
@@ -134,7 +182,13 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
     // was rescanned and got a newer stamp than this entry's.
     if (top.face->info().stamp != top.stamp) continue;
     const int x = int(top.sample % std::uint32_t(w)), y = int(top.sample / std::uint32_t(w));
+    const std::size_t before = cdt.number_of_vertices();
     const auto v = cdt.insert(Kernel::Point_2(x, y), top.face);
+    // A sample exactly on an outline vertex is that vertex already: nothing
+    // changes, and rescanning would pick it again forever.
+    if (cdt.number_of_vertices() == before) continue;
+    // A sample on an outline segment splits it and bounds a hole's faces.
+    v->info() = {1, field.at(samples.x0 + x, samples.y0 + y), cdt.are_there_incident_constraints(v)};
     auto fc = cdt.incident_faces(v), done = fc;
     do {
       if (!cdt.is_infinite(fc)) rescan(fc);
@@ -143,20 +197,29 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
 
   TileMesh out;
   out.samples = samples;
+  // The surface: faces outside holes, and only the vertices they use.
+  std::vector<Cdt::Face_handle> faces;
+  for (auto f : cdt.finite_face_handles())
+    if (!f->info().in_hole) faces.push_back(f);
+    else out.has_holes = true;
+  for (auto v : cdt.finite_vertex_handles()) v->info().index = 0;
+  for (auto f : faces)
+    for (int k = 0; k < 3; ++k) f->vertex(k)->info().index = 1;
   // Canonical order: vertices by (row, column), triangles by smallest index first.
   std::vector<Cdt::Vertex_handle> vertices;
-  for (auto v : cdt.finite_vertex_handles()) vertices.push_back(v);
+  for (auto v : cdt.finite_vertex_handles())
+    if (v->info().index) vertices.push_back(v);
   std::sort(vertices.begin(), vertices.end(), [](auto a, auto b) {
     return a->point().y() < b->point().y() || (a->point().y() == b->point().y() && a->point().x() < b->point().x());
   });
   out.vertices.reserve(vertices.size());
   for (std::size_t k = 0; k < vertices.size(); ++k) {
-    vertices[k]->info() = std::uint32_t(k);
-    out.vertices.push_back({samples.x0 + int(vertices[k]->point().x()), samples.y0 + int(vertices[k]->point().y()), 0.0f});
+    vertices[k]->info().index = std::uint32_t(k);
+    out.vertices.push_back({ox + vertices[k]->point().x(), oy + vertices[k]->point().y(), vertices[k]->info().z, 0.0f});
   }
-  out.triangles.reserve(std::size_t(cdt.number_of_faces()));
-  for (auto f : cdt.finite_face_handles()) {
-    Triangle t{f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
+  out.triangles.reserve(faces.size());
+  for (auto f : faces) {
+    Triangle t{f->vertex(0)->info().index, f->vertex(1)->info().index, f->vertex(2)->info().index};
     std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
     out.triangles.push_back(t);
   }
@@ -165,16 +228,19 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
   out.surface_triangles = out.triangles.size();
 
   std::vector<float> line;
-  auto side_error = [&](const std::vector<int>& kept, bool horizontal, int fixed) {
+  auto border_error = [&](const std::vector<BorderPoint>& kept, bool horizontal, int fixed) {
     line.clear();
     const int n = horizontal ? w : h;
-    for (int k = 0; k < n; ++k) line.push_back(float(horizontal ? height_at(k, fixed) : height_at(fixed, k)));
-    return profile_error(line, kept);
+    for (int k = 0; k < n; ++k)
+      line.push_back(horizontal ? field.at(samples.x0 + k, samples.y0 + fixed) : field.at(samples.x0 + fixed, samples.y0 + k));
+    std::function<bool(double)> hole;
+    if (!near.empty()) hole = [&](double t) { return horizontal ? in_hole(t, fixed) : in_hole(fixed, t); };
+    return side_error(line, kept, hole);
   };
   double interior = 0.0;  // each face's last scan saw its final shape
-  for (auto f : cdt.finite_face_handles()) interior = std::max(interior, f->info().error);
-  out.max_error = std::max({interior, side_error(borders.south, true, 0), side_error(borders.north, true, h - 1),
-                            side_error(borders.west, false, 0), side_error(borders.east, false, w - 1)});
+  for (auto f : faces) interior = std::max(interior, f->info().error);
+  out.max_error = std::max({interior, border_error(borders.south, true, 0), border_error(borders.north, true, h - 1),
+                            border_error(borders.west, false, 0), border_error(borders.east, false, w - 1)});
   return out;
 }
 

@@ -1,6 +1,7 @@
 // Tile borders: the profile simplification both neighbours share, and skirts.
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "mesh/tin.h"
 
@@ -35,32 +36,138 @@ std::vector<int> simplify_profile(std::span<const float> heights, double max_err
   return kept;
 }
 
+std::vector<BorderPoint> simplify_side(std::span<const float> heights, std::span<const BorderPoint> crossings,
+                                       const std::function<bool(double)>& in_hole, double max_error, double* error) {
+  const int n = int(heights.size());
+  if (error) *error = 0.0;
+  if (n == 0) return {};
+  // Stations: every sample, and the crossings (which replace a sample they land on).
+  struct Station {
+    double t;
+    double z;
+    bool forced;
+  };
+  std::vector<Station> st;
+  st.reserve(std::size_t(n) + crossings.size());
+  std::size_t c = 0;
+  for (int k = 0; k < n; ++k) {
+    for (; c < crossings.size() && crossings[c].t < double(k); ++c) st.push_back({crossings[c].t, crossings[c].z, true});
+    if (c < crossings.size() && crossings[c].t == double(k)) st.push_back({double(k), crossings[c++].z, true});
+    else st.push_back({double(k), double(heights[std::size_t(k)]), k == 0 || k == n - 1});
+  }
+  std::vector<char> keep(st.size(), 0);
+  auto interpolate_error = [&](std::size_t a, std::size_t b, std::size_t k) {
+    const double u = (st[k].t - st[a].t) / (st[b].t - st[a].t);
+    return std::fabs(st[k].z - (st[a].z + (st[b].z - st[a].z) * u));
+  };
+  double worst_all = 0.0;
+  std::size_t a = 0;
+  keep[0] = 1;
+  for (std::size_t b = 1; b < st.size(); ++b) {
+    if (!st[b].forced) continue;
+    keep[b] = 1;
+    if (b > a + 1 && !in_hole(0.5 * (st[a].t + st[b].t))) {
+      std::vector<std::pair<std::size_t, std::size_t>> todo{{a, b}};
+      while (!todo.empty()) {
+        auto [p, q] = todo.back();
+        todo.pop_back();
+        double worst = max_error;
+        std::size_t split = 0;
+        for (std::size_t k = p + 1; k < q; ++k)
+          if (const double e = interpolate_error(p, q, k); e > worst) worst = e, split = k;
+        if (split == 0) continue;
+        keep[split] = 1;
+        todo.push_back({p, split});
+        todo.push_back({split, q});
+      }
+      std::size_t prev = a;
+      for (std::size_t k = a + 1; k <= b; ++k) {
+        if (!keep[k]) continue;
+        for (std::size_t m = prev + 1; m < k; ++m) worst_all = std::max(worst_all, interpolate_error(prev, k, m));
+        prev = k;
+      }
+    }
+    a = b;
+  }
+  if (error) *error = worst_all;
+  std::vector<BorderPoint> out;
+  for (std::size_t k = 0; k < st.size(); ++k)
+    if (keep[k]) out.push_back({st[k].t, float(st[k].z)});
+  return out;
+}
+
+Holes::Holes(std::vector<std::vector<std::array<double, 3>>> l) : loops(std::move(l)) {
+  for (const auto& loop : loops) {
+    std::array<double, 4> b{1e300, 1e300, -1e300, -1e300};
+    for (const auto& p : loop) b = {std::min(b[0], p[0]), std::min(b[1], p[1]), std::max(b[2], p[0]), std::max(b[3], p[1])};
+    boxes.push_back(b);
+  }
+}
+
+std::vector<std::size_t> Holes::near(double x0, double y0, double x1, double y1) const {
+  std::vector<std::size_t> out;
+  for (std::size_t k = 0; k < boxes.size(); ++k)
+    if (boxes[k][0] <= x1 && boxes[k][2] >= x0 && boxes[k][1] <= y1 && boxes[k][3] >= y0) out.push_back(k);
+  return out;
+}
+
+bool Holes::inside(double x, double y, const std::vector<std::size_t>& candidates) const {
+  for (std::size_t k : candidates) {
+    const auto& b = boxes[k];
+    if (x < b[0] || x > b[2] || y < b[1] || y > b[3]) continue;
+    const auto& loop = loops[k];
+    int winding = 0;
+    for (std::size_t i = 0, n = loop.size(); i < n; ++i) {
+      const auto& p = loop[i];
+      const auto& q = loop[(i + 1) % n];
+      const double cross = (q[0] - p[0]) * (y - p[1]) - (x - p[0]) * (q[1] - p[1]);
+      if (p[1] <= y) {
+        if (q[1] > y && cross > 0) ++winding;
+      } else if (q[1] <= y && cross < 0) {
+        --winding;
+      }
+    }
+    if (winding != 0) return true;
+  }
+  return false;
+}
+
 void add_skirt(TileMesh& tile, float depth) {
   const Rect r = tile.samples;
-  // The surface boundary, counter-clockwise from the south-west corner.
-  auto on_side = [&](const TinVertex& v) { return v.i == r.x0 || v.i == r.x1 - 1 || v.j == r.y0 || v.j == r.y1 - 1; };
-  auto perimeter_position = [&](const TinVertex& v) -> long {
-    const long w = r.width() - 1, h = r.height() - 1;
-    const long x = v.i - r.x0, y = v.j - r.y0;
-    if (y == 0) return x;
-    if (x == w) return w + y;
-    if (y == h) return w + h + (w - x);
-    return 2 * w + h + (h - y);
+  const double x0 = r.x0, y0 = r.y0, x1 = r.x1 - 1, y1 = r.y1 - 1;
+  // Boundary edges (used by one surface triangle) that lie on a tile side get
+  // a skirt quad; edges around holes do not.
+  auto side_of = [&](const TinVertex& v) {
+    return (v.y == y0 ? 1 : 0) | (v.x == x1 ? 2 : 0) | (v.y == y1 ? 4 : 0) | (v.x == x0 ? 8 : 0);
   };
-  std::vector<std::uint32_t> loop;
-  for (std::uint32_t k = 0; k < tile.surface_vertices; ++k)
-    if (on_side(tile.vertices[k])) loop.push_back(k);
-  std::sort(loop.begin(), loop.end(), [&](auto a, auto b) {
-    return perimeter_position(tile.vertices[a]) < perimeter_position(tile.vertices[b]);
-  });
-  const auto first_skirt = std::uint32_t(tile.vertices.size());
-  for (auto k : loop) tile.vertices.push_back({tile.vertices[k].i, tile.vertices[k].j, depth});
-  const std::size_t n = loop.size();
-  for (std::size_t s = 0; s < n; ++s) {
-    const std::uint32_t a = loop[s], b = loop[(s + 1) % n];
-    const std::uint32_t a_low = first_skirt + std::uint32_t(s), b_low = first_skirt + std::uint32_t((s + 1) % n);
-    tile.triangles.push_back({a, a_low, b});
-    tile.triangles.push_back({b, a_low, b_low});
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
+  for (std::size_t k = 0; k < tile.surface_triangles; ++k) {
+    const auto& t = tile.triangles[k];
+    for (int e = 0; e < 3; ++e) {
+      const std::uint32_t a = t[std::size_t(e)], b = t[std::size_t((e + 1) % 3)];
+      ++uses[{std::min(a, b), std::max(a, b)}];
+    }
+  }
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;  // directed as in their triangle
+  for (std::size_t k = 0; k < tile.surface_triangles; ++k) {
+    const auto& t = tile.triangles[k];
+    for (int e = 0; e < 3; ++e) {
+      const std::uint32_t a = t[std::size_t(e)], b = t[std::size_t((e + 1) % 3)];
+      if (uses[{std::min(a, b), std::max(a, b)}] == 1 && (side_of(tile.vertices[a]) & side_of(tile.vertices[b])) != 0) edges.push_back({a, b});
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  std::map<std::uint32_t, std::uint32_t> low;
+  for (const auto& [a, b] : edges) low[a], low[b];
+  for (auto& [v, l] : low) {
+    l = std::uint32_t(tile.vertices.size());
+    TinVertex s = tile.vertices[v];
+    s.drop = depth;
+    tile.vertices.push_back(s);
+  }
+  for (const auto& [a, b] : edges) {
+    tile.triangles.push_back({a, low[a], b});
+    tile.triangles.push_back({b, low[a], low[b]});
   }
 }
 

@@ -7,7 +7,10 @@
 #include "exporters/landscape.h"
 #include "exporters/manifest.h"
 #include "exporters/preview.h"
+#include "exporters/png.h"
+#include "exporters/road_files.h"
 #include "pipeline/qa.h"
+#include "pipeline/road_network.h"
 #include "pipeline/terrain.h"
 #include "pipeline/terrain_meshes.h"
 #include "worldsmith_version.h"
@@ -29,6 +32,14 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   Terrain terrain;
   timed("terrain", [&] { terrain = generate_terrain(spec, options.tile_size, [&](double f) { log.progress(f); }); });
 
+  const auto layout = *exporters::landscape_layout(spec.width, spec.height);
+  const MeshesSpec& ms = spec.exports.meshes;
+  TerrainMeshOptions mesh_options;
+  mesh_options.tile_quads = ms.tile_quads.value_or(default_tile_quads(layout.quads_per_section * layout.sections_per_component));
+  RoadNetwork net;
+  if (!spec.roads.empty())
+    timed("roads", [&] { net = build_road_network(spec, terrain, mesh_options.tile_quads, [&](double f) { log.progress(f); }); });
+
   exporters::OutputDir out(options.out_dir);
   std::vector<std::string> names;
   std::vector<std::array<std::uint8_t, 3>> colors;
@@ -42,20 +53,26 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
                            std::to_string(tiling->ny * tiling->tile_height) + " samples (north-west corner) of " +
                            std::to_string(spec.width) + " x " + std::to_string(spec.height));
   }
-  timed("export landscape", [&] { 
+  timed("export landscape", [&] {
     exporters::write_landscape(out, terrain.heights, encoding, names, terrain.layers, tiling, [&](double f) { log.progress(f); });
+    if (!net.empty()) {  // a mask of its own, outside the biotope weights (north row first, like them)
+      const int w = spec.width, h = spec.height;
+      std::vector<std::uint8_t> image(net.mask.size());
+      for (int r = 0; r < h; ++r)
+        std::copy_n(net.mask.data() + std::size_t(h - 1 - r) * std::size_t(w), w, image.data() + std::size_t(r) * std::size_t(w));
+      out.write("landscape/layers/road_mask.png", exporters::encode_png_gray8(w, h, image));
+    }
   });
-  timed("export previews", [&] { exporters::write_previews(out, terrain.heights, colors, terrain.layers, spec.exports.preview_max_size); });
+  timed("export previews", [&] {
+    exporters::write_previews(out, terrain.heights, colors, terrain.layers, spec.exports.preview_max_size, net.mask);
+  });
 
-  const auto layout = *exporters::landscape_layout(spec.width, spec.height);
-  const MeshesSpec& ms = spec.exports.meshes;
-  TerrainMeshOptions mesh_options;
   for (const auto& l : ms.lods)
     mesh_options.lods.push_back({l.max_error, l.max_triangles ? std::optional<std::size_t>(std::size_t(*l.max_triangles)) : std::nullopt});
   if (mesh_options.lods.empty()) mesh_options.lods = default_lods(terrain.heights);
-  mesh_options.tile_quads = ms.tile_quads.value_or(default_tile_quads(layout.quads_per_section * layout.sections_per_component));
   mesh_options.skirt_depth = float(ms.skirt_depth);
   mesh_options.draco = ms.draco && !options.no_draco;
+  if (!net.empty()) mesh_options.holes = &net.holes;
   timed("meshes", [&] {
     const auto lods = build_terrain_meshes(terrain.heights, mesh_options, std::string("worldsmith ") + WORLDSMITH_VERSION,
                                            [&](double f) { log.progress(f); });
@@ -66,17 +83,39 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
       info.meshes.push_back({path, int(k), g.error_bound, g.max_error, g.triangles, g.tiles.size(), g.position_step,
                              lods[k].request.max_triangles});
     }
+    if (!net.empty()) {
+      const auto glb = exporters::roads_glb(net.roads, terrain.heights, mesh_options.draco, std::string("worldsmith ") + WORLDSMITH_VERSION);
+      out.write("meshes/roads.glb", std::span(reinterpret_cast<const std::uint8_t*>(glb.bytes.data()), glb.bytes.size()));
+      out.write("roads/roads.json", exporters::roads_json(net.roads));
+      info.roads_mesh = "meshes/roads.glb";
+      for (const auto& r : net.roads)
+        info.roads.push_back({r.params.name, r.params.planner, r.length, r.params.width, r.params.max_grade, r.profile_max_grade,
+                              r.max_cut, r.max_fill, r.mesh.triangles.size()});
+    }
   });
   // The same checks `worldsmith qa` runs, on the files as written.
   std::vector<exporters::QaFileReport> qa;
   timed("qa", [&] {
     QaSettings settings;
     settings.heightfield = &terrain.heights;
-    qa.resize(info.meshes.size());
+    // Tiles cut by roads have holes, and a road can split a tile's outline into
+    // several loops: the seams check below stands in for the loop count.
+    if (!net.empty()) settings.rules.max_boundary_loops = std::size_t(-1);
+    std::vector<std::string> paths;
+    for (const auto& m : info.meshes) paths.push_back(m.path);
+    if (info.roads_mesh) paths.push_back(*info.roads_mesh);
+    qa.resize(paths.size());
     tbb::parallel_for(std::size_t(0), qa.size(), [&](std::size_t k) {
-      const std::string& path = info.meshes[k].path;
-      qa[k] = qa_file(exporters::read_file_bytes(out.root() + "/" + path), path, out.root(), settings);
+      QaSettings s = settings;
+      if (info.roads_mesh && paths[k] == *info.roads_mesh) s = QaSettings{};  // a road is not a heightfield tile
+      qa[k] = qa_file(exporters::read_file_bytes(out.root() + "/" + paths[k]), paths[k], out.root(), s);
     });
+    if (info.roads_mesh) {
+      const auto road_bytes = exporters::read_file_bytes(out.root() + "/" + *info.roads_mesh);
+      tbb::parallel_for(std::size_t(0), info.meshes.size(), [&](std::size_t k) {
+        qa[k].set_checks.push_back(road_seams(exporters::read_file_bytes(out.root() + "/" + paths[k]), road_bytes, paths[k]));
+      });
+    }
     out.write("qa/report.json", exporters::qa_json(qa));
     out.write("qa/report.html", exporters::qa_html(qa));
   });

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "exporters/files.h"
@@ -168,6 +169,61 @@ mesh::QaCheck tile_borders(const std::vector<mesh::QaMesh>& meshes) {
 }
 
 }  // namespace
+
+namespace {
+
+// Edges used by one triangle, as unordered pairs of exact positions.
+using Edge = std::pair<Vec, Vec>;
+std::vector<Edge> open_edges(const mesh::QaMesh& m) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
+  for (const auto& t : m.triangles)
+    for (int e = 0; e < 3; ++e) {
+      const auto a = t[std::size_t(e)], b = t[std::size_t((e + 1) % 3)];
+      ++uses[{std::min(a, b), std::max(a, b)}];
+    }
+  std::vector<Edge> out;
+  for (const auto& [e, n] : uses)
+    if (n == 1) {
+      const Vec &a = m.positions[e.first], &b = m.positions[e.second];
+      out.push_back(a < b ? Edge{a, b} : Edge{b, a});
+    }
+  return out;
+}
+
+}  // namespace
+
+mesh::QaCheck road_seams(std::string_view terrain_glb, std::string_view roads_glb, const std::string& name) {
+  mesh::QaCheck c;
+  c.name = "road_seams";
+  // Terrain edges around holes: open edges that do not lie along a side of their tile.
+  std::set<Edge> terrain;
+  std::size_t tiles = 0;
+  for (const auto& p : exporters::read_gltf(terrain_glb, name, ".")) {
+    const auto m = world_mesh(p);
+    if (m.positions.empty()) continue;
+    ++tiles;
+    double x0 = 1e300, z0 = 1e300, x1 = -1e300, z1 = -1e300;
+    for (const auto& v : m.positions) x0 = std::min(x0, v[0]), x1 = std::max(x1, v[0]), z0 = std::min(z0, v[2]), z1 = std::max(z1, v[2]);
+    for (const auto& e : open_edges(m)) {
+      const auto& [a, b] = e;
+      const bool on_side = (a[0] == x0 && b[0] == x0) || (a[0] == x1 && b[0] == x1) || (a[2] == z0 && b[2] == z0) || (a[2] == z1 && b[2] == z1);
+      if (!on_side) terrain.insert(e);
+    }
+  }
+  std::set<Edge> road;
+  for (const auto& p : exporters::read_gltf(roads_glb, "meshes/roads.glb", "."))
+    for (const auto& e : open_edges(world_mesh(p))) road.insert(e);
+  std::size_t matched = 0;
+  for (const auto& e : road)
+    if (terrain.count(e)) ++matched;
+    else c.add({{}, e.first});
+  for (const auto& e : terrain)
+    if (!road.count(e)) c.add({{}, e.first});
+  c.summary = c.passed ? std::to_string(matched) + " road outline edges are terrain hole edges, vertex for vertex, in " + std::to_string(tiles) + " tiles"
+                       : std::to_string(c.count) + " outline edges have no partner (" + std::to_string(road.size() - matched) +
+                             " road edges without terrain, the rest terrain hole edges without road)";
+  return c;
+}
 
 exporters::QaFileReport qa_file(std::string_view bytes, const std::string& name, const std::string& base_dir, const QaSettings& s) {
   const auto prims = exporters::read_gltf(bytes, name, base_dir);

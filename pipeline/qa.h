@@ -26,6 +26,11 @@ QaSettings read_qa_rules(const std::string& path);
 // InputError when it cannot be parsed as glTF at all.
 exporters::QaFileReport qa_file(std::string_view bytes, const std::string& name, const std::string& base_dir, const QaSettings& settings);
 
+// Terrain and roads meet exactly: every open edge of the road meshes is an
+// edge around a hole in the terrain file, with identical end points, and every
+// such hole edge belongs to a road. (World glTF axes, decoded positions.)
+mesh::QaCheck road_seams(std::string_view terrain_glb, std::string_view roads_glb, const std::string& name);
+
 struct QaCommand {
   std::vector<std::string> inputs;  // files or directories (searched for .glb and .gltf)
   std::optional<std::string> rules;

@@ -369,6 +369,86 @@ void parse_meshes(Ctx& ctx, const json* j, const std::string& path, MeshesSpec& 
   m.draco = o.boolean("draco", true);
 }
 
+const std::vector<std::pair<std::string, RoadPlanner>> kPlanners = {
+    {"manual", RoadPlanner::manual}, {"astar", RoadPlanner::astar}, {"thesis", RoadPlanner::thesis}};
+
+void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
+  if (!j->is_array()) return ctx.expected(path, "an array of roads", j);
+  if (j->size() > 256) return ctx.expected(path, "at most 256 roads", j);
+  const double x0 = w.origin[0], y0 = w.origin[1];
+  const double x1 = x0 + (w.width - 1) * w.spacing, y1 = y0 + (w.height - 1) * w.spacing;
+  for (std::size_t i = 0; i < j->size(); ++i) {
+    const std::string rp = path + "/" + std::to_string(i);
+    Obj o(ctx, &(*j)[i], rp);
+    if (!o.ok()) continue;
+    RoadSpec r;
+    r.name = o.string("name", "road" + std::to_string(i), true);
+    for (auto& other : w.roads)
+      if (other.name == r.name) ctx.error(o.at("name"), "expected a unique name, got \"" + r.name + "\" twice");
+    r.planner = o.choice("planner", kPlanners, RoadPlanner::manual);
+    r.width = o.number("width", 6.0, 0.0, 1e3);
+    if (o.get("width") && r.width <= 0.0) ctx.expected(o.at("width"), "a width in metres > 0", o.get("width"));
+    r.shoulder = o.number("shoulder", 6.0, 0.0, 1e3);
+    r.strength = o.number("strength", 1.0, 0.0, 1.0);
+    r.cross_fall = o.number("cross_fall", 0.025, 0.0, 0.2);
+    r.max_grade = o.number("max_grade", 0.08, 0.0, 1.0);
+    if (o.get("max_grade") && r.max_grade <= 0.0) ctx.expected(o.at("max_grade"), "a grade (fraction) in 0..1, > 0", o.get("max_grade"));
+    r.smoothing = o.number("smoothing", 40.0, 0.0, 1e4);
+    r.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
+    // Points: at least two, inside the world by half the deck width.
+    const double m = r.width / 2;
+    const json* pts = o.get("points");
+    if (!pts || !pts->is_array() || pts->size() < 2) {
+      ctx.expected(o.at("points"), "an array of at least 2 points [x, y] in metres", pts);
+    } else {
+      for (std::size_t k = 0; k < pts->size(); ++k) {
+        const json& q = (*pts)[k];
+        const std::string pp = o.at("points") + "/" + std::to_string(k);
+        if (!q.is_array() || q.size() != 2 || !q[0].is_number() || !q[1].is_number() ||
+            !std::isfinite(q[0].get<double>()) || !std::isfinite(q[1].get<double>())) {
+          ctx.expected(pp, "a point [x, y] in metres", &q);
+          continue;
+        }
+        const double x = q[0].get<double>(), y = q[1].get<double>();
+        if (x < x0 + m || x > x1 - m || y < y0 + m || y > y1 - m) {
+          ctx.expected(pp, "a point inside the world by half the road width: x in " + fmt(x0 + m) + ".." + fmt(x1 - m) +
+                               ", y in " + fmt(y0 + m) + ".." + fmt(y1 - m), &q);
+          continue;
+        }
+        if (!r.points.empty() && r.points.back()[0] == x && r.points.back()[1] == y) {
+          ctx.expected(pp, "a point different from the one before it", &q);
+          continue;
+        }
+        r.points.push_back({x, y});
+      }
+    }
+    if (r.planner == RoadPlanner::thesis && pts && pts->is_array() && pts->size() != 2)
+      ctx.expected(o.at("points"), "exactly 2 points (start and end) for the thesis planner", pts);
+    if (r.planner == RoadPlanner::manual) {
+      r.tangent_jitter = o.number("tangent_jitter", 0.0, 0.0, 1e3);
+    } else if (r.planner == RoadPlanner::astar) {
+      r.grade_weight = o.number("grade_weight", 10.0, 0.0, 1e4);
+      r.curvature_weight = o.number("curvature_weight", 1.0, 0.0, 1e4);
+      r.water_penalty = o.number("water_penalty", 50.0, 1.0, 1e6);
+      r.reuse_factor = o.number("reuse_factor", 0.5, 0.01, 1.0);
+      if (o.has("water_level")) r.water_level = o.number("water_level", 0.0, -1e5, 1e5);
+      if (const json* av = o.get("avoid")) {
+        Obj a(ctx, av, o.at("avoid"));
+        if (a.ok())
+          for (auto& [name, v] : av->items()) {
+            const json key = name;
+            const int b = biotope_index(ctx, w.biotopes, &key, a.at(name));
+            r.avoid.push_back({b, a.number(name, 1.0, 1.0, 1e6, true)});
+          }
+      }
+    } else {
+      r.thesis_tile = o.number("tile", 64.0, 1.0, 1e5);
+      r.thesis_tries = int(o.integer("tries", 16, 1, 1000));
+    }
+    w.roads.push_back(std::move(r));
+  }
+}
+
 void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
   LayoutSpec& l = w.layout;
   Obj o(ctx, j, path);
@@ -600,6 +680,8 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
       s.range = int(b.integer("range", 30, 0, 1000));
       s.passes = int(b.integer("passes", 20, 0, 200));
     }
+
+    if (const json* rd = o.get("roads")) parse_roads(ctx, rd, o.at("roads"), w);
 
     if (const json* ex = o.get("export")) {
       Obj e(ctx, ex, o.at("export"));

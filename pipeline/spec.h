@@ -130,6 +130,30 @@ struct ExportSpec {
   MeshesSpec meshes;
 };
 
+enum class RoadPlanner { manual, astar, thesis };
+
+// One road (docs/world-spec.md "roads"). Points are world metres, X east, Y north.
+struct RoadSpec {
+  std::string name;
+  RoadPlanner planner = RoadPlanner::manual;
+  std::vector<std::array<double, 2>> points;  // manual: control points; astar/thesis: start, waypoints, end
+  double width = 6.0;        // metres, the paved deck
+  double shoulder = 6.0;     // metres either side where the carved terrain blends back into the ground
+  double strength = 1.0;     // 0..1: how much of the cut and fill the shoulders take
+  double cross_fall = 0.025; // deck slope from the crown to each edge (fraction)
+  double max_grade = 0.08;   // fraction
+  double smoothing = 40.0;   // metres of moving average on the vertical profile
+  double tangent_jitter = 0.0;  // manual: metres of seeded displacement of the interior control points' tangents
+  std::int64_t seed = 0;
+  // astar
+  double grade_weight = 10.0, curvature_weight = 1.0, water_penalty = 50.0, reuse_factor = 0.5;
+  std::optional<double> water_level;
+  std::vector<std::pair<int, double>> avoid;  // biotope index, cost multiplier
+  // thesis
+  double thesis_tile = 64.0;
+  int thesis_tries = 16;
+};
+
 struct InputFile {
   std::string path;  // as written in the spec
   std::string sha256;
@@ -145,6 +169,7 @@ struct WorldSpec {
   LayoutSpec layout;
   BlendSpec blend;
   std::optional<BaseHeightmapSpec> base_heightmap;
+  std::vector<RoadSpec> roads;
   ExportSpec exports;
   std::vector<InputFile> inputs;  // files the spec refers to, for the manifest
   std::string normalised_json;  // sorted keys, no whitespace: what spec_sha256 hashes

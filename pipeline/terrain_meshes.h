@@ -22,6 +22,7 @@ struct TerrainMeshOptions {
   int tile_quads = 512;
   float skirt_depth = 0.0f;      // metres, 0 = no skirts
   bool draco = true;
+  const mesh::Holes* holes = nullptr;  // road decks cut out of every LOD
 };
 
 struct MeshedLod {

@@ -34,9 +34,13 @@ inline double brute_force_error(const mesh::Heightfield& f, const mesh::TileMesh
   double worst = 0;
   for (std::size_t k = 0; k < t.surface_triangles; ++k) {
     const auto& tri = t.triangles[k];
-    const auto& a = t.vertices[tri[0]];
-    const auto& b = t.vertices[tri[1]];
-    const auto& c = t.vertices[tri[2]];
+    // Terrain without holes: every vertex is on a sample.
+    struct Grid { int i, j; };
+    auto grid = [&](const mesh::TinVertex& v) {
+      EXPECT_TRUE(v.on_sample());
+      return Grid{int(v.x), int(v.y)};
+    };
+    const Grid a = grid(t.vertices[tri[0]]), b = grid(t.vertices[tri[1]]), c = grid(t.vertices[tri[2]]);
     const long area = long(b.i - a.i) * (c.j - a.j) - long(c.i - a.i) * (b.j - a.j);
     EXPECT_GT(area, 0) << "triangle " << k << " of tile " << t.tile_x << "," << t.tile_y << " is flipped or degenerate";
     if (area <= 0) continue;

@@ -44,7 +44,7 @@ TEST(Tin, ErrorBoundIsATrueMaximumOverEverySample) {
       EXPECT_LE(brute, bound + 1e-9) << "tile " << t.tile_x << "," << t.tile_y;
       EXPECT_NEAR(brute, t.max_error, 1e-9) << "the reported error is the measured one";
       std::vector<std::array<double, 3>> world;
-      for (const auto& v : t.vertices) world.push_back({f.x_of(v.i), f.y_of(v.j), f.at(v.i, v.j)});
+      for (const auto& v : t.vertices) world.push_back({f.x_of(int(v.x)), f.y_of(int(v.y)), v.z});
       EXPECT_NEAR(mesh::max_vertical_error(f, world, t.triangles), brute, 1e-9);
     }
   }
@@ -72,7 +72,7 @@ TEST(Tin, NeighbouringTilesShareTheirBorderVerticesExactly) {
     std::set<std::pair<int, int>> s;
     for (std::size_t k = 0; k < t.surface_vertices; ++k) {
       const auto& v = t.vertices[k];
-      if ((vertical ? v.i : v.j) == line) s.insert({v.i, v.j});
+      if ((vertical ? v.x : v.y) == line) s.insert({int(v.x), int(v.y)});
     }
     return s;
   };
@@ -92,7 +92,7 @@ TEST(Tin, NeighbouringTilesShareTheirBorderVerticesExactly) {
         for (int e = 0; e < 3; ++e) {
           const auto& a = t.vertices[t.triangles[k][std::size_t(e)]];
           const auto& b = t.vertices[t.triangles[k][std::size_t((e + 1) % 3)]];
-          const int ia = a.j * 161 + a.i, ib = b.j * 161 + b.i;
+          const int ia = int(a.y) * 161 + int(a.x), ib = int(b.y) * 161 + int(b.x);
           ++edge_count[{std::min(ia, ib), std::max(ia, ib)}];
         }
     }
@@ -124,7 +124,7 @@ TEST(Tin, SkirtHangsBelowTheWholeBoundary) {
   std::size_t boundary = 0;
   for (std::size_t k = 0; k < t.surface_vertices; ++k) {
     const auto& v = t.vertices[k];
-    boundary += (v.i == 0 || v.i == 64 || v.j == 0 || v.j == 64);
+    boundary += (v.x == 0 || v.x == 64 || v.y == 0 || v.y == 64);
   }
   EXPECT_EQ(t.vertices.size() - t.surface_vertices, boundary);
   EXPECT_EQ(t.triangles.size() - t.surface_triangles, 2 * boundary);
@@ -138,7 +138,7 @@ TEST(Tin, EveryTileIsAManifoldWithOneBoundaryLoopAndNoBadTriangles) {
     for (double bound : {0.2, 2.0, 50.0}) {
       for (const auto& t : mesh::mesh_lod(f, tiling, bound, skirt).tiles) {
         std::vector<std::array<double, 3>> p;
-        for (const auto& v : t.vertices) p.push_back({f.x_of(v.i), f.y_of(v.j), double(f.at(v.i, v.j)) - v.drop});
+        for (const auto& v : t.vertices) p.push_back({f.x_of(int(v.x)), f.y_of(int(v.y)), double(v.z) - v.drop});
         const auto r = mesh::check_topology(p, t.triangles, std::array<double, 3>{0, 0, 1}, t.surface_triangles);
         EXPECT_TRUE(r.manifold()) << r.summary();
         EXPECT_EQ(r.boundary_loops, 1u) << r.summary();

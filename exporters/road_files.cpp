@@ -1,0 +1,102 @@
+#include "exporters/road_files.h"
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "exporters/gltf.h"
+#include "mesh/tin.h"
+
+namespace worldsmith::exporters {
+
+RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco, const std::string& generator) {
+  // One base for every road: the world's north-west corner (on the outline grid) and the lowest deck height.
+  double lowest = 0.0;
+  for (const auto& r : roads)
+    for (const auto& p : r.mesh.positions) lowest = std::min(lowest, p[2]);
+  const double g = mesh::kOutlineGrid;
+  const double x0 = field.origin_x(), y1 = field.y_of(field.height() - 1), z0 = std::floor(lowest / g) * g;
+  RoadsGlb out;
+  std::vector<Node> nodes;
+  for (const auto& r : roads) {
+    Node n;
+    n.name = "Road_" + r.params.name;
+    n.translation = to_gltf({x0, y1, z0});
+    n.extras = {{"road", r.params.name}, {"width_m", r.params.width}, {"length_m", r.length}, {"max_grade", r.params.max_grade}};
+    for (std::size_t k = 0; k < r.mesh.positions.size(); ++k) {
+      const auto& p = r.mesh.positions[k];
+      const auto q = to_gltf({p[0] - x0, p[1] - y1, p[2] - z0});
+      const auto nn = to_gltf({r.mesh.normals[k][0], r.mesh.normals[k][1], r.mesh.normals[k][2]});
+      for (int c = 0; c < 3; ++c) n.mesh.positions.push_back(float(q[std::size_t(c)])), n.mesh.normals.push_back(float(nn[std::size_t(c)]));
+      n.mesh.texcoords.push_back(r.mesh.uvs[k][0]);
+      n.mesh.texcoords.push_back(r.mesh.uvs[k][1]);
+    }
+    for (const auto& t : r.mesh.triangles) n.mesh.indices.insert(n.mesh.indices.end(), t.begin(), t.end());
+    out.triangles += r.mesh.triangles.size();
+    if (draco) {
+      DracoSettings s;
+      s.position_step = g;
+      s.texcoord_bits = 20;  // v runs in metres along the whole road
+      n.draco = s;
+    }
+    nodes.push_back(std::move(n));
+  }
+  std::vector<EncodedPrimitive> encoded;
+  for (const auto& n : nodes) {
+    encoded.push_back(encode_primitive(n.mesh, n.draco));
+    const auto& d = encoded.back().decoded;
+    if (d.positions.size() != n.mesh.positions.size() || d.indices.size() != n.mesh.indices.size())
+      throw std::runtime_error(n.name + ": Draco changed the mesh's size");
+    // Draco orders vertices its own way: compare the sorted positions.
+    auto sorted = [](const std::vector<float>& p) {
+      std::vector<std::array<float, 3>> v(p.size() / 3);
+      for (std::size_t k = 0; k < v.size(); ++k) v[k] = {p[3 * k], p[3 * k + 1], p[3 * k + 2]};
+      std::sort(v.begin(), v.end());
+      return v;
+    };
+    const auto a = sorted(d.positions), b = sorted(n.mesh.positions);
+    for (std::size_t k = 0; k < a.size(); ++k)
+      for (int c = 0; c < 3; ++c) out.max_offset = std::max(out.max_offset, double(std::fabs(a[k][std::size_t(c)] - b[k][std::size_t(c)])));
+  }
+  // The outline is on Draco's grid: anything but an exact round trip would open the seams.
+  if (out.max_offset != 0.0) throw std::runtime_error("roads.glb: Draco moved deck vertices by up to " + std::to_string(out.max_offset) + " m");
+  out.bytes = assemble_glb(nodes, encoded, "Road", generator);
+  out.position_step = draco ? g : 0.0;
+  return out;
+}
+
+std::string roads_json(std::span<const roads::Road> roads) {
+  // Millimetres are plenty for rebuilding splines, and keep the file small.
+  auto mm = [](double v) { return std::round(v * 1000.0) / 1000.0; };
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const auto& r : roads) {
+    nlohmann::ordered_json j;
+    j["name"] = r.params.name;
+    j["planner"] = r.params.planner;
+    j["max_grade"] = r.params.max_grade;
+    j["width_m"] = r.params.width;
+    j["shoulder_m"] = r.params.shoulder;
+    j["strength"] = r.params.strength;
+    j["cross_fall"] = r.params.cross_fall;
+    j["length_m"] = mm(r.length);
+    j["profile_max_grade"] = std::round(r.profile_max_grade * 1e6) / 1e6;
+    j["ground_max_grade"] = std::round(r.ground_max_grade * 1e6) / 1e6;
+    j["max_cut_m"] = mm(r.max_cut);
+    j["max_fill_m"] = mm(r.max_fill);
+    j["cross_sections"] = r.sections.size();
+    j["deck_error_m"] = mm(r.deck_error);
+    j["control_points"] = nlohmann::ordered_json::array();
+    for (const auto& p : r.control_points) j["control_points"].push_back({mm(p[0]), mm(p[1])});
+    j["centerline_spacing_m"] = r.spacing;
+    j["centerline"] = nlohmann::ordered_json::array();
+    for (const auto& p : r.centerline) j["centerline"].push_back({mm(p[0]), mm(p[1]), mm(p[2])});
+    list.push_back(std::move(j));
+  }
+  nlohmann::ordered_json doc;
+  doc["axes"] = "world metres: X east, Y north, Z up (the manifest's ue5.landscape places them in UE)";
+  doc["roads"] = std::move(list);
+  return doc.dump(1) + "\n";
+}
+
+}  // namespace worldsmith::exporters

@@ -1,0 +1,28 @@
+// The roads' files: meshes/roads.glb and roads/roads.json.
+#pragma once
+#include <span>
+#include <string>
+
+#include "mesh/heightfield.h"
+#include "roads/road.h"
+
+namespace worldsmith::exporters {
+
+struct RoadsGlb {
+  std::string bytes;
+  std::size_t triangles = 0;
+  double position_step = 0.0;  // Draco grid (mesh::kOutlineGrid), 0 without Draco
+  double max_offset = 0.0;     // largest distance of a decoded vertex from its own, metres
+};
+
+// One node `Road_<name>` per road, positioned from the world's north-west
+// corner at one base height so that the decoded deck outline lands exactly on
+// the terrain tiles' seam vertices. Every mesh is decoded again and compared
+// with its own vertices before the file is made; a difference is a runtime error.
+RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco, const std::string& generator);
+
+// roads/roads.json: per road its name, planner, limits, control points and
+// centerline ([x, y, z] world metres, about every metre), and what was measured.
+std::string roads_json(std::span<const roads::Road> roads);
+
+}  // namespace worldsmith::exporters

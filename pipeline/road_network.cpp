@@ -1,0 +1,131 @@
+#include "pipeline/road_network.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "mesh/error.h"
+#include "mesh/raster.h"
+#include "pipeline/noise.h"
+#include "roads/plan.h"
+
+namespace worldsmith::pipeline {
+
+namespace {
+
+const char* planner_name(RoadPlanner p) {
+  switch (p) {
+    case RoadPlanner::astar: return "astar";
+    case RoadPlanner::thesis: return "thesis";
+    default: return "manual";
+  }
+}
+
+// Cost multipliers per sample for the biotopes a road avoids, by their blend weights.
+std::vector<float> avoid_penalty(const RoadSpec& r, const Terrain& t) {
+  if (r.avoid.empty()) return {};
+  std::vector<float> p(t.heights.size(), 1.0f);
+  for (std::size_t s = 0; s < p.size(); ++s) {
+    double m = 1.0;
+    for (const auto& [b, mult] : r.avoid) m += (mult - 1.0) * t.layers[std::size_t(b)][s] / 255.0;
+    p[s] = float(m);
+  }
+  return p;
+}
+
+// The manual planner: the user's points, with the thesis's randomised end
+// tangents when asked (the end guides displaced by a seeded offset).
+std::vector<roads::Vec2> manual_points(const RoadSpec& r) {
+  return {r.points.begin(), r.points.end()};
+}
+
+// Marks a road's deck in the mask of existing roads.
+void mark_existing(const roads::Road& road, const mesh::Heightfield& f, std::vector<std::uint8_t>& existing) {
+  const mesh::Rect all{0, 0, f.width(), f.height()};
+  for (const auto& t : road.mesh.triangles) {
+    std::array<std::array<double, 2>, 3> p;
+    for (int k = 0; k < 3; ++k)
+      p[std::size_t(k)] = {(road.mesh.positions[t[std::size_t(k)]][0] - f.origin_x()) / f.spacing(),
+                           (road.mesh.positions[t[std::size_t(k)]][1] - f.origin_y()) / f.spacing()};
+    mesh::for_each_row_span(p, all, [&](int y, int x0, int x1) {
+      for (int x = x0; x <= x1; ++x) existing[std::size_t(y) * std::size_t(f.width()) + std::size_t(x)] = 1;
+    });
+  }
+}
+
+}  // namespace
+
+RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile_quads, const std::function<void(double)>& progress) {
+  RoadNetwork net;
+  if (spec.roads.empty()) return net;
+  mesh::Heightfield& f = terrain.heights;
+  roads::TileLines lines;
+  for (int i = tile_quads; i < f.width() - 1; i += tile_quads) lines.x.push_back(f.x_of(i));
+  for (int j = tile_quads; j < f.height() - 1; j += tile_quads) lines.y.push_back(f.y_of(j));
+  std::vector<std::uint8_t> existing(f.size(), 0);
+  // Every road is planned and profiled on the uncarved terrain; carving comes once, after all.
+  for (std::size_t k = 0; k < spec.roads.size(); ++k) {
+    const RoadSpec& rs = spec.roads[k];
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<roads::Vec2> points;
+    const std::string name = spec.source + ": /roads/" + std::to_string(k) + " (\"" + rs.name + "\")";
+    try {
+      if (rs.planner == RoadPlanner::manual) {
+        points = manual_points(rs);
+      } else if (rs.planner == RoadPlanner::astar) {
+        roads::PlanCosts c;
+        c.max_grade = rs.max_grade;
+        c.grade_weight = rs.grade_weight;
+        c.curvature_weight = rs.curvature_weight;
+        c.water_penalty = rs.water_penalty;
+        c.reuse_factor = rs.reuse_factor;
+        if (rs.water_level) c.water_level = *rs.water_level;
+        c.smoothing_m = rs.smoothing;
+        const auto penalty = avoid_penalty(rs, terrain);
+        roads::PlanInputs in{&f, penalty, existing};
+        const std::vector<roads::Vec2> through(rs.points.begin(), rs.points.end());
+        points = roads::plan_astar(in, through, c);
+      } else {
+        roads::ThesisOptions o;
+        o.tile_m = rs.thesis_tile;
+        o.max_grade = rs.max_grade;
+        o.tries = rs.thesis_tries;
+        o.seed = std::uint64_t(rs.seed);
+        o.width_m = rs.width;
+        points = roads::plan_thesis(f, rs.points.front(), rs.points.back(), o);
+      }
+    } catch (const roads::PlanError& e) {
+      throw InputError(name + ": cannot be planned: " + e.what());
+    }
+    roads::RoadParams p;
+    p.name = rs.name;
+    p.planner = planner_name(rs.planner);
+    p.width = rs.width;
+    p.shoulder = rs.shoulder;
+    p.strength = rs.strength;
+    p.cross_fall = rs.cross_fall;
+    p.max_grade = rs.max_grade;
+    p.smoothing = rs.smoothing;
+    try {
+      net.roads.push_back(roads::build_road(f, p, points, lines));
+    } catch (const InputError& e) {
+      throw InputError(spec.source + ": /roads/" + std::to_string(k) + ": " + e.what());
+    }
+    mark_existing(net.roads.back(), f, existing);
+    net.plan_seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (progress) progress(0.8 * double(k + 1) / double(spec.roads.size()));
+  }
+  net.distance = roads::carve_roads(f, net.roads);
+  net.mask = roads::road_mask(f, net.distance);
+  std::vector<std::vector<std::array<double, 3>>> loops;
+  for (const auto& r : net.roads) {
+    auto& loop = loops.emplace_back();
+    for (const auto& p : r.outline.points)
+      loop.push_back({(p[0] - f.origin_x()) / f.spacing(), (p[1] - f.origin_y()) / f.spacing(), p[2]});
+  }
+  net.holes = mesh::Holes(std::move(loops));
+  if (progress) progress(1.0);
+  return net;
+}
+
+}  // namespace worldsmith::pipeline

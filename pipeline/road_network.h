@@ -1,0 +1,32 @@
+// The roads stage: plan every road of the spec, carve the terrain, and keep
+// what the meshes, the exports and scatter need.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "mesh/tin.h"
+#include "pipeline/spec.h"
+#include "pipeline/terrain.h"
+#include "roads/carve.h"
+#include "roads/road.h"
+
+namespace worldsmith::pipeline {
+
+struct RoadNetwork {
+  std::vector<roads::Road> roads;  // in spec order
+  roads::RoadDistance distance;    // signed distance from the nearest deck edge
+  std::vector<std::uint8_t> mask;  // road coverage per sample (row 0 = south)
+  mesh::Holes holes;               // the decks, in sample units, for the terrain meshes
+  std::vector<double> plan_seconds;
+  bool empty() const { return roads.empty(); }
+};
+
+// Plans the roads in spec order (a road planned later sees the earlier ones
+// as existing roads), builds their decks split at the mesh tile lines of
+// `tile_quads`, and carves terrain.heights. InputError (naming the road) when
+// a road cannot be planned within its grade limit or its deck cannot be built.
+RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile_quads,
+                               const std::function<void(double)>& progress = {});
+
+}  // namespace worldsmith::pipeline

@@ -1,0 +1,195 @@
+// The one translation unit that includes OpenVDB.
+#include "roads/carve.h"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/ChangeBackground.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tree/LeafManager.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <sstream>
+
+#include "mesh/error.h"
+#include "mesh/raster.h"
+
+namespace worldsmith::roads {
+
+struct RoadDistance::Grid {
+  openvdb::FloatGrid::Ptr sdf;  // voxel (i, j, 0) is sample (i, j)
+};
+
+RoadDistance::RoadDistance() = default;
+RoadDistance::~RoadDistance() = default;
+RoadDistance::RoadDistance(RoadDistance&&) noexcept = default;
+RoadDistance& RoadDistance::operator=(RoadDistance&&) noexcept = default;
+
+std::size_t RoadDistance::active_voxels() const { return grid_ ? std::size_t(grid_->sdf->activeVoxelCount()) : 0; }
+
+double RoadDistance::at(double x, double y) const {
+  if (!grid_) return band_;
+  const openvdb::Vec3d p = grid_->sdf->transform().worldToIndex(openvdb::Vec3d(x, y, 0.0));
+  const int i = int(std::floor(p.x())), j = int(std::floor(p.y()));
+  const double a = p.x() - i, b = p.y() - j;
+  auto acc = grid_->sdf->getConstAccessor();
+  auto v = [&](int di, int dj) { return double(acc.getValue(openvdb::Coord(i + di, j + dj, 0))); };
+  return (1 - b) * ((1 - a) * v(0, 0) + a * v(1, 0)) + b * ((1 - a) * v(0, 1) + a * v(1, 1));
+}
+
+namespace {
+
+// Where a point lies relative to one road: signed distance from its deck
+// edge, lateral offset (positive left) and the crown height there.
+struct Placement {
+  double sd = 0.0, lateral = 0.0, crown_z = 0.0;
+};
+
+Placement place(const Road& r, int segment, double x, double y) {
+  const int n = int(r.centerline.size()) - 1;
+  double best = 1e300, best_t = 0.0;
+  int best_s = 0;
+  // VDB's closest polygon, then the exact nearest point among its neighbours.
+  for (int s = std::max(0, segment - 3); s <= std::min(n - 1, segment + 3); ++s) {
+    const auto &a = r.centerline[std::size_t(s)], &b = r.centerline[std::size_t(s + 1)];
+    const double dx = b[0] - a[0], dy = b[1] - a[1];
+    const double t = std::clamp(((x - a[0]) * dx + (y - a[1]) * dy) / (dx * dx + dy * dy), 0.0, 1.0);
+    const double d = std::hypot(x - a[0] - t * dx, y - a[1] - t * dy);
+    if (d < best) best = d, best_t = t, best_s = s;
+  }
+  const auto &a = r.centerline[std::size_t(best_s)], &b = r.centerline[std::size_t(best_s + 1)];
+  const double dx = b[0] - a[0], dy = b[1] - a[1], len = std::hypot(dx, dy);
+  const double along = ((x - a[0]) * dx + (y - a[1]) * dy) / len;  // from a
+  Placement p;
+  p.lateral = (dx * (y - a[1]) - dy * (x - a[0])) / len;
+  p.crown_z = a[2] + (b[2] - a[2]) * best_t;
+  const double half = r.params.width / 2;
+  // Beyond the ends the deck stops square: distance to the end cap.
+  const double beyond = best_s == 0 && along < 0 ? -along : best_s == n - 1 && along > len ? along - len : 0.0;
+  p.sd = beyond > 0 ? std::hypot(beyond, std::max(0.0, std::fabs(p.lateral) - half)) : std::fabs(p.lateral) - half;
+  return p;
+}
+
+double smoothstep(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  return t * t * (3 - 2 * t);
+}
+
+// Two roads' decks on one sample would need a junction surface: refuse clearly.
+void check_overlaps(const mesh::Heightfield& field, std::span<const Road> roads) {
+  std::vector<std::uint16_t> owner(field.size(), 0);
+  const mesh::Rect all{0, 0, field.width(), field.height()};
+  for (std::size_t r = 0; r < roads.size(); ++r) {
+    const auto& m = roads[r].mesh;
+    for (const auto& t : m.triangles) {
+      std::array<std::array<double, 2>, 3> p;
+      for (int k = 0; k < 3; ++k)
+        p[std::size_t(k)] = {(m.positions[t[std::size_t(k)]][0] - field.origin_x()) / field.spacing(),
+                             (m.positions[t[std::size_t(k)]][1] - field.origin_y()) / field.spacing()};
+      mesh::for_each_row_span(p, all, [&](int y, int x0, int x1) {
+        for (int x = x0; x <= x1; ++x) {
+          auto& o = owner[std::size_t(y) * std::size_t(field.width()) + std::size_t(x)];
+          if (o != 0 && o != r + 1) {
+            std::ostringstream s;
+            s.setf(std::ios::fixed);
+            s.precision(1);
+            s << "roads \"" << roads[o - 1].params.name << "\" and \"" << roads[r].params.name << "\" overlap near ("
+              << field.x_of(x) << ", " << field.y_of(y)
+              << "); junctions are not built yet, so roads must not cross or touch";
+            throw InputError(s.str());
+          }
+          o = std::uint16_t(r + 1);
+        }
+      });
+    }
+  }
+}
+
+}  // namespace
+
+RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) {
+  RoadDistance out;
+  if (roads.empty()) return out;
+  static std::once_flag init;
+  std::call_once(init, [] { openvdb::initialize(); });
+  if (roads.size() > 65534) throw InputError("too many roads");
+  check_overlaps(field, roads);
+
+  const double h = field.spacing();
+  double reach = 0.0;
+  for (const auto& r : roads) reach = std::max(reach, r.params.width / 2 + r.params.shoulder);
+  out.band_ = reach + 2 * h;
+  const float band_voxels = float(std::ceil(out.band_ / h));
+
+  // Each centerline segment as a one-voxel-tall vertical quad: at z = 0 its
+  // distance is the horizontal distance to the segment.
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec4I> quads;
+  std::vector<std::pair<int, int>> owner;  // polygon -> (road, segment)
+  for (std::size_t r = 0; r < roads.size(); ++r) {
+    const auto& c = roads[r].centerline;
+    for (std::size_t k = 0; k + 1 < c.size(); ++k) {
+      const auto base = openvdb::Index32(points.size());
+      for (const auto* q : {&c[k], &c[k + 1]})
+        for (float z : {-0.5f, 0.5f})
+          points.emplace_back(float(((*q)[0] - field.origin_x()) / h), float(((*q)[1] - field.origin_y()) / h), z);
+      quads.emplace_back(base, base + 2, base + 3, base + 1);
+      owner.emplace_back(int(r), int(k));
+    }
+  }
+  auto xform = openvdb::math::Transform::createLinearTransform(h);
+  xform->postTranslate(openvdb::Vec3d(field.origin_x(), field.origin_y(), 0.0));
+  openvdb::Int32Grid index;
+  openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec4I> adapter(points, quads);
+  openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+      adapter, *xform, band_voxels, band_voxels, openvdb::tools::UNSIGNED_DISTANCE_FIELD, &index);
+  openvdb::tools::changeBackground(grid->tree(), float(out.band_));
+
+  // Every sample of the band: the exact signed distance replaces VDB's
+  // unsigned one, and the heightfield is carved. Each voxel writes only its
+  // own sample, so the leaves run in parallel.
+  openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
+  const int w = field.width(), hgt = field.height();
+  leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
+    auto idx = index.getConstAccessor();
+    for (auto v = leaf.beginValueOn(); v; ++v) {
+      const openvdb::Coord c = v.getCoord();
+      const int poly = idx.getValue(c);
+      if (c.z() != 0 || c.x() < 0 || c.y() < 0 || c.x() >= w || c.y() >= hgt || poly < 0 || std::size_t(poly) >= owner.size()) {
+        v.setValueOff();
+        continue;
+      }
+      const auto [ri, seg] = owner[std::size_t(poly)];
+      const Road& r = roads[std::size_t(ri)];
+      const double x = field.x_of(c.x()), y = field.y_of(c.y());
+      const Placement p = place(r, seg, x, y);
+      v.setValue(float(p.sd));
+      float& z = field.at(c.x(), c.y());
+      const double deck = deck_height(r.params, p.crown_z, p.lateral);
+      if (p.sd <= 0.0) {
+        z = float(deck);
+      } else if (p.sd < r.params.shoulder * r.params.strength) {
+        const double f = 1.0 - smoothstep(p.sd / (r.params.shoulder * r.params.strength));
+        z = float(double(z) + (deck - double(z)) * f);
+      }
+    }
+  });
+  grid->pruneGrid();
+  out.grid_ = std::make_unique<RoadDistance::Grid>();
+  out.grid_->sdf = grid;
+  return out;
+}
+
+std::vector<std::uint8_t> road_mask(const mesh::Heightfield& field, const RoadDistance& distance) {
+  std::vector<std::uint8_t> mask(field.size(), 0);
+  if (!distance.grid_) return mask;
+  for (auto v = distance.grid_->sdf->cbeginValueOn(); v; ++v) {
+    const openvdb::Coord c = v.getCoord();
+    const double cover = std::clamp(0.5 - double(*v) / field.spacing(), 0.0, 1.0);
+    mask[std::size_t(c.y()) * std::size_t(field.width()) + std::size_t(c.x())] = std::uint8_t(std::lround(cover * 255.0));
+  }
+  return mask;
+}
+
+}  // namespace worldsmith::roads

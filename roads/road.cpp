@@ -1,0 +1,316 @@
+#include "roads/road.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "mesh/error.h"
+#include "mesh/tin.h"
+#include "roads/profile.h"
+
+namespace worldsmith::roads {
+
+namespace {
+
+std::string where(double x, double y) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(1);
+  s << "(" << x << ", " << y << ")";
+  return s.str();
+}
+
+Vec3 lerp(const Vec3& a, const Vec3& b, double t) {
+  return {a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t};
+}
+
+// Onto the outline grid (from the world origin, and from 0 in height), which Draco keeps exactly.
+Vec3 snapped(Vec3 p, double ox, double oy) {
+  const double g = mesh::kOutlineGrid;
+  return {ox + std::round((p[0] - ox) / g) * g, oy + std::round((p[1] - oy) / g) * g, std::round(p[2] / g) * g};
+}
+
+double dist3(const Vec3& a, const Vec3& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); }
+
+// The deck's left edge, crown and right edge at centerline point k.
+struct Section {
+  Vec3 left, crown, right;
+};
+
+Section section_at(const Road& r, std::size_t k) {
+  const double h = r.params.width / 2;
+  const Vec3& c = r.centerline[k];
+  const Vec2& t = r.tangents[k];
+  const Vec2 n{-t[1], t[0]};  // left
+  const double ze = deck_height(r.params, c[2], h);
+  return {{c[0] + n[0] * h, c[1] + n[1] * h, ze}, c, {c[0] - n[0] * h, c[1] - n[1] * h, ze}};
+}
+
+// Cross-sections where linear interpolation between them stays within
+// `tolerance` of the deck at every centerline point (edges and crown, in 3D):
+// dense in curves and over crests, sparse on straight even grades.
+std::vector<int> place_sections(const Road& r, double tolerance, double max_gap_m) {
+  const int n = int(r.centerline.size());
+  std::vector<Section> s(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) s[std::size_t(k)] = section_at(r, std::size_t(k));
+  auto fits = [&](int a, int b) {
+    for (int k = a + 1; k < b; ++k) {
+      const double t = double(k - a) / double(b - a);
+      const auto& sa = s[std::size_t(a)];
+      const auto& sb = s[std::size_t(b)];
+      const auto& sk = s[std::size_t(k)];
+      if (dist3(lerp(sa.left, sb.left, t), sk.left) > tolerance || dist3(lerp(sa.crown, sb.crown, t), sk.crown) > tolerance ||
+          dist3(lerp(sa.right, sb.right, t), sk.right) > tolerance)
+        return false;
+    }
+    return true;
+  };
+  const int max_gap = std::max(1, int(max_gap_m / r.spacing));
+  std::vector<int> out{0};
+  int a = 0;
+  while (a < n - 1) {
+    int b = a + 1;
+    while (b + 1 < n && b + 1 - a <= max_gap && fits(a, b + 1)) ++b;
+    out.push_back(b);
+    a = b;
+  }
+  return out;
+}
+
+// Splits every segment of the closed loop where it crosses a tile line. Points
+// within two outline-grid steps of a line are moved onto it first, so that no
+// crossing lands on the grid point of a vertex already there.
+void split_at_lines(DeckOutline& o, const TileLines& lines) {
+  constexpr double snap = 2 * mesh::kOutlineGrid;
+  for (auto& p : o.points) {
+    for (double x : lines.x)
+      if (std::fabs(p[0] - x) < snap) p[0] = x;
+    for (double y : lines.y)
+      if (std::fabs(p[1] - y) < snap) p[1] = y;
+  }
+  DeckOutline out;
+  const std::size_t n = o.points.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t m = (k + 1) % n;
+    const Vec3 a = o.points[k], b = o.points[m];
+    out.points.push_back(a);
+    out.section.push_back(o.section[k]);
+    out.side.push_back(o.side[k]);
+    out.across.push_back(o.across[k]);
+    struct Cut {
+      double t;
+      int axis;  // 0: on an x line, 1: on a y line
+      double value;
+    };
+    std::vector<Cut> cuts;
+    for (int axis = 0; axis < 2; ++axis) {
+      const double lo = std::min(a[std::size_t(axis)], b[std::size_t(axis)]), hi = std::max(a[std::size_t(axis)], b[std::size_t(axis)]);
+      for (double v : axis == 0 ? lines.x : lines.y)
+        if (v > lo && v < hi) cuts.push_back({(v - a[std::size_t(axis)]) / (b[std::size_t(axis)] - a[std::size_t(axis)]), axis, v});
+    }
+    std::sort(cuts.begin(), cuts.end(), [](const Cut& p, const Cut& q) { return p.t < q.t; });
+    // The end section of the segment (the loop wraps from the last point to the first).
+    const double sa = o.section[k], sb = o.section[m];
+    for (std::size_t c = 0; c < cuts.size(); ++c) {
+      Vec3 p = lerp(a, b, cuts[c].t);
+      p[std::size_t(cuts[c].axis)] = cuts[c].value;  // exactly on the line, for both tiles
+      // A line crossing through a tile corner: one point, on both lines.
+      if (c + 1 < cuts.size() && cuts[c + 1].t - cuts[c].t < 1e-12) {
+        p[std::size_t(cuts[c + 1].axis)] = cuts[c + 1].value;
+        ++c;
+      }
+      out.points.push_back(p);
+      out.section.push_back(sa + (sb - sa) * cuts[c].t);
+      out.side.push_back(o.side[k] == o.side[m] ? o.side[k] : 2);
+      out.across.push_back(o.across[k] + (o.across[m] - o.across[k]) * cuts[c].t);
+    }
+  }
+  o = std::move(out);
+}
+
+// Triangulates the deck between its left edge, crown and right edge.
+void build_mesh(Road& r, double ox, double oy) {
+  RoadMesh& m = r.mesh;
+  const DeckOutline& o = r.outline;
+  auto station = [&](double section) {
+    const double f = std::floor(section);
+    const std::size_t k = std::min(std::size_t(f), r.sections.size() - 1);
+    const std::size_t k1 = std::min(k + 1, r.sections.size() - 1);
+    const double t = section - f;
+    return (r.sections[k] + (r.sections[k1] - r.sections[k]) * t) * r.spacing;
+  };
+  // Vertices: the outline, then the crown at the interior sections.
+  for (std::size_t k = 0; k < o.points.size(); ++k) {
+    m.positions.push_back(o.points[k]);
+    m.uvs.push_back({float(o.across[k]), float(station(o.section[k]))});
+  }
+  const int last = int(r.sections.size()) - 1;
+  std::vector<std::uint32_t> crown(r.sections.size());
+  for (std::size_t k = 0; k < o.points.size(); ++k)
+    if (o.side[k] == 0) crown[std::size_t(o.section[k])] = std::uint32_t(k);
+  for (int s = 1; s < last; ++s) {
+    crown[std::size_t(s)] = std::uint32_t(m.positions.size());
+    m.positions.push_back(snapped(r.centerline[std::size_t(r.sections[std::size_t(s)])], ox, oy));
+    m.uvs.push_back({0.5f, float(r.sections[std::size_t(s)] * r.spacing)});
+  }
+  // Points on the caps between the corner and the crown, which the triangle at
+  // the cap must include (a tile line crossing the cap).
+  struct CapRun {
+    std::uint32_t a, b;
+    std::vector<std::uint32_t> inner;  // from a to b
+  };
+  std::vector<CapRun> caps;
+  std::vector<std::uint32_t> left, right;
+  for (std::size_t k = 0; k < o.points.size(); ++k) {
+    if (o.side[k] > 0) left.push_back(std::uint32_t(k));
+    if (o.side[k] < 0) right.push_back(std::uint32_t(k));
+  }
+  std::reverse(right.begin(), right.end());  // the outline runs backward along the right edge
+  {
+    const std::size_t n = o.points.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      // A run of cap points between a corner and a crown.
+      if (o.side[k] == 2) continue;
+      std::size_t e = (k + 1) % n;
+      std::vector<std::uint32_t> inner;
+      while (o.side[e] == 2) {
+        inner.push_back(std::uint32_t(e));
+        e = (e + 1) % n;
+      }
+      if (!inner.empty()) caps.push_back({std::uint32_t(k), std::uint32_t(e), inner});
+    }
+  }
+  auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+    const std::array<std::uint32_t, 3> t{a, b, c};
+    for (int e = 0; e < 3; ++e) {
+      const std::uint32_t p = t[std::size_t(e)], q = t[std::size_t((e + 1) % 3)], apex = t[std::size_t((e + 2) % 3)];
+      for (const auto& cap : caps) {
+        if (cap.a == p && cap.b == q) {  // the cap runs p -> q in the outline, as this triangle's edge does
+          std::uint32_t prev = p;
+          for (auto x : cap.inner) m.triangles.push_back({prev, x, apex}), prev = x;
+          m.triangles.push_back({prev, q, apex});
+          return;
+        }
+        if (cap.a == q && cap.b == p) {
+          std::uint32_t prev = p;
+          for (auto it = cap.inner.rbegin(); it != cap.inner.rend(); ++it) m.triangles.push_back({prev, *it, apex}), prev = *it;
+          m.triangles.push_back({prev, q, apex});
+          return;
+        }
+      }
+    }
+    m.triangles.push_back(t);
+  };
+  // Zips an edge chain to the crown by section, in the order that keeps triangles counter-clockwise.
+  auto zip = [&](const std::vector<std::uint32_t>& edge, bool is_left) {
+    std::size_t i = 0;
+    int j = 0;
+    while (i + 1 < edge.size() || j < last) {
+      const bool advance_edge = j >= last || (i + 1 < edge.size() && o.section[edge[i + 1]] <= double(j + 1));
+      if (advance_edge) {
+        if (is_left) emit(crown[std::size_t(j)], edge[i + 1], edge[i]);
+        else emit(crown[std::size_t(j)], edge[i], edge[i + 1]);
+        ++i;
+      } else {
+        if (is_left) emit(crown[std::size_t(j)], crown[std::size_t(j + 1)], edge[i]);
+        else emit(crown[std::size_t(j)], edge[i], crown[std::size_t(j + 1)]);
+        ++j;
+      }
+    }
+  };
+  zip(left, true);
+  zip(right, false);
+  // Area-weighted vertex normals of the deck.
+  std::vector<Vec3> acc(m.positions.size(), Vec3{0, 0, 0});
+  for (const auto& t : m.triangles) {
+    const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+    const Vec3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const Vec3 n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    for (auto i : t)
+      for (int d = 0; d < 3; ++d) acc[i][std::size_t(d)] += n[std::size_t(d)];
+  }
+  for (const auto& n : acc) {
+    const double l = std::hypot(n[0], n[1], n[2]);
+    m.normals.push_back(l > 0 ? std::array<float, 3>{float(n[0] / l), float(n[1] / l), float(n[2] / l)} : std::array<float, 3>{0, 0, 1});
+  }
+}
+
+}  // namespace
+
+double ground_height(const mesh::Heightfield& f, double x, double y) {
+  const double u = std::clamp((x - f.origin_x()) / f.spacing(), 0.0, double(f.width() - 1));
+  const double v = std::clamp((y - f.origin_y()) / f.spacing(), 0.0, double(f.height() - 1));
+  const int i = std::min(int(u), f.width() - 2), j = std::min(int(v), f.height() - 2);
+  const double a = u - i, b = v - j;
+  return (1 - b) * ((1 - a) * f.at(i, j) + a * f.at(i + 1, j)) + b * ((1 - a) * f.at(i, j + 1) + a * f.at(i + 1, j + 1));
+}
+
+Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
+                const TileLines& lines, double tolerance) {
+  Road r;
+  r.params = params;
+  r.control_points = control_points;
+  const std::string name = "road \"" + params.name + "\"";
+  CatmullRom spline(control_points);
+  r.length = spline.length();
+  // Equal steps, so the profile's grade limit holds for the last one too.
+  const int steps = std::max(1, int(std::ceil(r.length / ground.spacing())));
+  r.spacing = r.length / steps;
+  std::vector<double> z0;
+  for (int k = 0; k <= steps; ++k) {
+    const SplineSample s = spline.at_distance(k * r.spacing);
+    r.centerline.push_back({s.position[0], s.position[1], 0.0});
+    r.tangents.push_back(s.tangent);
+    z0.push_back(ground_height(ground, s.position[0], s.position[1]));
+    if (std::fabs(s.curvature) * params.width / 2 > 0.8)
+      throw InputError(name + ": turns with a radius of " + std::to_string(1.0 / std::fabs(s.curvature)) + " m near " +
+                       where(s.position[0], s.position[1]) + ", tighter than its half-width of " +
+                       std::to_string(params.width / 2) + " m allows; move its points apart or make it narrower");
+  }
+  const auto z = road_profile(z0, r.spacing, params.max_grade, params.smoothing);
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    r.centerline[k][2] = z[k];
+    r.max_cut = std::max(r.max_cut, z0[k] - z[k]);
+    r.max_fill = std::max(r.max_fill, z[k] - z0[k]);
+    if (k > 0) {
+      r.ground_max_grade = std::max(r.ground_max_grade, std::fabs(z0[k] - z0[k - 1]) / r.spacing);
+      r.profile_max_grade = std::max(r.profile_max_grade, std::fabs(z[k] - z[k - 1]) / r.spacing);
+    }
+  }
+  r.sections = place_sections(r, tolerance, 25.0);
+  // The outline: left edge forward, end cap through the crown, right edge back, start cap.
+  DeckOutline& o = r.outline;
+  const int last = int(r.sections.size()) - 1;
+  for (int s = 0; s <= last; ++s) {
+    o.points.push_back(section_at(r, std::size_t(r.sections[std::size_t(s)])).left);
+    o.section.push_back(s), o.side.push_back(1), o.across.push_back(1.0);
+  }
+  o.points.push_back(r.centerline[std::size_t(r.sections.back())]);
+  o.section.push_back(last), o.side.push_back(0), o.across.push_back(0.5);
+  for (int s = last; s >= 0; --s) {
+    o.points.push_back(section_at(r, std::size_t(r.sections[std::size_t(s)])).right);
+    o.section.push_back(s), o.side.push_back(-1), o.across.push_back(0.0);
+  }
+  o.points.push_back(r.centerline[0]);
+  o.section.push_back(0), o.side.push_back(0), o.across.push_back(0.5);
+  const double x1 = ground.x_of(ground.width() - 1), y1 = ground.y_of(ground.height() - 1);
+  for (const auto& p : o.points)
+    if (p[0] < ground.origin_x() || p[0] > x1 || p[1] < ground.origin_y() || p[1] > y1)
+      throw InputError(name + ": its deck leaves the world near " + where(p[0], p[1]) +
+                       "; keep its points further from the edge");
+  split_at_lines(o, lines);
+  for (auto& p : o.points) p = snapped(p, ground.origin_x(), ground.origin_y());
+  build_mesh(r, ground.origin_x(), ground.origin_y());
+  // How far the sectioned deck is from the profile at the crown.
+  for (int s = 0; s < last; ++s) {
+    const int a = r.sections[std::size_t(s)], b = r.sections[std::size_t(s + 1)];
+    for (int k = a; k <= b; ++k) {
+      const double t = double(k - a) / double(b - a);
+      const double zc = r.centerline[std::size_t(a)][2] + (r.centerline[std::size_t(b)][2] - r.centerline[std::size_t(a)][2]) * t;
+      r.deck_error = std::max(r.deck_error, std::fabs(zc - r.centerline[std::size_t(k)][2]));
+    }
+  }
+  return r;
+}
+
+}  // namespace worldsmith::roads

@@ -1,0 +1,91 @@
+// A finished road: its centerline with a grade-limited profile, and the deck
+// that the road mesh and the terrain meshes share.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "mesh/heightfield.h"
+#include "roads/spline.h"
+
+namespace worldsmith::roads {
+
+using Vec3 = std::array<double, 3>;  // world metres, X east, Y north, Z up
+
+struct RoadParams {
+  std::string name;
+  std::string planner;
+  double width = 6.0;       // deck, metres
+  double shoulder = 6.0;    // terrain blend either side, metres
+  double strength = 1.0;    // 0..1: 1 blends over the whole shoulder, 0 leaves a wall at the deck edge
+  double cross_fall = 0.025;
+  double max_grade = 0.08;
+  double smoothing = 40.0;  // metres of moving average on the profile
+};
+
+// The deck's outline, one closed loop counter-clockwise seen from above: the
+// left edge forward, the end cap, the right edge backward, the start cap. It
+// is split wherever it crosses a mesh tile line, so every tile gets whole
+// segments and neighbours share the crossing vertex.
+struct DeckOutline {
+  std::vector<Vec3> points;
+  // For each point: the cross-section it lies on (a fraction between two
+  // sections for points added at tile lines), the side (+1 left edge, -1
+  // right edge, 0 the crown at an end, 2 on an end cap between), and its
+  // place across the deck (0 right edge, 0.5 crown, 1 left edge).
+  std::vector<double> section;
+  std::vector<int> side;
+  std::vector<double> across;
+};
+
+// A triangle mesh in world metres with per-vertex normals and UVs
+// (u across the road 0..1 from right to left, v along it in metres).
+struct RoadMesh {
+  std::vector<Vec3> positions;
+  std::vector<std::array<float, 3>> normals;
+  std::vector<std::array<float, 2>> uvs;
+  std::vector<std::array<std::uint32_t, 3>> triangles;  // counter-clockwise from above
+};
+
+struct Road {
+  RoadParams params;
+  std::vector<Vec2> control_points;
+  std::vector<Vec3> centerline;       // every `spacing` metres of arc, z = the road's profile at the crown
+  std::vector<Vec2> tangents;         // unit, per centerline point
+  double spacing = 1.0;
+  double length = 0.0;                // metres of arc
+  double ground_max_grade = 0.0;      // the steepest 1-spacing step of the raw ground under the centerline
+  double profile_max_grade = 0.0;     // the steepest step of the finished profile (<= max_grade)
+  double max_cut = 0.0, max_fill = 0.0;  // metres of terrain removed / added under the crown
+  std::vector<int> sections;          // centerline indices of the deck's cross-sections
+  DeckOutline outline;
+  RoadMesh mesh;
+  double deck_error = 0.0;            // largest |deck surface - mesh| at the centerline points
+};
+
+// The crown height of the deck at a lateral offset (positive left).
+inline double deck_height(const RoadParams& p, double crown_z, double lateral) {
+  return crown_z - p.cross_fall * std::min(std::abs(lateral), p.width / 2);
+}
+
+// Lines that split the deck outline: world X of the vertical tile lines and
+// world Y of the horizontal ones (the mesh tiling's shared rows and columns).
+struct TileLines {
+  std::vector<double> x, y;
+};
+
+// Builds a road through `control_points` (world metres) over the terrain:
+// centripetal Catmull-Rom sampled every `spacing` metres, ground heights
+// (bilinear), the grade-limited profile, cross-sections placed where a chord
+// would leave the surface by more than `tolerance` metres, the outline split
+// at `lines`, and the deck mesh. Throws InputError naming the road if the deck
+// leaves the world or turns tighter than its own half-width.
+Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
+                const TileLines& lines, double tolerance = 0.02);
+
+// Bilinear ground height at world (x, y), clamped to the field.
+double ground_height(const mesh::Heightfield& field, double x, double y);
+
+}  // namespace worldsmith::roads
