@@ -34,9 +34,20 @@ std::vector<float> avoid_penalty(const RoadSpec& r, const Terrain& t) {
 }
 
 // The manual planner: the user's points, with the thesis's randomised end
-// tangents when asked (the end guides displaced by a seeded offset).
-std::vector<roads::Vec2> manual_points(const RoadSpec& r) {
-  return {r.points.begin(), r.points.end()};
+// tangents when asked: end guides (the neighbour reflected through the end)
+// displaced by up to tangent_jitter metres in a direction hashed from the seed.
+std::vector<roads::Vec2> manual_points(const RoadSpec& r, std::size_t index) {
+  std::vector<roads::Vec2> p(r.points.begin(), r.points.end());
+  if (r.tangent_jitter <= 0.0) return p;
+  auto guide = [&](const roads::Vec2& end, const roads::Vec2& next, std::uint32_t which) {
+    const std::uint32_t h = hash3(std::uint32_t(r.seed), std::uint32_t(index), which);
+    const double angle = double(h) / 4294967296.0 * 2.0 * 3.14159265358979323846;
+    const double len = r.tangent_jitter * double(hash3(std::uint32_t(r.seed), std::uint32_t(index), which + 2)) / 4294967296.0;
+    return roads::Vec2{2 * end[0] - next[0] + len * std::cos(angle), 2 * end[1] - next[1] + len * std::sin(angle)};
+  };
+  p.insert(p.begin(), guide(p[0], p[1], 0));
+  p.push_back(guide(p.back(), p[p.size() - 2], 1));
+  return p;
 }
 
 // Marks a road's deck in the mask of existing roads.
@@ -68,10 +79,12 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
     const RoadSpec& rs = spec.roads[k];
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<roads::Vec2> points;
+    roads::SplineOptions spline;
     const std::string name = spec.source + ": /roads/" + std::to_string(k) + " (\"" + rs.name + "\")";
     try {
       if (rs.planner == RoadPlanner::manual) {
-        points = manual_points(rs);
+        points = manual_points(rs, k);
+        if (rs.tangent_jitter > 0.0) spline.ends = roads::SplineOptions::Ends::guides;
       } else if (rs.planner == RoadPlanner::astar) {
         roads::PlanCosts c;
         c.max_grade = rs.max_grade;
@@ -107,7 +120,7 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
     p.max_grade = rs.max_grade;
     p.smoothing = rs.smoothing;
     try {
-      net.roads.push_back(roads::build_road(f, p, points, lines));
+      net.roads.push_back(roads::build_road(f, p, points, lines, 0.02, spline));
     } catch (const InputError& e) {
       throw InputError(spec.source + ": /roads/" + std::to_string(k) + ": " + e.what());
     }

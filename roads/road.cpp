@@ -246,12 +246,12 @@ double ground_height(const mesh::Heightfield& f, double x, double y) {
 }
 
 Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
-                const TileLines& lines, double tolerance) {
+                const TileLines& lines, double tolerance, SplineOptions spline_options) {
   Road r;
   r.params = params;
   r.control_points = control_points;
   const std::string name = "road \"" + params.name + "\"";
-  CatmullRom spline(control_points);
+  CatmullRom spline(control_points, spline_options);
   r.length = spline.length();
   // Equal steps, so the profile's grade limit holds for the last one too.
   const int steps = std::max(1, int(std::ceil(r.length / ground.spacing())));

@@ -82,8 +82,10 @@ struct TileLines {
 // would leave the surface by more than `tolerance` metres, the outline split
 // at `lines`, and the deck mesh. Throws InputError naming the road if the deck
 // leaves the world or turns tighter than its own half-width.
+// With spline.ends == guides the first and last points only shape the end
+// tangents (the thesis's manual roads) and the road runs between the others.
 Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
-                const TileLines& lines, double tolerance = 0.02);
+                const TileLines& lines, double tolerance = 0.02, SplineOptions spline = {});
 
 // Bilinear ground height at world (x, y), clamped to the field.
 double ground_height(const mesh::Heightfield& field, double x, double y);
