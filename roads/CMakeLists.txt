@@ -1,2 +1,5 @@
-add_library(worldsmith_roads spline.cpp profile.cpp)
+add_library(worldsmith_roads spline.cpp profile.cpp plan.cpp road.cpp carve.cpp)
 target_link_libraries(worldsmith_roads PUBLIC worldsmith_mesh)
+list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+target_link_libraries(worldsmith_roads PRIVATE OpenVDB::openvdb TBB::tbb)
