@@ -97,7 +97,18 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
         const auto penalty = avoid_penalty(rs, terrain);
         roads::PlanInputs in{&f, penalty, existing};
         const std::vector<roads::Vec2> through(rs.points.begin(), rs.points.end());
-        points = roads::plan_astar(in, through, c);
+        // 16 headings first; a steep world may need the finer masks to find its switchbacks.
+        const std::vector<int> masks = rs.headings ? std::vector<int>{*rs.headings == 16 ? 2 : *rs.headings == 32 ? 3 : *rs.headings == 48 ? 4 : 5}
+                                                   : std::vector<int>{2, 3, 4, 5};
+        for (std::size_t m = 0; m < masks.size(); ++m) {
+          c.mask = masks[m];
+          try {
+            points = roads::plan_astar(in, through, c);
+            break;
+          } catch (const roads::PlanError&) {
+            if (m + 1 == masks.size()) throw;
+          }
+        }
       } else {
         roads::ThesisOptions o;
         o.tile_m = rs.thesis_tile;
@@ -110,6 +121,8 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
     } catch (const roads::PlanError& e) {
       throw InputError(name + ": cannot be planned: " + e.what());
     }
+    // A planned path's corners become curves a road of this width can take (radius at least twice the width).
+    if (rs.planner != RoadPlanner::manual) points = roads::ease_tight_turns(std::move(points), 2.0 * rs.width);
     roads::RoadParams p;
     p.name = rs.name;
     p.planner = planner_name(rs.planner);

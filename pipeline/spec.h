@@ -147,6 +147,7 @@ struct RoadSpec {
   std::int64_t seed = 0;
   // astar
   double grade_weight = 10.0, curvature_weight = 1.0, water_penalty = 50.0, reuse_factor = 0.5;
+  std::optional<int> headings;  // 16, 32, 48 or 80; none: 16, more only if the road cannot be found
   std::optional<double> water_level;
   std::vector<std::pair<int, double>> avoid;  // biotope index, cost multiplier
   // thesis

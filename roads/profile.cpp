@@ -18,7 +18,7 @@ std::vector<double> road_profile(std::span<const double> ground, double spacing,
     const std::ptrdiff_t r = std::min({half, i, n - 1 - i});
     z[std::size_t(i)] = (prefix[std::size_t(i + r + 1)] - prefix[std::size_t(i - r)]) / double(2 * r + 1);
   }
-  const double step = max_grade * spacing;
+  const double step = max_grade * spacing * (1.0 - 1e-12);  // a hair under, so rounding never makes a step steeper
   for (std::ptrdiff_t i = 1; i < n; ++i)
     z[std::size_t(i)] = std::clamp(z[std::size_t(i)], z[std::size_t(i - 1)] - step, z[std::size_t(i - 1)] + step);
   for (std::ptrdiff_t i = n - 2; i >= 0; --i)

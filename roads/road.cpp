@@ -237,6 +237,24 @@ void build_mesh(Road& r, double ox, double oy) {
 
 }  // namespace
 
+std::vector<Vec2> ease_tight_turns(std::vector<Vec2> points, double min_radius) {
+  while (points.size() > 2) {
+    const CatmullRom spline(points);
+    double worst = 1.0 / min_radius;
+    Vec2 at{};
+    bool found = false;
+    for (const auto& s : spline.sample(1.0))
+      if (std::fabs(s.curvature) > worst) worst = std::fabs(s.curvature), at = s.position, found = true;
+    if (!found) break;
+    std::size_t drop = 1;
+    double best = 1e300;
+    for (std::size_t k = 1; k + 1 < points.size(); ++k)
+      if (const double d = std::hypot(points[k][0] - at[0], points[k][1] - at[1]); d < best) best = d, drop = k;
+    points.erase(points.begin() + std::ptrdiff_t(drop));
+  }
+  return points;
+}
+
 double ground_height(const mesh::Heightfield& f, double x, double y) {
   const double u = std::clamp((x - f.origin_x()) / f.spacing(), 0.0, double(f.width() - 1));
   const double v = std::clamp((y - f.origin_y()) / f.spacing(), 0.0, double(f.height() - 1));

@@ -87,6 +87,11 @@ struct TileLines {
 Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
                 const TileLines& lines, double tolerance = 0.02, SplineOptions spline = {});
 
+// Drops interior control points (never the first or last) where the spline
+// through them turns tighter than min_radius metres, worst first: planned
+// paths have corners that a road cannot take.
+std::vector<Vec2> ease_tight_turns(std::vector<Vec2> points, double min_radius);
+
 // Bilinear ground height at world (x, y), clamped to the field.
 double ground_height(const mesh::Heightfield& field, double x, double y);
 
