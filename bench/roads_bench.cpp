@@ -7,7 +7,10 @@
 #include <vector>
 
 #include "bench/fbm.h"
+#include "mesh/terrain_mesh.h"
+#include "roads/carve.h"
 #include "roads/plan.h"
+#include "roads/road.h"
 
 using namespace worldsmith;
 
@@ -52,7 +55,6 @@ static void BM_PlanAstar4km(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanAstar4km)
     ->Args({1000, 80, 2})
-    ->Args({1000, 120, 2})
     ->Args({100, 80, 2})
     ->Args({1000, 600, 3})
     ->Unit(benchmark::kMillisecond)
@@ -60,3 +62,64 @@ BENCHMARK(BM_PlanAstar4km)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true)
     ->UseRealTime();
+
+// The planned 8 % road on the 100 m relief field, its deck split at 504-quad tile lines.
+struct PlannedRoad {
+  std::vector<roads::Vec2> points;
+  roads::TileLines lines;
+  roads::RoadParams params;
+};
+static const PlannedRoad& planned() {
+  static const PlannedRoad r = [] {
+    PlannedRoad p;
+    const mesh::Heightfield& f = field(100);
+    p.points = roads::ease_tight_turns(roads::plan_astar({&f, {}, {}}, std::vector<roads::Vec2>{{200, 200}, {3000, 3000}}, {}), 14.0);
+    for (int k = 504; k < 4032; k += 504) p.lines.x.push_back(k), p.lines.y.push_back(k);
+    p.params.name = "bench";
+    p.params.width = 7;
+    return p;
+  }();
+  return r;
+}
+
+// Deck, carving (OpenVDB corridor field) and road mesh for that road; seconds per km as a counter.
+static void BM_RoadCarveAndDeck(benchmark::State& state) {
+  const PlannedRoad& p = planned();
+  double km = 0, cut = 0, fill = 0, ground = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    mesh::Heightfield f = field(100);
+    state.ResumeTiming();
+    std::vector<roads::Road> rs{roads::build_road(f, p.params, p.points, p.lines)};
+    const auto d = roads::carve_roads(f, rs);
+    benchmark::DoNotOptimize(d.active_voxels());
+    km = rs[0].length / 1000.0, cut = rs[0].max_cut, fill = rs[0].max_fill, ground = rs[0].ground_max_grade;
+  }
+  state.counters["km"] = km;
+  state.counters["max_cut_m"] = cut;
+  state.counters["max_fill_m"] = fill;
+  state.counters["ground_grade_1m"] = ground;
+  state.counters["controls"] = double(p.points.size());
+  state.counters["s_per_km"] = benchmark::Counter(double(state.iterations()) * km, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_RoadCarveAndDeck)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true)->UseRealTime();
+
+// LOD0 (0.25 m) of the carved field in 504-quad tiles, without (0) and with (1) the deck as constraints and hole.
+static void BM_TerrainWithRoad(benchmark::State& state) {
+  const PlannedRoad& p = planned();
+  static const auto carved = [&] {
+    mesh::Heightfield f = field(100);
+    std::vector<roads::Road> rs{roads::build_road(f, p.params, p.points, p.lines)};
+    roads::carve_roads(f, rs);
+    std::vector<std::array<double, 3>> loop(rs[0].outline.points.begin(), rs[0].outline.points.end());
+    return std::pair{std::move(f), mesh::Holes({loop})};
+  }();
+  const auto tiling = mesh::mesh_tiling(4033, 4033, 504);
+  std::size_t tris = 0;
+  for (auto _ : state) {
+    const auto lod = mesh::mesh_lod(carved.first, tiling, 0.25, 0.0f, {}, {}, state.range(0) ? &carved.second : nullptr);
+    tris = lod.triangles();
+  }
+  state.counters["triangles"] = double(tris);
+}
+BENCHMARK(BM_TerrainWithRoad)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true)->UseRealTime();

@@ -20,6 +20,13 @@ echo "== Google Benchmark (median of 5)"
 echo "== terrain stage peak memory (2 threads)"
 /usr/bin/time -f "max RSS %M KB" "$build/bench/worldsmith_bench" --benchmark_filter='terrain_4033/2' 2>&1 >/dev/null | tail -1
 
+echo "== whole build of the default world, two roads (3 runs)"
+for i in 1 2 3; do
+  /usr/bin/time -f "%e %M" -o "$work/dtime$i" "$build/worldsmith" build -o "$work/default" --quiet
+  python3 -c "import json; m=json.load(open('$work/default/manifest.json')); print(' '.join(f\"{s['name']}={s['seconds']:.3f}s\" for s in m['stages']))"
+done
+sort -n "$work"/dtime* | awk 'NR==2 {printf "median wall %.2f s, peak memory %.0f MB\n", $1, $2/1024}'
+
 echo "== whole build of examples/large/four-biotopes-4033.json (3 runs)"
 for i in 1 2 3; do
   /usr/bin/time -f "%e %M" -o "$work/time$i" "$build/worldsmith" build "$here/examples/large/four-biotopes-4033.json" \

@@ -642,8 +642,10 @@ std::vector<Vec2> plan_thesis(const mesh::Heightfield& f, Vec2 start, Vec2 end, 
       } else {
         if (nb == 4 || visited[std::size_t(t)]) continue;
         const std::uint64_t h = splitmix64(splitmix64(splitmix64(o.seed) ^ step) ^ (std::uint64_t(attempt) << 8 | std::uint64_t(nb)));
-        q = {std::min(f.origin_x() + (i + unit(h)) * o.tile_m, f.x_of(f.width() - 1)),
-             std::min(f.origin_y() + (j + unit(splitmix64(h))) * o.tile_m, f.y_of(f.height() - 1))};
+        // A road's width (and its spline's swing) clear of the world's edge.
+        const double m = std::min(o.width_m, 0.25 * std::min(ex, ey));
+        q = {std::clamp(f.origin_x() + (i + unit(h)) * o.tile_m, f.origin_x() + m, f.x_of(f.width() - 1) - m),
+             std::clamp(f.origin_y() + (j + unit(splitmix64(h))) * o.tile_m, f.origin_y() + m, f.y_of(f.height() - 1) - m)};
       }
       const double dq = dist(q, end);
       if (dist(q, cur) < 1e-9 || (regard_dist && dq >= dcur) || !passes(cur, q)) continue;

@@ -263,6 +263,35 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
   fs::remove_all(dir);
 }
 
+// Every planner end to end through the CLI, on the plains, with the QA of the files it writes.
+TEST(Roads, PlannedRoadsBuildThroughTheCli) {
+  const auto dir = wstest::scratch("roads-planned");
+  // Gentle downs: 6 m of relief over 100 m waves.
+  std::string spec = R"({"size": 253, "biotopes": [{"name": "downs", "noise": {"octaves": 3, "amplitude": 3, "frequency": 0.01}}]})";
+  spec.insert(spec.rfind('}'), R"(, "export": {"meshes": {"tile_quads": 63, "lods": [0.25]}},
+    "roads": [{"name": "planned", "planner": "astar", "points": [[75, 20], [100, 110], [75, 230]], "max_grade": 0.08, "width": 5},
+              {"name": "heuristic", "planner": "thesis", "points": [[25, 20], [25, 230]], "tile": 24, "seed": 7, "max_grade": 0.3, "width": 5},
+              {"name": "jittered", "points": [[150, 20], [140, 120]], "tangent_jitter": 30, "seed": 3, "width": 4}])");
+  wstest::write_file(dir / "w.json", spec);
+  const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json m = json::parse(wstest::read_file(dir / "out/manifest.json"));
+  EXPECT_TRUE(m["qa"]["passed"].get<bool>());
+  const json roads = json::parse(wstest::read_file(dir / "out/roads/roads.json"))["roads"];
+  ASSERT_EQ(roads.size(), 3u);
+  EXPECT_EQ(roads[0]["planner"], "astar");
+  EXPECT_EQ(roads[1]["planner"], "thesis");
+  for (const auto& road : roads) EXPECT_LE(road["profile_max_grade"].get<double>(), road["max_grade"].get<double>()) << road["name"];
+  // The planned road starts and ends where asked.
+  const auto& c = roads[0]["centerline"];
+  EXPECT_NEAR(c.front()[0].get<double>(), 75, 1e-3);
+  EXPECT_NEAR(c.back()[1].get<double>(), 230, 1e-3);
+  // Jittered end tangents: the guides are listed first and last, the road runs between the user's points.
+  EXPECT_EQ(roads[2]["control_points"].size(), 4u);
+  EXPECT_NEAR(roads[2]["centerline"].front()[0].get<double>(), 150, 1e-3);
+  fs::remove_all(dir);
+}
+
 TEST(Roads, BadRoadSpecsExitTwoNamingTheField) {
   const auto dir = wstest::scratch("roads-bad");
   const std::string base = wstest::plains_beside_mountains(R"({"width": 100})", 253);
@@ -285,5 +314,11 @@ TEST(Roads, BadRoadSpecsExitTwoNamingTheField) {
   attempt(R"([{"name": "a", "points": [[20, 120], [230, 120]]}, {"name": "b", "points": [[120, 20], [120, 230]]}])",
           "roads \"a\" and \"b\" overlap");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "max_grade": 0}])", "/roads/0/max_grade");
+  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "astar", "headings": 20}])", "/roads/0/headings: expected 16, 32, 48 or 80");
+  attempt(R"([{"name": "a", "points": [[20, 20], [60, 20], [100, 20]], "planner": "thesis"}])", "exactly 2 points");
+  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "astar", "avoid": {"lakes": 5}}])", "/roads/0/avoid/lakes: expected the name of a biotope");
+  // Into the mountains at 1 %: no way up, and the message says where the search stopped.
+  attempt(R"([{"name": "climb", "planner": "astar", "points": [[20, 120], [230, 120]], "max_grade": 0.01}])",
+          "/roads/0 (\"climb\"): cannot be planned: road plan: no path from (20.0, 120.0) to (230.0, 120.0) m within the 1% grade limit; the search got stuck at");
   fs::remove_all(dir);
 }
