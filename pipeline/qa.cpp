@@ -210,9 +210,13 @@ mesh::QaCheck road_seams(std::string_view terrain_glb, std::string_view roads_gl
       if (!on_side) terrain.insert(e);
     }
   }
-  std::set<Edge> road;
+  // A junction's seam is open in both roads' meshes but inside the hole: not an outline edge.
+  std::map<Edge, int> road_count;
   for (const auto& p : exporters::read_gltf(roads_glb, "meshes/roads.glb", "."))
-    for (const auto& e : open_edges(world_mesh(p))) road.insert(e);
+    for (const auto& e : open_edges(world_mesh(p))) ++road_count[e];
+  std::set<Edge> road;
+  for (const auto& [e, n] : road_count)
+    if (n == 1) road.insert(e);
   std::size_t matched = 0;
   for (const auto& e : road)
     if (terrain.count(e)) ++matched;

@@ -1,5 +1,6 @@
 #include "pipeline/road_network.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -132,8 +133,23 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
     p.cross_fall = rs.cross_fall;
     p.max_grade = rs.max_grade;
     p.smoothing = rs.smoothing;
+    // A road whose end (or start: it is then built from its far end) lies on
+    // an earlier road's deck meets that road in a T junction.
+    auto on_road = [&](const roads::Vec2& q) -> roads::Road* {
+      for (auto& other : net.roads)
+        if (roads::deck_contains(other, q[0], q[1])) return &other;
+      return nullptr;
+    };
+    roads::Road* end_on = on_road(points.back());
+    if (roads::Road* start_on = on_road(points.front())) {
+      if (end_on)
+        throw InputError(name + ": starts on road \"" + start_on->params.name + "\" and ends on road \"" + end_on->params.name +
+                         "\"; a road may meet another at one end only (split it in two)");
+      std::reverse(points.begin(), points.end());
+      end_on = start_on;
+    }
     try {
-      net.roads.push_back(roads::build_road(f, p, points, lines, 0.02, spline));
+      net.roads.push_back(roads::build_road(f, p, points, lines, 0.02, spline, end_on));
     } catch (const InputError& e) {
       throw InputError(spec.source + ": /roads/" + std::to_string(k) + ": " + e.what());
     }

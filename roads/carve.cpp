@@ -87,6 +87,9 @@ void check_overlaps(const mesh::Heightfield& field, std::span<const Road> roads)
       for (int k = 0; k < 3; ++k)
         p[std::size_t(k)] = {(m.positions[t[std::size_t(k)]][0] - field.origin_x()) / field.spacing(),
                              (m.positions[t[std::size_t(k)]][1] - field.origin_y()) / field.spacing()};
+      // Shrunk a little, so decks that only touch (a junction) share no sample.
+      const double cx = (p[0][0] + p[1][0] + p[2][0]) / 3, cy = (p[0][1] + p[1][1] + p[2][1]) / 3;
+      for (auto& q : p) q = {cx + (q[0] - cx) * (1 - 1e-4), cy + (q[1] - cy) * (1 - 1e-4)};
       mesh::for_each_row_span(p, all, [&](int y, int x0, int x1) {
         for (int x = x0; x <= x1; ++x) {
           auto& o = owner[std::size_t(y) * std::size_t(field.width()) + std::size_t(x)];
@@ -96,7 +99,7 @@ void check_overlaps(const mesh::Heightfield& field, std::span<const Road> roads)
             s.precision(1);
             s << "roads \"" << roads[o - 1].params.name << "\" and \"" << roads[r].params.name << "\" overlap near ("
               << field.x_of(x) << ", " << field.y_of(y)
-              << "); junctions are not built yet, so roads must not cross or touch";
+              << "); crossings are not built yet: a road may end on another (a T junction) but not cross it";
             throw InputError(s.str());
           }
           o = std::uint16_t(r + 1);

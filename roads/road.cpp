@@ -82,7 +82,10 @@ std::vector<int> place_sections(const Road& r, double tolerance, double max_gap_
 // crossing lands on the grid point of a vertex already there.
 void split_at_lines(DeckOutline& o, const TileLines& lines) {
   constexpr double snap = 2 * mesh::kOutlineGrid;
-  for (auto& p : o.points) {
+  o.fixed.resize(o.points.size(), 0);
+  for (std::size_t k = 0; k < o.points.size(); ++k) {
+    if (o.fixed[k]) continue;  // another road's vertex, already split and snapped
+    auto& p = o.points[k];
     for (double x : lines.x)
       if (std::fabs(p[0] - x) < snap) p[0] = x;
     for (double y : lines.y)
@@ -97,6 +100,7 @@ void split_at_lines(DeckOutline& o, const TileLines& lines) {
     out.section.push_back(o.section[k]);
     out.side.push_back(o.side[k]);
     out.across.push_back(o.across[k]);
+    out.fixed.push_back(o.fixed[k]);
     struct Cut {
       double t;
       int axis;  // 0: on an x line, 1: on a y line
@@ -123,6 +127,7 @@ void split_at_lines(DeckOutline& o, const TileLines& lines) {
       out.section.push_back(sa + (sb - sa) * cuts[c].t);
       out.side.push_back(o.side[k] == o.side[m] ? o.side[k] : 2);
       out.across.push_back(o.across[k] + (o.across[m] - o.across[k]) * cuts[c].t);
+      out.fixed.push_back(0);
     }
   }
   o = std::move(out);
@@ -162,8 +167,8 @@ void build_mesh(Road& r, double ox, double oy) {
   std::vector<CapRun> caps;
   std::vector<std::uint32_t> left, right;
   for (std::size_t k = 0; k < o.points.size(); ++k) {
-    if (o.side[k] > 0) left.push_back(std::uint32_t(k));
-    if (o.side[k] < 0) right.push_back(std::uint32_t(k));
+    if (o.side[k] == 1) left.push_back(std::uint32_t(k));
+    if (o.side[k] == -1) right.push_back(std::uint32_t(k));
   }
   std::reverse(right.begin(), right.end());  // the outline runs backward along the right edge
   {
@@ -237,6 +242,8 @@ void build_mesh(Road& r, double ox, double oy) {
 
 }  // namespace
 
+bool deck_contains(const Road& road, double x, double y);
+
 std::vector<Vec2> ease_tight_turns(std::vector<Vec2> points, double min_radius) {
   while (points.size() > 2) {
     const CatmullRom spline(points);
@@ -263,14 +270,102 @@ double ground_height(const mesh::Heightfield& f, double x, double y) {
   return (1 - b) * ((1 - a) * f.at(i, j) + a * f.at(i + 1, j)) + b * ((1 - a) * f.at(i, j + 1) + a * f.at(i + 1, j + 1));
 }
 
+namespace {
+
+bool inside_loop(const std::vector<Vec3>& loop, double x, double y) {
+  int winding = 0;
+  for (std::size_t i = 0, n = loop.size(); i < n; ++i) {
+    const Vec3 &p = loop[i], &q = loop[(i + 1) % n];
+    const double cross = (q[0] - p[0]) * (y - p[1]) - (x - p[0]) * (q[1] - p[1]);
+    if (p[1] <= y) {
+      if (q[1] > y && cross > 0) ++winding;
+    } else if (q[1] <= y && cross < 0) {
+      --winding;
+    }
+  }
+  return winding != 0;
+}
+
+// Where the segment a -> b (parameter 0..tmax along it) first meets the loop: the
+// loop segment, its parameter, and the parameter on a -> b; none when it misses.
+struct Hit {
+  std::size_t segment = 0;
+  double u = 0.0, t = 1e300;
+};
+Hit first_hit(const std::vector<Vec3>& loop, const Vec2& a, const Vec2& b, double tmin, double tmax) {
+  Hit best;
+  const double dx = b[0] - a[0], dy = b[1] - a[1];
+  for (std::size_t i = 0, n = loop.size(); i < n; ++i) {
+    const Vec3 &p = loop[i], &q = loop[(i + 1) % n];
+    const double ex = q[0] - p[0], ey = q[1] - p[1];
+    const double den = dx * ey - dy * ex;
+    if (std::fabs(den) < 1e-15) continue;
+    const double t = ((p[0] - a[0]) * ey - (p[1] - a[1]) * ex) / den;
+    const double u = ((p[0] - a[0]) * dy - (p[1] - a[1]) * dx) / den;
+    if (u < 0.0 || u > 1.0 || t < tmin || t > tmax) continue;
+    if (std::fabs(t - 1.0) < std::fabs(best.t - 1.0)) best = {i, u, t};
+  }
+  return best;
+}
+
+Vec3 on_loop(const std::vector<Vec3>& loop, const Hit& h) {
+  return lerp(loop[h.segment], loop[(h.segment + 1) % loop.size()], h.u);
+}
+
+// Puts p into the outline on segment `seg` (it lies on it, up to the grid) and returns its index.
+std::size_t insert_into(DeckOutline& o, std::size_t seg, double u, const Vec3& p) {
+  const std::size_t m = (seg + 1) % o.points.size();
+  if (o.points[seg] == p) return seg;
+  if (o.points[m] == p) return m;
+  const auto at = std::ptrdiff_t(seg + 1);
+  o.points.insert(o.points.begin() + at, p);
+  o.section.insert(o.section.begin() + at, o.section[seg] + (o.section[m] - o.section[seg]) * u);
+  o.side.insert(o.side.begin() + at, o.side[seg] == o.side[m] ? o.side[seg] : 2);
+  o.across.insert(o.across.begin() + at, o.across[seg] + (o.across[m] - o.across[seg]) * u);
+  o.fixed.insert(o.fixed.begin() + at, 0);
+  return seg + 1;
+}
+
+std::size_t index_of(const DeckOutline& o, const Vec3& p) {
+  return std::size_t(std::find(o.points.begin(), o.points.end(), p) - o.points.begin());
+}
+
+void measure_deck(Road& r) {
+  const int last = int(r.sections.size()) - 1;
+  for (int s = 0; s < last; ++s) {
+    const int a = r.sections[std::size_t(s)], b = r.sections[std::size_t(s + 1)];
+    for (int k = a; k <= b; ++k) {
+      const double t = double(k - a) / double(b - a);
+      const double zc = r.centerline[std::size_t(a)][2] + (r.centerline[std::size_t(b)][2] - r.centerline[std::size_t(a)][2]) * t;
+      r.deck_error = std::max(r.deck_error, std::fabs(zc - r.centerline[std::size_t(k)][2]));
+    }
+  }
+}
+
+}  // namespace
+
 Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
-                const TileLines& lines, double tolerance, SplineOptions spline_options) {
+                const TileLines& lines, double tolerance, SplineOptions spline_options, Road* end_on) {
   Road r;
   r.params = params;
   r.control_points = control_points;
   const std::string name = "road \"" + params.name + "\"";
   CatmullRom spline(control_points, spline_options);
-  r.length = spline.length();
+  // A road ending on another stops where its centerline meets the other's deck edge.
+  double length = spline.length();
+  Hit join;
+  if (end_on) {
+    const auto& loop = end_on->outline.points;
+    const auto samples = spline.sample(ground.spacing());
+    std::size_t k = 0;
+    while (k < samples.size() && !inside_loop(loop, samples[k].position[0], samples[k].position[1])) ++k;
+    if (k < 2 || k == samples.size())
+      throw InputError(name + ": its end lies on road \"" + end_on->params.name + "\" but the road " +
+                       (k == samples.size() ? "never reaches that road's deck" : "starts on it too"));
+    join = first_hit(loop, samples[k - 1].position, samples[k].position, 0.0, 1.0);
+    length = samples[k - 1].distance + join.t * (samples[k].distance - samples[k - 1].distance);
+  }
+  r.length = length;
   // Equal steps, so the profile's grade limit holds for the last one too.
   const int steps = std::max(1, int(std::ceil(r.length / ground.spacing())));
   r.spacing = r.length / steps;
@@ -285,7 +380,16 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
                        where(s.position[0], s.position[1]) + ", tighter than its half-width of " +
                        std::to_string(params.width / 2) + " m allows; move its points apart or make it narrower");
   }
-  const auto z = road_profile(z0, r.spacing, params.max_grade, params.smoothing);
+  auto z = road_profile(z0, r.spacing, params.max_grade, params.smoothing);
+  if (end_on) {
+    // The end meets the other deck's edge height; the profile is pulled to it within the grade limit.
+    const Vec3 c = on_loop(end_on->outline.points, join);
+    r.centerline.back()[0] = c[0], r.centerline.back()[1] = c[1];
+    const double step = params.max_grade * r.spacing * (1.0 - 1e-12);
+    const std::size_t n = z.size() - 1;
+    for (std::size_t k = 0; k <= n; ++k) z[k] = std::clamp(z[k], c[2] - double(n - k) * step, c[2] + double(n - k) * step);
+    z[n] = c[2];
+  }
   for (std::size_t k = 0; k < z.size(); ++k) {
     r.centerline[k][2] = z[k];
     r.max_cut = std::max(r.max_cut, z0[k] - z[k]);
@@ -299,36 +403,84 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
   // The outline: left edge forward, end cap through the crown, right edge back, start cap.
   DeckOutline& o = r.outline;
   const int last = int(r.sections.size()) - 1;
-  for (int s = 0; s <= last; ++s) {
+  const int own_last = end_on ? last - 1 : last;  // with a join, the last section lies on the other deck's edge
+  for (int s = 0; s <= own_last; ++s) {
     o.points.push_back(section_at(r, std::size_t(r.sections[std::size_t(s)])).left);
     o.section.push_back(s), o.side.push_back(1), o.across.push_back(1.0);
   }
-  o.points.push_back(r.centerline[std::size_t(r.sections.back())]);
-  o.section.push_back(last), o.side.push_back(0), o.across.push_back(0.5);
-  for (int s = last; s >= 0; --s) {
+  std::vector<Vec3> end_cap;  // from the left corner to the right one, along the other deck
+  if (end_on) {
+    if (last < 1) throw InputError(name + ": too short to end on road \"" + end_on->params.name + "\"");
+    DeckOutline& other = end_on->outline;
+    const Section a = section_at(r, std::size_t(r.sections[std::size_t(last - 1)]));
+    const Section b = section_at(r, std::size_t(r.sections.back()));
+    // The edges, carried on straight from the last own section, meet the other deck's outline.
+    const Hit hl = first_hit(other.points, {a.left[0], a.left[1]}, {b.left[0], b.left[1]}, 0.0, 4.0);
+    const Hit hr = first_hit(other.points, {a.right[0], a.right[1]}, {b.right[0], b.right[1]}, 0.0, 4.0);
+    const Hit hc = first_hit(other.points, {a.crown[0], a.crown[1]}, {b.crown[0], b.crown[1]}, 0.0, 4.0);
+    if (hl.t > 4.0 || hr.t > 4.0 || hc.t > 4.0)
+      throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" near " + where(b.crown[0], b.crown[1]) +
+                       "; let it arrive more squarely");
+    const Vec3 lx = snapped(on_loop(other.points, hl), ground.origin_x(), ground.origin_y());
+    const Vec3 rx = snapped(on_loop(other.points, hr), ground.origin_x(), ground.origin_y());
+    const Vec3 cx = snapped(on_loop(other.points, hc), ground.origin_x(), ground.origin_y());
+    // The other road gains the three points; its outline between them (backwards, as both loops run
+    // counter-clockwise) becomes this road's end cap.
+    insert_into(other, hl.segment, hl.u, lx);
+    const Hit hc2 = first_hit(other.points, {a.crown[0], a.crown[1]}, {b.crown[0], b.crown[1]}, 0.0, 4.0);
+    insert_into(other, hc2.segment, hc2.u, cx);
+    const Hit hr2 = first_hit(other.points, {a.right[0], a.right[1]}, {b.right[0], b.right[1]}, 0.0, 4.0);
+    insert_into(other, hr2.segment, hr2.u, rx);
+    const std::size_t n = other.points.size();
+    std::size_t i = index_of(other, lx);
+    for (std::size_t guard = 0; guard <= n; ++guard, i = (i + n - 1) % n) {
+      end_cap.push_back(other.points[i]);
+      if (other.points[i] == rx) break;
+    }
+    double cap_length = 0.0;
+    for (std::size_t k = 1; k < end_cap.size(); ++k) cap_length += dist3(end_cap[k - 1], end_cap[k]);
+    if (end_cap.back() != rx || std::find(end_cap.begin(), end_cap.end(), cx) == end_cap.end() || cap_length > 4.0 * params.width)
+      throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" squarely near " + where(cx[0], cx[1]));
+    r.centerline.back() = cx;
+    const Vec2 n_end{-r.tangents.back()[1], r.tangents.back()[0]};
+    for (std::size_t k = 0; k < end_cap.size(); ++k) {
+      const Vec3& p = end_cap[k];
+      const double lateral = (p[0] - cx[0]) * n_end[0] + (p[1] - cx[1]) * n_end[1];
+      o.points.push_back(p);
+      o.section.push_back(last);
+      o.side.push_back(k == 0 ? 1 : k + 1 == end_cap.size() ? -1 : p == cx ? 0 : 2);
+      o.across.push_back(std::clamp(0.5 + lateral / params.width, 0.0, 1.0));
+    }
+    o.fixed.assign(o.points.size(), 0);
+    for (std::size_t k = o.points.size() - end_cap.size(); k < o.points.size(); ++k) o.fixed[k] = 1;
+  } else {
+    o.points.push_back(r.centerline[std::size_t(r.sections.back())]);
+    o.section.push_back(last), o.side.push_back(0), o.across.push_back(0.5);
+  }
+  for (int s = own_last; s >= 0; --s) {
     o.points.push_back(section_at(r, std::size_t(r.sections[std::size_t(s)])).right);
     o.section.push_back(s), o.side.push_back(-1), o.across.push_back(0.0);
   }
   o.points.push_back(r.centerline[0]);
   o.section.push_back(0), o.side.push_back(0), o.across.push_back(0.5);
+  o.fixed.resize(o.points.size(), 0);
   const double x1 = ground.x_of(ground.width() - 1), y1 = ground.y_of(ground.height() - 1);
   for (const auto& p : o.points)
     if (p[0] < ground.origin_x() || p[0] > x1 || p[1] < ground.origin_y() || p[1] > y1)
       throw InputError(name + ": its deck leaves the world near " + where(p[0], p[1]) +
                        "; keep its points further from the edge");
   split_at_lines(o, lines);
-  for (auto& p : o.points) p = snapped(p, ground.origin_x(), ground.origin_y());
+  for (std::size_t k = 0; k < o.points.size(); ++k)
+    if (!o.fixed[k]) o.points[k] = snapped(o.points[k], ground.origin_x(), ground.origin_y());
   build_mesh(r, ground.origin_x(), ground.origin_y());
-  // How far the sectioned deck is from the profile at the crown.
-  for (int s = 0; s < last; ++s) {
-    const int a = r.sections[std::size_t(s)], b = r.sections[std::size_t(s + 1)];
-    for (int k = a; k <= b; ++k) {
-      const double t = double(k - a) / double(b - a);
-      const double zc = r.centerline[std::size_t(a)][2] + (r.centerline[std::size_t(b)][2] - r.centerline[std::size_t(a)][2]) * t;
-      r.deck_error = std::max(r.deck_error, std::fabs(zc - r.centerline[std::size_t(k)][2]));
-    }
+  if (end_on) {  // the other deck, with the shared points on its edge
+    end_on->mesh = {};
+    build_mesh(*end_on, ground.origin_x(), ground.origin_y());
   }
+  measure_deck(r);
   return r;
 }
+
+bool deck_contains(const Road& road, double x, double y) { return inside_loop(road.outline.points, x, y); }
 
 }  // namespace worldsmith::roads

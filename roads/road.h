@@ -38,6 +38,7 @@ struct DeckOutline {
   std::vector<double> section;
   std::vector<int> side;
   std::vector<double> across;
+  std::vector<char> fixed;  // another road's vertex (a junction): never moved
 };
 
 // A triangle mesh in world metres with per-vertex normals and UVs
@@ -84,8 +85,16 @@ struct TileLines {
 // leaves the world or turns tighter than its own half-width.
 // With spline.ends == guides the first and last points only shape the end
 // tangents (the thesis's manual roads) and the road runs between the others.
+// With end_on (a road whose deck holds the last point), the road stops at that
+// deck's edge: its profile is pulled to the edge's height within the grade
+// limit, its end cap is that road's outline between the corners, and that
+// road gets the shared corner and crown points and a rebuilt mesh (a T
+// junction: no overlap, no gap).
 Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
-                const TileLines& lines, double tolerance = 0.02, SplineOptions spline = {});
+                const TileLines& lines, double tolerance = 0.02, SplineOptions spline = {}, Road* end_on = nullptr);
+
+// Whether (x, y) lies on the road's deck (inside its outline).
+bool deck_contains(const Road& road, double x, double y);
 
 // Drops interior control points (never the first or last) where the spline
 // through them turns tighter than min_radius metres, worst first: planned

@@ -52,6 +52,26 @@ double segment_distance(const roads::Vec2& p, const roads::Vec3& a, const roads:
 
 }  // namespace
 
+// A deck is a valid strip: counter-clockwise, no degenerate triangles, no
+// repeated vertices, and its open edges are exactly its outline, each once.
+void expect_valid_deck(const roads::Road& r) {
+  const auto& m = r.mesh;
+  std::set<std::array<double, 3>> unique(m.positions.begin(), m.positions.end());
+  EXPECT_EQ(unique.size(), m.positions.size()) << r.params.name << ": repeated vertices";
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
+  for (const auto& t : m.triangles) {
+    const auto &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+    EXPECT_GT((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]), 1e-9) << r.params.name << ": flipped or degenerate at " << a[0] << "," << a[1];
+    for (int e = 0; e < 3; ++e) ++uses[{std::min(t[std::size_t(e)], t[std::size_t((e + 1) % 3)]), std::max(t[std::size_t(e)], t[std::size_t((e + 1) % 3)])}];
+  }
+  std::size_t open = 0;
+  for (const auto& [e, n] : uses) {
+    EXPECT_LE(n, 2);
+    open += n == 1;
+  }
+  EXPECT_EQ(open, r.outline.points.size()) << r.params.name;
+}
+
 TEST(Roads, ProfileNeverExceedsTheGradeAndTheRoadPassesThroughItsPoints) {
   const auto f = hills(257);
   const std::vector<roads::Vec2> pts{{20, 20}, {90, 140}, {200, 120}, {236, 230}};
@@ -74,6 +94,7 @@ TEST(Roads, DeckMeshIsOneCounterClockwiseStripWithinTolerance) {
   const auto f = hills(257);
   const auto tiling = mesh::mesh_tiling(257, 257, 64);
   const auto r = roads::build_road(f, params(), {{20, 30}, {120, 60}, {230, 220}}, lines_of(tiling, f));
+  expect_valid_deck(r);
   const auto& m = r.mesh;
   ASSERT_GT(m.triangles.size(), 10u);
   std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
@@ -102,6 +123,34 @@ TEST(Roads, DeckMeshIsOneCounterClockwiseStripWithinTolerance) {
   float v_max = 0;
   for (const auto& uv : m.uvs) v_max = std::max(v_max, uv[1]);
   EXPECT_NEAR(v_max, r.length, 0.01);
+}
+
+// A road ending on another: it stops at the other's deck edge at that edge's
+// height, and the two decks share the junction's vertices with no overlap.
+TEST(Roads, TJunctionSharesTheEdgeOfTheRoadItEndsOn) {
+  const auto f = hills(257);
+  const auto tiling = mesh::mesh_tiling(257, 257, 64);
+  auto p = params(7);
+  p.max_grade = 0.3;
+  roads::Road main = roads::build_road(f, p, {{20, 120}, {130, 128}, {236, 110}}, lines_of(tiling, f));
+  const std::size_t before = main.outline.points.size();
+  p.name = "branch";
+  p.width = 5;
+  const roads::Road branch = roads::build_road(f, p, {{120, 236}, {126, 190}, {128, 126}}, lines_of(tiling, f), 0.02, {}, &main);
+  expect_valid_deck(main);
+  expect_valid_deck(branch);
+  EXPECT_EQ(main.outline.points.size(), before + 3);  // the branch's corners and crown
+  // The branch's end cap is made of the main road's outline points.
+  std::set<std::array<double, 3>> main_pts(main.outline.points.begin(), main.outline.points.end());
+  std::size_t shared = 0;
+  for (const auto& q : branch.outline.points) shared += main_pts.count(q);
+  EXPECT_GE(shared, 3u);
+  EXPECT_TRUE(main_pts.count(branch.centerline.back()));
+  EXPECT_LE(branch.profile_max_grade, 0.3 + 1e-9);
+  // No overlap: the decks share no sample.
+  std::vector<roads::Road> both{main, branch};
+  auto g = f;
+  EXPECT_NO_THROW(roads::carve_roads(g, both));
 }
 
 TEST(Roads, BadRoadsAreRefusedByName) {
@@ -289,6 +338,30 @@ TEST(Roads, PlannedRoadsBuildThroughTheCli) {
   // Jittered end tangents: the guides are listed first and last, the road runs between the user's points.
   EXPECT_EQ(roads[2]["control_points"].size(), 4u);
   EXPECT_NEAR(roads[2]["centerline"].front()[0].get<double>(), 150, 1e-3);
+  fs::remove_all(dir);
+}
+
+// Roads that end on another road (one at its end, one at its start) build
+// into files whose seams QA checks at every LOD.
+TEST(Roads, TJunctionsBuildThroughTheCli) {
+  const auto dir = wstest::scratch("roads-junction");
+  wstest::write_file(dir / "w.json", R"({"size": 253, "biotopes": [{"name": "downs", "noise": {"octaves": 3, "amplitude": 3, "frequency": 0.01}}],
+    "export": {"meshes": {"tile_quads": 63, "lods": [0.1, 1]}},
+    "roads": [{"name": "main", "points": [[20, 120], [130, 128], [236, 110]], "width": 7},
+              {"name": "branch", "points": [[120, 236], [126, 190], [128, 126]], "width": 5},
+              {"name": "spur", "points": [[200, 118], [190, 60], [220, 20]], "width": 4}]})");
+  const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json m = json::parse(wstest::read_file(dir / "out/manifest.json"));
+  EXPECT_TRUE(m["qa"]["passed"].get<bool>());
+  const json qa = json::parse(wstest::read_file(dir / "out/qa/report.json"));
+  int seams = 0;
+  for (const auto& f : qa["files"])
+    for (const auto& c : f["set_checks"])
+      if (c["name"] == "road_seams") seams += c["passed"].get<bool>();
+  EXPECT_EQ(seams, 2);
+  const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/roads.glb").string());
+  EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
 }
 
