@@ -76,8 +76,9 @@ double smoothstep(double t) {
   return t * t * (3 - 2 * t);
 }
 
-// Two roads' decks on one sample would need a junction surface: refuse clearly.
-void check_overlaps(const mesh::Heightfield& field, std::span<const Road> roads) {
+// Which road's deck covers each sample (road index + 1, 0 for none). Two
+// roads' decks on one sample would need a crossing surface: refuse clearly.
+std::vector<std::uint16_t> deck_owners(const mesh::Heightfield& field, std::span<const Road> roads) {
   std::vector<std::uint16_t> owner(field.size(), 0);
   const mesh::Rect all{0, 0, field.width(), field.height()};
   for (std::size_t r = 0; r < roads.size(); ++r) {
@@ -107,6 +108,7 @@ void check_overlaps(const mesh::Heightfield& field, std::span<const Road> roads)
       });
     }
   }
+  return owner;
 }
 
 }  // namespace
@@ -117,7 +119,7 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
   static std::once_flag init;
   std::call_once(init, [] { openvdb::initialize(); });
   if (roads.size() > 65534) throw InputError("too many roads");
-  check_overlaps(field, roads);
+  const std::vector<std::uint16_t> on_deck = deck_owners(field, roads);
 
   const double h = field.spacing();
   double reach = 0.0;
@@ -163,18 +165,28 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
         v.setValueOff();
         continue;
       }
-      const auto [ri, seg] = owner[std::size_t(poly)];
-      const Road& r = roads[std::size_t(ri)];
+      auto [ri, seg] = owner[std::size_t(poly)];
       const double x = field.x_of(c.x()), y = field.y_of(c.y());
-      const Placement p = place(r, seg, x, y);
+      // On a deck the sample follows that road, even where another centerline is nearer (a junction).
+      const int deck = int(on_deck[std::size_t(c.y()) * std::size_t(w) + std::size_t(c.x())]) - 1;
+      if (deck >= 0 && deck != ri) {
+        ri = deck;
+        const auto& cl = roads[std::size_t(ri)].centerline;
+        double best = 1e300;
+        for (std::size_t k = 0; k + 1 < cl.size(); ++k)
+          if (const double d = std::hypot(x - cl[k][0], y - cl[k][1]); d < best) best = d, seg = int(k);
+      }
+      const Road& r = roads[std::size_t(ri)];
+      Placement p = place(r, seg, x, y);
+      if (deck >= 0) p.sd = std::min(p.sd, 0.0);
       v.setValue(float(p.sd));
       float& z = field.at(c.x(), c.y());
-      const double deck = deck_height(r.params, p.crown_z, p.lateral);
+      const double surface = deck_height(r.params, p.crown_z, p.lateral);
       if (p.sd <= 0.0) {
-        z = float(deck);
+        z = float(surface);
       } else if (p.sd < r.params.shoulder * r.params.strength) {
         const double f = 1.0 - smoothstep(p.sd / (r.params.shoulder * r.params.strength));
-        z = float(double(z) + (deck - double(z)) * f);
+        z = float(double(z) + (surface - double(z)) * f);
       }
     }
   });

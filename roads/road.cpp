@@ -402,6 +402,21 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
   r.sections = place_sections(r, tolerance, 25.0);
   // The outline: left edge forward, end cap through the crown, right edge back, start cap.
   DeckOutline& o = r.outline;
+  if (end_on) {
+    // With a join the last section lies on the other deck's edge, and the
+    // sections before it must lie wholly outside that deck (an oblique
+    // arrival reaches it with one corner first).
+    if (r.sections.size() < 2) throw InputError(name + ": too short to end on road \"" + end_on->params.name + "\"");
+    auto clear = [&](int s) {
+      const Section q = section_at(r, std::size_t(r.sections[std::size_t(s)]));
+      for (const Vec3* p : {&q.left, &q.crown, &q.right})
+        if (inside_loop(end_on->outline.points, (*p)[0], (*p)[1])) return false;
+      return true;
+    };
+    while (r.sections.size() > 2 && !clear(int(r.sections.size()) - 2)) r.sections.erase(r.sections.end() - 2);
+    if (!clear(int(r.sections.size()) - 2))
+      throw InputError(name + ": too short to end on road \"" + end_on->params.name + "\"");
+  }
   const int last = int(r.sections.size()) - 1;
   const int own_last = end_on ? last - 1 : last;  // with a join, the last section lies on the other deck's edge
   for (int s = 0; s <= own_last; ++s) {
@@ -410,15 +425,16 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
   }
   std::vector<Vec3> end_cap;  // from the left corner to the right one, along the other deck
   if (end_on) {
-    if (last < 1) throw InputError(name + ": too short to end on road \"" + end_on->params.name + "\"");
     DeckOutline& other = end_on->outline;
     const Section a = section_at(r, std::size_t(r.sections[std::size_t(last - 1)]));
     const Section b = section_at(r, std::size_t(r.sections.back()));
     // The edges, carried on straight from the last own section, meet the other deck's outline.
-    const Hit hl = first_hit(other.points, {a.left[0], a.left[1]}, {b.left[0], b.left[1]}, 0.0, 4.0);
-    const Hit hr = first_hit(other.points, {a.right[0], a.right[1]}, {b.right[0], b.right[1]}, 0.0, 4.0);
-    const Hit hc = first_hit(other.points, {a.crown[0], a.crown[1]}, {b.crown[0], b.crown[1]}, 0.0, 4.0);
-    if (hl.t > 4.0 || hr.t > 4.0 || hc.t > 4.0)
+    // (As far as two widths past the last section: an oblique arrival reaches the edge late on one side.)
+    const double reach = std::max(4.0, 2.0 * params.width / std::max(dist3(a.crown, b.crown), 1e-3));
+    const Hit hl = first_hit(other.points, {a.left[0], a.left[1]}, {b.left[0], b.left[1]}, 0.0, reach);
+    const Hit hr = first_hit(other.points, {a.right[0], a.right[1]}, {b.right[0], b.right[1]}, 0.0, reach);
+    const Hit hc = first_hit(other.points, {a.crown[0], a.crown[1]}, {b.crown[0], b.crown[1]}, 0.0, reach);
+    if (hl.t > reach || hr.t > reach || hc.t > reach)
       throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" near " + where(b.crown[0], b.crown[1]) +
                        "; let it arrive more squarely");
     const Vec3 lx = snapped(on_loop(other.points, hl), ground.origin_x(), ground.origin_y());
@@ -427,9 +443,9 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
     // The other road gains the three points; its outline between them (backwards, as both loops run
     // counter-clockwise) becomes this road's end cap.
     insert_into(other, hl.segment, hl.u, lx);
-    const Hit hc2 = first_hit(other.points, {a.crown[0], a.crown[1]}, {b.crown[0], b.crown[1]}, 0.0, 4.0);
+    const Hit hc2 = first_hit(other.points, {a.crown[0], a.crown[1]}, {b.crown[0], b.crown[1]}, 0.0, reach);
     insert_into(other, hc2.segment, hc2.u, cx);
-    const Hit hr2 = first_hit(other.points, {a.right[0], a.right[1]}, {b.right[0], b.right[1]}, 0.0, 4.0);
+    const Hit hr2 = first_hit(other.points, {a.right[0], a.right[1]}, {b.right[0], b.right[1]}, 0.0, reach);
     insert_into(other, hr2.segment, hr2.u, rx);
     const std::size_t n = other.points.size();
     std::size_t i = index_of(other, lx);
