@@ -98,9 +98,6 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   timed("qa", [&] {
     QaSettings settings;
     settings.heightfield = &terrain.heights;
-    // Tiles cut by roads have holes, and a road can split a tile's outline into
-    // several loops: the seams check below stands in for the loop count.
-    if (!net.empty()) settings.rules.max_boundary_loops = std::size_t(-1);
     std::vector<std::string> paths;
     for (const auto& m : info.meshes) paths.push_back(m.path);
     if (info.roads_mesh) paths.push_back(*info.roads_mesh);

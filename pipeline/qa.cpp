@@ -243,7 +243,11 @@ exporters::QaFileReport qa_file(std::string_view bytes, const std::string& name,
     p.triangles = meshes[k].triangles.size();
     structure_checks(prims[k], p.checks);
     if (!prims[k].defects.empty()) return;  // the data is incomplete: the structure check says why
-    auto checks = mesh::check_mesh(meshes[k], s.rules);
+    // A terrain tile cut by roads (extras "roads") has holes, and a road may
+    // split its outline: `road_seams` checks those edges instead.
+    mesh::QaRules rules = s.rules;
+    if (prims[k].extras.is_object() && prims[k].extras.value("roads", false)) rules.max_boundary_loops = std::size_t(-1);
+    auto checks = mesh::check_mesh(meshes[k], rules);
     p.checks.insert(p.checks.end(), checks.begin(), checks.end());
   });
   report.ground_box = {1e300, 1e300, -1e300, -1e300};

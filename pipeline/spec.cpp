@@ -430,7 +430,7 @@ void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w)
       r.grade_weight = o.number("grade_weight", 10.0, 0.0, 1e4);
       r.curvature_weight = o.number("curvature_weight", 1.0, 0.0, 1e4);
       r.water_penalty = o.number("water_penalty", 50.0, 1.0, 1e6);
-      r.reuse_factor = o.number("reuse_factor", 0.5, 0.01, 1.0);
+      r.reuse_factor = o.number("reuse_factor", 1.0, 0.01, 1.0);
       if (o.has("headings")) {
         const auto h = o.integer("headings", 16, 16, 80);
         if (h != 16 && h != 32 && h != 48 && h != 80) ctx.expected(o.at("headings"), "16, 32, 48 or 80", o.get("headings"));
