@@ -63,6 +63,20 @@ BENCHMARK(BM_PlanAstar4km)
     ->ReportAggregatesOnly(true)
     ->UseRealTime();
 
+static const std::vector<roads::Vec2>& plan_8_percent() {
+  static const auto plan = roads::plan_astar({&field(100), {}, {}}, std::vector<roads::Vec2>{{200, 200}, {3000, 3000}}, {});
+  return plan;
+}
+
+// Rounding the planned path's corners to a radius of 14 m (twice a 7 m road's width).
+static void BM_EaseCorners(benchmark::State& state) {
+  std::vector<roads::Vec2> eased;
+  for (auto _ : state) eased = roads::ease_tight_turns(plan_8_percent(), 14.0);
+  state.counters["controls_in"] = double(plan_8_percent().size());
+  state.counters["controls_out"] = double(eased.size());
+}
+BENCHMARK(BM_EaseCorners)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true)->UseRealTime();
+
 // The planned 8 % road on the 100 m relief field, its deck split at 504-quad tile lines.
 struct PlannedRoad {
   std::vector<roads::Vec2> points;
@@ -73,7 +87,7 @@ static const PlannedRoad& planned() {
   static const PlannedRoad r = [] {
     PlannedRoad p;
     const mesh::Heightfield& f = field(100);
-    p.points = roads::ease_tight_turns(roads::plan_astar({&f, {}, {}}, std::vector<roads::Vec2>{{200, 200}, {3000, 3000}}, {}), 14.0);
+    p.points = roads::ease_tight_turns(plan_8_percent(), 14.0);
     for (int k = 504; k < 4032; k += 504) p.lines.x.push_back(k), p.lines.y.push_back(k);
     p.params.name = "bench";
     p.params.width = 7;

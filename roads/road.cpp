@@ -245,14 +245,39 @@ void build_mesh(Road& r, double ox, double oy) {
 bool deck_contains(const Road& road, double x, double y);
 
 std::vector<Vec2> ease_tight_turns(std::vector<Vec2> points, double min_radius) {
-  while (points.size() > 2) {
+  // Where the spline turns too tightly, first relax the control points there
+  // towards their neighbours' midpoint (a local Laplacian step, which keeps
+  // the path and its grades nearly as planned); only if that does not
+  // suffice, drop the control point nearest the worst turn.
+  for (int round = 0; round < 400 && points.size() > 2; ++round) {
     const CatmullRom spline(points);
+    std::vector<char> tight(points.size(), 0);
     double worst = 1.0 / min_radius;
     Vec2 at{};
     bool found = false;
-    for (const auto& s : spline.sample(1.0))
+    for (const auto& s : spline.sample(1.0)) {
+      if (std::fabs(s.curvature) <= 1.0 / min_radius) continue;
+      std::size_t near = 1;
+      double best = 1e300;
+      for (std::size_t k = 1; k + 1 < points.size(); ++k)
+        if (const double d = std::hypot(points[k][0] - s.position[0], points[k][1] - s.position[1]); d < best) best = d, near = k;
+      tight[near] = 1;
       if (std::fabs(s.curvature) > worst) worst = std::fabs(s.curvature), at = s.position, found = true;
+    }
     if (!found) break;
+    if (round < 300) {
+      const std::vector<Vec2> before = points;
+      for (std::size_t k = 1; k + 1 < points.size(); ++k)
+        if (tight[k])
+          for (int c = 0; c < 2; ++c)
+            points[k][std::size_t(c)] = 0.5 * before[k][std::size_t(c)] + 0.25 * (before[k - 1][std::size_t(c)] + before[k + 1][std::size_t(c)]);
+      // Points that came together are merged (the spline needs distinct neighbours).
+      std::vector<Vec2> kept{points.front()};
+      for (std::size_t k = 1; k < points.size(); ++k)
+        if (std::hypot(points[k][0] - kept.back()[0], points[k][1] - kept.back()[1]) > 0.5 || k + 1 == points.size()) kept.push_back(points[k]);
+      points = kept;
+      continue;
+    }
     std::size_t drop = 1;
     double best = 1e300;
     for (std::size_t k = 1; k + 1 < points.size(); ++k)
