@@ -60,13 +60,14 @@ LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_
     return out;
   };
   auto side = [&](std::span<const float> heights, std::vector<BorderPoint> cross, double fixed, double from, bool row) {
-    if (!holes && cross.empty()) {
+    const auto near = !holes ? std::vector<std::size_t>{}
+                      : row  ? holes->near(from, fixed, from + double(heights.size() - 1), fixed)
+                             : holes->near(fixed, from, fixed, from + double(heights.size() - 1));
+    if (near.empty() && cross.empty()) {  // no road near this side
       std::vector<BorderPoint> out;
       for (int k : simplify_profile(heights, max_error)) out.push_back({double(k), heights[std::size_t(k)]});
       return out;
     }
-    const auto near = row ? holes->near(from, fixed, from + double(heights.size() - 1), fixed)
-                          : holes->near(fixed, from, fixed, from + double(heights.size() - 1));
     const std::function<bool(double)> in_hole = [&](double t) {
       return row ? holes->inside(from + t, fixed, near) : holes->inside(fixed, from + t, near);
     };
