@@ -267,7 +267,8 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
   std::string spec = wstest::plains_beside_mountains(R"({"width": 100})", 253);
   spec.insert(spec.rfind('}'), R"(, "export": {"meshes": {"tile_quads": 63, "lods": [0.2, 2]}},
     "roads": [{"name": "west", "points": [[20, 30], [60, 120], [40, 230]], "width": 5, "shoulder": 4},
-              {"name": "east", "points": [[120, 20], [230, 60], [200, 200]], "width": 7, "max_grade": 0.05}])");
+              {"name": "east", "points": [[120, 20], [230, 60], [200, 200]], "width": 7, "max_grade": 0.05},
+              {"name": "planned", "planner": "astar", "points": [[90, 240], [100, 140]], "width": 4, "max_grade": 0.6, "headings": 32}])");
   wstest::write_file(dir / "w.json", spec);
   const auto a = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "a").string() + " --threads 1");
   const auto b = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "b").string() + " --threads 2 --tile-size 50");
@@ -278,10 +279,10 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
     EXPECT_EQ(wstest::read_file(dir / "a" / f), wstest::read_file(dir / "b" / f)) << f;
   const json m = json::parse(wstest::read_file(dir / "a/manifest.json"));
   EXPECT_TRUE(m["qa"]["passed"].get<bool>());
-  ASSERT_EQ(m["roads"].size(), 2u);
+  ASSERT_EQ(m["roads"].size(), 3u);
   EXPECT_EQ(m["meshes"]["roads"], "meshes/roads.glb");
   const json r = json::parse(wstest::read_file(dir / "a/roads/roads.json"));
-  ASSERT_EQ(r["roads"].size(), 2u);
+  ASSERT_EQ(r["roads"].size(), 3u);
   for (const auto& road : r["roads"]) {
     EXPECT_LE(road["profile_max_grade"].get<double>(), road["max_grade"].get<double>() + 1e-6);
     const auto& c = road["centerline"];
@@ -290,7 +291,7 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
       const double d = std::hypot(c[k][0].get<double>() - c[k - 1][0].get<double>(), c[k][1].get<double>() - c[k - 1][1].get<double>());
       ASSERT_LT(d, 1.5);
     }
-    EXPECT_EQ(road["control_points"].size(), 3u);
+    if (road["planner"] == "manual") EXPECT_EQ(road["control_points"].size(), 3u);
   }
   EXPECT_EQ(r["roads"][0]["name"], "west");
   EXPECT_EQ(r["roads"][0]["width_m"], 5);
@@ -309,6 +310,8 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
   EXPECT_EQ(seams, 2);
   const auto v = wstest::node_tool("validate.mjs", (dir / "a/meshes/roads.glb").string() + " " + (dir / "a/meshes/terrain_lod0.glb").string());
   EXPECT_EQ(v.status, 0) << v.output;
+  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " + (dir / "a/meshes/roads.glb").string());
+  EXPECT_EQ(t.status, 0) << t.output;
   fs::remove_all(dir);
 }
 
