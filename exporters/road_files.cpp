@@ -79,6 +79,7 @@ std::string roads_json(std::span<const roads::Road> roads) {
     j["shoulder_m"] = r.params.shoulder;
     j["strength"] = r.params.strength;
     j["cross_fall"] = r.params.cross_fall;
+    j["bank"] = r.params.bank;
     j["length_m"] = mm(r.length);
     j["profile_max_grade"] = std::round(r.profile_max_grade * 1e6) / 1e6;
     j["ground_max_grade"] = std::round(r.ground_max_grade * 1e6) / 1e6;
@@ -91,6 +92,11 @@ std::string roads_json(std::span<const roads::Road> roads) {
     j["centerline_spacing_m"] = r.spacing;
     j["centerline"] = nlohmann::ordered_json::array();
     for (const auto& p : r.centerline) j["centerline"].push_back({mm(p[0]), mm(p[1]), mm(p[2])});
+    // Per centerline point, the deck's fall per metre to the left (a UE spline point's roll is atan of it).
+    if (r.params.bank > 0.0) {
+      j["superelevation"] = nlohmann::ordered_json::array();
+      for (double e : r.superelevation) j["superelevation"].push_back(std::round(e * 1e5) / 1e5);
+    }
     list.push_back(std::move(j));
   }
   nlohmann::ordered_json doc;

@@ -133,6 +133,8 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
     p.cross_fall = rs.cross_fall;
     p.max_grade = rs.max_grade;
     p.smoothing = rs.smoothing;
+    p.bank = rs.bank;
+    p.bank_radius = rs.bank_radius;
     // A road whose end (or start: it is then built from its far end) lies on
     // an earlier road's deck meets that road in a T junction.
     auto on_road = [&](const roads::Vec2& q) -> roads::Road* {

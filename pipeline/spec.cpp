@@ -394,6 +394,8 @@ void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w)
     r.max_grade = o.number("max_grade", 0.08, 0.0, 1.0);
     if (o.get("max_grade") && r.max_grade <= 0.0) ctx.expected(o.at("max_grade"), "a grade (fraction) in 0..1, > 0", o.get("max_grade"));
     r.smoothing = o.number("smoothing", 40.0, 0.0, 1e4);
+    r.bank = o.number("bank", 0.0, 0.0, 0.15);
+    r.bank_radius = o.number("bank_radius", 60.0, 1.0, 1e5);
     r.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
     // Points: at least two, inside the world by half the deck width.
     const double m = r.width / 2;

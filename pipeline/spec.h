@@ -143,6 +143,8 @@ struct RoadSpec {
   double cross_fall = 0.025; // deck slope from the crown to each edge (fraction)
   double max_grade = 0.08;   // fraction
   double smoothing = 40.0;   // metres of moving average on the vertical profile
+  double bank = 0.0;         // superelevation in curves at most (fraction)
+  double bank_radius = 60.0; // metres: the full bank from this radius down
   double tangent_jitter = 0.0;  // manual: metres of seeded displacement of the interior control points' tangents
   std::int64_t seed = 0;
   // astar

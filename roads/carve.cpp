@@ -43,7 +43,7 @@ namespace {
 // Where a point lies relative to one road: signed distance from its deck
 // edge, lateral offset (positive left) and the crown height there.
 struct Placement {
-  double sd = 0.0, lateral = 0.0, crown_z = 0.0;
+  double sd = 0.0, lateral = 0.0, crown_z = 0.0, superelevation = 0.0;
 };
 
 Placement place(const Road& r, int segment, double x, double y) {
@@ -64,6 +64,8 @@ Placement place(const Road& r, int segment, double x, double y) {
   Placement p;
   p.lateral = (dx * (y - a[1]) - dy * (x - a[0])) / len;
   p.crown_z = a[2] + (b[2] - a[2]) * best_t;
+  if (!r.superelevation.empty())
+    p.superelevation = r.superelevation[std::size_t(best_s)] + (r.superelevation[std::size_t(best_s + 1)] - r.superelevation[std::size_t(best_s)]) * best_t;
   const double half = r.params.width / 2;
   // Beyond the ends the deck stops square: distance to the end cap.
   const double beyond = best_s == 0 && along < 0 ? -along : best_s == n - 1 && along > len ? along - len : 0.0;
@@ -181,7 +183,7 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
       if (deck >= 0) p.sd = std::min(p.sd, 0.0);
       v.setValue(float(p.sd));
       float& z = field.at(c.x(), c.y());
-      const double surface = deck_height(r.params, p.crown_z, p.lateral);
+      const double surface = deck_height(r.params, p.crown_z, p.lateral, p.superelevation);
       if (p.sd <= 0.0) {
         z = float(surface);
       } else if (p.sd < r.params.shoulder * r.params.strength) {

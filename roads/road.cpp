@@ -42,8 +42,9 @@ Section section_at(const Road& r, std::size_t k) {
   const Vec3& c = r.centerline[k];
   const Vec2& t = r.tangents[k];
   const Vec2 n{-t[1], t[0]};  // left
-  const double ze = deck_height(r.params, c[2], h);
-  return {{c[0] + n[0] * h, c[1] + n[1] * h, ze}, c, {c[0] - n[0] * h, c[1] - n[1] * h, ze}};
+  const double e = r.superelevation.empty() ? 0.0 : r.superelevation[k];
+  return {{c[0] + n[0] * h, c[1] + n[1] * h, deck_height(r.params, c[2], h, e)}, c,
+          {c[0] - n[0] * h, c[1] - n[1] * h, deck_height(r.params, c[2], -h, e)}};
 }
 
 // Cross-sections where linear interpolation between them stays within
@@ -394,11 +395,13 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
   // Equal steps, so the profile's grade limit holds for the last one too.
   const int steps = std::max(1, int(std::ceil(r.length / ground.spacing())));
   r.spacing = r.length / steps;
-  std::vector<double> z0;
+  std::vector<double> z0, bank;
   for (int k = 0; k <= steps; ++k) {
     const SplineSample s = spline.at_distance(k * r.spacing);
     r.centerline.push_back({s.position[0], s.position[1], 0.0});
     r.tangents.push_back(s.tangent);
+    // Superelevation grows with curvature up to `bank` at bank_radius; the inside of the curve is lower.
+    bank.push_back(params.bank * std::min(1.0, std::fabs(s.curvature) * params.bank_radius) * (s.curvature > 0 ? 1.0 : -1.0));
     z0.push_back(ground_height(ground, s.position[0], s.position[1]));
     if (std::fabs(s.curvature) * params.width / 2 > 0.8)
       throw InputError(name + ": turns with a radius of " + std::to_string(1.0 / std::fabs(s.curvature)) + " m near " +
@@ -406,6 +409,18 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
                        std::to_string(params.width / 2) + " m allows; move its points apart or make it narrower");
   }
   auto z = road_profile(z0, r.spacing, params.max_grade, params.smoothing);
+  // The bank runs in and out over about 30 m (a moving average), not in a step.
+  if (params.bank > 0.0) {
+    const std::ptrdiff_t n = std::ptrdiff_t(bank.size()), half = std::max<std::ptrdiff_t>(1, std::ptrdiff_t(15.0 / r.spacing));
+    std::vector<double> prefix(bank.size() + 1, 0.0);
+    for (std::ptrdiff_t k = 0; k < n; ++k) prefix[std::size_t(k + 1)] = prefix[std::size_t(k)] + bank[std::size_t(k)];
+    for (std::ptrdiff_t k = 0; k < n; ++k) {
+      const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, k - half), hi = std::min(n - 1, k + half);
+      r.superelevation.push_back((prefix[std::size_t(hi + 1)] - prefix[std::size_t(lo)]) / double(hi - lo + 1));
+    }
+  } else {
+    r.superelevation.assign(bank.size(), 0.0);
+  }
   if (end_on) {
     // The end meets the other deck's edge height; the profile is pulled to it within the grade limit.
     const Vec3 c = on_loop(end_on->outline.points, join);

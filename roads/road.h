@@ -1,7 +1,9 @@
 // A finished road: its centerline with a grade-limited profile, and the deck
 // that the road mesh and the terrain meshes share.
 #pragma once
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -23,6 +25,8 @@ struct RoadParams {
   double cross_fall = 0.025;
   double max_grade = 0.08;
   double smoothing = 40.0;  // metres of moving average on the profile
+  double bank = 0.0;        // superelevation in curves at most (fraction); 0 = none
+  double bank_radius = 60.0;  // the full bank is reached at this curve radius (metres) and tighter
 };
 
 // The deck's outline, one closed loop counter-clockwise seen from above: the
@@ -55,6 +59,7 @@ struct Road {
   std::vector<Vec2> control_points;
   std::vector<Vec3> centerline;       // every `spacing` metres of arc, z = the road's profile at the crown
   std::vector<Vec2> tangents;         // unit, per centerline point
+  std::vector<double> superelevation; // per centerline point: the deck falls this much per metre to the left (negative: right)
   double spacing = 1.0;
   double length = 0.0;                // metres of arc
   double ground_max_grade = 0.0;      // the steepest 1-spacing step of the raw ground under the centerline
@@ -66,9 +71,12 @@ struct Road {
   double deck_error = 0.0;            // largest |deck surface - mesh| at the centerline points
 };
 
-// The crown height of the deck at a lateral offset (positive left).
-inline double deck_height(const RoadParams& p, double crown_z, double lateral) {
-  return crown_z - p.cross_fall * std::min(std::abs(lateral), p.width / 2);
+// The deck's height at a lateral offset (positive left) from a crown at
+// crown_z: the cross fall to both edges, and the superelevation e tilting the
+// whole deck towards the inside of a curve.
+inline double deck_height(const RoadParams& p, double crown_z, double lateral, double e = 0.0) {
+  const double h = p.width / 2, l = std::clamp(lateral, -h, h);
+  return crown_z - p.cross_fall * std::abs(l) - e * l;
 }
 
 // Lines that split the deck outline: world X of the vertical tile lines and

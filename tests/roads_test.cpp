@@ -153,6 +153,36 @@ TEST(Roads, TJunctionSharesTheEdgeOfTheRoadItEndsOn) {
   EXPECT_NO_THROW(roads::carve_roads(g, both));
 }
 
+// Banked curves: the inside edge lies lower than the outside, by the bank, and carving follows it.
+TEST(Roads, BankTiltsTheDeckTowardsTheInsideOfCurves) {
+  mesh::Heightfield f(257, 257, 1.0, 0.0, 0.0);  // flat: any tilt is the bank's
+  auto p = params(8);
+  p.cross_fall = 0.0;
+  p.bank = 0.06;
+  p.bank_radius = 100;
+  // A left-hand arc of radius 80 m around (128, 40).
+  std::vector<roads::Vec2> arc;
+  for (int k = 0; k <= 8; ++k) arc.push_back({128 + 80 * std::cos(-0.3 + 0.25 * k), 40 + 80 * std::sin(-0.3 + 0.25 * k)});
+  std::vector<roads::Road> rs{roads::build_road(f, p, arc, {})};
+  const auto& r = rs[0];
+  const std::size_t mid = r.centerline.size() / 2;
+  EXPECT_NEAR(r.superelevation[mid], 0.06, 1e-3);  // radius 80 < 100: the full bank, falling to the left (inside)
+  const auto& o = r.outline;
+  double left = 0, right = 0;
+  for (std::size_t k = 0; k < o.points.size(); ++k) {
+    if (o.section[k] != double(r.sections.size() / 2)) continue;
+    if (o.side[k] == 1) left = o.points[k][2];
+    if (o.side[k] == -1) right = o.points[k][2];
+  }
+  EXPECT_NEAR(right - left, 0.06 * 8, 0.02);
+  auto g = f;
+  roads::carve_roads(g, rs);
+  const auto& c = r.centerline[mid];
+  const roads::Vec2 n{-r.tangents[mid][1], r.tangents[mid][0]};
+  const double inner = roads::ground_height(g, c[0] + 3 * n[0], c[1] + 3 * n[1]), outer = roads::ground_height(g, c[0] - 3 * n[0], c[1] - 3 * n[1]);
+  EXPECT_NEAR(outer - inner, 0.06 * 6, 0.05);
+}
+
 TEST(Roads, BadRoadsAreRefusedByName) {
   const auto f = hills(129);
   EXPECT_THROW(roads::build_road(f, params(), {{10, 2}, {120, 2}}, {}), InputError);  // the deck leaves the world
