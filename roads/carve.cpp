@@ -78,6 +78,48 @@ double smoothstep(double t) {
   return t * t * (3 - 2 * t);
 }
 
+// Deck outlines must not cross, themselves or each other (only share the
+// vertices and edges of a junction): the terrain's constraints could not
+// hold them. A sweep over the segments sorted by their west end.
+void check_outlines(std::span<const Road> roads) {
+  struct Seg {
+    Vec3 a, b;
+    std::size_t road;
+    double x0, x1;
+  };
+  std::vector<Seg> segs;
+  for (std::size_t r = 0; r < roads.size(); ++r) {
+    const auto& p = roads[r].outline.points;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3 &a = p[i], &b = p[(i + 1) % p.size()];
+      segs.push_back({a, b, r, std::min(a[0], b[0]), std::max(a[0], b[0])});
+    }
+  }
+  std::sort(segs.begin(), segs.end(), [](const Seg& u, const Seg& v) { return u.x0 < v.x0 || (u.x0 == v.x0 && u.x1 < v.x1); });
+  auto orient = [](const Vec3& a, const Vec3& b, const Vec3& c) {
+    const double v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    return v > 0 ? 1 : v < 0 ? -1 : 0;
+  };
+  for (std::size_t i = 0; i < segs.size(); ++i)
+    for (std::size_t j = i + 1; j < segs.size() && segs[j].x0 <= segs[i].x1; ++j) {
+      const Seg &u = segs[i], &v = segs[j];
+      if (u.a == v.a || u.a == v.b || u.b == v.a || u.b == v.b) continue;  // neighbours, or a junction's shared vertex
+      if (std::max(u.a[1], u.b[1]) < std::min(v.a[1], v.b[1]) || std::max(v.a[1], v.b[1]) < std::min(u.a[1], u.b[1])) continue;
+      const int o1 = orient(u.a, u.b, v.a), o2 = orient(u.a, u.b, v.b), o3 = orient(v.a, v.b, u.a), o4 = orient(v.a, v.b, u.b);
+      if (o1 * o2 > 0 || o3 * o4 > 0 || (o1 == 0 && o2 == 0)) continue;  // apart, or collinear (a shared junction edge)
+      std::ostringstream s;
+      s.setf(std::ios::fixed);
+      s.precision(1);
+      if (u.road == v.road)
+        s << "road \"" << roads[u.road].params.name << "\" crosses itself near (" << u.a[0] << ", " << u.a[1] << "); move its points so that it does not loop over itself";
+      else
+        s << "roads \"" << roads[std::min(u.road, v.road)].params.name << "\" and \"" << roads[std::max(u.road, v.road)].params.name
+          << "\" overlap near (" << u.a[0] << ", " << u.a[1]
+          << "); crossings are not built yet: a road may end on another (a T junction) but not cross it";
+      throw InputError(s.str());
+    }
+}
+
 // Which road's deck covers each sample (road index + 1, 0 for none). Two
 // roads' decks on one sample would need a crossing surface: refuse clearly.
 std::vector<std::uint16_t> deck_owners(const mesh::Heightfield& field, std::span<const Road> roads) {
@@ -121,6 +163,7 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
   static std::once_flag init;
   std::call_once(init, [] { openvdb::initialize(); });
   if (roads.size() > 65534) throw InputError("too many roads");
+  check_outlines(roads);
   const std::vector<std::uint16_t> on_deck = deck_owners(field, roads);
 
   const double h = field.spacing();

@@ -420,6 +420,7 @@ TEST(Roads, BadRoadSpecsExitTwoNamingTheField) {
   attempt(R"([{"name": "a", "points": [[20, 120], [230, 120]]}, {"name": "b", "points": [[120, 20], [120, 230]]}])",
           "roads \"a\" and \"b\" overlap");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "max_grade": 0}])", "/roads/0/max_grade");
+  attempt(R"([{"name": "loop", "points": [[40, 40], [200, 200], [200, 60], [40, 200]]}])", "road \"loop\" crosses itself near");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "astar", "headings": 20}])", "/roads/0/headings: expected 16, 32, 48 or 80");
   attempt(R"([{"name": "a", "points": [[20, 20], [60, 20], [100, 20]], "planner": "thesis"}])", "exactly 2 points");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "astar", "avoid": {"lakes": 5}}])", "/roads/0/avoid/lakes: expected the name of a biotope");
