@@ -11,15 +11,17 @@
 namespace worldsmith::exporters {
 
 RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco, const std::string& generator) {
-  // One base for every road: the world's north-west corner (on the outline grid) and the lowest deck height.
-  double lowest = 0.0;
-  for (const auto& r : roads)
-    for (const auto& p : r.mesh.positions) lowest = std::min(lowest, p[2]);
   const double g = mesh::kOutlineGrid;
-  const double x0 = field.origin_x(), y1 = field.y_of(field.height() - 1), z0 = std::floor(lowest / g) * g;
   RoadsGlb out;
   std::vector<Node> nodes;
   for (const auto& r : roads) {
+    // The node sits at the deck's north-west corner and below its lowest point, on the outline grid:
+    // local positions are >= 0, small enough for floats to hold the grid exactly, and Draco's origin is 0.
+    double x_min = 1e300, y_max = -1e300, lowest = 1e300;
+    for (const auto& p : r.mesh.positions) x_min = std::min(x_min, p[0]), y_max = std::max(y_max, p[1]), lowest = std::min(lowest, p[2]);
+    const double x0 = field.origin_x() + std::floor((x_min - field.origin_x()) / g) * g;
+    const double y1 = field.origin_y() + std::ceil((y_max - field.origin_y()) / g) * g;
+    const double z0 = std::floor(lowest / g) * g;
     Node n;
     n.name = "Road_" + r.params.name;
     n.translation = to_gltf({x0, y1, z0});

@@ -15,9 +15,9 @@ struct RoadsGlb {
   double max_offset = 0.0;     // largest distance of a decoded vertex from its own, metres
 };
 
-// One node `Road_<name>` per road, positioned from the world's north-west
-// corner at one base height so that the decoded deck outline lands exactly on
-// the terrain tiles' seam vertices. Every mesh is decoded again and compared
+// One node `Road_<name>` per road, at its deck's north-west corner below its
+// lowest point, on the outline grid, so that the decoded deck outline lands
+// exactly on the terrain tiles' seam vertices. Every mesh is decoded again and compared
 // with its own vertices before the file is made; a difference is a runtime error.
 RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco, const std::string& generator);
 

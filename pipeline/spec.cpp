@@ -375,6 +375,10 @@ const std::vector<std::pair<std::string, RoadPlanner>> kPlanners = {
 void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
   if (!j->is_array()) return ctx.expected(path, "an array of roads", j);
   if (j->size() > 256) return ctx.expected(path, "at most 256 roads", j);
+  // Road and terrain meshes share their seam vertices exactly on a 1/256 m grid, which the samples must lie on.
+  if (!j->empty() && std::fabs(w.spacing * 256.0 - std::round(w.spacing * 256.0)) > 1e-9)
+    ctx.error("/spacing", "expected a multiple of 1/256 m (0.25, 0.5, 1, 2, ...) in a world with roads, whose meshes share the "
+                          "terrain's vertices exactly on that grid; got " + fmt(w.spacing));
   const double x0 = w.origin[0], y0 = w.origin[1];
   const double x1 = x0 + (w.width - 1) * w.spacing, y1 = y0 + (w.height - 1) * w.spacing;
   for (std::size_t i = 0; i < j->size(); ++i) {

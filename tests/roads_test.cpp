@@ -420,6 +420,13 @@ TEST(Roads, BadRoadSpecsExitTwoNamingTheField) {
   attempt(R"([{"name": "a", "points": [[20, 120], [230, 120]]}, {"name": "b", "points": [[120, 20], [120, 230]]}])",
           "roads \"a\" and \"b\" overlap");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "max_grade": 0}])", "/roads/0/max_grade");
+  {  // seams need the samples on the outline grid
+    std::string spec = R"({"size": 253, "spacing": 0.7, "biotopes": [{"name": "a", "noise": {"amplitude": 2}}], "roads": [{"name": "a", "points": [[20, 20], [100, 20]]}]})";
+    wstest::write_file(dir / "w.json", spec);
+    const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("/spacing: expected a multiple of 1/256 m"), std::string::npos) << r.output;
+  }
   attempt(R"([{"name": "loop", "points": [[40, 40], [200, 200], [200, 60], [40, 200]]}])", "road \"loop\" crosses itself near");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "astar", "headings": 20}])", "/roads/0/headings: expected 16, 32, 48 or 80");
   attempt(R"([{"name": "a", "points": [[20, 20], [60, 20], [100, 20]], "planner": "thesis"}])", "exactly 2 points");
