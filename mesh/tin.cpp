@@ -40,7 +40,8 @@ struct VertexInfo {
 using VertexBase = CGAL::Triangulation_vertex_base_with_info_2<VertexInfo, Kernel>;
 using FaceBase = CGAL::Constrained_triangulation_face_base_2<Kernel, CGAL::Triangulation_face_base_with_info_2<FaceCandidate, Kernel>>;
 using Tds = CGAL::Triangulation_data_structure_2<VertexBase, FaceBase>;
-// Exact_predicates_tag: the roads insert crossing constraints into these triangulations.
+// Exact_predicates_tag: road outlines are constraints; outlines that cross are refused before meshing,
+// and a vertex count check below catches any intersection this tag would construct.
 using Cdt = CGAL::Constrained_Delaunay_triangulation_2<Kernel, Tds, CGAL::Exact_predicates_tag>;
 
 struct QueueEntry {

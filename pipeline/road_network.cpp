@@ -65,6 +65,59 @@ void mark_existing(const roads::Road& road, const mesh::Heightfield& f, std::vec
   }
 }
 
+// The road's control points cut where its spline runs across an earlier
+// road's deck (not at its own ends, which are T junctions): each crossing
+// ends one piece in the middle of that deck and starts the next there.
+// Control points within a road width of a cut are left out, so the pieces
+// arrive without kinks.
+std::vector<std::vector<roads::Vec2>> split_at_crossings(const std::vector<roads::Vec2>& points, const roads::SplineOptions& options,
+                                                         const std::vector<roads::Road>& earlier, double width) {
+  if (earlier.empty()) return {points};
+  const roads::CatmullRom spline(points, options);
+  const auto samples = spline.sample(1.0);
+  std::vector<int> owner(samples.size(), -1);
+  for (std::size_t k = 0; k < samples.size(); ++k)
+    for (std::size_t r = 0; r < earlier.size(); ++r)
+      if (roads::deck_contains(earlier[r], samples[k].position[0], samples[k].position[1])) {
+        owner[k] = int(r);
+        break;
+      }
+  std::vector<double> cuts;  // arc lengths of the crossings' middles
+  for (std::size_t k = 0; k < samples.size();) {
+    if (owner[k] < 0) {
+      ++k;
+      continue;
+    }
+    std::size_t e = k;
+    while (e + 1 < samples.size() && owner[e + 1] == owner[k]) ++e;
+    if (k > 0 && e + 1 < samples.size()) cuts.push_back(samples[(k + e) / 2].distance);
+    k = e + 1;
+  }
+  if (cuts.empty()) return {points};
+  // Where each control point lies along the spline (they are on it, except end guides).
+  std::vector<double> at;
+  for (const auto& p : points) {
+    double best = 1e300, d = 0;
+    for (const auto& s : samples)
+      if (const double q = std::hypot(s.position[0] - p[0], s.position[1] - p[1]); q < best) best = q, d = s.distance;
+    at.push_back(d);
+  }
+  std::vector<std::vector<roads::Vec2>> pieces;
+  double from = 0.0;
+  roads::Vec2 start = spline.at_distance(0.0).position;
+  cuts.push_back(spline.length());
+  for (double to : cuts) {
+    std::vector<roads::Vec2> piece{start};
+    for (std::size_t k = 0; k < points.size(); ++k)
+      if (at[k] > from + width && at[k] < to - width) piece.push_back(points[k]);
+    const roads::Vec2 end = spline.at_distance(to).position;
+    piece.push_back(end);
+    pieces.push_back(piece);
+    from = to, start = end;
+  }
+  return pieces;
+}
+
 }  // namespace
 
 RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile_quads, const std::function<void(double)>& progress) {
@@ -136,26 +189,36 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
     p.bank = rs.bank;
     p.bank_radius = rs.bank_radius;
     // A road whose end (or start: it is then built from its far end) lies on
-    // an earlier road's deck meets that road in a T junction.
+    // an earlier road's deck meets that road in a T junction; one that runs
+    // across an earlier deck is cut there into two roads, each ending on it.
     auto on_road = [&](const roads::Vec2& q) -> roads::Road* {
       for (auto& other : net.roads)
         if (roads::deck_contains(other, q[0], q[1])) return &other;
       return nullptr;
     };
-    roads::Road* end_on = on_road(points.back());
-    if (roads::Road* start_on = on_road(points.front())) {
-      if (end_on)
-        throw InputError(name + ": starts on road \"" + start_on->params.name + "\" and ends on road \"" + end_on->params.name +
-                         "\"; a road may meet another at one end only (split it in two)");
-      std::reverse(points.begin(), points.end());
-      end_on = start_on;
+    const auto pieces = split_at_crossings(points, spline, net.roads, rs.width);
+    for (std::size_t piece = 0; piece < pieces.size(); ++piece) {
+      std::vector<roads::Vec2> pts = pieces[piece];
+      roads::RoadParams pp = p;
+      if (piece > 0) pp.name = rs.name + "#" + std::to_string(piece + 1);
+      roads::SplineOptions so = pieces.size() > 1 ? roads::SplineOptions{} : spline;
+      // (With end guides, the road runs between the second and the second-to-last point.)
+      const bool guides = so.ends == roads::SplineOptions::Ends::guides;
+      roads::Road* end_on = on_road(pts[guides ? pts.size() - 2 : pts.size() - 1]);
+      if (roads::Road* start_on = on_road(pts[guides ? 1 : 0])) {
+        if (end_on)
+          throw InputError(name + ": " + (pieces.size() > 1 ? "has a stretch between roads \"" : "starts on road \"") + start_on->params.name +
+                           "\" and \"" + end_on->params.name + "\"; a stretch of road may meet another road at one end only (it may cross one road, or end on one, but not both: split it in two)");
+        std::reverse(pts.begin(), pts.end());
+        end_on = start_on;
+      }
+      try {
+        net.roads.push_back(roads::build_road(f, pp, pts, lines, 0.02, so, end_on));
+      } catch (const InputError& e) {
+        throw InputError(spec.source + ": /roads/" + std::to_string(k) + ": " + e.what());
+      }
+      mark_existing(net.roads.back(), f, existing);
     }
-    try {
-      net.roads.push_back(roads::build_road(f, p, points, lines, 0.02, spline, end_on));
-    } catch (const InputError& e) {
-      throw InputError(spec.source + ": /roads/" + std::to_string(k) + ": " + e.what());
-    }
-    mark_existing(net.roads.back(), f, existing);
     net.plan_seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (progress) progress(0.8 * double(k + 1) / double(spec.roads.size()));
   }

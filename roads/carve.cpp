@@ -115,7 +115,7 @@ void check_outlines(std::span<const Road> roads) {
       else
         s << "roads \"" << roads[std::min(u.road, v.road)].params.name << "\" and \"" << roads[std::max(u.road, v.road)].params.name
           << "\" overlap near (" << u.a[0] << ", " << u.a[1]
-          << "); crossings are not built yet: a road may end on another (a T junction) but not cross it";
+          << "); roads may end on or cross an earlier road (its deck is the junction), but their decks may not run into each other otherwise";
       throw InputError(s.str());
     }
 }
@@ -144,7 +144,7 @@ std::vector<std::uint16_t> deck_owners(const mesh::Heightfield& field, std::span
             s.precision(1);
             s << "roads \"" << roads[o - 1].params.name << "\" and \"" << roads[r].params.name << "\" overlap near ("
               << field.x_of(x) << ", " << field.y_of(y)
-              << "); crossings are not built yet: a road may end on another (a T junction) but not cross it";
+              << "); roads may end on or cross an earlier road (its deck is the junction), but their decks may not run into each other otherwise";
             throw InputError(s.str());
           }
           o = std::uint16_t(r + 1);

@@ -231,7 +231,7 @@ TEST(Roads, CarvingFollowsTheDeckAndStrengthAndShoulderChangeIt) {
   EXPECT_EQ(deck_diff, 0.0);
 }
 
-TEST(Roads, CrossingRoadsAreRefused) {
+TEST(Roads, OverlappingDecksAreRefusedWhenCarved) {
   auto f = hills(257);
   std::vector<roads::Road> rs{roads::build_road(f, params(), {{20, 128}, {236, 128}}, {}),
                               roads::build_road(f, params(), {{128, 20}, {128, 236}}, {})};
@@ -374,15 +374,16 @@ TEST(Roads, PlannedRoadsBuildThroughTheCli) {
   fs::remove_all(dir);
 }
 
-// Roads that end on another road (one at its end, one at its start) build
-// into files whose seams QA checks at every LOD.
+// Roads that end on another road (one at its end, one at its start) or cross
+// it build into files whose seams QA checks at every LOD.
 TEST(Roads, TJunctionsBuildThroughTheCli) {
   const auto dir = wstest::scratch("roads-junction");
   wstest::write_file(dir / "w.json", R"({"size": 253, "biotopes": [{"name": "downs", "noise": {"octaves": 3, "amplitude": 3, "frequency": 0.01}}],
     "export": {"meshes": {"tile_quads": 63, "lods": [0.1, 1]}},
     "roads": [{"name": "main", "points": [[20, 120], [130, 128], [236, 110]], "width": 7},
               {"name": "branch", "points": [[120, 236], [126, 190], [128, 126]], "width": 5},
-              {"name": "spur", "points": [[200, 118], [190, 60], [220, 20]], "width": 4}]})");
+              {"name": "spur", "points": [[200, 118], [190, 60], [220, 20]], "width": 4},
+              {"name": "cross", "points": [[60, 236], [70, 180], [75, 60], [60, 20]], "width": 5}]})");
   const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const json m = json::parse(wstest::read_file(dir / "out/manifest.json"));
@@ -393,6 +394,11 @@ TEST(Roads, TJunctionsBuildThroughTheCli) {
     for (const auto& c : f["set_checks"])
       if (c["name"] == "road_seams") seams += c["passed"].get<bool>();
   EXPECT_EQ(seams, 2);
+  // The crossing road became two, each ending on main.
+  const json roads = json::parse(wstest::read_file(dir / "out/roads/roads.json"))["roads"];
+  ASSERT_EQ(roads.size(), 5u);
+  EXPECT_EQ(roads[3]["name"], "cross");
+  EXPECT_EQ(roads[4]["name"], "cross#2");
   const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/roads.glb").string());
   EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
@@ -417,8 +423,10 @@ TEST(Roads, BadRoadSpecsExitTwoNamingTheField) {
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "smart"}])", "/roads/0/planner: expected one of");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]]}, {"name": "a", "points": [[20, 50], [100, 50]]}])",
           "/roads/1/name: expected a unique name");
-  attempt(R"([{"name": "a", "points": [[20, 120], [230, 120]]}, {"name": "b", "points": [[120, 20], [120, 230]]}])",
+  attempt(R"([{"name": "a", "points": [[20, 120], [230, 120]]}, {"name": "b", "points": [[20, 125], [230, 125]]}])",
           "roads \"a\" and \"b\" overlap");
+  attempt(R"([{"name": "a", "points": [[20, 60], [230, 60]]}, {"name": "b", "points": [[20, 180], [230, 180]]},
+              {"name": "c", "points": [[120, 20], [120, 230]]}])", "/roads/2 (\"c\"): has a stretch between roads");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "max_grade": 0}])", "/roads/0/max_grade");
   {  // seams need the samples on the outline grid
     std::string spec = R"({"size": 253, "spacing": 0.7, "biotopes": [{"name": "a", "noise": {"amplitude": 2}}], "roads": [{"name": "a", "points": [[20, 20], [100, 20]]}]})";
