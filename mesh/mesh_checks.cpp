@@ -1,5 +1,7 @@
 #include "mesh/mesh_checks.h"
 
+#include "mesh/topology.h"
+
 // OpenMesh's VectorT default constructor leaves its values unset by design; GCC 12 warns where it is inlined here.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
@@ -177,7 +179,7 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
   QaCheck& boundaries = check("open_boundaries");
   std::vector<std::uint32_t> in_mesh;
   {
-    omerr().disable();
+    silence_openmesh();
     OMesh om;
     std::vector<OMesh::VertexHandle> vh(nv);
     for (std::uint32_t v = 0; v < nv; ++v)

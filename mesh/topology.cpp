@@ -3,6 +3,7 @@
 // OpenMesh's VectorT default constructor leaves its values unset by design; GCC 12 warns where it is inlined here.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <mutex>
 #include <OpenMesh/Core/System/omstream.hh>
 
 #include <cmath>
@@ -28,7 +29,7 @@ TopologyReport check_topology(std::span<const std::array<double, 3>> positions, 
   TopologyReport r;
   r.vertices = positions.size();
   r.faces = triangles.size();
-  omerr().disable();  // the report counts what OpenMesh would print about each refused face
+  silence_openmesh();  // the report counts what OpenMesh would print about each refused face
   OMesh m;
   std::vector<OMesh::VertexHandle> vh;
   vh.reserve(positions.size());
@@ -63,6 +64,11 @@ TopologyReport check_topology(std::span<const std::array<double, 3>> positions, 
     } while (g != h && !seen[std::size_t(g.idx())]);
   }
   return r;
+}
+
+void silence_openmesh() {
+  static std::once_flag once;
+  std::call_once(once, [] { omerr().disable(); });
 }
 
 }  // namespace worldsmith::mesh

@@ -29,4 +29,8 @@ TopologyReport check_topology(std::span<const std::array<double, 3>> positions, 
                               std::optional<std::array<double, 3>> up = std::nullopt,
                               std::size_t check_up_faces = std::size_t(-1));
 
+// OpenMesh reports refused faces on a global stream that is not safe to set
+// up from several threads at once: this silences it, once, for every caller.
+void silence_openmesh();
+
 }  // namespace worldsmith::mesh
