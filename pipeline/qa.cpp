@@ -147,12 +147,21 @@ mesh::QaCheck tile_borders(const std::vector<mesh::QaMesh>& meshes) {
         const double o_lo = std::max(axis == 0 ? A.z0 : A.x0, axis == 0 ? B.z0 : B.x0), o_hi = std::min(axis == 0 ? A.z1 : A.x1, axis == 0 ? B.z1 : B.x1);
         if (o_hi - o_lo < eps) continue;
         ++seams;
+        // The ends of edges that run along the side: a vertex that only
+        // touches it (a tile corner at the edge of a road's hole) is not part
+        // of the seam.
         auto on_side = [&](const mesh::QaMesh& m, std::map<std::array<long long, 3>, std::pair<std::size_t, Vec>>& pts) {
-          for (std::size_t v = 0; v < m.positions.size(); ++v) {
-            const auto& p = m.positions[v];
+          auto on_line = [&](const Vec& p) {
             const double across = axis == 0 ? p[0] : p[2], along = axis == 0 ? p[2] : p[0];
-            if (std::fabs(across - line) < eps && along > o_lo - eps && along < o_hi + eps) pts.emplace(key(p), std::pair{v, p});
-          }
+            return std::fabs(across - line) < eps && along > o_lo - eps && along < o_hi + eps;
+          };
+          for (const auto& t : m.triangles)
+            for (int e = 0; e < 3; ++e) {
+              const auto a = t[std::size_t(e)], b = t[std::size_t((e + 1) % 3)];
+              if (a >= m.positions.size() || b >= m.positions.size() || !on_line(m.positions[a]) || !on_line(m.positions[b])) continue;
+              pts.emplace(key(m.positions[a]), std::pair{std::size_t(a), m.positions[a]});
+              pts.emplace(key(m.positions[b]), std::pair{std::size_t(b), m.positions[b]});
+            }
         };
         std::map<std::array<long long, 3>, std::pair<std::size_t, Vec>> pa, pb;
         on_side(meshes[a], pa);

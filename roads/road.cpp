@@ -119,17 +119,43 @@ void split_at_lines(DeckOutline& o, const TileLines& lines) {
     for (std::size_t c = 0; c < cuts.size(); ++c) {
       Vec3 p = lerp(a, b, cuts[c].t);
       p[std::size_t(cuts[c].axis)] = cuts[c].value;  // exactly on the line, for both tiles
-      // A line crossing through a tile corner: one point, on both lines.
-      if (c + 1 < cuts.size() && cuts[c + 1].t - cuts[c].t < 1e-12) {
-        p[std::size_t(cuts[c + 1].axis)] = cuts[c + 1].value;
-        ++c;
-      }
+      // Near a tile corner (within two grid steps of the other line) the
+      // crossing is the corner itself, and the segment's crossing of that
+      // other line is the same point: otherwise a sliver of outline would
+      // run along a tile side after snapping.
+      const int other = 1 - cuts[c].axis;
+      for (double v : other == 0 ? lines.x : lines.y)
+        if (std::fabs(p[std::size_t(other)] - v) < snap) p[std::size_t(other)] = v;
+      if (!out.points.empty() && out.points.back()[0] == p[0] && out.points.back()[1] == p[1]) continue;
+      if (c + 1 < cuts.size() && cuts[c + 1].axis == other && std::fabs(cuts[c + 1].value - p[std::size_t(other)]) == 0.0) ++c;
       out.points.push_back(p);
       out.section.push_back(sa + (sb - sa) * cuts[c].t);
       out.side.push_back(o.side[k] == o.side[m] ? o.side[k] : 2);
       out.across.push_back(o.across[k] + (o.across[m] - o.across[k]) * cuts[c].t);
       out.fixed.push_back(0);
     }
+  }
+  // A crossing next to a tile corner on the same line would leave a sliver
+  // of outline along a tile side: the corner stands for both.
+  auto on_x = [&](double v) { return std::find(lines.x.begin(), lines.x.end(), v) != lines.x.end(); };
+  auto on_y = [&](double v) { return std::find(lines.y.begin(), lines.y.end(), v) != lines.y.end(); };
+  auto corner = [&](const Vec3& p) { return on_x(p[0]) && on_y(p[1]); };
+  for (std::size_t i = 0; out.points.size() > 3 && i < out.points.size();) {
+    const std::size_t j = (i + 1) % out.points.size();
+    const Vec3 &p = out.points[i], &q = out.points[j];
+    const bool along = (p[0] == q[0] && on_x(p[0])) || (p[1] == q[1] && on_y(p[1]));
+    // Only crossings go (cap points, or fractions between sections), never a section's own corner or crown.
+    auto crossing = [&](std::size_t k) { return !out.fixed[k] && (out.side[k] == 2 || out.section[k] != std::floor(out.section[k])); };
+    std::size_t drop = out.points.size();
+    if (along && corner(p) && !corner(q) && crossing(j)) drop = j;
+    if (along && corner(q) && !corner(p) && crossing(i)) drop = i;
+    if (drop == out.points.size()) {
+      ++i;
+      continue;
+    }
+    const auto at = std::ptrdiff_t(drop);
+    out.points.erase(out.points.begin() + at), out.section.erase(out.section.begin() + at), out.side.erase(out.side.begin() + at);
+    out.across.erase(out.across.begin() + at), out.fixed.erase(out.fixed.begin() + at);
   }
   o = std::move(out);
 }
