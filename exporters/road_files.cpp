@@ -50,19 +50,26 @@ RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& 
     const auto& d = encoded.back().decoded;
     if (d.positions.size() != n.mesh.positions.size() || d.indices.size() != n.mesh.indices.size())
       throw std::runtime_error(n.name + ": Draco changed the mesh's size (" + std::to_string(n.mesh.positions.size() / 3) + " vertices, " + std::to_string(n.mesh.indices.size() / 3) + " triangles in; " + std::to_string(d.positions.size() / 3) + ", " + std::to_string(d.indices.size() / 3) + " out)");
-    // Draco orders vertices its own way: compare the sorted positions.
-    auto sorted = [](const std::vector<float>& p) {
-      std::vector<std::array<float, 3>> v(p.size() / 3);
-      for (std::size_t k = 0; k < v.size(); ++k) v[k] = {p[3 * k], p[3 * k + 1], p[3 * k + 2]};
+    // Draco orders vertices its own way, and every position here is on the
+    // grid: the decoded positions, rounded to it, must be ours exactly.
+    auto on_grid = [&](const std::vector<float>& p, bool measure) {
+      std::vector<std::array<long long, 3>> v(p.size() / 3);
+      for (std::size_t k = 0; k < p.size(); ++k) {
+        const double q = std::round(double(p[k]) / g);
+        v[k / 3][k % 3] = static_cast<long long>(q);
+        if (measure) out.max_offset = std::max(out.max_offset, std::fabs(double(p[k]) - q * g));
+      }
       std::sort(v.begin(), v.end());
       return v;
     };
-    const auto a = sorted(d.positions), b = sorted(n.mesh.positions);
-    for (std::size_t k = 0; k < a.size(); ++k)
-      for (int c = 0; c < 3; ++c) out.max_offset = std::max(out.max_offset, double(std::fabs(a[k][std::size_t(c)] - b[k][std::size_t(c)])));
+    if (on_grid(d.positions, true) != on_grid(n.mesh.positions, false))
+      throw std::runtime_error(n.name + ": Draco did not give back the deck's vertices");
   }
-  // The outline is on Draco's grid: anything but an exact round trip would open the seams.
-  if (out.max_offset != 0.0) throw std::runtime_error("roads.glb: Draco moved deck vertices by up to " + std::to_string(out.max_offset) + " m");
+  // The outline is on Draco's grid, so decoding returns it but for Draco's
+  // float dequantisation (it multiplies by 1 / (2^bits - 1)): a float ulp or
+  // so. More than that would open the seams.
+  if (out.max_offset > kSeamTolerance)
+    throw std::runtime_error("roads.glb: Draco moved deck vertices by up to " + std::to_string(out.max_offset) + " m");
   out.bytes = assemble_glb(nodes, encoded, "Road", generator);
   out.position_step = draco ? g : 0.0;
   return out;

@@ -8,6 +8,10 @@
 
 namespace worldsmith::exporters {
 
+// How far apart a decoded road vertex and its terrain partner may be: Draco
+// dequantises in float (without Draco they are the same bits).
+inline constexpr double kSeamTolerance = 1e-5;
+
 struct RoadsGlb {
   std::string bytes;
   std::size_t triangles = 0;

@@ -15,6 +15,7 @@
 
 #include "exporters/files.h"
 #include "exporters/gltf.h"
+#include "exporters/road_files.h"
 #include "exporters/landscape.h"
 #include "mesh/error.h"
 
@@ -205,7 +206,7 @@ mesh::QaCheck road_seams(std::string_view terrain_glb, std::string_view roads_gl
   mesh::QaCheck c;
   c.name = "road_seams";
   // Terrain edges around holes: open edges that do not lie along a side of their tile.
-  std::set<Edge> terrain;
+  std::vector<Edge> terrain;
   std::size_t tiles = 0;
   for (const auto& p : exporters::read_gltf(terrain_glb, name, ".")) {
     const auto m = world_mesh(p);
@@ -216,24 +217,59 @@ mesh::QaCheck road_seams(std::string_view terrain_glb, std::string_view roads_gl
     for (const auto& e : open_edges(m)) {
       const auto& [a, b] = e;
       const bool on_side = (a[0] == x0 && b[0] == x0) || (a[0] == x1 && b[0] == x1) || (a[2] == z0 && b[2] == z0) || (a[2] == z1 && b[2] == z1);
-      if (!on_side) terrain.insert(e);
+      if (!on_side) terrain.push_back(e);
     }
   }
-  // A junction's seam is open in both roads' meshes but inside the hole: not an outline edge.
-  std::map<Edge, int> road_count;
-  for (const auto& p : exporters::read_gltf(roads_glb, "meshes/roads.glb", "."))
-    for (const auto& e : open_edges(world_mesh(p))) ++road_count[e];
-  std::set<Edge> road;
-  for (const auto& [e, n] : road_count)
-    if (n == 1) road.insert(e);
-  std::size_t matched = 0;
-  for (const auto& e : road)
-    if (terrain.count(e)) ++matched;
-    else c.add({{}, e.first});
-  for (const auto& e : terrain)
-    if (!road.count(e)) c.add({{}, e.first});
+  // Partners are the same points up to Draco's float dequantisation
+  // (exporters::kSeamTolerance), found through 1 mm buckets of the edge's midpoint.
+  const double tol = exporters::kSeamTolerance;
+  auto bucket = [](const Edge& e, int dx, int dy, int dz) {
+    return std::array<long long, 3>{std::llround(std::floor((e.first[0] + e.second[0]) * 500.0)) + dx,
+                                    std::llround(std::floor((e.first[1] + e.second[1]) * 500.0)) + dy,
+                                    std::llround(std::floor((e.first[2] + e.second[2]) * 500.0)) + dz};
+  };
+  auto close = [&](const Vec& a, const Vec& b) { return std::fabs(a[0] - b[0]) <= tol && std::fabs(a[1] - b[1]) <= tol && std::fabs(a[2] - b[2]) <= tol; };
+  auto same = [&](const Edge& a, const Edge& b) {
+    return (close(a.first, b.first) && close(a.second, b.second)) || (close(a.first, b.second) && close(a.second, b.first));
+  };
+  using Index = std::map<std::array<long long, 3>, std::vector<std::size_t>>;
+  auto find = [&](const Index& index, const std::vector<Edge>& edges, const Edge& e, auto&& accept) {
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz)
+          if (auto it = index.find(bucket(e, dx, dy, dz)); it != index.end())
+            for (auto k : it->second)
+              if (accept(k) && same(e, edges[k])) return std::ptrdiff_t(k);
+    return std::ptrdiff_t(-1);
+  };
+  // Road outline edges; a junction's seam is open in both roads' meshes but inside the hole.
+  std::vector<Edge> road_all;
+  std::vector<std::size_t> owner;
+  {
+    std::size_t prim = 0;
+    for (const auto& p : exporters::read_gltf(roads_glb, "meshes/roads.glb", ".")) {
+      for (const auto& e : open_edges(world_mesh(p))) road_all.push_back(e), owner.push_back(prim);
+      ++prim;
+    }
+  }
+  Index road_at;
+  for (std::size_t k = 0; k < road_all.size(); ++k) road_at[bucket(road_all[k], 0, 0, 0)].push_back(k);
+  std::vector<Edge> road;
+  for (std::size_t k = 0; k < road_all.size(); ++k)
+    if (find(road_at, road_all, road_all[k], [&](std::size_t m) { return owner[m] != owner[k]; }) < 0) road.push_back(road_all[k]);
+  Index terrain_at;
+  for (std::size_t k = 0; k < terrain.size(); ++k) terrain_at[bucket(terrain[k], 0, 0, 0)].push_back(k);
+  std::vector<char> terrain_matched(terrain.size(), 0);
+  std::size_t matched = 0, unmatched_road = 0;
+  for (const auto& e : road) {
+    const auto k = find(terrain_at, terrain, e, [&](std::size_t m) { return !terrain_matched[m]; });
+    if (k >= 0) terrain_matched[std::size_t(k)] = 1, ++matched;
+    else ++unmatched_road, c.add({{}, e.first});
+  }
+  for (std::size_t k = 0; k < terrain.size(); ++k)
+    if (!terrain_matched[k]) c.add({{}, terrain[k].first});
   c.summary = c.passed ? std::to_string(matched) + " road outline edges are terrain hole edges, vertex for vertex, in " + std::to_string(tiles) + " tiles"
-                       : std::to_string(c.count) + " outline edges have no partner (" + std::to_string(road.size() - matched) +
+                       : std::to_string(c.count) + " outline edges have no partner (" + std::to_string(unmatched_road) +
                              " road edges without terrain, the rest terrain hole edges without road)";
   return c;
 }
