@@ -86,7 +86,6 @@ struct PlannedRoad {
 static const PlannedRoad& planned() {
   static const PlannedRoad r = [] {
     PlannedRoad p;
-    const mesh::Heightfield& f = field(100);
     p.points = roads::ease_tight_turns(plan_8_percent(), 14.0);
     for (int k = 504; k < 4032; k += 504) p.lines.x.push_back(k), p.lines.y.push_back(k);
     p.params.name = "bench";

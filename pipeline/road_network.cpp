@@ -6,7 +6,6 @@
 #include <sstream>
 
 #include "mesh/error.h"
-#include "mesh/raster.h"
 #include "pipeline/noise.h"
 #include "roads/plan.h"
 
@@ -53,16 +52,7 @@ std::vector<roads::Vec2> manual_points(const RoadSpec& r, std::size_t index) {
 
 // Marks a road's deck in the mask of existing roads.
 void mark_existing(const roads::Road& road, const mesh::Heightfield& f, std::vector<std::uint8_t>& existing) {
-  const mesh::Rect all{0, 0, f.width(), f.height()};
-  for (const auto& t : road.mesh.triangles) {
-    std::array<std::array<double, 2>, 3> p;
-    for (int k = 0; k < 3; ++k)
-      p[std::size_t(k)] = {(road.mesh.positions[t[std::size_t(k)]][0] - f.origin_x()) / f.spacing(),
-                           (road.mesh.positions[t[std::size_t(k)]][1] - f.origin_y()) / f.spacing()};
-    mesh::for_each_row_span(p, all, [&](int y, int x0, int x1) {
-      for (int x = x0; x <= x1; ++x) existing[std::size_t(y) * std::size_t(f.width()) + std::size_t(x)] = 1;
-    });
-  }
+  roads::for_each_deck_sample(road, f, 0.0, [&](int x, int y) { existing[std::size_t(y) * std::size_t(f.width()) + std::size_t(x)] = 1; });
 }
 
 // The road's control points cut where its spline runs across an earlier

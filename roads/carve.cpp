@@ -13,7 +13,6 @@
 #include <sstream>
 
 #include "mesh/error.h"
-#include "mesh/raster.h"
 
 namespace worldsmith::roads {
 
@@ -124,34 +123,20 @@ void check_outlines(std::span<const Road> roads) {
 // roads' decks on one sample would need a crossing surface: refuse clearly.
 std::vector<std::uint16_t> deck_owners(const mesh::Heightfield& field, std::span<const Road> roads) {
   std::vector<std::uint16_t> owner(field.size(), 0);
-  const mesh::Rect all{0, 0, field.width(), field.height()};
-  for (std::size_t r = 0; r < roads.size(); ++r) {
-    const auto& m = roads[r].mesh;
-    for (const auto& t : m.triangles) {
-      std::array<std::array<double, 2>, 3> p;
-      for (int k = 0; k < 3; ++k)
-        p[std::size_t(k)] = {(m.positions[t[std::size_t(k)]][0] - field.origin_x()) / field.spacing(),
-                             (m.positions[t[std::size_t(k)]][1] - field.origin_y()) / field.spacing()};
-      // Shrunk a little, so decks that only touch (a junction) share no sample.
-      const double cx = (p[0][0] + p[1][0] + p[2][0]) / 3, cy = (p[0][1] + p[1][1] + p[2][1]) / 3;
-      for (auto& q : p) q = {cx + (q[0] - cx) * (1 - 1e-4), cy + (q[1] - cy) * (1 - 1e-4)};
-      mesh::for_each_row_span(p, all, [&](int y, int x0, int x1) {
-        for (int x = x0; x <= x1; ++x) {
-          auto& o = owner[std::size_t(y) * std::size_t(field.width()) + std::size_t(x)];
-          if (o != 0 && o != r + 1) {
-            std::ostringstream s;
-            s.setf(std::ios::fixed);
-            s.precision(1);
-            s << "roads \"" << roads[o - 1].params.name << "\" and \"" << roads[r].params.name << "\" overlap near ("
-              << field.x_of(x) << ", " << field.y_of(y)
-              << "); roads may end on or cross an earlier road (its deck is the junction), but their decks may not run into each other otherwise";
-            throw InputError(s.str());
-          }
-          o = std::uint16_t(r + 1);
-        }
-      });
-    }
-  }
+  for (std::size_t r = 0; r < roads.size(); ++r)
+    // Shrunk a little, so decks that only touch (a junction) share no sample.
+    for_each_deck_sample(roads[r], field, 1e-4, [&](int x, int y) {
+      auto& o = owner[std::size_t(y) * std::size_t(field.width()) + std::size_t(x)];
+      if (o != 0 && o != r + 1) {
+        std::ostringstream s;
+        s.setf(std::ios::fixed);
+        s.precision(1);
+        s << "roads \"" << roads[o - 1].params.name << "\" and \"" << roads[r].params.name << "\" overlap near (" << field.x_of(x) << ", "
+          << field.y_of(y) << "); roads may end on or cross an earlier road (its deck is the junction), but their decks may not run into each other otherwise";
+        throw InputError(s.str());
+      }
+      o = std::uint16_t(r + 1);
+    });
   return owner;
 }
 

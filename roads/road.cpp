@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "mesh/error.h"
+#include "mesh/raster.h"
 #include "mesh/tin.h"
 #include "roads/profile.h"
 
@@ -564,5 +565,21 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
 }
 
 bool deck_contains(const Road& road, double x, double y) { return inside_loop(road.outline.points, x, y); }
+
+void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink, const std::function<void(int, int)>& fn) {
+  const mesh::Rect all{0, 0, field.width(), field.height()};
+  const auto& m = road.mesh;
+  for (const auto& t : m.triangles) {
+    std::array<std::array<double, 2>, 3> p;
+    for (int k = 0; k < 3; ++k)
+      p[std::size_t(k)] = {(m.positions[t[std::size_t(k)]][0] - field.origin_x()) / field.spacing(),
+                           (m.positions[t[std::size_t(k)]][1] - field.origin_y()) / field.spacing()};
+    const double cx = (p[0][0] + p[1][0] + p[2][0]) / 3, cy = (p[0][1] + p[1][1] + p[2][1]) / 3;
+    for (auto& q : p) q = {cx + (q[0] - cx) * (1 - shrink), cy + (q[1] - cy) * (1 - shrink)};
+    mesh::for_each_row_span(p, all, [&](int y, int x0, int x1) {
+      for (int x = x0; x <= x1; ++x) fn(x, y);
+    });
+  }
+}
 
 }  // namespace worldsmith::roads

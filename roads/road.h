@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -100,6 +101,11 @@ struct TileLines {
 // junction: no overlap, no gap).
 Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
                 const TileLines& lines, double tolerance = 0.02, SplineOptions spline = {}, Road* end_on = nullptr);
+
+// Calls fn(i, j) for every field sample under the road's deck triangles, each
+// triangle shrunk towards its centre by the fraction `shrink` (so decks that
+// only touch share no sample).
+void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink, const std::function<void(int, int)>& fn);
 
 // Whether (x, y) lies on the road's deck (inside its outline).
 bool deck_contains(const Road& road, double x, double y);

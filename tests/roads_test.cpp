@@ -321,7 +321,9 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
       const double d = std::hypot(c[k][0].get<double>() - c[k - 1][0].get<double>(), c[k][1].get<double>() - c[k - 1][1].get<double>());
       ASSERT_LT(d, 1.5);
     }
-    if (road["planner"] == "manual") EXPECT_EQ(road["control_points"].size(), 3u);
+    if (road["planner"] == "manual") {
+      EXPECT_EQ(road["control_points"].size(), 3u);
+    }
   }
   EXPECT_EQ(r["roads"][0]["name"], "west");
   EXPECT_EQ(r["roads"][0]["width_m"], 5);
