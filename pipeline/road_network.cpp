@@ -178,6 +178,8 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
     p.smoothing = rs.smoothing;
     p.bank = rs.bank;
     p.bank_radius = rs.bank_radius;
+    p.verge = rs.verge;
+    p.verge_fall = rs.verge_fall;
     // A road whose end (or start: it is then built from its far end) lies on
     // an earlier road's deck meets that road in a T junction; one that runs
     // across an earlier deck is cut there into two roads, each ending on it.

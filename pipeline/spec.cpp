@@ -400,9 +400,11 @@ void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w)
     r.smoothing = o.number("smoothing", 40.0, 0.0, 1e4);
     r.bank = o.number("bank", 0.0, 0.0, 0.15);
     r.bank_radius = o.number("bank_radius", 60.0, 1.0, 1e5);
+    r.verge = o.number("verge", 0.0, 0.0, 20.0);
+    r.verge_fall = o.number("verge_fall", 0.04, 0.0, 0.5);
     r.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
     // Points: at least two, inside the world by half the deck width.
-    const double m = r.width / 2;
+    const double m = r.width / 2 + o.number("verge", 0.0, 0.0, 20.0);
     const json* pts = o.get("points");
     if (!pts || !pts->is_array() || pts->size() < 2) {
       ctx.expected(o.at("points"), "an array of at least 2 points [x, y] in metres", pts);

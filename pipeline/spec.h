@@ -145,6 +145,8 @@ struct RoadSpec {
   double smoothing = 40.0;   // metres of moving average on the vertical profile
   double bank = 0.0;         // superelevation in curves at most (fraction)
   double bank_radius = 60.0; // metres: the full bank from this radius down
+  double verge = 0.0;        // metres of road-mesh shoulder either side of the deck
+  double verge_fall = 0.04;  // its slope away from the deck
   double tangent_jitter = 0.0;  // manual: metres of seeded displacement of the interior control points' tangents
   std::int64_t seed = 0;
   // astar

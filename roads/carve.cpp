@@ -65,7 +65,7 @@ Placement place(const Road& r, int segment, double x, double y) {
   p.crown_z = a[2] + (b[2] - a[2]) * best_t;
   if (!r.superelevation.empty())
     p.superelevation = r.superelevation[std::size_t(best_s)] + (r.superelevation[std::size_t(best_s + 1)] - r.superelevation[std::size_t(best_s)]) * best_t;
-  const double half = r.params.width / 2;
+  const double half = r.params.outer();
   // Beyond the ends the deck stops square: distance to the end cap.
   const double beyond = best_s == 0 && along < 0 ? -along : best_s == n - 1 && along > len ? along - len : 0.0;
   p.sd = beyond > 0 ? std::hypot(beyond, std::max(0.0, std::fabs(p.lateral) - half)) : std::fabs(p.lateral) - half;
@@ -153,7 +153,7 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
 
   const double h = field.spacing();
   double reach = 0.0;
-  for (const auto& r : roads) reach = std::max(reach, r.params.width / 2 + r.params.shoulder);
+  for (const auto& r : roads) reach = std::max(reach, r.params.outer() + r.params.shoulder);
   out.band_ = reach + 2 * h;
   const float band_voxels = float(std::ceil(out.band_ / h));
 

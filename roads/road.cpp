@@ -33,19 +33,21 @@ Vec3 snapped(Vec3 p, double ox, double oy) {
 
 double dist3(const Vec3& a, const Vec3& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); }
 
-// The deck's left edge, crown and right edge at centerline point k.
+// The road's outer left edge, crown and outer right edge at centerline point
+// k, and the deck's own edges inside the verges (the same points without).
 struct Section {
   Vec3 left, crown, right;
+  Vec3 left_in, right_in;
 };
 
 Section section_at(const Road& r, std::size_t k) {
-  const double h = r.params.width / 2;
+  const double h = r.params.width / 2, H = r.params.outer();
   const Vec3& c = r.centerline[k];
   const Vec2& t = r.tangents[k];
   const Vec2 n{-t[1], t[0]};  // left
   const double e = r.superelevation.empty() ? 0.0 : r.superelevation[k];
-  return {{c[0] + n[0] * h, c[1] + n[1] * h, deck_height(r.params, c[2], h, e)}, c,
-          {c[0] - n[0] * h, c[1] - n[1] * h, deck_height(r.params, c[2], -h, e)}};
+  auto at = [&](double l) { return Vec3{c[0] + n[0] * l, c[1] + n[1] * l, deck_height(r.params, c[2], l, e)}; };
+  return {at(H), c, at(-H), at(h), at(-h)};
 }
 
 // Cross-sections where linear interpolation between them stays within
@@ -178,13 +180,27 @@ void build_mesh(Road& r, double ox, double oy) {
     m.uvs.push_back({float(o.across[k]), float(station(o.section[k]))});
   }
   const int last = int(r.sections.size()) - 1;
-  std::vector<std::uint32_t> crown(r.sections.size());
-  for (std::size_t k = 0; k < o.points.size(); ++k)
+  const bool verges = r.params.verge > 0.0;
+  std::vector<std::uint32_t> crown(r.sections.size()), left_in(r.sections.size()), right_in(r.sections.size());
+  for (std::size_t k = 0; k < o.points.size(); ++k) {
     if (o.side[k] == 0) crown[std::size_t(o.section[k])] = std::uint32_t(k);
+    if (o.side[k] == 3) left_in[std::size_t(o.section[k])] = std::uint32_t(k);
+    if (o.side[k] == -3) right_in[std::size_t(o.section[k])] = std::uint32_t(k);
+  }
+  const float u_in = float(0.5 * r.params.width / (2.0 * r.params.outer()));
   for (int s = 1; s < last; ++s) {
+    const std::size_t c = std::size_t(r.sections[std::size_t(s)]);
     crown[std::size_t(s)] = std::uint32_t(m.positions.size());
-    m.positions.push_back(snapped(r.centerline[std::size_t(r.sections[std::size_t(s)])], ox, oy));
-    m.uvs.push_back({0.5f, float(r.sections[std::size_t(s)] * r.spacing)});
+    m.positions.push_back(snapped(r.centerline[c], ox, oy));
+    m.uvs.push_back({0.5f, float(double(c) * r.spacing)});
+    if (!verges) continue;
+    const Section q = section_at(r, c);
+    left_in[std::size_t(s)] = std::uint32_t(m.positions.size());
+    m.positions.push_back(snapped(q.left_in, ox, oy));
+    m.uvs.push_back({0.5f + u_in, float(double(c) * r.spacing)});
+    right_in[std::size_t(s)] = std::uint32_t(m.positions.size());
+    m.positions.push_back(snapped(q.right_in, ox, oy));
+    m.uvs.push_back({0.5f - u_in, float(double(c) * r.spacing)});
   }
   // Points on the caps between the corner and the crown, which the triangle at
   // the cap must include (a tile line crossing the cap).
@@ -234,25 +250,40 @@ void build_mesh(Road& r, double ox, double oy) {
     }
     m.triangles.push_back(t);
   };
-  // Zips an edge chain to the crown by section, in the order that keeps triangles counter-clockwise.
-  auto zip = [&](const std::vector<std::uint32_t>& edge, bool is_left) {
+  // Zips a chain (vertices with their sections) to a line of one vertex per
+  // section further in, in the order that keeps triangles counter-clockwise.
+  auto zip = [&](const std::vector<std::uint32_t>& edge, const std::vector<double>& at, const std::vector<std::uint32_t>& inner, bool is_left) {
     std::size_t i = 0;
     int j = 0;
     while (i + 1 < edge.size() || j < last) {
-      const bool advance_edge = j >= last || (i + 1 < edge.size() && o.section[edge[i + 1]] <= double(j + 1));
+      const bool advance_edge = j >= last || (i + 1 < edge.size() && at[i + 1] <= double(j + 1));
       if (advance_edge) {
-        if (is_left) emit(crown[std::size_t(j)], edge[i + 1], edge[i]);
-        else emit(crown[std::size_t(j)], edge[i], edge[i + 1]);
+        if (is_left) emit(inner[std::size_t(j)], edge[i + 1], edge[i]);
+        else emit(inner[std::size_t(j)], edge[i], edge[i + 1]);
         ++i;
       } else {
-        if (is_left) emit(crown[std::size_t(j)], crown[std::size_t(j + 1)], edge[i]);
-        else emit(crown[std::size_t(j)], edge[i], crown[std::size_t(j + 1)]);
+        if (is_left) emit(inner[std::size_t(j)], inner[std::size_t(j + 1)], edge[i]);
+        else emit(inner[std::size_t(j)], edge[i], inner[std::size_t(j + 1)]);
         ++j;
       }
     }
   };
-  zip(left, true);
-  zip(right, false);
+  auto sections_of = [&](const std::vector<std::uint32_t>& chain) {
+    std::vector<double> at;
+    for (auto k : chain) at.push_back(o.section[k]);
+    return at;
+  };
+  std::vector<double> whole(std::size_t(last + 1));
+  for (int s = 0; s <= last; ++s) whole[std::size_t(s)] = s;
+  if (verges) {
+    zip(left, sections_of(left), left_in, true);
+    zip(left_in, whole, crown, true);
+    zip(right_in, whole, crown, false);
+    zip(right, sections_of(right), right_in, false);
+  } else {
+    zip(left, sections_of(left), crown, true);
+    zip(right, sections_of(right), crown, false);
+  }
   // Area-weighted vertex normals of the deck.
   std::vector<Vec3> acc(m.positions.size(), Vec3{0, 0, 0});
   for (const auto& t : m.triangles) {
@@ -430,10 +461,10 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
     // Superelevation grows with curvature up to `bank` at bank_radius; the inside of the curve is lower.
     bank.push_back(params.bank * std::min(1.0, std::fabs(s.curvature) * params.bank_radius) * (s.curvature > 0 ? 1.0 : -1.0));
     z0.push_back(ground_height(ground, s.position[0], s.position[1]));
-    if (std::fabs(s.curvature) * params.width / 2 > 0.8)
+    if (std::fabs(s.curvature) * params.outer() > 0.8)
       throw InputError(name + ": turns with a radius of " + std::to_string(1.0 / std::fabs(s.curvature)) + " m near " +
                        where(s.position[0], s.position[1]) + ", tighter than its half-width of " +
-                       std::to_string(params.width / 2) + " m allows; move its points apart or make it narrower");
+                       std::to_string(params.outer()) + " m allows; move its points apart or make it narrower");
   }
   auto z = road_profile(z0, r.spacing, params.max_grade, params.smoothing);
   // The bank runs in and out over about 30 m (a moving average), not in a step.
@@ -486,6 +517,7 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
   }
   const int last = int(r.sections.size()) - 1;
   const int own_last = end_on ? last - 1 : last;  // with a join, the last section lies on the other deck's edge
+  const double u_in = 0.5 * params.width / (2.0 * params.outer());  // the deck edges' u from the crown
   for (int s = 0; s <= own_last; ++s) {
     o.points.push_back(section_at(r, std::size_t(r.sections[std::size_t(s)])).left);
     o.section.push_back(s), o.side.push_back(1), o.across.push_back(1.0);
@@ -507,13 +539,28 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
     const Vec3 lx = snapped(on_loop(other.points, hl), ground.origin_x(), ground.origin_y());
     const Vec3 rx = snapped(on_loop(other.points, hr), ground.origin_x(), ground.origin_y());
     const Vec3 cx = snapped(on_loop(other.points, hc), ground.origin_x(), ground.origin_y());
-    // The other road gains the three points; its outline between them (backwards, as both loops run
-    // counter-clockwise) becomes this road's end cap.
-    insert_into(other, hl.segment, hl.u, lx);
-    const Hit hc2 = first_hit(other.points, {a.crown[0], a.crown[1]}, {b.crown[0], b.crown[1]}, 0.0, reach);
-    insert_into(other, hc2.segment, hc2.u, cx);
-    const Hit hr2 = first_hit(other.points, {a.right[0], a.right[1]}, {b.right[0], b.right[1]}, 0.0, reach);
-    insert_into(other, hr2.segment, hr2.u, rx);
+    // The other road gains these points (and the deck edges' inside verges); its outline between the
+    // corners (backwards, as both loops run counter-clockwise) becomes this road's end cap.
+    auto insert_hit = [&](const Vec3& from, const Vec3& to, const Vec3& p) {
+      const Hit h = first_hit(other.points, {from[0], from[1]}, {to[0], to[1]}, 0.0, reach);
+      if (h.t > reach) throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" near " + where(p[0], p[1]));
+      insert_into(other, h.segment, h.u, p);
+    };
+    insert_hit(a.left, b.left, lx);
+    insert_hit(a.crown, b.crown, cx);
+    insert_hit(a.right, b.right, rx);
+    Vec3 lix = cx, rix = cx;
+    if (params.verge > 0.0) {
+      const Hit hli = first_hit(other.points, {a.left_in[0], a.left_in[1]}, {b.left_in[0], b.left_in[1]}, 0.0, reach);
+      const Hit hri = first_hit(other.points, {a.right_in[0], a.right_in[1]}, {b.right_in[0], b.right_in[1]}, 0.0, reach);
+      if (hli.t > reach || hri.t > reach)
+        throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" near " + where(b.crown[0], b.crown[1]) +
+                         "; let it arrive more squarely");
+      lix = snapped(on_loop(other.points, hli), ground.origin_x(), ground.origin_y());
+      rix = snapped(on_loop(other.points, hri), ground.origin_x(), ground.origin_y());
+      insert_hit(a.left_in, b.left_in, lix);
+      insert_hit(a.right_in, b.right_in, rix);
+    }
     const std::size_t n = other.points.size();
     std::size_t i = index_of(other, lx);
     for (std::size_t guard = 0; guard <= n; ++guard, i = (i + n - 1) % n) {
@@ -522,7 +569,8 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
     }
     double cap_length = 0.0;
     for (std::size_t k = 1; k < end_cap.size(); ++k) cap_length += dist3(end_cap[k - 1], end_cap[k]);
-    if (end_cap.back() != rx || std::find(end_cap.begin(), end_cap.end(), cx) == end_cap.end() || cap_length > 4.0 * params.width)
+    auto on_cap = [&](const Vec3& p) { return std::find(end_cap.begin(), end_cap.end(), p) != end_cap.end(); };
+    if (end_cap.back() != rx || !on_cap(cx) || !on_cap(lix) || !on_cap(rix) || cap_length > 4.0 * 2.0 * params.outer())
       throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" squarely near " + where(cx[0], cx[1]));
     r.centerline.back() = cx;
     const Vec2 n_end{-r.tangents.back()[1], r.tangents.back()[0]};
@@ -531,21 +579,31 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
       const double lateral = (p[0] - cx[0]) * n_end[0] + (p[1] - cx[1]) * n_end[1];
       o.points.push_back(p);
       o.section.push_back(last);
-      o.side.push_back(k == 0 ? 1 : k + 1 == end_cap.size() ? -1 : p == cx ? 0 : 2);
-      o.across.push_back(std::clamp(0.5 + lateral / params.width, 0.0, 1.0));
+      const bool verges = params.verge > 0.0;
+      o.side.push_back(k == 0 ? 1 : k + 1 == end_cap.size() ? -1 : p == cx ? 0 : verges && p == lix ? 3 : verges && p == rix ? -3 : 2);
+      o.across.push_back(std::clamp(0.5 + lateral / (2.0 * params.outer()), 0.0, 1.0));
     }
     o.fixed.assign(o.points.size(), 0);
     for (std::size_t k = o.points.size() - end_cap.size(); k < o.points.size(); ++k) o.fixed[k] = 1;
   } else {
+    // The end cap: with verges, the deck's edges on it too.
+    const Section b = section_at(r, std::size_t(r.sections.back()));
+    if (params.verge > 0.0) o.points.push_back(b.left_in), o.section.push_back(last), o.side.push_back(3), o.across.push_back(0.5 + u_in);
     o.points.push_back(r.centerline[std::size_t(r.sections.back())]);
     o.section.push_back(last), o.side.push_back(0), o.across.push_back(0.5);
+    if (params.verge > 0.0) o.points.push_back(b.right_in), o.section.push_back(last), o.side.push_back(-3), o.across.push_back(0.5 - u_in);
   }
   for (int s = own_last; s >= 0; --s) {
     o.points.push_back(section_at(r, std::size_t(r.sections[std::size_t(s)])).right);
     o.section.push_back(s), o.side.push_back(-1), o.across.push_back(0.0);
   }
-  o.points.push_back(r.centerline[0]);
-  o.section.push_back(0), o.side.push_back(0), o.across.push_back(0.5);
+  {
+    const Section f = section_at(r, std::size_t(r.sections.front()));
+    if (params.verge > 0.0) o.points.push_back(f.right_in), o.section.push_back(0), o.side.push_back(-3), o.across.push_back(0.5 - u_in);
+    o.points.push_back(r.centerline[0]);
+    o.section.push_back(0), o.side.push_back(0), o.across.push_back(0.5);
+    if (params.verge > 0.0) o.points.push_back(f.left_in), o.section.push_back(0), o.side.push_back(3), o.across.push_back(0.5 + u_in);
+  }
   o.fixed.resize(o.points.size(), 0);
   const double x1 = ground.x_of(ground.width() - 1), y1 = ground.y_of(ground.height() - 1);
   for (const auto& p : o.points)
@@ -556,9 +614,21 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
   for (std::size_t k = 0; k < o.points.size(); ++k)
     if (!o.fixed[k]) o.points[k] = snapped(o.points[k], ground.origin_x(), ground.origin_y());
   build_mesh(r, ground.origin_x(), ground.origin_y());
+  // Seen from above every deck triangle turns counter-clockwise; one that does
+  // not folds over its neighbours (an arrival too oblique for its cap).
+  auto unfolded = [&](const Road& road) {
+    for (const auto& t : road.mesh.triangles) {
+      const Vec3 &a = road.mesh.positions[t[0]], &b = road.mesh.positions[t[1]], &c = road.mesh.positions[t[2]];
+      if ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]) <= 0.0)
+        throw InputError(name + (end_on ? ": cannot meet road \"" + end_on->params.name + "\" squarely near " : ": folds over itself near ") +
+                         where(a[0], a[1]) + (end_on ? "; let it arrive more squarely" : "; move its points apart"));
+    }
+  };
+  unfolded(r);
   if (end_on) {  // the other deck, with the shared points on its edge
     end_on->mesh = {};
     build_mesh(*end_on, ground.origin_x(), ground.origin_y());
+    unfolded(*end_on);
   }
   measure_deck(r);
   return r;

@@ -28,6 +28,9 @@ struct RoadParams {
   double smoothing = 40.0;  // metres of moving average on the profile
   double bank = 0.0;        // superelevation in curves at most (fraction); 0 = none
   double bank_radius = 60.0;  // the full bank is reached at this curve radius (metres) and tighter
+  double verge = 0.0;       // a shoulder strip of the road mesh either side of the deck, metres
+  double verge_fall = 0.04; // its slope down and away from the deck edge
+  double outer() const { return width / 2 + verge; }  // half the road mesh's width
 };
 
 // The deck's outline, one closed loop counter-clockwise seen from above: the
@@ -38,8 +41,9 @@ struct DeckOutline {
   std::vector<Vec3> points;
   // For each point: the cross-section it lies on (a fraction between two
   // sections for points added at tile lines), the side (+1 left edge, -1
-  // right edge, 0 the crown at an end, 2 on an end cap between), and its
-  // place across the deck (0 right edge, 0.5 crown, 1 left edge).
+  // right edge, 0 the crown at an end, +3 / -3 the deck's left / right edge
+  // at an end when the road has verges, 2 on an end cap between), and its
+  // place across the road (0 right edge, 0.5 crown, 1 left edge).
   std::vector<double> section;
   std::vector<int> side;
   std::vector<double> across;
@@ -75,9 +79,11 @@ struct Road {
 // The deck's height at a lateral offset (positive left) from a crown at
 // crown_z: the cross fall to both edges, and the superelevation e tilting the
 // whole deck towards the inside of a curve.
+// Beyond the deck edge the verge falls away by verge_fall.
 inline double deck_height(const RoadParams& p, double crown_z, double lateral, double e = 0.0) {
   const double h = p.width / 2, l = std::clamp(lateral, -h, h);
-  return crown_z - p.cross_fall * std::abs(l) - e * l;
+  const double beyond = std::min(std::abs(lateral), p.outer()) - h;
+  return crown_z - p.cross_fall * std::abs(l) - e * l - (beyond > 0 ? p.verge_fall * beyond : 0.0);
 }
 
 // Lines that split the deck outline: world X of the vertical tile lines and

@@ -183,6 +183,38 @@ TEST(Roads, BankTiltsTheDeckTowardsTheInsideOfCurves) {
   EXPECT_NEAR(outer - inner, 0.06 * 6, 0.05);
 }
 
+// Verges: shoulder strips of the road mesh outside the deck, falling away; the
+// outline (and the terrain's hole) is their outer edge, also at a junction.
+TEST(Roads, VergesWidenTheRoadMeshAndJoinToo) {
+  const auto f = hills(257);
+  const auto tiling = mesh::mesh_tiling(257, 257, 64);
+  auto p = params(7);
+  p.max_grade = 0.3;
+  p.verge = 1.5;
+  p.verge_fall = 0.05;
+  roads::Road main = roads::build_road(f, p, {{20, 120}, {130, 128}, {236, 110}}, lines_of(tiling, f));
+  expect_valid_deck(main);
+  // The outline lies 3.5 + 1.5 m from the centerline; the verge edge is 7.5 cm below the deck edge.
+  const auto& c = main.centerline[std::size_t(main.sections[main.sections.size() / 2])];  // a cross-section's crown
+  double nearest = 1e300;
+  for (const auto& q : main.outline.points) nearest = std::min(nearest, std::hypot(q[0] - c[0], q[1] - c[1]));
+  EXPECT_NEAR(nearest, 5.0, 0.01);
+  EXPECT_NEAR(roads::deck_height(p, 10.0, 3.5) - roads::deck_height(p, 10.0, 5.0), 1.5 * 0.05, 1e-12);
+  float u_min = 1, u_max = 0;
+  for (const auto& uv : main.mesh.uvs) u_min = std::min(u_min, uv[0]), u_max = std::max(u_max, uv[0]);
+  EXPECT_EQ(u_min, 0.0f);
+  EXPECT_EQ(u_max, 1.0f);
+  p.name = "branch";
+  p.width = 5;
+  p.verge = 1.0;
+  const roads::Road branch = roads::build_road(f, p, {{120, 236}, {126, 190}, {128, 126}}, lines_of(tiling, f), 0.02, {}, &main);
+  expect_valid_deck(main);
+  expect_valid_deck(branch);
+  std::vector<roads::Road> both{main, branch};
+  auto g = f;
+  EXPECT_NO_THROW(roads::carve_roads(g, both));
+}
+
 TEST(Roads, BadRoadsAreRefusedByName) {
   const auto f = hills(129);
   EXPECT_THROW(roads::build_road(f, params(), {{10, 2}, {120, 2}}, {}), InputError);  // the deck leaves the world
@@ -382,10 +414,10 @@ TEST(Roads, TJunctionsBuildThroughTheCli) {
   const auto dir = wstest::scratch("roads-junction");
   wstest::write_file(dir / "w.json", R"({"size": 253, "biotopes": [{"name": "downs", "noise": {"octaves": 3, "amplitude": 3, "frequency": 0.01}}],
     "export": {"meshes": {"tile_quads": 63, "lods": [0.1, 1]}},
-    "roads": [{"name": "main", "points": [[20, 120], [130, 128], [236, 110]], "width": 7},
+    "roads": [{"name": "main", "points": [[20, 120], [130, 128], [236, 110]], "width": 7, "verge": 1.5},
               {"name": "branch", "points": [[120, 236], [126, 190], [128, 126]], "width": 5},
               {"name": "spur", "points": [[200, 118], [190, 60], [220, 20]], "width": 4},
-              {"name": "cross", "points": [[60, 236], [70, 180], [75, 60], [60, 20]], "width": 5}]})");
+              {"name": "cross", "points": [[60, 236], [70, 180], [75, 60], [60, 20]], "width": 5, "verge": 1}]})");
   const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const json m = json::parse(wstest::read_file(dir / "out/manifest.json"));
