@@ -21,6 +21,9 @@ struct TinVertex {
   bool operator==(const TinVertex&) const = default;
 };
 
+// Whether (x, y) lies inside a closed loop (non-zero winding number).
+bool inside_loop(std::span<const std::array<double, 3>> loop, double x, double y);
+
 // Holes cut out of the terrain (road decks): closed loops, counter-clockwise,
 // in sample units of the whole field with heights in metres. Every loop is
 // split where it crosses a tile line, so a tile sees whole segments and the

@@ -111,23 +111,25 @@ std::vector<std::size_t> Holes::near(double x0, double y0, double x1, double y1)
   return out;
 }
 
+bool inside_loop(std::span<const std::array<double, 3>> loop, double x, double y) {
+  int winding = 0;
+  for (std::size_t i = 0, n = loop.size(); i < n; ++i) {
+    const auto& p = loop[i];
+    const auto& q = loop[(i + 1) % n];
+    const double cross = (q[0] - p[0]) * (y - p[1]) - (x - p[0]) * (q[1] - p[1]);
+    if (p[1] <= y) {
+      if (q[1] > y && cross > 0) ++winding;
+    } else if (q[1] <= y && cross < 0) {
+      --winding;
+    }
+  }
+  return winding != 0;
+}
+
 bool Holes::inside(double x, double y, const std::vector<std::size_t>& candidates) const {
   for (std::size_t k : candidates) {
     const auto& b = boxes[k];
-    if (x < b[0] || x > b[2] || y < b[1] || y > b[3]) continue;
-    const auto& loop = loops[k];
-    int winding = 0;
-    for (std::size_t i = 0, n = loop.size(); i < n; ++i) {
-      const auto& p = loop[i];
-      const auto& q = loop[(i + 1) % n];
-      const double cross = (q[0] - p[0]) * (y - p[1]) - (x - p[0]) * (q[1] - p[1]);
-      if (p[1] <= y) {
-        if (q[1] > y && cross > 0) ++winding;
-      } else if (q[1] <= y && cross < 0) {
-        --winding;
-      }
-    }
-    if (winding != 0) return true;
+    if (x >= b[0] && x <= b[2] && y >= b[1] && y <= b[3] && inside_loop(loops[k], x, y)) return true;
   }
   return false;
 }

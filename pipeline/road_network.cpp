@@ -1,7 +1,6 @@
 #include "pipeline/road_network.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -121,7 +120,6 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
   // Every road is planned and profiled on the uncarved terrain; carving comes once, after all.
   for (std::size_t k = 0; k < spec.roads.size(); ++k) {
     const RoadSpec& rs = spec.roads[k];
-    const auto t0 = std::chrono::steady_clock::now();
     std::vector<roads::Vec2> points;
     roads::SplineOptions spline;
     const std::string name = spec.source + ": /roads/" + std::to_string(k) + " (\"" + rs.name + "\")";
@@ -211,7 +209,6 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
       }
       mark_existing(net.roads.back(), f, existing);
     }
-    net.plan_seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (progress) progress(0.8 * double(k + 1) / double(spec.roads.size()));
   }
   net.distance = roads::carve_roads(f, net.roads);

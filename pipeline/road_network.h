@@ -18,7 +18,6 @@ struct RoadNetwork {
   roads::RoadDistance distance;    // signed distance from the nearest deck edge
   std::vector<std::uint8_t> mask;  // road coverage per sample (row 0 = south)
   mesh::Holes holes;               // the decks, in sample units, for the terrain meshes
-  std::vector<double> plan_seconds;
   bool empty() const { return roads.empty(); }
 };
 

@@ -356,20 +356,6 @@ double ground_height(const mesh::Heightfield& f, double x, double y) {
 
 namespace {
 
-bool inside_loop(const std::vector<Vec3>& loop, double x, double y) {
-  int winding = 0;
-  for (std::size_t i = 0, n = loop.size(); i < n; ++i) {
-    const Vec3 &p = loop[i], &q = loop[(i + 1) % n];
-    const double cross = (q[0] - p[0]) * (y - p[1]) - (x - p[0]) * (q[1] - p[1]);
-    if (p[1] <= y) {
-      if (q[1] > y && cross > 0) ++winding;
-    } else if (q[1] <= y && cross < 0) {
-      --winding;
-    }
-  }
-  return winding != 0;
-}
-
 // Where the segment a -> b (parameter 0..tmax along it) first meets the loop: the
 // loop segment, its parameter, and the parameter on a -> b; none when it misses.
 struct Hit {
@@ -442,7 +428,7 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
     const auto& loop = end_on->outline.points;
     const auto samples = spline.sample(ground.spacing());
     std::size_t k = 0;
-    while (k < samples.size() && !inside_loop(loop, samples[k].position[0], samples[k].position[1])) ++k;
+    while (k < samples.size() && !mesh::inside_loop(loop, samples[k].position[0], samples[k].position[1])) ++k;
     if (k < 2 || k == samples.size())
       throw InputError(name + ": its end lies on road \"" + end_on->params.name + "\" but the road " +
                        (k == samples.size() ? "never reaches that road's deck" : "starts on it too"));
@@ -508,7 +494,7 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
     auto clear = [&](int s) {
       const Section q = section_at(r, std::size_t(r.sections[std::size_t(s)]));
       for (const Vec3* p : {&q.left, &q.crown, &q.right})
-        if (inside_loop(end_on->outline.points, (*p)[0], (*p)[1])) return false;
+        if (mesh::inside_loop(end_on->outline.points, (*p)[0], (*p)[1])) return false;
       return true;
     };
     while (r.sections.size() > 2 && !clear(int(r.sections.size()) - 2)) r.sections.erase(r.sections.end() - 2);
@@ -634,7 +620,7 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
   return r;
 }
 
-bool deck_contains(const Road& road, double x, double y) { return inside_loop(road.outline.points, x, y); }
+bool deck_contains(const Road& road, double x, double y) { return mesh::inside_loop(road.outline.points, x, y); }
 
 void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink, const std::function<void(int, int)>& fn) {
   const mesh::Rect all{0, 0, field.width(), field.height()};
