@@ -159,6 +159,44 @@ struct RoadSpec {
   int thesis_tries = 16;
 };
 
+// A closed interval; an absent end is unbounded.
+struct Interval {
+  double min = -1e300, max = 1e300;
+};
+
+// One scattered species (docs/world-spec.md "scatter").
+struct SpeciesSpec {
+  std::string name;
+  std::string asset;                    // "builtin:<name>" or a .glb/.gltf path as written in the spec
+  std::string asset_path;               // resolved against the spec's folder ("" for built-ins)
+  std::string collision, collision_path;  // optional collision mesh, the same way; "" = the asset itself
+  std::vector<std::pair<int, double>> biotopes;  // biotope index, density factor (the weights blend them)
+  double density = 0.0;                 // instances per hectare where the biotope weights sum to 1
+  std::optional<std::int64_t> count;    // instead of density: this many in the world (fewer if the rules refuse)
+  std::optional<NoiseSpec> density_noise;  // density factor clamp(0.5 + noise, 0, 1)
+  std::string density_mask, density_mask_path;  // optional grayscale PNG over the world, north up
+  Raster density_mask_raster;           // decoded at validation (values 0..65535)
+  double spacing = 1.0;                 // metres between two instances of this species
+  double spacing_others = 0.0;          // metres from instances of species placed before it
+  Interval slope_deg{0.0, 90.0};        // of the surface the instance stands on
+  Interval altitude;                    // metres
+  Interval relative_height;             // metres above the mean height within relative_radius
+  double relative_radius = 50.0;        // metres
+  Interval road_distance{0.0, 1e300};   // metres from the nearest deck edge (negative on a deck)
+  int priority = 0;                     // higher places first
+  double priority_radius = 0.0;         // metres around each instance that lower species may not use
+  Interval yaw_deg{0.0, 360.0};
+  double align = 0.0;                   // 0 upright .. 1 along the surface normal
+  Interval scale{1.0, 1.0};
+  std::int64_t seed = 0;
+  bool collide = true;                  // exact mesh collisions with other instances and roads
+};
+
+struct ScatterSpec {
+  std::vector<SpeciesSpec> species;  // in spec order
+  bool write_rejected = false;       // scatter/rejected.csv: every refused candidate and why
+};
+
 struct InputFile {
   std::string path;  // as written in the spec
   std::string sha256;
@@ -175,6 +213,7 @@ struct WorldSpec {
   BlendSpec blend;
   std::optional<BaseHeightmapSpec> base_heightmap;
   std::vector<RoadSpec> roads;
+  ScatterSpec scatter;
   ExportSpec exports;
   std::vector<InputFile> inputs;  // files the spec refers to, for the manifest
   std::string normalised_json;  // sorted keys, no whitespace: what spec_sha256 hashes

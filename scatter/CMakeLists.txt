@@ -1,3 +1,2 @@
-# Scatter comes with its own issue; the target exists so the layout and arrows are fixed now.
-add_library(worldsmith_scatter INTERFACE)
-target_link_libraries(worldsmith_scatter INTERFACE worldsmith_mesh worldsmith_roads)
+add_library(worldsmith_scatter asset.cpp)
+target_link_libraries(worldsmith_scatter PUBLIC worldsmith_mesh worldsmith_roads)

@@ -1,0 +1,96 @@
+// The scatter stage's core: species rules -> candidates -> ground ray casts ->
+// rules -> exact collisions -> instances. Knows nothing of specs or files.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "mesh/heightfield.h"
+#include "roads/carve.h"
+#include "scatter/asset.h"
+#include "scatter/ground.h"
+
+namespace worldsmith::scatter {
+
+struct Interval {
+  double min = -1e300, max = 1e300;
+  bool contains(double v) const { return v >= min && v <= max; }
+};
+
+struct SpeciesRules {
+  std::string name;
+  int asset = 0;                 // index into ScatterInput::assets
+  double density = 0.0;          // instances per m^2 where the density map is 1
+  std::int64_t count = -1;       // >= 0: keep the first `count` placed (by rank) instead
+  double spacing = 1.0;          // metres between instances of this species
+  double spacing_others = 0.0;   // metres from instances of species placed earlier
+  Interval slope_deg{0.0, 90.0};
+  Interval altitude;
+  Interval relative_height;
+  double relative_radius = 50.0;
+  Interval road_distance{0.0, 1e300};
+  int priority = 0;
+  double priority_radius = 0.0;
+  Interval yaw_deg{0.0, 360.0};
+  double align = 0.0;            // 0 upright .. 1 the surface normal
+  Interval scale{1.0, 1.0};
+  std::uint64_t seed = 0;
+  bool collide = true;
+};
+
+// One placed instance. The asset's frame maps to the world by
+// p_world = position + rotation * (scale * p_asset).
+struct Instance {
+  int species = 0;
+  std::array<double, 3> position{};  // world metres (X east, Y north, Z up)
+  std::array<double, 9> rotation{};  // column-major 3x3, world axes
+  double scale = 1.0;
+  std::uint64_t rank = 0;            // the candidate's rank (lower places first)
+};
+
+enum class Reason : int { slope, altitude, relative_height, road, spacing, priority, collision, count, no_ground };
+inline constexpr int kReasons = 9;
+const char* reason_name(Reason r);
+
+struct Rejected {
+  int species = 0;
+  std::array<double, 3> position{};
+  Reason reason = Reason::slope;
+};
+
+struct SpeciesStats {
+  std::size_t candidates = 0;  // after thinning by the density map
+  std::size_t placed = 0;
+  std::array<std::size_t, kReasons> rejected{};
+  std::size_t rays = 0;        // ground casts and collision edge casts
+  double seconds = 0.0;
+};
+
+struct ScatterInput {
+  const mesh::Heightfield* heights = nullptr;   // the carved field: extent, relative heights
+  const roads::RoadDistance* roads = nullptr;   // null: no roads
+  const GroundScene* ground = nullptr;          // the shipped terrain and road meshes
+  const TriangleSoup* road_decks = nullptr;     // the road meshes, for collisions (world metres)
+  std::vector<Asset> assets;
+  std::vector<SpeciesRules> species;
+  // Per species, a density factor per heightfield sample (row 0 = south), 0..1,
+  // interpolated bilinearly: the blended biotope weights times noise and masks.
+  std::vector<std::vector<float>> density;
+  bool keep_rejected = false;
+};
+
+struct ScatterResult {
+  std::vector<Instance> instances;  // species in input order; within one, by rank
+  std::vector<Rejected> rejected;   // when keep_rejected
+  std::vector<SpeciesStats> stats;  // per species
+  std::size_t rays = 0;
+  double ray_seconds = 0.0;         // thread-seconds spent in Embree
+};
+
+// Places every species: higher priority first (ties in input order). The
+// result is a function of the input alone, whatever the thread count.
+ScatterResult scatter(const ScatterInput& input, const std::function<void(double)>& progress = {});
+
+}  // namespace worldsmith::scatter
