@@ -89,6 +89,10 @@ struct SiteSet {
 
 }  // namespace
 
+void add_noise_layer(const NoiseSpec& layer, const float* x, const float* y, std::size_t n, float* out) {
+  evaluate_noise(layer, x, y, n, out);
+}
+
 void evaluate_biotope(const BiotopeSpec& b, const float* x, const float* y, std::size_t n, float* out) {
   std::vector<float> acc(n, 0.0f);
   for (const auto& layer : b.noise) evaluate_noise(layer, x, y, n, acc.data());

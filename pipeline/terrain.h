@@ -17,6 +17,9 @@ struct Terrain {
   std::vector<std::vector<std::uint8_t>> layers;
 };
 
+// Adds one noise layer (fBm, warp, cutoffs) at n world positions into out.
+void add_noise_layer(const NoiseSpec& layer, const float* x, const float* y, std::size_t n, float* out);
+
 // Evaluates one biotope's noise stack (base_height + height_scale * sum of layers)
 // at n world positions. Pure: the same inputs give the same bits anywhere.
 void evaluate_biotope(const BiotopeSpec& biotope, const float* x, const float* y, std::size_t n, float* out);

@@ -1,2 +1,3 @@
-add_library(worldsmith_scatter asset.cpp)
-target_link_libraries(worldsmith_scatter PUBLIC worldsmith_mesh worldsmith_roads)
+add_library(worldsmith_scatter asset.cpp ground.cpp scatter.cpp)
+find_package(embree 3 REQUIRED)
+target_link_libraries(worldsmith_scatter PUBLIC worldsmith_mesh PRIVATE embree TBB::tbb)

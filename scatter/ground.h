@@ -38,6 +38,9 @@ class GroundScene {
   // n casts at once (packets of 16): hits[k] for (x[k], y[k]).
   void cast_down(const double* x, const double* y, std::size_t n, std::optional<GroundHit>* hits) const;
   std::size_t triangles() const;
+  // Does any world segment (a[k], b[k]) cross a road mesh triangle? Thread-safe.
+  bool road_segments_hit(const std::array<double, 3>* a, const std::array<double, 3>* b, std::size_t n) const;
+  const TriangleSoup& roads() const;
 
  private:
   struct Impl;

@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "mesh/heightfield.h"
-#include "roads/carve.h"
 #include "scatter/asset.h"
 #include "scatter/ground.h"
 
@@ -64,15 +63,15 @@ struct SpeciesStats {
   std::size_t candidates = 0;  // after thinning by the density map
   std::size_t placed = 0;
   std::array<std::size_t, kReasons> rejected{};
-  std::size_t rays = 0;        // ground casts and collision edge casts
+  std::size_t ground_rays = 0, collision_rays = 0;
   double seconds = 0.0;
 };
 
 struct ScatterInput {
   const mesh::Heightfield* heights = nullptr;   // the carved field: extent, relative heights
-  const roads::RoadDistance* roads = nullptr;   // null: no roads
-  const GroundScene* ground = nullptr;          // the shipped terrain and road meshes
-  const TriangleSoup* road_decks = nullptr;     // the road meshes, for collisions (world metres)
+  // The shipped terrain and road meshes. Road distances are measured to the
+  // road meshes' open edges (the deck outlines), negative where the ground is a road.
+  const GroundScene* ground = nullptr;
   std::vector<Asset> assets;
   std::vector<SpeciesRules> species;
   // Per species, a density factor per heightfield sample (row 0 = south), 0..1,
@@ -85,8 +84,9 @@ struct ScatterResult {
   std::vector<Instance> instances;  // species in input order; within one, by rank
   std::vector<Rejected> rejected;   // when keep_rejected
   std::vector<SpeciesStats> stats;  // per species
-  std::size_t rays = 0;
-  double ray_seconds = 0.0;         // thread-seconds spent in Embree
+  std::size_t ground_rays = 0;      // rays cast onto the ground
+  double ground_seconds = 0.0;      // wall time of those casts
+  std::size_t collision_rays = 0;   // edge segments cast against asset and road meshes
 };
 
 // Places every species: higher priority first (ties in input order). The

@@ -1,0 +1,33 @@
+// The scatter stage: the spec's species on the shipped terrain and road meshes.
+#pragma once
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pipeline/spec.h"
+#include "pipeline/terrain.h"
+#include "scatter/ground.h"
+#include "scatter/scatter.h"
+
+namespace worldsmith::pipeline {
+
+struct ScatterOutput {
+  scatter::ScatterResult result;
+  std::vector<std::string> names;          // per species
+  std::vector<scatter::Asset> assets;      // per species (render mesh for instances.glb)
+  double ground_build_seconds = 0.0;       // reading the meshes and building the Embree scene
+  std::size_t ground_triangles = 0;
+};
+
+// The triangles of GLB files this program wrote (terrain LOD0, roads), in
+// world metres; vertical triangles (skirts) are left out: nothing stands on them.
+scatter::TriangleSoup ground_triangles(std::string_view glb, const std::string& name);
+
+// Loads the species' assets (InputError naming /scatter/species/<k>/asset for
+// a file that is not a usable glTF), makes each species' density map from the
+// biotope weights, noise and mask, and places every species on the ground.
+ScatterOutput run_scatter(const WorldSpec& spec, const Terrain& terrain, std::string_view lod0_glb,
+                          std::string_view roads_glb, const std::function<void(double)>& progress = {});
+
+}  // namespace worldsmith::pipeline

@@ -1,0 +1,220 @@
+#include "scatter/ground.h"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+namespace worldsmith::scatter {
+
+void TriangleSoup::append(const TriangleSoup& other) {
+  const auto base = std::uint32_t(positions.size());
+  positions.insert(positions.end(), other.positions.begin(), other.positions.end());
+  for (const auto& t : other.triangles) triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+}
+
+namespace {
+
+RTCDevice shared_device() {
+  // One device for the process, so its creation cost is paid once.
+  static RTCDevice device = [] {
+    RTCDevice d = rtcNewDevice(nullptr);
+    if (!d) throw std::runtime_error("Embree: cannot create a device (error " + std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+    return d;
+  }();
+  return device;
+}
+
+// A triangle geometry of float vertices (offset by `origin`) attached to `scene`.
+void attach_triangles(RTCScene scene, const std::vector<std::array<float, 3>>& v,
+                      const std::vector<std::array<std::uint32_t, 3>>& t) {
+  if (t.empty()) return;
+  RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), v.size()));
+  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), t.size()));
+  for (std::size_t k = 0; k < v.size(); ++k) std::copy_n(v[k].data(), 3, vb + 3 * k);
+  for (std::size_t k = 0; k < t.size(); ++k) std::copy_n(t[k].data(), 3, ib + 3 * k);
+  rtcCommitGeometry(g);
+  rtcAttachGeometry(scene, g);
+  rtcReleaseGeometry(g);
+}
+
+RTCScene new_scene() {
+  RTCScene s = rtcNewScene(shared_device());
+  // Robust: rays through shared edges and vertices must not slip between triangles.
+  rtcSetSceneFlags(s, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_HIGH);
+  return s;
+}
+
+// Any segment (a[k], b[k]) crossing a triangle of `scene`?
+bool segments_occluded(RTCScene scene, const std::array<float, 3>* a, const std::array<float, 3>* b, std::size_t n) {
+  RTCIntersectContext context;
+  for (std::size_t base = 0; base < n; base += 16) {
+    const std::size_t m = std::min<std::size_t>(16, n - base);
+    alignas(64) int valid[16];
+    alignas(64) RTCRay16 r;
+    for (std::size_t k = 0; k < 16; ++k) {
+      valid[k] = k < m ? -1 : 0;
+      const std::size_t i = base + std::min(k, m - 1);
+      r.org_x[k] = a[i][0], r.org_y[k] = a[i][1], r.org_z[k] = a[i][2];
+      r.dir_x[k] = b[i][0] - a[i][0], r.dir_y[k] = b[i][1] - a[i][1], r.dir_z[k] = b[i][2] - a[i][2];
+      r.tnear[k] = 0.0f;
+      r.tfar[k] = 1.0f;  // the segment, in units of its own direction
+      r.mask[k] = 0xffffffffu;
+      r.time[k] = 0.0f;
+      r.flags[k] = 0;
+    }
+    rtcInitIntersectContext(&context);
+    rtcOccluded16(valid, scene, &context, &r);
+    for (std::size_t k = 0; k < m; ++k)
+      if (r.tfar[k] < 0.0f) return true;  // Embree marks an occluded ray with tfar = -inf
+  }
+  return false;
+}
+
+}  // namespace
+
+struct GroundScene::Impl {
+  RTCScene scene = nullptr, road_scene = nullptr;
+  std::array<double, 2> origin{};
+  float top = 0.0f;
+  int road_geom = -1;  // the roads' geometry id in `scene` (terrain is 0)
+  TriangleSoup terrain, roads;
+  std::size_t triangles = 0;
+
+  // The hit's height and normal from the double-precision triangle under (x, y).
+  GroundHit exact(unsigned geom, unsigned prim, double x, double y) const {
+    const TriangleSoup& s = int(geom) == road_geom ? roads : terrain;
+    const auto& t = s.triangles[prim];
+    const auto &a = s.positions[t[0]], &b = s.positions[t[1]], &c = s.positions[t[2]];
+    const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+    const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+    double nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+    if (nz < 0.0) nx = -nx, ny = -ny, nz = -nz;
+    const double len = std::sqrt(nx * nx + ny * ny + nz * nz);
+    GroundHit h;
+    h.road = int(geom) == road_geom;
+    h.normal = {nx / len, ny / len, nz / len};
+    // The plane through a with normal n at (x, y); a vertical triangle (nz 0) cannot be hit from above.
+    h.z = nz > 0.0 ? a[2] - (nx * (x - a[0]) + ny * (y - a[1])) / nz : a[2];
+    return h;
+  }
+};
+
+GroundScene::GroundScene(const TriangleSoup& terrain, const TriangleSoup& roads, std::array<double, 2> origin)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->origin = origin;
+  impl_->terrain = terrain;
+  impl_->roads = roads;
+  impl_->scene = new_scene();
+  double top = -1e300;
+  auto to_float = [&](const TriangleSoup& s) {
+    std::vector<std::array<float, 3>> v(s.positions.size());
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      v[k] = {float(s.positions[k][0] - origin[0]), float(s.positions[k][1] - origin[1]), float(s.positions[k][2])};
+      top = std::max(top, s.positions[k][2]);
+    }
+    return v;
+  };
+  attach_triangles(impl_->scene, to_float(terrain), terrain.triangles);
+  if (!roads.triangles.empty()) {
+    impl_->road_geom = terrain.triangles.empty() ? 0 : 1;
+    const auto v = to_float(roads);
+    attach_triangles(impl_->scene, v, roads.triangles);
+    impl_->road_scene = new_scene();
+    attach_triangles(impl_->road_scene, v, roads.triangles);
+    rtcCommitScene(impl_->road_scene);
+  }
+  rtcCommitScene(impl_->scene);
+  impl_->top = float(top) + 10.0f;
+  impl_->triangles = terrain.triangles.size() + roads.triangles.size();
+}
+
+GroundScene::~GroundScene() {
+  if (impl_ && impl_->scene) rtcReleaseScene(impl_->scene);
+  if (impl_ && impl_->road_scene) rtcReleaseScene(impl_->road_scene);
+}
+
+bool GroundScene::road_segments_hit(const std::array<double, 3>* a, const std::array<double, 3>* b, std::size_t n) const {
+  if (!impl_->road_scene) return false;
+  std::vector<std::array<float, 3>> fa(n), fb(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    fa[k] = {float(a[k][0] - impl_->origin[0]), float(a[k][1] - impl_->origin[1]), float(a[k][2])};
+    fb[k] = {float(b[k][0] - impl_->origin[0]), float(b[k][1] - impl_->origin[1]), float(b[k][2])};
+  }
+  return segments_occluded(impl_->road_scene, fa.data(), fb.data(), n);
+}
+
+const TriangleSoup& GroundScene::roads() const { return impl_->roads; }
+
+std::size_t GroundScene::triangles() const { return impl_->triangles; }
+
+std::optional<GroundHit> GroundScene::cast_down(double x, double y) const {
+  std::optional<GroundHit> h;
+  cast_down(&x, &y, 1, &h);
+  return h;
+}
+
+void GroundScene::cast_down(const double* x, const double* y, std::size_t n, std::optional<GroundHit>* hits) const {
+  RTCIntersectContext context;
+  for (std::size_t base = 0; base < n; base += 16) {
+    const std::size_t m = std::min<std::size_t>(16, n - base);
+    alignas(64) int valid[16];
+    alignas(64) RTCRayHit16 rh;
+    for (std::size_t k = 0; k < 16; ++k) {
+      valid[k] = k < m ? -1 : 0;
+      const std::size_t i = base + std::min(k, m - 1);
+      rh.ray.org_x[k] = float(x[i] - impl_->origin[0]);
+      rh.ray.org_y[k] = float(y[i] - impl_->origin[1]);
+      rh.ray.org_z[k] = impl_->top;
+      rh.ray.dir_x[k] = 0.0f, rh.ray.dir_y[k] = 0.0f, rh.ray.dir_z[k] = -1.0f;
+      rh.ray.tnear[k] = 0.0f;
+      rh.ray.tfar[k] = std::numeric_limits<float>::infinity();
+      rh.ray.mask[k] = 0xffffffffu;
+      rh.ray.time[k] = 0.0f;
+      rh.ray.flags[k] = 0;
+      rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcInitIntersectContext(&context);
+    rtcIntersect16(valid, impl_->scene, &context, &rh);
+    for (std::size_t k = 0; k < m; ++k) {
+      if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
+        hits[base + k].reset();
+      else
+        hits[base + k] = impl_->exact(rh.hit.geomID[k], rh.hit.primID[k], x[base + k], y[base + k]);
+    }
+  }
+}
+
+struct AssetScene::Impl {
+  RTCScene scene = nullptr;
+};
+
+AssetScene::AssetScene(const AssetMesh& mesh) : impl_(std::make_unique<Impl>()), mesh_(mesh) {
+  impl_->scene = new_scene();
+  attach_triangles(impl_->scene, mesh.positions, mesh.triangles);
+  rtcCommitScene(impl_->scene);
+  std::set<std::array<std::uint32_t, 2>> unique;
+  for (const auto& t : mesh.triangles)
+    for (int e = 0; e < 3; ++e) {
+      const auto [a, b] = std::minmax(t[e], t[(e + 1) % 3]);
+      if (a != b) unique.insert({a, b});
+    }
+  edges_.assign(unique.begin(), unique.end());
+}
+
+AssetScene::~AssetScene() {
+  if (impl_ && impl_->scene) rtcReleaseScene(impl_->scene);
+}
+
+bool AssetScene::any_segment_hits(const std::array<float, 3>* a, const std::array<float, 3>* b, std::size_t n) const {
+  return segments_occluded(impl_->scene, a, b, n);
+}
+
+}  // namespace worldsmith::scatter

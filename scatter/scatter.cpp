@@ -1,0 +1,572 @@
+#include "scatter/scatter.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <numeric>
+
+#include "mesh/error.h"
+
+namespace worldsmith::scatter {
+
+const char* reason_name(Reason r) {
+  switch (r) {
+    case Reason::slope: return "slope";
+    case Reason::altitude: return "altitude";
+    case Reason::relative_height: return "relative_height";
+    case Reason::road: return "road";
+    case Reason::spacing: return "spacing";
+    case Reason::priority: return "priority";
+    case Reason::collision: return "collision";
+    case Reason::count: return "count";
+    case Reason::no_ground: return "no_ground";
+  }
+  return "?";
+}
+
+namespace {
+
+using Vec3 = std::array<double, 3>;
+using clock_type = std::chrono::steady_clock;
+
+// Counter-based hashing: every random choice is a function of (seed, cell, slot, purpose).
+std::uint64_t mix(std::uint64_t z) {
+  z += 0x9e3779b97f4a7c15ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+std::uint64_t hash(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
+  return mix(mix(mix(mix(seed) ^ a) ^ b) ^ c);
+}
+double unit(std::uint64_t h) { return double(h >> 11) * 0x1.0p-53; }
+
+enum Purpose : std::uint64_t { kCount = 1, kX, kY, kRank, kThin, kYaw, kScale };
+
+// What an instance occupies: its transform and its asset.
+struct Body {
+  Vec3 p{};
+  std::array<double, 9> r{};  // column-major
+  double s = 1.0;
+  int species = 0;
+  std::uint64_t rank = 0;
+};
+
+Vec3 to_local(const Body& b, const Vec3& w) {
+  const double dx = w[0] - b.p[0], dy = w[1] - b.p[1], dz = w[2] - b.p[2];
+  const auto& r = b.r;  // R^T * d / s
+  return {(r[0] * dx + r[1] * dy + r[2] * dz) / b.s, (r[3] * dx + r[4] * dy + r[5] * dz) / b.s,
+          (r[6] * dx + r[7] * dy + r[8] * dz) / b.s};
+}
+Vec3 to_world(const Body& b, const std::array<float, 3>& l) {
+  const auto& r = b.r;
+  const double x = l[0] * b.s, y = l[1] * b.s, z = l[2] * b.s;
+  return {b.p[0] + r[0] * x + r[3] * y + r[6] * z, b.p[1] + r[1] * x + r[4] * y + r[7] * z,
+          b.p[2] + r[2] * x + r[5] * y + r[8] * z};
+}
+
+// A species' asset as the collision tests see it.
+struct Shape {
+  std::unique_ptr<AssetScene> scene;
+  std::array<std::array<float, 3>, 2> box{};  // local bounds, slightly widened
+  double radius = 0.0;                          // about the base, scale 1
+};
+
+bool box_overlaps(const std::array<std::array<float, 3>, 2>& box, const Vec3& lo, const Vec3& hi) {
+  for (int a = 0; a < 3; ++a)
+    if (hi[a] < box[0][a] || lo[a] > box[1][a]) return false;
+  return true;
+}
+
+// Do `a`'s and `b`'s collision meshes cross? Exact up to float rounding: two
+// triangle meshes intersect when an edge of one crosses a triangle of the other.
+bool bodies_collide(const Body& a, const Shape& sa, const Body& b, const Shape& sb, std::size_t& rays) {
+  const double dx = a.p[0] - b.p[0], dy = a.p[1] - b.p[1], dz = a.p[2] - b.p[2];
+  const double reach = a.s * sa.radius + b.s * sb.radius;
+  if (dx * dx + dy * dy + dz * dz >= reach * reach) return false;
+  auto one_way = [&rays](const Body& from, const Shape& f, const Body& into, const Shape& i) {
+    const AssetMesh& m = f.scene->mesh();
+    std::vector<Vec3> local(m.positions.size());
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (std::size_t k = 0; k < local.size(); ++k) {
+      local[k] = to_local(into, to_world(from, m.positions[k]));
+      for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], local[k][c]), hi[c] = std::max(hi[c], local[k][c]);
+    }
+    if (!box_overlaps(i.box, lo, hi)) return false;
+    std::vector<std::array<float, 3>> s0, s1;
+    for (const auto& e : f.scene->edges()) {
+      const Vec3 &p = local[e[0]], &q = local[e[1]];
+      const Vec3 elo{std::min(p[0], q[0]), std::min(p[1], q[1]), std::min(p[2], q[2])};
+      const Vec3 ehi{std::max(p[0], q[0]), std::max(p[1], q[1]), std::max(p[2], q[2])};
+      if (!box_overlaps(i.box, elo, ehi)) continue;
+      s0.push_back({float(p[0]), float(p[1]), float(p[2])});
+      s1.push_back({float(q[0]), float(q[1]), float(q[2])});
+    }
+    rays += s0.size();
+    return !s0.empty() && i.scene->any_segment_hits(s0.data(), s1.data(), s0.size());
+  };
+  return one_way(b, sb, a, sa) || one_way(a, sa, b, sb);
+}
+
+// A uniform grid of items over the world's xy extent.
+class Grid {
+ public:
+  Grid(double x0, double y0, double x1, double y1, double cell) : x0_(x0), y0_(y0), cell_(cell) {
+    nx_ = std::max(1, int(std::ceil((x1 - x0) / cell)) + 1);
+    ny_ = std::max(1, int(std::ceil((y1 - y0) / cell)) + 1);
+    cells_.resize(std::size_t(nx_) * std::size_t(ny_));
+  }
+  int cx(double x) const { return std::clamp(int(std::floor((x - x0_) / cell_)), 0, nx_ - 1); }
+  int cy(double y) const { return std::clamp(int(std::floor((y - y0_) / cell_)), 0, ny_ - 1); }
+  void insert(double x, double y, std::uint32_t item) { cells_[std::size_t(cy(y)) * std::size_t(nx_) + std::size_t(cx(x))].push_back(item); }
+  void insert_box(double xa, double ya, double xb, double yb, std::uint32_t item) {
+    for (int j = cy(ya); j <= cy(yb); ++j)
+      for (int i = cx(xa); i <= cx(xb); ++i) cells_[std::size_t(j) * std::size_t(nx_) + std::size_t(i)].push_back(item);
+  }
+  // Calls f(item) for every item in the cells meeting the box, cell by cell (a fixed order).
+  template <class F>
+  void visit(double xa, double ya, double xb, double yb, F&& f) const {
+    for (int j = cy(ya); j <= cy(yb); ++j)
+      for (int i = cx(xa); i <= cx(xb); ++i)
+        for (const std::uint32_t item : cells_[std::size_t(j) * std::size_t(nx_) + std::size_t(i)]) f(item);
+  }
+
+ private:
+  double x0_, y0_, cell_;
+  int nx_ = 1, ny_ = 1;
+  std::vector<std::vector<std::uint32_t>> cells_;
+};
+
+// Means of the heightfield over square windows, from a summed-area table.
+class MeanHeights {
+ public:
+  explicit MeanHeights(const mesh::Heightfield& f) : f_(f), w_(f.width() + 1) {
+    sat_.assign(std::size_t(w_) * std::size_t(f.height() + 1), 0.0);
+    for (int j = 0; j < f.height(); ++j) {
+      double row = 0.0;
+      for (int i = 0; i < f.width(); ++i) {
+        row += f.at(i, j);
+        sat_[idx(i + 1, j + 1)] = sat_[idx(i + 1, j)] + row;
+      }
+    }
+  }
+  double mean(double x, double y, double radius) const {
+    const double sp = f_.spacing();
+    const int r = std::max(1, int(std::lround(radius / sp)));
+    const int ci = int(std::lround((x - f_.origin_x()) / sp)), cj = int(std::lround((y - f_.origin_y()) / sp));
+    const int i0 = std::clamp(ci - r, 0, f_.width() - 1), i1 = std::clamp(ci + r, 0, f_.width() - 1);
+    const int j0 = std::clamp(cj - r, 0, f_.height() - 1), j1 = std::clamp(cj + r, 0, f_.height() - 1);
+    const double sum = sat_[idx(i1 + 1, j1 + 1)] - sat_[idx(i0, j1 + 1)] - sat_[idx(i1 + 1, j0)] + sat_[idx(i0, j0)];
+    return sum / (double(i1 - i0 + 1) * double(j1 - j0 + 1));
+  }
+
+ private:
+  std::size_t idx(int i, int j) const { return std::size_t(j) * std::size_t(w_) + std::size_t(i); }
+  const mesh::Heightfield& f_;
+  int w_;
+  std::vector<double> sat_;
+};
+
+// Distances to the road meshes' open edges (the deck outlines).
+class RoadEdges {
+ public:
+  RoadEdges(const TriangleSoup& roads, double x0, double y0, double x1, double y1) : grid_(x0, y0, x1, y1, 16.0) {
+    std::vector<std::array<std::uint32_t, 3>> e;  // (lo, hi, count) by vertex pair
+    std::vector<std::pair<std::array<std::uint32_t, 2>, int>> all;
+    for (const auto& t : roads.triangles)
+      for (int k = 0; k < 3; ++k) all.push_back({{std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])}, 1});
+    std::sort(all.begin(), all.end());
+    for (std::size_t k = 0; k < all.size();) {
+      std::size_t n = k;
+      while (n < all.size() && all[n].first == all[k].first) ++n;
+      if (n - k == 1) {
+        const auto& a = roads.positions[all[k].first[0]];
+        const auto& b = roads.positions[all[k].first[1]];
+        segments_.push_back({a[0], a[1], b[0], b[1]});
+        grid_.insert_box(std::min(a[0], b[0]), std::min(a[1], b[1]), std::max(a[0], b[0]), std::max(a[1], b[1]),
+                         std::uint32_t(segments_.size() - 1));
+      }
+      k = n;
+    }
+  }
+  bool empty() const { return segments_.empty(); }
+  // Unsigned distance from (x, y) to the nearest open edge, or `cap` when none is nearer.
+  double distance(double x, double y, double cap) const {
+    double best2 = cap * cap;
+    grid_.visit(x - cap, y - cap, x + cap, y + cap, [&](std::uint32_t s) {
+      const auto& g = segments_[s];
+      const double ux = g[2] - g[0], uy = g[3] - g[1], len2 = ux * ux + uy * uy;
+      double t = len2 > 0.0 ? ((x - g[0]) * ux + (y - g[1]) * uy) / len2 : 0.0;
+      t = std::clamp(t, 0.0, 1.0);
+      const double dx = g[0] + t * ux - x, dy = g[1] + t * uy - y;
+      best2 = std::min(best2, dx * dx + dy * dy);
+    });
+    return std::sqrt(best2);
+  }
+
+ private:
+  Grid grid_;
+  std::vector<std::array<double, 4>> segments_;
+};
+
+// Road triangles by cell, for the deck collision broad phase.
+class RoadTriangles {
+ public:
+  RoadTriangles(const TriangleSoup& roads, double x0, double y0, double x1, double y1)
+      : soup_(roads), grid_(x0, y0, x1, y1, 8.0) {
+    for (std::size_t k = 0; k < roads.triangles.size(); ++k) {
+      Vec3 lo, hi;
+      bounds(k, lo, hi);
+      grid_.insert_box(lo[0], lo[1], hi[0], hi[1], std::uint32_t(k));
+    }
+  }
+  void bounds(std::size_t k, Vec3& lo, Vec3& hi) const {
+    const auto& t = soup_.triangles[k];
+    lo = hi = soup_.positions[t[0]];
+    for (int v = 1; v < 3; ++v)
+      for (int a = 0; a < 3; ++a)
+        lo[a] = std::min(lo[a], soup_.positions[t[v]][a]), hi[a] = std::max(hi[a], soup_.positions[t[v]][a]);
+  }
+  // Does the body's collision mesh cross a road triangle?
+  bool collide(const Body& b, const Shape& shape, const GroundScene& ground, std::size_t& rays) const {
+    const double r = b.s * shape.radius;
+    std::vector<std::uint32_t> near;
+    grid_.visit(b.p[0] - r, b.p[1] - r, b.p[0] + r, b.p[1] + r, [&](std::uint32_t k) {
+      Vec3 lo, hi;
+      bounds(k, lo, hi);
+      if (hi[0] >= b.p[0] - r && lo[0] <= b.p[0] + r && hi[1] >= b.p[1] - r && lo[1] <= b.p[1] + r && hi[2] >= b.p[2] - r &&
+          lo[2] <= b.p[2] + r)
+        near.push_back(k);
+    });
+    if (near.empty()) return false;
+    std::sort(near.begin(), near.end());
+    near.erase(std::unique(near.begin(), near.end()), near.end());
+    // The road's edges through the asset ...
+    std::vector<std::array<float, 3>> s0, s1;
+    for (const std::uint32_t k : near) {
+      const auto& t = soup_.triangles[k];
+      for (int e = 0; e < 3; ++e) {
+        const Vec3 p = to_local(b, soup_.positions[t[e]]), q = to_local(b, soup_.positions[t[(e + 1) % 3]]);
+        const Vec3 lo{std::min(p[0], q[0]), std::min(p[1], q[1]), std::min(p[2], q[2])};
+        const Vec3 hi{std::max(p[0], q[0]), std::max(p[1], q[1]), std::max(p[2], q[2])};
+        if (!box_overlaps(shape.box, lo, hi)) continue;
+        s0.push_back({float(p[0]), float(p[1]), float(p[2])});
+        s1.push_back({float(q[0]), float(q[1]), float(q[2])});
+      }
+    }
+    rays += s0.size();
+    if (!s0.empty() && shape.scene->any_segment_hits(s0.data(), s1.data(), s0.size())) return true;
+    // ... and the asset's edges through the road.
+    const AssetMesh& m = shape.scene->mesh();
+    std::vector<Vec3> w(m.positions.size());
+    for (std::size_t k = 0; k < w.size(); ++k) w[k] = to_world(b, m.positions[k]);
+    std::vector<Vec3> a, c;
+    for (const auto& e : shape.scene->edges()) a.push_back(w[e[0]]), c.push_back(w[e[1]]);
+    rays += a.size();
+    return ground.road_segments_hit(a.data(), c.data(), a.size());
+  }
+
+ private:
+  const TriangleSoup& soup_;
+  Grid grid_;
+};
+
+// The rotation taking +Z to the unit vector u (the shortest arc), column-major.
+std::array<double, 9> tilt_to(const Vec3& u) {
+  const double k = 1.0 / (1.0 + u[2]);
+  return {1.0 - u[0] * u[0] * k, -u[0] * u[1] * k, -u[0],  // image of X
+          -u[0] * u[1] * k, 1.0 - u[1] * u[1] * k, -u[1],  // image of Y
+          u[0], u[1], u[2]};                                 // image of Z
+}
+std::array<double, 9> multiply(const std::array<double, 9>& a, const std::array<double, 9>& b) {
+  std::array<double, 9> c{};
+  for (int col = 0; col < 3; ++col)
+    for (int row = 0; row < 3; ++row)
+      c[col * 3 + row] = a[0 * 3 + row] * b[col * 3 + 0] + a[1 * 3 + row] * b[col * 3 + 1] + a[2 * 3 + row] * b[col * 3 + 2];
+  return c;
+}
+
+struct Candidate {
+  double x = 0.0, y = 0.0;
+  std::uint64_t rank = 0;
+  std::uint64_t key = 0;  // cell and slot: breaks rank ties
+};
+
+double bilinear(const std::vector<float>& map, const mesh::Heightfield& f, double x, double y) {
+  if (map.empty()) return 1.0;
+  const double u = std::clamp((x - f.origin_x()) / f.spacing(), 0.0, double(f.width() - 1));
+  const double v = std::clamp((y - f.origin_y()) / f.spacing(), 0.0, double(f.height() - 1));
+  const int i = std::min(int(u), f.width() - 2 < 0 ? 0 : f.width() - 2), j = std::min(int(v), f.height() - 2 < 0 ? 0 : f.height() - 2);
+  const double a = u - i, b = v - j;
+  const int i1 = std::min(i + 1, f.width() - 1), j1 = std::min(j + 1, f.height() - 1);
+  auto at = [&](int ii, int jj) { return double(map[std::size_t(jj) * std::size_t(f.width()) + std::size_t(ii)]); };
+  return (1 - b) * ((1 - a) * at(i, j) + a * at(i1, j)) + b * ((1 - a) * at(i, j1) + a * at(i1, j1));
+}
+
+// Candidates of one species: a jittered grid whose cells each hold the expected
+// number of points (one more with the fractional chance), thinned by the density
+// map. Cells are only a way to count: the points carry no trace of them.
+std::vector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>& map, const mesh::Heightfield& f,
+                                  double per_m2) {
+  if (!(per_m2 > 0.0)) return {};
+  const double x0 = f.origin_x(), y0 = f.origin_y();
+  const double x1 = f.x_of(f.width() - 1), y1 = f.y_of(f.height() - 1);
+  const double g = std::clamp(std::sqrt(4.0 / per_m2), 0.05, 1024.0);
+  const double lambda = per_m2 * g * g;
+  const auto nx = std::int64_t(std::ceil((x1 - x0) / g)), ny = std::int64_t(std::ceil((y1 - y0) / g));
+  const double expected = double(nx) * double(ny) * lambda;
+  if (expected > 2.0e8)
+    throw InputError("scatter: species \"" + s.name + "\" would need " + std::to_string(std::int64_t(expected)) +
+                     " candidates (more than 200 million): lower its density");
+  std::vector<std::vector<Candidate>> rows(std::size_t(std::max<std::int64_t>(ny, 0)));
+  tbb::parallel_for(std::int64_t(0), ny, [&](std::int64_t j) {
+    auto& out = rows[std::size_t(j)];
+    for (std::int64_t i = 0; i < nx; ++i) {
+      const std::uint64_t cell = std::uint64_t(j) * std::uint64_t(nx) + std::uint64_t(i);
+      const auto whole = std::int64_t(lambda);
+      const std::int64_t n = whole + (unit(hash(s.seed, cell, 0, kCount)) < lambda - double(whole) ? 1 : 0);
+      for (std::int64_t k = 0; k < n; ++k) {
+        Candidate c;
+        c.x = x0 + (double(i) + unit(hash(s.seed, cell, std::uint64_t(k), kX))) * g;
+        c.y = y0 + (double(j) + unit(hash(s.seed, cell, std::uint64_t(k), kY))) * g;
+        if (c.x > x1 || c.y > y1) continue;
+        if (unit(hash(s.seed, cell, std::uint64_t(k), kThin)) >= bilinear(map, f, c.x, c.y)) continue;
+        c.rank = hash(s.seed, cell, std::uint64_t(k), kRank);
+        c.key = (cell << 16) | std::uint64_t(k);
+        out.push_back(c);
+      }
+    }
+  });
+  std::vector<Candidate> all;
+  for (auto& r : rows) all.insert(all.end(), r.begin(), r.end());
+  return all;
+}
+
+}  // namespace
+
+ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>& progress) {
+  const mesh::Heightfield& f = *in.heights;
+  const double x0 = f.origin_x(), y0 = f.origin_y(), x1 = f.x_of(f.width() - 1), y1 = f.y_of(f.height() - 1);
+  const std::size_t ns = in.species.size();
+  ScatterResult result;
+  result.stats.resize(ns);
+
+  std::vector<Shape> shapes(in.assets.size());
+  for (std::size_t a = 0; a < in.assets.size(); ++a) {
+    shapes[a].scene = std::make_unique<AssetScene>(in.assets[a].collision);
+    shapes[a].radius = in.assets[a].collision.radius();
+    shapes[a].box = in.assets[a].collision.bounds();
+    for (int c = 0; c < 3; ++c) shapes[a].box[0][c] -= 1e-4f, shapes[a].box[1][c] += 1e-4f;
+  }
+  std::unique_ptr<MeanHeights> means;
+  for (const auto& s : in.species)
+    if (s.relative_height.min > -1e299 || s.relative_height.max < 1e299) means = std::make_unique<MeanHeights>(f);
+  const TriangleSoup empty_soup;
+  const TriangleSoup& road_soup = in.ground ? in.ground->roads() : empty_soup;
+  const RoadEdges road_edges(road_soup, x0, y0, x1, y1);
+  const RoadTriangles road_tris(road_soup, x0, y0, x1, y1);
+
+  // Higher priority first; ties keep input order.
+  std::vector<std::size_t> order(ns);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return in.species[a].priority > in.species[b].priority; });
+
+  std::vector<Body> placed;  // every species placed so far
+  Grid placed_grid(x0, y0, x1, y1, 8.0);
+  double placed_reach = 0.0;  // the largest radius of influence of anything placed
+
+  std::vector<std::vector<Instance>> per_species(ns);
+  std::vector<std::vector<Rejected>> rejected_per(ns);
+  for (std::size_t step = 0; step < ns; ++step) {
+    const auto t0 = clock_type::now();
+    const std::size_t si = order[step];
+    const SpeciesRules& s = in.species[si];
+    SpeciesStats& st = result.stats[si];
+    const Shape& shape = shapes[std::size_t(s.asset)];
+    const std::vector<float> no_map;
+    const std::vector<float>& map = si < in.density.size() ? in.density[si] : no_map;
+
+    double per_m2 = s.density;
+    if (s.count >= 0) {  // twice the count as candidates, over the area the map allows
+      double area = 0.0;
+      for (int j = 0; j < f.height(); ++j)
+        for (int i = 0; i < f.width(); ++i) area += map.empty() ? 1.0 : double(map[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)]);
+      area *= f.spacing() * f.spacing();
+      per_m2 = area > 0.0 ? 2.0 * double(s.count) / area : 0.0;
+    }
+    std::vector<Candidate> cand = candidates(s, map, f, per_m2);
+    std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
+      return a.rank != b.rank ? a.rank < b.rank : a.key < b.key;
+    });
+    st.candidates = cand.size();
+
+    // 1. Ground: one ray each, in packets.
+    std::vector<std::optional<GroundHit>> hits(cand.size());
+    const auto tg = clock_type::now();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+      std::vector<double> xs, ys;
+      for (std::size_t k = r.begin(); k < r.end(); ++k) xs.push_back(cand[k].x), ys.push_back(cand[k].y);
+      in.ground->cast_down(xs.data(), ys.data(), xs.size(), hits.data() + r.begin());
+    });
+    result.ground_seconds += std::chrono::duration<double>(clock_type::now() - tg).count();
+    st.ground_rays = cand.size();
+
+    // 2. The rules of the place, and the transform, per candidate.
+    constexpr int kAlive = -1;
+    std::vector<int> verdict(cand.size(), kAlive);
+    std::vector<Body> body(cand.size());
+    const double slope_cos_min = std::cos(s.slope_deg.max * std::numbers::pi / 180.0);
+    const double slope_cos_max = std::cos(s.slope_deg.min * std::numbers::pi / 180.0);
+    double road_cap = 0.0;
+    for (double v : {s.road_distance.min, s.road_distance.max})
+      if (std::abs(v) < 1e299) road_cap = std::max(road_cap, std::abs(v) + 1.0);
+    std::atomic<std::size_t> collision_rays{0};
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+      std::size_t rays = 0;
+      for (std::size_t k = r.begin(); k < r.end(); ++k) {
+        const Candidate& c = cand[k];
+        if (!hits[k]) { verdict[k] = int(Reason::no_ground); continue; }
+        const GroundHit& h = *hits[k];
+        if (!s.altitude.contains(h.z)) { verdict[k] = int(Reason::altitude); continue; }
+        // Compare cosines with a little slack so a rule of [0, 90] never refuses by rounding.
+        if (h.normal[2] < slope_cos_min - 1e-12 || h.normal[2] > slope_cos_max + 1e-12) { verdict[k] = int(Reason::slope); continue; }
+        if (means && !s.relative_height.contains(h.z - means->mean(c.x, c.y, s.relative_radius))) {
+          verdict[k] = int(Reason::relative_height);
+          continue;
+        }
+        if (!road_edges.empty() || h.road) {
+          const double cap = road_cap > 0.0 ? road_cap : 1.0;
+          double d = road_edges.distance(c.x, c.y, cap);
+          if (d >= cap) d = 1e300;  // farther than any bound asks about
+          if (h.road) d = -d;
+          if (!s.road_distance.contains(d)) { verdict[k] = int(Reason::road); continue; }
+        } else if (!s.road_distance.contains(1e300)) {
+          verdict[k] = int(Reason::road);
+          continue;
+        }
+        Body& b = body[k];
+        b.species = int(si);
+        b.rank = c.rank;
+        b.p = {c.x, c.y, h.z};
+        const std::uint64_t key = c.key;
+        const double yaw = (s.yaw_deg.min + unit(hash(s.seed, key, 0, kYaw)) * (s.yaw_deg.max - s.yaw_deg.min)) * std::numbers::pi / 180.0;
+        b.s = s.scale.min + unit(hash(s.seed, key, 0, kScale)) * (s.scale.max - s.scale.min);
+        Vec3 up{s.align * h.normal[0], s.align * h.normal[1], 1.0 - s.align + s.align * h.normal[2]};
+        const double len = std::sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
+        for (double& v : up) v /= len;
+        const double cy = std::cos(yaw), sy = std::sin(yaw);
+        b.r = multiply(tilt_to(up), {cy, sy, 0.0, -sy, cy, 0.0, 0.0, 0.0, 1.0});
+        if (s.collide && in.ground && road_tris.collide(b, shape, *in.ground, rays)) { verdict[k] = int(Reason::collision); continue; }
+        // 3. What earlier (higher priority) species hold.
+        const double q = std::max({s.spacing_others, placed_reach + b.s * shape.radius});
+        int why = kAlive;
+        placed_grid.visit(c.x - q, c.y - q, c.x + q, c.y + q, [&](std::uint32_t p) {
+          if (why == int(Reason::priority)) return;
+          const Body& o = placed[p];
+          const SpeciesRules& os = in.species[std::size_t(o.species)];
+          const double d = std::hypot(o.p[0] - c.x, o.p[1] - c.y);
+          if (d < os.priority_radius) why = int(Reason::priority);
+          else if (why == kAlive && d < std::max(s.spacing_others, os.spacing_others)) why = int(Reason::spacing);
+        });
+        if (why == kAlive && s.collide)
+          placed_grid.visit(c.x - q, c.y - q, c.x + q, c.y + q, [&](std::uint32_t p) {
+            if (why != kAlive) return;
+            const Body& o = placed[p];
+            const SpeciesRules& os = in.species[std::size_t(o.species)];
+            if (os.collide && bodies_collide(b, shape, o, shapes[std::size_t(os.asset)], rays)) why = int(Reason::collision);
+          });
+        verdict[k] = why;
+      }
+      collision_rays += rays;
+    });
+
+    // 4. Among the species itself: the greedy choice in rank order (each
+    // candidate kept unless an earlier-ranked kept one conflicts with it),
+    // found in parallel rounds. A candidate is decided once every earlier
+    // neighbour is, so the result is the sequential one at any thread count.
+    std::vector<std::uint32_t> alive;
+    for (std::size_t k = 0; k < cand.size(); ++k)
+      if (verdict[k] == kAlive) alive.push_back(std::uint32_t(k));
+    const double reach = std::max(s.spacing, s.collide ? 2.0 * s.scale.max * shape.radius : 0.0);
+    Grid own(x0, y0, x1, y1, std::max(reach, 0.5));
+    for (std::uint32_t a = 0; a < alive.size(); ++a) own.insert(cand[alive[a]].x, cand[alive[a]].y, a);
+    std::vector<std::vector<std::uint32_t>> earlier(alive.size());  // earlier-ranked neighbours within reach
+    tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t a) {
+      const Candidate& c = cand[alive[a]];
+      own.visit(c.x - reach, c.y - reach, c.x + reach, c.y + reach, [&](std::uint32_t o) {
+        if (o < a && std::hypot(cand[alive[o]].x - c.x, cand[alive[o]].y - c.y) < reach) earlier[a].push_back(o);
+      });
+      std::sort(earlier[a].begin(), earlier[a].end());
+    });
+    enum : std::uint8_t { kOpen, kKept, kSpaced, kCollided };
+    std::vector<std::uint8_t> state(alive.size(), kOpen), next(alive.size(), kOpen);
+    std::vector<std::uint32_t> cursor(alive.size(), 0), open(alive.size());
+    std::iota(open.begin(), open.end(), 0u);
+    while (!open.empty()) {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, open.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+        std::size_t rays = 0;
+        for (std::size_t n = r.begin(); n < r.end(); ++n) {
+          const std::uint32_t a = open[n];
+          auto& cur = cursor[a];
+          while (cur < earlier[a].size() && state[earlier[a][cur]] != kOpen) ++cur;
+          if (cur < earlier[a].size()) continue;  // wait for an earlier neighbour
+          std::uint8_t v = kKept;
+          const Candidate& c = cand[alive[a]];
+          for (const std::uint32_t o : earlier[a])
+            if (state[o] == kKept && std::hypot(cand[alive[o]].x - c.x, cand[alive[o]].y - c.y) < s.spacing) { v = kSpaced; break; }
+          if (v == kKept && s.collide)
+            for (const std::uint32_t o : earlier[a])
+              if (state[o] == kKept && bodies_collide(body[alive[a]], shape, body[alive[o]], shape, rays)) { v = kCollided; break; }
+          next[a] = v;
+        }
+        collision_rays += rays;
+      });
+      std::vector<std::uint32_t> still;
+      for (const std::uint32_t a : open)
+        if (next[a] == kOpen) still.push_back(a);
+        else state[a] = next[a];
+      open.swap(still);
+    }
+    std::size_t kept = 0;
+    for (std::uint32_t a = 0; a < alive.size(); ++a) {
+      const std::size_t k = alive[a];
+      if (state[a] == kSpaced) verdict[k] = int(Reason::spacing);
+      else if (state[a] == kCollided) verdict[k] = int(Reason::collision);
+      else if (s.count >= 0 && std::int64_t(kept) >= s.count) verdict[k] = int(Reason::count);
+      else ++kept;
+    }
+
+    // 5. Keep them, in rank order, for the species after.
+    st.collision_rays = collision_rays.load();
+    for (std::size_t k = 0; k < cand.size(); ++k) {
+      if (verdict[k] != kAlive) {
+        ++st.rejected[std::size_t(verdict[k])];
+        if (in.keep_rejected)
+          rejected_per[si].push_back({int(si), {cand[k].x, cand[k].y, hits[k] ? hits[k]->z : 0.0}, Reason(verdict[k])});
+        continue;
+      }
+      const Body& b = body[k];
+      per_species[si].push_back({int(si), b.p, b.r, b.s, b.rank});
+      placed.push_back(b);
+      placed_grid.insert(b.p[0], b.p[1], std::uint32_t(placed.size() - 1));
+    }
+    st.placed = per_species[si].size();
+    placed_reach = std::max({placed_reach, s.priority_radius, s.spacing_others, s.collide ? s.scale.max * shape.radius : 0.0});
+    result.ground_rays += st.ground_rays;
+    result.collision_rays += st.collision_rays;
+    st.seconds = std::chrono::duration<double>(clock_type::now() - t0).count();
+    if (progress) progress(double(step + 1) / double(ns));
+  }
+  for (std::size_t si = 0; si < ns; ++si) {
+    result.instances.insert(result.instances.end(), per_species[si].begin(), per_species[si].end());
+    result.rejected.insert(result.rejected.end(), rejected_per[si].begin(), rejected_per[si].end());
+  }
+  return result;
+}
+
+}  // namespace worldsmith::scatter
