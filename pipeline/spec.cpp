@@ -17,6 +17,7 @@
 #include "exporters/png.h"
 #include "mesh/error.h"
 #include "pipeline/terrain_meshes.h"
+#include "scatter/asset.h"
 
 namespace worldsmith::pipeline {
 namespace {
@@ -290,22 +291,40 @@ std::vector<NoiseSpec> parse_noise_stack(Ctx& ctx, const json* j, const std::str
   return stack;
 }
 
-Raster read_raster(Ctx& ctx, const std::string& path, const std::string& file, bool want16, std::string* sha) {
+// A file named in the spec: relative paths are relative to the spec's folder.
+std::filesystem::path resolve(const Ctx& ctx, const std::string& file) {
   namespace fs = std::filesystem;
-  fs::path p = fs::path(file).is_absolute() || ctx.base_dir.empty() || ctx.base_dir == "." ? fs::path(file)
-                                                                                          : fs::path(ctx.base_dir) / file;
+  if (fs::path(file).is_absolute() || ctx.base_dir.empty() || ctx.base_dir == ".") return fs::path(file);
+  return fs::path(ctx.base_dir) / file;
+}
+
+// mask8: layout masks (8-bit grayscale or palette indices, as they are); height16: base heightmaps;
+// gray: density masks, 8- or 16-bit grayscale scaled to 0..65535.
+enum class RasterFormat { mask8, height16, gray };
+
+Raster read_raster(Ctx& ctx, const std::string& path, const std::string& file, RasterFormat format, std::string* sha) {
+  const std::filesystem::path p = resolve(ctx, file);
   Raster r;
   try {
-    if (want16) {
+    if (format == RasterFormat::height16) {
       exporters::Heightmap16 h = exporters::read_heightmap16(p.string());
       r.width = h.width;
       r.height = h.height;
       r.values = std::move(h.values);
     } else {
       exporters::Image img = exporters::read_png(p.string());
-      if (img.channels != 1 || img.bit_depth != 8)
+      if (format == RasterFormat::mask8 && (img.channels != 1 || img.bit_depth != 8))
         throw InputError(p.string() + ": expected an 8-bit grayscale or indexed PNG, got " + std::to_string(img.bit_depth) +
                          "-bit with " + std::to_string(img.channels) + " channel(s)");
+      // Palette indices are not intensities, so a density mask must be true grayscale.
+      const bool gray = img.channels == 1 && !img.indexed && (img.bit_depth == 8 || img.bit_depth == 16);
+      if (format == RasterFormat::gray && !gray)
+        throw InputError(p.string() + ": expected an 8- or 16-bit grayscale PNG, got " +
+                         (img.indexed ? std::string("an indexed (palette) PNG")
+                                      : std::to_string(img.bit_depth) + "-bit with " + std::to_string(img.channels) +
+                                            " channel(s)"));
+      if (format == RasterFormat::gray && img.bit_depth == 8)
+        for (auto& v : img.values) v = std::uint16_t(v * 257u);
       r.width = img.width;
       r.height = img.height;
       r.values = std::move(img.values);
@@ -545,7 +564,7 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       }
       if (!l.mask_path.empty()) {
         std::string sha;
-        l.mask = read_raster(ctx, o.at("image"), l.mask_path, false, &sha);
+        l.mask = read_raster(ctx, o.at("image"), l.mask_path, RasterFormat::mask8, &sha);
         if (!sha.empty()) w.inputs.push_back({l.mask_path, sha});
         std::set<int> missing;
         for (std::uint16_t v : l.mask.values)
@@ -577,6 +596,202 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
   }
 }
 
+std::string compact(const json& v) {
+  std::string s = v.dump();
+  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+}
+
+// One file named twice (two species sharing an asset) is one input.
+void add_input(WorldSpec& w, const std::string& path, const std::string& sha) {
+  for (const auto& f : w.inputs)
+    if (f.path == path) return;
+  w.inputs.push_back({path, sha});
+}
+
+// A number > 0 and at most hi.
+double positive(Obj& o, const std::string& key, double def, double hi) {
+  const json* v = o.get(key);
+  if (!v) return def;
+  if (!v->is_number() || !std::isfinite(v->get<double>()) || v->get<double>() <= 0.0 || v->get<double>() > hi) {
+    o.ctx().expected(o.at(key), "a number > 0 and <= " + fmt(hi), v);
+    return def;
+  }
+  return v->get<double>();
+}
+
+// [min, max] with min <= max, each end in lo..hi (strictly above lo when lo_open); with `nulls`, a null end is
+// unbounded (-1e300 / 1e300, as Interval's defaults).
+Interval parse_interval(Obj& o, const std::string& key, Interval def, double lo, double hi, bool lo_open, bool nulls) {
+  const json* v = o.get(key);
+  if (!v) return def;
+  std::string ends = lo_open ? "numbers > " + fmt(lo) + " and <= " + fmt(hi) : "numbers in " + fmt(lo) + ".." + fmt(hi);
+  if (nulls) ends += " or null (unbounded)";
+  const auto end_ok = [&](const json& e) {
+    if (e.is_null()) return nulls;
+    if (!e.is_number()) return false;
+    const double x = e.get<double>();
+    return std::isfinite(x) && (lo_open ? x > lo : x >= lo) && x <= hi;
+  };
+  if (!v->is_array() || v->size() != 2 || !end_ok((*v)[0]) || !end_ok((*v)[1])) {
+    o.ctx().error(o.at(key), "expected [min, max] of " + ends + ", got " + compact(*v));
+    return def;
+  }
+  const json &a = (*v)[0], &b = (*v)[1];
+  const Interval r{a.is_null() ? -1e300 : a.get<double>(), b.is_null() ? 1e300 : b.get<double>()};
+  if (r.min > r.max) {
+    o.ctx().error(o.at(key), "expected [min, max] with min <= max, got " + compact(*v));
+    return def;
+  }
+  return r;
+}
+
+// "builtin:<name>" or a .glb/.gltf file relative to the spec, which must be readable and is recorded in the inputs
+// (whether it is valid glTF is the scatter stage's check). `written` gets the value as written; returns the
+// resolved path, "" for a built-in or an absent/empty optional one.
+std::string parse_asset(Obj& o, const std::string& key, bool required, WorldSpec& w, std::string& written) {
+  namespace fs = std::filesystem;
+  Ctx& ctx = o.ctx();
+  std::vector<std::string> builtins;
+  std::string names, list;
+  for (const auto& n : scatter::builtin_asset_names()) {
+    names += (builtins.empty() ? "" : ", ") + n;
+    list += (builtins.empty() ? "\"builtin:" : ", \"builtin:") + n + "\"";
+    builtins.push_back("builtin:" + n);
+  }
+  const std::string what = "\"builtin:<name>\" (" + names + ") or a .glb/.gltf file";
+  const json* v = o.get(key);
+  if (!v) {
+    if (required) ctx.expected(o.at(key), what, nullptr);
+    return "";
+  }
+  if (!v->is_string() || (required && v->get<std::string>().empty())) {
+    ctx.expected(o.at(key), what, v);
+    return "";
+  }
+  const std::string s = v->get<std::string>();
+  written = s;
+  if (s.empty()) return "";  // collision: the asset's own collision mesh
+  if (s.rfind("builtin:", 0) == 0) {
+    if (std::find(builtins.begin(), builtins.end(), s) == builtins.end()) {
+      ctx.expected(o.at(key), "one of the built-in assets " + list, v);
+      ctx.errors.back() += did_you_mean(s, builtins);
+    }
+    return "";
+  }
+  std::string ext = fs::path(s).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".glb" && ext != ".gltf") {
+    ctx.expected(o.at(key), what, v);
+    ctx.errors.back() += did_you_mean(s, builtins);  // "bultin:tree"
+    return "";
+  }
+  const fs::path p = resolve(ctx, s);
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) {
+    ctx.error(o.at(key), p.string() + (fs::exists(p, ec) ? ": expected a file, got a directory or special file"
+                                                         : ": cannot open for reading (no such file)"));
+    return p.string();
+  }
+  try {
+    add_input(w, s, exporters::file_sha256_hex(p.string()));
+  } catch (const InputError& e) {
+    ctx.error(o.at(key), e.what());
+  }
+  return p.string();
+}
+
+void parse_species(Ctx& ctx, Obj& e, const std::string& sp, WorldSpec& w, SpeciesSpec& x) {
+  x.name = e.string("name", "", true);
+  const auto name_char = [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; };
+  if (!x.name.empty() && !std::all_of(x.name.begin(), x.name.end(), name_char))
+    ctx.expected(e.at("name"), "a name of letters, digits, '_' and '-' (it names a glTF node and a CSV value)",
+                 e.get("name"));
+  for (const auto& other : w.scatter.species)
+    if (!x.name.empty() && other.name == x.name)
+      ctx.error(e.at("name"), "expected a unique name, got \"" + x.name + "\" twice");
+
+  x.asset_path = parse_asset(e, "asset", true, w, x.asset);
+  x.collision_path = parse_asset(e, "collision", false, w, x.collision);
+
+  // Biotopes: names (factor 1 each) or {name: factor}; stored in the order of /biotopes, however they were written.
+  const json* b = e.get("biotopes");
+  const std::string bp = e.at("biotopes");
+  if (!b || !(b->is_array() || b->is_object()) || b->empty()) {
+    ctx.expected(bp, "a non-empty array of biotope names or an object {biotope: factor in 0..1}", b);
+  } else if (!w.biotopes.empty()) {  // otherwise /biotopes is already reported and every name would be too
+    const auto add = [&](const json& name, const std::string& np, double factor) {
+      const std::size_t before = ctx.errors.size();
+      const int k = biotope_index(ctx, w.biotopes, &name, np);
+      if (ctx.errors.size() != before) return;
+      for (const auto& [i, f] : x.biotopes)
+        if (i == k) return ctx.error(np, "expected each biotope once, got \"" + name.get<std::string>() + "\" twice");
+      x.biotopes.push_back({k, factor});
+    };
+    if (b->is_array()) {
+      for (std::size_t i = 0; i < b->size(); ++i) add((*b)[i], bp + "/" + std::to_string(i), 1.0);
+    } else {
+      for (const auto& [name, v] : b->items()) {
+        const std::string np = bp + "/" + name;
+        if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0.0 || v.get<double>() > 1.0) {
+          ctx.expected(np, "a density factor in 0..1", &v);
+          continue;
+        }
+        add(json(name), np, v.get<double>());
+      }
+    }
+    std::sort(x.biotopes.begin(), x.biotopes.end());
+  }
+
+  const bool has_density = e.has("density"), has_count = e.has("count");
+  x.density = e.number("density", 0.0, 0.0, 1e6);
+  if (has_count) x.count = e.integer("count", 0, 0, 1000000000);
+  if (has_density == has_count)
+    ctx.error(sp, std::string("expected \"density\" (instances per hectare) or \"count\" (instances in the world), ") +
+                      (has_density ? "not both" : "got neither"));
+  if (const json* n = e.get("density_noise")) x.density_noise = parse_noise(ctx, n, e.at("density_noise"));
+  if (e.has("density_mask")) {
+    x.density_mask = e.string("density_mask", "");
+    if (!x.density_mask.empty()) {
+      x.density_mask_path = resolve(ctx, x.density_mask).string();
+      std::string sha;
+      x.density_mask_raster = read_raster(ctx, e.at("density_mask"), x.density_mask, RasterFormat::gray, &sha);
+      if (!sha.empty()) add_input(w, x.density_mask, sha);
+    }
+  }
+
+  x.spacing = positive(e, "spacing", 1.0, 1e4);
+  x.spacing_others = e.number("spacing_others", 0.0, 0.0, 1e4);
+  x.slope_deg = parse_interval(e, "slope", {0.0, 90.0}, 0.0, 90.0, false, false);
+  x.altitude = parse_interval(e, "altitude", {}, -1e6, 1e6, false, true);
+  x.relative_height = parse_interval(e, "relative_height", {}, -1e6, 1e6, false, true);
+  x.relative_radius = positive(e, "relative_radius", 50.0, 1e4);
+  x.road_distance = parse_interval(e, "road_distance", {0.0, 1e300}, -1e6, 1e6, false, true);
+  x.priority = int(e.integer("priority", 0, -1000000, 1000000));
+  x.priority_radius = e.number("priority_radius", 0.0, 0.0, 1e4);
+  x.yaw_deg = parse_interval(e, "yaw", {0.0, 360.0}, -720.0, 720.0, false, false);
+  x.align = e.number("align", 0.0, 0.0, 1.0);
+  x.scale = parse_interval(e, "scale", {1.0, 1.0}, 0.0, 1e3, true, false);
+  x.seed = e.integer("seed", 0, INT64_MIN, INT64_MAX);
+  x.collide = e.boolean("collide", true);
+}
+
+void parse_scatter(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
+  Obj o(ctx, j, path);
+  w.scatter.write_rejected = o.boolean("write_rejected", false);
+  const json* list = o.get("species");
+  if (!list) return;
+  if (!list->is_array()) return ctx.expected(o.at("species"), "an array of species", list);
+  if (list->size() > 256) return ctx.expected(o.at("species"), "at most 256 species", list);
+  for (std::size_t i = 0; i < list->size(); ++i) {
+    const std::string sp = o.at("species") + "/" + std::to_string(i);
+    Obj e(ctx, &(*list)[i], sp);
+    if (!e.ok()) continue;
+    SpeciesSpec x;
+    parse_species(ctx, e, sp, w, x);
+    w.scatter.species.push_back(std::move(x));
+  }
+}
+
 }  // namespace
 
 WorldSpec parse_world_spec(const std::string& text, const std::string& source, const std::string& base_dir) {
@@ -590,6 +805,10 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
     auto pos = what.find("syntax error");
     throw InputError(source + ":" + std::to_string(line) + ":" + std::to_string(col) + ": invalid JSON: " +
                      (pos == std::string::npos ? what : what.substr(pos)));
+  } catch (const json::out_of_range& e) {  // a number beyond double range (1e999): bad input too, not a crash
+    std::string what = e.what();
+    auto pos = what.find("] ");
+    throw InputError(source + ": invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
   Ctx ctx{source, base_dir, {}};
   WorldSpec w;
@@ -672,7 +891,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
       if (b.range_m[1] <= b.range_m[0]) ctx.expected(bo.at("range_m"), "[min, max] with max > min", bo.get("range_m"));
       if (!b.path.empty()) {
         std::string sha;
-        b.raster = read_raster(ctx, bo.at("path"), b.path, true, &sha);
+        b.raster = read_raster(ctx, bo.at("path"), b.path, RasterFormat::height16, &sha);
         if (!sha.empty()) w.inputs.push_back({b.path, sha});
       }
       w.base_heightmap = std::move(b);
@@ -695,6 +914,8 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
     }
 
     if (const json* rd = o.get("roads")) parse_roads(ctx, rd, o.at("roads"), w);
+
+    if (const json* sc = o.get("scatter")) parse_scatter(ctx, sc, o.at("scatter"), w);
 
     if (const json* ex = o.get("export")) {
       Obj e(ctx, ex, o.at("export"));

@@ -160,3 +160,284 @@ TEST(Spec, ImagesAreCheckedAtValidation) {
   EXPECT_EQ(error_of(mask("grey8.png"), dir.string()), "");
   std::filesystem::remove_all(dir);
 }
+
+// ---- scatter ----
+
+namespace {
+
+const std::string kWorld = R"({"size": 127, "biotopes": [{"name": "hills", "noise": {"octaves": 3}}, {"name": "mountains", "noise": {"amplitude": 5}}])";
+
+// kWorld with a scatter section: `species` is the inside of the species array, `extra` more keys of the section.
+std::string with_species(const std::string& species, const std::string& extra = "") {
+  return kWorld + R"(, "scatter": {)" + extra + R"("species": [)" + species + "]}}";
+}
+
+const std::string kPine = R"({"name": "pine", "asset": "builtin:tree", "biotopes": ["hills"], "density": 40})";
+
+// One species: kPine with `from` replaced by `to`.
+std::string pine(const std::string& from, const std::string& to) { return with_species(edit(from, to, kPine)); }
+
+}  // namespace
+
+TEST(SpecScatter, AbsentOrEmptySectionMeansNoSpecies) {
+  const auto w = wstest::spec_from(kWorld + "}");
+  EXPECT_TRUE(w.scatter.species.empty());
+  EXPECT_FALSE(w.scatter.write_rejected);
+  EXPECT_EQ(error_of(kWorld + R"(, "scatter": {}})"), "");
+  EXPECT_EQ(error_of(with_species("")), "");
+}
+
+TEST(SpecScatter, DefaultsOfAMinimalSpecies) {
+  const auto w = wstest::spec_from(with_species(kPine));
+  ASSERT_EQ(w.scatter.species.size(), 1u);
+  const pipeline::SpeciesSpec& s = w.scatter.species[0];
+  EXPECT_EQ(s.name, "pine");
+  EXPECT_EQ(s.asset, "builtin:tree");
+  EXPECT_EQ(s.asset_path, "");
+  EXPECT_EQ(s.collision, "");
+  EXPECT_EQ(s.collision_path, "");
+  ASSERT_EQ(s.biotopes.size(), 1u);
+  EXPECT_EQ(s.biotopes[0], (std::pair<int, double>{0, 1.0}));
+  EXPECT_EQ(s.density, 40.0);
+  EXPECT_FALSE(s.count);
+  EXPECT_FALSE(s.density_noise);
+  EXPECT_EQ(s.density_mask, "");
+  EXPECT_EQ(s.density_mask_raster.width, 0);
+  EXPECT_EQ(s.spacing, 1.0);
+  EXPECT_EQ(s.spacing_others, 0.0);
+  EXPECT_EQ(s.slope_deg.min, 0.0);
+  EXPECT_EQ(s.slope_deg.max, 90.0);
+  EXPECT_EQ(s.altitude.min, -1e300);
+  EXPECT_EQ(s.altitude.max, 1e300);
+  EXPECT_EQ(s.relative_height.min, -1e300);
+  EXPECT_EQ(s.relative_height.max, 1e300);
+  EXPECT_EQ(s.relative_radius, 50.0);
+  EXPECT_EQ(s.road_distance.min, 0.0);
+  EXPECT_EQ(s.road_distance.max, 1e300);
+  EXPECT_EQ(s.priority, 0);
+  EXPECT_EQ(s.priority_radius, 0.0);
+  EXPECT_EQ(s.yaw_deg.min, 0.0);
+  EXPECT_EQ(s.yaw_deg.max, 360.0);
+  EXPECT_EQ(s.align, 0.0);
+  EXPECT_EQ(s.scale.min, 1.0);
+  EXPECT_EQ(s.scale.max, 1.0);
+  EXPECT_EQ(s.seed, 0);
+  EXPECT_TRUE(s.collide);
+  EXPECT_TRUE(w.inputs.empty());  // built-ins are not files
+}
+
+TEST(SpecScatter, FullSpeciesParsesEveryField) {
+  const auto dir = wstest::scratch("scatter-full");
+  wstest::write_file(dir / "pine.glb", "glTF: not checked here, only read and hashed");
+  wstest::write_file(dir / "assets" / "pine_collision.GLTF", "{}");
+  const std::vector<std::uint8_t> mask8{0, 255, 128, 1, 2, 3};  // 3 x 2, north row first
+  exporters::write_file_atomic((dir / "forest.png").string(), exporters::encode_png_gray8(3, 2, mask8));
+  const std::string full = R"({"name": "pine", "asset": "pine.glb", "collision": "assets/pine_collision.GLTF",
+      "biotopes": {"mountains": 0.5, "hills": 1.0}, "density": 12.5,
+      "density_noise": {"type": "simplex", "octaves": 2, "amplitude": 0.3, "frequency": 0.02, "seed": 3},
+      "density_mask": "forest.png", "spacing": 4, "spacing_others": 1.5, "slope": [0, 30], "altitude": [10, 400],
+      "relative_height": [-5, null], "relative_radius": 60, "road_distance": [2, null], "priority": 3,
+      "priority_radius": 2.5, "yaw": [-90, 90], "align": 0.25, "scale": [0.8, 1.2], "seed": -7, "collide": false})";
+  const std::string rock = R"({"name": "rock-1_b", "asset": "builtin:rock", "collision": "pine.glb",
+      "biotopes": ["mountains", "hills"], "count": 500, "altitude": [null, 20], "road_distance": [-3, 8]})";
+  const auto w = wstest::spec_from(with_species(full + ", " + rock, R"("write_rejected": true, )"), dir.string());
+  EXPECT_TRUE(w.scatter.write_rejected);
+  ASSERT_EQ(w.scatter.species.size(), 2u);
+
+  const pipeline::SpeciesSpec& s = w.scatter.species[0];
+  EXPECT_EQ(s.name, "pine");
+  EXPECT_EQ(s.asset, "pine.glb");
+  EXPECT_EQ(s.asset_path, (dir / "pine.glb").string());
+  EXPECT_EQ(s.collision, "assets/pine_collision.GLTF");
+  EXPECT_EQ(s.collision_path, (dir / "assets/pine_collision.GLTF").string());
+  // In the order of /biotopes, whatever order the object lists them in.
+  EXPECT_EQ(s.biotopes, (std::vector<std::pair<int, double>>{{0, 1.0}, {1, 0.5}}));
+  EXPECT_EQ(s.density, 12.5);
+  EXPECT_FALSE(s.count);
+  ASSERT_TRUE(s.density_noise);
+  EXPECT_EQ(s.density_noise->basis, pipeline::NoiseBasis::simplex);
+  EXPECT_EQ(s.density_noise->octaves, 2);
+  EXPECT_EQ(s.density_noise->amplitude, 0.3);
+  EXPECT_EQ(s.density_noise->frequency, 0.02);
+  EXPECT_EQ(s.density_noise->seed, 3);
+  EXPECT_EQ(s.density_mask, "forest.png");
+  EXPECT_EQ(s.density_mask_path, (dir / "forest.png").string());
+  ASSERT_EQ(s.density_mask_raster.width, 3);
+  ASSERT_EQ(s.density_mask_raster.height, 2);
+  EXPECT_EQ(s.density_mask_raster.at(0, 0), 0);
+  EXPECT_EQ(s.density_mask_raster.at(1, 0), 65535);  // 8-bit values are scaled to 0..65535
+  EXPECT_EQ(s.density_mask_raster.at(2, 0), 128 * 257);
+  EXPECT_EQ(s.density_mask_raster.at(0, 1), 257);
+  EXPECT_EQ(s.spacing, 4.0);
+  EXPECT_EQ(s.spacing_others, 1.5);
+  EXPECT_EQ(s.slope_deg.min, 0.0);
+  EXPECT_EQ(s.slope_deg.max, 30.0);
+  EXPECT_EQ(s.altitude.min, 10.0);
+  EXPECT_EQ(s.altitude.max, 400.0);
+  EXPECT_EQ(s.relative_height.min, -5.0);
+  EXPECT_EQ(s.relative_height.max, 1e300);
+  EXPECT_EQ(s.relative_radius, 60.0);
+  EXPECT_EQ(s.road_distance.min, 2.0);
+  EXPECT_EQ(s.road_distance.max, 1e300);
+  EXPECT_EQ(s.priority, 3);
+  EXPECT_EQ(s.priority_radius, 2.5);
+  EXPECT_EQ(s.yaw_deg.min, -90.0);
+  EXPECT_EQ(s.yaw_deg.max, 90.0);
+  EXPECT_EQ(s.align, 0.25);
+  EXPECT_EQ(s.scale.min, 0.8);
+  EXPECT_EQ(s.scale.max, 1.2);
+  EXPECT_EQ(s.seed, -7);
+  EXPECT_FALSE(s.collide);
+
+  const pipeline::SpeciesSpec& r = w.scatter.species[1];
+  EXPECT_EQ(r.name, "rock-1_b");
+  EXPECT_EQ(r.asset, "builtin:rock");
+  EXPECT_EQ(r.asset_path, "");
+  EXPECT_EQ(r.collision_path, (dir / "pine.glb").string());
+  EXPECT_EQ(r.biotopes, (std::vector<std::pair<int, double>>{{0, 1.0}, {1, 1.0}}));
+  ASSERT_TRUE(r.count);
+  EXPECT_EQ(*r.count, 500);
+  EXPECT_EQ(r.density, 0.0);
+  EXPECT_EQ(r.altitude.min, -1e300);
+  EXPECT_EQ(r.altitude.max, 20.0);
+  EXPECT_EQ(r.road_distance.min, -3.0);
+  EXPECT_EQ(r.road_distance.max, 8.0);
+
+  // Every referenced file once (pine.glb is named twice), as written, with its sha256.
+  ASSERT_EQ(w.inputs.size(), 3u);
+  EXPECT_EQ(w.inputs[0].path, "pine.glb");
+  EXPECT_EQ(w.inputs[0].sha256, exporters::file_sha256_hex((dir / "pine.glb").string()));
+  EXPECT_EQ(w.inputs[1].path, "assets/pine_collision.GLTF");
+  EXPECT_EQ(w.inputs[1].sha256, exporters::file_sha256_hex((dir / "assets/pine_collision.GLTF").string()));
+  EXPECT_EQ(w.inputs[2].path, "forest.png");
+  EXPECT_EQ(w.inputs[2].sha256, exporters::file_sha256_hex((dir / "forest.png").string()));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SpecScatter, DensityMasksAre8Or16BitGrayscale) {
+  const auto dir = wstest::scratch("scatter-masks");
+  const std::vector<std::uint16_t> v16{0, 1, 40000, 65535};
+  exporters::write_file_atomic((dir / "m16.png").string(), exporters::encode_png_gray16(2, 2, v16));
+  const std::vector<std::uint8_t> rgb(2 * 2 * 3, 9);
+  exporters::write_file_atomic((dir / "rgb.png").string(), exporters::encode_png_rgb8(2, 2, rgb));
+  const auto w = wstest::spec_from(pine(R"("density": 40)", R"("density": 40, "density_mask": "m16.png")"), dir.string());
+  const auto& m = w.scatter.species.at(0).density_mask_raster;
+  ASSERT_EQ(m.width, 2);
+  ASSERT_EQ(m.height, 2);
+  EXPECT_EQ(m.at(0, 0), 0);
+  EXPECT_EQ(m.at(1, 0), 1);  // 16-bit values as they are
+  EXPECT_EQ(m.at(0, 1), 40000);
+  EXPECT_EQ(m.at(1, 1), 65535);
+  ASSERT_EQ(w.inputs.size(), 1u);
+  EXPECT_EQ(w.inputs[0].path, "m16.png");
+  const std::string msg = error_of(pine(R"("density": 40)", R"("density": 40, "density_mask": "rgb.png")"), dir.string());
+  EXPECT_NE(msg.find("/scatter/species/0/density_mask: " + (dir / "rgb.png").string() +
+                     ": expected an 8- or 16-bit grayscale PNG, got 8-bit with 3 channel(s)"), std::string::npos) << msg;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SpecScatter, TheSpecHashCoversScatter) {
+  const auto a = wstest::spec_from(with_species(kPine));
+  const auto b = wstest::spec_from(pine(R"("density": 40)", R"("density": 40, "seed": 1)"));
+  const auto c = wstest::spec_from(kWorld + "}");
+  EXPECT_NE(a.normalised_json.find(R"("scatter":{"species":[{"asset":"builtin:tree")"), std::string::npos) << a.normalised_json;
+  EXPECT_NE(a.normalised_json, b.normalised_json);
+  EXPECT_NE(a.normalised_json, c.normalised_json);
+}
+
+TEST(SpecScatter, BadSpeciesAreRefusedNamingTheField) {
+  const auto dir = wstest::scratch("scatter-bad");
+  wstest::write_file(dir / "pine.glb", "x");
+  std::filesystem::create_directories(dir / "folder.glb");
+  const std::string d = dir.string();
+  const std::string p = "test.json: /scatter/species/0/";
+  const std::vector<BadCase> cases = {
+      {"unknown biotope", pine(R"(["hills"])", R"(["hils"])"),
+       p + "biotopes/0: expected the name of a biotope, got \"hils\" (did you mean \"hills\"?)"},
+      {"unknown biotope in an object", pine(R"(["hills"])", R"({"mountain": 0.5})"),
+       p + "biotopes/mountain: expected the name of a biotope, got \"mountain\" (did you mean \"mountains\"?)"},
+      {"factor above 1", pine(R"(["hills"])", R"({"hills": 1.5})"), p + "biotopes/hills: expected a density factor in 0..1, got 1.5"},
+      {"factor not a number", pine(R"(["hills"])", R"({"hills": "all"})"), p + "biotopes/hills: expected a density factor in 0..1, got \"all\""},
+      {"biotope twice", pine(R"(["hills"])", R"(["hills", "hills"])"), p + "biotopes/1: expected each biotope once, got \"hills\" twice"},
+      {"no biotopes", pine(R"(["hills"])", "[]"), p + "biotopes: expected a non-empty array of biotope names or an object"},
+      {"biotopes missing", pine(R"("biotopes": ["hills"], )", ""), p + "biotopes: expected a non-empty array of biotope names or an object {biotope: factor in 0..1}, got nothing (required)"},
+      {"density negative", pine(R"("density": 40)", R"("density": -1)"), p + "density: expected a number in 0..1000000, got -1"},
+      {"density beyond double range", pine(R"("density": 40)", R"("density": 1e999)"), "test.json: invalid JSON: number overflow parsing '1e999'"},
+      {"density and count", pine(R"("density": 40)", R"("density": 40, "count": 10)"),
+       "test.json: /scatter/species/0: expected \"density\" (instances per hectare) or \"count\" (instances in the world), not both"},
+      {"neither density nor count", pine(R"(, "density": 40)", ""), "test.json: /scatter/species/0: expected \"density\" (instances per hectare) or \"count\" (instances in the world), got neither"},
+      {"count negative", pine(R"("density": 40)", R"("count": -5)"), p + "count: expected an integer in 0..1000000000, got -5"},
+      {"count fractional", pine(R"("density": 40)", R"("count": 2.5)"), p + "count: expected an integer in 0..1000000000, got 2.5"},
+      {"spacing zero", pine(R"("density": 40)", R"("density": 40, "spacing": 0)"), p + "spacing: expected a number > 0 and <= 10000, got 0"},
+      {"spacing negative", pine(R"("density": 40)", R"("density": 40, "spacing": -1)"), p + "spacing: expected a number > 0 and <= 10000, got -1"},
+      {"spacing_others negative", pine(R"("density": 40)", R"("density": 40, "spacing_others": -1)"), p + "spacing_others: expected a number in 0..10000, got -1"},
+      {"unknown builtin", pine("builtin:tree", "builtin:tre"),
+       p + "asset: expected one of the built-in assets \"builtin:tree\", \"builtin:rock\", \"builtin:bush\", \"builtin:grass\", got \"builtin:tre\" (did you mean \"builtin:tree\"?)"},
+      {"misspelt builtin prefix", pine("builtin:tree", "bultin:tree"),
+       p + "asset: expected \"builtin:<name>\" (tree, rock, bush, grass) or a .glb/.gltf file, got \"bultin:tree\" (did you mean \"builtin:tree\"?)"},
+      {"asset of another format", pine("builtin:tree", "pine.obj"), p + "asset: expected \"builtin:<name>\" (tree, rock, bush, grass) or a .glb/.gltf file, got \"pine.obj\""},
+      {"asset missing", pine(R"("asset": "builtin:tree", )", ""), p + "asset: expected \"builtin:<name>\" (tree, rock, bush, grass) or a .glb/.gltf file, got nothing (required)"},
+      {"asset empty", pine("builtin:tree", ""), p + "asset: expected \"builtin:<name>\" (tree, rock, bush, grass) or a .glb/.gltf file, got \"\""},
+      {"asset file missing", pine("builtin:tree", "nope.glb"), p + "asset: " + (dir / "nope.glb").string() + ": cannot open for reading (no such file)"},
+      {"asset is a folder", pine("builtin:tree", "folder.glb"), p + "asset: " + (dir / "folder.glb").string() + ": expected a file, got a directory"},
+      {"collision file missing", pine(R"("density": 40)", R"("density": 40, "collision": "gone.gltf")"),
+       p + "collision: " + (dir / "gone.gltf").string() + ": cannot open for reading (no such file)"},
+      {"collision unknown builtin", pine(R"("density": 40)", R"("density": 40, "collision": "builtin:rok")"), p + "collision: expected one of the built-in assets"},
+      {"collision not a string", pine(R"("density": 40)", R"("density": 40, "collision": 3)"), p + "collision: expected \"builtin:<name>\""},
+      {"interval min above max", pine(R"("density": 40)", R"("density": 40, "altitude": [400, 10])"), p + "altitude: expected [min, max] with min <= max, got [400,10]"},
+      {"interval of one", pine(R"("density": 40)", R"("density": 40, "slope": [10])"), p + "slope: expected [min, max] of numbers in 0..90, got [10]"},
+      {"interval of three", pine(R"("density": 40)", R"("density": 40, "relative_height": [1, 2, 3])"),
+       p + "relative_height: expected [min, max] of numbers in -1000000..1000000 or null (unbounded), got [1,2,3]"},
+      {"interval not an array", pine(R"("density": 40)", R"("density": 40, "road_distance": 5)"), p + "road_distance: expected [min, max] of numbers in -1000000..1000000 or null (unbounded), got 5"},
+      {"interval of a string", pine(R"("density": 40)", R"("density": 40, "yaw": ["a", 90])"), p + "yaw: expected [min, max] of numbers in -720..720, got [\"a\",90]"},
+      {"null end where not allowed", pine(R"("density": 40)", R"("density": 40, "slope": [null, 30])"), p + "slope: expected [min, max] of numbers in 0..90, got [null,30]"},
+      {"road distance inverted", pine(R"("density": 40)", R"("density": 40, "road_distance": [5, 2])"), p + "road_distance: expected [min, max] with min <= max, got [5,2]"},
+      {"slope above 90", pine(R"("density": 40)", R"("density": 40, "slope": [0, 100])"), p + "slope: expected [min, max] of numbers in 0..90, got [0,100]"},
+      {"slope negative", pine(R"("density": 40)", R"("density": 40, "slope": [-5, 30])"), p + "slope: expected [min, max] of numbers in 0..90, got [-5,30]"},
+      {"align above 1", pine(R"("density": 40)", R"("density": 40, "align": 1.5)"), p + "align: expected a number in 0..1, got 1.5"},
+      {"align negative", pine(R"("density": 40)", R"("density": 40, "align": -0.1)"), p + "align: expected a number in 0..1, got -0.1"},
+      {"scale zero", pine(R"("density": 40)", R"("density": 40, "scale": [0, 1])"), p + "scale: expected [min, max] of numbers > 0 and <= 1000, got [0,1]"},
+      {"scale negative", pine(R"("density": 40)", R"("density": 40, "scale": [-1, -0.5])"), p + "scale: expected [min, max] of numbers > 0 and <= 1000, got [-1,-0.5]"},
+      {"scale inverted", pine(R"("density": 40)", R"("density": 40, "scale": [1.2, 0.8])"), p + "scale: expected [min, max] with min <= max, got [1.2,0.8]"},
+      {"relative radius zero", pine(R"("density": 40)", R"("density": 40, "relative_radius": 0)"), p + "relative_radius: expected a number > 0 and <= 10000, got 0"},
+      {"priority fractional", pine(R"("density": 40)", R"("density": 40, "priority": 1.5)"), p + "priority: expected an integer in -1000000..1000000, got 1.5"},
+      {"priority radius negative", pine(R"("density": 40)", R"("density": 40, "priority_radius": -2)"), p + "priority_radius: expected a number in 0..10000, got -2"},
+      {"seed beyond 64 bits", pine(R"("density": 40)", R"("density": 40, "seed": 18446744073709551615)"), p + "seed: expected an integer (64-bit), got 18446744073709551615"},
+      {"collide not a bool", pine(R"("density": 40)", R"("density": 40, "collide": "no")"), p + "collide: expected true or false, got \"no\""},
+      {"density noise checked like biotope noise", pine(R"("density": 40)", R"("density": 40, "density_noise": {"octaves": 40})"),
+       p + "density_noise/octaves: expected an integer in 1..24, got 40"},
+      {"density noise typo", pine(R"("density": 40)", R"("density": 40, "density_noise": {"frequncy": 0.1})"),
+       p + "density_noise/frequncy: unknown key (did you mean \"frequency\"?)"},
+      {"density mask missing", pine(R"("density": 40)", R"("density": 40, "density_mask": "nope.png")"),
+       p + "density_mask: " + (dir / "nope.png").string() + ": cannot open for reading"},
+      {"density mask empty", pine(R"("density": 40)", R"("density": 40, "density_mask": "")"), p + "density_mask: expected a non-empty string, got \"\""},
+      {"duplicate species names", with_species(kPine + ", " + kPine), "test.json: /scatter/species/1/name: expected a unique name, got \"pine\" twice"},
+      {"name with a space", pine(R"("name": "pine")", R"("name": "pine tree")"),
+       p + "name: expected a name of letters, digits, '_' and '-' (it names a glTF node and a CSV value), got \"pine tree\""},
+      {"name with a comma", pine(R"("name": "pine")", R"("name": "a,b")"), p + "name: expected a name of letters, digits, '_' and '-'"},
+      {"name empty", pine(R"("name": "pine")", R"("name": "")"), p + "name: expected a non-empty string, got \"\""},
+      {"name missing", pine(R"("name": "pine", )", ""), p + "name: expected a string, got nothing (required)"},
+      {"unknown species key", pine(R"("density": 40)", R"("density": 40, "spacng": 3)"), p + "spacng: unknown key (did you mean \"spacing\"?)"},
+      {"unknown scatter key", with_species(kPine, R"("write_rejcted": true, )"), "test.json: /scatter/write_rejcted: unknown key (did you mean \"write_rejected\"?)"},
+      {"write_rejected not a bool", with_species(kPine, R"("write_rejected": 1, )"), "test.json: /scatter/write_rejected: expected true or false, got 1"},
+      {"species not an array", kWorld + R"(, "scatter": {"species": {}}})", "test.json: /scatter/species: expected an array of species, got an object"},
+      {"species not an object", with_species("3"), "test.json: /scatter/species/0: expected an object, got 3"},
+      {"scatter not an object", kWorld + R"(, "scatter": []})", "test.json: /scatter: expected an object, got an array of 0"},
+  };
+  for (const auto& c : cases) {
+    const std::string msg = error_of(c.json, d);
+    EXPECT_NE(msg.find(c.expect), std::string::npos) << c.name << "\n  wanted: " << c.expect << "\n  got:    " << msg;
+  }
+  // The good species itself, with a file asset, is valid: the cases fail for their one edit.
+  EXPECT_EQ(error_of(pine("builtin:tree", "pine.glb"), d), "");
+  EXPECT_EQ(error_of(with_species(kPine), d), "");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SpecScatter, EveryScatterProblemIsReportedAtOnce) {
+  const std::string msg = error_of(pine(R"("density": 40)", R"("density": -1, "spacing": 0, "slope": [40, 10], "colide": true)"));
+  EXPECT_NE(msg.find("/scatter/species/0/density: "), std::string::npos) << msg;
+  EXPECT_NE(msg.find("/scatter/species/0/spacing: "), std::string::npos) << msg;
+  EXPECT_NE(msg.find("/scatter/species/0/slope: "), std::string::npos) << msg;
+  EXPECT_NE(msg.find("/scatter/species/0/colide: unknown key (did you mean \"collide\"?)"), std::string::npos) << msg;
+}
