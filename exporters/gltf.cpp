@@ -12,6 +12,7 @@
 #include <draco/compression/expert_encode.h>
 #include <draco/mesh/mesh.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -190,6 +191,12 @@ EncodedPrimitive encode_primitive(const Primitive& mesh, const std::optional<Dra
   return e;
 }
 
+std::size_t Instancing::count() const {
+  if (!translations.empty()) return translations.size() / 3;
+  if (!rotations.empty()) return rotations.size() / 4;
+  return scales.size() / 3;
+}
+
 std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<EncodedPrimitive>& encoded,
                          const std::string& material_name, const std::string& generator) {
 
@@ -197,12 +204,24 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
   model.asset.version = "2.0";
   model.asset.generator = generator;
   model.buffers.resize(1);
-  tinygltf::Material material;
-  material.name = material_name;
-  material.pbrMetallicRoughness.metallicFactor = 0.0;
-  material.pbrMetallicRoughness.roughnessFactor = 1.0;
-  model.materials.push_back(material);
-  bool any_draco = false;
+  auto add_material = [&](const std::string& name, const std::optional<std::array<float, 3>>& color, bool double_sided) {
+    tinygltf::Material material;
+    material.name = name;
+    material.pbrMetallicRoughness.metallicFactor = 0.0;
+    material.pbrMetallicRoughness.roughnessFactor = 1.0;
+    // Six decimals: a float colour written as a double would show its binary tail.
+    if (color)
+      material.pbrMetallicRoughness.baseColorFactor = {std::round(double((*color)[0]) * 1e6) / 1e6, std::round(double((*color)[1]) * 1e6) / 1e6,
+                                                       std::round(double((*color)[2]) * 1e6) / 1e6, 1.0};
+    material.doubleSided = double_sided;
+    model.materials.push_back(material);
+    return int(model.materials.size() - 1);
+  };
+  auto own_material = [](const Node& n) { return n.base_color.has_value() || n.double_sided; };
+  // The shared material comes first, as it always has (existing files keep their bytes), unless no node uses it.
+  const bool shared = std::any_of(nodes.begin(), nodes.end(), [&](const Node& n) { return !own_material(n); });
+  if (shared) add_material(material_name, std::nullopt, false);
+  bool any_draco = false, any_instancing = false;
   tinygltf::Scene scene;
   for (std::size_t k = 0; k < nodes.size(); ++k) {
     const Node& node = nodes[k];
@@ -214,7 +233,7 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
     const bool small = n <= 65535;
     tinygltf::Primitive prim;
     prim.mode = TINYGLTF_MODE_TRIANGLES;
-    prim.material = 0;
+    prim.material = own_material(node) ? add_material(node.name, node.base_color, node.double_sided) : 0;
     const int index_type = small ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT : TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
     if (node.draco) {
       any_draco = true;
@@ -262,8 +281,35 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
     gn.mesh = int(model.meshes.size() - 1);
     if (node.translation != std::array<double, 3>{}) gn.translation = {node.translation[0], node.translation[1], node.translation[2]};
     if (!node.extras.is_null()) gn.extras = to_value(node.extras);
+    if (node.instances) {
+      any_instancing = true;
+      const Instancing& in = *node.instances;
+      const std::size_t count = in.count();
+      const bool consistent = (in.translations.empty() || in.translations.size() == 3 * count) &&
+                              (in.rotations.empty() || in.rotations.size() == 4 * count) && (in.scales.empty() || in.scales.size() == 3 * count);
+      if (count == 0 || !consistent)
+        throw std::invalid_argument(node.name + ": EXT_mesh_gpu_instancing needs one common, non-zero count (" +
+                                    std::to_string(in.translations.size()) + " translation, " + std::to_string(in.rotations.size()) +
+                                    " rotation, " + std::to_string(in.scales.size()) + " scale floats)");
+      // Plain accessors in views of their own without a target: instance data is not a vertex attribute.
+      tinygltf::Value::Object attrs;
+      auto attribute = [&](const char* name, const std::vector<float>& v, int type) {
+        if (v.empty()) return;
+        const int view = add_view(model, v.data(), v.size() * 4, 0);
+        attrs[name] = tinygltf::Value(add_accessor(model, view, kComponentFloat, count, type));
+      };
+      attribute("TRANSLATION", in.translations, TINYGLTF_TYPE_VEC3);
+      attribute("ROTATION", in.rotations, TINYGLTF_TYPE_VEC4);
+      attribute("SCALE", in.scales, TINYGLTF_TYPE_VEC3);
+      gn.extensions["EXT_mesh_gpu_instancing"] = tinygltf::Value(tinygltf::Value::Object{{"attributes", tinygltf::Value(attrs)}});
+    }
     model.nodes.push_back(gn);
     scene.nodes.push_back(int(model.nodes.size() - 1));
+  }
+  if (nodes.empty()) {
+    // A valid empty file: no zero-length buffer, and a scene that is an object (tinygltf writes a default one as null).
+    model.buffers.clear();
+    scene.name = "empty";
   }
   model.scenes.push_back(scene);
   model.defaultScene = 0;
@@ -271,7 +317,10 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
     model.extensionsUsed.push_back("KHR_draco_mesh_compression");
     model.extensionsRequired.push_back("KHR_draco_mesh_compression");
   }
-  while (model.buffers[0].data.size() % 4) model.buffers[0].data.push_back(0);
+  // Used, never required: UE's Interchange and Blender 3.x abort on a required extension they lack.
+  if (any_instancing) model.extensionsUsed.push_back("EXT_mesh_gpu_instancing");
+  if (!model.buffers.empty())
+    while (model.buffers[0].data.size() % 4) model.buffers[0].data.push_back(0);
 
   std::ostringstream stream;
   tinygltf::TinyGLTF writer;
@@ -314,7 +363,12 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
     defects.push_back(what + ": accessor " + std::to_string(index) + " is sparse, which is not read");
     return {};
   }
-  if (a.bufferView < 0) return std::vector<double>(a.count * std::size_t(components), 0.0);  // all zeros, per the spec
+  if (a.bufferView < 0) {
+    // All zeros, per the spec; a count no real file has would only exhaust memory.
+    if (a.count <= (std::size_t(1) << 24)) return std::vector<double>(a.count * std::size_t(components), 0.0);
+    defects.push_back(what + ": accessor " + std::to_string(index) + " without a buffer view claims " + std::to_string(a.count) + " elements");
+    return {};
+  }
   if (a.bufferView >= int(model.bufferViews.size())) {
     defects.push_back(what + ": accessor " + std::to_string(index) + " names buffer view " + std::to_string(a.bufferView) + ", which does not exist");
     return {};
@@ -483,7 +537,72 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
   return glb + text + std::string(rest);
 }
 
+// A node's EXT_mesh_gpu_instancing with every accessor checked: a defect, and
+// no instances, for anything malformed.
+std::optional<Instancing> read_instancing(const tinygltf::Model& model, const tinygltf::Node& node, std::vector<std::string>& defects,
+                                          const std::string& what) {
+  const auto ext = node.extensions.find("EXT_mesh_gpu_instancing");
+  if (ext == node.extensions.end()) return std::nullopt;
+  if (!ext->second.IsObject() || !ext->second.Get("attributes").IsObject()) {
+    defects.push_back(what + ": EXT_mesh_gpu_instancing without an attributes object");
+    return std::nullopt;
+  }
+  const auto& attributes = ext->second.Get("attributes");
+  Instancing in;
+  std::optional<std::size_t> count;
+  bool ok = true;
+  auto read = [&](const char* name, int components, std::vector<float>& to) {
+    if (!attributes.Has(name)) return;
+    const auto& id = attributes.Get(name);
+    const std::string label = what + " instance " + name;
+    if (!id.IsInt()) {
+      defects.push_back(label + ": not an accessor index");
+      ok = false;
+      return;
+    }
+    const std::size_t before = defects.size();
+    const auto v = read_accessor(model, id.Get<int>(), components, defects, label);
+    if (defects.size() != before) {
+      ok = false;
+      return;
+    }
+    const std::size_t n = v.size() / std::size_t(components);
+    if (count && *count != n) {
+      defects.push_back(label + ": " + std::to_string(n) + " instances where another attribute has " + std::to_string(*count));
+      ok = false;
+      return;
+    }
+    count = n;
+    to = to_floats(v);
+  };
+  read("TRANSLATION", 3, in.translations);
+  read("ROTATION", 4, in.rotations);
+  read("SCALE", 3, in.scales);
+  if (!ok) return std::nullopt;
+  if (!count || *count == 0) {
+    defects.push_back(what + ": EXT_mesh_gpu_instancing without instances");
+    return std::nullopt;
+  }
+  for (std::size_t k = 0; k < in.rotations.size() / 4; ++k) {
+    const float* q = in.rotations.data() + 4 * k;
+    const double len = std::sqrt(double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2] + double(q[3]) * q[3]);
+    if (!(std::fabs(len - 1.0) <= 1e-3)) {
+      defects.push_back(what + ": instance " + std::to_string(k) + "'s rotation is not a unit quaternion (length " + std::to_string(len) + ")");
+      return std::nullopt;
+    }
+  }
+  return in;
+}
+
 }  // namespace
+
+std::array<double, 16> instance_matrix(const Instancing& in, std::size_t k) {
+  tinygltf::Node n;
+  if (in.translations.size() >= 3 * (k + 1)) n.translation.assign(in.translations.begin() + 3 * k, in.translations.begin() + 3 * k + 3);
+  if (in.rotations.size() >= 4 * (k + 1)) n.rotation.assign(in.rotations.begin() + 4 * k, in.rotations.begin() + 4 * k + 4);
+  if (in.scales.size() >= 3 * (k + 1)) n.scale.assign(in.scales.begin() + 3 * k, in.scales.begin() + 3 * k + 3);
+  return local_matrix(n);
+}
 
 std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& name, const std::string& base_dir) {
   std::map<std::pair<int, int>, int> draco_indices;
@@ -517,6 +636,9 @@ std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& 
     for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) todo.push_back({*c, world});
     if (node.mesh < 0 || node.mesh >= int(model.meshes.size())) continue;
     const auto& mesh = model.meshes[std::size_t(node.mesh)];
+    std::vector<std::string> instancing_defects;
+    const auto instances = read_instancing(model, node, instancing_defects,
+                                           name + ": " + (node.name.empty() ? "node " + std::to_string(index) : node.name));
     for (std::size_t k = 0; k < mesh.primitives.size(); ++k) {
       const auto& prim = mesh.primitives[k];
       ReadPrimitive r;
@@ -526,6 +648,8 @@ std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& 
       r.to_world = world;
       r.extras = from_value(node.extras);
       r.mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+      r.instances = instances;
+      r.defects = instancing_defects;
       const std::string what = name + ": " + r.name;
       const auto position = prim.attributes.find("POSITION");
       if (position == prim.attributes.end()) {
@@ -585,6 +709,7 @@ std::vector<Node> read_glb(std::string_view bytes, const std::string& name) {
     n.extras = std::move(r.extras);
     n.mesh = std::move(r.data);
     if (r.draco) n.draco = DracoSettings{};
+    n.instances = std::move(r.instances);
     nodes.push_back(std::move(n));
   }
   return nodes;

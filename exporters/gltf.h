@@ -33,12 +33,30 @@ struct DracoSettings {
   int texcoord_bits = 16;
 };
 
+// EXT_mesh_gpu_instancing: the node's mesh drawn once per instance, with the
+// instance's T * R * S before the node's own transform. glTF axes; one common
+// count; an empty array leaves that attribute out (at least one is needed).
+struct Instancing {
+  std::vector<float> translations;  // xyz per instance
+  std::vector<float> rotations;     // unit quaternions, xyzw per instance
+  std::vector<float> scales;        // xyz per instance
+  std::size_t count() const;        // of the first non-empty attribute
+};
+
+// The matrix of instance k (column-major, T * R * S; missing attributes are identity).
+std::array<double, 16> instance_matrix(const Instancing& in, std::size_t k);
+
 struct Node {
   std::string name;
   std::array<double, 3> translation{};  // glTF axes
   nlohmann::json extras;                // null for none
   Primitive mesh;
   std::optional<DracoSettings> draco;   // none: plain accessors
+  std::optional<Instancing> instances;  // none: drawn once
+  // A node with a base colour (linear RGB) or double_sided gets a material of
+  // its own, named after the node; the others share the file's one material.
+  std::optional<std::array<float, 3>> base_color;
+  bool double_sided = false;
 };
 
 // A node's mesh ready for the file: its Draco stream (empty without Draco)
@@ -51,7 +69,10 @@ struct EncodedPrimitive {
 EncodedPrimitive encode_primitive(const Primitive& mesh, const std::optional<DracoSettings>& draco);
 
 // A GLB of the nodes (each with its own mesh, encoded[k] for nodes[k]), one
-// PBR material; the same inputs give the same bytes.
+// shared PBR material named material_name (and one per node that asks for its
+// own); the same inputs give the same bytes. Instanced nodes list
+// EXT_mesh_gpu_instancing in extensionsUsed only: a consumer without it still
+// draws the mesh once, and UE and Blender 3.x refuse files that require it.
 std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<EncodedPrimitive>& encoded,
                          const std::string& material_name, const std::string& generator);
 
@@ -65,6 +86,9 @@ struct ReadPrimitive {
   Primitive data;                     // decoded; indices 0..n-1 when the file has none
   std::optional<std::array<double, 3>> declared_min, declared_max;  // POSITION's
   bool draco = false;
+  // The node's EXT_mesh_gpu_instancing, as stored (normalized rotations as
+  // floats); instances sit in the node's frame: to_world * instance_matrix.
+  std::optional<Instancing> instances;
   // What reading found wrong (an accessor past its buffer, a Draco stream that
   // does not decode, ...); the data is then incomplete.
   std::vector<std::string> defects;
@@ -77,7 +101,8 @@ struct ReadPrimitive {
 std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& name, const std::string& base_dir);
 std::vector<ReadPrimitive> read_gltf_file(const std::string& path);
 
-// The nodes of a GLB this program wrote (translation-only nodes); InputError on any defect.
+// The nodes of a GLB this program wrote (translation-only nodes, their
+// instancing included; materials are not read back); InputError on any defect.
 std::vector<Node> read_glb(std::string_view bytes, const std::string& name_for_messages);
 
 }  // namespace worldsmith::exporters
