@@ -20,10 +20,11 @@ echo "== Google Benchmark (median of 5)"
 echo "== terrain stage peak memory (2 threads)"
 /usr/bin/time -f "max RSS %M KB" "$build/bench/worldsmith_bench" --benchmark_filter='terrain_4033/2' 2>&1 >/dev/null | tail -1
 
-echo "== whole build of the default world, two roads (3 runs)"
+echo "== whole build of the default world: three roads, four species (3 runs)"
 for i in 1 2 3; do
   /usr/bin/time -f "%e %M" -o "$work/dtime$i" "$build/worldsmith" build -o "$work/default" --quiet
   python3 -c "import json; m=json.load(open('$work/default/manifest.json')); print(' '.join(f\"{s['name']}={s['seconds']:.3f}s\" for s in m['stages']))"
+  python3 -c "import json; s=json.load(open('$work/default/manifest.json'))['scatter']; print(f\"  scatter: {s['instances']} instances, {s['ground_rays']} ground rays at {s['ground_rays_per_second']/1e6:.2f} M/s, {s['collision_rays']} edge casts, ground scene {s['ground_triangles']} triangles built in {s['ground_build_seconds']:.2f} s\")"
 done
 sort -n "$work"/dtime* | awk 'NR==2 {printf "median wall %.2f s, peak memory %.0f MB\n", $1, $2/1024}'
 

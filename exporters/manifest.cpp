@@ -49,6 +49,7 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
     j["roads"].push_back({{"name", r.name}, {"planner", r.planner}, {"length_m", r.length_m}, {"width_m", r.width_m},
                           {"max_grade", r.max_grade}, {"profile_max_grade", r.profile_max_grade}, {"max_cut_m", r.max_cut_m},
                           {"max_fill_m", r.max_fill_m}, {"triangles", r.triangles}});
+  j["scatter"] = m.scatter;
   bool all = true;
   j["qa"]["files"] = json::array();
   for (const auto& q : m.qa) {

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "exporters/files.h"
 #include "exporters/landscape.h"
 
@@ -52,8 +54,10 @@ struct ManifestInfo {
   std::vector<QaSummary> qa;
   std::vector<RoadEntry> roads;
   std::optional<std::string> roads_mesh;  // meshes/roads.glb when there are roads
+  std::optional<std::string> instances_mesh;  // scatter/instances.glb when anything was scattered
   int mesh_tile_quads = 0;
   double mesh_skirt_depth_m = 0.0;
+  nlohmann::json scatter;  // the scatter stage's summary; null without species
   std::vector<StageTime> stages;
   std::vector<std::string> notes;
 };

@@ -2,6 +2,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "exporters/files.h"
@@ -9,13 +10,20 @@
 
 namespace worldsmith::exporters {
 
+// A scattered instance as the preview draws it: a disc of its footprint.
+struct PreviewDot {
+  double x = 0.0, y = 0.0, radius_m = 0.0;  // world metres
+  std::array<std::uint8_t, 3> rgb{};
+};
+
 // Writes preview/preview.png and preview/biotopes.png, north up, at most max_size
 // pixels on a side (integer box downsampling). layers are per-biotope 8-bit
 // weights in sample order (row 0 = south); road_mask (same order, may be
-// empty) draws the roads on preview.png.
+// empty) draws the roads on preview.png; dots are drawn over it in order, at
+// least one pixel each.
 void write_previews(OutputDir& out, const mesh::Heightfield& heights,
                     const std::vector<std::array<std::uint8_t, 3>>& colors,
                     const std::vector<std::vector<std::uint8_t>>& layers, int max_size,
-                    const std::vector<std::uint8_t>& road_mask = {});
+                    const std::vector<std::uint8_t>& road_mask = {}, std::span<const PreviewDot> dots = {});
 
 }  // namespace worldsmith::exporters

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <chrono>
+#include <limits>
 
 #include "exporters/landscape.h"
 #include "exporters/manifest.h"
@@ -11,6 +12,7 @@
 #include "exporters/road_files.h"
 #include "pipeline/qa.h"
 #include "pipeline/road_network.h"
+#include "pipeline/scatter_stage.h"
 #include "pipeline/terrain.h"
 #include "pipeline/terrain_meshes.h"
 #include "worldsmith_version.h"
@@ -29,6 +31,8 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
     info.stages.push_back({name, s});
   };
 
+  // Everything that can be refused is refused before the first file is written.
+  std::vector<scatter::Asset> assets = load_scatter_assets(spec);
   Terrain terrain;
   timed("terrain", [&] { terrain = generate_terrain(spec, options.tile_size, [&](double f) { log.progress(f); }); });
 
@@ -63,9 +67,6 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
       out.write("landscape/layers/road_mask.png", exporters::encode_png_gray8(w, h, image));
     }
   });
-  timed("export previews", [&] {
-    exporters::write_previews(out, terrain.heights, colors, terrain.layers, spec.exports.preview_max_size, net.mask);
-  });
 
   for (const auto& l : ms.lods)
     mesh_options.lods.push_back({l.max_error, l.max_triangles ? std::optional<std::size_t>(std::size_t(*l.max_triangles)) : std::nullopt});
@@ -73,6 +74,7 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   mesh_options.skirt_depth = float(ms.skirt_depth);
   mesh_options.draco = ms.draco && !options.no_draco;
   if (!net.empty()) mesh_options.holes = &net.holes;
+  std::string lod0_bytes, roads_bytes;  // what scatter stands on
   timed("meshes", [&] {
     const auto lods = build_terrain_meshes(terrain.heights, mesh_options, std::string("worldsmith ") + WORLDSMITH_VERSION,
                                            [&](double f) { log.progress(f); });
@@ -80,12 +82,14 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
       const auto& g = lods[k].glb;
       const std::string path = "meshes/terrain_lod" + std::to_string(k) + ".glb";
       out.write(path, std::span(reinterpret_cast<const std::uint8_t*>(g.bytes.data()), g.bytes.size()));
+      if (k == 0) lod0_bytes = g.bytes;
       info.meshes.push_back({path, int(k), g.error_bound, g.max_error, g.triangles, g.tiles.size(), g.position_step,
                              lods[k].request.max_triangles});
     }
     if (!net.empty()) {
       const auto glb = exporters::roads_glb(net.roads, terrain.heights, mesh_options.draco, std::string("worldsmith ") + WORLDSMITH_VERSION);
       out.write("meshes/roads.glb", std::span(reinterpret_cast<const std::uint8_t*>(glb.bytes.data()), glb.bytes.size()));
+      roads_bytes = glb.bytes;
       out.write("roads/roads.json", exporters::roads_json(net.roads));
       info.roads_mesh = "meshes/roads.glb";
       for (const auto& r : net.roads)
@@ -93,6 +97,17 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
                               r.max_cut, r.max_fill, r.mesh.triangles.size()});
     }
   });
+  std::vector<exporters::PreviewDot> dots;
+  if (!spec.scatter.species.empty())
+    timed("scatter", [&] {
+      const auto sc = run_scatter(spec, std::move(assets), terrain, lod0_bytes, roads_bytes, [&](double f) { log.progress(f); });
+      write_scatter_files(out, spec, sc, mesh_options.draco, info);
+      dots = preview_dots(sc);
+    });
+  timed("export previews", [&] {
+    exporters::write_previews(out, terrain.heights, colors, terrain.layers, spec.exports.preview_max_size, net.mask, dots);
+  });
+
   // The same checks `worldsmith qa` runs, on the files as written.
   std::vector<exporters::QaFileReport> qa;
   timed("qa", [&] {
@@ -101,10 +116,15 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
     std::vector<std::string> paths;
     for (const auto& m : info.meshes) paths.push_back(m.path);
     if (info.roads_mesh) paths.push_back(*info.roads_mesh);
+    if (info.instances_mesh) paths.push_back(*info.instances_mesh);
     qa.resize(paths.size());
     tbb::parallel_for(std::size_t(0), qa.size(), [&](std::size_t k) {
       QaSettings s = settings;
-      if (info.roads_mesh && paths[k] == *info.roads_mesh) s = QaSettings{};  // a road is not a heightfield tile
+      if (k >= info.meshes.size()) s = QaSettings{};  // a road or an asset is not a heightfield tile
+      if (info.instances_mesh && paths[k] == *info.instances_mesh) {
+        s.rules.require_texcoords = false;  // the assets carry no textures
+        s.rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();  // grass blades are open cards
+      }
       qa[k] = qa_file(exporters::read_file_bytes(out.root() + "/" + paths[k]), paths[k], out.root(), s);
     });
     if (info.roads_mesh) {

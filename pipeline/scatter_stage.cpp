@@ -7,6 +7,8 @@
 #include <cmath>
 
 #include "exporters/gltf.h"
+#include "exporters/instance_files.h"
+#include "worldsmith_version.h"
 #include "mesh/error.h"
 
 namespace worldsmith::pipeline {
@@ -51,8 +53,8 @@ scatter::AssetMesh asset_mesh(const std::string& path, const std::string& field)
   return m;
 }
 
-scatter::Asset load_asset(const SpeciesSpec& s, std::size_t k) {
-  const std::string at = "/scatter/species/" + std::to_string(k);
+scatter::Asset load_asset(const SpeciesSpec& s, std::size_t k, const std::string& source) {
+  const std::string at = source + ": /scatter/species/" + std::to_string(k);
   auto from = [&](const std::string& name, const std::string& path, const std::string& field) -> scatter::Asset {
     if (name.rfind("builtin:", 0) == 0) {
       auto a = scatter::builtin_asset(name.substr(8));
@@ -124,17 +126,33 @@ scatter::TriangleSoup ground_triangles(std::string_view glb, const std::string& 
   return soup;
 }
 
-ScatterOutput run_scatter(const WorldSpec& spec, const Terrain& terrain, std::string_view lod0_glb, std::string_view roads_glb,
-                          const std::function<void(double)>& progress) {
+std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
+  std::vector<scatter::Asset> assets;
+  const double area = double(spec.width - 1) * double(spec.height - 1) * spec.spacing * spec.spacing;
+  for (std::size_t k = 0; k < spec.scatter.species.size(); ++k) {
+    const SpeciesSpec& s = spec.scatter.species[k];
+    assets.push_back(load_asset(s, k, spec.source));
+    // The stage makes density x area candidates (twice the count): refuse what would not fit in memory.
+    const double expected = s.count ? 2.0 * double(*s.count) : s.density / 10000.0 * area;
+    if (expected > 2.0e8)
+      throw InputError(spec.source + ": /scatter/species/" + std::to_string(k) + " (\"" + s.name + "\"): would make " +
+                       std::to_string(std::int64_t(expected)) + " candidates in this world, more than 200 million; lower its " +
+                       (s.count ? "count" : "density"));
+  }
+  return assets;
+}
+
+ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const Terrain& terrain,
+                          std::string_view lod0_glb, std::string_view roads_glb, const std::function<void(double)>& progress) {
   ScatterOutput out;
+  out.assets = std::move(assets);
   scatter::ScatterInput in;
+  in.assets = out.assets;
   in.heights = &terrain.heights;
   in.keep_rejected = spec.scatter.write_rejected;
   for (std::size_t k = 0; k < spec.scatter.species.size(); ++k) {
     const SpeciesSpec& s = spec.scatter.species[k];
     out.names.push_back(s.name);
-    out.assets.push_back(load_asset(s, k));
-    in.assets.push_back(out.assets.back());
     scatter::SpeciesRules r;
     r.name = s.name;
     r.asset = int(k);
@@ -166,6 +184,66 @@ ScatterOutput run_scatter(const WorldSpec& spec, const Terrain& terrain, std::st
   in.ground = &ground;
   out.result = scatter::scatter(in, progress);
   return out;
+}
+
+void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const ScatterOutput& sc, bool draco,
+                         exporters::ManifestInfo& info) {
+  using nlohmann::json;
+  const auto& r = sc.result;
+  std::vector<std::string> asset_names;
+  for (const auto& a : sc.assets) asset_names.push_back(a.name);
+  out.write("scatter/instances.csv", exporters::instances_csv(r.instances, sc.names, asset_names));
+  out.write("scatter/instances_datatable.csv", exporters::instances_datatable_csv(r.instances, sc.names, asset_names));
+  out.write("scatter/instances.json", exporters::instances_json(r.instances, sc.names, asset_names));
+  if (spec.scatter.write_rejected) out.write("scatter/rejected.csv", exporters::rejected_csv(r.rejected, sc.names));
+  json files = {{"csv", "scatter/instances.csv"}, {"datatable_csv", "scatter/instances_datatable.csv"}, {"json", "scatter/instances.json"}};
+  if (!r.instances.empty()) {
+    const auto glb = exporters::instances_glb(r.instances, sc.names, sc.assets, draco, std::string("worldsmith ") + WORLDSMITH_VERSION);
+    out.write("scatter/instances.glb", std::span(reinterpret_cast<const std::uint8_t*>(glb.bytes.data()), glb.bytes.size()));
+    info.instances_mesh = "scatter/instances.glb";
+    files["glb"] = "scatter/instances.glb";
+  }
+  if (spec.scatter.write_rejected) files["rejected_csv"] = "scatter/rejected.csv";
+  json species = json::array();
+  for (std::size_t k = 0; k < sc.names.size(); ++k) {
+    const auto& st = r.stats[k];
+    json rejected = json::object();
+    for (int reason = 0; reason < scatter::kReasons; ++reason)
+      rejected[scatter::reason_name(scatter::Reason(reason))] = st.rejected[std::size_t(reason)];
+    species.push_back({{"name", sc.names[k]}, {"asset", asset_names[k]}, {"priority", spec.scatter.species[k].priority},
+                       {"candidates", st.candidates}, {"placed", st.placed}, {"rejected", rejected},
+                       {"ground_rays", st.ground_rays}, {"collision_rays", st.collision_rays}, {"seconds", st.seconds}});
+  }
+  info.scatter = {{"files", files},
+                  {"instances", r.instances.size()},
+                  {"species", species},
+                  {"ground_triangles", sc.ground_triangles},
+                  {"ground_build_seconds", sc.ground_build_seconds},
+                  {"ground_rays", r.ground_rays},
+                  {"ground_rays_per_second", r.ground_seconds > 0.0 ? double(r.ground_rays) / r.ground_seconds : 0.0},
+                  {"collision_rays", r.collision_rays},
+                  // Instances are absolute: UE centimetres in the Landscape's frame (see ue5.landscape).
+                  {"ue5", {{"units", "cm"}, {"axes", "X east, Y south, Z up"}}}};
+}
+
+std::vector<exporters::PreviewDot> preview_dots(const ScatterOutput& sc) {
+  std::vector<double> footprint(sc.assets.size());
+  std::vector<std::array<std::uint8_t, 3>> rgb(sc.assets.size());
+  for (std::size_t k = 0; k < sc.assets.size(); ++k) {
+    const auto b = sc.assets[k].render.bounds();
+    footprint[k] = 0.5 * std::max(b[1][0] - b[0][0], b[1][1] - b[0][1]);
+    for (int c = 0; c < 3; ++c)  // linear colour to sRGB, brightened so dark foliage shows on the hillshade
+      rgb[k][std::size_t(c)] = std::uint8_t(std::clamp(std::lround(255.0 * std::pow(std::min(1.0, 1.6 * sc.assets[k].color[std::size_t(c)]), 1.0 / 2.2)), 0L, 255L));
+  }
+  std::vector<std::size_t> order(sc.assets.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return footprint[a] < footprint[b]; });
+  std::vector<exporters::PreviewDot> dots;
+  dots.reserve(sc.result.instances.size());
+  for (const std::size_t s : order)
+    for (const auto& i : sc.result.instances)
+      if (std::size_t(i.species) == s) dots.push_back({i.position[0], i.position[1], footprint[s] * i.scale, rgb[s]});
+  return dots;
 }
 
 }  // namespace worldsmith::pipeline

@@ -5,6 +5,9 @@
 #include <string_view>
 #include <vector>
 
+#include "exporters/files.h"
+#include "exporters/manifest.h"
+#include "exporters/preview.h"
 #include "pipeline/spec.h"
 #include "pipeline/terrain.h"
 #include "scatter/ground.h"
@@ -24,10 +27,23 @@ struct ScatterOutput {
 // world metres; vertical triangles (skirts) are left out: nothing stands on them.
 scatter::TriangleSoup ground_triangles(std::string_view glb, const std::string& name);
 
-// Loads the species' assets (InputError naming /scatter/species/<k>/asset for
-// a file that is not a usable glTF), makes each species' density map from the
-// biotope weights, noise and mask, and places every species on the ground.
-ScatterOutput run_scatter(const WorldSpec& spec, const Terrain& terrain, std::string_view lod0_glb,
-                          std::string_view roads_glb, const std::function<void(double)>& progress = {});
+// The species' assets, one per species, loaded before anything is written:
+// InputError naming /scatter/species/<k>/asset (or /collision) for a file that
+// is not a usable glTF, or for a species that would need too many candidates.
+std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec);
+
+// Makes each species' density map from the biotope weights, noise and mask,
+// and places every species on the ground.
+ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const Terrain& terrain,
+                          std::string_view lod0_glb, std::string_view roads_glb,
+                          const std::function<void(double)>& progress = {});
+
+// Writes scatter/instances.csv, instances_datatable.csv, instances.json,
+// instances.glb (and rejected.csv when the spec asks) and fills info.scatter.
+void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const ScatterOutput& sc, bool draco,
+                         exporters::ManifestInfo& info);
+
+// Every instance as a preview dot of its footprint, the smallest species drawn first.
+std::vector<exporters::PreviewDot> preview_dots(const ScatterOutput& sc);
 
 }  // namespace worldsmith::pipeline

@@ -104,10 +104,9 @@ AssetMesh lumpy_sphere(std::uint64_t seed, double lump, double sx, double sy, do
 Asset make_tree() {
   Asset a;
   a.name = "builtin:tree";
-  add_frustum(a.collision, 6, 0.25, -0.5, 0.18, 3.0);  // the trunk, sunk half a metre
+  add_frustum(a.collision, 6, 0.25, -0.5, 0.18, 2.3);  // the trunk, sunk half a metre
   a.render = a.collision;
-  add_frustum(a.render, 8, 2.2, 2.4, 0.0, 6.5);
-  add_frustum(a.render, 8, 1.6, 4.8, 0.0, 8.5);
+  add_frustum(a.render, 8, 2.2, 2.4, 0.0, 8.5);  // the crown, clear of the trunk: no self-intersection
   a.color = {0.05f, 0.16f, 0.04f};
   return a;
 }
@@ -115,13 +114,13 @@ Asset make_tree() {
 Asset make_grass() {
   Asset a;
   a.name = "builtin:grass";
-  for (int k = 0; k < 3; ++k) {  // three blades crossed at 60 degrees, each a leaning quad
-    const double ang = kPi * k / 3.0, c = std::cos(ang) * 0.25, s = std::sin(ang) * 0.25;
+  for (int k = 0; k < 3; ++k) {  // three blades fanning out from the centre, leaning outwards; none crosses another
+    const double ang = 2.0 * kPi * k / 3.0, c = std::cos(ang), s = std::sin(ang);
     const auto b = std::uint32_t(a.render.positions.size());
-    add_vertex(a.render, -c, -s, -0.05);
-    add_vertex(a.render, c, s, -0.05);
-    add_vertex(a.render, c * 0.4 + 0.05, s * 0.4, 0.6);
-    add_vertex(a.render, -c * 0.4 + 0.05, -s * 0.4, 0.6);
+    add_vertex(a.render, 0.04 * c, 0.04 * s, -0.05);
+    add_vertex(a.render, 0.22 * c, 0.22 * s, -0.05);
+    add_vertex(a.render, 0.36 * c, 0.36 * s, 0.55);
+    add_vertex(a.render, 0.16 * c, 0.16 * s, 0.6);
     a.render.triangles.push_back({b, b + 1, b + 2});
     a.render.triangles.push_back({b, b + 2, b + 3});
   }

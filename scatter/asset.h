@@ -28,8 +28,8 @@ struct Asset {
 };
 
 // The built-in proxies, generated in code so that a world scatters without
-// external files: "tree" (trunk and two cones; collides with its trunk),
-// "rock" (a lumpy icosphere), "bush" (a squat lumpy icosphere), "grass" (three crossed blades).
+// external files: "tree" (a trunk and a cone; collides with its trunk),
+// "rock" (a lumpy icosphere), "bush" (a squat lumpy icosphere), "grass" (three blades fanning out).
 std::optional<Asset> builtin_asset(std::string_view name);
 const std::vector<std::string>& builtin_asset_names();
 

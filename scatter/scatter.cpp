@@ -1,6 +1,7 @@
 #include "scatter/scatter.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <atomic>
@@ -9,8 +10,10 @@
 #include <memory>
 #include <numbers>
 #include <numeric>
+#include <span>
 
 #include "mesh/error.h"
+#include "mesh/huge_pages.h"
 
 namespace worldsmith::scatter {
 
@@ -32,6 +35,7 @@ const char* reason_name(Reason r) {
 namespace {
 
 using Vec3 = std::array<double, 3>;
+using mesh::BigVector;  // first touches of big arrays cost far less in huge pages
 using clock_type = std::chrono::steady_clock;
 
 // Counter-based hashing: every random choice is a function of (seed, cell, slot, purpose).
@@ -45,6 +49,7 @@ std::uint64_t hash(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::ui
   return mix(mix(mix(mix(seed) ^ a) ^ b) ^ c);
 }
 double unit(std::uint64_t h) { return double(h >> 11) * 0x1.0p-53; }
+double sq(double v) { return v * v; }
 
 enum Purpose : std::uint64_t { kCount = 1, kX, kY, kRank, kThin, kYaw, kScale };
 
@@ -90,15 +95,20 @@ bool bodies_collide(const Body& a, const Shape& sa, const Body& b, const Shape& 
   const double reach = a.s * sa.radius + b.s * sb.radius;
   if (dx * dx + dy * dy + dz * dz >= reach * reach) return false;
   auto one_way = [&rays](const Body& from, const Shape& f, const Body& into, const Shape& i) {
-    const AssetMesh& m = f.scene->mesh();
-    std::vector<Vec3> local(m.positions.size());
+    // Broad phase: the corners of `from`'s box, in `into`'s frame, against `into`'s box.
     Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-    for (std::size_t k = 0; k < local.size(); ++k) {
-      local[k] = to_local(into, to_world(from, m.positions[k]));
-      for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], local[k][c]), hi[c] = std::max(hi[c], local[k][c]);
+    for (int c = 0; c < 8; ++c) {
+      const std::array<float, 3> corner{f.box[c & 1][0], f.box[(c >> 1) & 1][1], f.box[(c >> 2) & 1][2]};
+      const Vec3 q = to_local(into, to_world(from, corner));
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], q[a]), hi[a] = std::max(hi[a], q[a]);
     }
     if (!box_overlaps(i.box, lo, hi)) return false;
-    std::vector<std::array<float, 3>> s0, s1;
+    const AssetMesh& m = f.scene->mesh();
+    thread_local std::vector<Vec3> local;
+    thread_local std::vector<std::array<float, 3>> s0, s1;
+    local.resize(m.positions.size());
+    for (std::size_t k = 0; k < local.size(); ++k) local[k] = to_local(into, to_world(from, m.positions[k]));
+    s0.clear(), s1.clear();
     for (const auto& e : f.scene->edges()) {
       const Vec3 &p = local[e[0]], &q = local[e[1]];
       const Vec3 elo{std::min(p[0], q[0]), std::min(p[1], q[1]), std::min(p[2], q[2])};
@@ -140,6 +150,43 @@ class Grid {
   double x0_, y0_, cell_;
   int nx_ = 1, ny_ = 1;
   std::vector<std::vector<std::uint32_t>> cells_;
+};
+
+// Points by cell, built once: items sorted by cell (then by index), visited cell by cell.
+class PointIndex {
+ public:
+  PointIndex(double x0, double y0, double x1, double y1, double cell, std::size_t n,
+             const std::function<std::array<double, 2>(std::size_t)>& at)
+      : x0_(x0), y0_(y0), cell_(cell) {
+    nx_ = std::max(1, int(std::ceil((x1 - x0) / cell)) + 1);
+    ny_ = std::max(1, int(std::ceil((y1 - y0) / cell)) + 1);
+    start_.assign(std::size_t(nx_) * std::size_t(ny_) + 1, 0);
+    std::vector<std::uint32_t> cell_of(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto p = at(k);
+      cell_of[k] = std::uint32_t(std::size_t(cy(p[1])) * std::size_t(nx_) + std::size_t(cx(p[0])));
+      ++start_[cell_of[k] + 1];
+    }
+    for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    items_.resize(n);
+    std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+    for (std::size_t k = 0; k < n; ++k) items_[fill[cell_of[k]]++] = std::uint32_t(k);
+  }
+  template <class F>
+  void visit(double xa, double ya, double xb, double yb, F&& f) const {
+    for (int j = cy(ya); j <= cy(yb); ++j)
+      for (int i = cx(xa); i <= cx(xb); ++i) {
+        const std::size_t c = std::size_t(j) * std::size_t(nx_) + std::size_t(i);
+        for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) f(items_[k]);
+      }
+  }
+
+ private:
+  int cx(double x) const { return std::clamp(int(std::floor((x - x0_) / cell_)), 0, nx_ - 1); }
+  int cy(double y) const { return std::clamp(int(std::floor((y - y0_) / cell_)), 0, ny_ - 1); }
+  double x0_, y0_, cell_;
+  int nx_ = 1, ny_ = 1;
+  std::vector<std::uint32_t> start_, items_;
 };
 
 // Means of the heightfield over square windows, from a summed-area table.
@@ -234,8 +281,10 @@ class RoadTriangles {
   }
   // Does the body's collision mesh cross a road triangle?
   bool collide(const Body& b, const Shape& shape, const GroundScene& ground, std::size_t& rays) const {
+    if (soup_.triangles.empty()) return false;
     const double r = b.s * shape.radius;
-    std::vector<std::uint32_t> near;
+    thread_local std::vector<std::uint32_t> near;
+    near.clear();
     grid_.visit(b.p[0] - r, b.p[1] - r, b.p[0] + r, b.p[1] + r, [&](std::uint32_t k) {
       Vec3 lo, hi;
       bounds(k, lo, hi);
@@ -295,6 +344,7 @@ struct Candidate {
   double x = 0.0, y = 0.0;
   std::uint64_t rank = 0;
   std::uint64_t key = 0;  // cell and slot: breaks rank ties
+  std::optional<GroundHit> hit;
 };
 
 double bilinear(const std::vector<float>& map, const mesh::Heightfield& f, double x, double y) {
@@ -311,7 +361,7 @@ double bilinear(const std::vector<float>& map, const mesh::Heightfield& f, doubl
 // Candidates of one species: a jittered grid whose cells each hold the expected
 // number of points (one more with the fractional chance), thinned by the density
 // map. Cells are only a way to count: the points carry no trace of them.
-std::vector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>& map, const mesh::Heightfield& f,
+BigVector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>& map, const mesh::Heightfield& f,
                                   double per_m2) {
   if (!(per_m2 > 0.0)) return {};
   const double x0 = f.origin_x(), y0 = f.origin_y();
@@ -342,7 +392,10 @@ std::vector<Candidate> candidates(const SpeciesRules& s, const std::vector<float
       }
     }
   });
-  std::vector<Candidate> all;
+  std::size_t n = 0;
+  for (const auto& r : rows) n += r.size();
+  BigVector<Candidate> all;
+  all.reserve(n);
   for (auto& r : rows) all.insert(all.end(), r.begin(), r.end());
   return all;
 }
@@ -376,11 +429,14 @@ ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>&
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return in.species[a].priority > in.species[b].priority; });
 
-  std::vector<Body> placed;  // every species placed so far
-  Grid placed_grid(x0, y0, x1, y1, 8.0);
+  BigVector<Body> placed;  // every species placed so far
+  auto index_placed = [&] {
+    return PointIndex(x0, y0, x1, y1, 8.0, placed.size(), [&](std::size_t k) { return std::array<double, 2>{placed[k].p[0], placed[k].p[1]}; });
+  };
+  PointIndex placed_grid = index_placed();
   double placed_reach = 0.0;  // the largest radius of influence of anything placed
 
-  std::vector<std::vector<Instance>> per_species(ns);
+  std::vector<BigVector<Instance>> per_species(ns);
   std::vector<std::vector<Rejected>> rejected_per(ns);
   for (std::size_t step = 0; step < ns; ++step) {
     const auto t0 = clock_type::now();
@@ -399,27 +455,35 @@ ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>&
       area *= f.spacing() * f.spacing();
       per_m2 = area > 0.0 ? 2.0 * double(s.count) / area : 0.0;
     }
-    std::vector<Candidate> cand = candidates(s, map, f, per_m2);
-    std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
-      return a.rank != b.rank ? a.rank < b.rank : a.key < b.key;
-    });
+    BigVector<Candidate> cand = candidates(s, map, f, per_m2);
     st.candidates = cand.size();
 
-    // 1. Ground: one ray each, in packets.
-    std::vector<std::optional<GroundHit>> hits(cand.size());
+    auto lap = [&, last = t0](int phase) mutable {
+      const auto now = clock_type::now();
+      st.phase_seconds[std::size_t(phase)] += std::chrono::duration<double>(now - last).count();
+      last = now;
+    };
+    lap(0);
+    // 1. Ground: one ray each, in packets, in the candidates' row order (coherent rays).
     const auto tg = clock_type::now();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
       std::vector<double> xs, ys;
+      std::vector<std::optional<GroundHit>> h(r.size());
       for (std::size_t k = r.begin(); k < r.end(); ++k) xs.push_back(cand[k].x), ys.push_back(cand[k].y);
-      in.ground->cast_down(xs.data(), ys.data(), xs.size(), hits.data() + r.begin());
+      in.ground->cast_down(xs.data(), ys.data(), xs.size(), h.data());
+      for (std::size_t k = r.begin(); k < r.end(); ++k) cand[k].hit = h[k - r.begin()];
     });
     result.ground_seconds += std::chrono::duration<double>(clock_type::now() - tg).count();
     st.ground_rays = cand.size();
+    tbb::parallel_sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
+      return a.rank != b.rank ? a.rank < b.rank : a.key < b.key;
+    });
 
+    lap(1);
     // 2. The rules of the place, and the transform, per candidate.
     constexpr int kAlive = -1;
-    std::vector<int> verdict(cand.size(), kAlive);
-    std::vector<Body> body(cand.size());
+    BigVector<int> verdict(cand.size(), kAlive);
+    BigVector<Body> body(cand.size());
     const double slope_cos_min = std::cos(s.slope_deg.max * std::numbers::pi / 180.0);
     const double slope_cos_max = std::cos(s.slope_deg.min * std::numbers::pi / 180.0);
     double road_cap = 0.0;
@@ -430,8 +494,8 @@ ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>&
       std::size_t rays = 0;
       for (std::size_t k = r.begin(); k < r.end(); ++k) {
         const Candidate& c = cand[k];
-        if (!hits[k]) { verdict[k] = int(Reason::no_ground); continue; }
-        const GroundHit& h = *hits[k];
+        if (!c.hit) { verdict[k] = int(Reason::no_ground); continue; }
+        const GroundHit& h = *c.hit;
         if (!s.altitude.contains(h.z)) { verdict[k] = int(Reason::altitude); continue; }
         // Compare cosines with a little slack so a rule of [0, 90] never refuses by rounding.
         if (h.normal[2] < slope_cos_min - 1e-12 || h.normal[2] > slope_cos_max + 1e-12) { verdict[k] = int(Reason::slope); continue; }
@@ -445,10 +509,7 @@ ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>&
           if (d >= cap) d = 1e300;  // farther than any bound asks about
           if (h.road) d = -d;
           if (!s.road_distance.contains(d)) { verdict[k] = int(Reason::road); continue; }
-        } else if (!s.road_distance.contains(1e300)) {
-          verdict[k] = int(Reason::road);
-          continue;
-        }
+        }  // a world without roads: the rule has nothing to measure
         Body& b = body[k];
         b.species = int(si);
         b.rank = c.rank;
@@ -469,9 +530,9 @@ ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>&
           if (why == int(Reason::priority)) return;
           const Body& o = placed[p];
           const SpeciesRules& os = in.species[std::size_t(o.species)];
-          const double d = std::hypot(o.p[0] - c.x, o.p[1] - c.y);
-          if (d < os.priority_radius) why = int(Reason::priority);
-          else if (why == kAlive && d < std::max(s.spacing_others, os.spacing_others)) why = int(Reason::spacing);
+          const double d2 = sq(o.p[0] - c.x) + sq(o.p[1] - c.y);
+          if (d2 < sq(os.priority_radius)) why = int(Reason::priority);
+          else if (why == kAlive && d2 < sq(std::max(s.spacing_others, os.spacing_others))) why = int(Reason::spacing);
         });
         if (why == kAlive && s.collide)
           placed_grid.visit(c.x - q, c.y - q, c.x + q, c.y + q, [&](std::uint32_t p) {
@@ -485,6 +546,7 @@ ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>&
       collision_rays += rays;
     });
 
+    lap(2);
     // 4. Among the species itself: the greedy choice in rank order (each
     // candidate kept unless an earlier-ranked kept one conflicts with it),
     // found in parallel rounds. A candidate is decided once every earlier
@@ -493,34 +555,49 @@ ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>&
     for (std::size_t k = 0; k < cand.size(); ++k)
       if (verdict[k] == kAlive) alive.push_back(std::uint32_t(k));
     const double reach = std::max(s.spacing, s.collide ? 2.0 * s.scale.max * shape.radius : 0.0);
-    Grid own(x0, y0, x1, y1, std::max(reach, 0.5));
-    for (std::uint32_t a = 0; a < alive.size(); ++a) own.insert(cand[alive[a]].x, cand[alive[a]].y, a);
-    std::vector<std::vector<std::uint32_t>> earlier(alive.size());  // earlier-ranked neighbours within reach
-    tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t a) {
+    const PointIndex own(x0, y0, x1, y1, std::max(reach, 0.5), alive.size(),
+                         [&](std::size_t a) { return std::array<double, 2>{cand[alive[a]].x, cand[alive[a]].y}; });
+    // Earlier-ranked neighbours within reach, as offsets into one array (counted, then filled).
+    std::vector<std::uint32_t> first(alive.size() + 1, 0), earlier;
+    auto neighbours = [&](std::size_t a, auto&& f) {
       const Candidate& c = cand[alive[a]];
       own.visit(c.x - reach, c.y - reach, c.x + reach, c.y + reach, [&](std::uint32_t o) {
-        if (o < a && std::hypot(cand[alive[o]].x - c.x, cand[alive[o]].y - c.y) < reach) earlier[a].push_back(o);
+        if (o < a && sq(cand[alive[o]].x - c.x) + sq(cand[alive[o]].y - c.y) < sq(reach)) f(o);
       });
-      std::sort(earlier[a].begin(), earlier[a].end());
+    };
+    tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t a) {
+      std::uint32_t n = 0;
+      neighbours(a, [&](std::uint32_t) { ++n; });
+      first[a + 1] = n;
+    });
+    for (std::size_t a = 0; a < alive.size(); ++a) first[a + 1] += first[a];
+    earlier.resize(first.back());
+    tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t a) {
+      std::uint32_t at = first[a];
+      neighbours(a, [&](std::uint32_t o) { earlier[at++] = o; });
+      std::sort(earlier.begin() + first[a], earlier.begin() + first[a + 1]);
     });
     enum : std::uint8_t { kOpen, kKept, kSpaced, kCollided };
     std::vector<std::uint8_t> state(alive.size(), kOpen), next(alive.size(), kOpen);
-    std::vector<std::uint32_t> cursor(alive.size(), 0), open(alive.size());
+    std::vector<std::uint32_t> cursor(first.begin(), first.end() - 1), open(alive.size());
     std::iota(open.begin(), open.end(), 0u);
+    std::size_t rounds = 0;
     while (!open.empty()) {
+      ++rounds;
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, open.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
         std::size_t rays = 0;
         for (std::size_t n = r.begin(); n < r.end(); ++n) {
           const std::uint32_t a = open[n];
           auto& cur = cursor[a];
-          while (cur < earlier[a].size() && state[earlier[a][cur]] != kOpen) ++cur;
-          if (cur < earlier[a].size()) continue;  // wait for an earlier neighbour
+          while (cur < first[a + 1] && state[earlier[cur]] != kOpen) ++cur;
+          if (cur < first[a + 1]) continue;  // wait for an earlier neighbour
           std::uint8_t v = kKept;
           const Candidate& c = cand[alive[a]];
-          for (const std::uint32_t o : earlier[a])
-            if (state[o] == kKept && std::hypot(cand[alive[o]].x - c.x, cand[alive[o]].y - c.y) < s.spacing) { v = kSpaced; break; }
+          const std::span<const std::uint32_t> mine(earlier.data() + first[a], first[a + 1] - first[a]);
+          for (const std::uint32_t o : mine)
+            if (state[o] == kKept && sq(cand[alive[o]].x - c.x) + sq(cand[alive[o]].y - c.y) < sq(s.spacing)) { v = kSpaced; break; }
           if (v == kKept && s.collide)
-            for (const std::uint32_t o : earlier[a])
+            for (const std::uint32_t o : mine)
               if (state[o] == kKept && bodies_collide(body[alive[a]], shape, body[alive[o]], shape, rays)) { v = kCollided; break; }
           next[a] = v;
         }
@@ -541,27 +618,35 @@ ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>&
       else ++kept;
     }
 
+    st.rounds = rounds;
+    lap(3);
     // 5. Keep them, in rank order, for the species after.
     st.collision_rays = collision_rays.load();
+    per_species[si].reserve(kept);
+    placed.reserve(placed.size() + kept);
     for (std::size_t k = 0; k < cand.size(); ++k) {
       if (verdict[k] != kAlive) {
         ++st.rejected[std::size_t(verdict[k])];
         if (in.keep_rejected)
-          rejected_per[si].push_back({int(si), {cand[k].x, cand[k].y, hits[k] ? hits[k]->z : 0.0}, Reason(verdict[k])});
+          rejected_per[si].push_back({int(si), {cand[k].x, cand[k].y, cand[k].hit ? cand[k].hit->z : 0.0}, Reason(verdict[k])});
         continue;
       }
       const Body& b = body[k];
       per_species[si].push_back({int(si), b.p, b.r, b.s, b.rank});
       placed.push_back(b);
-      placed_grid.insert(b.p[0], b.p[1], std::uint32_t(placed.size() - 1));
     }
+    placed_grid = index_placed();
     st.placed = per_species[si].size();
     placed_reach = std::max({placed_reach, s.priority_radius, s.spacing_others, s.collide ? s.scale.max * shape.radius : 0.0});
     result.ground_rays += st.ground_rays;
     result.collision_rays += st.collision_rays;
+    lap(4);
     st.seconds = std::chrono::duration<double>(clock_type::now() - t0).count();
     if (progress) progress(double(step + 1) / double(ns));
   }
+  std::size_t total = 0;
+  for (const auto& p : per_species) total += p.size();
+  result.instances.reserve(total);
   for (std::size_t si = 0; si < ns; ++si) {
     result.instances.insert(result.instances.end(), per_species[si].begin(), per_species[si].end());
     result.rejected.insert(result.rejected.end(), rejected_per[si].begin(), rejected_per[si].end());

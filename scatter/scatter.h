@@ -64,7 +64,11 @@ struct SpeciesStats {
   std::size_t placed = 0;
   std::array<std::size_t, kReasons> rejected{};
   std::size_t ground_rays = 0, collision_rays = 0;
+  std::size_t rounds = 0;      // parallel rounds of the rank-order choice
   double seconds = 0.0;
+  // Wall time of: candidates, ground casts (and rank sort), place rules and
+  // earlier species, the species' own choice, bookkeeping.
+  std::array<double, 5> phase_seconds{};
 };
 
 struct ScatterInput {

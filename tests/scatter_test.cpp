@@ -214,9 +214,10 @@ TEST(Scatter, PriorityClaimsSpaceAndLowerSpeciesNeverMoveHigherOnes) {
   ASSERT_EQ(trees_both.size(), alone.instances.size());
   for (std::size_t k = 0; k < trees_both.size(); ++k) EXPECT_EQ(trees_both[k].position, alone.instances[k].position);
   EXPECT_GT(both.stats[0].rejected[int(scatter::Reason::priority)], 0u);
-  for (const auto& b : both.instances)
-    if (b.species == 0)
-      for (const auto& t : trees_both) ASSERT_GE(std::hypot(b.position[0] - t.position[0], b.position[1] - t.position[1]), 3.0);
+  for (const auto& b : both.instances) {
+    if (b.species != 0) continue;
+    for (const auto& t : trees_both) ASSERT_GE(std::hypot(b.position[0] - t.position[0], b.position[1] - t.position[1]), 3.0);
+  }
   EXPECT_EQ(crossing_pairs(in, both.instances), 0u);
 
   // A new seed for the bushes moves no tree; the bushes' own candidates depend on their seed alone.
@@ -266,6 +267,36 @@ TEST(Scatter, CountAndDensityMapAreHonoured) {
   const auto res = scatter::scatter(in);
   EXPECT_EQ(res.instances.size(), 300u);
   for (const auto& i : res.instances) EXPECT_GE(i.position[0], w.heights.x_of(kSize / 2));
+}
+
+}  // namespace
+
+namespace {
+
+// Candidates are counted in cells of sqrt(4 / density) metres, and the choice
+// runs in rank order over the whole world: near saturation, the instances'
+// positions within those cells must still be uniform (no grid shows).
+TEST(Scatter, NoCellGridShowsEvenAtSaturation) {
+  World w;
+  auto in = w.input();
+  in.assets.push_back(*scatter::builtin_asset("grass"));
+  auto s = rocks(2.0, 0.55);  // about 80 % of what random packing at 0.55 m holds
+  s.collide = false;
+  in.species.push_back(s);
+  const auto res = scatter::scatter(in);
+  ASSERT_GT(res.instances.size(), 20000u);
+  const double g = std::sqrt(4.0 / 2.0);
+  std::array<std::size_t, 10> bx{}, by{};
+  for (const auto& i : res.instances) {
+    const double fx = std::fmod((i.position[0] - w.heights.origin_x()) / g, 1.0), fy = std::fmod((i.position[1] - w.heights.origin_y()) / g, 1.0);
+    ++bx[std::min<std::size_t>(9, std::size_t(fx * 10))];
+    ++by[std::min<std::size_t>(9, std::size_t(fy * 10))];
+  }
+  const double mean = double(res.instances.size()) / 10.0;
+  for (int k = 0; k < 10; ++k) {
+    EXPECT_NEAR(double(bx[std::size_t(k)]), mean, 0.05 * mean) << "x bin " << k;
+    EXPECT_NEAR(double(by[std::size_t(k)]), mean, 0.05 * mean) << "y bin " << k;
+  }
 }
 
 }  // namespace
