@@ -79,4 +79,4 @@ static void BM_Scatter2kmMillion(benchmark::State& state) {
   for (const auto& s : r.stats) rounds = std::max(rounds, s.rounds);
   state.counters["max_rounds"] = double(rounds);
 }
-BENCHMARK(BM_Scatter2kmMillion)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_Scatter2kmMillion)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
