@@ -59,7 +59,7 @@ struct InstancesGlb {
   std::size_t instances = 0;
 };
 
-// meshes/instances.glb: one node per species with instances, named after it,
+// scatter/instances.glb: one node per species with instances, named after it,
 // holding the species' render mesh once (glTF axes, smooth normals, Draco on a
 // 1/4096 m grid unless draco is false; a material of its own in Asset::color,
 // double-sided for "builtin:grass") and every instance of it in

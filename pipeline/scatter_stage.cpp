@@ -21,18 +21,28 @@ std::array<double, 3> transform(const std::array<double, 16>& m, const float* p)
   return exporters::from_gltf(g);
 }
 
-// Every triangle of a glTF's default scene, in world axes (asset files' own frame).
-scatter::AssetMesh asset_mesh(const std::string& path, const std::string& field) {
+// UE's names for collision meshes inside an asset file (UCX_ convex, UBX_ box,
+// USP_ sphere, UCP_ capsule): they collide and are not drawn.
+bool is_collision_node(const std::string& name) {
+  for (const char* prefix : {"UCX_", "UBX_", "USP_", "UCP_"})
+    if (name.rfind(prefix, 0) == 0) return true;
+  return false;
+}
+
+// Every triangle of a glTF's default scene, in world axes (asset files' own
+// frame): the drawn ones into render, those of UE collision nodes into collision.
+scatter::Asset asset_file(const std::string& path, const std::string& field) {
   std::vector<exporters::ReadPrimitive> prims;
   try {
     prims = exporters::read_gltf_file(path);
   } catch (const InputError& e) {
     throw InputError(field + ": " + e.what());
   }
-  scatter::AssetMesh m;
+  scatter::Asset a;
   for (const auto& p : prims) {
     if (!p.defects.empty()) throw InputError(field + ": " + path + ": " + p.name + ": " + p.defects.front());
     if (p.mode != 4) throw InputError(field + ": " + path + ": " + p.name + ": only triangle primitives can be scattered (mode " + std::to_string(p.mode) + ")");
+    scatter::AssetMesh& m = is_collision_node(p.name) ? a.collision : a.render;
     const auto base = std::uint32_t(m.positions.size());
     const std::size_t n = p.data.vertex_count();
     for (std::size_t k = 0; k < n; ++k) {
@@ -47,10 +57,13 @@ scatter::AssetMesh asset_mesh(const std::string& path, const std::string& field)
       m.triangles.push_back(tri);
     }
   }
-  if (m.triangles.empty()) throw InputError(field + ": " + path + ": has no triangles");
-  if (m.radius() > 1000.0)
-    throw InputError(field + ": " + path + ": reaches " + std::to_string(m.radius()) + " m from its origin; an asset's origin is its base (metres, +Y up)");
-  return m;
+  if (a.render.triangles.empty()) throw InputError(field + ": " + path + ": has no triangles to draw");
+  if (a.collision.triangles.empty()) a.collision = a.render;
+  for (const auto* m : {&a.render, &a.collision})
+    if (m->radius() > 1000.0)
+      throw InputError(field + ": " + path + ": reaches " + std::to_string(m->radius()) +
+                       " m from its origin; an asset's origin is its base (metres, +Y up)");
+  return a;
 }
 
 scatter::Asset load_asset(const SpeciesSpec& s, std::size_t k, const std::string& source) {
@@ -61,13 +74,12 @@ scatter::Asset load_asset(const SpeciesSpec& s, std::size_t k, const std::string
       if (!a) throw InputError(field + ": unknown built-in asset \"" + name + "\"");
       return *a;
     }
-    scatter::Asset a;
+    scatter::Asset a = asset_file(path, field);
     a.name = name;
-    a.render = asset_mesh(path, field);
-    a.collision = a.render;
     return a;
   };
   scatter::Asset a = from(s.asset, s.asset_path, at + "/asset");
+  // A separate collision file: its collision nodes if it has any, else all it draws.
   if (!s.collision.empty()) a.collision = from(s.collision, s.collision_path, at + "/collision").collision;
   return a;
 }
@@ -212,7 +224,11 @@ void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const
       rejected[scatter::reason_name(scatter::Reason(reason))] = st.rejected[std::size_t(reason)];
     species.push_back({{"name", sc.names[k]}, {"asset", asset_names[k]}, {"priority", spec.scatter.species[k].priority},
                        {"candidates", st.candidates}, {"placed", st.placed}, {"rejected", rejected},
-                       {"ground_rays", st.ground_rays}, {"collision_rays", st.collision_rays}, {"seconds", st.seconds}});
+                       {"ground_rays", st.ground_rays}, {"collision_rays", st.collision_rays}, {"rounds", st.rounds},
+                       {"seconds", st.seconds},
+                       {"phase_seconds", {{"candidates", st.phase_seconds[0]}, {"ground", st.phase_seconds[1]},
+                                          {"rules", st.phase_seconds[2]}, {"choice", st.phase_seconds[3]},
+                                          {"keep", st.phase_seconds[4]}}}});
   }
   info.scatter = {{"files", files},
                   {"instances", r.instances.size()},

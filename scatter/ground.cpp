@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <set>
+#include <map>
 #include <stdexcept>
 #include <string>
 
@@ -200,17 +200,46 @@ AssetScene::AssetScene(const AssetMesh& mesh) : impl_(std::make_unique<Impl>()),
   impl_->scene = new_scene();
   attach_triangles(impl_->scene, mesh.positions, mesh.triangles);
   rtcCommitScene(impl_->scene);
-  std::set<std::array<std::uint32_t, 2>> unique;
+  std::map<std::array<std::uint32_t, 2>, int> uses;
   for (const auto& t : mesh.triangles)
     for (int e = 0; e < 3; ++e) {
       const auto [a, b] = std::minmax(t[e], t[(e + 1) % 3]);
-      if (a != b) unique.insert({a, b});
+      if (a != b) ++uses[{a, b}];
     }
-  edges_.assign(unique.begin(), unique.end());
+  closed_ = !uses.empty();
+  for (const auto& [e, n] : uses) {
+    edges_.push_back(e);
+    closed_ = closed_ && n == 2;
+  }
 }
 
 AssetScene::~AssetScene() {
   if (impl_ && impl_->scene) rtcReleaseScene(impl_->scene);
+}
+
+bool AssetScene::contains(const std::array<float, 3>& p) const {
+  if (!closed_) return false;
+  // A direction no built-in edge or face lies along, so the ray meets faces, not edges.
+  const float d[3] = {0.8660254f, 0.4226183f, 0.2672612f};
+  RTCIntersectContext context;
+  int crossings = 0;
+  float from = 0.0f;
+  for (int guard = 0; guard < 1000; ++guard) {
+    RTCRayHit rh;
+    rh.ray.org_x = p[0], rh.ray.org_y = p[1], rh.ray.org_z = p[2];
+    rh.ray.dir_x = d[0], rh.ray.dir_y = d[1], rh.ray.dir_z = d[2];
+    rh.ray.tnear = from;
+    rh.ray.tfar = std::numeric_limits<float>::infinity();
+    rh.ray.mask = 0xffffffffu, rh.ray.time = 0.0f, rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcInitIntersectContext(&context);
+    rtcIntersect1(impl_->scene, &context, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
+    ++crossings;
+    from = std::nextafter(rh.ray.tfar, std::numeric_limits<float>::infinity()) * 1.0000005f + 1e-7f;
+  }
+  return crossings % 2 == 1;
 }
 
 bool AssetScene::any_segment_hits(const std::array<float, 3>* a, const std::array<float, 3>* b, std::size_t n) const {

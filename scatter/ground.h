@@ -58,6 +58,11 @@ class AssetScene {
   AssetScene& operator=(const AssetScene&) = delete;
   // Does any of the segments (a[k], b[k]) (asset frame) cross a triangle? Thread-safe.
   bool any_segment_hits(const std::array<float, 3>* a, const std::array<float, 3>* b, std::size_t n) const;
+  // Is the point (asset frame) inside the mesh? Only a closed mesh (every edge
+  // shared by two triangles) has an inside; an open one contains nothing.
+  // The parity of the crossings of one skewed ray. Thread-safe.
+  bool contains(const std::array<float, 3>& p) const;
+  bool closed() const { return closed_; }
   const AssetMesh& mesh() const { return mesh_; }
   // Unique undirected edges of the mesh (vertex index pairs).
   const std::vector<std::array<std::uint32_t, 2>>& edges() const { return edges_; }
@@ -67,6 +72,7 @@ class AssetScene {
   std::unique_ptr<Impl> impl_;
   AssetMesh mesh_;
   std::vector<std::array<std::uint32_t, 2>> edges_;
+  bool closed_ = false;
 };
 
 }  // namespace worldsmith::scatter

@@ -11,6 +11,7 @@
 #include <numbers>
 #include <numeric>
 #include <span>
+#include <stdexcept>
 
 #include "mesh/error.h"
 #include "mesh/huge_pages.h"
@@ -120,7 +121,14 @@ bool bodies_collide(const Body& a, const Shape& sa, const Body& b, const Shape& 
     rays += s0.size();
     return !s0.empty() && i.scene->any_segment_hits(s0.data(), s1.data(), s0.size());
   };
-  return one_way(b, sb, a, sa) || one_way(a, sa, b, sb);
+  if (one_way(b, sb, a, sa) || one_way(a, sa, b, sb)) return true;
+  // No triangles cross: the meshes are apart, or one closed mesh holds the other whole.
+  auto inside = [](const Body& outer, const Shape& o, const Body& inner, const Shape& i) {
+    if (!o.scene->closed()) return false;
+    const Vec3 q = to_local(outer, to_world(inner, i.scene->mesh().positions.front()));
+    return box_overlaps(o.box, q, q) && o.scene->contains({float(q[0]), float(q[1]), float(q[2])});
+  };
+  return inside(a, sa, b, sb) || inside(b, sb, a, sa);
 }
 
 // A uniform grid of items over the world's xy extent.
@@ -403,6 +411,7 @@ BigVector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>&
 }  // namespace
 
 ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>& progress) {
+  if (!in.heights || !in.ground) throw std::invalid_argument("scatter: a heightfield and a ground scene are needed");
   const mesh::Heightfield& f = *in.heights;
   const double x0 = f.origin_x(), y0 = f.origin_y(), x1 = f.x_of(f.width() - 1), y1 = f.y_of(f.height() - 1);
   const std::size_t ns = in.species.size();

@@ -88,7 +88,9 @@ TEST(Gltf, DecodedTilesMeetTheBoundOnTheSampleGrid) {
         const double len = std::hypot(n.mesh.normals[3 * v], n.mesh.normals[3 * v + 1], n.mesh.normals[3 * v + 2]);
         EXPECT_NEAR(len, 1.0, 2e-3);
         const int i = int(std::lround((w[v][0] - f.origin_x()) / f.spacing())), j = int(std::lround((w[v][1] - f.origin_y()) / f.spacing()));
-        if (std::fabs(double(f.at(i, j)) - w[v][2]) < 1.0) EXPECT_GT(n.mesh.normals[3 * v + 1], 0.0f);  // surface: glTF +Y is up
+        if (std::fabs(double(f.at(i, j)) - w[v][2]) < 1.0) {
+          EXPECT_GT(n.mesh.normals[3 * v + 1], 0.0f);  // surface: glTF +Y is up
+        }
         EXPECT_GE(n.mesh.texcoords[2 * v], 0.0f);
         EXPECT_LE(n.mesh.texcoords[2 * v], 1.0f);
       }

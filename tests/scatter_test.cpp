@@ -300,3 +300,61 @@ TEST(Scatter, NoCellGridShowsEvenAtSaturation) {
 }
 
 }  // namespace
+
+namespace {
+
+// Parity of a ray's crossings with the triangles (Moller-Trumbore, double), written here
+// without Embree: is p inside the closed mesh?
+bool inside_mesh(const std::vector<std::array<double, 3>>& v, const std::vector<mesh::Triangle>& tris, const std::array<double, 3>& p) {
+  const double d[3] = {0.5773, 0.6123, 0.5401};
+  int n = 0;
+  for (const auto& t : tris) {
+    const auto &a = v[t[0]], &b = v[t[1]], &c = v[t[2]];
+    const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const double h[3] = {d[1] * e2[2] - d[2] * e2[1], d[2] * e2[0] - d[0] * e2[2], d[0] * e2[1] - d[1] * e2[0]};
+    const double det = e1[0] * h[0] + e1[1] * h[1] + e1[2] * h[2];
+    if (std::abs(det) < 1e-15) continue;
+    const double s[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+    const double u = (s[0] * h[0] + s[1] * h[1] + s[2] * h[2]) / det;
+    const double q[3] = {s[1] * e1[2] - s[2] * e1[1], s[2] * e1[0] - s[0] * e1[2], s[0] * e1[1] - s[1] * e1[0]};
+    const double w = (d[0] * q[0] + d[1] * q[1] + d[2] * q[2]) / det;
+    const double t2 = (e2[0] * q[0] + e2[1] * q[1] + e2[2] * q[2]) / det;
+    n += u >= 0 && w >= 0 && u + w <= 1 && t2 > 0;
+  }
+  return n % 2 == 1;
+}
+
+// Crossing triangles are not the only collision: a small asset wholly inside a
+// big closed one crosses none of its triangles, and must be refused too.
+TEST(Scatter, NothingHidesWhollyInsideAClosedAsset) {
+  World w;
+  auto in = w.input();
+  in.assets.push_back(*scatter::builtin_asset("rock"));
+  in.assets.push_back(*scatter::builtin_asset("bush"));
+  auto boulders = rocks(0.01, 8.0);
+  boulders.priority = 1, boulders.scale = {3.0, 4.0}, boulders.align = 0.0;
+  auto pebbles = rocks(1.0, 0.5);
+  pebbles.name = "pebbles", pebbles.asset = 1, pebbles.scale = {0.2, 0.3}, pebbles.seed = 8;
+  in.species = {boulders, pebbles};
+  const auto res = scatter::scatter(in);
+  std::vector<Instance> big, small;
+  for (const auto& i : res.instances) (i.species == 0 ? big : small).push_back(i);
+  ASSERT_GT(big.size(), 50u);
+  ASSERT_GT(small.size(), 1000u);
+  std::vector<std::array<double, 3>> pos;
+  std::vector<mesh::Triangle> tris;
+  std::vector<std::size_t> owner;
+  world_meshes(in, big, pos, tris, owner);
+  std::size_t hidden = 0;
+  for (const auto& s : small) {
+    const auto& first = in.assets[1].collision.positions.front();
+    const auto& r = s.rotation;
+    const double x = first[0] * s.scale, y = first[1] * s.scale, z = first[2] * s.scale;
+    const std::array<double, 3> p{s.position[0] + r[0] * x + r[3] * y + r[6] * z, s.position[1] + r[1] * x + r[4] * y + r[7] * z,
+                                  s.position[2] + r[2] * x + r[5] * y + r[8] * z};
+    hidden += inside_mesh(pos, tris, p);
+  }
+  EXPECT_EQ(hidden, 0u);
+}
+
+}  // namespace
