@@ -33,17 +33,25 @@ std::array<double, 16> multiply(const std::array<double, 16>& a, const std::arra
   return c;
 }
 
-// A 1 m cube standing on the origin, glTF axes (Y up): an asset file of our own.
-void write_cube(const fs::path& path) {
+// A box of side `side` standing on the origin, glTF axes (Y up), named `name`.
+exporters::Node box(const std::string& name, float side) {
   exporters::Node n;
-  n.name = "crate";
-  const float v[8][3] = {{-0.5f, 0, -0.5f}, {0.5f, 0, -0.5f}, {0.5f, 0, 0.5f}, {-0.5f, 0, 0.5f},
-                         {-0.5f, 1, -0.5f}, {0.5f, 1, -0.5f}, {0.5f, 1, 0.5f}, {-0.5f, 1, 0.5f}};
+  n.name = name;
+  const float h = side / 2;
+  const float v[8][3] = {{-h, 0, -h}, {h, 0, -h}, {h, 0, h}, {-h, 0, h}, {-h, side, -h}, {h, side, -h}, {h, side, h}, {-h, side, h}};
   for (const auto& p : v) n.mesh.positions.insert(n.mesh.positions.end(), p, p + 3);
   // Counter-clockwise from outside (glTF is right-handed, Y up).
   n.mesh.indices = {0, 1, 2, 0, 2, 3, 4, 6, 5, 4, 7, 6, 0, 4, 5, 0, 5, 1, 1, 5, 6, 1, 6, 2, 2, 6, 7, 2, 7, 3, 3, 7, 4, 3, 4, 0};
-  const auto glb = exporters::assemble_glb({n}, {exporters::encode_primitive(n.mesh, std::nullopt)}, "crate", "test");
-  wstest::write_file(path, glb);
+  return n;
+}
+
+// A 1 m crate, an asset file of our own; with a UE collision box (UCX_) of `collision` metres if > 0.
+void write_cube(const fs::path& path, float collision = 0.0f) {
+  std::vector<exporters::Node> nodes{box("crate", 1.0f)};
+  if (collision > 0.0f) nodes.push_back(box("UCX_crate", collision));
+  std::vector<exporters::EncodedPrimitive> enc;
+  for (const auto& n : nodes) enc.push_back(exporters::encode_primitive(n.mesh, std::nullopt));
+  wstest::write_file(path, exporters::assemble_glb(nodes, enc, "crate", "test"));
 }
 
 std::string world(const std::string& scatter) {
@@ -237,6 +245,26 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
   EXPECT_EQ(v.status, 0) << v.output;
   const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " + (dir / "a/scatter/instances.glb").string());
   EXPECT_EQ(t.status, 0) << t.output;
+  fs::remove_all(dir);
+}
+
+// A UCX_ node in an asset file is its collision mesh: 3 m boxes around 1 m crates keep them 3 m apart (or stacked).
+TEST(ScatterCli, AnAssetFilesUeCollisionNodeCollidesAndIsNotDrawn) {
+  const auto dir = wstest::scratch("scatter-ucx");
+  write_cube(dir / "crate.glb", 3.0f);
+  wstest::write_file(dir / "w.json", world(R"({"species": [{"name": "crate", "asset": "crate.glb", "biotopes": ["downs", "rough"],
+      "density": 600, "spacing": 0.5, "yaw": [0, 0], "road_distance": [-1000, null], "seed": 5}]})"));
+  const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto rows = read_csv(dir / "out/scatter/instances.csv");
+  ASSERT_GT(rows.size(), 500u);
+  for (std::size_t a = 0; a < rows.size(); ++a)
+    for (std::size_t b = a + 1; b < rows.size(); ++b)
+      ASSERT_GE(std::max({std::abs(rows[a].p[0] - rows[b].p[0]), std::abs(rows[a].p[1] - rows[b].p[1]),
+                          std::abs(rows[a].p[2] - rows[b].p[2])}), 3.0 - 0.05);  // upright 3 m boxes do not overlap
+  const auto prims = exporters::read_gltf_file((dir / "out/scatter/instances.glb").string());
+  ASSERT_EQ(prims.size(), 1u);
+  EXPECT_EQ(prims[0].data.vertex_count(), 8u);  // the crate, not its collision box
   fs::remove_all(dir);
 }
 
