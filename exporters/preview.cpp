@@ -11,7 +11,8 @@ namespace worldsmith::exporters {
 
 void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vector<std::array<std::uint8_t, 3>>& colors,
                     const std::vector<std::vector<std::uint8_t>>& layers, int max_size,
-                    const std::vector<std::uint8_t>& road_mask, std::span<const PreviewDot> dots) {
+                    const std::vector<std::uint8_t>& road_mask, std::span<const PreviewDot> dots,
+                    std::span<const PreviewDot> rejected) {
   const int w = hf.width(), h = hf.height();
   const int f = std::max(1, (std::max(w, h) + max_size - 1) / max_size);
   const int pw = (w + f - 1) / f, ph = (h + f - 1) / f;
@@ -52,18 +53,26 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
   });
   // Pixel (px, py) covers samples [px f, px f + f) east and rows [py f, py f + f) from the north.
   const double px_m = hf.spacing() * f;
-  for (const auto& d : dots) {
-    const double cx = (d.x - hf.origin_x()) / px_m + 0.5 / f, cy = (hf.y_of(h - 1) - d.y) / px_m + 0.5 / f;
-    const double r = std::max(0.5, d.radius_m / px_m);
-    const int x0 = std::max(0, int(std::floor(cx - r))), x1 = std::min(pw - 1, int(std::floor(cx + r)));
-    const int y0 = std::max(0, int(std::floor(cy - r))), y1 = std::min(ph - 1, int(std::floor(cy + r)));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const double dx = x + 0.5 - cx, dy = y + 0.5 - cy;
-        if (dx * dx + dy * dy > r * r && !(x == int(cx) && y == int(cy))) continue;
-        std::copy_n(d.rgb.data(), 3, shade_rgb.data() + (std::size_t(y) * std::size_t(pw) + std::size_t(x)) * 3);
-      }
+  auto draw = [&](std::span<const PreviewDot> list, std::vector<std::uint8_t>& rgb) {
+    for (const auto& d : list) {
+      const double cx = (d.x - hf.origin_x()) / px_m + 0.5 / f, cy = (hf.y_of(h - 1) - d.y) / px_m + 0.5 / f;
+      const double r = std::max(0.5, d.radius_m / px_m);
+      const int x0 = std::max(0, int(std::floor(cx - r))), x1 = std::min(pw - 1, int(std::floor(cx + r)));
+      const int y0 = std::max(0, int(std::floor(cy - r))), y1 = std::min(ph - 1, int(std::floor(cy + r)));
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          const double dx = x + 0.5 - cx, dy = y + 0.5 - cy;
+          if (dx * dx + dy * dy > r * r && !(x == int(cx) && y == int(cy))) continue;
+          std::copy_n(d.rgb.data(), 3, rgb.data() + (std::size_t(y) * std::size_t(pw) + std::size_t(x)) * 3);
+        }
+    }
+  };
+  if (!rejected.empty()) {
+    std::vector<std::uint8_t> culled = shade_rgb;
+    draw(rejected, culled);
+    out.write("preview/rejected.png", encode_png_rgb8(pw, ph, culled));
   }
+  draw(dots, shade_rgb);
   out.write("preview/preview.png", encode_png_rgb8(pw, ph, shade_rgb));
   out.write("preview/biotopes.png", encode_png_rgb8(pw, ph, map_rgb));
 }

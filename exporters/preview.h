@@ -20,10 +20,12 @@ struct PreviewDot {
 // pixels on a side (integer box downsampling). layers are per-biotope 8-bit
 // weights in sample order (row 0 = south); road_mask (same order, may be
 // empty) draws the roads on preview.png; dots are drawn over it in order, at
-// least one pixel each.
+// least one pixel each. With rejected dots, preview/rejected.png is the same
+// map with those instead (the candidates the scatter rules refused).
 void write_previews(OutputDir& out, const mesh::Heightfield& heights,
                     const std::vector<std::array<std::uint8_t, 3>>& colors,
                     const std::vector<std::vector<std::uint8_t>>& layers, int max_size,
-                    const std::vector<std::uint8_t>& road_mask = {}, std::span<const PreviewDot> dots = {});
+                    const std::vector<std::uint8_t>& road_mask = {}, std::span<const PreviewDot> dots = {},
+                    std::span<const PreviewDot> rejected = {});
 
 }  // namespace worldsmith::exporters

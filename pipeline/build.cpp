@@ -97,15 +97,16 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
                               r.max_cut, r.max_fill, r.mesh.triangles.size()});
     }
   });
-  std::vector<exporters::PreviewDot> dots;
+  std::vector<exporters::PreviewDot> dots, culled;
   if (!spec.scatter.species.empty())
     timed("scatter", [&] {
       const auto sc = run_scatter(spec, std::move(assets), terrain, lod0_bytes, roads_bytes, [&](double f) { log.progress(f); });
       write_scatter_files(out, spec, sc, mesh_options.draco, info);
       dots = preview_dots(sc);
+      culled = rejected_dots(sc);
     });
   timed("export previews", [&] {
-    exporters::write_previews(out, terrain.heights, colors, terrain.layers, spec.exports.preview_max_size, net.mask, dots);
+    exporters::write_previews(out, terrain.heights, colors, terrain.layers, spec.exports.preview_max_size, net.mask, dots, culled);
   });
 
   // The same checks `worldsmith qa` runs, on the files as written.

@@ -262,4 +262,14 @@ std::vector<exporters::PreviewDot> preview_dots(const ScatterOutput& sc) {
   return dots;
 }
 
+std::vector<exporters::PreviewDot> rejected_dots(const ScatterOutput& sc) {
+  // slope, altitude, relative_height, road, spacing, priority, collision, count, no_ground
+  static constexpr std::array<std::array<std::uint8_t, 3>, scatter::kReasons> colour = {{
+      {255, 140, 0}, {150, 60, 200}, {0, 200, 220}, {230, 20, 20}, {255, 230, 0}, {255, 0, 200}, {255, 255, 255}, {120, 120, 120}, {0, 0, 0}}};
+  std::vector<exporters::PreviewDot> dots;
+  dots.reserve(sc.result.rejected.size());
+  for (const auto& r : sc.result.rejected) dots.push_back({r.position[0], r.position[1], 0.0, colour[std::size_t(r.reason)]});
+  return dots;
+}
+
 }  // namespace worldsmith::pipeline

@@ -45,5 +45,7 @@ void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const
 
 // Every instance as a preview dot of its footprint, the smallest species drawn first.
 std::vector<exporters::PreviewDot> preview_dots(const ScatterOutput& sc);
+// Every rejected candidate (when kept) as a one-pixel dot in the colour of its reason.
+std::vector<exporters::PreviewDot> rejected_dots(const ScatterOutput& sc);
 
 }  // namespace worldsmith::pipeline

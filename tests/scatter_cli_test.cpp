@@ -183,7 +183,7 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
   const auto b = wstest::run("build " + (dir / "w.json").string() + " -q --threads 2 --tile-size 50 -o " + (dir / "b").string());
   ASSERT_EQ(b.status, 0) << b.output;
   for (const char* f : {"scatter/instances.csv", "scatter/instances_datatable.csv", "scatter/instances.json", "scatter/instances.glb",
-                        "scatter/rejected.csv", "preview/preview.png"})
+                        "scatter/rejected.csv", "preview/preview.png", "preview/rejected.png"})
     EXPECT_EQ(wstest::read_file(dir / "a" / f), wstest::read_file(dir / "b" / f)) << f;
 
   const json m = json::parse(wstest::read_file(dir / "a/manifest.json"));
