@@ -139,17 +139,38 @@ scatter::TriangleSoup ground_triangles(std::string_view glb, const std::string& 
 }
 
 std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
+  const auto& all = spec.scatter.species;
   std::vector<scatter::Asset> assets;
   const double area = double(spec.width - 1) * double(spec.height - 1) * spec.spacing * spec.spacing;
-  for (std::size_t k = 0; k < spec.scatter.species.size(); ++k) {
-    const SpeciesSpec& s = spec.scatter.species[k];
+  std::vector<double> per_m2, reach;  // candidates per m^2 at most, collision reach of an instance (m)
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    const SpeciesSpec& s = all[k];
     assets.push_back(load_asset(s, k, spec.source));
-    // The stage makes density x area candidates (twice the count): refuse what would not fit in memory.
-    const double expected = s.count ? 2.0 * double(*s.count) : s.density / 10000.0 * area;
-    if (expected > 2.0e8)
-      throw InputError(spec.source + ": /scatter/species/" + std::to_string(k) + " (\"" + s.name + "\"): would make " +
-                       std::to_string(std::int64_t(expected)) + " candidates in this world, more than 200 million; lower its " +
-                       (s.count ? "count" : "density"));
+    per_m2.push_back(s.count ? 2.0 * double(*s.count) / area : s.density / 10000.0);
+    reach.push_back(s.collide ? assets.back().collision.radius() * s.scale.max : 0.0);
+  }
+  // Refuse, before any work, what would not fit in memory or would take hours:
+  // too many candidates, or too many neighbours within reach of each.
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    const SpeciesSpec& s = all[k];
+    const std::string at = spec.source + ": /scatter/species/" + std::to_string(k) + " (\"" + s.name + "\"): ";
+    const std::string what = s.count ? "count" : "density";
+    if (per_m2[k] * area > 2.0e8)
+      throw InputError(at + "would make " + std::to_string(std::int64_t(per_m2[k] * area)) +
+                       " candidates in this world, more than 200 million; lower its " + what);
+    auto crowd = [&](double density, double radius, const std::string& because) {
+      const double n = density * 3.14159265358979 * radius * radius;
+      if (n > 2000.0)
+        throw InputError(at + "each candidate would be compared with about " + std::to_string(std::int64_t(n)) +
+                         " others within " + std::to_string(radius) + " m (" + because + "); lower its " + what + " or that distance");
+    };
+    crowd(per_m2[k], std::max(s.spacing, 2.0 * reach[k]), "its spacing, or twice its collision radius at the largest scale");
+    for (std::size_t t = 0; t < all.size(); ++t) {
+      const bool before = all[t].priority > s.priority || (all[t].priority == s.priority && t < k);
+      if (!before) continue;
+      const double r = std::max({all[t].priority_radius, all[t].spacing_others, s.spacing_others, reach[t] + reach[k]});
+      crowd(per_m2[t], r, "against \"" + all[t].name + "\": priority_radius, spacing_others or collision radii");
+    }
   }
   return assets;
 }
