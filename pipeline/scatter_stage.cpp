@@ -146,7 +146,7 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
   for (std::size_t k = 0; k < all.size(); ++k) {
     const SpeciesSpec& s = all[k];
     assets.push_back(load_asset(s, k, spec.source));
-    per_m2.push_back(s.count ? 2.0 * double(*s.count) / area : s.density / 10000.0);
+    per_m2.push_back(std::min(s.count ? 2.0 * double(*s.count) / area : s.density / 10000.0, scatter::max_candidates_per_m2(s.spacing)));
     reach.push_back(s.collide ? assets.back().collision.radius() * s.scale.max : 0.0);
   }
   // Refuse, before any work, what would not fit in memory or would take hours:
@@ -158,18 +158,24 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
     if (per_m2[k] * area > 2.0e8)
       throw InputError(at + "would make " + std::to_string(std::int64_t(per_m2[k] * area)) +
                        " candidates in this world, more than 200 million; lower its " + what);
-    auto crowd = [&](double density, double radius, const std::string& because) {
-      const double n = density * 3.14159265358979 * radius * radius;
-      if (n > 2000.0)
-        throw InputError(at + "each candidate would be compared with about " + std::to_string(std::int64_t(n)) +
-                         " others within " + std::to_string(radius) + " m (" + because + "); lower its " + what + " or that distance");
-    };
-    crowd(per_m2[k], std::max(s.spacing, 2.0 * reach[k]), "its spacing, or twice its collision radius at the largest scale");
+    // Its own choice keeps, per candidate, the list of earlier neighbours within reach.
+    const double own = std::max(s.spacing, 2.0 * reach[k]);
+    const double n_own = per_m2[k] * 3.14159265358979 * own * own;
+    if (n_own > 2000.0)
+      throw InputError(at + "each candidate would have about " + std::to_string(std::int64_t(n_own)) + " neighbours within " +
+                       std::to_string(own) + " m (twice its collision radius at the largest scale); lower its " + what +
+                       " or its scale");
+    // Against species placed before it, each candidate visits their instances within reach.
     for (std::size_t t = 0; t < all.size(); ++t) {
       const bool before = all[t].priority > s.priority || (all[t].priority == s.priority && t < k);
       if (!before) continue;
       const double r = std::max({all[t].priority_radius, all[t].spacing_others, s.spacing_others, reach[t] + reach[k]});
-      crowd(per_m2[t], r, "against \"" + all[t].name + "\": priority_radius, spacing_others or collision radii");
+      const double placed = std::min(per_m2[t], 1.16 / (all[t].spacing * all[t].spacing));  // hexagonal packing at most
+      const double work = per_m2[k] * area * placed * 3.14159265358979 * r * r;
+      if (work > 5.0e9)
+        throw InputError(at + "would test about " + std::to_string(std::int64_t(work)) + " pairs with \"" + all[t].name +
+                         "\" within " + std::to_string(r) + " m (priority_radius, spacing_others or collision radii); lower the " +
+                         "densities or that distance");
     }
   }
   return assets;

@@ -372,6 +372,9 @@ double bilinear(const std::vector<float>& map, const mesh::Heightfield& f, doubl
 BigVector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>& map, const mesh::Heightfield& f,
                                   double per_m2) {
   if (!(per_m2 > 0.0)) return {};
+  // A Poisson-disk set of this spacing holds at most about 0.7 per spacing^2:
+  // more than 4 candidates per spacing^2 would only slow the choice down.
+  per_m2 = std::min(per_m2, max_candidates_per_m2(s.spacing));
   const double x0 = f.origin_x(), y0 = f.origin_y();
   const double x1 = f.x_of(f.width() - 1), y1 = f.y_of(f.height() - 1);
   const double g = std::clamp(std::sqrt(4.0 / per_m2), 0.05, 1024.0);

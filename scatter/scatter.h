@@ -93,6 +93,9 @@ struct ScatterResult {
   std::size_t collision_rays = 0;   // edge segments cast against asset and road meshes
 };
 
+// Candidates per m^2 at most for a spacing (denser requests are clipped to it).
+inline double max_candidates_per_m2(double spacing) { return 4.0 / (spacing * spacing); }
+
 // Places every species: higher priority first (ties in input order). The
 // result is a function of the input alone, whatever the thread count.
 ScatterResult scatter(const ScatterInput& input, const std::function<void(double)>& progress = {});

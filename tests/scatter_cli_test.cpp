@@ -283,7 +283,7 @@ TEST(ScatterCli, BadScatterInputIsRefusedByNameWithNoOutput) {
       {R"({"species": [{"name": "s", "asset": "builtin:rock", "biotopes": ["dwons"], "density": 1}]})", "/scatter/species/0/biotopes"},
       {species(R"("asset": "builtin:rokc")"), "/scatter/species/0/asset"},
       {species(R"("asset": "crate.glb", "collision": "junk.glb")"), "/scatter/species/0/collision"},
-      {species(R"("asset": "builtin:tree", "scale": [500, 1000])"), "each candidate would be compared with about"},
+      {species(R"("asset": "builtin:tree", "scale": [500, 1000])"), "each candidate would have about"},
   };
   for (const auto& [scatter, field] : cases) {
     wstest::write_file(dir / "w.json", world(scatter));
