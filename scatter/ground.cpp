@@ -51,6 +51,17 @@ RTCScene new_scene() {
   return s;
 }
 
+// Lane k of a packet: a ray from org along dir, from 0 to tfar (in units of dir).
+void set_lane(RTCRay16& r, std::size_t k, const std::array<float, 3>& org, const std::array<float, 3>& dir, float tfar) {
+  r.org_x[k] = org[0], r.org_y[k] = org[1], r.org_z[k] = org[2];
+  r.dir_x[k] = dir[0], r.dir_y[k] = dir[1], r.dir_z[k] = dir[2];
+  r.tnear[k] = 0.0f;
+  r.tfar[k] = tfar;
+  r.mask[k] = 0xffffffffu;
+  r.time[k] = 0.0f;
+  r.flags[k] = 0;
+}
+
 // Any segment (a[k], b[k]) crossing a triangle of `scene`?
 bool segments_occluded(RTCScene scene, const std::array<float, 3>* a, const std::array<float, 3>* b, std::size_t n) {
   RTCIntersectContext context;
@@ -61,13 +72,8 @@ bool segments_occluded(RTCScene scene, const std::array<float, 3>* a, const std:
     for (std::size_t k = 0; k < 16; ++k) {
       valid[k] = k < m ? -1 : 0;
       const std::size_t i = base + std::min(k, m - 1);
-      r.org_x[k] = a[i][0], r.org_y[k] = a[i][1], r.org_z[k] = a[i][2];
-      r.dir_x[k] = b[i][0] - a[i][0], r.dir_y[k] = b[i][1] - a[i][1], r.dir_z[k] = b[i][2] - a[i][2];
-      r.tnear[k] = 0.0f;
-      r.tfar[k] = 1.0f;  // the segment, in units of its own direction
-      r.mask[k] = 0xffffffffu;
-      r.time[k] = 0.0f;
-      r.flags[k] = 0;
+      // The segment, in units of its own direction.
+      set_lane(r, k, a[i], {b[i][0] - a[i][0], b[i][1] - a[i][1], b[i][2] - a[i][2]}, 1.0f);
     }
     rtcInitIntersectContext(&context);
     rtcOccluded16(valid, scene, &context, &r);
@@ -169,15 +175,8 @@ void GroundScene::cast_down(const double* x, const double* y, std::size_t n, std
     for (std::size_t k = 0; k < 16; ++k) {
       valid[k] = k < m ? -1 : 0;
       const std::size_t i = base + std::min(k, m - 1);
-      rh.ray.org_x[k] = float(x[i] - impl_->origin[0]);
-      rh.ray.org_y[k] = float(y[i] - impl_->origin[1]);
-      rh.ray.org_z[k] = impl_->top;
-      rh.ray.dir_x[k] = 0.0f, rh.ray.dir_y[k] = 0.0f, rh.ray.dir_z[k] = -1.0f;
-      rh.ray.tnear[k] = 0.0f;
-      rh.ray.tfar[k] = std::numeric_limits<float>::infinity();
-      rh.ray.mask[k] = 0xffffffffu;
-      rh.ray.time[k] = 0.0f;
-      rh.ray.flags[k] = 0;
+      set_lane(rh.ray, k, {float(x[i] - impl_->origin[0]), float(y[i] - impl_->origin[1]), impl_->top}, {0.0f, 0.0f, -1.0f},
+               std::numeric_limits<float>::infinity());
       rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
     }

@@ -89,6 +89,24 @@ bool box_overlaps(const std::array<std::array<float, 3>, 2>& box, const Vec3& lo
   return true;
 }
 
+// Segments to cast at an asset, in its frame: those whose box meets its box.
+struct Segments {
+  std::vector<std::array<float, 3>> from, to;
+  void clear() { from.clear(), to.clear(); }
+  void add_if_near(const std::array<std::array<float, 3>, 2>& box, const Vec3& p, const Vec3& q) {
+    const Vec3 lo{std::min(p[0], q[0]), std::min(p[1], q[1]), std::min(p[2], q[2])};
+    const Vec3 hi{std::max(p[0], q[0]), std::max(p[1], q[1]), std::max(p[2], q[2])};
+    if (!box_overlaps(box, lo, hi)) return;
+    from.push_back({float(p[0]), float(p[1]), float(p[2])});
+    to.push_back({float(q[0]), float(q[1]), float(q[2])});
+  }
+  // Does any cross a triangle of the asset's scene? Counts the casts in rays.
+  bool hit(const AssetScene& scene, std::size_t& rays) const {
+    rays += from.size();
+    return !from.empty() && scene.any_segment_hits(from.data(), to.data(), from.size());
+  }
+};
+
 // Do `a`'s and `b`'s collision meshes cross? Exact up to float rounding: two
 // triangle meshes intersect when an edge of one crosses a triangle of the other.
 bool bodies_collide(const Body& a, const Shape& sa, const Body& b, const Shape& sb, std::size_t& rays) {
@@ -106,20 +124,12 @@ bool bodies_collide(const Body& a, const Shape& sa, const Body& b, const Shape& 
     if (!box_overlaps(i.box, lo, hi)) return false;
     const AssetMesh& m = f.scene->mesh();
     thread_local std::vector<Vec3> local;
-    thread_local std::vector<std::array<float, 3>> s0, s1;
+    thread_local Segments segments;
     local.resize(m.positions.size());
     for (std::size_t k = 0; k < local.size(); ++k) local[k] = to_local(into, to_world(from, m.positions[k]));
-    s0.clear(), s1.clear();
-    for (const auto& e : f.scene->edges()) {
-      const Vec3 &p = local[e[0]], &q = local[e[1]];
-      const Vec3 elo{std::min(p[0], q[0]), std::min(p[1], q[1]), std::min(p[2], q[2])};
-      const Vec3 ehi{std::max(p[0], q[0]), std::max(p[1], q[1]), std::max(p[2], q[2])};
-      if (!box_overlaps(i.box, elo, ehi)) continue;
-      s0.push_back({float(p[0]), float(p[1]), float(p[2])});
-      s1.push_back({float(q[0]), float(q[1]), float(q[2])});
-    }
-    rays += s0.size();
-    return !s0.empty() && i.scene->any_segment_hits(s0.data(), s1.data(), s0.size());
+    segments.clear();
+    for (const auto& e : f.scene->edges()) segments.add_if_near(i.box, local[e[0]], local[e[1]]);
+    return segments.hit(*i.scene, rays);
   };
   if (one_way(b, sb, a, sa) || one_way(a, sa, b, sb)) return true;
   // No triangles cross: the meshes are apart, or one closed mesh holds the other whole.
@@ -304,20 +314,14 @@ class RoadTriangles {
     std::sort(near.begin(), near.end());
     near.erase(std::unique(near.begin(), near.end()), near.end());
     // The road's edges through the asset ...
-    std::vector<std::array<float, 3>> s0, s1;
+    thread_local Segments segments;
+    segments.clear();
     for (const std::uint32_t k : near) {
       const auto& t = soup_.triangles[k];
-      for (int e = 0; e < 3; ++e) {
-        const Vec3 p = to_local(b, soup_.positions[t[e]]), q = to_local(b, soup_.positions[t[(e + 1) % 3]]);
-        const Vec3 lo{std::min(p[0], q[0]), std::min(p[1], q[1]), std::min(p[2], q[2])};
-        const Vec3 hi{std::max(p[0], q[0]), std::max(p[1], q[1]), std::max(p[2], q[2])};
-        if (!box_overlaps(shape.box, lo, hi)) continue;
-        s0.push_back({float(p[0]), float(p[1]), float(p[2])});
-        s1.push_back({float(q[0]), float(q[1]), float(q[2])});
-      }
+      for (int e = 0; e < 3; ++e)
+        segments.add_if_near(shape.box, to_local(b, soup_.positions[t[e]]), to_local(b, soup_.positions[t[(e + 1) % 3]]));
     }
-    rays += s0.size();
-    if (!s0.empty() && shape.scene->any_segment_hits(s0.data(), s1.data(), s0.size())) return true;
+    if (segments.hit(*shape.scene, rays)) return true;
     // ... and the asset's edges through the road.
     const AssetMesh& m = shape.scene->mesh();
     std::vector<Vec3> w(m.positions.size());
