@@ -209,7 +209,10 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     r.yaw_deg = {s.yaw_deg.min, s.yaw_deg.max};
     r.align = s.align;
     r.scale = {s.scale.min, s.scale.max};
-    r.seed = std::uint64_t(s.seed);
+    // The name joins the seed, so species that share a seed (the default 0) do not share positions.
+    std::uint64_t name_hash = 1469598103934665603ull;  // FNV-1a
+    for (const unsigned char c : s.name) name_hash = (name_hash ^ c) * 1099511628211ull;
+    r.seed = std::uint64_t(s.seed) ^ name_hash;
     r.collide = s.collide;
     in.species.push_back(r);
     in.density.push_back(density_map(spec, s, terrain));
