@@ -188,6 +188,12 @@ EncodedPrimitive encode_primitive(const Primitive& mesh, const std::optional<Dra
   if (!draco) return EncodedPrimitive{{}, -1, -1, -1, mesh};
   EncodedPrimitive e = encode_draco(mesh, *draco);
   e.decoded = decode_draco(e.draco);
+  // Callers check the decoded mesh vertex by vertex: Draco may reorder, never drop or merge.
+  const auto& d = e.decoded;
+  if (d.positions.size() != mesh.positions.size() || d.indices.size() != mesh.indices.size())
+    throw std::runtime_error("Draco changed the mesh's size (" + std::to_string(mesh.vertex_count()) + " vertices, " +
+                             std::to_string(mesh.indices.size() / 3) + " triangles in; " + std::to_string(d.vertex_count()) + ", " +
+                             std::to_string(d.indices.size() / 3) + " out)");
   return e;
 }
 

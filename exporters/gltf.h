@@ -66,6 +66,7 @@ struct EncodedPrimitive {
   int position_id = -1, normal_id = -1, texcoord_id = -1;  // Draco attribute ids
   Primitive decoded;
 };
+// The decoded mesh has as many vertices and indices as the input (else a runtime error).
 EncodedPrimitive encode_primitive(const Primitive& mesh, const std::optional<DracoSettings>& draco);
 
 // A GLB of the nodes (each with its own mesh, encoded[k] for nodes[k]), one

@@ -345,13 +345,7 @@ InstancesGlb instances_glb(std::span<const scatter::Instance> instances, const s
     nodes.push_back(std::move(node));
   }
   std::vector<EncodedPrimitive> encoded;
-  for (const auto& n : nodes) {
-    encoded.push_back(encode_primitive(n.mesh, n.draco));
-    const auto& d = encoded.back().decoded;
-    if (d.positions.size() != n.mesh.positions.size() || d.indices.size() != n.mesh.indices.size())
-      throw std::runtime_error("instances.glb: " + n.name + ": Draco changed the mesh's size (" + std::to_string(n.mesh.vertex_count()) +
-                               " vertices in, " + std::to_string(d.vertex_count()) + " out)");
-  }
+  for (const auto& n : nodes) encoded.push_back(encode_primitive(n.mesh, n.draco));
   result.bytes = assemble_glb(nodes, encoded, "Instance", generator);
   return result;
 }

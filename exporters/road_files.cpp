@@ -48,8 +48,6 @@ RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& 
   for (const auto& n : nodes) {
     encoded.push_back(encode_primitive(n.mesh, n.draco));
     const auto& d = encoded.back().decoded;
-    if (d.positions.size() != n.mesh.positions.size() || d.indices.size() != n.mesh.indices.size())
-      throw std::runtime_error(n.name + ": Draco changed the mesh's size (" + std::to_string(n.mesh.positions.size() / 3) + " vertices, " + std::to_string(n.mesh.indices.size() / 3) + " triangles in; " + std::to_string(d.positions.size() / 3) + ", " + std::to_string(d.indices.size() / 3) + " out)");
     // Draco orders vertices its own way, and every position here is on the
     // grid: the decoded positions, rounded to it, must be ours exactly.
     auto on_grid = [&](const std::vector<float>& p, bool measure) {

@@ -218,9 +218,9 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     in.density.push_back(density_map(spec, s, terrain));
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const auto terrain_soup = ground_triangles(lod0_glb, "terrain LOD0");
-  const auto road_soup = roads_glb.empty() ? scatter::TriangleSoup{} : ground_triangles(roads_glb, "roads");
-  const scatter::GroundScene ground(terrain_soup, road_soup, {terrain.heights.origin_x(), terrain.heights.origin_y()});
+  const scatter::GroundScene ground(ground_triangles(lod0_glb, "terrain LOD0"),
+                                    roads_glb.empty() ? scatter::TriangleSoup{} : ground_triangles(roads_glb, "roads"),
+                                    {terrain.heights.origin_x(), terrain.heights.origin_y()});
   out.ground_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.ground_triangles = ground.triangles();
   in.ground = &ground;

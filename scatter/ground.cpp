@@ -112,11 +112,12 @@ struct GroundScene::Impl {
   }
 };
 
-GroundScene::GroundScene(const TriangleSoup& terrain, const TriangleSoup& roads, std::array<double, 2> origin)
+GroundScene::GroundScene(TriangleSoup terrain_soup, TriangleSoup road_soup, std::array<double, 2> origin)
     : impl_(std::make_unique<Impl>()) {
   impl_->origin = origin;
-  impl_->terrain = terrain;
-  impl_->roads = roads;
+  impl_->terrain = std::move(terrain_soup);
+  impl_->roads = std::move(road_soup);
+  const TriangleSoup &terrain = impl_->terrain, &roads = impl_->roads;
   impl_->scene = new_scene();
   double top = -1e300;
   auto to_float = [&](const TriangleSoup& s) {

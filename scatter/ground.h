@@ -29,7 +29,7 @@ struct GroundHit {
 // float rounding there (well under a millimetre in a 4 km world).
 class GroundScene {
  public:
-  GroundScene(const TriangleSoup& terrain, const TriangleSoup& roads, std::array<double, 2> origin);
+  GroundScene(TriangleSoup terrain, TriangleSoup roads, std::array<double, 2> origin);  // kept for exact heights
   ~GroundScene();
   GroundScene(const GroundScene&) = delete;
   GroundScene& operator=(const GroundScene&) = delete;
