@@ -41,6 +41,7 @@ add_subdirectory(mesh)
 add_subdirectory(roads)
 add_subdirectory(scatter)
 add_subdirectory(exporters)
+add_subdirectory(qa)
 add_subdirectory(pipeline)
 
 enable_testing()

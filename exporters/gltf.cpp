@@ -13,7 +13,9 @@
 #include <draco/mesh/mesh.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -349,8 +351,32 @@ double component(const unsigned char* p, int type, bool normalized) {
   }
 }
 
-// An accessor's values, every offset checked against its buffer; a defect
-// (and no values) for anything out of range.
+// The bytes of `count` elements of `element` bytes, `stride` apart, at
+// `offset` into a buffer view: null (and a defect) when they run past it.
+const unsigned char* view_bytes(const tinygltf::Model& model, int view_index, std::uint64_t offset, std::uint64_t count,
+                                std::uint64_t element, std::uint64_t stride, std::vector<std::string>& defects, const std::string& what) {
+  if (view_index < 0 || view_index >= int(model.bufferViews.size())) {
+    defects.push_back(what + ": buffer view " + std::to_string(view_index) + " does not exist");
+    return nullptr;
+  }
+  const auto& view = model.bufferViews[std::size_t(view_index)];
+  if (view.buffer < 0 || view.buffer >= int(model.buffers.size())) {
+    defects.push_back(what + ": buffer view " + std::to_string(view_index) + " names a missing buffer");
+    return nullptr;
+  }
+  const auto& buffer = model.buffers[std::size_t(view.buffer)].data;
+  const std::uint64_t view_end = std::uint64_t(view.byteOffset) + view.byteLength;
+  const std::uint64_t need = count == 0 ? 0 : offset + stride * (count - 1) + element;
+  if (count > (std::uint64_t(1) << 31) || view_end > buffer.size() || need > view.byteLength) {
+    defects.push_back(what + " (" + std::to_string(count) + " elements) runs past its buffer view or buffer");
+    return nullptr;
+  }
+  return buffer.data() + view.byteOffset + offset;
+}
+
+// An accessor's values (sparse substitution applied), every offset checked
+// against its buffer; a defect (and no values) for anything out of range.
+// `components` 0 takes what the accessor says.
 std::vector<double> read_accessor(const tinygltf::Model& model, int index, int components, std::vector<std::string>& defects,
                                   const std::string& what) {
   if (index < 0 || index >= int(model.accessors.size())) {
@@ -360,46 +386,69 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
   const auto& a = model.accessors[std::size_t(index)];
   const int csize = tinygltf::GetComponentSizeInBytes(std::uint32_t(a.componentType));
   const int ncomp = tinygltf::GetNumComponentsInType(std::uint32_t(a.type));
-  if (csize <= 0 || ncomp != components) {
+  if (csize <= 0 || ncomp <= 0 || (components != 0 && ncomp != components)) {
     defects.push_back(what + ": accessor " + std::to_string(index) + " has type " + std::to_string(a.type) + "/" +
-                      std::to_string(a.componentType) + ", expected " + std::to_string(components) + " components");
+                      std::to_string(a.componentType) + (components ? ", expected " + std::to_string(components) + " components" : ""));
     return {};
+  }
+  components = ncomp;
+  const std::string label = what + ": accessor " + std::to_string(index);
+  // A count no real file has would only exhaust memory; with a buffer view the bytes bound it too.
+  if (a.count > (std::size_t(1) << (a.bufferView < 0 ? 24 : 28))) {
+    defects.push_back(label + " claims " + std::to_string(a.count) + " elements");
+    return {};
+  }
+  const std::uint64_t element = std::uint64_t(csize) * std::uint64_t(components);
+  std::vector<double> out;
+  if (a.bufferView < 0) {
+    out.assign(a.count * std::size_t(components), 0.0);  // all zeros, per the spec (sparse values may follow)
+  } else {
+    const std::uint64_t stride = a.bufferView < int(model.bufferViews.size()) && model.bufferViews[std::size_t(a.bufferView)].byteStride
+                                     ? model.bufferViews[std::size_t(a.bufferView)].byteStride
+                                     : element;
+    const unsigned char* p = view_bytes(model, a.bufferView, a.byteOffset, a.count, element, stride, defects, label);
+    if (!p) return {};
+    out.reserve(a.count * std::size_t(components));
+    for (std::size_t e = 0; e < a.count; ++e)
+      for (int c = 0; c < components; ++c) out.push_back(component(p + e * stride + std::size_t(c) * std::size_t(csize), a.componentType, a.normalized));
   }
   if (a.sparse.isSparse) {
-    defects.push_back(what + ": accessor " + std::to_string(index) + " is sparse, which is not read");
-    return {};
+    const auto& sp = a.sparse;
+    const int isize = tinygltf::GetComponentSizeInBytes(std::uint32_t(sp.indices.componentType));
+    if (sp.count <= 0 || std::size_t(sp.count) > a.count || isize <= 0 || sp.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT) {
+      defects.push_back(label + ": sparse count " + std::to_string(sp.count) + " or index type is invalid");
+      return {};
+    }
+    const unsigned char* idx = view_bytes(model, sp.indices.bufferView, std::uint64_t(sp.indices.byteOffset), std::uint64_t(sp.count),
+                                          std::uint64_t(isize), std::uint64_t(isize), defects, label + " sparse indices");
+    const unsigned char* val = view_bytes(model, sp.values.bufferView, std::uint64_t(sp.values.byteOffset), std::uint64_t(sp.count),
+                                          element, element, defects, label + " sparse values");
+    if (!idx || !val) return {};
+    for (int k = 0; k < sp.count; ++k) {
+      const double target = component(idx + std::size_t(k) * std::size_t(isize), sp.indices.componentType, false);
+      if (!(target >= 0 && target < double(a.count))) {
+        defects.push_back(label + ": sparse index " + std::to_string(std::uint64_t(target)) + " is past the " + std::to_string(a.count) + " elements");
+        return {};
+      }
+      for (int c = 0; c < components; ++c)
+        out[std::size_t(target) * std::size_t(components) + std::size_t(c)] =
+            component(val + std::size_t(k) * element + std::size_t(c) * std::size_t(csize), a.componentType, a.normalized);
+    }
   }
-  if (a.bufferView < 0) {
-    // All zeros, per the spec; a count no real file has would only exhaust memory.
-    if (a.count <= (std::size_t(1) << 24)) return std::vector<double>(a.count * std::size_t(components), 0.0);
-    defects.push_back(what + ": accessor " + std::to_string(index) + " without a buffer view claims " + std::to_string(a.count) + " elements");
-    return {};
-  }
-  if (a.bufferView >= int(model.bufferViews.size())) {
-    defects.push_back(what + ": accessor " + std::to_string(index) + " names buffer view " + std::to_string(a.bufferView) + ", which does not exist");
-    return {};
-  }
-  const auto& view = model.bufferViews[std::size_t(a.bufferView)];
-  if (view.buffer < 0 || view.buffer >= int(model.buffers.size())) {
-    defects.push_back(what + ": buffer view " + std::to_string(a.bufferView) + " names a missing buffer");
-    return {};
-  }
-  const auto& buffer = model.buffers[std::size_t(view.buffer)].data;
-  const std::uint64_t element = std::uint64_t(csize) * std::uint64_t(components);
-  const std::uint64_t stride = view.byteStride ? view.byteStride : element;
-  const std::uint64_t start = std::uint64_t(view.byteOffset) + a.byteOffset;
-  const std::uint64_t view_end = std::uint64_t(view.byteOffset) + view.byteLength;
-  const std::uint64_t need = a.count == 0 ? 0 : std::uint64_t(a.byteOffset) + stride * (a.count - 1) + element;
-  if (a.count > (std::uint64_t(1) << 31) || view_end > buffer.size() || need > view.byteLength || start > buffer.size()) {
-    defects.push_back(what + ": accessor " + std::to_string(index) + " (" + std::to_string(a.count) + " elements) runs past its buffer view or buffer");
-    return {};
-  }
-  std::vector<double> out;
-  out.reserve(a.count * std::size_t(components));
-  for (std::size_t e = 0; e < a.count; ++e)
-    for (int c = 0; c < components; ++c)
-      out.push_back(component(buffer.data() + start + e * stride + std::size_t(c) * std::size_t(csize), a.componentType, a.normalized));
   return out;
+}
+
+// A declared min or max as the data reads: glTF states them before normalisation.
+double normalised(double v, int type, bool normalized) {
+  if (!normalized) return v;
+  switch (type) {
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return v / 4294967295.0;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return v / 65535.0;
+    case TINYGLTF_COMPONENT_TYPE_SHORT: return std::max(v / 32767.0, -1.0);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return v / 255.0;
+    case TINYGLTF_COMPONENT_TYPE_BYTE: return std::max(v / 127.0, -1.0);
+    default: return v;
+  }
 }
 
 using Matrix = std::array<double, 16>;  // column-major, as glTF writes it
@@ -433,8 +482,9 @@ Matrix local_matrix(const tinygltf::Node& n) {
   return m;
 }
 
-// Decodes a primitive's Draco stream with Draco itself; every id and size is checked.
-void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, const tinygltf::Value& ext, ReadPrimitive& out,
+// Decodes a primitive's Draco stream with Draco itself; every id and size is
+// checked. Attributes the extension does not list are read from accessors.
+void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, const tinygltf::Value& ext, MeshPrimitive& out,
                 const std::string& what) {
   const auto& view_value = ext.Get("bufferView");
   const auto& attributes = ext.Get("attributes");
@@ -462,25 +512,36 @@ void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, c
     return;
   }
   const draco::Mesh& m = *decoded.value();
-  auto attribute = [&](const char* name, int components) -> std::vector<float> {
-    if (!prim.attributes.count(name)) return {};
-    const auto& id = attributes.Get(name);
-    const draco::PointAttribute* a = id.IsInt() ? m.GetAttributeByUniqueId(std::uint32_t(id.Get<int>())) : nullptr;
-    if (!a || a->num_components() != components) {
-      out.defects.push_back(what + ": " + name + " is not in the Draco stream as " + std::to_string(components) + " components");
-      return {};
+  for (const auto& [name, accessor] : prim.attributes) {
+    ReadAttribute r;
+    if (attributes.Has(name)) {
+      const auto& id = attributes.Get(name);
+      const draco::PointAttribute* a = id.IsInt() ? m.GetAttributeByUniqueId(std::uint32_t(id.Get<int>())) : nullptr;
+      const int expected = accessor >= 0 && accessor < int(model.accessors.size())
+                               ? tinygltf::GetNumComponentsInType(std::uint32_t(model.accessors[std::size_t(accessor)].type))
+                               : -1;
+      if (!a || a->num_components() != expected || expected <= 0) {
+        out.defects.push_back(what + ": " + name + " is not in the Draco stream as " + std::to_string(expected) + " components");
+        continue;
+      }
+      const auto v = point_values(m, a, expected);
+      r.values.assign(v.begin(), v.end());
+      r.components = expected;
+      r.component_type = model.accessors[std::size_t(accessor)].componentType;
+      if (model.accessors[std::size_t(accessor)].count != std::size_t(m.num_points()))
+        out.defects.push_back(what + ": " + name + " count " + std::to_string(model.accessors[std::size_t(accessor)].count) +
+                              " differs from the Draco stream's " + std::to_string(m.num_points()) + " points");
+    } else {
+      r.values = read_accessor(model, accessor, 0, out.defects, what + " " + name);
+      if (accessor >= 0 && accessor < int(model.accessors.size())) {
+        r.components = tinygltf::GetNumComponentsInType(std::uint32_t(model.accessors[std::size_t(accessor)].type));
+        r.component_type = model.accessors[std::size_t(accessor)].componentType;
+        r.normalized = model.accessors[std::size_t(accessor)].normalized;
+      }
     }
-    return point_values(m, a, components);
-  };
-  out.data.positions = attribute("POSITION", 3);
-  out.data.normals = attribute("NORMAL", 3);
-  out.data.texcoords = attribute("TEXCOORD_0", 2);
+    out.attributes[name] = std::move(r);
+  }
   out.data.indices = face_indices(m);
-  const auto position = prim.attributes.find("POSITION");
-  if (position != prim.attributes.end() && position->second >= 0 && position->second < int(model.accessors.size()) &&
-      model.accessors[std::size_t(position->second)].count != std::size_t(m.num_points()))
-    out.defects.push_back(what + ": POSITION count " + std::to_string(model.accessors[std::size_t(position->second)].count) +
-                          " differs from the Draco stream's " + std::to_string(m.num_points()) + " points");
 }
 
 std::vector<float> to_floats(const std::vector<double>& v) { return {v.begin(), v.end()}; }
@@ -610,87 +671,287 @@ std::array<double, 16> instance_matrix(const Instancing& in, std::size_t k) {
   return local_matrix(n);
 }
 
-std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& name, const std::string& base_dir) {
+namespace {
+
+std::uint32_t big_endian(const unsigned char* p) { return std::uint32_t(p[0]) << 24 | std::uint32_t(p[1]) << 16 | std::uint32_t(p[2]) << 8 | p[3]; }
+std::uint32_t little_endian(const unsigned char* p) { return std::uint32_t(p[3]) << 24 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[1]) << 8 | p[0]; }
+
+// The format and size an image's header states (PNG, JPEG, WebP, KTX2); QA of
+// geometry does not need the pixels.
+void sniff_image(const unsigned char* p, std::size_t n, ReadImage& r) {
+  r.bytes = n;
+  if (n >= 24 && std::memcmp(p, "\x89PNG\r\n\x1a\n", 8) == 0 && std::memcmp(p + 12, "IHDR", 4) == 0) {
+    r.width = int(big_endian(p + 16)), r.height = int(big_endian(p + 20));
+    if (r.mime.empty()) r.mime = "image/png";
+    return;
+  }
+  if (n >= 4 && p[0] == 0xFF && p[1] == 0xD8) {
+    for (std::size_t k = 2; k + 9 < n;) {
+      if (p[k] != 0xFF) break;
+      const unsigned marker = p[k + 1];
+      if (marker == 0xFF) { ++k; continue; }
+      const std::size_t length = std::size_t(p[k + 2]) << 8 | p[k + 3];
+      if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
+        r.height = int(std::size_t(p[k + 5]) << 8 | p[k + 6]), r.width = int(std::size_t(p[k + 7]) << 8 | p[k + 8]);
+        if (r.mime.empty()) r.mime = "image/jpeg";
+        return;
+      }
+      k += 2 + length;
+    }
+    r.defect = "a JPEG without a frame header";
+    return;
+  }
+  if (n >= 30 && std::memcmp(p, "RIFF", 4) == 0 && std::memcmp(p + 8, "WEBP", 4) == 0) {
+    if (std::memcmp(p + 12, "VP8X", 4) == 0) r.width = int(1 + (p[24] | p[25] << 8 | p[26] << 16)), r.height = int(1 + (p[27] | p[28] << 8 | p[29] << 16));
+    else if (std::memcmp(p + 12, "VP8L", 4) == 0) r.width = int(1 + ((p[21] | p[22] << 8) & 0x3FFF)), r.height = int(1 + ((p[22] >> 6 | p[23] << 2 | p[24] << 10) & 0x3FFF));
+    else if (std::memcmp(p + 12, "VP8 ", 4) == 0) r.width = int((p[26] | p[27] << 8) & 0x3FFF), r.height = int((p[28] | p[29] << 8) & 0x3FFF);
+    if (r.mime.empty()) r.mime = "image/webp";
+    return;
+  }
+  if (n >= 28 && std::memcmp(p, "\xABKTX 20\xBB\r\n\x1A\n", 12) == 0) {
+    r.width = int(little_endian(p + 20)), r.height = int(little_endian(p + 24));
+    if (r.mime.empty()) r.mime = "image/ktx2";
+    return;
+  }
+  r.defect = n == 0 ? "empty" : "not a PNG, JPEG, WebP or KTX2 image";
+}
+
+bool note_image(tinygltf::Image*, const int index, std::string*, std::string*, int, int, const unsigned char* bytes, int size, void* user) {
+  auto& images = *static_cast<std::vector<ReadImage>*>(user);
+  if (index >= 0 && std::size_t(index) < images.size()) {
+    images[std::size_t(index)].defect.clear();
+    sniff_image(bytes, std::size_t(std::max(size, 0)), images[std::size_t(index)]);
+  }
+  return true;  // a bad image is the QA's finding, not a reason to drop the file
+}
+
+std::string percent_decoded(const std::string& uri) {
+  std::string out;
+  for (std::size_t k = 0; k < uri.size(); ++k)
+    if (uri[k] == '%' && k + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[k + 1])) && std::isxdigit(static_cast<unsigned char>(uri[k + 2])))
+      out += char(std::stoi(uri.substr(k + 1, 2), nullptr, 16)), k += 2;
+    else out += uri[k];
+  return out;
+}
+
+// glTF 3.7.2.1: strips and fans as the triangles they draw.
+std::vector<std::uint32_t> triangulated(const std::vector<std::uint32_t>& v, int mode) {
+  std::vector<std::uint32_t> t;
+  for (std::size_t i = 0; i + 2 < v.size(); ++i) {
+    if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) t.insert(t.end(), {v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]});
+    else t.insert(t.end(), {v[i + 1], v[i + 2], v[0]});
+  }
+  return t;
+}
+
+MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::size_t k, const std::map<std::pair<int, int>, int>& draco_indices,
+                             const std::string& file) {
+  const auto& mesh = model.meshes[std::size_t(mesh_index)];
+  const auto& prim = mesh.primitives[k];
+  MeshPrimitive r;
+  r.mesh = mesh_index, r.index = int(k);
+  r.name = mesh.name.empty() ? "mesh " + std::to_string(mesh_index) : mesh.name;
+  if (mesh.primitives.size() > 1) r.name += " primitive " + std::to_string(k);
+  r.mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+  const std::string what = file + ": " + r.name;
+  if (r.mode > TINYGLTF_MODE_TRIANGLE_FAN) r.defects.push_back(what + ": mode " + std::to_string(r.mode) + " is not a glTF primitive mode");
+  const auto position = prim.attributes.find("POSITION");
+  if (position == prim.attributes.end()) {
+    r.defects.push_back(what + ": no POSITION attribute");
+    return r;
+  }
+  const tinygltf::Accessor* pa = position->second >= 0 && position->second < int(model.accessors.size()) ? &model.accessors[std::size_t(position->second)] : nullptr;
+  if (pa && pa->minValues.size() == 3 && pa->maxValues.size() == 3) {
+    std::array<double, 3> lo, hi;
+    for (std::size_t c = 0; c < 3; ++c)
+      lo[c] = normalised(pa->minValues[c], pa->componentType, pa->normalized), hi[c] = normalised(pa->maxValues[c], pa->componentType, pa->normalized);
+    r.declared_min = lo, r.declared_max = hi;
+  }
+  const auto draco = prim.extensions.find("KHR_draco_mesh_compression");
+  if (draco != prim.extensions.end()) {
+    r.draco = true;
+    read_draco(model, prim, draco->second, r, what);
+    const auto idx = draco_indices.find({mesh_index, int(k)});
+    if (idx != draco_indices.end() && idx->second >= 0 && idx->second < int(model.accessors.size()) &&
+        model.accessors[std::size_t(idx->second)].count != r.data.indices.size())
+      r.defects.push_back(what + ": indices count " + std::to_string(model.accessors[std::size_t(idx->second)].count) +
+                          " differs from the Draco stream's " + std::to_string(r.data.indices.size()));
+  } else {
+    for (const auto& [name, accessor] : prim.attributes) {
+      ReadAttribute a;
+      a.values = read_accessor(model, accessor, 0, r.defects, what + " " + name);
+      if (accessor >= 0 && accessor < int(model.accessors.size())) {
+        const auto& acc = model.accessors[std::size_t(accessor)];
+        a.components = tinygltf::GetNumComponentsInType(std::uint32_t(acc.type)), a.component_type = acc.componentType, a.normalized = acc.normalized;
+      }
+      r.attributes[name] = std::move(a);
+    }
+    if (prim.indices >= 0) {
+      const auto idx = read_accessor(model, prim.indices, 1, r.defects, what + " indices");
+      r.data.indices.reserve(idx.size());
+      for (double v : idx) r.data.indices.push_back(v >= 0 && v < 4294967296.0 ? std::uint32_t(v) : std::uint32_t(-1));
+    }
+  }
+  // The three attributes every caller wants, as floats; the rest stay in `attributes`.
+  auto take = [&](const char* name, int components, std::vector<float>& to) {
+    const auto it = r.attributes.find(name);
+    if (it == r.attributes.end()) return;
+    if (it->second.components != components) {
+      if (it->second.components > 0) r.defects.push_back(what + " " + name + ": " + std::to_string(it->second.components) + " components, expected " + std::to_string(components));
+    } else {
+      to = to_floats(it->second.values);
+    }
+    if (std::string_view(name) == "POSITION") r.attributes.erase(it);
+  };
+  take("POSITION", 3, r.data.positions);
+  take("NORMAL", 3, r.data.normals);
+  take("TEXCOORD_0", 2, r.data.texcoords);
+  for (const auto& [name, a] : r.attributes)
+    if (a.count() != r.data.vertex_count() && a.components > 0)
+      r.defects.push_back(what + " " + name + ": " + std::to_string(a.count()) + " values for " + std::to_string(r.data.vertex_count()) + " vertices");
+  if (prim.indices < 0 && !r.draco)
+    for (std::size_t v = 0; v < r.data.vertex_count(); ++v) r.data.indices.push_back(std::uint32_t(v));
+  r.stored_indices = r.data.indices.size();
+  if (r.mode == TINYGLTF_MODE_TRIANGLE_STRIP || r.mode == TINYGLTF_MODE_TRIANGLE_FAN) r.data.indices = triangulated(r.data.indices, r.mode);
+  else if (r.mode == TINYGLTF_MODE_TRIANGLES && r.data.indices.size() % 3)
+    r.defects.push_back(what + ": " + std::to_string(r.data.indices.size()) + " indices, not a multiple of 3");
+  for (std::size_t t = 0; t < prim.targets.size(); ++t) {
+    std::map<std::string, ReadAttribute> target;
+    for (const auto& [name, accessor] : prim.targets[t]) {
+      ReadAttribute a;
+      a.values = read_accessor(model, accessor, 0, r.defects, what + " target " + std::to_string(t) + " " + name);
+      if (accessor >= 0 && accessor < int(model.accessors.size()))
+        a.components = tinygltf::GetNumComponentsInType(std::uint32_t(model.accessors[std::size_t(accessor)].type)),
+        a.component_type = model.accessors[std::size_t(accessor)].componentType;
+      target[name] = std::move(a);
+    }
+    r.targets.push_back(std::move(target));
+  }
+  return r;
+}
+
+}  // namespace
+
+GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const std::string& base_dir) {
   std::map<std::pair<int, int>, int> draco_indices;
   const std::string patched = without_draco_indices(bytes, name, draco_indices);
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;
+  GltfAsset asset;
+  std::vector<ReadImage> images(1024);  // filled by index as tinygltf meets them; trimmed below
+  loader.SetImageLoader(note_image, &images);
   std::string err, warn;
   const bool binary = patched.size() >= 4 && patched.substr(0, 4) == "glTF";
   const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(patched.data()),
                                                       unsigned(patched.size()), base_dir)
                          : loader.LoadASCIIFromString(&model, &err, &warn, patched.data(), unsigned(patched.size()), base_dir);
-  if (!ok) throw InputError(name + ": not a readable glTF file: " + (err.empty() ? warn : err));
+  if (!ok) {
+    std::string why = err.empty() ? warn : err;
+    while (!why.empty() && std::isspace(static_cast<unsigned char>(why.back()))) why.pop_back();
+    throw InputError(name + ": not a readable glTF file: " + why);
+  }
 
-  std::vector<ReadPrimitive> out;
-  // Depth-first from the scene roots; a node reached twice or a cycle is read once.
-  std::vector<char> seen(model.nodes.size(), 0);
-  std::vector<std::pair<int, Matrix>> todo;
-  const Matrix identity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  std::vector<int> roots;
-  const int scene = model.defaultScene >= 0 ? model.defaultScene : 0;
-  if (scene < int(model.scenes.size())) roots = model.scenes[std::size_t(scene)].nodes;
-  else for (int k = 0; k < int(model.nodes.size()); ++k) roots.push_back(k);
-  for (auto it = roots.rbegin(); it != roots.rend(); ++it) todo.push_back({*it, identity});
-  while (!todo.empty()) {
-    auto [index, parent] = todo.back();
-    todo.pop_back();
-    if (index < 0 || index >= int(model.nodes.size()) || seen[std::size_t(index)]) continue;
-    seen[std::size_t(index)] = 1;
-    const auto& node = model.nodes[std::size_t(index)];
-    const Matrix world = multiply(parent, local_matrix(node));
-    for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) todo.push_back({*c, world});
-    if (node.mesh < 0 || node.mesh >= int(model.meshes.size())) continue;
-    const auto& mesh = model.meshes[std::size_t(node.mesh)];
-    std::vector<std::string> instancing_defects;
-    const auto instances = read_instancing(model, node, instancing_defects,
-                                           name + ": " + (node.name.empty() ? "node " + std::to_string(index) : node.name));
-    for (std::size_t k = 0; k < mesh.primitives.size(); ++k) {
-      const auto& prim = mesh.primitives[k];
-      ReadPrimitive r;
-      r.name = node.name.empty() ? (mesh.name.empty() ? "node " + std::to_string(index) : mesh.name) : node.name;
-      if (mesh.primitives.size() > 1) r.name += " primitive " + std::to_string(k);
-      r.node = index, r.mesh = node.mesh, r.index = int(k);
-      r.to_world = world;
-      r.extras = from_value(node.extras);
-      r.mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
-      r.instances = instances;
-      r.defects = instancing_defects;
-      const std::string what = name + ": " + r.name;
-      const auto position = prim.attributes.find("POSITION");
-      if (position == prim.attributes.end()) {
-        r.defects.push_back(what + ": no POSITION attribute");
-        out.push_back(std::move(r));
+  images.resize(model.images.size());
+  for (std::size_t k = 0; k < model.images.size(); ++k) {
+    const auto& im = model.images[k];
+    auto& r = images[k];
+    r.name = !im.name.empty() ? im.name : !im.uri.empty() && im.uri.rfind("data:", 0) != 0 ? im.uri : "image " + std::to_string(k);
+    if (r.mime.empty()) r.mime = im.mimeType;
+    if (r.bytes || !r.defect.empty()) continue;  // seen by note_image
+    if (!im.uri.empty() && im.uri.rfind("data:", 0) != 0) {
+      const std::string path = (std::filesystem::path(base_dir) / percent_decoded(im.uri)).string();
+      std::ifstream in(path, std::ios::binary);
+      if (!in) {
+        r.defect = "the external file '" + im.uri + "' cannot be read";
         continue;
       }
-      if (position->second >= 0 && position->second < int(model.accessors.size())) {
-        const auto& a = model.accessors[std::size_t(position->second)];
-        if (a.minValues.size() == 3 && a.maxValues.size() == 3)
-          r.declared_min = std::array<double, 3>{a.minValues[0], a.minValues[1], a.minValues[2]},
-          r.declared_max = std::array<double, 3>{a.maxValues[0], a.maxValues[1], a.maxValues[2]};
+      const std::string data((std::istreambuf_iterator<char>(in)), {});
+      sniff_image(reinterpret_cast<const unsigned char*>(data.data()), data.size(), r);
+    } else {
+      r.defect = "no image data (buffer view " + std::to_string(im.bufferView) + ")";
+    }
+  }
+  asset.images = std::move(images);
+
+  // Every scene, the default first; a node is read in the first scene that reaches it.
+  asset.scenes = model.scenes.size();
+  asset.default_scene = model.defaultScene >= 0 && model.defaultScene < int(model.scenes.size()) ? model.defaultScene : 0;
+  asset.uses.resize(model.meshes.size());
+  std::vector<int> scene_order;
+  if (!model.scenes.empty()) scene_order.push_back(asset.default_scene);
+  for (int s = 0; s < int(model.scenes.size()); ++s)
+    if (s != asset.default_scene) scene_order.push_back(s);
+  std::vector<char> seen(model.nodes.size(), 0);
+  const Matrix identity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  auto node_name = [&](int k) { return model.nodes[std::size_t(k)].name.empty() ? "node " + std::to_string(k) : model.nodes[std::size_t(k)].name; };
+  auto walk = [&](int scene, const std::vector<int>& roots) {
+    struct Todo { int node; Matrix parent; std::string path; };
+    std::vector<Todo> todo;
+    for (auto it = roots.rbegin(); it != roots.rend(); ++it) todo.push_back({*it, identity, ""});
+    while (!todo.empty()) {
+      auto [index, parent, parent_path] = todo.back();
+      todo.pop_back();
+      if (index < 0 || index >= int(model.nodes.size()) || seen[std::size_t(index)]) continue;
+      seen[std::size_t(index)] = 1;
+      const auto& node = model.nodes[std::size_t(index)];
+      const Matrix world = multiply(parent, local_matrix(node));
+      const std::string path = parent_path.empty() ? node_name(index) : parent_path + "/" + node_name(index);
+      for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) todo.push_back({*c, world, path});
+      if (node.mesh < 0 || node.mesh >= int(model.meshes.size())) continue;
+      MeshUse use;
+      use.node = index, use.path = path, use.scene = scene, use.to_world = world, use.extras = from_value(node.extras);
+      use.instances = read_instancing(model, node, use.defects, name + ": " + path);
+      if (node.skin >= 0) {
+        if (node.skin < int(model.skins.size())) use.skin_joints = int(model.skins[std::size_t(node.skin)].joints.size());
+        else use.defects.push_back(name + ": " + path + ": skin " + std::to_string(node.skin) + " does not exist");
       }
-      const auto draco = prim.extensions.find("KHR_draco_mesh_compression");
-      if (draco != prim.extensions.end()) {
-        r.draco = true;
-        read_draco(model, prim, draco->second, r, what);
-        const auto idx = draco_indices.find({node.mesh, int(k)});
-        if (idx != draco_indices.end() && idx->second >= 0 && idx->second < int(model.accessors.size()) &&
-            model.accessors[std::size_t(idx->second)].count != r.data.indices.size())
-          r.defects.push_back(what + ": indices count " + std::to_string(model.accessors[std::size_t(idx->second)].count) +
-                              " differs from the Draco stream's " + std::to_string(r.data.indices.size()));
-      } else {
-        r.data.positions = to_floats(read_accessor(model, position->second, 3, r.defects, what + " POSITION"));
-        if (prim.attributes.count("NORMAL")) r.data.normals = to_floats(read_accessor(model, prim.attributes.at("NORMAL"), 3, r.defects, what + " NORMAL"));
-        if (prim.attributes.count("TEXCOORD_0"))
-          r.data.texcoords = to_floats(read_accessor(model, prim.attributes.at("TEXCOORD_0"), 2, r.defects, what + " TEXCOORD_0"));
-        if (prim.indices >= 0) {
-          const auto idx = read_accessor(model, prim.indices, 1, r.defects, what + " indices");
-          r.data.indices.reserve(idx.size());
-          for (double v : idx) r.data.indices.push_back(v >= 0 && v < 4294967296.0 ? std::uint32_t(v) : std::uint32_t(-1));
-        } else {
-          for (std::size_t v = 0; v < r.data.vertex_count(); ++v) r.data.indices.push_back(std::uint32_t(v));
-        }
-      }
+      if (scene == asset.default_scene) asset.default_order.push_back({node.mesh, asset.uses[std::size_t(node.mesh)].size()});
+      asset.uses[std::size_t(node.mesh)].push_back(std::move(use));
+    }
+  };
+  for (int s : scene_order) walk(s, model.scenes[std::size_t(s)].nodes);
+  if (model.scenes.empty()) {
+    // No scene: the nodes no other node holds are the roots.
+    std::vector<char> child(model.nodes.size(), 0);
+    for (const auto& n : model.nodes)
+      for (int c : n.children)
+        if (c >= 0 && c < int(child.size())) child[std::size_t(c)] = 1;
+    std::vector<int> roots;
+    for (int k = 0; k < int(model.nodes.size()); ++k)
+      if (!child[std::size_t(k)]) roots.push_back(k);
+    walk(0, roots);
+  }
+
+  for (int m = 0; m < int(model.meshes.size()); ++m)
+    for (std::size_t k = 0; k < model.meshes[std::size_t(m)].primitives.size(); ++k)
+      asset.primitives.push_back(read_primitive(model, m, k, draco_indices, name));
+  return asset;
+}
+
+std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& name, const std::string& base_dir) {
+  GltfAsset asset = read_gltf_asset(bytes, name, base_dir);
+  std::vector<std::size_t> first(asset.uses.size() + 1, 0);  // the mesh's first primitive
+  for (const auto& p : asset.primitives) ++first[std::size_t(p.mesh) + 1];
+  for (std::size_t m = 1; m < first.size(); ++m) first[m] += first[m - 1];
+  std::vector<ReadPrimitive> out;
+  for (const auto& [mesh, u] : asset.default_order) {
+    const MeshUse& use = asset.uses[std::size_t(mesh)][u];
+    for (std::size_t k = first[std::size_t(mesh)]; k < first[std::size_t(mesh) + 1]; ++k) {
+      const MeshPrimitive& p = asset.primitives[k];
+      ReadPrimitive r;
+      const auto& node_name = use.path.substr(use.path.rfind('/') + 1);
+      r.name = node_name.rfind("node ", 0) == 0 && p.name.rfind("mesh ", 0) != 0 ? p.name : node_name;
+      if (p.name.find(" primitive ") != std::string::npos && r.name.find(" primitive ") == std::string::npos) r.name += " primitive " + std::to_string(p.index);
+      r.node = use.node, r.mesh = mesh, r.index = p.index;
+      r.to_world = use.to_world;
+      r.extras = use.extras;
+      r.mode = p.mode;
+      r.data = p.data;
+      r.declared_min = p.declared_min, r.declared_max = p.declared_max;
+      r.draco = p.draco;
+      r.instances = use.instances;
+      r.defects = use.defects;
+      r.defects.insert(r.defects.end(), p.defects.begin(), p.defects.end());
       out.push_back(std::move(r));
     }
   }

@@ -2,6 +2,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -83,9 +84,9 @@ struct ReadPrimitive {
   int node = -1, mesh = -1, index = -1;
   std::array<double, 16> to_world{};  // the node's world matrix, column-major
   nlohmann::json extras;              // the node's
-  int mode = 4;                       // 4: triangles
+  int mode = 4;                       // as stored; strips and fans arrive as triangles in data.indices
   Primitive data;                     // decoded; indices 0..n-1 when the file has none
-  std::optional<std::array<double, 3>> declared_min, declared_max;  // POSITION's
+  std::optional<std::array<double, 3>> declared_min, declared_max;  // POSITION's, normalised as the data is
   bool draco = false;
   // The node's EXT_mesh_gpu_instancing, as stored (normalized rotations as
   // floats); instances sit in the node's frame: to_world * instance_matrix.
@@ -101,6 +102,57 @@ struct ReadPrimitive {
 // InputError when the file cannot be parsed at all.
 std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& name, const std::string& base_dir);
 std::vector<ReadPrimitive> read_gltf_file(const std::string& path);
+
+// The whole file for QA: every mesh once, with every node of every scene that
+// draws it, every attribute and morph target, and what its images are.
+struct ReadAttribute {
+  std::vector<double> values;  // as glTF defines them: normalised integers in 0..1 or -1..1
+  int components = 0, component_type = 0;
+  bool normalized = false;
+  std::size_t count() const { return components > 0 ? values.size() / std::size_t(components) : 0; }
+};
+
+struct MeshUse {
+  int node = -1;
+  std::string path;                   // node names from the scene root, "/"-separated ("node N" for unnamed ones)
+  int scene = -1;                     // the first scene that reaches it
+  std::array<double, 16> to_world{};  // column-major
+  nlohmann::json extras;              // the node's
+  int skin_joints = -1;               // joints in the node's skin; -1: no skin
+  std::optional<Instancing> instances;
+  std::vector<std::string> defects;   // of the node: its instancing, its skin
+};
+
+struct MeshPrimitive {
+  int mesh = -1, index = -1;
+  std::string name;  // the mesh's name (or "mesh N"), with " primitive K" when it has several
+  int mode = 4;      // as stored
+  Primitive data;    // POSITION, NORMAL, TEXCOORD_0; strips and fans triangulated; points and lines as stored
+  std::size_t stored_indices = 0;  // before strips and fans were triangulated
+  std::map<std::string, ReadAttribute> attributes;              // every attribute but POSITION
+  std::vector<std::map<std::string, ReadAttribute>> targets;    // morph targets
+  std::optional<std::array<double, 3>> declared_min, declared_max;
+  bool draco = false;
+  std::vector<std::string> defects;
+};
+
+struct ReadImage {
+  std::string name, mime;  // name: the image's name, URI or index
+  std::size_t bytes = 0;
+  int width = 0, height = 0;  // from the PNG, JPEG, WebP or KTX2 header; the pixels are not decoded
+  std::string defect;         // empty: found and its header read
+};
+
+struct GltfAsset {
+  std::vector<MeshPrimitive> primitives;   // mesh by mesh
+  std::vector<std::vector<MeshUse>> uses;  // per mesh, in scene order; empty: the mesh is in no scene
+  std::vector<ReadImage> images;
+  std::size_t scenes = 0;
+  int default_scene = 0;
+  // The (mesh, use) pairs of the default scene in depth-first order, as read_gltf lists them.
+  std::vector<std::pair<int, std::size_t>> default_order;
+};
+GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const std::string& base_dir);
 
 // The nodes of a GLB this program wrote (translation-only nodes, their
 // instancing included; materials are not read back); InputError on any defect.

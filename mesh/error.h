@@ -2,6 +2,7 @@
 #pragma once
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace worldsmith {
 
@@ -11,5 +12,9 @@ class InputError : public std::runtime_error {
  public:
   explicit InputError(const std::string& message) : std::runtime_error(message) {}
 };
+
+// " (did you mean \"x\"?)" for the closest of `choices` within a third of
+// the word's length in edits, or "" when none is that close.
+std::string did_you_mean(const std::string& word, const std::vector<std::string>& choices);
 
 }  // namespace worldsmith

@@ -10,7 +10,7 @@
 #include "exporters/preview.h"
 #include "exporters/png.h"
 #include "exporters/road_files.h"
-#include "pipeline/qa.h"
+#include "qa/qa.h"
 #include "pipeline/road_network.h"
 #include "pipeline/scatter_stage.h"
 #include "pipeline/terrain.h"
@@ -109,33 +109,33 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
     exporters::write_previews(out, terrain.heights, colors, terrain.layers, spec.exports.preview_max_size, net.mask, dots, culled);
   });
 
-  // The same checks `worldsmith qa` runs, on the files as written.
-  std::vector<exporters::QaFileReport> qa;
+  // The same checks `worldsmith qa` runs, on the files as written, with every finding an error.
+  std::vector<qa::FileReport> qa;
   timed("qa", [&] {
-    QaSettings settings;
-    settings.heightfield = &terrain.heights;
     std::vector<std::string> paths;
     for (const auto& m : info.meshes) paths.push_back(m.path);
     if (info.roads_mesh) paths.push_back(*info.roads_mesh);
     if (info.instances_mesh) paths.push_back(*info.instances_mesh);
     qa.resize(paths.size());
     tbb::parallel_for(std::size_t(0), qa.size(), [&](std::size_t k) {
-      QaSettings s = settings;
-      if (k >= info.meshes.size()) s = QaSettings{};  // a road or an asset is not a heightfield tile
+      qa::Rules rules = qa::profile("strict").base;
+      rules.mesh.require_normals = rules.mesh.require_texcoords = true;
+      const bool tile = k < info.meshes.size();
+      if (!tile) rules.max_boundary_loops = 1;  // a road mesh: one outline per road
       if (info.instances_mesh && paths[k] == *info.instances_mesh) {
-        s.rules.require_texcoords = false;  // the assets carry no textures
-        s.rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();  // grass blades are open cards
+        rules.mesh.require_texcoords = false;  // the assets carry no textures
+        rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();  // grass blades are open cards
       }
-      qa[k] = qa_file(exporters::read_file_bytes(out.root() + "/" + paths[k]), paths[k], out.root(), s);
+      qa[k] = qa::check_file(exporters::read_file_bytes(out.root() + "/" + paths[k]), paths[k], out.root(), rules, tile ? &terrain.heights : nullptr);
     });
     if (info.roads_mesh) {
       const auto road_bytes = exporters::read_file_bytes(out.root() + "/" + *info.roads_mesh);
       tbb::parallel_for(std::size_t(0), info.meshes.size(), [&](std::size_t k) {
-        qa[k].set_checks.push_back(road_seams(exporters::read_file_bytes(out.root() + "/" + paths[k]), road_bytes, paths[k]));
+        qa[k].file_checks.push_back(qa::road_seams(exporters::read_file_bytes(out.root() + "/" + paths[k]), road_bytes, paths[k]));
       });
     }
-    out.write("qa/report.json", exporters::qa_json(qa));
-    out.write("qa/report.html", exporters::qa_html(qa));
+    out.write("qa/report.json", qa::qa_json(qa));
+    out.write("qa/report.html", qa::qa_html(qa));
   });
   for (const auto& r : qa) {
     info.qa.push_back({r.path, r.passed(), {}});

@@ -12,7 +12,7 @@
 #include "mesh/error.h"
 #include "pipeline/build.h"
 #include "pipeline/mesh_command.h"
-#include "pipeline/qa.h"
+#include "pipeline/qa_command.h"
 #include "worldsmith_version.h"
 
 using namespace worldsmith;
@@ -61,9 +61,9 @@ int main(int argc, char** argv) {
 
   pipeline::QaCommand qa;
   std::vector<double> qa_z_range;
-  CLI::App* qa_cmd = app.add_subcommand("qa", "Check glTF/GLB meshes (files or directories); exit 0 all pass, 1 any fails, 2 unreadable.");
+  CLI::App* qa_cmd = app.add_subcommand("qa", "Check glTF/GLB meshes (files or directories); exit 0 all pass, 1 an error finding, 2 a file unreadable (after the report).");
   qa_cmd->add_option("FILE_OR_DIR", qa.inputs, "glTF or GLB files, or directories searched for them")->required();
-  qa_cmd->add_option("--rules", qa.rules, "Rules file (JSON): budgets, extents, required attributes");
+  qa_cmd->add_option("--rules", qa.rules, "Rules file (JSON): severities, thresholds, overrides by path glob (docs/qa.md)");
   auto* qa_heightmap = qa_cmd->add_option("--heightmap", qa.heightmap, "Source heightmap (16-bit PNG or .r16) for the true error of every LOD");
   auto* qa_range = qa_cmd->add_option("--z-range", qa_z_range, "Metres for heightmap values 0 and 65535")->expected(2);
   qa_heightmap->needs(qa_range);
@@ -71,6 +71,7 @@ int main(int argc, char** argv) {
   qa_cmd->add_option("--spacing", qa.spacing, "Metres between heightmap samples (default 1)");
   qa_cmd->add_flag("--json", qa.json, "The report as JSON on stdout instead of the table");
   qa_cmd->add_option("-o,--out", qa.out_dir, "Directory for report.json and report.html");
+  qa_cmd->add_option("--junit", qa.junit, "JUnit XML report: one test case per file");
   qa_cmd->add_option("--threads", threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
   qa_cmd->add_option("--log-format", log_format, "Progress and messages on stderr")->check(CLI::IsMember({"text", "json"}));
   qa_cmd->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
@@ -102,7 +103,7 @@ int main(int argc, char** argv) {
     if (*qa_cmd) {
       if (qa_z_range.size() == 2) qa.z_min = qa_z_range[0], qa.z_max = qa_z_range[1];
       pipeline::Log log(log_format == "json" ? pipeline::LogFormat::json : pipeline::LogFormat::text, quiet);
-      return pipeline::run_qa_command(qa, log) ? 0 : 1;
+      return pipeline::run_qa_command(qa, log);
     }
     if (*mesh_cmd) {
       mesh.z_min = z_range.at(0), mesh.z_max = z_range.at(1);

@@ -7,7 +7,7 @@
 
 #include "exporters/gltf.h"
 #include "mesh/error.h"
-#include "pipeline/qa.h"
+#include "qa/qa.h"
 #include "test_util.h"
 
 using namespace worldsmith;
@@ -19,7 +19,7 @@ TEST(Fuzz, CorpusFilesReadOrAreRefused) {
     ++files;
     try {
       exporters::read_gltf(bytes, e.path().filename().string(), "/nonexistent");
-      pipeline::qa_file(bytes, e.path().filename().string(), "/nonexistent", {});
+      qa::check_file(bytes, e.path().filename().string(), "/nonexistent", qa::profile("default").base);
       ++readable;
     } catch (const InputError&) {
     }

@@ -9,7 +9,7 @@
 #include "exporters/gltf.h"
 #include "exporters/png.h"
 #include "mesh/error.h"
-#include "pipeline/qa.h"
+#include "qa/qa.h"
 #include "test_util.h"
 
 using namespace worldsmith;
@@ -47,9 +47,17 @@ std::string glb(const std::vector<exporters::Node>& nodes) {
   return exporters::assemble_glb(nodes, encoded, "m", "test");
 }
 
-std::set<std::string> failed(const std::string& bytes, const pipeline::QaSettings& s = {}) {
+// The build's rules for a terrain tile set: every finding an error, normals and UVs required, one outline per tile.
+qa::Rules tile_rules() {
+  qa::Rules r = qa::profile("strict").base;
+  r.mesh.require_normals = r.mesh.require_texcoords = true;
+  r.terrain = true;
+  return r;
+}
+
+std::set<std::string> failed(const std::string& bytes, const qa::Rules& rules = tile_rules()) {
   std::set<std::string> names;
-  const auto report = pipeline::qa_file(bytes, "fixture.glb", ".", s);
+  const auto report = qa::check_file(bytes, "fixture.glb", ".", rules);
   for (const auto* c : report.failed()) names.insert(c->name);
   return names;
 }
@@ -86,9 +94,9 @@ TEST(Qa, CrossingTrianglesAreASelfIntersection) {
   p.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, -1, 0, 0, -1, 0, 0, -1, 0, 0};
   p.texcoords = std::vector<float>(12, 0.5f);
   p.indices = {0, 1, 2, 3, 5, 4};
-  pipeline::QaSettings s;
-  s.rules.max_boundary_loops = 2;  // two separate triangles: two loops, allowed here
-  EXPECT_EQ(failed(glb({n}), s), std::set<std::string>{"self_intersections"});
+  auto rules = tile_rules();
+  rules.max_boundary_loops = 2;  // two separate triangles: two loops, allowed here
+  EXPECT_EQ(failed(glb({n}), rules), std::set<std::string>{"self_intersections"});
 }
 
 TEST(Qa, NanPositionIsFound) {
@@ -108,7 +116,7 @@ TEST(Qa, IndexOutOfRangeIsFound) {
 TEST(Qa, TruncatedGlbIsUnreadable) {
   const std::string bytes = glb({grid("a", 0, 0)});
   for (std::size_t cut : {std::size_t(0), std::size_t(11), std::size_t(30), bytes.size() / 2, bytes.size() - 1})
-    EXPECT_THROW(pipeline::qa_file(bytes.substr(0, cut), "cut.glb", ".", {}), InputError) << cut;
+    EXPECT_THROW(qa::check_file(bytes.substr(0, cut), "cut.glb", ".", tile_rules()), InputError) << cut;
 }
 
 TEST(Qa, DracoStreamCutShortIsAStructureDefect) {
@@ -126,9 +134,10 @@ TEST(Qa, DracoStreamCutShortIsAStructureDefect) {
   ASSERT_LE(text.size(), json_length);
   text.resize(json_length, ' ');
   bytes.replace(20, json_length, text);
-  const auto report = pipeline::qa_file(bytes, "cut-draco.glb", ".", {});
-  ASSERT_EQ(report.failed().size(), 1u);
+  const auto report = qa::check_file(bytes, "cut-draco.glb", ".", tile_rules());
+  ASSERT_EQ(report.failed().size(), 2u);
   EXPECT_EQ(report.failed()[0]->name, "structure");
+  EXPECT_EQ(report.failed()[1]->name, "nothing_checked");  // its only primitive could not be read
   EXPECT_NE(report.failed()[0]->summary.find("Draco stream does not decode"), std::string::npos) << report.failed()[0]->summary;
 }
 
@@ -141,35 +150,52 @@ TEST(Qa, CommandTableReportsAndExitCodes) {
   auto r = wstest::run("qa " + (dir / "in/clean.glb").string() + " -q");
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("PASS"), std::string::npos);
-  r = wstest::run("qa " + (dir / "in").string() + " -q -o " + (dir / "report").string());
-  EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find("FAIL"), std::string::npos);
-  EXPECT_NE(r.output.find("winding (1)"), std::string::npos) << r.output;
+  // A flipped triangle is a warning by default: reported, not failed.
+  r = wstest::run("qa " + (dir / "in").string() + " -q -o " + (dir / "report").string() + " --junit " + (dir / "junit.xml").string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("WARN"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("warnings: non_manifold_vertices (2), normal_orientation (1), winding (1)"), std::string::npos) << r.output;
   const json report = json::parse(wstest::read_file(dir / "report/report.json"));
   EXPECT_EQ(report["files"].size(), 2u);
-  EXPECT_FALSE(report["passed"].get<bool>());
+  EXPECT_TRUE(report["passed"].get<bool>());
+  EXPECT_EQ(report["files"][1]["warnings"]["winding"], 1);
   const std::string html = wstest::read_file(dir / "report/report.html");
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find("winding"), std::string::npos);
-  r = wstest::run("qa " + (dir / "in").string() + " --json -q");
-  EXPECT_EQ(r.status, 1);
-  EXPECT_FALSE(json::parse(r.output)["passed"].get<bool>());
-  // Unreadable input: exit 2, the file named, nothing written.
-  wstest::write_file(dir / "bad/cut.glb", glb({grid("a", 0, 0)}).substr(0, 40));
-  r = wstest::run("qa " + (dir / "bad/cut.glb").string() + " -q -o " + (dir / "bad-report").string());
+  EXPECT_NE(wstest::read_file(dir / "junit.xml").find("<testcase classname=\"" + (dir / "in/sub").string() + "\" name=\"flipped.glb\">"), std::string::npos);
+  // The studio's rules make it an error under sub/.
+  wstest::write_file(dir / "rules.json", R"({"overrides": [{"match": "sub/**", "checks": {"winding": "error"}}]})");
+  r = wstest::run("qa " + (dir / "in").string() + " --json -q --rules " + (dir / "rules.json").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  const json j = json::parse(r.output);
+  EXPECT_FALSE(j["passed"].get<bool>());
+  EXPECT_TRUE(j["files"][0]["passed"].get<bool>());
+  EXPECT_EQ(j["files"][1]["errors"]["winding"], 1);
+  // Unreadable input: named, the rest still checked and reported, then exit 2.
+  wstest::write_file(dir / "in/cut.glb", glb({grid("a", 0, 0)}).substr(0, 40));
+  r = wstest::run("qa " + (dir / "in").string() + " -q -o " + (dir / "bad-report").string());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("cut.glb"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(dir / "bad-report"));
+  EXPECT_NE(r.output.find("UNREADABLE"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("cut.glb: truncated GLB"), std::string::npos) << r.output;
+  const json bad = json::parse(wstest::read_file(dir / "bad-report/report.json"));
+  ASSERT_EQ(bad["files"].size(), 3u);
+  EXPECT_TRUE(bad["files"][0]["passed"].get<bool>());  // in/clean.glb, in/cut.glb, in/sub/flipped.glb
+  EXPECT_FALSE(bad["files"][1]["readable"].get<bool>());
   r = wstest::run("qa " + (dir / "missing.glb").string());
   EXPECT_EQ(r.status, 2);
-  wstest::write_file(dir / "rules.json", R"({"max_triangels": 5})");
-  r = wstest::run("qa " + (dir / "in").string() + " --rules " + (dir / "rules.json").string());
+  // A bad rules file: exit 2 before anything is read or written.
+  wstest::write_file(dir / "rules.json", R"({"max_triangels": 5, "checks": {"windng": "error", "normals": "fatal"}, "overrides": [{"checks": {}}]})");
+  r = wstest::run("qa " + (dir / "in").string() + " --rules " + (dir / "rules.json").string() + " -o " + (dir / "never").string());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("/max_triangels: unknown rule"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/max_triangels: unknown rule (did you mean \"max_triangles\"?)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/checks/windng: unknown check (did you mean \"winding\"?)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/checks/normals: expected \"error\", \"warning\", \"info\" or \"off\", got \"fatal\""), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/overrides/0: no \"match\" glob"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "never"));
   wstest::write_file(dir / "rules.json", R"({"max_triangles": 5})");
   r = wstest::run("qa " + (dir / "in/clean.glb").string() + " -q --rules " + (dir / "rules.json").string());
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("triangle_budget"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("error triangle_budget in mesh 'a' at node a: 32 triangles (budget 5)"), std::string::npos) << r.output;
   fs::remove_all(dir);
 }
 
@@ -185,7 +211,7 @@ TEST(Qa, HeightmapErrorOfAMeshedImageIsMeasured) {
   EXPECT_EQ(r.status, 0) << r.output;
   const json j = json::parse(r.output);
   bool measured = false;
-  for (const auto& c : j["files"][0]["set_checks"])
+  for (const auto& c : j["files"][0]["file_checks"])
     if (c["name"] == "heightmap_error") measured = c["passed"].get<bool>() && c["summary"].get<std::string>().find("bound 0.2") != std::string::npos;
   EXPECT_TRUE(measured) << r.output;
   // Against a different heightmap (the range doubled) the bound is broken.
@@ -243,9 +269,9 @@ TEST(Qa, QuantizedAccessorsAreRead) {
   EXPECT_EQ(prims[0].data.positions[11], 100.0f);
   EXPECT_NEAR(prims[0].data.normals[1], 1.0f, 1e-6);
   EXPECT_EQ(prims[0].to_world[0], 0.01);
-  pipeline::QaSettings s;
-  s.rules.require_texcoords = false;
-  const auto report = pipeline::qa_file(glb, "q.glb", ".", s);
+  auto rules = qa::profile("strict").base;
+  rules.max_boundary_loops = 1;
+  const auto report = qa::check_file(glb, "q.glb", ".", rules);
   for (const auto* c : report.failed()) ADD_FAILURE() << c->name << ": " << c->summary;
-  EXPECT_NE(report.primitives[0].checks.back().summary.find("2 triangles"), std::string::npos);
+  EXPECT_NE(report.file_checks[1].summary.find("2 triangles checked"), std::string::npos) << report.file_checks[1].summary;
 }

@@ -369,7 +369,7 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
   const json qa = json::parse(wstest::read_file(dir / "a/qa/report.json"));
   int seams = 0;
   for (const auto& f : qa["files"])
-    for (const auto& c : f["set_checks"])
+    for (const auto& c : f["file_checks"])
       if (c["name"] == "road_seams") seams += c["passed"].get<bool>();
   EXPECT_EQ(seams, 2);
   const auto v = wstest::node_tool("validate.mjs", (dir / "a/meshes/roads.glb").string() + " " + (dir / "a/meshes/terrain_lod0.glb").string());
@@ -425,7 +425,7 @@ TEST(Roads, TJunctionsBuildThroughTheCli) {
   const json qa = json::parse(wstest::read_file(dir / "out/qa/report.json"));
   int seams = 0;
   for (const auto& f : qa["files"])
-    for (const auto& c : f["set_checks"])
+    for (const auto& c : f["file_checks"])
       if (c["name"] == "road_seams") seams += c["passed"].get<bool>();
   EXPECT_EQ(seams, 2);
   // The crossing road became two, each ending on main.

@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "exporters/gltf.h"
-#include "mesh/mesh_checks.h"
+#include "qa/mesh_checks.h"
 #include "test_util.h"
 
 namespace {
@@ -237,7 +237,7 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
   all.p.insert(all.p.end(), roads.p.begin(), roads.p.end());
   for (const auto& t : roads.t) all.t.push_back({t[0] + rb, t[1] + rb, t[2] + rb}), all.owner.push_back(SIZE_MAX);
   std::size_t crossing = 0;
-  for (const auto& [p, q] : mesh::self_intersections(all.p, all.t)) crossing += all.owner[p] != all.owner[q] && !(all.owner[p] == SIZE_MAX && all.owner[q] == SIZE_MAX);
+  for (const auto& [p, q] : qa::self_intersections(all.p, all.t)) crossing += all.owner[p] != all.owner[q] && !(all.owner[p] == SIZE_MAX && all.owner[q] == SIZE_MAX);
   EXPECT_EQ(crossing, 0u);
 
   // What glTF clients say.

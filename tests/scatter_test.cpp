@@ -6,7 +6,7 @@
 #include <cmath>
 #include <map>
 
-#include "mesh/mesh_checks.h"
+#include "qa/mesh_checks.h"
 #include "scatter/scatter.h"
 
 namespace {
@@ -114,7 +114,7 @@ std::size_t crossing_pairs(const scatter::ScatterInput& in, const std::vector<In
   std::vector<std::size_t> owner;
   world_meshes(in, inst, pos, tris, owner);
   std::size_t n = 0;
-  for (const auto& [a, b] : mesh::self_intersections(pos, tris)) n += owner[a] != owner[b];
+  for (const auto& [a, b] : qa::self_intersections(pos, tris)) n += owner[a] != owner[b];
   return n;
 }
 
@@ -189,7 +189,7 @@ TEST(Scatter, AssetsStayOffTheRoadDeck) {
   std::vector<mesh::Triangle> tris(w.road.triangles.begin(), w.road.triangles.end());
   std::vector<std::size_t> owner(tris.size(), SIZE_MAX);
   world_meshes(in, res.instances, pos, tris, owner);
-  for (const auto& [a, b] : mesh::self_intersections(pos, tris))
+  for (const auto& [a, b] : qa::self_intersections(pos, tris))
     EXPECT_FALSE((owner[a] == SIZE_MAX) != (owner[b] == SIZE_MAX)) << "an instance crosses the road";
 }
 

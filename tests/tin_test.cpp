@@ -6,7 +6,7 @@
 #include <set>
 
 #include "mesh/terrain_mesh.h"
-#include "mesh/topology.h"
+#include "qa/topology.h"
 #include "mesh_check.h"
 
 using namespace worldsmith;
@@ -139,7 +139,7 @@ TEST(Tin, EveryTileIsAManifoldWithOneBoundaryLoopAndNoBadTriangles) {
       for (const auto& t : mesh::mesh_lod(f, tiling, bound, skirt).tiles) {
         std::vector<std::array<double, 3>> p;
         for (const auto& v : t.vertices) p.push_back({f.x_of(int(v.x)), f.y_of(int(v.y)), double(v.z) - v.drop});
-        const auto r = mesh::check_topology(p, t.triangles, std::array<double, 3>{0, 0, 1}, t.surface_triangles);
+        const auto r = qa::check_topology(p, t.triangles, std::array<double, 3>{0, 0, 1}, t.surface_triangles);
         EXPECT_TRUE(r.manifold()) << r.summary();
         EXPECT_EQ(r.boundary_loops, 1u) << r.summary();
         EXPECT_EQ(r.degenerate_faces, 0u) << r.summary();
@@ -153,13 +153,13 @@ TEST(Tin, TopologyCheckFindsWhatItLooksFor) {
   // Two triangles of a square, then the same with one flipped and one duplicated.
   const std::vector<std::array<double, 3>> p{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
   const std::vector<mesh::Triangle> good{{0, 1, 2}, {0, 2, 3}};
-  const auto ok = mesh::check_topology(p, good, std::array<double, 3>{0, 0, 1});
+  const auto ok = qa::check_topology(p, good, std::array<double, 3>{0, 0, 1});
   EXPECT_TRUE(ok.manifold());
   EXPECT_EQ(ok.boundary_loops, 1u);
   const std::vector<mesh::Triangle> flipped{{0, 1, 2}, {0, 3, 2}};
-  const auto bad = mesh::check_topology(p, flipped, std::array<double, 3>{0, 0, 1});
+  const auto bad = qa::check_topology(p, flipped, std::array<double, 3>{0, 0, 1});
   EXPECT_EQ(bad.flipped_faces, 1u);
   EXPECT_EQ(bad.rejected_faces, 1u);  // winding disagrees across the shared edge
   const std::vector<mesh::Triangle> fan{{0, 1, 2}, {0, 2, 3}, {0, 2, 1}};
-  EXPECT_FALSE(mesh::check_topology(p, fan).manifold());
+  EXPECT_FALSE(qa::check_topology(p, fan).manifold());
 }

@@ -8,7 +8,7 @@
 
 #include "mesh/tin.h"
 
-namespace worldsmith::mesh {
+namespace worldsmith::qa {
 
 struct TopologyReport {
   std::size_t vertices = 0, faces = 0;
@@ -25,7 +25,7 @@ struct TopologyReport {
 // `up`: faces whose normal has a negative component along it count as flipped;
 // `check_up_faces` limits that test to the first faces (e.g. a TIN's surface,
 // not its vertical skirts).
-TopologyReport check_topology(std::span<const std::array<double, 3>> positions, std::span<const Triangle> triangles,
+TopologyReport check_topology(std::span<const std::array<double, 3>> positions, std::span<const mesh::Triangle> triangles,
                               std::optional<std::array<double, 3>> up = std::nullopt,
                               std::size_t check_up_faces = std::size_t(-1));
 
@@ -33,4 +33,4 @@ TopologyReport check_topology(std::span<const std::array<double, 3>> positions, 
 // up from several threads at once: this silences it, once, for every caller.
 void silence_openmesh();
 
-}  // namespace worldsmith::mesh
+}  // namespace worldsmith::qa

@@ -1,6 +1,6 @@
-#include "mesh/mesh_checks.h"
+#include "qa/mesh_checks.h"
 
-#include "mesh/topology.h"
+#include "qa/topology.h"
 
 // OpenMesh's VectorT default constructor leaves its values unset by design; GCC 12 warns where it is inlined here.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -12,22 +12,16 @@
 #include <cstring>
 #include <unordered_map>
 
-namespace worldsmith::mesh {
+namespace worldsmith::qa {
+
+using mesh::Triangle;
 
 namespace {
 
-using Vec = std::array<double, 3>;
 Vec sub(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec cross(const Vec& a, const Vec& b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
 double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 double length(const Vec& a) { return std::sqrt(dot(a, a)); }
-Vec centroid(const QaMesh& m, const Triangle& t) {
-  Vec c{};
-  for (auto v : t)
-    for (int k = 0; k < 3; ++k) c[std::size_t(k)] += m.positions[v][std::size_t(k)] / 3.0;
-  return c;
-}
-
 struct EdgeUse {
   std::uint32_t count = 0, forward = 0;  // uses, and uses in the direction low -> high
   std::uint32_t triangles[2] = {0, 0};  // the first two
@@ -42,7 +36,70 @@ using OMesh = OpenMesh::TriMesh_ArrayKernelT<OmTraits>;
 
 }  // namespace
 
-std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
+const char* severity_name(Severity s) {
+  switch (s) {
+    case Severity::off: return "off";
+    case Severity::info: return "info";
+    case Severity::warning: return "warning";
+    default: return "error";
+  }
+}
+
+namespace {
+
+// Positions within `tol` (per axis) of an earlier one become that vertex:
+// cells 8 tol wide, neighbours looked up only across a near cell side.
+std::vector<std::uint32_t> weld(const std::vector<Vec>& p, const std::vector<char>& bad, double tol) {
+  std::vector<std::uint32_t> rep(p.size());
+  for (std::uint32_t v = 0; v < p.size(); ++v) rep[v] = v;
+  const double cell = tol > 0 ? 8 * tol : 0;
+  auto key_of = [&](const std::array<long long, 3>& c) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (long long x : c) h = (h ^ std::uint64_t(x)) * 1099511628211ull, h ^= h >> 29;
+    return h;
+  };
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells;
+  cells.reserve(p.size());
+  std::unordered_map<Vec, std::uint32_t, decltype([](const Vec& v) {
+    std::uint64_t h = 0, u;
+    for (double c : v) std::memcpy(&u, &c, 8), h = (h ^ u) * 1099511628211ull, h ^= h >> 31;
+    return std::size_t(h);
+  })> exact;
+  if (cell == 0) exact.reserve(p.size());
+  for (std::uint32_t v = 0; v < p.size(); ++v) {
+    if (bad[v]) continue;
+    if (cell == 0) {
+      rep[v] = exact.emplace(p[v], v).first->second;
+      continue;
+    }
+    std::array<long long, 3> c;
+    std::array<int, 3> lo{}, hi{};
+    for (int k = 0; k < 3; ++k) {
+      const double f = p[v][std::size_t(k)] / cell;
+      c[std::size_t(k)] = (long long)std::floor(f);
+      const double in = f - double(c[std::size_t(k)]);
+      lo[std::size_t(k)] = in * 8 < 1.0 ? -1 : 0, hi[std::size_t(k)] = in * 8 > 7.0 ? 1 : 0;
+    }
+    bool found = false;
+    for (int dx = lo[0]; dx <= hi[0] && !found; ++dx)
+      for (int dy = lo[1]; dy <= hi[1] && !found; ++dy)
+        for (int dz = lo[2]; dz <= hi[2] && !found; ++dz) {
+          const auto it = cells.find(key_of({c[0] + dx, c[1] + dy, c[2] + dz}));
+          if (it == cells.end()) continue;
+          for (auto r : it->second)
+            if (std::fabs(p[r][0] - p[v][0]) <= tol && std::fabs(p[r][1] - p[v][1]) <= tol && std::fabs(p[r][2] - p[v][2]) <= tol) {
+              rep[v] = r, found = true;
+              break;
+            }
+        }
+    if (!found) cells[key_of(c)].push_back(v);
+  }
+  return rep;
+}
+
+}  // namespace
+
+std::vector<QaCheck> check_mesh(const QaMesh& m, const MeshRules& rules) {
   std::vector<QaCheck> out;
   out.reserve(16);  // the references below stay valid
   auto check = [&](const char* name) -> QaCheck& {
@@ -53,9 +110,10 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
 
   QaCheck& indices = check("indices");
   std::vector<std::uint32_t> live;  // triangles that pass the checks so far
+  live.reserve(m.triangles.size());
   for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
     const auto& tri = m.triangles[t];
-    if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv) indices.add({{t}, {}});
+    if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv) indices.add({{t}, {}, {}, {}});
     else live.push_back(t);
   }
   indices.summary = indices.passed ? "every index names a vertex" : std::to_string(indices.count) + " triangles index past the " + std::to_string(nv) + " vertices";
@@ -64,30 +122,50 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
   std::vector<char> bad_vertex(nv, 0);
   for (std::uint32_t v = 0; v < nv; ++v)
     if (!std::isfinite(m.positions[v][0]) || !std::isfinite(m.positions[v][1]) || !std::isfinite(m.positions[v][2]))
-      bad_vertex[v] = 1, finite.add({{v}, {}});
+      bad_vertex[v] = 1, finite.add({{v}, {}, {}, {}});
   std::erase_if(live, [&](std::uint32_t t) { return bad_vertex[m.triangles[t][0]] || bad_vertex[m.triangles[t][1]] || bad_vertex[m.triangles[t][2]]; });
   finite.summary = finite.passed ? "all positions finite" : std::to_string(finite.count) + " vertices are NaN or infinite";
+
+  Vec lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (std::uint32_t v = 0; v < nv; ++v)
+    if (!bad_vertex[v])
+      for (std::size_t k = 0; k < 3; ++k) lo[k] = std::min(lo[k], m.positions[v][k]), hi[k] = std::max(hi[k], m.positions[v][k]);
+  const double diagonal = lo[0] <= hi[0] ? length(sub(hi, lo)) : 0.0;
+
+  // The surface: one vertex per position, so that UV and normal seams are not holes.
+  const std::vector<std::uint32_t> rep = weld(m.positions, bad_vertex, rules.weld_tolerance * diagonal);
+  std::vector<Triangle> welded(m.triangles.size());
+  for (auto t : live) welded[t] = {rep[m.triangles[t][0]], rep[m.triangles[t][1]], rep[m.triangles[t][2]]};
+  auto centroid = [&](std::uint32_t t) {
+    Vec c{};
+    for (auto v : welded[t])
+      for (std::size_t k = 0; k < 3; ++k) c[k] += m.positions[v][k] / 3.0;
+    return c;
+  };
 
   QaCheck& degenerate = check("degenerate_triangles");
   std::vector<Vec> face_normal(m.triangles.size());  // twice the area, along the normal
   std::erase_if(live, [&](std::uint32_t t) {
-    const auto& tri = m.triangles[t];
+    const auto& tri = welded[t];
     face_normal[t] = cross(sub(m.positions[tri[1]], m.positions[tri[0]]), sub(m.positions[tri[2]], m.positions[tri[0]]));
     if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || length(face_normal[t]) < 2e-12) {
-      degenerate.add({{t}, centroid(m, tri)});
+      degenerate.add({{t}, centroid(t), {}, length(face_normal[t]) / 2});
       return true;
     }
     return false;
   });
-  degenerate.summary = degenerate.passed ? "no zero-area triangles" : std::to_string(degenerate.count) + " triangles have (nearly) zero area";
+  degenerate.summary = degenerate.passed ? "no zero-area triangles" : std::to_string(degenerate.count) + " triangles have (nearly) zero area or repeat a corner";
 
   QaCheck& duplicates = check("duplicate_vertices");
   {
-    // Same position and the same attributes: a vertex that should have been
-    // shared. Sorted by a hash of the bits, equal hashes compared exactly.
+    // Same position and every attribute the same: a vertex that should have
+    // been shared. Sorted by a hash of the bits, equal hashes compared exactly.
+    const std::size_t stride = m.attribute_stride;
     auto same = [&](std::uint32_t a, std::uint32_t b) {
       return m.positions[a] == m.positions[b] && (a >= m.normals.size() || m.normals[a] == m.normals[b]) &&
-             (a >= m.texcoords.size() || m.texcoords[a] == m.texcoords[b]);
+             (a >= m.texcoords.size() || m.texcoords[a] == m.texcoords[b]) &&
+             (stride == 0 || std::equal(m.attributes.begin() + std::ptrdiff_t(a * stride), m.attributes.begin() + std::ptrdiff_t((a + 1) * stride),
+                                        m.attributes.begin() + std::ptrdiff_t(b * stride)));
     };
     auto mix = [](std::uint64_t h, double d) {
       std::uint64_t u;
@@ -95,30 +173,55 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
       h ^= u + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
       return h;
     };
+    const bool full_attributes = m.attributes.size() == nv * stride;
     std::vector<std::pair<std::uint64_t, std::uint32_t>> order;
     order.reserve(nv);
     for (std::uint32_t v = 0; v < nv; ++v) {
-      if (bad_vertex[v]) continue;
+      if (bad_vertex[v] || rep[v] == v) continue;  // only a welded vertex can repeat another
       std::uint64_t h = 0;
       for (double c : m.positions[v]) h = mix(h, c);
       if (v < m.normals.size()) for (double c : m.normals[v]) h = mix(h, c);
       if (v < m.texcoords.size()) for (double c : m.texcoords[v]) h = mix(h, c);
+      if (full_attributes) for (std::size_t k = 0; k < stride; ++k) h = mix(h, m.attributes[v * stride + k]);
       order.push_back({h, v});
     }
+    // The representatives of welded groups join their members.
+    std::vector<char> is_rep(nv, 0);
+    for (const auto& [h, v] : order) is_rep[rep[v]] = 1;
+    for (std::uint32_t v = 0; v < nv; ++v)
+      if (is_rep[v]) {
+        std::uint64_t h = 0;
+        for (double c : m.positions[v]) h = mix(h, c);
+        if (v < m.normals.size()) for (double c : m.normals[v]) h = mix(h, c);
+        if (v < m.texcoords.size()) for (double c : m.texcoords[v]) h = mix(h, c);
+        if (full_attributes) for (std::size_t k = 0; k < stride; ++k) h = mix(h, m.attributes[v * stride + k]);
+        order.push_back({h, v});
+      }
     std::sort(order.begin(), order.end());
     for (std::size_t i = 0; i < order.size();) {
       std::size_t j = i + 1;
       while (j < order.size() && order[j].first == order[i].first) ++j;
       for (std::size_t a = i; a < j; ++a)
         for (std::size_t b = i; b < a; ++b)
-          if (same(order[b].second, order[a].second)) {
-            duplicates.add({{order[b].second, order[a].second}, m.positions[order[a].second]});
+          if ((full_attributes || stride == 0) && same(order[b].second, order[a].second)) {
+            duplicates.add({{order[b].second, order[a].second}, m.positions[order[a].second], {}, {}});
             break;
           }
       i = j;
     }
   }
-  duplicates.summary = duplicates.passed ? "no duplicate vertices" : std::to_string(duplicates.count) + " vertices repeat another's position and attributes";
+  duplicates.summary = duplicates.passed ? "no duplicate vertices" : std::to_string(duplicates.count) + " vertices repeat another's position and every attribute";
+
+  QaCheck& seams = check("attribute_seams");
+  {
+    std::vector<std::uint32_t> members(nv, 0);
+    for (std::uint32_t v = 0; v < nv; ++v)
+      if (!bad_vertex[v]) ++members[rep[v]];
+    std::size_t split = 0;
+    for (std::uint32_t v = 0; v < nv; ++v)
+      if (members[v] > 1) ++split, seams.add({{v, members[v]}, m.positions[v], {}, double(members[v])});
+    seams.summary = split == 0 ? "one vertex per position" : std::to_string(split) + " positions carry several vertices (UV, normal or other attribute seams), welded for the surface checks";
+  }
 
   QaCheck& non_manifold_edges = check("non_manifold_edges");
   QaCheck& winding = check("winding");
@@ -126,7 +229,7 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
   edges.reserve(live.size() * 2);
   for (auto t : live)
     for (int e = 0; e < 3; ++e) {
-      const std::uint32_t a = m.triangles[t][std::size_t(e)], b = m.triangles[t][std::size_t((e + 1) % 3)];
+      const std::uint32_t a = welded[t][std::size_t(e)], b = welded[t][std::size_t((e + 1) % 3)];
       EdgeUse& u = edges[edge_key(a, b)];
       if (u.count < 2) u.triangles[u.count] = t;
       ++u.count;
@@ -158,15 +261,13 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
   if (!over_shared.empty())
     for (auto t : live)
       for (int e = 0; e < 3; ++e)
-        if (over_shared.count(edge_key(m.triangles[t][std::size_t(e)], m.triangles[t][std::size_t((e + 1) % 3)]))) excluded[t] = 1;
+        if (over_shared.count(edge_key(welded[t][std::size_t(e)], welded[t][std::size_t((e + 1) % 3)]))) excluded[t] = 1;
   for (auto k : keys) {
     const EdgeUse& u = edges[k];
     const auto a = std::uint32_t(k >> 32), b = std::uint32_t(k & 0xffffffffu);
-    const Vec mid{(m.positions[a][0] + m.positions[b][0]) / 2, (m.positions[a][1] + m.positions[b][1]) / 2,
-                  (m.positions[a][2] + m.positions[b][2]) / 2};
     std::vector<std::uint64_t> ids{u.triangles[0], u.triangles[1]};
-    if (u.count > 2) non_manifold_edges.add({ids, mid});
-    else winding.add({ids, mid});
+    if (u.count > 2) non_manifold_edges.add({ids, m.positions[a], m.positions[b], double(u.count)});
+    else winding.add({ids, m.positions[a], m.positions[b], {}});
   }
   non_manifold_edges.summary = non_manifold_edges.passed ? "every edge has at most two triangles"
                                                          : std::to_string(non_manifold_edges.count) + " edges are shared by more than two triangles";
@@ -181,19 +282,20 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
   {
     silence_openmesh();
     OMesh om;
+    om.reserve(nv, live.size() * 3 / 2 + 3, live.size());
     std::vector<OMesh::VertexHandle> vh(nv);
     for (std::uint32_t v = 0; v < nv; ++v)
-      vh[v] = bad_vertex[v] ? om.add_vertex(OMesh::Point(0, 0, 0))  // isolated: keeps OpenMesh's indices ours
-                            : om.add_vertex(OMesh::Point(m.positions[v][0], m.positions[v][1], m.positions[v][2]));
+      vh[v] = bad_vertex[v] || rep[v] != v ? om.add_vertex(OMesh::Point(0, 0, 0))  // isolated: keeps OpenMesh's indices ours
+                                           : om.add_vertex(OMesh::Point(m.positions[v][0], m.positions[v][1], m.positions[v][2]));
     for (auto t : live) {
-      const auto& tri = m.triangles[t];
+      const auto& tri = welded[t];
       if (om.add_face(vh[tri[0]], vh[tri[1]], vh[tri[2]]).is_valid()) in_mesh.push_back(t);
-      else non_manifold_vertices.add({{t}, centroid(m, tri)});  // refused: it would pinch a vertex
+      else non_manifold_vertices.add({{t}, centroid(t), {}, {}});  // refused: it would pinch a vertex
     }
     for (auto v : om.vertices())
       if (!om.is_isolated(v) && !om.is_manifold(v)) {
         const auto p = om.point(v);
-        non_manifold_vertices.add({{std::uint64_t(v.idx())}, {p[0], p[1], p[2]}});
+        non_manifold_vertices.add({{std::uint64_t(v.idx())}, Vec{p[0], p[1], p[2]}, {}, {}});
       }
     // Holes left by triangles an earlier check took out are that check's finding, not open boundaries.
     std::vector<char> kept(m.triangles.size(), 0), near_removed(nv, 0);
@@ -201,7 +303,7 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
     for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
       if (!kept[t])
         for (auto v : m.triangles[t])
-          if (v < nv) near_removed[v] = 1;
+          if (v < nv) near_removed[rep[v]] = 1;
     std::vector<char> seen(om.n_halfedges(), 0);
     std::size_t loops = 0;
     std::vector<QaFinding> loop_findings;
@@ -217,7 +319,7 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
       }
       if (from_removed) continue;
       ++loops;
-      loop_findings.push_back({{std::uint64_t(om.from_vertex_handle(h).idx()), length}, {p[0], p[1], p[2]}});
+      loop_findings.push_back({{std::uint64_t(om.from_vertex_handle(h).idx()), length}, Vec{p[0], p[1], p[2]}, {}, double(length)});
     }
     if (loops > rules.max_boundary_loops)
       for (auto& f : loop_findings) boundaries.add(std::move(f));
@@ -230,62 +332,70 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const QaRules& rules) {
   QaCheck& intersections = check("self_intersections");
   {
     std::vector<Triangle> tris;
-    for (auto t : in_mesh) tris.push_back(m.triangles[t]);
+    tris.reserve(in_mesh.size());
+    for (auto t : in_mesh) tris.push_back(welded[t]);
+    auto corners = [&](std::uint32_t t) {
+      return std::array<Vec, 3>{m.positions[welded[t][0]], m.positions[welded[t][1]], m.positions[welded[t][2]]};
+    };
     for (const auto& [a, b] : self_intersections(m.positions, tris)) {
       const auto ta = in_mesh[a], tb = in_mesh[b];
-      intersections.add({{ta, tb}, centroid(m, m.triangles[ta])});
+      if (intersections.findings.size() < QaCheck::kKept) {
+        const auto [from, to] = intersection_segment(corners(ta), corners(tb));
+        intersections.add({{ta, tb}, from, to, length(sub(to, from))});
+      } else {
+        intersections.add({});
+      }
     }
     intersections.summary = intersections.passed ? "no triangles cross" : std::to_string(intersections.count) + " pairs of triangles cross";
   }
 
   QaCheck& normals = check("normals");
+  QaCheck& orientation = check("normal_orientation");
   if (m.normals.empty()) {
-    if (rules.require_normals) normals.add({{}, {}}), normals.summary = "no NORMAL attribute";
-    else normals.summary = "no normals (not required)";
+    if (rules.require_normals) normals.add({}), normals.summary = "no NORMAL attribute";
+    else normals.summary = "no normals (not required: glTF clients compute flat normals)";
+    orientation.summary = "no normals";
   } else {
-    std::vector<Vec> winding_normal(nv, Vec{});
+    // Against the faces that use the vertex as stored (not welded): a seam vertex faces its own side.
+    std::vector<Vec> face_sum(nv, Vec{});
     for (auto t : in_mesh)
       for (auto v : m.triangles[t])
-        for (int k = 0; k < 3; ++k) winding_normal[v][std::size_t(k)] += face_normal[t][std::size_t(k)];
+        for (std::size_t k = 0; k < 3; ++k) face_sum[v][k] += face_normal[t][k];
     for (std::uint32_t v = 0; v < nv && v < m.normals.size(); ++v) {
       const Vec& n = m.normals[v];
       const bool finite_n = std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2]);
-      if (!finite_n || std::fabs(length(n) - 1.0) > rules.normal_length_tolerance || dot(n, winding_normal[v]) < 0.0)
-        normals.add({{v}, m.positions[v]});
+      const double len = finite_n ? length(n) : std::nan("");
+      if (!finite_n || std::fabs(len - 1.0) > rules.normal_length_tolerance) normals.add({{v}, m.positions[v], {}, len});
+      else if (dot(n, face_sum[v]) < 0.0) orientation.add({{v}, m.positions[v], {}, dot(n, face_sum[v]) / length(face_sum[v])});
     }
-    normals.summary = normals.passed ? "unit normals that agree with the winding"
-                                     : std::to_string(normals.count) + " normals are not unit or point against the winding";
+    normals.summary = normals.passed ? "unit normals" : std::to_string(normals.count) + " normals are not finite unit vectors";
+    orientation.summary = orientation.passed ? "normals agree with the winding"
+                                             : std::to_string(orientation.count) + " normals point against the side their triangles face";
   }
 
   QaCheck& texcoords = check("texcoords");
   if (m.texcoords.empty()) {
-    if (rules.require_texcoords) texcoords.add({{}, {}}), texcoords.summary = "no TEXCOORD_0 attribute";
+    if (rules.require_texcoords) texcoords.add({}), texcoords.summary = "no TEXCOORD_0 attribute";
     else texcoords.summary = "no UVs (not required)";
   } else {
     for (std::uint32_t v = 0; v < m.texcoords.size(); ++v)
-      if (!std::isfinite(m.texcoords[v][0]) || !std::isfinite(m.texcoords[v][1])) texcoords.add({{v}, m.positions[v]});
+      if (!std::isfinite(m.texcoords[v][0]) || !std::isfinite(m.texcoords[v][1])) texcoords.add({{v}, m.positions[v], {}, {}});
     texcoords.summary = texcoords.passed ? "UVs present and finite" : std::to_string(texcoords.count) + " UVs are not finite";
   }
 
   QaCheck& scale = check("scale");
   {
-    Vec lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-    for (std::uint32_t v = 0; v < nv; ++v)
-      if (!bad_vertex[v])
-        for (int k = 0; k < 3; ++k) lo[std::size_t(k)] = std::min(lo[std::size_t(k)], m.positions[v][std::size_t(k)]),
-                                    hi[std::size_t(k)] = std::max(hi[std::size_t(k)], m.positions[v][std::size_t(k)]);
-    const double diagonal = lo[0] <= hi[0] ? length(sub(hi, lo)) : 0.0;
-    if (diagonal < rules.min_extent_m || diagonal > rules.max_extent_m) scale.add({{}, lo});
+    if (diagonal < rules.min_extent_m || diagonal > rules.max_extent_m) scale.add({{}, lo, hi, diagonal});
     char text[160];
-    std::snprintf(text, sizeof text, "%.3f m across (allowed %.3g..%.3g m)", diagonal, rules.min_extent_m, rules.max_extent_m);
+    std::snprintf(text, sizeof text, "%.4g m across (allowed %.3g..%.3g m)", diagonal, rules.min_extent_m, rules.max_extent_m);
     scale.summary = text;
   }
 
   QaCheck& budget = check("triangle_budget");
-  if (m.triangles.size() > rules.max_triangles) budget.add({{m.triangles.size()}, {}});
+  if (m.triangles.size() > rules.max_triangles) budget.add({{m.triangles.size()}, {}, {}, double(m.triangles.size())});
   budget.summary = std::to_string(m.triangles.size()) + " triangles" +
                    (rules.max_triangles == std::numeric_limits<std::size_t>::max() ? "" : " (budget " + std::to_string(rules.max_triangles) + ")");
   return out;
 }
 
-}  // namespace worldsmith::mesh
+}  // namespace worldsmith::qa

@@ -1,4 +1,4 @@
-#include "mesh/topology.h"
+#include "qa/topology.h"
 
 // OpenMesh's VectorT default constructor leaves its values unset by design; GCC 12 warns where it is inlined here.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -8,7 +8,7 @@
 
 #include <cmath>
 
-namespace worldsmith::mesh {
+namespace worldsmith::qa {
 
 namespace {
 struct Traits : OpenMesh::DefaultTraits {
@@ -24,7 +24,7 @@ std::string TopologyReport::summary() const {
          std::to_string(flipped_faces) + " flipped, " + std::to_string(isolated_vertices) + " isolated vertices";
 }
 
-TopologyReport check_topology(std::span<const std::array<double, 3>> positions, std::span<const Triangle> triangles,
+TopologyReport check_topology(std::span<const std::array<double, 3>> positions, std::span<const mesh::Triangle> triangles,
                               std::optional<std::array<double, 3>> up, std::size_t check_up_faces) {
   TopologyReport r;
   r.vertices = positions.size();
@@ -71,4 +71,4 @@ void silence_openmesh() {
   std::call_once(once, [] { omerr().disable(); });
 }
 
-}  // namespace worldsmith::mesh
+}  // namespace worldsmith::qa
