@@ -896,7 +896,11 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
       const auto& node = model.nodes[std::size_t(index)];
       const Matrix world = multiply(parent, local_matrix(node));
       const std::string path = parent_path.empty() ? node_name(index) : parent_path + "/" + node_name(index);
-      for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) todo.push_back({*c, world, path});
+      for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) {
+        if (*c < 0 || *c >= int(model.nodes.size())) asset.broken_references.push_back(path + ": child " + std::to_string(*c) + " does not exist");
+        todo.push_back({*c, world, path});
+      }
+      if (node.mesh >= int(model.meshes.size())) asset.broken_references.push_back(path + ": mesh " + std::to_string(node.mesh) + " does not exist");
       if (node.mesh < 0 || node.mesh >= int(model.meshes.size())) continue;
       MeshUse use;
       use.node = index, use.path = path, use.scene = scene, use.to_world = world, use.extras = from_value(node.extras);
@@ -909,6 +913,19 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
       asset.uses[std::size_t(node.mesh)].push_back(std::move(use));
     }
   };
+  // glTF 3.5.3: a node has at most one parent, and the hierarchy has no loops.
+  {
+    std::vector<int> parent(model.nodes.size(), -1), parents(model.nodes.size(), 0);
+    for (int k = 0; k < int(model.nodes.size()); ++k)
+      for (int c : model.nodes[std::size_t(k)].children)
+        if (c >= 0 && c < int(model.nodes.size())) parent[std::size_t(c)] = k, ++parents[std::size_t(c)];
+    for (int k = 0; k < int(model.nodes.size()); ++k) {
+      if (parents[std::size_t(k)] > 1) asset.broken_references.push_back(node_name(k) + ": the child of " + std::to_string(parents[std::size_t(k)]) + " nodes");
+      int up = parent[std::size_t(k)];
+      for (std::size_t steps = 0; up >= 0 && up != k && steps < model.nodes.size(); ++steps) up = parent[std::size_t(up)];
+      if (up == k) asset.broken_references.push_back(node_name(k) + ": its own ancestor (a loop of children)");
+    }
+  }
   for (int s : scene_order) walk(s, model.scenes[std::size_t(s)].nodes);
   if (model.scenes.empty()) {
     // No scene: the nodes no other node holds are the roots.

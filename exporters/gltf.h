@@ -147,6 +147,7 @@ struct GltfAsset {
   std::vector<MeshPrimitive> primitives;   // mesh by mesh
   std::vector<std::vector<MeshUse>> uses;  // per mesh, in scene order; empty: the mesh is in no scene
   std::vector<ReadImage> images;
+  std::vector<std::string> broken_references;  // nodes naming meshes, skins or children that do not exist
   std::size_t scenes = 0;
   int default_scene = 0;
   // The (mesh, use) pairs of the default scene in depth-first order, as read_gltf lists them.

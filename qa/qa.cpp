@@ -410,6 +410,13 @@ FileReport check_file(std::string_view bytes, const std::string& name, const std
   }
   {
     QaCheck c;
+    c.name = "references";
+    for (const auto& b : asset.broken_references) c.add({}), c.summary += (c.summary.empty() ? "" : "; ") + b;
+    if (c.passed) c.summary = "every node's mesh, skin and children exist";
+    fc.push_back(std::move(c));
+  }
+  {
+    QaCheck c;
     c.name = "nothing_checked";
     std::size_t checked = 0;
     for (std::size_t k = 0; k < n; ++k)

@@ -33,6 +33,7 @@ const std::vector<CheckInfo>& known_checks() {
       {"scale", S::warning, "primitive", "the bounding box diagonal is outside min_extent_m..max_extent_m"},
       {"triangle_budget", S::error, "primitive", "more than max_triangles"},
       {"images", S::error, "file", "an image is missing, empty, or not a PNG, JPEG, WebP or KTX2 file"},
+      {"references", S::error, "file", "a node names a mesh, skin or child node that does not exist"},
       {"nothing_checked", S::error, "file", "the file has no triangle to check"},
       {"file_triangle_budget", S::error, "file", "more than max_file_triangles in the file"},
       {"tile_borders", S::error, "terrain", "where two tiles' ground boxes share a side, a vertex on it has no partner (a crack or T-junction)"},

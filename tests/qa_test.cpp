@@ -273,5 +273,7 @@ TEST(Qa, QuantizedAccessorsAreRead) {
   rules.max_boundary_loops = 1;
   const auto report = qa::check_file(glb, "q.glb", ".", rules);
   for (const auto* c : report.failed()) ADD_FAILURE() << c->name << ": " << c->summary;
-  EXPECT_NE(report.file_checks[1].summary.find("2 triangles checked"), std::string::npos) << report.file_checks[1].summary;
+  const auto checked = std::find_if(report.file_checks.begin(), report.file_checks.end(), [](const auto& c) { return c.name == "nothing_checked"; });
+  ASSERT_NE(checked, report.file_checks.end());
+  EXPECT_EQ(checked->summary, "2 triangles checked");
 }
