@@ -75,9 +75,9 @@ struct QaCheck {
 // defect is reported by the check that names it. Severities are the caller's.
 std::vector<QaCheck> check_mesh(const QaMesh& mesh, const MeshRules& rules);
 
-// Pairs of triangles (indices into `triangles`) that intersect other than in a
-// shared edge or vertex: CGAL's Polygon Mesh Processing on the faces that form
-// a valid halfedge mesh. Triangles must be valid and non-degenerate.
+// Pairs of triangles (indices into `triangles`, sorted) that meet other than
+// in the corners they share: CGAL's box intersection for candidates, exact
+// predicates for each. Triangles must have valid indices and positive area.
 std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const std::vector<Vec>& positions,
                                                                     const std::vector<mesh::Triangle>& triangles);
 

@@ -1,34 +1,84 @@
-// The one translation unit with CGAL's Polygon Mesh Processing.
+// The one translation unit with CGAL's box intersection and triangle predicates.
 #define CGAL_LINKED_WITH_TBB 1
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Polygon_mesh_processing/self_intersections.h>
-#include <CGAL/Surface_mesh.h>
+#include <CGAL/box_intersection_d.h>
 #include <CGAL/intersections.h>
+#include <tbb/enumerable_thread_specific.h>
 
 #include "qa/mesh_checks.h"
 
 namespace worldsmith::qa {
 
+namespace {
+
+using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
+using P3 = Epick::Point_3;
+
+// Whether two triangles meet anywhere but in the corners they share, with
+// exact predicates (Epick's filters): neighbours across an edge only when
+// they fold onto each other in one plane, neighbours at a corner only where
+// one's opposite edge meets the other, others anywhere.
+bool improper(const std::array<P3, 3>& a, const mesh::Triangle& ia, const std::array<P3, 3>& b, const mesh::Triangle& ib) {
+  int shared = 0, sa[3], sb[3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (ia[std::size_t(i)] == ib[std::size_t(j)]) sa[shared] = i, sb[shared] = j, ++shared;
+  if (shared == 3) return true;  // the same triangle twice
+  if (shared == 2) {
+    const P3& pa = a[std::size_t(3 - sa[0] - sa[1])];
+    const P3& pb = b[std::size_t(3 - sb[0] - sb[1])];
+    if (CGAL::orientation(a[0], a[1], a[2], pb) != CGAL::COPLANAR) return false;
+    // In one plane: they overlap when both lie on the same side of the shared edge.
+    return CGAL::coplanar_orientation(a[std::size_t(sa[0])], a[std::size_t(sa[1])], pa, pb) == CGAL::POSITIVE;
+  }
+  if (shared == 1) {
+    const P3 &a1 = a[std::size_t((sa[0] + 1) % 3)], &a2 = a[std::size_t((sa[0] + 2) % 3)];
+    const P3 &b1 = b[std::size_t((sb[0] + 1) % 3)], &b2 = b[std::size_t((sb[0] + 2) % 3)];
+    // Either triangle wholly on one side of the other's plane meets it only in the corner.
+    const auto o1 = CGAL::orientation(a[0], a[1], a[2], b1), o2 = CGAL::orientation(a[0], a[1], a[2], b2);
+    if (o1 == o2 && o1 != CGAL::COPLANAR) return false;
+    const auto o3 = CGAL::orientation(b[0], b[1], b[2], a1), o4 = CGAL::orientation(b[0], b[1], b[2], a2);
+    if (o3 == o4 && o3 != CGAL::COPLANAR) return false;
+    const Epick::Triangle_3 ta(a[0], a[1], a[2]), tb(b[0], b[1], b[2]);
+    return CGAL::do_intersect(Epick::Segment_3(a1, a2), tb) || CGAL::do_intersect(Epick::Segment_3(b1, b2), ta);
+  }
+  return CGAL::do_intersect(Epick::Triangle_3(a[0], a[1], a[2]), Epick::Triangle_3(b[0], b[1], b[2]));
+}
+
+}  // namespace
+
 std::vector<std::pair<std::size_t, std::size_t>> self_intersections(const std::vector<Vec>& positions,
                                                                     const std::vector<mesh::Triangle>& triangles) {
-  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-  using SurfaceMesh = CGAL::Surface_mesh<Kernel::Point_3>;
-  SurfaceMesh sm;
-  sm.reserve(SurfaceMesh::size_type(positions.size()), SurfaceMesh::size_type(triangles.size() * 3 / 2 + 3),
-             SurfaceMesh::size_type(triangles.size()));
-  std::vector<SurfaceMesh::Vertex_index> vi;
-  vi.reserve(positions.size());
-  for (const auto& p : positions) vi.push_back(sm.add_vertex(Kernel::Point_3(p[0], p[1], p[2])));
-  std::vector<std::size_t> source;  // face index -> triangle
-  source.reserve(triangles.size());
-  for (std::size_t t = 0; t < triangles.size(); ++t)
-    if (sm.add_face(vi[triangles[t][0]], vi[triangles[t][1]], vi[triangles[t][2]]) != SurfaceMesh::null_face()) source.push_back(t);
-  std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> pairs;
-  CGAL::Polygon_mesh_processing::self_intersections<CGAL::Parallel_if_available_tag>(sm, std::back_inserter(pairs));
+  // CGAL's box intersection finds the candidate pairs; only those get the exact tests.
+  using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t, CGAL::Box_intersection_d::ID_FROM_BOX_ADDRESS>;
+  std::vector<Box> boxes;
+  boxes.reserve(triangles.size());
+  for (std::size_t t = 0; t < triangles.size(); ++t) {
+    CGAL::Bbox_3 box;
+    for (auto v : triangles[t]) box += CGAL::Bbox_3(positions[v][0], positions[v][1], positions[v][2], positions[v][0], positions[v][1], positions[v][2]);
+    boxes.emplace_back(box, std::uint32_t(t));
+  }
+  std::vector<const Box*> handles;
+  handles.reserve(boxes.size());
+  for (const auto& b : boxes) handles.push_back(&b);
+  auto corners = [&](std::uint32_t t) {
+    const auto& tri = triangles[t];
+    return std::array<P3, 3>{P3(positions[tri[0]][0], positions[tri[0]][1], positions[tri[0]][2]),
+                             P3(positions[tri[1]][0], positions[tri[1]][1], positions[tri[1]][2]),
+                             P3(positions[tri[2]][0], positions[tri[2]][1], positions[tri[2]][2])};
+  };
+  tbb::enumerable_thread_specific<std::vector<std::pair<std::size_t, std::size_t>>> found;
+  auto test = [&](const Box* a, const Box* b) {
+    const auto ia = a->info(), ib = b->info();
+    if (improper(corners(ia), triangles[ia], corners(ib), triangles[ib])) found.local().push_back(std::minmax<std::size_t>(ia, ib));
+  };
+  // Small meshes are not worth the tasks.
+  if (triangles.size() > 20000) CGAL::box_self_intersection_d<CGAL::Parallel_tag>(handles.begin(), handles.end(), test, std::ptrdiff_t(1000));
+  else CGAL::box_self_intersection_d<CGAL::Sequential_tag>(handles.begin(), handles.end(), test, std::ptrdiff_t(1000));
   std::vector<std::pair<std::size_t, std::size_t>> out;
-  for (const auto& [a, b] : pairs) out.push_back(std::minmax(source[std::size_t(a.idx())], source[std::size_t(b.idx())]));
-  std::sort(out.begin(), out.end());  // parallel search: a fixed order for the report
+  for (const auto& v : found) out.insert(out.end(), v.begin(), v.end());
+  std::sort(out.begin(), out.end());  // the report's order does not depend on threads
   return out;
 }
 

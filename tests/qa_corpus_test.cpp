@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 
 #include "qa/qa.h"
 #include "test_util.h"
@@ -141,4 +142,22 @@ TEST(QaCorpus, FeaturesAreReadAsTheModelsHaveThem) {
   // Mirrored nodes (4 of 11): winding flipped with the determinant, so no normal opposes its face.
   const auto mirrored = check("valid/NegativeScaleTest.glb", qa::profile("strict").base);
   for (std::size_t k = 0; k < mirrored.primitives.size(); ++k) EXPECT_TRUE(find(mirrored, "normal_orientation", k).passed) << mirrored.primitives[k].name;
+}
+
+// The valid set is valid to the Khronos glTF-Validator too (0 errors; RiggedSimple has one warning).
+TEST(QaCorpus, KhronosValidatorFindsNoErrorInTheValidSet) {
+  std::string files;
+  std::size_t n = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(kCorpus + "valid"))
+    if (e.path().extension() == ".glb" || e.path().extension() == ".gltf") files += " " + e.path().string(), ++n;
+  const auto r = wstest::node_tool("validate.mjs", files);
+  std::size_t lines = 0;
+  std::istringstream in(r.output);
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] != '{') continue;
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_EQ(j["errors"], 0) << line;
+    ++lines;
+  }
+  EXPECT_EQ(lines, n);
 }
