@@ -385,10 +385,11 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const MeshRules& rules) {
 
   QaCheck& scale = check("scale");
   {
-    if (diagonal < rules.min_extent_m || diagonal > rules.max_extent_m) scale.add({{}, lo, hi, diagonal});
     char text[160];
     std::snprintf(text, sizeof text, "%.4g m across (allowed %.3g..%.3g m)", diagonal, rules.min_extent_m, rules.max_extent_m);
     scale.summary = text;
+    if (lo[0] > hi[0]) scale.summary = "no finite positions";  // finite_positions says so
+    else if (diagonal < rules.min_extent_m || diagonal > rules.max_extent_m) scale.add({{}, lo, {}, diagonal});
   }
 
   QaCheck& budget = check("triangle_budget");

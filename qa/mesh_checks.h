@@ -1,6 +1,7 @@
 // Mesh QA: the checks a primitive gets, on the mesh as a surface.
 #pragma once
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -57,6 +58,10 @@ struct QaCheck {
   std::string summary;
   std::vector<QaFinding> findings;
   void add(QaFinding f) {
+    auto finite = [](const std::optional<Vec>& p) { return !p || (std::isfinite((*p)[0]) && std::isfinite((*p)[1]) && std::isfinite((*p)[2])); };
+    if (!finite(f.position)) f.position.reset();  // a NaN vertex is located by its id alone
+    if (!finite(f.to)) f.to.reset();
+    if (f.value && !std::isfinite(*f.value)) f.value.reset();
     passed = false;
     if (findings.size() < kKept) findings.push_back(std::move(f));
     ++count;

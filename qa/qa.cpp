@@ -110,8 +110,8 @@ void structure_checks(const exporters::MeshPrimitive& p, const std::vector<expor
       const double dlo = (*p.declared_min)[c], dhi = (*p.declared_max)[c];
       const bool ok_lo = p.draco ? std::fabs(dlo - lo[c]) <= tol : float(dlo) == lo[c];
       const bool ok_hi = p.draco ? std::fabs(dhi - hi[c]) <= tol : float(dhi) == hi[c];
-      if (!ok_lo) bounds.add({{c}, {}, {}, dlo - lo[c]}), bounds.summary += std::string(bounds.summary.empty() ? "" : "; ") + axis[c] + " min declared " + fmt("%.9g", dlo) + ", data " + fmt("%.9g", lo[c]);
-      if (!ok_hi) bounds.add({{c}, {}, {}, dhi - hi[c]}), bounds.summary += std::string(bounds.summary.empty() ? "" : "; ") + axis[c] + " max declared " + fmt("%.9g", dhi) + ", data " + fmt("%.9g", hi[c]);
+      if (!ok_lo) bounds.add({{c, 0}, {}, {}, dlo - lo[c]}), bounds.summary += std::string(bounds.summary.empty() ? "" : "; ") + axis[c] + " min declared " + fmt("%.9g", dlo) + ", data " + fmt("%.9g", lo[c]);
+      if (!ok_hi) bounds.add({{c, 1}, {}, {}, dhi - hi[c]}), bounds.summary += std::string(bounds.summary.empty() ? "" : "; ") + axis[c] + " max declared " + fmt("%.9g", dhi) + ", data " + fmt("%.9g", hi[c]);
     }
     if (bounds.passed) bounds.summary = p.draco ? "POSITION min/max enclose the decoded data within its quantisation" : "POSITION min/max match the data";
   } else {
@@ -392,7 +392,7 @@ FileReport check_file(std::string_view bytes, const std::string& name, const std
       if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))
         for (std::size_t c = 0; c < 3; ++c) report.lo[c] = std::min(report.lo[c], p[c]), report.hi[c] = std::max(report.hi[c], p[c]);
   }
-  if (report.lo[0] > report.hi[0]) report.lo = report.hi = {};
+  // No finite position: lo stays above hi, and the report has no bounds.
 
   auto& fc = report.file_checks;
   {

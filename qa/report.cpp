@@ -165,7 +165,7 @@ std::string qa_json(const std::vector<FileReport>& files) {
       jf["primitives"].push_back(std::move(jp));
     }
     jf["file_checks"] = checks_json(f.file_checks);
-    if (f.readable()) jf["bounds"] = {{"min", f.lo}, {"max", f.hi}};
+    if (f.readable() && f.lo[0] <= f.hi[0]) jf["bounds"] = {{"min", f.lo}, {"max", f.hi}};
     j["files"].push_back(std::move(jf));
   }
   j["summary"] = {{"files", files.size()}, {"passed", passed}, {"failed", files.size() - passed - unreadable}, {"unreadable", unreadable}, {"triangles", triangles}};
@@ -181,6 +181,7 @@ const char* colour(Severity s) { return s == Severity::error ? "#c0392b" : s == 
 // top looks down -y (x right, z down), front along -z (x right, y up), side
 // along -x (-z right, y up).
 std::string views(const FileReport& f) {
+  if (f.lo[0] > f.hi[0]) return "";  // no finite position to draw
   struct View { const char* name; int u, v; double su, sv; };
   static const View kViews[] = {{"top", 0, 2, 1, 1}, {"front", 0, 1, 1, -1}, {"side", 2, 1, -1, -1}};
   std::string svg;

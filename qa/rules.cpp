@@ -82,7 +82,7 @@ void apply(const nlohmann::json& j, const std::string& at, bool top, Rules& r, s
       errors.push_back(at + "/" + key + ": expected " + (integer ? "a whole number" : "a number") + " >= " + nlohmann::json(lo).dump() + ", got " + v.dump());
       return std::nullopt;
     }
-    return v.get<double>();
+    return std::min(v.get<double>(), 1e18);  // a budget beyond any file: no budget
   };
   auto flag = [&](const std::string& key, const nlohmann::json& v) -> std::optional<bool> {
     if (!v.is_boolean()) {
@@ -92,13 +92,23 @@ void apply(const nlohmann::json& j, const std::string& at, bool top, Rules& r, s
     return v.get<bool>();
   };
   for (const auto& [key, v] : j.items()) {
+    if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+      const bool elsewhere = key == "match" || key == "profile" || key == "overrides" || key == "$schema";
+      errors.push_back(at + "/" + key + (elsewhere ? top ? ": only inside an override" : ": only at the top level" : ": unknown rule" + did_you_mean(key, keys)));
+      continue;
+    }
     if (key == "max_triangles") { if (auto n = number(key, v, 1, true)) r.mesh.max_triangles = std::size_t(*n); }
     else if (key == "max_file_triangles") { if (auto n = number(key, v, 1, true)) r.max_file_triangles = std::size_t(*n); }
-    else if (key == "max_boundary_loops") { if (auto n = number(key, v, 0, true)) r.max_boundary_loops = std::size_t(std::min(*n, 1e18)); }
+    else if (key == "max_boundary_loops") { if (auto n = number(key, v, 0, true)) r.max_boundary_loops = std::size_t(*n); }
     else if (key == "min_extent_m") { if (auto n = number(key, v, 0, false)) r.mesh.min_extent_m = *n; }
     else if (key == "max_extent_m") { if (auto n = number(key, v, 0, false)) r.mesh.max_extent_m = *n; }
     else if (key == "normal_length_tolerance") { if (auto n = number(key, v, 0, false)) r.mesh.normal_length_tolerance = *n; }
-    else if (key == "weld_tolerance") { if (auto n = number(key, v, 0, false)) r.mesh.weld_tolerance = std::min(*n, 0.01); }
+    else if (key == "weld_tolerance") {
+      if (auto n = number(key, v, 0, false)) {
+        if (*n > 0.01) errors.push_back(at + "/weld_tolerance: expected at most 0.01 (a hundredth of the bounding box), got " + v.dump());
+        r.mesh.weld_tolerance = std::min(*n, 0.01);
+      }
+    }
     else if (key == "max_error_m") { if (auto n = number(key, v, 0, false)) r.max_error_m = *n; }
     else if (key == "require_normals") { if (auto b = flag(key, v)) r.mesh.require_normals = *b; }
     else if (key == "require_texcoords") { if (auto b = flag(key, v)) r.mesh.require_texcoords = *b; }
@@ -130,11 +140,7 @@ void apply(const nlohmann::json& j, const std::string& at, bool top, Rules& r, s
     } else if (key == "match") {
       const bool ok = v.is_string() || (v.is_array() && !v.empty() && std::all_of(v.begin(), v.end(), [](const auto& g) { return g.is_string(); }));
       if (!ok) errors.push_back(at + "/match: expected a path glob or a non-empty list of them, got " + v.dump());
-    } else if (key == "overrides" || key == "$schema" || key == "description") {
-      // read by the caller, or words for people
-    } else {
-      errors.push_back(at + "/" + key + ": unknown rule" + did_you_mean(key, keys));
-    }
+    }  // overrides: read by the caller; $schema and description: words for editors and people
   }
   if (r.mesh.min_extent_m > r.mesh.max_extent_m) errors.push_back(at + "/min_extent_m: larger than max_extent_m");
 }

@@ -180,7 +180,7 @@ TEST(Cli, ValidateVersionHelpAndJsonLog) {
   }
   EXPECT_GE(events, 6);
   for (const auto& ex : fs::recursive_directory_iterator(fs::path(WORLDSMITH_SOURCE_DIR) / "examples"))
-    if (ex.path().extension() == ".json") {
+    if (ex.path().extension() == ".json" && ex.path().parent_path().filename() != "qa") {  // examples/qa/ holds QA rules, not worlds
       EXPECT_EQ(wstest::run("validate " + ex.path().string()).status, 0) << ex.path();
     }
   fs::remove_all(dir);
