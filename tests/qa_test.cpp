@@ -277,3 +277,20 @@ TEST(Qa, QuantizedAccessorsAreRead) {
   ASSERT_NE(checked, report.file_checks.end());
   EXPECT_EQ(checked->summary, "2 triangles checked");
 }
+
+// docs/qa.md lists every check with its default severity, scope and what it finds, as the code has them.
+TEST(Qa, DocsListEveryCheckAsTheCodeHasIt) {
+  const std::string docs = wstest::read_file(WORLDSMITH_SOURCE_DIR "/docs/qa.md");
+  std::size_t rows = 0;
+  for (const auto& c : qa::known_checks()) {
+    const std::string row = std::string("| `") + c.name + "` | " + qa::severity_name(c.severity) + " | " + c.scope + " | " + c.finds + " |";
+    EXPECT_NE(docs.find(row), std::string::npos) << row;
+    rows += docs.find(row) != std::string::npos;
+  }
+  // ... and no other row in that table.
+  const auto begin = docs.find("| check | default | scope | finds |"), end = docs.find("\n\n", begin);
+  std::size_t listed = 0;
+  for (std::size_t at = docs.find("\n| `", begin); at < end; at = docs.find("\n| `", at + 1)) ++listed;
+  EXPECT_EQ(rows, qa::known_checks().size());
+  EXPECT_EQ(listed, rows);
+}
