@@ -36,6 +36,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMesh REQUIRED CONFIG)
 find_package(TinyGLTF REQUIRED)
 find_package(draco REQUIRED)
+find_package(meshoptimizer REQUIRED)
 
 add_subdirectory(mesh)
 add_subdirectory(roads)

@@ -3,4 +3,4 @@ add_library(worldsmith_exporters files.cpp png.cpp landscape.cpp preview.cpp man
 target_include_directories(worldsmith_exporters PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(worldsmith_exporters PUBLIC worldsmith_mesh worldsmith_roads worldsmith_scatter
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE PNG::PNG OpenSSL::Crypto TBB::tbb draco::draco)
+  PRIVATE PNG::PNG OpenSSL::Crypto TBB::tbb draco::draco meshoptimizer::meshoptimizer)

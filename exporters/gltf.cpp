@@ -11,6 +11,7 @@
 #include <draco/compression/decode.h>
 #include <draco/compression/expert_encode.h>
 #include <draco/mesh/mesh.h>
+#include <meshoptimizer.h>
 
 #include <algorithm>
 #include <cctype>
@@ -577,6 +578,14 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
     throw InputError(name + ": the glTF JSON does not parse: " + e.what());
   }
   bool patched = false;
+  // EXT_meshopt_compression's fallback buffers hold no bytes (tinygltf would
+  // refuse them): three zero bytes stand in until the views are decoded.
+  if (j.contains("buffers") && j["buffers"].is_array())
+    for (auto& b : j["buffers"])
+      if (b.is_object() && b.contains("extensions") && b["extensions"].is_object() && b["extensions"].contains("EXT_meshopt_compression")) {
+        b["byteLength"] = 3, b["uri"] = "data:application/octet-stream;base64,AAAA";
+        patched = true;
+      }
   if (j.contains("meshes") && j["meshes"].is_array())
     for (std::size_t m = 0; m < j["meshes"].size(); ++m) {
       auto& mesh = j["meshes"][m];
@@ -830,6 +839,59 @@ MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::
   return r;
 }
 
+// EXT_meshopt_compression: each compressed view decoded by meshoptimizer into
+// a buffer of its own, which the view then names; what does not decode is a
+// defect, and the view is left on its empty fallback.
+void decode_meshopt(tinygltf::Model& model, std::vector<std::string>& defects) {
+  for (std::size_t v = 0; v < model.bufferViews.size(); ++v) {
+    auto& view = model.bufferViews[v];
+    const auto ext = view.extensions.find("EXT_meshopt_compression");
+    if (ext == view.extensions.end()) continue;
+    const auto& e = ext->second;
+    const std::string what = "buffer view " + std::to_string(v) + " (EXT_meshopt_compression)";
+    auto integer = [&](const char* key, double fallback) { return e.Has(key) && e.Get(key).IsNumber() ? e.Get(key).GetNumberAsDouble() : e.Has(key) ? -1.0 : fallback; };
+    const double buffer = integer("buffer", -1), offset = integer("byteOffset", 0), length = integer("byteLength", -1), stride = integer("byteStride", -1),
+                 count = integer("count", -1);
+    const std::string mode = e.Has("mode") && e.Get("mode").IsString() ? e.Get("mode").Get<std::string>() : "";
+    const std::string filter = e.Has("filter") && e.Get("filter").IsString() ? e.Get("filter").Get<std::string>() : "NONE";
+    if (!(buffer >= 0 && buffer < double(model.buffers.size()) && offset >= 0 && length >= 0 && stride > 0 && stride <= 256 && count >= 0 && count <= double(1 << 28))) {
+      defects.push_back(what + ": buffer, byteOffset, byteLength, byteStride or count missing or out of range");
+      continue;
+    }
+    const auto& source = model.buffers[std::size_t(buffer)].data;
+    if (offset + length > double(source.size())) {
+      defects.push_back(what + ": its " + std::to_string(std::uint64_t(length)) + " bytes run past buffer " + std::to_string(std::uint64_t(buffer)));
+      continue;
+    }
+    const auto n = std::size_t(count), size = std::size_t(stride);
+    std::vector<unsigned char> out(n * size);
+    const unsigned char* in = source.data() + std::size_t(offset);
+    int rc = -1;
+    if (mode == "ATTRIBUTES" && size % 4 == 0) rc = meshopt_decodeVertexBuffer(out.data(), n, size, in, std::size_t(length));
+    else if (mode == "TRIANGLES" && (size == 2 || size == 4) && n % 3 == 0) rc = meshopt_decodeIndexBuffer(out.data(), n, size, in, std::size_t(length));
+    else if (mode == "INDICES" && (size == 2 || size == 4)) rc = meshopt_decodeIndexSequence(out.data(), n, size, in, std::size_t(length));
+    else {
+      defects.push_back(what + ": mode \"" + mode + "\" with byteStride " + std::to_string(size) + " is not one the extension defines");
+      continue;
+    }
+    if (rc != 0) {
+      defects.push_back(what + ": the meshopt stream does not decode (" + std::to_string(rc) + ")");
+      continue;
+    }
+    if (filter == "OCTAHEDRAL" && (size == 4 || size == 8)) meshopt_decodeFilterOct(out.data(), n, size);
+    else if (filter == "QUATERNION" && size == 8) meshopt_decodeFilterQuat(out.data(), n, size);
+    else if (filter == "EXPONENTIAL" && size % 4 == 0) meshopt_decodeFilterExp(out.data(), n, size);
+    else if (filter != "NONE") {
+      defects.push_back(what + ": filter \"" + filter + "\" with byteStride " + std::to_string(size) + " is not one the extension defines");
+      continue;
+    }
+    tinygltf::Buffer decoded;
+    decoded.data = std::move(out);
+    view.buffer = int(model.buffers.size()), view.byteOffset = 0, view.byteLength = n * size;
+    model.buffers.push_back(std::move(decoded));
+  }
+}
+
 }  // namespace
 
 GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const std::string& base_dir) {
@@ -851,6 +913,7 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
     throw InputError(name + ": not a readable glTF file: " + why);
   }
 
+  decode_meshopt(model, asset.decoding_defects);
   images.resize(model.images.size());
   for (std::size_t k = 0; k < model.images.size(); ++k) {
     const auto& im = model.images[k];

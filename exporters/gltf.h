@@ -98,7 +98,7 @@ struct ReadPrimitive {
 
 // Reads a .glb or .gltf (buffers relative to base_dir) and every primitive of
 // the default scene. Draco streams are decoded by Draco with every id and size
-// checked (tinygltf's own Draco path indexes without checks). Throws
+// checked, EXT_meshopt_compression views by meshoptimizer (tinygltf's own Draco path indexes without checks). Throws
 // InputError when the file cannot be parsed at all.
 std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& name, const std::string& base_dir);
 std::vector<ReadPrimitive> read_gltf_file(const std::string& path);
@@ -148,6 +148,7 @@ struct GltfAsset {
   std::vector<std::vector<MeshUse>> uses;  // per mesh, in scene order; empty: the mesh is in no scene
   std::vector<ReadImage> images;
   std::vector<std::string> broken_references;  // nodes naming meshes, skins or children that do not exist
+  std::vector<std::string> decoding_defects;   // EXT_meshopt_compression views that do not decode
   std::size_t scenes = 0;
   int default_scene = 0;
   // The (mesh, use) pairs of the default scene in depth-first order, as read_gltf lists them.

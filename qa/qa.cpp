@@ -417,6 +417,13 @@ FileReport check_file(std::string_view bytes, const std::string& name, const std
   }
   {
     QaCheck c;
+    c.name = "compression";
+    for (const auto& b : asset.decoding_defects) c.add({}), c.summary += (c.summary.empty() ? "" : "; ") + b;
+    if (c.passed) c.summary = "every compressed buffer view decodes";
+    fc.push_back(std::move(c));
+  }
+  {
+    QaCheck c;
     c.name = "nothing_checked";
     std::size_t checked = 0;
     for (std::size_t k = 0; k < n; ++k)

@@ -33,6 +33,7 @@ const std::vector<CheckInfo>& known_checks() {
       {"scale", S::warning, "primitive", "the bounding box diagonal is outside min_extent_m..max_extent_m"},
       {"triangle_budget", S::error, "primitive", "more than max_triangles"},
       {"images", S::error, "file", "an image is missing, empty, or not a PNG, JPEG, WebP or KTX2 file"},
+      {"compression", S::error, "file", "an EXT_meshopt_compression buffer view does not decode (its accessors then fail structure)"},
       {"references", S::error, "file", "a node names a mesh, skin or child node that does not exist"},
       {"nothing_checked", S::error, "file", "the file has no triangle to check"},
       {"file_triangle_budget", S::error, "file", "more than max_file_triangles in the file"},

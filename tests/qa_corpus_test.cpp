@@ -3,6 +3,7 @@
 // the glTF-Validator's invalid files are refused or failed, each for its reason.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -160,4 +161,34 @@ TEST(QaCorpus, KhronosValidatorFindsNoErrorInTheValidSet) {
     ++lines;
   }
   EXPECT_EQ(lines, n);
+}
+
+// EXT_meshopt_compression as glTF-Transform (meshoptimizer's own encoder) writes it:
+// the Fox decodes to the same triangles, its declared bounds hold exactly, and a
+// corrupted stream is a finding, not a crash.
+TEST(QaCorpus, MeshoptCompressedFilesAreDecoded) {
+  const auto dir = wstest::scratch("qa-meshopt");
+  const auto out = (dir / "fox.glb").string();
+  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform meshopt " + kCorpus + "valid/Fox.glb " + out);
+  ASSERT_EQ(t.status, 0) << t.output;
+  const std::string bytes = wstest::read_file(out);
+  ASSERT_NE(bytes.find("EXT_meshopt_compression"), std::string::npos);
+  const auto r = qa::check_file(bytes, "fox.glb", dir.string(), qa::profile("default").base);
+  EXPECT_EQ(names(r.failed()), Set{});
+  ASSERT_EQ(r.primitives.size(), 1u);
+  EXPECT_EQ(r.primitives[0].triangles, 576u);
+  EXPECT_TRUE(find(r, "position_bounds").passed) << find(r, "position_bounds").summary;
+  EXPECT_TRUE(find(r, "skin").passed) << find(r, "skin").summary;
+  EXPECT_EQ(find(r, "compression").summary, "every compressed buffer view decodes");
+  // Overwrite the header byte of every compressed stream (the BIN chunk starts after the JSON chunk).
+  std::uint32_t json_length;
+  std::memcpy(&json_length, bytes.data() + 12, 4);
+  const auto gltf = nlohmann::json::parse(bytes.substr(20, json_length));
+  std::string broken = bytes;
+  for (const auto& view : gltf["bufferViews"])
+    if (view.contains("extensions")) broken[20 + json_length + 8 + view["extensions"]["EXT_meshopt_compression"].value("byteOffset", 0u)] = '\x00';
+  const auto b = qa::check_file(broken, "fox.glb", dir.string(), qa::profile("default").base);
+  EXPECT_TRUE(find(b, "compression").fails()) << find(b, "compression").summary;
+  EXPECT_NE(find(b, "compression").summary.find("does not decode"), std::string::npos) << find(b, "compression").summary;
+  std::filesystem::remove_all(dir);
 }
