@@ -57,12 +57,15 @@ struct QaCheck {
   std::size_t count = 0;  // offending elements
   std::string summary;
   std::vector<QaFinding> findings;
+  std::optional<QaFinding> worst;  // only for checks that measure a value
   void add(QaFinding f) {
     auto finite = [](const std::optional<Vec>& p) { return !p || (std::isfinite((*p)[0]) && std::isfinite((*p)[1]) && std::isfinite((*p)[2])); };
     if (!finite(f.position)) f.position.reset();  // a NaN vertex is located by its id alone
     if (!finite(f.to)) f.to.reset();
     if (f.value && !std::isfinite(*f.value)) f.value.reset();
     passed = false;
+    // The worst: the largest measured value (how far off), over every finding, kept or not.
+    if (f.value && (!worst || !worst->value || std::fabs(*f.value) > std::fabs(*worst->value))) worst = f;
     if (findings.size() < kKept) findings.push_back(std::move(f));
     ++count;
   }

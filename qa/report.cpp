@@ -103,7 +103,8 @@ std::string qa_table(const std::vector<FileReport>& files) {
       if (shown == 8) return void(++more);
       ++shown;
       out += "    error " + c.name + " in " + (p ? where(*p) : "the file") + ": " + c.summary;
-      if (!c.findings.empty() && !finding_text(c.findings.front()).empty()) out += "; first " + finding_text(c.findings.front());
+      if (c.worst) out += "; worst " + finding_text(*c.worst);
+      else if (!c.findings.empty() && !finding_text(c.findings.front()).empty()) out += "; first " + finding_text(c.findings.front());
       out += "\n";
     });
     if (more) out += "    ... and " + std::to_string(more) + " more failing checks\n";
@@ -122,18 +123,20 @@ namespace {
 
 constexpr std::size_t kJsonFindings = 20, kHtmlFindings = 10;
 
+nlohmann::json finding_json(const QaFinding& f) {
+  nlohmann::json j = {{"elements", f.elements}};
+  if (f.position) j["position"] = *f.position;
+  if (f.to) j["to"] = *f.to;
+  if (f.value) j["value"] = *f.value;
+  return j;
+}
+
 nlohmann::json check_json(const QaCheck& c) {
   nlohmann::json j = {{"name", c.name}, {"severity", severity_name(c.severity)}, {"passed", c.passed}, {"count", c.count}, {"summary", c.summary}};
   if (c.passed) return j;
   j["findings"] = nlohmann::json::array();
-  for (std::size_t k = 0; k < c.findings.size() && k < kJsonFindings; ++k) {
-    const auto& f = c.findings[k];
-    nlohmann::json jf = {{"elements", f.elements}};
-    if (f.position) jf["position"] = *f.position;
-    if (f.to) jf["to"] = *f.to;
-    if (f.value && std::isfinite(*f.value)) jf["value"] = *f.value;
-    j["findings"].push_back(std::move(jf));
-  }
+  for (std::size_t k = 0; k < c.findings.size() && k < kJsonFindings; ++k) j["findings"].push_back(finding_json(c.findings[k]));
+  if (c.worst) j["worst"] = finding_json(*c.worst);
   return j;
 }
 
@@ -304,7 +307,8 @@ std::string qa_junit(const std::vector<FileReport>& files) {
       each_check(f, [&](const PrimitiveReport* p, const QaCheck& c) {
         if (c.passed || c.severity == Severity::info) return;
         std::string line = std::string(severity_name(c.severity)) + " " + c.name + " in " + (p ? where(*p) : "the file") + ": " + c.summary;
-        if (!c.findings.empty()) line += "; first " + finding_text(c.findings.front());
+        if (c.worst) line += "; worst " + finding_text(*c.worst);
+        else if (!c.findings.empty()) line += "; first " + finding_text(c.findings.front());
         (c.severity == Severity::error ? fail : out) += line + "\n";
       });
       if (!fail.empty()) {
