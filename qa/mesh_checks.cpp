@@ -174,29 +174,21 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const MeshRules& rules) {
       return h;
     };
     const bool full_attributes = m.attributes.size() == nv * stride;
-    std::vector<std::pair<std::uint64_t, std::uint32_t>> order;
-    order.reserve(nv);
-    for (std::uint32_t v = 0; v < nv; ++v) {
-      if (bad_vertex[v] || rep[v] == v) continue;  // only a welded vertex can repeat another
+    auto hash = [&](std::uint32_t v) {
       std::uint64_t h = 0;
       for (double c : m.positions[v]) h = mix(h, c);
       if (v < m.normals.size()) for (double c : m.normals[v]) h = mix(h, c);
       if (v < m.texcoords.size()) for (double c : m.texcoords[v]) h = mix(h, c);
       if (full_attributes) for (std::size_t k = 0; k < stride; ++k) h = mix(h, m.attributes[v * stride + k]);
-      order.push_back({h, v});
-    }
-    // The representatives of welded groups join their members.
-    std::vector<char> is_rep(nv, 0);
-    for (const auto& [h, v] : order) is_rep[rep[v]] = 1;
+      return h;
+    };
+    // Only the vertices of a welded group (members and their representative) can repeat another.
+    std::vector<char> grouped(nv, 0);
     for (std::uint32_t v = 0; v < nv; ++v)
-      if (is_rep[v]) {
-        std::uint64_t h = 0;
-        for (double c : m.positions[v]) h = mix(h, c);
-        if (v < m.normals.size()) for (double c : m.normals[v]) h = mix(h, c);
-        if (v < m.texcoords.size()) for (double c : m.texcoords[v]) h = mix(h, c);
-        if (full_attributes) for (std::size_t k = 0; k < stride; ++k) h = mix(h, m.attributes[v * stride + k]);
-        order.push_back({h, v});
-      }
+      if (!bad_vertex[v] && rep[v] != v) grouped[v] = grouped[rep[v]] = 1;
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> order;
+    for (std::uint32_t v = 0; v < nv; ++v)
+      if (grouped[v]) order.push_back({hash(v), v});
     std::sort(order.begin(), order.end());
     for (std::size_t i = 0; i < order.size();) {
       std::size_t j = i + 1;
