@@ -324,8 +324,8 @@ std::vector<QaCheck> check_mesh(const QaMesh& m, const MeshRules& rules) {
   QaCheck& intersections = check("self_intersections");
   {
     std::vector<Triangle> tris;
-    tris.reserve(in_mesh.size());
-    for (auto t : in_mesh) tris.push_back(welded[t]);
+    if (rules.self_intersections)
+      for (auto t : in_mesh) tris.push_back(welded[t]);
     auto corners = [&](std::uint32_t t) {
       return std::array<Vec, 3>{m.positions[welded[t][0]], m.positions[welded[t][1]], m.positions[welded[t][2]]};
     };

@@ -38,6 +38,7 @@ struct MeshRules {
   double normal_length_tolerance = 0.01;
   double weld_tolerance = 1e-6;  // times the bounding box diagonal: positions this close are one vertex of the surface
   bool require_normals = false, require_texcoords = false;
+  bool self_intersections = true;  // the costliest check: skipped when the rules switch it off
 };
 
 // One offending element: triangle, vertex or edge ids as the check says,

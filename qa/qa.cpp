@@ -349,6 +349,7 @@ FileReport check_file(std::string_view bytes, const std::string& name, const std
     return rules.of(check);
   };
   MeshRules mesh_rules = rules.mesh;
+  mesh_rules.self_intersections = severity("self_intersections") != Severity::off;
   mesh_rules.max_boundary_loops = rules.max_boundary_loops.value_or(terrain ? 1 : 0);
   // A terrain tile cut by roads has holes, and a road may split its outline:
   // `road_seams` checks those edges instead.

@@ -340,6 +340,10 @@ TEST(QaFixtures, SelfIntersectionReportsTheSegment) {
   EXPECT_DOUBLE_EQ((*f.position)[1], 0.0);
   EXPECT_DOUBLE_EQ(a, -1.0);  // where the vertical triangle's lower edge ... meets y = 0
   EXPECT_DOUBLE_EQ(b, 0.0);   // ... and where its upper edges cross the flat one's far side
+  // Switched off, the check is neither run nor reported.
+  auto off = defaults();
+  off.severity["self_intersections"] = qa::Severity::off;
+  EXPECT_EQ(find(check(g.text(), off), "self_intersections"), nullptr);
 }
 
 TEST(QaFixtures, ImagesAreReadOrReportedMissing) {
