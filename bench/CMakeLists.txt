@@ -4,3 +4,6 @@ target_link_libraries(worldsmith_bench PRIVATE worldsmith_pipeline TBB::tbb benc
 target_compile_definitions(worldsmith_bench PRIVATE WORLDSMITH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_executable(worldsmith_fbm_heightmap fbm_heightmap.cpp)
 target_link_libraries(worldsmith_fbm_heightmap PRIVATE worldsmith_pipeline TBB::tbb)
+add_executable(worldsmith_qa_corpus qa_corpus.cpp)
+target_include_directories(worldsmith_qa_corpus PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(worldsmith_qa_corpus PRIVATE worldsmith_exporters TBB::tbb nlohmann_json::nlohmann_json)

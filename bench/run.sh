@@ -2,7 +2,8 @@
 # The benchmarks behind docs/PERFORMANCE.md: noise kernels and the terrain stage
 # (Google Benchmark, medians of 5), then whole `worldsmith build` runs of the
 # 4033 x 4033 world (median wall time and peak memory of 3), the mesher on a
-# 4097 x 4097 fBm against hmm (HMM=path) and glTF-Transform.
+# 4097 x 4097 fBm against hmm (HMM=path) and glTF-Transform, and `worldsmith qa`
+# over a generated library of 1000 files against the Khronos glTF-Validator (bench/qa.sh).
 set -euo pipefail
 build=${1:-build}
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -85,3 +86,6 @@ for i in 1 2 3; do
   /usr/bin/time -f "%e %M" -o "$work/qh$i" "$build/worldsmith" qa "$work/qa.glb" -q --heightmap "$work/fbm4097.png" --z-range 0 1000 > /dev/null
 done
 sort -n "$work"/qh? | awk 'NR==2 {printf "with --heightmap (true error over 16.8 M samples): median wall %.2f s, peak memory %.0f MB\n", $1, $2/1024}'
+
+echo "== worldsmith qa over a generated asset library against the Khronos glTF-Validator (3 runs each)"
+RUNS=${RUNS:-3} bash "$here/bench/qa.sh" "$build"
