@@ -6,6 +6,8 @@
 #include <CGAL/intersections.h>
 #include <tbb/enumerable_thread_specific.h>
 
+#include <cmath>
+
 #include "qa/mesh_checks.h"
 
 namespace worldsmith::qa {
@@ -29,8 +31,16 @@ bool improper(const std::array<P3, 3>& a, const mesh::Triangle& ia, const std::a
     const P3& pa = a[std::size_t(3 - sa[0] - sa[1])];
     const P3& pb = b[std::size_t(3 - sb[0] - sb[1])];
     if (CGAL::orientation(a[0], a[1], a[2], pb) != CGAL::COPLANAR) return false;
-    // In one plane: they overlap when both lie on the same side of the shared edge.
-    return CGAL::coplanar_orientation(a[std::size_t(sa[0])], a[std::size_t(sa[1])], pa, pb) == CGAL::POSITIVE;
+    // In one plane: they overlap when both lie on the same side of the shared
+    // edge, where their normals about that edge agree. The true normals of
+    // two coplanar triangles are parallel, so computed ones within 60 degrees
+    // of (anti)parallel have the right sign; else (slivers) the exact predicate.
+    const P3 &p = a[std::size_t(sa[0])], &q = a[std::size_t(sa[1])];
+    const auto e = q - p, na = CGAL::cross_product(e, pa - p), nb = CGAL::cross_product(e, pb - p);
+    const double d = na * nb, bound = 0.5 * std::sqrt(na.squared_length() * nb.squared_length());
+    if (d > bound) return true;
+    if (d < -bound) return false;
+    return CGAL::coplanar_orientation(p, q, pa, pb) == CGAL::POSITIVE;
   }
   if (shared == 1) {
     const P3 &a1 = a[std::size_t((sa[0] + 1) % 3)], &a2 = a[std::size_t((sa[0] + 2) % 3)];
@@ -40,6 +50,15 @@ bool improper(const std::array<P3, 3>& a, const mesh::Triangle& ia, const std::a
     if (o1 == o2 && o1 != CGAL::COPLANAR) return false;
     const auto o3 = CGAL::orientation(b[0], b[1], b[2], a1), o4 = CGAL::orientation(b[0], b[1], b[2], a2);
     if (o3 == o4 && o3 != CGAL::COPLANAR) return false;
+    if (o1 == CGAL::COPLANAR && o2 == CGAL::COPLANAR) {
+      // One plane (a fan's triangles): the same test in the projection that
+      // drops the normal's largest axis, exact and far cheaper than in 3D.
+      const auto n = CGAL::cross_product(a[1] - a[0], a[2] - a[0]);
+      const int drop = std::fabs(n.x()) >= std::fabs(n.y()) && std::fabs(n.x()) >= std::fabs(n.z()) ? 0 : std::fabs(n.y()) >= std::fabs(n.z()) ? 1 : 2;
+      auto flat = [&](const P3& p) { return drop == 0 ? Epick::Point_2(p.y(), p.z()) : drop == 1 ? Epick::Point_2(p.z(), p.x()) : Epick::Point_2(p.x(), p.y()); };
+      const Epick::Triangle_2 ta(flat(a[0]), flat(a[1]), flat(a[2])), tb(flat(b[0]), flat(b[1]), flat(b[2]));
+      return CGAL::do_intersect(Epick::Segment_2(flat(a1), flat(a2)), tb) || CGAL::do_intersect(Epick::Segment_2(flat(b1), flat(b2)), ta);
+    }
     const Epick::Triangle_3 ta(a[0], a[1], a[2]), tb(b[0], b[1], b[2]);
     return CGAL::do_intersect(Epick::Segment_3(a1, a2), tb) || CGAL::do_intersect(Epick::Segment_3(b1, b2), ta);
   }

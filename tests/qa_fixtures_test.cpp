@@ -8,6 +8,7 @@
 #include <set>
 
 #include "mesh/error.h"
+#include "qa/mesh_checks.h"
 #include "qa/qa.h"
 #include "test_util.h"
 
@@ -381,4 +382,29 @@ TEST(QaFixtures, RulesOverridesByGlob) {
   EXPECT_TRUE(qa::glob_match("a/**/c.glb", "a/c.glb"));
   EXPECT_TRUE(qa::glob_match("a/?/c.glb", "a/b/c.glb"));
   EXPECT_FALSE(qa::glob_match("a/?/c.glb", "a/bb/c.glb"));
+}
+
+// Coplanar neighbours (a fan in the tilted plane x + y + z = 0, exact in
+// doubles): a clean fan has no crossing; a triangle folded back over its edge
+// neighbour, or lying over a fan triangle it shares only the centre with, does.
+TEST(QaFixtures, CoplanarNeighboursCrossOnlyWhereTheyOverlap) {
+  const std::vector<qa::Vec> ring = {{2, -1, -1}, {1, 1, -2}, {-1, 2, -1}, {-2, 1, 1}, {-1, -1, 2}, {1, -2, 1}};
+  auto fan = [&](std::vector<mesh::Triangle> extra, std::vector<qa::Vec> more) {
+    std::vector<qa::Vec> p = {{0, 0, 0}};
+    p.insert(p.end(), ring.begin(), ring.end());
+    p.insert(p.end(), more.begin(), more.end());
+    std::vector<mesh::Triangle> t;
+    for (std::uint32_t k = 0; k < 6; ++k) t.push_back({0, 1 + k, 1 + (k + 1) % 6});
+    t.insert(t.end(), extra.begin(), extra.end());
+    return qa::self_intersections(p, t);
+  };
+  EXPECT_TRUE(fan({}, {}).empty());
+  // Vertex 7 = (1, 0, -1) lies inside triangle 0's wedge: (1, 0, 7) shares the edge 0-1 and folds onto triangle 0.
+  EXPECT_EQ(fan({{1, 0, 7}}, {{1, 0, -1}}), (std::vector<std::pair<std::size_t, std::size_t>>{{0, 6}}));
+  // (0, 8, 7) with 7 = (3, 0, -3) and 8 = (5, -1, -4): only the centre shared, over triangles 0 (and beyond the ring).
+  const auto over = fan({{0, 8, 7}}, {{3, 0, -3}, {5, -1, -4}});
+  ASSERT_FALSE(over.empty());
+  EXPECT_EQ(over.front(), (std::pair<std::size_t, std::size_t>{0, 6}));
+  // The same triangle lifted off the plane (x + y + z = 1 at both far corners): it only touches the centre.
+  EXPECT_TRUE(fan({{0, 8, 7}}, {{3, 0, -2}, {5, -1, -3}}).empty());
 }
