@@ -301,9 +301,9 @@ QaCheck tile_borders(const std::vector<QaMesh>& meshes) {
         on_side(meshes[a], pa);
         on_side(meshes[b], pb);
         for (const auto& [k, v] : pa)
-          if (!pb.count(k)) c.add({{a, v.first}, v.second});
+          if (!pb.count(k)) c.add({{a, v.first}, v.second, {}, {}});
         for (const auto& [k, v] : pb)
-          if (!pa.count(k)) c.add({{b, v.first}, v.second});
+          if (!pa.count(k)) c.add({{b, v.first}, v.second, {}, {}});
       }
     }
   c.summary = c.passed ? std::to_string(seams) + " shared tile sides match vertex for vertex"
@@ -549,10 +549,10 @@ QaCheck road_seams(std::string_view terrain_glb, std::string_view roads_glb, con
   for (const auto& e : road) {
     const auto k = find(terrain_at, terrain, e, [&](std::size_t m) { return !terrain_matched[m]; });
     if (k >= 0) terrain_matched[std::size_t(k)] = 1, ++matched;
-    else ++unmatched_road, c.add({{}, e.first});
+    else ++unmatched_road, c.add({{}, e.first, e.second, {}});
   }
   for (std::size_t k = 0; k < terrain.size(); ++k)
-    if (!terrain_matched[k]) c.add({{}, terrain[k].first});
+    if (!terrain_matched[k]) c.add({{}, terrain[k].first, terrain[k].second, {}});
   c.summary = c.passed ? std::to_string(matched) + " road outline edges are terrain hole edges, vertex for vertex, in " + std::to_string(tiles) + " tiles"
                        : std::to_string(c.count) + " outline edges have no partner (" + std::to_string(unmatched_road) +
                              " road edges without terrain, the rest terrain hole edges without road)";

@@ -241,7 +241,7 @@ std::string qa_html(const std::vector<FileReport>& files) {
       e.first = c.severity, e.second += c.count;
     });
     for (const auto& [name, e] : here) {
-      auto& t = by_check.try_emplace(name, Tally{e.first}).first->second;
+      auto& t = by_check.try_emplace(name, Tally{e.first, 0, 0, {}}).first->second;
       ++t.files, t.findings += e.second;
       if (t.paths.size() < 5) t.paths.push_back(f.path);
     }
