@@ -394,6 +394,13 @@ FileReport check_file(std::string_view bytes, const std::string& name, const std
         for (std::size_t c = 0; c < 3; ++c) report.lo[c] = std::min(report.lo[c], p[c]), report.hi[c] = std::max(report.hi[c], p[c]);
   }
   // No finite position: lo stays above hi, and the report has no bounds.
+  std::size_t vertices = 0;
+  for (const auto& m : meshes) vertices += m.positions.size();
+  const std::size_t step = std::max<std::size_t>(1, vertices / 150);
+  std::size_t at = 0;
+  for (const auto& m : meshes)
+    for (const auto& p : m.positions)
+      if (at++ % step == 0 && std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])) report.sample.push_back(p);
 
   auto& fc = report.file_checks;
   {

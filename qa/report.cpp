@@ -180,7 +180,8 @@ namespace {
 
 const char* colour(Severity s) { return s == Severity::error ? "#c0392b" : s == Severity::warning ? "#d68910" : "#7f8c8d"; }
 
-// Top, front and side views of the file's box with its findings: glTF axes,
+// Top, front and side views of the file's box, a sample of its vertices in
+// grey for its shape, and its findings: glTF axes,
 // top looks down -y (x right, z down), front along -z (x right, y up), side
 // along -x (-z right, y up).
 std::string views(const FileReport& f) {
@@ -197,6 +198,7 @@ std::string views(const FileReport& f) {
     auto Y = [&](const Vec& p) { return number(8 + (view.sv * p[std::size_t(view.v)] - v0) * scale); };
     svg += "<figure><svg xmlns='http://www.w3.org/2000/svg' width='" + number(w * scale + 16) + "' height='" + number(h * scale + 16) +
            "'><rect x='8' y='8' width='" + number(w * scale) + "' height='" + number(h * scale) + "' fill='#f4f6f0' stroke='#888'/>";
+    for (const auto& p : f.sample) svg += "<circle cx='" + X(p) + "' cy='" + Y(p) + "' r='1' fill='#9aa39a'/>";
     std::size_t drawn = 0;
     each_check(f, [&](const PrimitiveReport*, const QaCheck& c) {
       if (c.passed || c.severity == Severity::info) return;

@@ -25,6 +25,7 @@ struct FileReport {
   std::vector<PrimitiveReport> primitives;
   std::vector<QaCheck> file_checks;  // across the file: images, tile_borders, heightmap_error, ...
   Vec lo{}, hi{};                    // the bounding box of its positions (glTF axes), for the pictures
+  std::vector<Vec> sample;           // up to 150 of its vertices, evenly spread: the asset's shape in the pictures
   bool readable() const { return unreadable.empty(); }
   bool passed() const;  // readable and no error-severity finding
   std::vector<const QaCheck*> failed() const;    // checks with error findings
