@@ -272,7 +272,8 @@ std::string qa_html(const std::vector<FileReport>& files) {
 
   for (const auto& f : files) {
     if (f.readable() && f.failed().empty() && f.warnings().empty()) continue;
-    h += "<section id='" + escape(f.path) + "'><h3>" + escape(f.path) + " <span class='" + (f.passed() ? "pass'>pass" : "fail'>FAIL") + "</span></h3>";
+    h += "<section id='" + escape(f.path) + "'><h3>" + escape(f.path) + " <span class='" +
+         (f.passed() ? "pass'>pass" : f.readable() ? "fail'>FAIL" : "fail'>unreadable") + "</span></h3>";
     if (!f.readable()) {
       h += "<p class='fail'>" + escape(f.unreadable) + "</p></section>";
       continue;
