@@ -439,6 +439,17 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
   return out;
 }
 
+// An attribute's accessor with what it says of its components.
+ReadAttribute read_attribute(const tinygltf::Model& model, int accessor, std::vector<std::string>& defects, const std::string& what) {
+  ReadAttribute a;
+  a.values = read_accessor(model, accessor, 0, defects, what);
+  if (accessor >= 0 && accessor < int(model.accessors.size())) {
+    const auto& acc = model.accessors[std::size_t(accessor)];
+    a.components = tinygltf::GetNumComponentsInType(std::uint32_t(acc.type)), a.component_type = acc.componentType, a.normalized = acc.normalized;
+  }
+  return a;
+}
+
 // A declared min or max as the data reads: glTF states them before normalisation.
 double normalised(double v, int type, bool normalized) {
   if (!normalized) return v;
@@ -533,12 +544,7 @@ void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, c
         out.defects.push_back(what + ": " + name + " count " + std::to_string(model.accessors[std::size_t(accessor)].count) +
                               " differs from the Draco stream's " + std::to_string(m.num_points()) + " points");
     } else {
-      r.values = read_accessor(model, accessor, 0, out.defects, what + " " + name);
-      if (accessor >= 0 && accessor < int(model.accessors.size())) {
-        r.components = tinygltf::GetNumComponentsInType(std::uint32_t(model.accessors[std::size_t(accessor)].type));
-        r.component_type = model.accessors[std::size_t(accessor)].componentType;
-        r.normalized = model.accessors[std::size_t(accessor)].normalized;
-      }
+      r = read_attribute(model, accessor, out.defects, what + " " + name);
     }
     out.attributes[name] = std::move(r);
   }
@@ -727,10 +733,9 @@ void sniff_image(const unsigned char* p, std::size_t n, ReadImage& r) {
 
 bool note_image(tinygltf::Image*, const int index, std::string*, std::string*, int, int, const unsigned char* bytes, int size, void* user) {
   auto& images = *static_cast<std::vector<ReadImage>*>(user);
-  if (index >= 0 && std::size_t(index) < images.size()) {
-    images[std::size_t(index)].defect.clear();
-    sniff_image(bytes, std::size_t(std::max(size, 0)), images[std::size_t(index)]);
-  }
+  if (index < 0) return true;
+  if (std::size_t(index) >= images.size()) images.resize(std::size_t(index) + 1);
+  sniff_image(bytes, std::size_t(std::max(size, 0)), images[std::size_t(index)]);
   return true;  // a bad image is the QA's finding, not a reason to drop the file
 }
 
@@ -786,15 +791,7 @@ MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::
       r.defects.push_back(what + ": indices count " + std::to_string(model.accessors[std::size_t(idx->second)].count) +
                           " differs from the Draco stream's " + std::to_string(r.data.indices.size()));
   } else {
-    for (const auto& [name, accessor] : prim.attributes) {
-      ReadAttribute a;
-      a.values = read_accessor(model, accessor, 0, r.defects, what + " " + name);
-      if (accessor >= 0 && accessor < int(model.accessors.size())) {
-        const auto& acc = model.accessors[std::size_t(accessor)];
-        a.components = tinygltf::GetNumComponentsInType(std::uint32_t(acc.type)), a.component_type = acc.componentType, a.normalized = acc.normalized;
-      }
-      r.attributes[name] = std::move(a);
-    }
+    for (const auto& [name, accessor] : prim.attributes) r.attributes[name] = read_attribute(model, accessor, r.defects, what + " " + name);
     if (prim.indices >= 0) {
       const auto idx = read_accessor(model, prim.indices, 1, r.defects, what + " indices");
       r.data.indices.reserve(idx.size());
@@ -826,14 +823,8 @@ MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::
     r.defects.push_back(what + ": " + std::to_string(r.data.indices.size()) + " indices, not a multiple of 3");
   for (std::size_t t = 0; t < prim.targets.size(); ++t) {
     std::map<std::string, ReadAttribute> target;
-    for (const auto& [name, accessor] : prim.targets[t]) {
-      ReadAttribute a;
-      a.values = read_accessor(model, accessor, 0, r.defects, what + " target " + std::to_string(t) + " " + name);
-      if (accessor >= 0 && accessor < int(model.accessors.size()))
-        a.components = tinygltf::GetNumComponentsInType(std::uint32_t(model.accessors[std::size_t(accessor)].type)),
-        a.component_type = model.accessors[std::size_t(accessor)].componentType;
-      target[name] = std::move(a);
-    }
+    for (const auto& [name, accessor] : prim.targets[t])
+      target[name] = read_attribute(model, accessor, r.defects, what + " target " + std::to_string(t) + " " + name);
     r.targets.push_back(std::move(target));
   }
   return r;
@@ -900,7 +891,7 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;
   GltfAsset asset;
-  std::vector<ReadImage> images(1024);  // filled by index as tinygltf meets them; trimmed below
+  std::vector<ReadImage> images;  // filled by index as tinygltf meets them
   loader.SetImageLoader(note_image, &images);
   std::string err, warn;
   const bool binary = patched.size() >= 4 && patched.substr(0, 4) == "glTF";

@@ -117,6 +117,8 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
     if (info.roads_mesh) paths.push_back(*info.roads_mesh);
     if (info.instances_mesh) paths.push_back(*info.instances_mesh);
     qa.resize(paths.size());
+    std::vector<std::string> bytes(paths.size());  // each file read once, for its checks and the road seams
+    tbb::parallel_for(std::size_t(0), qa.size(), [&](std::size_t k) { bytes[k] = exporters::read_file_bytes(out.root() + "/" + paths[k]); });
     tbb::parallel_for(std::size_t(0), qa.size(), [&](std::size_t k) {
       qa::Rules rules = qa::profile("strict").base;
       rules.mesh.require_normals = rules.mesh.require_texcoords = true;
@@ -126,13 +128,12 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
         rules.mesh.require_texcoords = false;  // the assets carry no textures
         rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();  // grass blades are open cards
       }
-      qa[k] = qa::check_file(exporters::read_file_bytes(out.root() + "/" + paths[k]), paths[k], out.root(), rules, tile ? &terrain.heights : nullptr);
+      qa[k] = qa::check_file(bytes[k], paths[k], out.root(), rules, tile ? &terrain.heights : nullptr);
     });
     if (info.roads_mesh) {
-      const auto road_bytes = exporters::read_file_bytes(out.root() + "/" + *info.roads_mesh);
-      tbb::parallel_for(std::size_t(0), info.meshes.size(), [&](std::size_t k) {
-        qa[k].file_checks.push_back(qa::road_seams(exporters::read_file_bytes(out.root() + "/" + paths[k]), road_bytes, paths[k]));
-      });
+      const std::string& road_bytes = bytes[info.meshes.size()];  // roads.glb follows the terrain files
+      tbb::parallel_for(std::size_t(0), info.meshes.size(),
+                        [&](std::size_t k) { qa[k].file_checks.push_back(qa::road_seams(bytes[k], road_bytes, paths[k])); });
     }
     out.write("qa/report.json", qa::qa_json(qa));
     out.write("qa/report.html", qa::qa_html(qa));

@@ -17,24 +17,6 @@ using nlohmann::json;
 
 namespace {
 
-std::string base64(const std::string& in) {
-  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  std::size_t k = 0;
-  for (; k + 2 < in.size(); k += 3) {
-    const unsigned v = unsigned(std::uint8_t(in[k])) << 16 | unsigned(std::uint8_t(in[k + 1])) << 8 | std::uint8_t(in[k + 2]);
-    out += {t[v >> 18], t[(v >> 12) & 63], t[(v >> 6) & 63], t[v & 63]};
-  }
-  if (k + 1 == in.size()) {
-    const unsigned v = unsigned(std::uint8_t(in[k])) << 16;
-    out += {t[v >> 18], t[(v >> 12) & 63], '=', '='};
-  } else if (k + 2 == in.size()) {
-    const unsigned v = unsigned(std::uint8_t(in[k])) << 16 | unsigned(std::uint8_t(in[k + 1])) << 8;
-    out += {t[v >> 18], t[(v >> 12) & 63], t[(v >> 6) & 63], '='};
-  }
-  return out;
-}
-
 // A .gltf with one embedded buffer; accessors appended as typed arrays.
 struct Gltf {
   json j = {{"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", {{{"nodes", {0}}}}}, {"nodes", {{{"mesh", 0}, {"name", "n"}}}},
@@ -62,7 +44,7 @@ struct Gltf {
   int indices(const std::vector<std::uint16_t>& v) { return add(v, "SCALAR", 5123); }
   std::string text() const {
     json out = j;
-    if (!bin.empty()) out["buffers"] = {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + base64(bin)}}};
+    if (!bin.empty()) out["buffers"] = {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + wstest::base64(bin)}}};
     return out.dump();
   }
 };
@@ -352,7 +334,7 @@ TEST(QaFixtures, ImagesAreReadOrReportedMissing) {
   auto g = t.gltf();
   // A 3 x 2 PNG header is all QA reads.
   const std::string png = std::string("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x03\0\0\0\x02\x08\x02\0\0\0", 29);
-  g.j["images"] = {{{"uri", "data:image/png;base64," + base64(png)}}, {{"uri", "missing%20texture.png"}}};
+  g.j["images"] = {{{"uri", "data:image/png;base64," + wstest::base64(png)}}, {{"uri", "missing%20texture.png"}}};
   const auto r = check(g.text());
   EXPECT_EQ(failed(r), Set{"images"});
   EXPECT_EQ(find(r, "images")->count, 1u);

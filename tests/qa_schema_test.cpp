@@ -377,22 +377,6 @@ TEST(QaSchema, KeysOfTheOtherLevelAreRefusedByTheCommand) {
   fs::remove_all(dir);
 }
 
-namespace {
-
-std::string base64(const std::string& in) {
-  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (std::size_t k = 0; k < in.size(); k += 3) {
-    const std::size_t n = std::min<std::size_t>(3, in.size() - k);
-    unsigned v = 0;
-    for (std::size_t i = 0; i < 3; ++i) v = v << 8 | (i < n ? unsigned(std::uint8_t(in[k + i])) : 0u);
-    for (std::size_t i = 0; i < 4; ++i) out += i <= n ? t[(v >> (18 - 6 * i)) & 63] : '=';
-  }
-  return out;
-}
-
-}  // namespace
-
 // A vertex with a NaN position and a normal of length 2: the normals finding
 // is located by the vertex id alone, so the report holds only numbers.
 TEST(QaSchema, ReportOfNonFinitePositionsValidates) {
@@ -405,7 +389,7 @@ TEST(QaSchema, ReportOfNonFinitePositionsValidates) {
   const json gltf = {
       {"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", {{{"nodes", {0}}}}}, {"nodes", {{{"mesh", 0}}}},
       {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}, {"indices", 2}}}}}}},
-      {"buffers", {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + base64(bin)}}}},
+      {"buffers", {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + wstest::base64(bin)}}}},
       {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 48}}, {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 48}},
                        {{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 6}}}},
       {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"}, {"min", {0, 0, 0}}, {"max", {1, 0, 1}}},

@@ -1,5 +1,7 @@
 // Helpers shared by the tests: small specs, running the CLI, reading files.
 #pragma once
+#include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -71,6 +73,19 @@ inline std::filesystem::path scratch(const std::string& name) {
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;
+}
+
+// Base64 for data URIs in hand-made glTF files.
+inline std::string base64(const std::string& in) {
+  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t k = 0; k < in.size(); k += 3) {
+    const std::size_t n = std::min<std::size_t>(3, in.size() - k);
+    unsigned v = 0;
+    for (std::size_t i = 0; i < 3; ++i) v = v << 8 | (i < n ? unsigned(std::uint8_t(in[k + i])) : 0u);
+    for (std::size_t i = 0; i < 4; ++i) out += i <= n ? t[(v >> (18 - 6 * i)) & 63] : '=';
+  }
+  return out;
 }
 
 }  // namespace wstest
