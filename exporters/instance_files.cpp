@@ -189,7 +189,10 @@ std::string instances_datatable_csv(std::span<const scatter::Instance> instances
 }
 
 std::string instances_json(std::span<const scatter::Instance> instances, const std::vector<std::string>& species_names,
-                           const std::vector<std::string>& species_assets) {
+                           const std::vector<std::string>& species_assets, std::span<const double> mesh_z) {
+  if (!mesh_z.empty() && mesh_z.size() != instances.size())
+    throw std::invalid_argument("instances.json: " + std::to_string(mesh_z.size()) + " mesh heights for " +
+                                std::to_string(instances.size()) + " instances");
   if (instances.size() > 0xffffffffu) throw std::invalid_argument("instances.json: more than 2^32 instances");
   if (species_assets.size() != species_names.size())
     throw std::invalid_argument("instances.json: " + std::to_string(species_names.size()) + " species but " +
@@ -226,18 +229,19 @@ std::string instances_json(std::span<const scatter::Instance> instances, const s
       for (std::size_t k = b; k < e; ++k) {
         char buf[4 * (kNumberChars + 1)];
         char* p = buf;
-        for (double v : values(instances[sorted[k]])) *p++ = ',', p = put_number(p, v, decimals);
+        for (double v : values(sorted[k])) *p++ = ',', p = put_number(p, v, decimals);
         out.append(buf + (k == b), p);  // no comma before the first
       }
       out += ']';
     };
-    array("location_cm", [](const scatter::Instance& in) { return ue_location(in); }, kCm);
-    array("quat_xyzw", [](const scatter::Instance& in) { return ue_transform(in).quat; }, kQuat);
-    array("rotator_pyr_deg", [](const scatter::Instance& in) {
-      const auto t = ue_transform(in);
+    array("location_cm", [&](std::uint32_t i) { return ue_location(instances[i]); }, kCm);
+    if (!mesh_z.empty()) array("mesh_z_cm", [&](std::uint32_t i) { return std::array<double, 1>{100 * mesh_z[i]}; }, kCm);
+    array("quat_xyzw", [&](std::uint32_t i) { return ue_transform(instances[i]).quat; }, kQuat);
+    array("rotator_pyr_deg", [&](std::uint32_t i) {
+      const auto t = ue_transform(instances[i]);
       return std::array<double, 3>{t.pitch, t.yaw, t.roll};
     }, kAngle);
-    array("scale", [](const scatter::Instance& in) { return std::array<double, 3>{in.scale, in.scale, in.scale}; }, kScale);
+    array("scale", [&](std::uint32_t i) { const double s = instances[i].scale; return std::array<double, 3>{s, s, s}; }, kScale);
     out += '}';
   }
   out += "\n]}\n";

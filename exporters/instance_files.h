@@ -46,10 +46,12 @@ std::string instances_datatable_csv(std::span<const scatter::Instance> instances
 // instances.json: the same data, columnar per species (about half the size
 // of one object per instance):
 // {"units":"cm","axes":"...","species":[{"name","asset","count","location_cm":[x,y,z,...],
-//  "quat_xyzw":[...],"rotator_pyr_deg":[...],"scale":[...]}]}, every species
+//  "mesh_z_cm":[z,...],"quat_xyzw":[...],"rotator_pyr_deg":[...],"scale":[...]}]}, every species
 // listed (count 0 for none), instances in the given order within a species.
+// mesh_z (world metres, per instance; "mesh_z_cm" is left out when empty): the
+// base height on the glTF meshes when location_cm stands on the Landscape.
 std::string instances_json(std::span<const scatter::Instance> instances, const std::vector<std::string>& species_names,
-                           const std::vector<std::string>& species_assets);
+                           const std::vector<std::string>& species_assets, std::span<const double> mesh_z = {});
 
 // rejected.csv: `species,reason,x_cm,y_cm,z_cm` per rejected candidate, in UE centimetres.
 std::string rejected_csv(std::span<const scatter::Rejected> rejected, const std::vector<std::string>& species_names);

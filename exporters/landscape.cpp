@@ -99,6 +99,24 @@ std::vector<std::uint16_t> encode_heightmap(const mesh::Heightfield& heights, co
   return v;
 }
 
+LandscapeSurface::LandscapeSurface(const mesh::Heightfield& heights, const HeightEncoding& encoding, const LandscapeImport& import)
+    : import_(import), width_(heights.width()), height_(heights.height()), values_(encode_heightmap(heights, encoding)) {}
+
+double LandscapeSurface::z(double x, double y) const {
+  // In UE's frame: centimetres, Y south, then landscape samples.
+  const double fx = std::clamp((100.0 * x - import_.location_cm[0]) / import_.scale[0], 0.0, double(width_ - 1));
+  const double fy = std::clamp((-100.0 * y - import_.location_cm[1]) / import_.scale[1], 0.0, double(height_ - 1));
+  const int X = std::min(int(fx), width_ - 2), Y = std::min(int(fy), height_ - 2);
+  const double u = fx - X, v = fy - Y;
+  auto cm = [&](int i, int j) {
+    return import_.location_cm[2] + (double(values_[std::size_t(j) * std::size_t(width_) + std::size_t(i)]) - 32768.0) * import_.scale[2] / 128.0;
+  };
+  const double z00 = cm(X, Y), z10 = cm(X + 1, Y), z01 = cm(X, Y + 1), z11 = cm(X + 1, Y + 1);
+  // Triangles (00, 11, 10) where u >= v and (00, 01, 11) where v >= u.
+  const double z_cm = u >= v ? z00 + u * (z10 - z00) + v * (z11 - z10) : z00 + v * (z01 - z00) + u * (z11 - z01);
+  return z_cm / 100.0;
+}
+
 LandscapeTiling landscape_tiling(int width, int height, std::array<int, 2> tiles, const std::string& field) {
   auto union_ok = [&](int nx, int ny) {
     const int tw = width / nx, th = height / ny;

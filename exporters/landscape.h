@@ -56,6 +56,25 @@ LandscapeImport landscape_import(const mesh::Heightfield& heights, const Landsca
 // The heights as 16-bit values in image order (row 0 = north).
 std::vector<std::uint16_t> encode_heightmap(const mesh::Heightfield& heights, const HeightEncoding& encoding);
 
+// The Landscape as UE draws it from our heightmap and import settings: each
+// sample's height by UE's own decoding (location.z + (v - 32768) * scale.z / 128
+// cm), each quad cut along the diagonal from its (X, Y) to its (X + 1, Y + 1)
+// corner in UE's landscape axes (X = image column, Y = image row, i.e. north-
+// west to south-east in ours), as UE's render index buffers
+// (FLandscapeSharedBuffers::CreateIndexBuffers) and its collision triangles
+// (GetCollisionTriangles) cut it. What the UE instance tables stand on.
+class LandscapeSurface {
+ public:
+  LandscapeSurface(const mesh::Heightfield& heights, const HeightEncoding& encoding, const LandscapeImport& import);
+  // World metres (X east, Y north, Z up) at world (x, y); clamped to the landscape's edge.
+  double z(double x, double y) const;
+
+ private:
+  LandscapeImport import_;
+  int width_ = 0, height_ = 0;
+  std::vector<std::uint16_t> values_;  // image order
+};
+
 // A 16-bit heightmap file as UE's Landscape importer reads it: a 16-bit grayscale
 // PNG, or a square little-endian .r16/.raw. Rows top (north) to bottom. Throws
 // InputError naming the file.

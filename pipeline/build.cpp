@@ -31,8 +31,10 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
     info.stages.push_back({name, s});
   };
 
-  // Everything that can be refused is refused before the first file is written.
+  // Everything that can be refused is refused before the first file is written,
+  // the output directory (held from here on) before any work.
   std::vector<scatter::Asset> assets = load_scatter_assets(spec);
+  exporters::OutputDir out(options.out_dir, exporters::OutputDir::Build{});
   Terrain terrain;
   timed("terrain", [&] { terrain = generate_terrain(spec, options.tile_size, [&](double f) { log.progress(f); }); });
 
@@ -44,7 +46,6 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   if (!spec.roads.empty())
     timed("roads", [&] { net = build_road_network(spec, terrain, mesh_options.tile_quads, [&](double f) { log.progress(f); }); });
 
-  exporters::OutputDir out(options.out_dir);
   std::vector<std::string> names;
   std::vector<std::array<std::uint8_t, 3>> colors;
   for (const auto& b : spec.biotopes) names.push_back(b.name), colors.push_back(b.color);
@@ -100,7 +101,8 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   std::vector<exporters::PreviewDot> dots, culled;
   if (!spec.scatter.species.empty())
     timed("scatter", [&] {
-      const auto sc = run_scatter(spec, std::move(assets), terrain, lod0_bytes, roads_bytes, [&](double f) { log.progress(f); });
+      const exporters::LandscapeSurface landscape(terrain.heights, encoding, exporters::landscape_import(terrain.heights, layout, encoding));
+      const auto sc = run_scatter(spec, std::move(assets), terrain, landscape, lod0_bytes, roads_bytes, [&](double f) { log.progress(f); });
       write_scatter_files(out, spec, sc, mesh_options.draco, info);
       dots = preview_dots(sc);
       culled = rejected_dots(sc);
@@ -156,6 +158,7 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   info.encoding = encoding;
   info.landscape = exporters::landscape_import(terrain.heights, layout, encoding);
   out.write("manifest.json", exporters::manifest_json(info, out.files()));
+  out.remove_stale();  // what earlier builds wrote and this one did not
   for (const auto& r : qa)
     if (!r.passed()) throw std::runtime_error("QA of " + r.path + " failed; see qa/report.html");
 }

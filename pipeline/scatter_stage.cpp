@@ -182,7 +182,8 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
 }
 
 ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const Terrain& terrain,
-                          std::string_view lod0_glb, std::string_view roads_glb, const std::function<void(double)>& progress) {
+                          const exporters::LandscapeSurface& landscape, std::string_view lod0_glb, std::string_view roads_glb,
+                          const std::function<void(double)>& progress) {
   ScatterOutput out;
   out.assets = std::move(assets);
   scatter::ScatterInput in;
@@ -225,6 +226,14 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
   out.ground_triangles = ground.triangles();
   in.ground = &ground;
   out.result = scatter::scatter(in, progress);
+  const auto& instances = out.result.instances;
+  out.ue_z.resize(instances.size());
+  tbb::parallel_for(std::size_t(0), instances.size(), [&](std::size_t k) {
+    const auto& p = instances[k].position;
+    double z = landscape.z(p[0], p[1]);
+    if (const auto hit = ground.cast_down(p[0], p[1]); hit && hit->road) z = std::max(z, p[2]);
+    out.ue_z[k] = z;
+  });
   return out;
 }
 
@@ -234,9 +243,13 @@ void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const
   const auto& r = sc.result;
   std::vector<std::string> asset_names;
   for (const auto& a : sc.assets) asset_names.push_back(a.name);
-  out.write("scatter/instances.csv", exporters::instances_csv(r.instances, sc.names, asset_names));
-  out.write("scatter/instances_datatable.csv", exporters::instances_datatable_csv(r.instances, sc.names, asset_names));
-  out.write("scatter/instances.json", exporters::instances_json(r.instances, sc.names, asset_names));
+  // The UE tables stand on what UE draws (the Landscape); the glTF scene on the meshes.
+  std::vector<scatter::Instance> on_landscape = r.instances;
+  std::vector<double> mesh_z(r.instances.size());
+  for (std::size_t k = 0; k < on_landscape.size(); ++k) mesh_z[k] = r.instances[k].position[2], on_landscape[k].position[2] = sc.ue_z[k];
+  out.write("scatter/instances.csv", exporters::instances_csv(on_landscape, sc.names, asset_names));
+  out.write("scatter/instances_datatable.csv", exporters::instances_datatable_csv(on_landscape, sc.names, asset_names));
+  out.write("scatter/instances.json", exporters::instances_json(on_landscape, sc.names, asset_names, mesh_z));
   if (spec.scatter.write_rejected) out.write("scatter/rejected.csv", exporters::rejected_csv(r.rejected, sc.names));
   json files = {{"csv", "scatter/instances.csv"}, {"datatable_csv", "scatter/instances_datatable.csv"}, {"json", "scatter/instances.json"}};
   if (!r.instances.empty()) {
@@ -269,7 +282,9 @@ void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const
                   {"ground_rays_per_second", r.ground_seconds > 0.0 ? double(r.ground_rays) / r.ground_seconds : 0.0},
                   {"collision_rays", r.collision_rays},
                   // Instances are absolute: UE centimetres in the Landscape's frame (see ue5.landscape).
-                  {"ue5", {{"units", "cm"}, {"axes", "X east, Y south, Z up"}}}};
+                  {"ue5", {{"units", "cm"}, {"axes", "X east, Y south, Z up"}}},
+                  {"ground", {{"csv", "landscape"}, {"datatable_csv", "landscape"},
+                              {"json", "landscape (location_cm); meshes (mesh_z_cm)"}, {"glb", "meshes"}}}};
 }
 
 std::vector<exporters::PreviewDot> preview_dots(const ScatterOutput& sc) {

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "exporters/files.h"
+#include "exporters/landscape.h"
 #include "exporters/manifest.h"
 #include "exporters/preview.h"
 #include "pipeline/spec.h"
@@ -21,6 +22,10 @@ struct ScatterOutput {
   std::vector<scatter::Asset> assets;      // per species (render mesh for instances.glb)
   double ground_build_seconds = 0.0;       // reading the meshes and building the Embree scene
   std::size_t ground_triangles = 0;
+  // Per instance: the base height (world metres) on what UE draws, for the UE
+  // tables. The Landscape as UE triangulates it; on a road deck the higher of
+  // the Landscape and the deck (both are drawn, the top one is seen).
+  std::vector<double> ue_z;
 };
 
 // The triangles of GLB files this program wrote (terrain LOD0, roads), in
@@ -34,8 +39,9 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec);
 
 // Makes each species' density map from the biotope weights, noise and mask,
 // and places every species on the ground.
+// Instances stand on the meshes (their Instance::position); ue_z puts them on `landscape`.
 ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const Terrain& terrain,
-                          std::string_view lod0_glb, std::string_view roads_glb,
+                          const exporters::LandscapeSurface& landscape, std::string_view lod0_glb, std::string_view roads_glb,
                           const std::function<void(double)>& progress = {});
 
 // Writes scatter/instances.csv, instances_datatable.csv, instances.json,

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "exporters/gltf.h"
+#include "exporters/png.h"
 #include "qa/mesh_checks.h"
 #include "test_util.h"
 
@@ -174,6 +175,32 @@ double distance_to(const std::vector<std::array<double, 4>>& edges, double x, do
   return best;
 }
 
+// The Landscape as UE draws it, rebuilt from the pack alone: heightmap.png
+// decoded with the manifest's import settings by UE's formula (location.z +
+// (v - 32768) * scale.z / 128 cm), each quad cut into the two triangles of
+// UE's landscape index buffers (LandscapeRender.cpp: 00-11-10 and 00-01-11,
+// X = image column, Y = image row = UE +Y = south).
+Ground unreal_landscape(const fs::path& pack, const json& manifest) {
+  const auto image = exporters::read_png((pack / "landscape/heightmap.png").string());
+  const auto& l = manifest["ue5"]["landscape"];
+  const auto loc = l["location_cm"].get<std::array<double, 3>>();
+  const auto scale = l["scale"].get<std::array<double, 3>>();
+  Ground g;
+  for (int Y = 0; Y < image.height; ++Y)
+    for (int X = 0; X < image.width; ++X) {
+      const double z_cm = loc[2] + (double(image.values[std::size_t(Y) * std::size_t(image.width) + std::size_t(X)]) - 32768.0) * scale[2] / 128.0;
+      g.soup.p.push_back({(loc[0] + X * scale[0]) / 100.0, -(loc[1] + Y * scale[1]) / 100.0, z_cm / 100.0});  // UE cm -> world m
+    }
+  const auto at = [&](int X, int Y) { return std::uint32_t(Y * image.width + X); };
+  for (int Y = 0; Y + 1 < image.height; ++Y)
+    for (int X = 0; X + 1 < image.width; ++X) {
+      g.soup.t.push_back({at(X, Y), at(X + 1, Y + 1), at(X + 1, Y)});
+      g.soup.t.push_back({at(X, Y), at(X, Y + 1), at(X + 1, Y + 1)});
+    }
+  g.index();
+  return g;
+}
+
 TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) {
   const auto dir = wstest::scratch("scatter-cli");
   write_cube(dir / "crate.glb");
@@ -201,6 +228,14 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
   const std::string rej = wstest::read_file(dir / "a/scatter/rejected.csv");
   EXPECT_EQ(std::size_t(std::count(rej.begin(), rej.end(), '\n')), rejected + 1);
 
+  // instances.json: the CSV's rows (location_cm the same numbers) with each base's height on the meshes.
+  const json ij = json::parse(wstest::read_file(dir / "a/scatter/instances.json"));
+  std::map<std::string, std::vector<double>> mesh_z;  // per species, in file order
+  for (const auto& s : ij["species"]) mesh_z[s["name"].get<std::string>()] = s["mesh_z_cm"].get<std::vector<double>>();
+  std::map<std::string, std::size_t> seen;
+  std::vector<double> row_mesh_z;
+  for (const auto& r : rows) row_mesh_z.push_back(mesh_z[r.species].at(seen[r.species]++) / 100.0);
+
   // Bases on the meshes as shipped, within 1 cm, and the rules measured there.
   Ground g;
   add_file(dir / "a/meshes/terrain_lod0.glb", g.soup, false);
@@ -212,10 +247,22 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
   g.soup.p.insert(g.soup.p.end(), roads.p.begin(), roads.p.end());
   for (const auto& t : roads.t) g.soup.t.push_back({t[0] + base, t[1] + base, t[2] + base});
   g.index();
-  for (const auto& r : rows) {
+  Ground deck;
+  deck.soup = roads;
+  deck.index();
+  const Ground ue = unreal_landscape(dir / "a", m);
+  double worst_ue = 0.0;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const auto& r = rows[k];
     const auto h = g.at(r.p[0], r.p[1]);
     ASSERT_TRUE(h) << r.species << " at " << r.p[0] << ", " << r.p[1];
-    ASSERT_NEAR(r.p[2], h->first, 0.01) << r.species << " at " << r.p[0] << ", " << r.p[1];
+    ASSERT_NEAR(row_mesh_z[k], h->first, 0.01) << r.species << " at " << r.p[0] << ", " << r.p[1];
+    // The CSV stands on the Landscape as UE draws it, or on a deck above it, to the file's 0.001 cm.
+    const auto l = ue.at(r.p[0], r.p[1]);
+    ASSERT_TRUE(l);
+    const auto d = deck.at(r.p[0], r.p[1]);
+    const double want = d && h->first == d->first ? std::max(l->first, d->first) : l->first;
+    worst_ue = std::max(worst_ue, std::abs(r.p[2] - want));
     const double slope = std::acos(std::min(1.0, h->second[2])) * 180.0 / M_PI;
     if (r.species == "rock") {
       EXPECT_GE(slope, 3.0 - 0.01);
@@ -227,6 +274,8 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
       EXPECT_LE(r.p[2], 8.0 + 1e-6);
     }
   }
+
+  EXPECT_LT(worst_ue, 2e-5) << "metres off the UE Landscape";
 
   // No two instances' meshes cross, nor an instance and a road (CGAL on instances.glb as written).
   Soup all;
