@@ -21,7 +21,7 @@ static void triangulate_4097(benchmark::State& state) {
   const auto tiling = mesh::mesh_tiling(4097, 4097, 512);
   field();  // generated once, outside the timing
   std::size_t triangles = 0;
-  for (auto _ : state) triangles = mesh::mesh_lod(field(), tiling, exporters::mesher_bound(error, true), 0.0f).triangles();
+  for (auto _ : state) triangles = mesh::mesh_lod(field(), tiling, exporters::mesher_bound(error), 0.0f).triangles();
   state.counters["triangles"] = double(triangles);
 }
 BENCHMARK(triangulate_4097)->Args({100, 2})->Args({500, 2})->Args({100, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -29,7 +29,7 @@ BENCHMARK(triangulate_4097)->Args({100, 2})->Args({500, 2})->Args({100, 1})->Uni
 static void export_glb_4097(benchmark::State& state) {
   const double error = double(state.range(0)) / 100.0;
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
-  const auto lod = mesh::mesh_lod(field(), mesh::mesh_tiling(4097, 4097, 512), exporters::mesher_bound(error, true), 0.0f);
+  const auto lod = mesh::mesh_lod(field(), mesh::mesh_tiling(4097, 4097, 512), exporters::mesher_bound(error), 0.0f);
   std::size_t bytes = 0;
   for (auto _ : state) bytes = exporters::terrain_lod_glb(field(), lod, 0, error, true, "bench").bytes.size();
   state.counters["bytes"] = double(bytes);

@@ -335,12 +335,10 @@ InstancesGlb instances_glb(std::span<const scatter::Instance> instances, const s
       }
     }
     for (const auto& tri : mesh.triangles) node.mesh.indices.insert(node.mesh.indices.end(), tri.begin(), tri.end());
-    if (draco) {
-      DracoSettings d;
-      d.position_step = kAssetPositionStep;
-      d.position_origin = lo;
-      node.draco = d;
-    }
+    DracoSettings d;
+    d.position_step = kAssetPositionStep;
+    d.position_origin = lo;
+    node.draco = d;
     node.base_color = asset.color;
     node.double_sided = asset.name == "builtin:grass";  // single blades, seen from both sides
     result.instances += per_species[s].count();
@@ -349,7 +347,10 @@ InstancesGlb instances_glb(std::span<const scatter::Instance> instances, const s
     nodes.push_back(std::move(node));
   }
   std::vector<EncodedPrimitive> encoded;
-  for (const auto& n : nodes) encoded.push_back(encode_primitive(n.mesh, n.draco));
+  for (auto& n : nodes) {
+    encoded.push_back(encode_primitive(n.mesh, n.draco));
+    if (!draco) n.draco.reset();  // plain accessors of what Draco decodes: the same meshes either way
+  }
   result.bytes = assemble_glb(nodes, encoded, "Instance", generator);
   return result;
 }

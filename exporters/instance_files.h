@@ -63,7 +63,7 @@ struct InstancesGlb {
 
 // scatter/instances.glb: one node per species with instances, named after it,
 // holding the species' render mesh once (glTF axes, smooth normals, Draco on a
-// 1/4096 m grid unless draco is false; a material of its own in Asset::color,
+// 1/4096 m grid; with draco false, plain accessors of the same decoded mesh; a material of its own in Asset::color,
 // double-sided for "builtin:grass") and every instance of it in
 // EXT_mesh_gpu_instancing (translation, rotation in glTF axes, uniform scale).
 // The node itself stays at the origin. species_assets: one per species.

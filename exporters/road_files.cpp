@@ -36,12 +36,10 @@ RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& 
     }
     for (const auto& t : r.mesh.triangles) n.mesh.indices.insert(n.mesh.indices.end(), t.begin(), t.end());
     out.triangles += r.mesh.triangles.size();
-    if (draco) {
-      DracoSettings s;
-      s.position_step = g;
-      s.texcoord_bits = 20;  // v runs in metres along the whole road
-      n.draco = s;
-    }
+    DracoSettings s;
+    s.position_step = g;
+    s.texcoord_bits = 20;  // v runs in metres along the whole road
+    n.draco = s;
     nodes.push_back(std::move(n));
   }
   std::vector<EncodedPrimitive> encoded;
@@ -68,8 +66,11 @@ RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& 
   // so. More than that would open the seams.
   if (out.max_offset > kSeamTolerance)
     throw std::runtime_error("roads.glb: Draco moved deck vertices by up to " + std::to_string(out.max_offset) + " m");
+  // Without Draco: plain accessors of what Draco decodes, so both files hold the same decks.
+  if (!draco)
+    for (auto& n : nodes) n.draco.reset();
   out.bytes = assemble_glb(nodes, encoded, "Road", generator);
-  out.position_step = draco ? g : 0.0;
+  out.position_step = g;
   return out;
 }
 

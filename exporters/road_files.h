@@ -15,7 +15,7 @@ inline constexpr double kSeamTolerance = 1e-5;
 struct RoadsGlb {
   std::string bytes;
   std::size_t triangles = 0;
-  double position_step = 0.0;  // Draco grid (mesh::kOutlineGrid), 0 without Draco
+  double position_step = 0.0;  // the positions' grid (Draco's, mesh::kOutlineGrid), with or without Draco
   double max_offset = 0.0;     // largest distance of a decoded vertex from its own, metres
 };
 
@@ -23,6 +23,7 @@ struct RoadsGlb {
 // lowest point, on the outline grid, so that the decoded deck outline lands
 // exactly on the terrain tiles' seam vertices. Every mesh is decoded again and compared
 // with its own vertices before the file is made; a difference is a runtime error.
+// draco false: plain accessors of exactly what Draco decodes from the other file.
 RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco, const std::string& generator);
 
 // roads/roads.json: per road its name, planner, limits, control points and

@@ -12,9 +12,9 @@ namespace worldsmith::exporters {
 
 double draco_position_step(double max_error) { return std::exp2(std::floor(std::log2(max_error / 64.0))); }
 
-double mesher_bound(double max_error, bool draco) {
+double mesher_bound(double max_error) {
   // Decoded heights are within step / 2 of the true ones; keep a hair more for float rounding.
-  return draco ? max_error - 0.5 * draco_position_step(max_error) - 1e-6 * max_error : max_error;
+  return max_error - 0.5 * draco_position_step(max_error) - 1e-6 * max_error;
 }
 
 namespace {
@@ -89,7 +89,7 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
   for (const auto& t : lod.tiles)
     for (std::size_t k = t.surface_vertices; k < t.vertices.size(); ++k)
       lowest = std::min(lowest, double(t.vertices[k].z) - double(t.vertices[k].drop));
-  const double unit = draco ? draco_position_step(error_bound) : 1.0;
+  const double unit = draco_position_step(error_bound);
   const double z_base = std::floor(lowest / unit) * unit;
   std::vector<Node> nodes(lod.tiles.size());
   tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t k) {
@@ -105,11 +105,11 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
   // With roads every tile keeps the outline's grid (neighbours must quantise
   // their shared border alike), so that seam vertices decode to the road mesh's own.
   const bool roads = std::any_of(lod.tiles.begin(), lod.tiles.end(), [](const mesh::TileMesh& t) { return t.has_holes; });
-  double step = draco ? (roads ? std::min(draco_position_step(error_bound), mesh::kOutlineGrid) : draco_position_step(error_bound)) : 0.0;
+  // Without Draco the file holds what a Draco decoder would get from the one
+  // with it, vertex for vertex: the container changes, the world does not.
+  double step = roads ? std::min(draco_position_step(error_bound), mesh::kOutlineGrid) : draco_position_step(error_bound);
   for (int attempt = 0; attempt < 4; ++attempt, step *= 0.5) {
     for (auto& node : nodes) {
-      node.draco.reset();
-      if (!draco) continue;
       DracoSettings s;
       s.position_step = step;  // origin 0: every local position is >= 0
       node.draco = s;
@@ -122,12 +122,9 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
     });
     double worst = 0.0;
     for (double e : errors) worst = std::max(worst, e);
-    if (worst > error_bound) {
-      if (!draco) throw std::runtime_error("terrain LOD" + std::to_string(level) + ": measured error " + std::to_string(worst) +
-                                           " m exceeds the bound " + std::to_string(error_bound) + " m");
-      continue;  // a finer grid (non-dyadic spacings are not on Draco's grid)
-    }
+    if (worst > error_bound) continue;  // a finer grid (non-dyadic spacings are not on Draco's grid)
     for (std::size_t k = 0; k < nodes.size(); ++k) {
+      if (!draco) nodes[k].draco.reset();  // plain accessors of the decoded mesh
       nodes[k].extras["max_error_m"] = errors[k];
       const std::size_t tris = nodes[k].extras["triangles"];
       out.tiles.push_back({nodes[k].extras["tile"][0], nodes[k].extras["tile"][1], tris, errors[k]});

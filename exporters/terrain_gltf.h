@@ -9,8 +9,9 @@ namespace worldsmith::exporters {
 
 // Draco's position grid for an error budget: the largest power of two <= budget / 64.
 double draco_position_step(double max_error);
-// The bound the mesher must meet so that what a consumer decodes meets max_error.
-double mesher_bound(double max_error, bool draco);
+// The bound the mesher must meet so that what a consumer decodes meets max_error
+// (with or without Draco: both files hold the same positions on Draco's grid).
+double mesher_bound(double max_error);
 
 struct TileStats {
   int x = 0, y = 0;  // y counts from the north, like the landscape tiles
@@ -22,7 +23,7 @@ struct TerrainLodGlb {
   std::string bytes;
   double error_bound = 0.0;
   double max_error = 0.0;     // measured on the decoded positions
-  double position_step = 0.0; // Draco grid, 0 without Draco
+  double position_step = 0.0; // the positions' grid (Draco's), with or without Draco
   std::size_t triangles = 0;  // surface triangles (skirts not counted)
   std::vector<TileStats> tiles;
 };
@@ -32,6 +33,8 @@ struct TerrainLodGlb {
 // corner at the LOD's base height), normals from the full-resolution
 // heightfield, UVs 0..1 over the world (v = 0 at the north edge). The decoded positions are measured
 // against the heightfield; a broken bound is a runtime error, never a file.
+// draco false: plain accessors holding exactly what a Draco decoder gets from
+// the file with draco true (the same vertices, order and bits).
 TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& field, const mesh::LodMesh& lod, int level, double error_bound,
                               bool draco, const std::string& generator);
 

@@ -30,11 +30,11 @@ namespace {
 // The smallest error whose mesh fits the budget, by a bracketing secant search
 // on log(error) against log(triangles); every trial is a full, real meshing.
 mesh::LodMesh mesh_to_budget(const mesh::Heightfield& field, const mesh::MeshTiling& tiling, std::size_t budget,
-                             float skirt, bool draco, const mesh::Holes* holes, double& bound_found) {
+                             float skirt, const mesh::Holes* holes, double& bound_found) {
   const auto [lo, hi] = field.range();
   const double relief = std::max(double(hi) - double(lo), 1e-3);
   double ok_error = relief * 1.01;  // meets any budget of 2 triangles per tile
-  mesh::LodMesh ok = mesh::mesh_lod(field, tiling, exporters::mesher_bound(ok_error, draco), skirt, {}, {}, holes);
+  mesh::LodMesh ok = mesh::mesh_lod(field, tiling, exporters::mesher_bound(ok_error), skirt, {}, {}, holes);
   if (ok.triangles() > budget)
     throw InputError("--max-triangles " + std::to_string(budget) + " is impossible: the coarsest mesh of these " +
                      std::to_string(tiling.nx * tiling.ny) + " tiles has " + std::to_string(ok.triangles()) + " triangles");
@@ -44,7 +44,7 @@ mesh::LodMesh mesh_to_budget(const mesh::Heightfield& field, const mesh::MeshTil
   for (int trial = 0; trial < 14; ++trial) {
     if (bad_error > 0.0 && ok_error / bad_error < 1.002) break;
     if (!(guess < ok_error && guess > bad_error)) guess = bad_error > 0.0 ? std::sqrt(ok_error * bad_error) : ok_error / 8.0;
-    mesh::LodMesh m = mesh::mesh_lod(field, tiling, exporters::mesher_bound(guess, draco), skirt, {}, {}, holes);
+    mesh::LodMesh m = mesh::mesh_lod(field, tiling, exporters::mesher_bound(guess), skirt, {}, {}, holes);
     const std::size_t n = m.triangles();
     if (n <= budget) {
       ok_error = guess, ok_count = n, ok = std::move(m);
@@ -87,8 +87,8 @@ std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, cons
     double bound = r.max_error.value_or(0.0);
     if (r.max_triangles && await) await(mesh::Rect{0, 0, field.width(), field.height()});  // the search needs the relief
     mesh::LodMesh lod = r.max_triangles
-                            ? mesh_to_budget(field, tiling, *r.max_triangles, options.skirt_depth, options.draco, options.holes, bound)
-                            : mesh::mesh_lod(field, tiling, exporters::mesher_bound(bound, options.draco), options.skirt_depth,
+                            ? mesh_to_budget(field, tiling, *r.max_triangles, options.skirt_depth, options.holes, bound)
+                            : mesh::mesh_lod(field, tiling, exporters::mesher_bound(bound), options.skirt_depth,
                                              [&](double f) { advance(k, 0.6 * f); }, await, options.holes);
     out[k] = {r, exporters::terrain_lod_glb(field, lod, int(k), bound, options.draco, generator)};
     advance(k, 1.0);

@@ -59,11 +59,29 @@ TEST(Gltf, AxesRoundTripAndMeetUnrealsLandscape) {
   }
 }
 
+// Draco is a container: without it the file holds the decoded mesh, bit for bit and in the same order.
+TEST(Gltf, WithoutDracoATileFileHoldsWhatDracoDecodes) {
+  const mesh::Heightfield f = wstest::fbm_field(129, 70.0, 4);
+  const auto lod = mesh::mesh_lod(f, mesh::mesh_tiling(129, 129, 48), exporters::mesher_bound(0.3), 1.0f);
+  const auto a = exporters::read_glb(exporters::terrain_lod_glb(f, lod, 0, 0.3, true, "test").bytes, "draco.glb");
+  const auto b = exporters::read_glb(exporters::terrain_lod_glb(f, lod, 0, 0.3, false, "test").bytes, "plain.glb");
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_TRUE(a[k].draco && !b[k].draco);
+    EXPECT_EQ(a[k].name, b[k].name);
+    EXPECT_EQ(a[k].translation, b[k].translation);
+    EXPECT_EQ(a[k].mesh.positions, b[k].mesh.positions) << a[k].name;
+    EXPECT_EQ(a[k].mesh.normals, b[k].mesh.normals) << a[k].name;
+    EXPECT_EQ(a[k].mesh.texcoords, b[k].mesh.texcoords) << a[k].name;
+    EXPECT_EQ(a[k].mesh.indices, b[k].mesh.indices) << a[k].name;
+  }
+}
+
 TEST(Gltf, DecodedTilesMeetTheBoundOnTheSampleGrid) {
   const mesh::Heightfield f = wstest::fbm_field(129, 70.0, 4);
   for (bool draco : {true, false}) {
     const double bound = 0.5;
-    const auto lod = mesh::mesh_lod(f, mesh::mesh_tiling(129, 129, 48), exporters::mesher_bound(bound, draco), 2.0f);
+    const auto lod = mesh::mesh_lod(f, mesh::mesh_tiling(129, 129, 48), exporters::mesher_bound(bound), 2.0f);
     const auto glb = exporters::terrain_lod_glb(f, lod, 2, bound, draco, "test");
     EXPECT_LE(glb.max_error, bound);
     const auto nodes = exporters::read_glb(glb.bytes, "lod2.glb");
@@ -78,7 +96,7 @@ TEST(Gltf, DecodedTilesMeetTheBoundOnTheSampleGrid) {
       EXPECT_EQ(n.draco.has_value(), draco);
       surface += n.extras["triangles"].get<std::size_t>();
       const auto w = world_positions(n);
-      const double step = draco ? glb.position_step : 0.0;
+      const double step = glb.position_step;
       for (const auto& p : w) {
         const int i = int(std::lround((p[0] - f.origin_x()) / f.spacing())), j = int(std::lround((p[1] - f.origin_y()) / f.spacing()));
         const double below = double(f.at(i, j)) - p[2];  // 0 on the surface, 2 m on the skirt
@@ -105,7 +123,7 @@ TEST(Gltf, DecodedTilesMeetTheBoundOnTheSampleGrid) {
 
 TEST(Gltf, NonDyadicSpacingStillMeetsTheBound) {
   const mesh::Heightfield f = wstest::fbm_field(97, 200.0, 8, 0.7);
-  const auto lod = mesh::mesh_lod(f, mesh::mesh_tiling(97, 97, 32), exporters::mesher_bound(0.3, true), 0.0f);
+  const auto lod = mesh::mesh_lod(f, mesh::mesh_tiling(97, 97, 32), exporters::mesher_bound(0.3), 0.0f);
   const auto glb = exporters::terrain_lod_glb(f, lod, 0, 0.3, true, "test");
   std::vector<std::array<double, 3>> all;
   std::vector<mesh::Triangle> tris;
@@ -167,7 +185,7 @@ TEST(Gltf, MeshCommandOutputPassesTheValidatorAndDecodesElsewhere) {
     const json d = json::parse(decoded.output);
     const bool draco = file[0] == 'd';
     EXPECT_EQ(d["extensionsRequired"].size(), draco ? 1u : 0u) << file;
-    const double step = draco ? exporters::draco_position_step(bound) : 0.0;
+    const double step = exporters::draco_position_step(bound);  // the grid of both files
     std::vector<std::array<double, 3>> all;
     std::vector<mesh::Triangle> tris;
     for (const auto& node : d["nodes"]) {
@@ -180,7 +198,7 @@ TEST(Gltf, MeshCommandOutputPassesTheValidatorAndDecodesElsewhere) {
         const auto w = exporters::from_gltf({pos[3 * k] + t[0], pos[3 * k + 1] + t[1], pos[3 * k + 2] + t[2]});
         const int i = int(std::lround(w[0] / 2.0)), j = int(std::lround(w[1] / 2.0));
         const double below = double(f.at(i, j)) - w[2];
-        EXPECT_TRUE(std::fabs(below) <= step / 2 + 1e-4 || std::fabs(below - 3.0) <= 1e-4) << file << " " << node["name"] << " " << below;
+        EXPECT_TRUE(std::fabs(below) <= step / 2 + 1e-4 || std::fabs(below - 3.0) <= step / 2 + 1e-4) << file << " " << node["name"] << " " << below;
         all.push_back(w);
       }
       for (int c = 0; c < 3; ++c) {

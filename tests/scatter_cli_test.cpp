@@ -212,6 +212,27 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
   for (const char* f : {"scatter/instances.csv", "scatter/instances_datatable.csv", "scatter/instances.json", "scatter/instances.glb",
                         "scatter/rejected.csv", "preview/preview.png", "preview/rejected.png"})
     EXPECT_EQ(wstest::read_file(dir / "a" / f), wstest::read_file(dir / "b" / f)) << f;
+  // Draco is a container choice: the same world without it, the same tables, the same triangles.
+  const auto c = wstest::run("build " + (dir / "w.json").string() + " -q --no-draco -o " + (dir / "c").string());
+  ASSERT_EQ(c.status, 0) << c.output;
+  for (const char* f : {"scatter/instances.csv", "scatter/instances_datatable.csv", "scatter/instances.json", "scatter/rejected.csv"})
+    EXPECT_EQ(wstest::read_file(dir / "a" / f), wstest::read_file(dir / "c" / f)) << f;
+  {
+    const json ma = json::parse(wstest::read_file(dir / "a/manifest.json")), mc = json::parse(wstest::read_file(dir / "c/manifest.json"));
+    ASSERT_EQ(ma["meshes"]["terrain"].size(), mc["meshes"]["terrain"].size());
+    for (std::size_t k = 0; k < ma["meshes"]["terrain"].size(); ++k) {
+      EXPECT_EQ(ma["meshes"]["terrain"][k]["triangles"], mc["meshes"]["terrain"][k]["triangles"]) << k;
+      EXPECT_EQ(ma["meshes"]["terrain"][k]["max_error_m"], mc["meshes"]["terrain"][k]["max_error_m"]) << k;
+    }
+    for (const char* f : {"meshes/terrain_lod0.glb", "meshes/roads.glb", "scatter/instances.glb"}) {
+      const auto pa = exporters::read_gltf_file((dir / "a" / f).string()), pc = exporters::read_gltf_file((dir / "c" / f).string());
+      ASSERT_EQ(pa.size(), pc.size()) << f;
+      for (std::size_t k = 0; k < pa.size(); ++k) {
+        EXPECT_EQ(pa[k].data.positions, pc[k].data.positions) << f;
+        EXPECT_EQ(pa[k].data.indices, pc[k].data.indices) << f;
+      }
+    }
+  }
 
   const json m = json::parse(wstest::read_file(dir / "a/manifest.json"));
   EXPECT_TRUE(m["qa"]["passed"].get<bool>());
