@@ -158,7 +158,7 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   info.encoding = encoding;
   info.landscape = exporters::landscape_import(terrain.heights, layout, encoding);
   out.write("manifest.json", exporters::manifest_json(info, out.files()));
-  out.remove_stale();  // what earlier builds wrote and this one did not
+  for (const auto& stale : out.remove_stale()) log.info("removed " + stale + ", left by an earlier build");
   for (const auto& r : qa)
     if (!r.passed()) throw std::runtime_error("QA of " + r.path + " failed; see qa/report.html");
 }

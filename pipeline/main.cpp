@@ -6,7 +6,6 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 
 #include "mesh/error.h"
@@ -119,8 +118,6 @@ int main(int argc, char** argv) {
       std::printf("%s: valid (%d x %d samples, %zu biotopes)\n", spec_path.c_str(), spec.width, spec.height, spec.biotopes.size());
       return 0;
     }
-    if (std::filesystem::exists(out_dir) && !std::filesystem::is_directory(out_dir))
-      throw InputError(out_dir + ": --out exists and is not a directory");
     pipeline::Log log(log_format == "json" ? pipeline::LogFormat::json : pipeline::LogFormat::text, quiet);
     pipeline::BuildOptions options;
     options.out_dir = out_dir;
