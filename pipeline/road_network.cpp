@@ -136,6 +136,7 @@ RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile
         c.reuse_factor = rs.reuse_factor;
         if (rs.water_level) c.water_level = *rs.water_level;
         c.smoothing_m = rs.smoothing;
+        c.edge_margin = rs.width / 2 + rs.verge + rs.shoulder;
         const auto penalty = avoid_penalty(rs, terrain);
         roads::PlanInputs in{&f, penalty, existing};
         const std::vector<roads::Vec2> through(rs.points.begin(), rs.points.end());

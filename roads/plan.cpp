@@ -293,8 +293,27 @@ Search astar(const Level& L, const Mask& M, const std::vector<std::uint8_t>& act
   return res;
 }
 
-// Fine cells within `radius` of the polyline.
-std::vector<std::uint8_t> corridor(const Level& L, const std::vector<Vec2>& line, double radius) {
+// The cells at least `margin` from the field's edge, and those around the road's own
+// points, which the user placed (empty = all, when margin is 0).
+std::vector<std::uint8_t> away_from_edge(const Level& L, const mesh::Heightfield& f, double margin, std::span<const Vec2> through) {
+  if (!(margin > 0)) return {};
+  const double x0 = f.origin_x() + margin, x1 = f.x_of(f.width() - 1) - margin;
+  const double y0 = f.origin_y() + margin, y1 = f.y_of(f.height() - 1) - margin;
+  std::vector<std::uint8_t> a(std::size_t(L.nx) * L.ny, 0);
+  for (int cell = 0; cell < L.nx * L.ny; ++cell) {
+    const Vec2 p = L.pos(cell);
+    a[std::size_t(cell)] = p[0] >= x0 && p[0] <= x1 && p[1] >= y0 && p[1] <= y1;
+  }
+  for (const Vec2 p : through) {
+    const int c0 = L.nearest(p), I0 = c0 % L.nx, J0 = c0 / L.nx;
+    for (int J = std::max(0, J0 - 1); J <= std::min(L.ny - 1, J0 + 1); ++J)
+      for (int I = std::max(0, I0 - 1); I <= std::min(L.nx - 1, I0 + 1); ++I) a[std::size_t(J) * L.nx + I] = 1;
+  }
+  return a;
+}
+
+// Fine cells within `radius` of the polyline (and in `allowed`, unless that is empty).
+std::vector<std::uint8_t> corridor(const Level& L, const std::vector<Vec2>& line, double radius, const std::vector<std::uint8_t>& allowed) {
   std::vector<std::uint8_t> a(std::size_t(L.nx) * L.ny, 0);
   for (std::size_t n = 0; n + 1 < line.size(); ++n) {
     const Vec2 p = line[n], q = line[n + 1];
@@ -307,7 +326,8 @@ std::vector<std::uint8_t> corridor(const Level& L, const std::vector<Vec2>& line
       for (int i = i0; i <= i1; ++i) {
         const double x = L.ox + i * L.c - p[0], y = L.oy + j * L.c - p[1];
         const double t = l2 > 0 ? std::clamp((x * lx + y * ly) / l2, 0.0, 1.0) : 0.0;
-        if (std::hypot(x - t * lx, y - t * ly) <= radius) a[std::size_t(j) * L.nx + i] = 1;
+        const std::size_t cell = std::size_t(j) * L.nx + i;
+        if (std::hypot(x - t * lx, y - t * ly) <= radius && (allowed.empty() || allowed[cell])) a[cell] = 1;
       }
   }
   return a;
@@ -529,20 +549,23 @@ std::vector<Vec2> plan_astar(const PlanInputs& in, std::span<const Vec2> through
                      c, dist(c, b));
   };
 
+  // The deck and its shoulders stay inside the world: the search never goes near its edge.
+  const double margin = costs.edge_margin > 0 ? costs.edge_margin + fine.c : 0.0;
+  const std::vector<std::uint8_t> fine_inside = away_from_edge(fine, f, margin, through);
+  const std::vector<std::uint8_t> coarse_inside = two ? away_from_edge(coarse, f, margin, through) : std::vector<std::uint8_t>{};
   std::vector<Vec2> out;
   for (std::size_t leg = 0; leg + 1 < through.size(); ++leg) {
     const Vec2 a = through[leg], b = through[leg + 1];
-    const std::vector<std::uint8_t> all;
     Search s;
     bool solved = false;
     if (two) {
-      const Search sc = astar(coarse, mask, all, a, b, costs, mmin);
+      const Search sc = astar(coarse, mask, coarse_inside, a, b, costs, mmin);
       if (sc.ok) {
         std::vector<Vec2> line{a};
         for (int cell : sc.cells) line.push_back(coarse.pos(cell));
         line.push_back(b);
         for (double radius : {2.0 * coarse.c, 6.0 * coarse.c}) {
-          s = astar(fine, mask, corridor(fine, line, radius), a, b, costs, mmin);
+          s = astar(fine, mask, corridor(fine, line, radius, fine_inside), a, b, costs, mmin);
           if ((solved = s.ok)) break;
         }
       } else if (fine_states > kMaxStates) {
@@ -551,7 +574,7 @@ std::vector<Vec2> plan_astar(const PlanInputs& in, std::span<const Vec2> through
     }
     if (!solved) {
       if (two && fine_states > kMaxStates) throw fail(fine, s, a, b);
-      s = astar(fine, mask, all, a, b, costs, mmin);
+      s = astar(fine, mask, fine_inside, a, b, costs, mmin);
       if (!s.ok) throw fail(fine, s, a, b);
     }
     // The exact ends, joined to the grid path.

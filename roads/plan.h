@@ -35,6 +35,10 @@ struct PlanCosts {
   int mask = 2;                   // Galin's neighbourhood mask size: 2 = 16 headings, 3 = 32, 4 = 48, 5 = 80
   int coarse_factor = 0;          // coarse cell = coarse_factor * fine cell; 0 automatic, 1 single level
   double smoothing_m = 16;        // road_profile smoothing used by the final spline check
+  // Metres the road keeps from the world's edge (half its deck and verges, and
+  // its shoulders): grid nodes nearer than that plus one fine cell (how far the
+  // spline may stray from the grid path) are not used. 0 = the whole grid.
+  double edge_margin = 0;
 };
 
 // penalty: per-sample cost multipliers (1 neutral), row-major like the field, or empty.

@@ -106,6 +106,26 @@ TEST(PlanAstar, RidgesTakeThePassWhereTheStraightLineCannot) {
   EXPECT_GT(max_cut_fill(f, {a, b}, kGrade), 10.0);
 }
 
+// A cheap strip along the south edge draws the road onto the border; with a
+// margin the whole road (deck, verges, shoulders) keeps off it.
+TEST(PlanAstar, KeepsItsMarginFromTheWorldsEdge) {
+  const auto f = make_field([](double, double) { return 0.0; });
+  std::vector<float> penalty(f.size(), 20.0f);
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < f.width(); ++i) penalty[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)] = 1.0f;
+  const std::vector<Vec2> through{{40, 40}, {470, 40}};
+  auto nearest_edge = [&](const roads::PlanCosts& c) {
+    double d = 1e300;
+    for (const auto& s : roads::CatmullRom(roads::plan_astar({&f, penalty, {}}, through, c)).sample(0.5))
+      d = std::min({d, s.position[0], s.position[1], 512.0 - s.position[0], 512.0 - s.position[1]});
+    return d;
+  };
+  roads::PlanCosts c;
+  EXPECT_LT(nearest_edge(c), 4.0);
+  c.edge_margin = 9.0;
+  EXPECT_GE(nearest_edge(c), 9.0);
+}
+
 TEST(PlanAstar, AnEdgeOverAThinWallIsNotFlat) {
   // A 3 m wall, 2 m thick, along x = 250 for y < 400; start and end level on either side.
   // A (2, 1) move at 2 m cells spans the wall: only the sampled sub-steps see it.
