@@ -185,6 +185,7 @@ OutputDir::OutputDir(std::string root, Build) : root_(std::move(root)) {
   if (::access(existing.c_str(), W_OK | X_OK) != 0)
     throw InputError(existing.string() + ": " + why(errno) +
                      (itself ? " (cannot write into the output directory)" : " (cannot make the output directory " + root_ + " in it)"));
+  for (fs::path p = root_; p != existing && !p.empty(); p = p.parent_path()) made_.push_back(p.string());  // deepest first
   fs::create_directories(root_, ec);
   if (ec) throw InputError(root_ + ": cannot create the output directory (" + ec.message() + ")");
   lock_fd_ = claim_lock(root_);  // also the probe: a file of ours made in it
@@ -197,6 +198,12 @@ OutputDir::~OutputDir() {
     ::unlink((root_ + "/" + kLock).c_str());  // before closing, while still ours
     ::close(lock_fd_);
   }
+  // Refused before the first write: leave no trace of the folders we made.
+  if (!writing_)
+    for (const auto& d : made_) {
+      std::error_code ec;
+      fs::remove(d, ec);  // only while empty
+    }
 }
 
 void OutputDir::begin_writing() {
