@@ -24,6 +24,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "exporters/json_input.h"
 #include "mesh/error.h"
 
 namespace worldsmith::exporters {
@@ -558,6 +559,9 @@ std::vector<float> to_floats(const std::vector<double>& v) { return {v.begin(), 
 // that code indexes buffer views and buffers unchecked. So the JSON is read
 // here first: Draco primitives lose their "indices" (the stream has them) and
 // tinygltf parses the rest; the streams are decoded below with Draco itself.
+// glTF JSON nests about 8 levels; extras may hold more, not without bound.
+constexpr std::size_t kMaxGltfJsonDepth = 128;
+
 std::string without_draco_indices(std::string_view bytes, const std::string& name, std::map<std::pair<int, int>, int>& draco_indices) {
   const bool binary = bytes.size() >= 4 && bytes.substr(0, 4) == "glTF";
   auto u32 = [&](std::size_t at) {
@@ -577,11 +581,15 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
   const auto first = json_text.find_first_not_of(" \t\r\n");
   if (!binary && (first == std::string_view::npos || json_text[first] != '{'))
     throw InputError(name + ": not a glTF file (neither a GLB header nor a JSON object)");
+  // Read here before tinygltf reads it again: bounded in depth (its reader of extras recurses, as do dump and
+  // copy), a key once per object (glTF 2.0, 3.2: keys are unique), numbers within double range.
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(json_text);
-  } catch (const std::exception& e) {
-    throw InputError(name + ": the glTF JSON does not parse: " + e.what());
+    j = parse_json_input(json_text, kMaxGltfJsonDepth);
+  } catch (const JsonInputError& e) {
+    throw InputError(printable(name + ": the glTF JSON " + (e.syntax ? "does not parse" : "is refused") + " at " +
+                               std::to_string(e.line) + ":" + std::to_string(e.column) + (e.pointer.empty() ? "" : " (" + e.pointer + ")") +
+                               ": " + e.what()));
   }
   bool patched = false;
   // EXT_meshopt_compression's fallback buffers hold no bytes (tinygltf would
@@ -601,7 +609,9 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
         if (!prim.is_object() || !prim.contains("extensions") || !prim["extensions"].is_object() ||
             !prim["extensions"].contains("KHR_draco_mesh_compression"))
           continue;
-        if (prim.contains("indices") && prim["indices"].is_number_integer()) draco_indices[{int(m), int(k)}] = prim["indices"].get<int>();
+        if (prim.contains("indices") && prim["indices"].is_number_integer())  // -1 (none) outside int, never truncated
+          draco_indices[{int(m), int(k)}] =
+              prim["indices"].is_number_unsigned() && prim["indices"].get<std::uint64_t>() <= INT32_MAX ? int(prim["indices"].get<std::uint64_t>()) : -1;
         patched = prim.erase("indices") > 0 || patched;
       }
     }
@@ -901,7 +911,7 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
   if (!ok) {
     std::string why = err.empty() ? warn : err;
     while (!why.empty() && std::isspace(static_cast<unsigned char>(why.back()))) why.pop_back();
-    throw InputError(name + ": not a readable glTF file: " + why);
+    throw InputError(printable(name + ": not a readable glTF file: " + why));
   }
 
   decode_meshopt(model, asset.decoding_defects);
@@ -938,21 +948,38 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
   std::vector<char> seen(model.nodes.size(), 0);
   const Matrix identity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   auto node_name = [&](int k) { return model.nodes[std::size_t(k)].name.empty() ? "node " + std::to_string(k) : model.nodes[std::size_t(k)].name; };
+  // A node's path names its root and at most kPathTail nodes above it, so that a hierarchy thousands of
+  // levels deep costs linear time and memory in paths, as a wide one does.
+  constexpr int kPathTail = 15;
+  std::vector<int> walked_parent(model.nodes.size(), -1), walked_root(model.nodes.size(), -1), walked_depth(model.nodes.size(), 0);
+  auto path_of = [&](int k) {
+    std::vector<int> chain;
+    for (int up = k; up >= 0 && chain.size() < std::size_t(kPathTail); up = walked_parent[std::size_t(up)]) chain.push_back(up);
+    const int root = walked_root[std::size_t(k)];
+    std::string path;
+    if (chain.back() != root) path = node_name(root) + (walked_depth[std::size_t(k)] - int(chain.size()) == 0 ? "" : "/...");
+    for (auto it = chain.rbegin(); it != chain.rend(); ++it) path += (path.empty() ? "" : "/") + node_name(*it);
+    return path;
+  };
   auto walk = [&](int scene, const std::vector<int>& roots) {
-    struct Todo { int node; Matrix parent; std::string path; };
+    struct Todo { int node, parent; Matrix to_parent; };
     std::vector<Todo> todo;
-    for (auto it = roots.rbegin(); it != roots.rend(); ++it) todo.push_back({*it, identity, ""});
+    for (auto it = roots.rbegin(); it != roots.rend(); ++it) todo.push_back({*it, -1, identity});
     while (!todo.empty()) {
-      auto [index, parent, parent_path] = todo.back();
+      const Todo t = todo.back();
       todo.pop_back();
+      const int index = t.node;
       if (index < 0 || index >= int(model.nodes.size()) || seen[std::size_t(index)]) continue;
       seen[std::size_t(index)] = 1;
+      walked_parent[std::size_t(index)] = t.parent;
+      walked_root[std::size_t(index)] = t.parent >= 0 ? walked_root[std::size_t(t.parent)] : index;
+      walked_depth[std::size_t(index)] = t.parent >= 0 ? walked_depth[std::size_t(t.parent)] + 1 : 0;
       const auto& node = model.nodes[std::size_t(index)];
-      const Matrix world = multiply(parent, local_matrix(node));
-      const std::string path = parent_path.empty() ? node_name(index) : parent_path + "/" + node_name(index);
+      const Matrix world = multiply(t.to_parent, local_matrix(node));
+      const std::string path = path_of(index);
       for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) {
         if (*c < 0 || *c >= int(model.nodes.size())) asset.broken_references.push_back(path + ": child " + std::to_string(*c) + " does not exist");
-        todo.push_back({*c, world, path});
+        todo.push_back({*c, index, world});
       }
       if (node.mesh >= int(model.meshes.size())) asset.broken_references.push_back(path + ": mesh " + std::to_string(node.mesh) + " does not exist");
       if (node.mesh < 0 || node.mesh >= int(model.meshes.size())) continue;
@@ -973,11 +1000,23 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
     for (int k = 0; k < int(model.nodes.size()); ++k)
       for (int c : model.nodes[std::size_t(k)].children)
         if (c >= 0 && c < int(model.nodes.size())) parent[std::size_t(c)] = k, ++parents[std::size_t(c)];
+    // The nodes on a loop of parent links, each link followed once: 1 while on the chain being followed, 2 after.
+    std::vector<char> state(model.nodes.size(), 0), on_loop(model.nodes.size(), 0);
+    std::vector<int> chain;
+    for (int k = 0; k < int(model.nodes.size()); ++k) {
+      chain.clear();
+      int up = k;
+      for (; up >= 0 && !state[std::size_t(up)]; up = parent[std::size_t(up)]) state[std::size_t(up)] = 1, chain.push_back(up);
+      if (up >= 0 && state[std::size_t(up)] == 1)
+        for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+          on_loop[std::size_t(*it)] = 1;
+          if (*it == up) break;
+        }
+      for (int c : chain) state[std::size_t(c)] = 2;
+    }
     for (int k = 0; k < int(model.nodes.size()); ++k) {
       if (parents[std::size_t(k)] > 1) asset.broken_references.push_back(node_name(k) + ": the child of " + std::to_string(parents[std::size_t(k)]) + " nodes");
-      int up = parent[std::size_t(k)];
-      for (std::size_t steps = 0; up >= 0 && up != k && steps < model.nodes.size(); ++steps) up = parent[std::size_t(up)];
-      if (up == k) asset.broken_references.push_back(node_name(k) + ": its own ancestor (a loop of children)");
+      if (on_loop[std::size_t(k)]) asset.broken_references.push_back(node_name(k) + ": its own ancestor (a loop of children)");
     }
   }
   for (int s : scene_order) walk(s, model.scenes[std::size_t(s)].nodes);

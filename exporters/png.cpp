@@ -1,12 +1,16 @@
 #include "exporters/png.h"
 
+#include <fcntl.h>
 #include <png.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
 #include <memory>
 
+#include "exporters/input_file.h"
 #include "mesh/error.h"
 
 namespace worldsmith::exporters {
@@ -75,16 +79,45 @@ struct PngRowReader::State {
   std::vector<std::uint8_t> whole;  // an interlaced image, decoded at once
   std::vector<png_bytep> rows;
   int next_row = 0;
+  bool interlaced = false;
   ~State() {
     if (png) png_destroy_read_struct(&png, &info, nullptr);
   }
 };
 
+namespace {
+
+// Bytes of compressed image data (the IDAT chunks' lengths), found by walking
+// the chunk headers; 0 if the chunk structure is broken (libpng says how).
+std::uint64_t idat_bytes(const std::string& path) {
+  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), std::fclose);
+  if (!f || std::fseek(f.get(), 8, SEEK_SET) != 0) return 0;
+  std::uint64_t total = 0;
+  for (unsigned char head[8]; std::fread(head, 1, 8, f.get()) == 8;) {
+    const std::uint32_t length = std::uint32_t(head[0]) << 24 | std::uint32_t(head[1]) << 16 | std::uint32_t(head[2]) << 8 | head[3];
+    if (std::memcmp(head + 4, "IDAT", 4) == 0) total += length;
+    if (std::memcmp(head + 4, "IEND", 4) == 0 || length > 0x7fffffffu || std::fseek(f.get(), long(length) + 4, SEEK_CUR) != 0) break;
+  }
+  return total;
+}
+
+}  // namespace
+
 PngRowReader::PngRowReader(const std::string& path) : state_(std::make_unique<State>()) {
   State& s = *state_;
   s.path = path;
-  s.file.reset(std::fopen(path.c_str(), "rb"));
-  if (!s.file) throw InputError(path + ": cannot open for reading (" + std::strerror(errno) + ")");
+  // Not blocking on a FIFO: opened without waiting for a writer, then refused unless a regular file.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw InputError(path + ": cannot open for reading (" + std::strerror(errno) + ")");
+  if (const std::string kind = irregular_file(fd); !kind.empty()) {
+    ::close(fd);
+    throw InputError(path + ": expected a regular file, got " + kind);
+  }
+  s.file.reset(::fdopen(fd, "rb"));
+  if (!s.file) {
+    ::close(fd);
+    throw InputError(path + ": cannot open for reading (" + std::strerror(errno) + ")");
+  }
   std::uint8_t sig[8];
   if (std::fread(sig, 1, 8, s.file.get()) != 8 || png_sig_cmp(sig, 0, 8)) throw InputError(path + ": expected a PNG file, got something else");
   s.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &s.error, on_error, on_warning);
@@ -98,6 +131,17 @@ PngRowReader::PngRowReader(const std::string& path) : state_(std::make_unique<St
   const int ct = png_get_color_type(s.png, s.info);
   const int depth = png_get_bit_depth(s.png, s.info);
   const bool interlaced = png_get_interlace_type(s.png, s.info) != PNG_INTERLACE_NONE;
+  // A header may claim any size up to the limit above; the rows must be in the file. Deflate packs at most
+  // 1032 bytes into one, so a claim its compressed data cannot hold is refused before a row is allocated.
+  {
+    const std::uint64_t w = png_get_image_width(s.png, s.info), h = png_get_image_height(s.png, s.info);
+    const std::uint64_t raw = h * (1 + (w * png_get_channels(s.png, s.info) * std::uint64_t(depth) + 7) / 8);
+    const std::uint64_t packed = idat_bytes(path);
+    if (raw > 1032 * packed + 1024)
+      throw InputError(path + ": corrupt PNG (the header claims " + std::to_string(w) + " x " + std::to_string(h) + " pixels, " +
+                       std::to_string(raw) + " bytes of rows, but the file has " + std::to_string(packed) +
+                       " bytes of compressed image data, which inflate to at most " + std::to_string(1032 * packed) + ")");
+  }
   if (interlaced) png_set_interlace_handling(s.png);
   indexed_ = ct == PNG_COLOR_TYPE_PALETTE;
   if (ct == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(s.png);
@@ -110,12 +154,7 @@ PngRowReader::PngRowReader(const std::string& path) : state_(std::make_unique<St
   bit_depth_ = png_get_bit_depth(s.png, s.info);
   const std::size_t row_bytes = png_get_rowbytes(s.png, s.info);
   s.raw.resize(row_bytes);
-  if (interlaced) {  // rows only exist once every pass is in
-    s.whole.resize(row_bytes * std::size_t(height_));
-    s.rows.resize(static_cast<std::size_t>(height_));  // in State: nothing of this frame is skipped by libpng's longjmp
-    for (int y = 0; y < height_; ++y) s.rows[std::size_t(y)] = s.whole.data() + std::size_t(y) * row_bytes;
-    png_read_image(s.png, s.rows.data());
-  }
+  s.interlaced = interlaced;
 }
 
 PngRowReader::~PngRowReader() = default;
@@ -124,7 +163,14 @@ void PngRowReader::read_row(std::uint16_t* out) {
   State& s = *state_;
   if (setjmp(png_jmpbuf(s.png))) throw InputError(s.path + ": corrupt PNG (" + s.error.message + ")");
   const std::size_t n = std::size_t(width_) * std::size_t(channels_);
-  if (!s.whole.empty()) {
+  if (s.interlaced && s.rows.empty()) {  // rows only exist once every pass is in: decoded at the first row, not with the header
+    const std::size_t row_bytes = s.raw.size();
+    s.whole.resize(row_bytes * std::size_t(height_));
+    s.rows.resize(static_cast<std::size_t>(height_));  // in State: nothing of this frame is skipped by libpng's longjmp
+    for (int y = 0; y < height_; ++y) s.rows[std::size_t(y)] = s.whole.data() + std::size_t(y) * row_bytes;
+    png_read_image(s.png, s.rows.data());
+  }
+  if (s.interlaced) {
     const std::uint8_t* row = s.whole.data() + std::size_t(s.next_row++) * s.raw.size();
     if (bit_depth_ == 16) std::memcpy(out, row, n * 2);
     else for (std::size_t x = 0; x < n; ++x) out[x] = row[x];

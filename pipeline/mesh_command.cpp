@@ -1,5 +1,7 @@
 #include "pipeline/mesh_command.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
@@ -9,6 +11,7 @@
 #include <filesystem>
 
 #include "exporters/files.h"
+#include "exporters/input_file.h"
 #include "exporters/landscape.h"
 #include "mesh/error.h"
 #include "mesh/terrain_mesh.h"
@@ -18,6 +21,10 @@
 namespace worldsmith::pipeline {
 
 namespace fs = std::filesystem;
+
+// The grid of metres (4 bytes a sample) and at least as much again while meshing: the least a heightmap
+// needs before its meshes' own size (a 4097 x 4097 one meshed to 0.7 triangles a sample peaked at 77 bytes).
+constexpr double kMeshBytesPerSample = 8.0;
 
 void run_mesh_command(const MeshCommand& c, Log& log) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
@@ -33,9 +40,21 @@ void run_mesh_command(const MeshCommand& c, Log& log) {
   if (!fs::path(c.out).parent_path().empty() && !fs::is_directory(fs::path(c.out).parent_path()))
     throw InputError("-o: directory " + fs::path(c.out).parent_path().string() + " does not exist");
 
-  exporters::Heightmap16Reader reader(c.heightmap);
+  if (const std::string kind = exporters::irregular_file(c.heightmap); !kind.empty())
+    throw InputError(c.heightmap + ": expected a regular file, got " + kind);
+
+  exporters::Heightmap16Reader reader(c.heightmap);  // the header only
   const int width = reader.width(), height = reader.height();
   if (width < 2 || height < 2) throw InputError(c.heightmap + ": a heightmap needs at least 2 x 2 samples");
+  // The grid is allocated before the first row is read: refuse a size this machine cannot hold.
+  const double samples = double(width) * double(height);
+  const double phys = double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGESIZE));
+  if (samples * kMeshBytesPerSample > 0.8 * phys) {
+    char text[200];
+    std::snprintf(text, sizeof text, ": %d x %d samples need about %.3g GB to mesh; this machine has %.3g GB", width, height,
+                  samples * kMeshBytesPerSample / 1e9, phys / 1e9);
+    throw InputError(c.heightmap + text);
+  }
   mesh::Heightfield field(width, height, c.spacing, 0.0, 0.0);
 
   // The image is decoded on its own thread while the first tiles (north

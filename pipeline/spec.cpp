@@ -13,6 +13,8 @@
 #include <sstream>
 
 #include "exporters/files.h"
+#include "exporters/input_file.h"
+#include "exporters/json_input.h"
 #include "exporters/landscape.h"
 #include "exporters/png.h"
 #include "mesh/error.h"
@@ -46,7 +48,8 @@ std::string describe(const json& v) {
 struct Ctx {
   std::string source, base_dir;
   std::vector<std::string> errors;
-  void error(const std::string& path, const std::string& message) { errors.push_back(source + ": " + path + ": " + message); }
+  // Paths and messages quote the spec and file names: control characters in them are shown escaped.
+  void error(const std::string& path, const std::string& message) { errors.push_back(exporters::printable(source + ": " + path + ": " + message)); }
   void expected(const std::string& path, const std::string& what, const json* got) {
     error(path, "expected " + what + ", got " + (got ? describe(*got) : std::string("nothing (required)")));
   }
@@ -62,7 +65,7 @@ class Obj {
   }
   ~Obj() { finish(); }
   bool ok() const { return j_ != nullptr; }
-  std::string at(const std::string& key) const { return path_ + "/" + key; }
+  std::string at(const std::string& key) const { return path_ + "/" + exporters::pointer_token(key); }
   const std::string& path() const { return path_; }
   Ctx& ctx() { return ctx_; }
 
@@ -141,7 +144,7 @@ class Obj {
     for (std::size_t i = 0; i < words.size(); ++i) list += (i ? ", \"" : "\"") + words[i] + "\"";
     std::string hint = v->is_string() ? did_you_mean(v->get<std::string>(), words) : "";
     ctx_.expected(at(key), "one of " + list, v);
-    if (!hint.empty()) ctx_.errors.back() += hint;
+    if (!hint.empty()) ctx_.errors.back() += exporters::printable(hint);
     return def;
   }
   // [a, b] of numbers in lo..hi.
@@ -185,6 +188,8 @@ class Obj {
 };
 
 constexpr double kInf = 1e308;
+// Deeper nesting is refused before anything recurses over the document; a spec needs 8 levels.
+constexpr std::size_t kMaxSpecDepth = 64;
 
 std::array<std::uint8_t, 3> parse_color(Obj& o, const std::string& key, std::array<std::uint8_t, 3> def) {
   const json* v = o.get(key);
@@ -196,8 +201,8 @@ std::array<std::uint8_t, 3> parse_color(Obj& o, const std::string& key, std::arr
       return {std::uint8_t(x >> 16), std::uint8_t(x >> 8), std::uint8_t(x)};
     }
   } else if (v->is_array() && v->size() == 3 &&
-             std::all_of(v->begin(), v->end(), [](const json& c) { return c.is_number_integer() && c.get<int>() >= 0 && c.get<int>() <= 255; })) {
-    return {std::uint8_t((*v)[0].get<int>()), std::uint8_t((*v)[1].get<int>()), std::uint8_t((*v)[2].get<int>())};
+             std::all_of(v->begin(), v->end(), [](const json& c) { return c.is_number_unsigned() && c.get<std::uint64_t>() <= 255; })) {
+    return {std::uint8_t((*v)[0].get<std::uint64_t>()), std::uint8_t((*v)[1].get<std::uint64_t>()), std::uint8_t((*v)[2].get<std::uint64_t>())};
   }
   o.ctx().expected(o.at(key), "a colour \"#rrggbb\" or [r, g, b] in 0..255", v);
   return def;
@@ -276,40 +281,70 @@ std::filesystem::path resolve(const Ctx& ctx, const std::string& file) {
   return fs::path(ctx.base_dir) / file;
 }
 
+// A file named in the spec: it must exist and be a regular file (exporters/input_file.h). False after an
+// error naming the field.
+bool regular_input_file(Ctx& ctx, const std::string& path, const std::filesystem::path& p) {
+  std::error_code ec;
+  if (!std::filesystem::exists(p, ec)) {
+    ctx.error(path, p.string() + ": cannot open for reading (no such file)");
+    return false;
+  }
+  const std::string kind = exporters::irregular_file(p.string());
+  if (!kind.empty()) ctx.error(path, p.string() + ": expected a regular file, got " + kind);
+  return kind.empty();
+}
+
 // mask8: layout masks (8-bit grayscale or palette indices, as they are); height16: base heightmaps;
 // gray: density masks, 8- or 16-bit grayscale scaled to 0..65535.
 enum class RasterFormat { mask8, height16, gray };
 
+// Images named in the spec are decoded whole at validation; larger headers are refused before a row is read.
+constexpr std::int64_t kMaxImagePixels = std::int64_t(1) << 28;  // 16384 x 16384, 512 MiB as 16-bit values
+
+void check_image_size(const std::string& file, int width, int height) {
+  if (std::int64_t(width) * height > kMaxImagePixels)
+    throw InputError(file + ": expected an image of at most " + std::to_string(kMaxImagePixels) + " pixels (16384 x 16384), got " +
+                     std::to_string(width) + " x " + std::to_string(height));
+}
+
 Raster read_raster(Ctx& ctx, const std::string& path, const std::string& file, RasterFormat format, std::string* sha) {
   const std::filesystem::path p = resolve(ctx, file);
   Raster r;
+  if (!regular_input_file(ctx, path, p)) return r;
   try {
+    // Headers first: the format and the size are checked before anything the size claims is allocated.
     if (format == RasterFormat::height16) {
-      exporters::Heightmap16 h = exporters::read_heightmap16(p.string());
-      r.width = h.width;
-      r.height = h.height;
-      r.values = std::move(h.values);
+      exporters::Heightmap16Reader reader(p.string());
+      check_image_size(p.string(), reader.width(), reader.height());
+      r.values.resize(std::size_t(reader.width()) * std::size_t(reader.height()));
+      for (int y = 0; y < reader.height(); ++y) reader.read_row(r.values.data() + std::size_t(y) * std::size_t(reader.width()));
+      r.width = reader.width();
+      r.height = reader.height();
     } else {
-      exporters::Image img = exporters::read_png(p.string());
-      if (format == RasterFormat::mask8 && (img.channels != 1 || img.bit_depth != 8))
-        throw InputError(p.string() + ": expected an 8-bit grayscale or indexed PNG, got " + std::to_string(img.bit_depth) +
-                         "-bit with " + std::to_string(img.channels) + " channel(s)");
+      exporters::PngRowReader reader(p.string());
+      if (format == RasterFormat::mask8 && (reader.channels() != 1 || reader.bit_depth() != 8))
+        throw InputError(p.string() + ": expected an 8-bit grayscale or indexed PNG, got " + std::to_string(reader.bit_depth()) +
+                         "-bit with " + std::to_string(reader.channels()) + " channel(s)");
       // Palette indices are not intensities, so a density mask must be true grayscale.
-      const bool gray = img.channels == 1 && !img.indexed && (img.bit_depth == 8 || img.bit_depth == 16);
+      const bool gray = reader.channels() == 1 && !reader.indexed() && (reader.bit_depth() == 8 || reader.bit_depth() == 16);
       if (format == RasterFormat::gray && !gray)
         throw InputError(p.string() + ": expected an 8- or 16-bit grayscale PNG, got " +
-                         (img.indexed ? std::string("an indexed (palette) PNG")
-                                      : std::to_string(img.bit_depth) + "-bit with " + std::to_string(img.channels) +
-                                            " channel(s)"));
-      if (format == RasterFormat::gray && img.bit_depth == 8)
-        for (auto& v : img.values) v = std::uint16_t(v * 257u);
-      r.width = img.width;
-      r.height = img.height;
-      r.values = std::move(img.values);
+                         (reader.indexed() ? std::string("an indexed (palette) PNG")
+                                           : std::to_string(reader.bit_depth()) + "-bit with " + std::to_string(reader.channels()) +
+                                                 " channel(s)"));
+      check_image_size(p.string(), reader.width(), reader.height());
+      const std::size_t row = std::size_t(reader.width());
+      r.values.resize(row * std::size_t(reader.height()));
+      for (int y = 0; y < reader.height(); ++y) reader.read_row(r.values.data() + std::size_t(y) * row);
+      if (format == RasterFormat::gray && reader.bit_depth() == 8)
+        for (auto& v : r.values) v = std::uint16_t(v * 257u);
+      r.width = reader.width();
+      r.height = reader.height();
     }
     *sha = exporters::file_sha256_hex(p.string());
   } catch (const InputError& e) {
     ctx.error(path, e.what());
+    r = Raster{};
   }
   return r;
 }
@@ -323,7 +358,7 @@ int biotope_index(Ctx& ctx, const std::vector<BiotopeSpec>& biotopes, const json
   }
   std::string hint = v && v->is_string() ? did_you_mean(v->get<std::string>(), names) : "";
   ctx.expected(path, "the name of a biotope", v);
-  ctx.errors.back() += hint;
+  ctx.errors.back() += exporters::printable(hint);
   return 0;
 }
 
@@ -530,7 +565,7 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
         ctx.expected(o.at("values"), "an object mapping pixel values \"0\"..\"255\" to biotope names", vals);
       } else {
         for (auto& [k, v] : vals->items()) {
-          const std::string vp = o.at("values") + "/" + k;
+          const std::string vp = o.at("values") + "/" + exporters::pointer_token(k);
           const bool digits = !k.empty() && k.size() <= 3 && std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; });
           const long value = digits ? std::stol(k) : -1;
           if (!digits || value > 255 || std::to_string(value) != k) {
@@ -652,7 +687,7 @@ std::string parse_asset(Obj& o, const std::string& key, bool required, WorldSpec
   if (s.rfind("builtin:", 0) == 0) {
     if (std::find(builtins.begin(), builtins.end(), s) == builtins.end()) {
       ctx.expected(o.at(key), "one of the built-in assets " + list, v);
-      ctx.errors.back() += did_you_mean(s, builtins);
+      ctx.errors.back() += exporters::printable(did_you_mean(s, builtins));
     }
     return "";
   }
@@ -660,16 +695,11 @@ std::string parse_asset(Obj& o, const std::string& key, bool required, WorldSpec
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   if (ext != ".glb" && ext != ".gltf") {
     ctx.expected(o.at(key), what, v);
-    ctx.errors.back() += did_you_mean(s, builtins);  // "bultin:tree"
+    ctx.errors.back() += exporters::printable(did_you_mean(s, builtins));  // "bultin:tree"
     return "";
   }
   const fs::path p = resolve(ctx, s);
-  std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) {
-    ctx.error(o.at(key), p.string() + (fs::exists(p, ec) ? ": expected a file, got a directory or special file"
-                                                         : ": cannot open for reading (no such file)"));
-    return p.string();
-  }
+  if (!regular_input_file(ctx, o.at(key), p)) return p.string();
   try {
     add_input(w, s, exporters::file_sha256_hex(p.string()));
   } catch (const InputError& e) {
@@ -709,7 +739,7 @@ void parse_species(Ctx& ctx, Obj& e, const std::string& sp, WorldSpec& w, Specie
       for (std::size_t i = 0; i < b->size(); ++i) add((*b)[i], bp + "/" + std::to_string(i), 1.0);
     } else {
       for (const auto& [name, v] : b->items()) {
-        const std::string np = bp + "/" + name;
+        const std::string np = bp + "/" + exporters::pointer_token(name);
         if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0.0 || v.get<double>() > 1.0) {
           ctx.expected(np, "a density factor in 0..1", &v);
           continue;
@@ -775,18 +805,11 @@ void parse_scatter(Ctx& ctx, const json* j, const std::string& path, WorldSpec& 
 WorldSpec parse_world_spec(const std::string& text, const std::string& source, const std::string& base_dir) {
   json root;
   try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    std::size_t line = 1, col = 1;
-    for (std::size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) text[i] == '\n' ? (++line, col = 1) : ++col;
-    std::string what = e.what();
-    auto pos = what.find("syntax error");
-    throw InputError(source + ":" + std::to_string(line) + ":" + std::to_string(col) + ": invalid JSON: " +
-                     (pos == std::string::npos ? what : what.substr(pos)));
-  } catch (const json::out_of_range& e) {  // a number beyond double range (1e999): bad input too, not a crash
-    std::string what = e.what();
-    auto pos = what.find("] ");
-    throw InputError(source + ": invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
+    root = exporters::parse_json_input(text, kMaxSpecDepth);
+  } catch (const exporters::JsonInputError& e) {
+    const std::string at = source + ":" + std::to_string(e.line) + ":" + std::to_string(e.column) + ": ";
+    if (!e.syntax) throw InputError(exporters::printable(at + (e.pointer.empty() ? "/" : e.pointer) + ": " + e.what()));
+    throw InputError(exporters::printable(at + "invalid JSON" + (e.pointer.empty() ? "" : " at " + e.pointer) + ": " + e.what()));
   }
   Ctx ctx{source, base_dir, {}};
   WorldSpec w;

@@ -10,6 +10,7 @@
 
 #include "exporters/files.h"
 #include "exporters/gltf.h"
+#include "exporters/input_file.h"
 #include "exporters/road_files.h"
 #include "mesh/error.h"
 
@@ -478,6 +479,8 @@ FileReport check_file(std::string_view bytes, const std::string& name, const std
 
 FileReport check_file_or_report(const std::string& path, const std::string& name, const Rules& rules, const mesh::Heightfield* heightfield) {
   try {
+    if (const std::string kind = exporters::irregular_file(path); !kind.empty())
+      throw InputError(path + ": expected a regular file, got " + kind);
     const std::string bytes = exporters::read_file_bytes(path);
     const auto dir = std::filesystem::path(path).parent_path().string();
     return check_file(bytes, name, dir.empty() ? "." : dir, rules, heightfield);
