@@ -208,17 +208,18 @@ std::size_t Instancing::count() const {
 }
 
 std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<EncodedPrimitive>& encoded,
-                         const std::string& material_name, const std::string& generator) {
+                         const SharedMaterial& shared_look, const std::string& generator) {
 
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = generator;
   model.buffers.resize(1);
-  auto add_material = [&](const std::string& name, const std::optional<std::array<float, 3>>& color, bool double_sided) {
+  auto add_material = [&](const std::string& name, const std::optional<std::array<float, 3>>& color, bool double_sided,
+                          double roughness = 1.0) {
     tinygltf::Material material;
     material.name = name;
     material.pbrMetallicRoughness.metallicFactor = 0.0;
-    material.pbrMetallicRoughness.roughnessFactor = 1.0;
+    material.pbrMetallicRoughness.roughnessFactor = roughness;
     // Six decimals: a float colour written as a double would show its binary tail.
     if (color)
       material.pbrMetallicRoughness.baseColorFactor = {std::round(double((*color)[0]) * 1e6) / 1e6, std::round(double((*color)[1]) * 1e6) / 1e6,
@@ -230,7 +231,26 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
   auto own_material = [](const Node& n) { return n.base_color.has_value() || n.double_sided; };
   // The shared material comes first, as it always has (existing files keep their bytes), unless no node uses it.
   const bool shared = std::any_of(nodes.begin(), nodes.end(), [&](const Node& n) { return !own_material(n); });
-  if (shared) add_material(material_name, std::nullopt, false);
+  if (shared) {
+    add_material(shared_look.name, shared_look.base_color, false, shared_look.roughness);
+    if (!shared_look.base_color_png.empty()) {
+      tinygltf::Image image;
+      image.name = shared_look.name;
+      image.mimeType = "image/png";
+      image.bufferView = add_view(model, shared_look.base_color_png.data(), shared_look.base_color_png.size(), 0);
+      model.images.push_back(image);
+      tinygltf::Sampler sampler;
+      sampler.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+      sampler.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+      sampler.wrapS = sampler.wrapT = TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;  // one image over the whole world
+      model.samplers.push_back(sampler);
+      tinygltf::Texture texture;
+      texture.source = 0;
+      texture.sampler = 0;
+      model.textures.push_back(texture);
+      model.materials[0].pbrMetallicRoughness.baseColorTexture.index = 0;
+    }
+  }
   bool any_draco = false, any_instancing = false;
   tinygltf::Scene scene;
   for (std::size_t k = 0; k < nodes.size(); ++k) {

@@ -70,13 +70,28 @@ struct EncodedPrimitive {
 // The decoded mesh has as many vertices and indices as the input (else a runtime error).
 EncodedPrimitive encode_primitive(const Primitive& mesh, const std::optional<DracoSettings>& draco);
 
+// The material the nodes without one of their own share: metallic 0, its
+// roughness, and its base colour: a factor (linear RGB; white if none) times,
+// when png is not empty, that image (sRGB, embedded) over TEXCOORD_0, clamped
+// to its edges.
+struct SharedMaterial {
+  std::string name;
+  std::optional<std::array<float, 3>> base_color;
+  std::vector<std::uint8_t> base_color_png;
+  double roughness = 1.0;
+};
+
 // A GLB of the nodes (each with its own mesh, encoded[k] for nodes[k]), one
-// shared PBR material named material_name (and one per node that asks for its
-// own); the same inputs give the same bytes. Instanced nodes list
+// shared PBR material (and one per node that asks for its own, named after
+// it); the same inputs give the same bytes. Instanced nodes list
 // EXT_mesh_gpu_instancing in extensionsUsed only: a consumer without it still
 // draws the mesh once, and UE and Blender 3.x refuse files that require it.
 std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<EncodedPrimitive>& encoded,
-                         const std::string& material_name, const std::string& generator);
+                         const SharedMaterial& material, const std::string& generator);
+inline std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<EncodedPrimitive>& encoded,
+                                const std::string& material_name, const std::string& generator) {
+  return assemble_glb(nodes, encoded, SharedMaterial{material_name, std::nullopt, {}, 1.0}, generator);
+}
 
 // One primitive as read from a file, in glTF axes.
 struct ReadPrimitive {

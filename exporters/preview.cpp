@@ -77,4 +77,33 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
   out.write("preview/biotopes.png", encode_png_rgb8(pw, ph, map_rgb));
 }
 
+std::vector<std::uint8_t> biotope_color_texture(const mesh::Heightfield& hf, const std::vector<std::array<std::uint8_t, 3>>& colors,
+                                                const std::vector<std::vector<std::uint8_t>>& layers, int side) {
+  const int w = hf.width(), h = hf.height();
+  auto color_at = [&](int i, int j, int c) {  // sample (i, j), row j from the south
+    const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
+    double v = 0;
+    for (std::size_t b = 0; b < layers.size(); ++b) v += layers[b][k] * double(colors[b][std::size_t(c)]);
+    return v / 255.0;
+  };
+  std::vector<std::uint8_t> rgb(std::size_t(side) * std::size_t(side) * 3);
+  tbb::parallel_for(0, side, [&](int ty) {
+    const double fy = (ty + 0.5) / side * (h - 1);  // samples from the north
+    const int j0 = std::min(int(fy), h - 2);
+    const double v = fy - j0;
+    for (int tx = 0; tx < side; ++tx) {
+      const double fx = (tx + 0.5) / side * (w - 1);
+      const int i0 = std::min(int(fx), w - 2);
+      const double u = fx - i0;
+      for (int c = 0; c < 3; ++c) {
+        const double north = color_at(i0, h - 1 - j0, c) * (1 - u) + color_at(i0 + 1, h - 1 - j0, c) * u;
+        const double south = color_at(i0, h - 2 - j0, c) * (1 - u) + color_at(i0 + 1, h - 2 - j0, c) * u;
+        rgb[(std::size_t(ty) * std::size_t(side) + std::size_t(tx)) * 3 + std::size_t(c)] =
+            std::uint8_t(std::clamp(std::lround(north * (1 - v) + south * v), 0L, 255L));
+      }
+    }
+  });
+  return rgb;
+}
+
 }  // namespace worldsmith::exporters

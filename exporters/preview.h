@@ -28,4 +28,13 @@ void write_previews(OutputDir& out, const mesh::Heightfield& heights,
                     const std::vector<std::uint8_t>& road_mask = {}, std::span<const PreviewDot> dots = {},
                     std::span<const PreviewDot> rejected = {});
 
+// The terrain meshes' base colour: the biotope colours (sRGB) blended by the
+// layer weights, side x side texels (RGB8, row 0 = north), each sampled
+// bilinearly at its centre, so that texel (tx, ty) sits at UV ((tx + 0.5) /
+// side, (ty + 0.5) / side) of the terrain's UVs (0..1 over the world, v = 0
+// at the north edge).
+std::vector<std::uint8_t> biotope_color_texture(const mesh::Heightfield& heights,
+                                                const std::vector<std::array<std::uint8_t, 3>>& colors,
+                                                const std::vector<std::vector<std::uint8_t>>& layers, int side);
+
 }  // namespace worldsmith::exporters

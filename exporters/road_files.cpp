@@ -69,7 +69,8 @@ RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& 
   // Without Draco: plain accessors of what Draco decodes, so both files hold the same decks.
   if (!draco)
     for (auto& n : nodes) n.draco.reset();
-  out.bytes = assemble_glb(nodes, encoded, "Road", generator);
+  // Asphalt: dark, rough, untextured; the UVs (u across, v metres along) take a tiling texture.
+  out.bytes = assemble_glb(nodes, encoded, SharedMaterial{"Asphalt", std::array<float, 3>{0.045f, 0.045f, 0.05f}, {}, 0.9}, generator);
   out.position_step = g;
   return out;
 }

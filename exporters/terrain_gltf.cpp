@@ -82,7 +82,7 @@ double decoded_error(const mesh::Heightfield& f, const Node& node, const Primiti
 }  // namespace
 
 TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& lod, int level, double error_bound, bool draco,
-                              const std::string& generator) {
+                              const std::string& generator, std::vector<std::uint8_t> base_color_png) {
   const int ny = lod.tiles.empty() ? 0 : lod.tiles.back().tile_y + 1;
   // One base height for the LOD, below every vertex (skirts included), on the Draco grid.
   double lowest = double(f.range().first);
@@ -130,7 +130,7 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
       out.tiles.push_back({nodes[k].extras["tile"][0], nodes[k].extras["tile"][1], tris, errors[k]});
       out.triangles += tris;
     }
-    out.bytes = assemble_glb(nodes, encoded, "Terrain", generator);
+    out.bytes = assemble_glb(nodes, encoded, SharedMaterial{"Terrain", std::nullopt, std::move(base_color_png), 1.0}, generator);
     out.max_error = worst;
     out.position_step = step;
     return out;

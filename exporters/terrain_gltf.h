@@ -1,5 +1,6 @@
 // Terrain LOD meshes as glTF: one GLB per LOD, one node per tile.
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,8 @@ struct TerrainLodGlb {
 // against the heightfield; a broken bound is a runtime error, never a file.
 // draco false: plain accessors holding exactly what a Draco decoder gets from
 // the file with draco true (the same vertices, order and bits).
+// base_color_png (may be empty): the terrain material's base colour texture over those UVs.
 TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& field, const mesh::LodMesh& lod, int level, double error_bound,
-                              bool draco, const std::string& generator);
+                              bool draco, const std::string& generator, std::vector<std::uint8_t> base_color_png = {});
 
 }  // namespace worldsmith::exporters

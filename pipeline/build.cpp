@@ -75,6 +75,14 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   mesh_options.skirt_depth = float(ms.skirt_depth);
   mesh_options.draco = ms.draco && !options.no_draco;
   if (!net.empty()) mesh_options.holes = &net.holes;
+  // The biotope colours as the terrain's base colour: power-of-two textures (UE streams and mips
+  // only those) of about two samples per texel at LOD0, halving per level, 256 to 2048 texels.
+  mesh_options.base_color_png = [&](int lod) {
+    int side = 256;
+    while (side < 2048 && 2 * side <= (std::max(spec.width, spec.height) - 1) >> lod) side *= 2;
+    const auto rgb = exporters::biotope_color_texture(terrain.heights, colors, terrain.layers, side);
+    return exporters::encode_png_rgb8(side, side, rgb);
+  };
   std::string lod0_bytes, roads_bytes;  // what scatter stands on
   timed("meshes", [&] {
     const auto lods = build_terrain_meshes(terrain.heights, mesh_options, std::string("worldsmith ") + WORLDSMITH_VERSION,

@@ -90,7 +90,8 @@ std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, cons
                             ? mesh_to_budget(field, tiling, *r.max_triangles, options.skirt_depth, options.holes, bound)
                             : mesh::mesh_lod(field, tiling, exporters::mesher_bound(bound), options.skirt_depth,
                                              [&](double f) { advance(k, 0.6 * f); }, await, options.holes);
-    out[k] = {r, exporters::terrain_lod_glb(field, lod, int(k), bound, options.draco, generator)};
+    out[k] = {r, exporters::terrain_lod_glb(field, lod, int(k), bound, options.draco, generator,
+                                            options.base_color_png ? options.base_color_png(int(k)) : std::vector<std::uint8_t>{})};
     advance(k, 1.0);
   });
   return out;

@@ -23,6 +23,8 @@ struct TerrainMeshOptions {
   float skirt_depth = 0.0f;      // metres, 0 = no skirts
   bool draco = true;
   const mesh::Holes* holes = nullptr;  // road decks cut out of every LOD
+  // The terrain material's base colour texture for LOD k (PNG bytes), or none.
+  std::function<std::vector<std::uint8_t>(int lod)> base_color_png;
 };
 
 struct MeshedLod {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <cstring>
 #include <regex>
 
 #include "exporters/gltf.h"
@@ -239,5 +240,79 @@ TEST(Gltf, WorldBuildMeshesPassTheValidator) {
   EXPECT_EQ(v.status, 0) << v.output;
   const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " + (dir / "draco/meshes/terrain_lod0.glb").string());
   EXPECT_EQ(t.status, 0) << t.output;
+  fs::remove_all(dir);
+}
+
+namespace {
+
+// A GLB's JSON chunk and its BIN chunk.
+std::pair<json, std::string> glb_chunks(const std::string& glb) {
+  auto u32 = [&](std::size_t at) { std::uint32_t v; std::memcpy(&v, glb.data() + at, 4); return v; };
+  const std::size_t json_len = u32(12), bin_at = 20 + json_len;
+  return {json::parse(glb.substr(20, json_len)), glb.size() > bin_at + 8 ? glb.substr(bin_at + 8, u32(bin_at)) : std::string()};
+}
+
+}  // namespace
+
+// The terrain carries the biotope colours as a base colour texture and the roads
+// an asphalt material, so that glTF clients show the world, not a white sheet.
+TEST(Gltf, TerrainShowsItsBiotopeColoursAndRoadsAreAsphalt) {
+  const auto dir = wstest::scratch("gltf-colours");
+  json spec = json::parse(wstest::plains_beside_mountains(R"({"width": 60})", 253));
+  spec["biotopes"][0]["color"] = "#c83214";
+  spec["biotopes"][1]["color"] = {20, 60, 200};
+  spec["layout"]["sites"][0]["y"] = 40;  // south-west and north-east: a flipped u or v shows
+  spec["layout"]["sites"][1]["y"] = 210;
+  spec["export"] = {{"meshes", {{"tile_quads", 63}, {"lods", {0.2, 2}}}}};
+  spec["roads"] = json::parse(R"([{"name": "lane", "points": [[20, 30], [120, 120], [230, 200]], "width": 5}])");
+  wstest::write_file(dir / "w.json", spec.dump());
+  const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+
+  // The weights as the Landscape gets them (north row first), blended independently here.
+  const auto plains = exporters::read_png((dir / "out/landscape/layers/plains.png").string());
+  const auto mountains = exporters::read_png((dir / "out/landscape/layers/mountains.png").string());
+  auto expected = [&](double fx, double fy, int c) {  // samples, fy from the north
+    const int i = std::min(int(fx), 251), j = std::min(int(fy), 251);
+    const double u = fx - i, v = fy - j;
+    auto at = [&](int x, int y) {
+      const std::size_t k = std::size_t(y) * 253 + std::size_t(x);
+      return (plains.values[k] * std::array<double, 3>{200, 50, 20}[std::size_t(c)] +
+              mountains.values[k] * std::array<double, 3>{20, 60, 200}[std::size_t(c)]) / 255.0;
+    };
+    return (at(i, j) * (1 - u) + at(i + 1, j) * u) * (1 - v) + (at(i, j + 1) * (1 - u) + at(i + 1, j + 1) * u) * v;
+  };
+  for (const char* lod : {"meshes/terrain_lod0.glb", "meshes/terrain_lod1.glb"}) {
+    const auto [j, bin] = glb_chunks(wstest::read_file(dir / "out" / lod));
+    ASSERT_EQ(j["materials"].size(), 1u) << lod;
+    const auto& pbr = j["materials"][0]["pbrMetallicRoughness"];
+    EXPECT_EQ(pbr["metallicFactor"], 0.0);
+    ASSERT_EQ(pbr["baseColorTexture"]["index"], 0);
+    EXPECT_EQ(j["textures"][0]["source"], 0);
+    EXPECT_EQ(j["samplers"][0]["wrapS"], 33071);  // clamp: one image over the whole world
+    const auto& view = j["bufferViews"][j["images"][0]["bufferView"].get<std::size_t>()];
+    EXPECT_EQ(j["images"][0]["mimeType"], "image/png");
+    wstest::write_file(dir / "texture.png", bin.substr(view.value("byteOffset", 0), view["byteLength"].get<std::size_t>()));
+    const auto tex = exporters::read_png((dir / "texture.png").string());
+    ASSERT_EQ(tex.width, tex.height);
+    EXPECT_EQ(tex.width & (tex.width - 1), 0) << "a power of two";
+    EXPECT_GE(tex.width, 256);
+    ASSERT_EQ(tex.channels, 3);
+    double worst = 0;
+    for (int ty = 0; ty < tex.height; ty += 7)
+      for (int tx = 0; tx < tex.width; tx += 5)
+        for (int c = 0; c < 3; ++c) {
+          const double want = expected((tx + 0.5) / tex.width * 252, (ty + 0.5) / tex.height * 252, c);
+          worst = std::max(worst, std::abs(tex.values[(std::size_t(ty) * std::size_t(tex.width) + std::size_t(tx)) * 3 + std::size_t(c)] - want));
+        }
+    EXPECT_LE(worst, 0.51 + 1e-9) << lod;  // rounding only
+  }
+  const auto [roads, roads_bin] = glb_chunks(wstest::read_file(dir / "out/meshes/roads.glb"));
+  ASSERT_EQ(roads["materials"].size(), 1u);
+  EXPECT_EQ(roads["materials"][0]["name"], "Asphalt");
+  for (int c = 0; c < 3; ++c) EXPECT_LT(roads["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"][c].get<double>(), 0.1);
+  EXPECT_TRUE(roads["meshes"][0]["primitives"][0]["attributes"].contains("TEXCOORD_0"));
+  const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/terrain_lod0.glb").string() + " " + (dir / "out/meshes/roads.glb").string());
+  EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
 }
