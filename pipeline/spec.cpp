@@ -188,6 +188,15 @@ class Obj {
 };
 
 constexpr double kInf = 1e308;
+// The longest file a biotope names: its World Partition tile layer "<name>_x63_y63.png" while it is written,
+// "<name>_x63_y63.png.tmp-<pid>" (pids up to 4194304): within a file system's 255 bytes.
+constexpr std::size_t kMaxBiotopeName = 255 - std::char_traits<char>::length("_x63_y63.png.tmp-4194304");
+constexpr int kMinRoadTileQuads = 16;
+// The build's own mesh QA refuses a primitive more than this across (the diagonal of its bounding box).
+constexpr double kMaxWorldAcross = 1e5;
+// Heights spanning more break the terrain meshes' error bounds once Draco quantises them (measured on a
+// 127-sample world: 40 km of relief builds, 60 km does not).
+constexpr double kMaxRelief = 4e4;
 // Deeper nesting is refused before anything recurses over the document; a spec needs 8 levels.
 constexpr std::size_t kMaxSpecDepth = 64;
 
@@ -800,6 +809,48 @@ void parse_scatter(Ctx& ctx, const json* j, const std::string& path, WorldSpec& 
   }
 }
 
+// Heights a noise layer can reach: every octave at most its amplitude either way.
+double noise_reach(const NoiseSpec& n) {
+  double reach = 0.0, amplitude = std::fabs(n.amplitude);
+  for (int k = 0; k < n.octaves; ++k, amplitude *= n.persistence) {
+    double a = amplitude;
+    for (const auto& o : n.octave_overrides)
+      if (o.octave == k && o.amplitude) a = std::fabs(*o.amplitude);
+    reach += a;
+  }
+  return reach;
+}
+
+// The build's mesh QA refuses a mesh more than kMaxWorldAcross across, heights included, and Draco's grid
+// breaks the error bounds beyond kMaxRelief: a world that could exceed either is refused here, by its field. Heights are bounded by the noise stacks' sums of
+// octave amplitudes, which fBm seldom reaches, so this errs on the side of refusing.
+void check_world_extent(Ctx& ctx, const WorldSpec& w) {
+  const double across = std::hypot((w.width - 1) * w.spacing, (w.height - 1) * w.spacing);
+  if (across > kMaxWorldAcross)
+    return ctx.error("/spacing", "expected a world at most " + fmt(kMaxWorldAcross) + " m across (the diagonal; the build's mesh QA "
+                                 "refuses larger meshes), got " + std::to_string(w.width) + " x " + std::to_string(w.height) +
+                                 " samples " + fmt(w.spacing) + " m apart: " + fmt(across) + " m");
+  double hi = -kInf, lo = kInf;
+  std::size_t widest = 0;
+  double widest_reach = -1.0;
+  for (std::size_t i = 0; i < w.biotopes.size(); ++i) {
+    const auto& b = w.biotopes[i];
+    double reach = 0.0;
+    for (const auto& n : b.noise) reach += noise_reach(n);
+    reach *= std::fabs(b.height_scale);
+    if (reach > widest_reach) widest = i, widest_reach = reach;
+    hi = std::max(hi, b.base_height + reach), lo = std::min(lo, b.base_height - reach);
+  }
+  if (w.biotopes.empty()) return;
+  if (w.base_heightmap) hi += std::max(0.0, w.base_heightmap->range_m[1]), lo += std::min(0.0, w.base_heightmap->range_m[0]);
+  const double relief = hi - lo;
+  if (!(relief <= kMaxRelief) || !(std::hypot(across, relief) <= kMaxWorldAcross))
+    ctx.error("/biotopes/" + std::to_string(widest) + "/noise",
+              "expected heights spanning at most " + fmt(kMaxRelief) + " m, within " + fmt(kMaxWorldAcross) + " m across with the world "
+              "(the sum of every octave's amplitude, times height_scale, either way from base_height), got up to " + fmt(relief) +
+              " m (" + fmt(widest_reach) + " m either way from this biotope)");
+}
+
 }  // namespace
 
 WorldSpec parse_world_spec(const std::string& text, const std::string& source, const std::string& base_dir) {
@@ -868,6 +919,9 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         bt.name = b.string("name", "biotope" + std::to_string(i), true);
         if (!std::all_of(bt.name.begin(), bt.name.end(), [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; }))
           ctx.expected(b.at("name"), "a name of letters, digits, '_' and '-' (it names a file)", b.get("name"));
+        if (bt.name.size() > kMaxBiotopeName)
+          ctx.error(b.at("name"), "expected a name of at most " + std::to_string(kMaxBiotopeName) + " characters (it names the files <name>_x<i>_y<j>.png, "
+                                  "written as <file>.tmp-<pid> first, within 255 bytes), got " + std::to_string(bt.name.size()));
         for (auto& other : w.biotopes)
           if (other.name == bt.name) ctx.error(b.at("name"), "expected a unique name, got \"" + bt.name + "\" twice");
         bt.color = parse_color(b, "color", bt.color);
@@ -948,14 +1002,34 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
             layout ? default_tile_quads(layout->quads_per_section * layout->sections_per_component) : 512);
         const auto tiling = mesh::mesh_tiling(w.width, w.height, quads);
         const std::int64_t tiles = std::int64_t(tiling.nx) * tiling.ny;
-        for (std::size_t k = 0; k < w.exports.meshes.lods.size(); ++k)
-          if (const auto n = w.exports.meshes.lods[k].max_triangles; n && *n < 2 * tiles)
-            ctx.error(e.at("meshes") + "/lods/" + std::to_string(k) + "/max_triangles",
-                      "expected at least " + std::to_string(2 * tiles) + " (2 per tile, " + std::to_string(tiles) + " tiles), got " +
-                          std::to_string(*n));
+        // More than the full-resolution mesh asks for an error of 0, which no position grid meets.
+        const std::int64_t full = 2 * std::int64_t(w.width - 1) * (w.height - 1);
+        // Draco's position grid is max_error / 64 (rounded down to a power of 2); coarser than the smallest tile,
+        // that tile's vertices collapse onto one another.
+        const int last_x = (w.width - 1) - (tiling.nx - 1) * quads, last_y = (w.height - 1) - (tiling.ny - 1) * quads;
+        const double smallest_tile_m = std::min({quads, last_x, last_y}) * w.spacing;
+        for (std::size_t k = 0; k < w.exports.meshes.lods.size(); ++k) {
+          const std::string lp = e.at("meshes") + "/lods/" + std::to_string(k);
+          const auto& lod = w.exports.meshes.lods[k];
+          if (const auto n = lod.max_triangles; n && *n < 2 * tiles)
+            ctx.error(lp + "/max_triangles", "expected at least " + std::to_string(2 * tiles) + " (2 per tile, " + std::to_string(tiles) +
+                                                 " tiles), got " + std::to_string(*n));
+          else if (n && *n > full)
+            ctx.error(lp + "/max_triangles", "expected at most " + std::to_string(full) + " (the full-resolution mesh, 2 per quad), got " +
+                                                 std::to_string(*n));
+          if (const auto m = lod.max_error; m && *m > 64.0 * smallest_tile_m)
+            ctx.error(lp + (e.get("meshes")->at("lods")[k].is_object() ? "/max_error" : ""),
+                      "expected at most " + fmt(64.0 * smallest_tile_m) + " m (64 x the smallest mesh tile, " + fmt(smallest_tile_m) +
+                          " m: Draco's position grid is 1/64 of the error), got " + fmt(*m));
+        }
+        // Road holes cut through tiles this small leave border vertices without a partner (measured: 16 holds, 15 cracks).
+        if (w.exports.meshes.tile_quads && *w.exports.meshes.tile_quads < kMinRoadTileQuads && !w.roads.empty())
+          ctx.error(e.at("meshes") + "/tile_quads", "expected at least " + std::to_string(kMinRoadTileQuads) + " in a world with roads, got " +
+                                                        std::to_string(*w.exports.meshes.tile_quads));
       }
     }
   }
+  check_world_extent(ctx, w);
   if (!ctx.errors.empty()) {
     std::string all;
     for (std::size_t i = 0; i < ctx.errors.size() && i < 50; ++i) all += (i ? "\n" : "") + ctx.errors[i];

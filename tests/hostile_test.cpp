@@ -307,3 +307,40 @@ TEST(Hostile, IntegersOutOfRangeAreRefusedNotTruncated) {
             std::string::npos);
   EXPECT_EQ(error_of(R"({"size": 127, "biotopes": [{"name": "a", "color": [255, 0, 7], "noise": {}}]})"), "");
 }
+
+// ---- 6. specs validate accepted and the build then failed on ----
+
+TEST(Hostile, SpecsBeyondWhatTheBuildCanMakeAreRefusedAtValidation) {
+  const std::string b = R"("biotopes": [{"name": "a", "noise": {"octaves": 3, "amplitude": 5}}])";
+  const auto spec = [](const std::string& body) { return R"({"size": 127, "layout": {"type": "random_voronoi", "count": 4}, )" + body + "}"; };
+  const struct { const char* name; std::string json, expect; } cases[] = {
+      {"amplitude 1e5", spec(R"("biotopes": [{"name": "a", "noise": {"octaves": 3, "amplitude": -100000}}])"),
+       "test.json: /biotopes/0/noise: expected heights spanning at most 40000 m"},
+      {"24 octaves at persistence 4", spec(R"("biotopes": [{"name": "a", "noise": {"octaves": 24, "persistence": 4}}])"),
+       "test.json: /biotopes/0/noise: expected heights spanning at most 40000 m"},
+      {"lods [100000]", spec(b + R"(, "export": {"meshes": {"lods": [100000]}})"),
+       "test.json: /export/meshes/lods/0: expected at most 8064 m (64 x the smallest mesh tile, 126 m"},
+      {"max_triangles 2e9", spec(b + R"(, "export": {"meshes": {"lods": [{"max_triangles": 2000000000}]}})"),
+       "test.json: /export/meshes/lods/0/max_triangles: expected at most 31752 (the full-resolution mesh, 2 per quad)"},
+      {"tile_quads 1 with roads", spec(b + R"(, "export": {"meshes": {"tile_quads": 1}}, "roads": [{"name": "r", "points": [[20, 20], [100, 100]]}])"),
+       "test.json: /export/meshes/tile_quads: expected at least 16 in a world with roads, got 1"},
+      {"spacing 1000", spec(b + R"(, "spacing": 1000)"), "test.json: /spacing: expected a world at most 100000 m across"},
+      {"250-character name", spec(R"("biotopes": [{"name": ")" + std::string(250, 'b') + R"(", "noise": {}}])"),
+       "test.json: /biotopes/0/name: expected a name of at most 231 characters"},
+  };
+  for (const auto& c : cases) {
+    const std::string msg = error_of(c.json);
+    EXPECT_NE(msg.find(c.expect), std::string::npos) << c.name << "\n  wanted: " << c.expect << "\n  got:    " << msg;
+  }
+}
+
+TEST(Hostile, SpecsAtTheLimitsBuild) {
+  const auto dir = wstest::scratch("hostile-limits");
+  wstest::write_file(dir / "limits.json", R"({"size": 127, "layout": {"type": "random_voronoi", "count": 4},
+    "biotopes": [{"name": ")" + std::string(231, 'b') + R"(", "noise": {"octaves": 1, "amplitude": 20000}}],
+    "export": {"meshes": {"lods": [8064, {"max_triangles": 31752}]}}})");
+  const auto r = wstest::run("build " + (dir / "limits.json").string() + " -q -o " + (dir / "out").string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "out/manifest.json"));
+  fs::remove_all(dir);
+}
