@@ -12,9 +12,15 @@ namespace worldsmith::exporters {
 
 double draco_position_step(double max_error) { return std::exp2(std::floor(std::log2(max_error / 64.0))); }
 
-double mesher_bound(double max_error) {
+double position_grid(double max_error, bool roads) {
+  return roads ? std::min(draco_position_step(max_error), mesh::kOutlineGrid) : draco_position_step(max_error);
+}
+
+MesherBound mesher_bound(double max_error, double spacing, bool roads) {
+  const double step = position_grid(max_error, roads);
+  if (std::fmod(spacing, step) == 0.0) return {max_error, {step}};
   // Decoded heights are within step / 2 of the true ones; keep a hair more for float rounding.
-  return max_error - 0.5 * draco_position_step(max_error) - 1e-6 * max_error;
+  return {max_error - 0.5 * step - 1e-6 * max_error, {}};
 }
 
 namespace {
@@ -107,7 +113,7 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
   const bool roads = std::any_of(lod.tiles.begin(), lod.tiles.end(), [](const mesh::TileMesh& t) { return t.has_holes; });
   // Without Draco the file holds what a Draco decoder would get from the one
   // with it, vertex for vertex: the container changes, the world does not.
-  double step = roads ? std::min(draco_position_step(error_bound), mesh::kOutlineGrid) : draco_position_step(error_bound);
+  double step = position_grid(error_bound, roads);
   for (int attempt = 0; attempt < 4; ++attempt, step *= 0.5) {
     for (auto& node : nodes) {
       DracoSettings s;
@@ -122,12 +128,13 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
     });
     double worst = 0.0;
     for (double e : errors) worst = std::max(worst, e);
-    if (worst > error_bound) continue;  // a finer grid (non-dyadic spacings are not on Draco's grid)
+    if (!mesh::within_error_bound(worst, error_bound)) continue;  // a finer grid (non-dyadic spacings are not on Draco's grid)
+    worst = std::min(worst, error_bound);  // equal to it but for rounding
     for (std::size_t k = 0; k < nodes.size(); ++k) {
       if (!draco) nodes[k].draco.reset();  // plain accessors of the decoded mesh
-      nodes[k].extras["max_error_m"] = errors[k];
+      nodes[k].extras["max_error_m"] = std::min(errors[k], error_bound);
       const std::size_t tris = nodes[k].extras["triangles"];
-      out.tiles.push_back({nodes[k].extras["tile"][0], nodes[k].extras["tile"][1], tris, errors[k]});
+      out.tiles.push_back({nodes[k].extras["tile"][0], nodes[k].extras["tile"][1], tris, std::min(errors[k], error_bound)});
       out.triangles += tris;
     }
     out.bytes = assemble_glb(nodes, encoded, SharedMaterial{"Terrain", std::nullopt, std::move(base_color_png), 1.0}, generator);

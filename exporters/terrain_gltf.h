@@ -10,9 +10,21 @@ namespace worldsmith::exporters {
 
 // Draco's position grid for an error budget: the largest power of two <= budget / 64.
 double draco_position_step(double max_error);
-// The bound the mesher must meet so that what a consumer decodes meets max_error
-// (with or without Draco: both files hold the same positions on Draco's grid).
-double mesher_bound(double max_error);
+// The grid a LOD's positions are written on (with or without Draco: both files
+// hold the same positions): Draco's, or the road outlines' if finer when the
+// LOD has roads.
+double position_grid(double max_error, bool roads);
+
+// What the mesher is asked so that what a consumer decodes meets max_error.
+// When the samples' x and y lie on the position grid (a spacing that is a
+// multiple of it), vertex heights are put on the grid while meshing and the
+// errors it measures are the file's: the bound itself. Otherwise (non-dyadic
+// spacings) half a step of margin absorbs the quantisation.
+struct MesherBound {
+  double max_error = 0.0;
+  mesh::HeightGrid grid;
+};
+MesherBound mesher_bound(double max_error, double spacing, bool roads);
 
 struct TileStats {
   int x = 0, y = 0;  // y counts from the north, like the landscape tiles

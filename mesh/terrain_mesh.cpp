@@ -37,7 +37,7 @@ std::size_t LodMesh::triangles() const {
 }
 
 LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_error, float skirt_depth,
-                 const std::function<void(double)>& progress, const AwaitSamples& await, const Holes* holes) {
+                 const std::function<void(double)>& progress, const AwaitSamples& await, const Holes* holes, HeightGrid grid) {
   const int nx = tiling.nx, ny = tiling.ny;
   if (holes && holes->empty()) holes = nullptr;
   // Outline vertices on a tile line: the crossings its edges must keep.
@@ -65,13 +65,13 @@ LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_
                              : holes->near(fixed, from, fixed, from + double(heights.size() - 1));
     if (near.empty() && cross.empty()) {  // no road near this side
       std::vector<BorderPoint> out;
-      for (int k : simplify_profile(heights, max_error)) out.push_back({double(k), heights[std::size_t(k)]});
+      for (int k : simplify_profile(heights, max_error, grid)) out.push_back({double(k), grid.snap(heights[std::size_t(k)])});
       return out;
     }
     const std::function<bool(double)> in_hole = [&](double t) {
       return row ? holes->inside(from + t, fixed, near) : holes->inside(fixed, from + t, near);
     };
-    return simplify_side(heights, cross, in_hole, max_error);
+    return simplify_side(heights, cross, in_hole, max_error, nullptr, grid);
   };
   // Row line k is the south side of tile row k (the north side of row k - 1);
   // column lines likewise. Each edge is simplified once, by whichever of its
@@ -111,7 +111,7 @@ LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_
       const Rect rect = tiling.tile(tx, ty);
       if (await) await(rect);
       const TileBorders b{row_edge(ty, tx), row_edge(ty + 1, tx), column_edge(tx, ty), column_edge(tx + 1, ty)};
-      TileMesh m = triangulate_tile(field, rect, b, max_error, holes);
+      TileMesh m = triangulate_tile(field, rect, b, max_error, holes, grid);
       m.tile_x = tx, m.tile_y = ty;
       if (skirt_depth > 0.0f) add_skirt(m, skirt_depth);
       lod.tiles[std::size_t(ty * nx + tx)] = std::move(m);

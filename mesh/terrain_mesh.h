@@ -33,9 +33,10 @@ using AwaitSamples = std::function<void(const Rect&)>;
 // row first. The result does not depend on the thread count or order.
 // skirt_depth 0 = none. With holes (road decks), their outlines are kept in
 // every tile and on every shared edge they cross, and the holes are cut out.
+// Vertex heights are on `grid` (see HeightGrid).
 LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_error, float skirt_depth,
                  const std::function<void(double)>& progress = {}, const AwaitSamples& await = {},
-                 const Holes* holes = nullptr);
+                 const Holes* holes = nullptr, HeightGrid grid = {});
 
 // The normal at any point (x, y in sample units): bilinear between the four
 // samples' normals, renormalised.

@@ -79,7 +79,7 @@ double side_error(std::span<const float> heights, const std::vector<BorderPoint>
 }  // namespace
 
 TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBorders& borders, double max_error,
-                          const Holes* holes) {
+                          const Holes* holes, HeightGrid grid) {
   const int w = samples.width(), h = samples.height();
   if (w < 2 || h < 2 || samples.x0 < 0 || samples.y0 < 0 || samples.x1 > field.width() || samples.y1 > field.height())
     throw std::invalid_argument("triangulate_tile: tile outside the heightfield");
@@ -189,7 +189,7 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
     // changes, and rescanning would pick it again forever.
     if (cdt.number_of_vertices() == before) continue;
     // A sample on an outline segment splits it and bounds a hole's faces.
-    v->info() = {1, field.at(samples.x0 + x, samples.y0 + y), cdt.are_there_incident_constraints(v)};
+    v->info() = {1, grid.snap(field.at(samples.x0 + x, samples.y0 + y)), cdt.are_there_incident_constraints(v)};
     auto fc = cdt.incident_faces(v), done = fc;
     do {
       if (!cdt.is_infinite(fc)) rescan(fc);

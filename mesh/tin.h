@@ -2,6 +2,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <cmath>
 #include <functional>
 #include <span>
 #include <vector>
@@ -71,10 +72,19 @@ struct TileBorders {
   std::vector<BorderPoint> south, north, west, east;
 };
 
+// The grid vertex heights are written on (a file's position grid), so that the
+// errors measured while meshing are those of the file: each kept vertex gets
+// its sample's height rounded to a multiple of step, and every error is
+// measured from those rounded heights to the true samples. step 0: no grid.
+struct HeightGrid {
+  double step = 0.0;
+  float snap(float z) const { return step > 0.0 ? float(std::round(double(z) / step) * step) : z; }
+};
+
 // The samples of a height profile that are kept so that linear interpolation
-// between kept samples stays within max_error of every sample (ends kept).
-// Greedy: always split at the sample of largest error.
-std::vector<int> simplify_profile(std::span<const float> heights, double max_error);
+// between kept samples (their heights on `grid`) stays within max_error of
+// every sample (ends kept). Greedy: always split at the sample of largest error.
+std::vector<int> simplify_profile(std::span<const float> heights, double max_error, HeightGrid grid = {});
 
 // One tile side: `heights` are its samples; `crossings` the points where hole
 // outlines cross it (offset, height; ascending), which are always kept;
@@ -82,8 +92,10 @@ std::vector<int> simplify_profile(std::span<const float> heights, double max_err
 // hole keep no samples; the rest is simplified as above, between the kept
 // points. Returns the kept points and, in *error, the largest error over the
 // samples outside holes.
+// Kept samples' heights are on `grid` (crossings are kept as given).
 std::vector<BorderPoint> simplify_side(std::span<const float> heights, std::span<const BorderPoint> crossings,
-                                       const std::function<bool(double)>& in_hole, double max_error, double* error = nullptr);
+                                       const std::function<bool(double)>& in_hole, double max_error, double* error = nullptr,
+                                       HeightGrid grid = {});
 
 // Greedy-insertion triangulation of one tile (Garland & Heckbert): starting
 // from the border vertices, the interior sample of largest vertical error is
@@ -92,8 +104,9 @@ std::vector<BorderPoint> simplify_side(std::span<const float> heights, std::span
 // index. `samples` is inclusive of both border rows/columns (half-open Rect).
 // With holes, their outline segments inside the tile are constraints, the
 // triangles inside a hole are removed, and samples there are not counted.
+// Inserted vertices' heights are on `grid` (the borders' come as given).
 TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBorders& borders, double max_error,
-                          const Holes* holes = nullptr);
+                          const Holes* holes = nullptr, HeightGrid grid = {});
 
 // Adds a skirt of `depth` metres below the tile's boundary, facing outwards.
 void add_skirt(TileMesh& tile, float depth);
@@ -103,5 +116,10 @@ void add_skirt(TileMesh& tile, float depth);
 // outside every triangle are not counted; vertical (skirt) triangles cover none.
 double max_vertical_error(const Heightfield& field, std::span<const std::array<double, 3>> positions,
                           std::span<const Triangle> triangles);
+
+// Does a measured error meet a bound? To the rounding of the measure's own
+// arithmetic (1e-12 relative): the mesher and a file's check evaluate the same
+// planes in different coordinates, and integer heights meet integer bounds exactly.
+inline bool within_error_bound(double error, double bound) { return error <= bound * (1.0 + 1e-12); }
 
 }  // namespace worldsmith::mesh

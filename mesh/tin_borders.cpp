@@ -7,7 +7,7 @@
 
 namespace worldsmith::mesh {
 
-std::vector<int> simplify_profile(std::span<const float> heights, double max_error) {
+std::vector<int> simplify_profile(std::span<const float> heights, double max_error, HeightGrid grid) {
   const int n = int(heights.size());
   if (n == 0) return {};
   if (n == 1) return {0};
@@ -17,7 +17,7 @@ std::vector<int> simplify_profile(std::span<const float> heights, double max_err
   while (!todo.empty()) {
     auto [a, b] = todo.back();
     todo.pop_back();
-    const double ha = heights[std::size_t(a)], hb = heights[std::size_t(b)];
+    const double ha = grid.snap(heights[std::size_t(a)]), hb = grid.snap(heights[std::size_t(b)]);
     double worst = max_error;
     int split = -1;
     for (int k = a + 1; k < b; ++k) {
@@ -37,28 +37,30 @@ std::vector<int> simplify_profile(std::span<const float> heights, double max_err
 }
 
 std::vector<BorderPoint> simplify_side(std::span<const float> heights, std::span<const BorderPoint> crossings,
-                                       const std::function<bool(double)>& in_hole, double max_error, double* error) {
+                                       const std::function<bool(double)>& in_hole, double max_error, double* error,
+                                       HeightGrid grid) {
   const int n = int(heights.size());
   if (error) *error = 0.0;
   if (n == 0) return {};
   // Stations: every sample, and the crossings (which replace a sample they land on).
   struct Station {
     double t;
-    double z;
+    double z;   // the sample's (or crossing's) height
+    double zv;  // its height as a vertex: on the grid
     bool forced;
   };
   std::vector<Station> st;
   st.reserve(std::size_t(n) + crossings.size());
   std::size_t c = 0;
   for (int k = 0; k < n; ++k) {
-    for (; c < crossings.size() && crossings[c].t < double(k); ++c) st.push_back({crossings[c].t, crossings[c].z, true});
-    if (c < crossings.size() && crossings[c].t == double(k)) st.push_back({double(k), crossings[c++].z, true});
-    else st.push_back({double(k), double(heights[std::size_t(k)]), k == 0 || k == n - 1});
+    for (; c < crossings.size() && crossings[c].t < double(k); ++c) st.push_back({crossings[c].t, crossings[c].z, crossings[c].z, true});
+    if (c < crossings.size() && crossings[c].t == double(k)) st.push_back({double(k), crossings[c].z, crossings[c].z, true}), ++c;
+    else st.push_back({double(k), double(heights[std::size_t(k)]), double(grid.snap(heights[std::size_t(k)])), k == 0 || k == n - 1});
   }
   std::vector<char> keep(st.size(), 0);
   auto interpolate_error = [&](std::size_t a, std::size_t b, std::size_t k) {
     const double u = (st[k].t - st[a].t) / (st[b].t - st[a].t);
-    return std::fabs(st[k].z - (st[a].z + (st[b].z - st[a].z) * u));
+    return std::fabs(st[k].z - (st[a].zv + (st[b].zv - st[a].zv) * u));
   };
   double worst_all = 0.0;
   std::size_t a = 0;
@@ -92,7 +94,7 @@ std::vector<BorderPoint> simplify_side(std::span<const float> heights, std::span
   if (error) *error = worst_all;
   std::vector<BorderPoint> out;
   for (std::size_t k = 0; k < st.size(); ++k)
-    if (keep[k]) out.push_back({st[k].t, float(st[k].z)});
+    if (keep[k]) out.push_back({st[k].t, float(st[k].zv)});
   return out;
 }
 

@@ -34,7 +34,8 @@ mesh::LodMesh mesh_to_budget(const mesh::Heightfield& field, const mesh::MeshTil
   const auto [lo, hi] = field.range();
   const double relief = std::max(double(hi) - double(lo), 1e-3);
   double ok_error = relief * 1.01;  // meets any budget of 2 triangles per tile
-  mesh::LodMesh ok = mesh::mesh_lod(field, tiling, exporters::mesher_bound(ok_error), skirt, {}, {}, holes);
+  const auto at = [&](double e) { return exporters::mesher_bound(e, field.spacing(), holes != nullptr); };
+  mesh::LodMesh ok = mesh::mesh_lod(field, tiling, at(ok_error).max_error, skirt, {}, {}, holes, at(ok_error).grid);
   if (ok.triangles() > budget)
     throw InputError("--max-triangles " + std::to_string(budget) + " is impossible: the coarsest mesh of these " +
                      std::to_string(tiling.nx * tiling.ny) + " tiles has " + std::to_string(ok.triangles()) + " triangles");
@@ -44,7 +45,7 @@ mesh::LodMesh mesh_to_budget(const mesh::Heightfield& field, const mesh::MeshTil
   for (int trial = 0; trial < 14; ++trial) {
     if (bad_error > 0.0 && ok_error / bad_error < 1.002) break;
     if (!(guess < ok_error && guess > bad_error)) guess = bad_error > 0.0 ? std::sqrt(ok_error * bad_error) : ok_error / 8.0;
-    mesh::LodMesh m = mesh::mesh_lod(field, tiling, exporters::mesher_bound(guess), skirt, {}, {}, holes);
+    mesh::LodMesh m = mesh::mesh_lod(field, tiling, at(guess).max_error, skirt, {}, {}, holes, at(guess).grid);
     const std::size_t n = m.triangles();
     if (n <= budget) {
       ok_error = guess, ok_count = n, ok = std::move(m);
@@ -85,11 +86,12 @@ std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, cons
   tbb::parallel_for(std::size_t(0), levels, [&](std::size_t k) {
     const LodRequest& r = options.lods[k];
     double bound = r.max_error.value_or(0.0);
+    const auto asked = exporters::mesher_bound(bound, field.spacing(), options.holes != nullptr);
     if (r.max_triangles && await) await(mesh::Rect{0, 0, field.width(), field.height()});  // the search needs the relief
     mesh::LodMesh lod = r.max_triangles
                             ? mesh_to_budget(field, tiling, *r.max_triangles, options.skirt_depth, options.holes, bound)
-                            : mesh::mesh_lod(field, tiling, exporters::mesher_bound(bound), options.skirt_depth,
-                                             [&](double f) { advance(k, 0.6 * f); }, await, options.holes);
+                            : mesh::mesh_lod(field, tiling, asked.max_error, options.skirt_depth,
+                                             [&](double f) { advance(k, 0.6 * f); }, await, options.holes, asked.grid);
     out[k] = {r, exporters::terrain_lod_glb(field, lod, int(k), bound, options.draco, generator,
                                             options.base_color_png ? options.base_color_png(int(k)) : std::vector<std::uint8_t>{})};
     advance(k, 1.0);

@@ -468,7 +468,7 @@ FileReport check_file(std::string_view bytes, const std::string& name, const std
     QaCheck c;
     c.name = "heightmap_error";
     const double e = mesh::max_vertical_error(*heightfield, world, tris);
-    if (bound && !(e <= *bound)) c.add({{}, {}, {}, e});
+    if (bound && !mesh::within_error_bound(e, *bound)) c.add({{}, {}, {}, e});
     c.summary = fmt("largest vertical error %.4f m over every heightmap sample", e) + (bound ? fmt(" (bound %.4g m)", *bound) : " (no bound stated)");
     fc.push_back(std::move(c));
   }

@@ -20,6 +20,13 @@ using nlohmann::json;
 
 namespace {
 
+// A LOD meshed to the bound a file of max_error needs (exporters::mesher_bound).
+mesh::LodMesh lod_for_file(const mesh::Heightfield& f, const mesh::MeshTiling& tiling, double max_error, float skirt) {
+  const auto b = exporters::mesher_bound(max_error, f.spacing(), false);
+  return mesh::mesh_lod(f, tiling, b.max_error, skirt, {}, {}, nullptr, b.grid);
+}
+
+
 // glTF -> UE as UE's Interchange importer converts it: (x, y, z) m -> (x, z, y) * 100 cm.
 std::array<double, 3> gltf_to_ue_cm(const std::array<double, 3>& g) { return {100 * g[0], 100 * g[2], 100 * g[1]}; }
 
@@ -63,7 +70,7 @@ TEST(Gltf, AxesRoundTripAndMeetUnrealsLandscape) {
 // Draco is a container: without it the file holds the decoded mesh, bit for bit and in the same order.
 TEST(Gltf, WithoutDracoATileFileHoldsWhatDracoDecodes) {
   const mesh::Heightfield f = wstest::fbm_field(129, 70.0, 4);
-  const auto lod = mesh::mesh_lod(f, mesh::mesh_tiling(129, 129, 48), exporters::mesher_bound(0.3), 1.0f);
+  const auto lod = lod_for_file(f, mesh::mesh_tiling(129, 129, 48), 0.3, 1.0f);
   const auto a = exporters::read_glb(exporters::terrain_lod_glb(f, lod, 0, 0.3, true, "test").bytes, "draco.glb");
   const auto b = exporters::read_glb(exporters::terrain_lod_glb(f, lod, 0, 0.3, false, "test").bytes, "plain.glb");
   ASSERT_EQ(a.size(), b.size());
@@ -82,7 +89,7 @@ TEST(Gltf, DecodedTilesMeetTheBoundOnTheSampleGrid) {
   const mesh::Heightfield f = wstest::fbm_field(129, 70.0, 4);
   for (bool draco : {true, false}) {
     const double bound = 0.5;
-    const auto lod = mesh::mesh_lod(f, mesh::mesh_tiling(129, 129, 48), exporters::mesher_bound(bound), 2.0f);
+    const auto lod = lod_for_file(f, mesh::mesh_tiling(129, 129, 48), bound, 2.0f);
     const auto glb = exporters::terrain_lod_glb(f, lod, 2, bound, draco, "test");
     EXPECT_LE(glb.max_error, bound);
     const auto nodes = exporters::read_glb(glb.bytes, "lod2.glb");
@@ -124,7 +131,7 @@ TEST(Gltf, DecodedTilesMeetTheBoundOnTheSampleGrid) {
 
 TEST(Gltf, NonDyadicSpacingStillMeetsTheBound) {
   const mesh::Heightfield f = wstest::fbm_field(97, 200.0, 8, 0.7);
-  const auto lod = mesh::mesh_lod(f, mesh::mesh_tiling(97, 97, 32), exporters::mesher_bound(0.3), 0.0f);
+  const auto lod = lod_for_file(f, mesh::mesh_tiling(97, 97, 32), 0.3, 0.0f);
   const auto glb = exporters::terrain_lod_glb(f, lod, 0, 0.3, true, "test");
   std::vector<std::array<double, 3>> all;
   std::vector<mesh::Triangle> tris;
@@ -314,5 +321,33 @@ TEST(Gltf, TerrainShowsItsBiotopeColoursAndRoadsAreAsphalt) {
   EXPECT_TRUE(roads["meshes"][0]["primitives"][0]["attributes"].contains("TEXCOORD_0"));
   const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/terrain_lod0.glb").string() + " " + (dir / "out/meshes/roads.glb").string());
   EXPECT_EQ(v.status, 0) << v.output;
+  fs::remove_all(dir);
+}
+
+// A real DEM (integer metres, 840 m of relief; tests/data/dem). The mesher puts
+// vertex heights on the file's grid and measures errors from there, so it may
+// use the whole bound: errors exactly at it (common with integer heights) are
+// kept, as hmm keeps them. hmm (greedy insertion) makes 231,890 triangles at
+// 1 m here; the margin the mesher used to keep cost +9 %.
+TEST(Gltf, RealDemMeshesToItsBoundWithinTwoPercentOfHmm) {
+  const auto dir = wstest::scratch("gltf-dem");
+  const std::string dem = WORLDSMITH_SOURCE_DIR "/tests/data/dem/jacksboro_fault_dem.png";
+  const auto r = wstest::run("mesh " + dem + " --z-range 236 65771 --max-error 1 -q -o " + (dir / "d.glb").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto image = exporters::read_png(dem);
+  mesh::Heightfield f(image.width, image.height, 1.0, 0.0, 0.0);
+  for (int row = 0; row < image.height; ++row)  // row 0 is the north edge
+    for (int i = 0; i < image.width; ++i)
+      f.at(i, image.height - 1 - row) = float(236 + image.values[std::size_t(row) * std::size_t(image.width) + std::size_t(i)]);
+  std::vector<std::array<double, 3>> all;
+  std::vector<mesh::Triangle> tris;
+  for (const auto& n : exporters::read_glb(wstest::read_file(dir / "d.glb"), "d.glb")) {
+    const auto w = world_positions(n);
+    const auto base = std::uint32_t(all.size());
+    all.insert(all.end(), w.begin(), w.end());
+    for (auto t : triangles_of(n.mesh.indices)) tris.push_back({base + t[0], base + t[1], base + t[2]});
+  }
+  EXPECT_LE(wstest::brute_force_error_world(f, all, tris), 1.0 + 1e-9);
+  EXPECT_LE(double(tris.size()), 1.02 * 231890) << tris.size() << " triangles";
   fs::remove_all(dir);
 }
