@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "exporters/input_file.h"
 #include "exporters/png.h"
 #include "mesh/error.h"
 
@@ -192,6 +193,8 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
 Heightmap16Reader::Heightmap16Reader(const std::string& path) : path_(path) {
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext == ".r16" || ext == ".R16" || ext == ".raw" || ext == ".RAW") {
+    // Before opening: a FIFO would block the open itself.
+    if (const std::string odd = irregular_file(path); !odd.empty()) throw InputError(path + ": expected a regular file, got " + odd);
     raw_ = std::make_unique<std::ifstream>(path, std::ios::binary | std::ios::ate);
     if (!*raw_) throw InputError(path + ": cannot open for reading");
     const auto bytes = std::uint64_t(raw_->tellg());

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <fstream>
 
+#include "exporters/input_file.h"
+#include "exporters/json_input.h"
 #include "mesh/error.h"
 
 namespace worldsmith::qa {
@@ -185,11 +187,13 @@ RuleSet parse_rules(const nlohmann::json& j, const std::string& source) {
 }
 
 RuleSet read_rules(const std::string& path) {
-  std::ifstream in(path);
+  if (const std::string odd = exporters::irregular_file(path); !odd.empty()) throw InputError(path + ": expected a regular file, got " + odd);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the rules file for reading");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = exporters::parse_json_input(text, 64);  // no recursion, duplicate keys refused
   } catch (const std::exception& e) {
     throw InputError(path + ": not JSON: " + e.what());
   }

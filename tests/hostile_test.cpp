@@ -260,6 +260,19 @@ TEST(Hostile, FifosAndKernelFilesAreRefusedByTheFieldThatNamesThem) {
   EXPECT_EQ(q.status, 2) << q.output;
   EXPECT_NE(q.output.find((dir / "fifo.glb").string() + ": expected a regular file, got a FIFO"), std::string::npos) << q.output;
   EXPECT_NE(q.output.find((dir / "mem.glb").string() + ": expected a regular file, got a file of /proc or /sys"), std::string::npos) << q.output;
+  // qa's own inputs: a rules file and a heightmap that are FIFOs, and rules nested 100k deep.
+  wstest::write_file(dir / "ok.glb", triangle_glb(R"([{"mesh":0}])"));
+  ASSERT_EQ(::mkfifo((dir / "rules.json").c_str(), 0600), 0);
+  const auto rules = wstest::run("qa " + (dir / "ok.glb").string() + " --rules " + (dir / "rules.json").string());
+  EXPECT_EQ(rules.status, 2) << rules.output;
+  EXPECT_NE(rules.output.find((dir / "rules.json").string() + ": expected a regular file, got a FIFO"), std::string::npos) << rules.output;
+  const auto height = wstest::run("qa " + (dir / "ok.glb").string() + " --heightmap " + (dir / "fifo.r16").string() + " --z-range 0 1");
+  EXPECT_EQ(height.status, 2) << height.output;
+  EXPECT_NE(height.output.find((dir / "fifo.r16").string() + ": expected a regular file, got a FIFO"), std::string::npos) << height.output;
+  wstest::write_file(dir / "deep.json", R"({"default": )" + nested(100000) + "}");
+  const auto deep = wstest::run("qa " + (dir / "ok.glb").string() + " --rules " + (dir / "deep.json").string());
+  EXPECT_EQ(deep.status, 2) << deep.output.substr(0, 300);
+  EXPECT_NE(deep.output.find("nested at most 64 levels deep"), std::string::npos) << deep.output.substr(0, 300);
   fs::remove_all(dir);
 }
 
