@@ -66,7 +66,7 @@ EncodedPrimitive encode_draco(const Primitive& p, const DracoSettings& s) {
   for (std::size_t f = 0; f < p.indices.size() / 3; ++f)
     m.SetFace(draco::FaceIndex(std::uint32_t(f)), {draco::PointIndex(p.indices[3 * f]), draco::PointIndex(p.indices[3 * f + 1]),
                                                    draco::PointIndex(p.indices[3 * f + 2])});
-  double extent = 0.0;
+  double extent = s.position_extent;
   for (std::size_t k = 0; k < p.positions.size(); ++k)
     extent = std::max(extent, double(p.positions[k]) - s.position_origin[k % 3]);
   const int bits = bits_for(extent, s.position_step);

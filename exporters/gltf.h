@@ -30,6 +30,10 @@ struct Primitive {
 struct DracoSettings {
   double position_step = 1.0 / 1024;
   std::array<double, 3> position_origin{};
+  // Quantise as for at least this extent (metres from the origin): Draco
+  // dequantises through its bit count, so primitives whose shared vertices
+  // must decode to the same bits (a LOD's tiles) need the same count.
+  double position_extent = 0.0;
   int normal_bits = 12;
   int texcoord_bits = 16;
 };

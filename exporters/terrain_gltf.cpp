@@ -12,12 +12,15 @@ namespace worldsmith::exporters {
 
 double draco_position_step(double max_error) { return std::exp2(std::floor(std::log2(max_error / 64.0))); }
 
-double position_grid(double max_error, bool roads) {
-  return roads ? std::min(draco_position_step(max_error), mesh::kOutlineGrid) : draco_position_step(max_error);
+double position_grid(double max_error, bool roads, double spacing) {
+  double step = draco_position_step(max_error);
+  if (roads) step = std::min(step, mesh::kOutlineGrid);
+  while (step > spacing) step *= 0.5;  // the samples stay on it (a coarse LOD of steep ground would move them)
+  return step;
 }
 
 MesherBound mesher_bound(double max_error, double spacing, bool roads) {
-  const double step = position_grid(max_error, roads);
+  const double step = position_grid(max_error, roads, spacing);
   if (std::fmod(spacing, step) == 0.0) return {max_error, {step}};
   // Decoded heights are within step / 2 of the true ones; keep a hair more for float rounding.
   return {max_error - 0.5 * step - 1e-6 * max_error, {}};
@@ -113,10 +116,15 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
   const bool roads = std::any_of(lod.tiles.begin(), lod.tiles.end(), [](const mesh::TileMesh& t) { return t.has_holes; });
   // Without Draco the file holds what a Draco decoder would get from the one
   // with it, vertex for vertex: the container changes, the world does not.
-  double step = position_grid(error_bound, roads);
+  double step = position_grid(error_bound, roads, f.spacing());
+  // One quantisation for every tile: their shared border vertices decode alike.
+  double extent = 0.0;
+  for (const auto& node : nodes)
+    for (float v : node.mesh.positions) extent = std::max(extent, double(v));
   for (int attempt = 0; attempt < 4; ++attempt, step *= 0.5) {
     for (auto& node : nodes) {
       DracoSettings s;
+      s.position_extent = extent;
       s.position_step = step;  // origin 0: every local position is >= 0
       node.draco = s;
     }

@@ -12,8 +12,8 @@ namespace worldsmith::exporters {
 double draco_position_step(double max_error);
 // The grid a LOD's positions are written on (with or without Draco: both files
 // hold the same positions): Draco's, or the road outlines' if finer when the
-// LOD has roads.
-double position_grid(double max_error, bool roads);
+// LOD has roads, and never coarser than the sample spacing.
+double position_grid(double max_error, bool roads, double spacing);
 
 // What the mesher is asked so that what a consumer decodes meets max_error.
 // When the samples' x and y lie on the position grid (a spacing that is a

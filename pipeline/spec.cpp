@@ -191,7 +191,6 @@ constexpr double kInf = 1e308;
 // The longest file a biotope names: its World Partition tile layer "<name>_x63_y63.png" while it is written,
 // "<name>_x63_y63.png.tmp-<pid>" (pids up to 4194304): within a file system's 255 bytes.
 constexpr std::size_t kMaxBiotopeName = 255 - std::char_traits<char>::length("_x63_y63.png.tmp-4194304");
-constexpr int kMinRoadTileQuads = 16;
 // The build's own mesh QA refuses a primitive more than this across (the diagonal of its bounding box).
 constexpr double kMaxWorldAcross = 1e5;
 // Heights spanning more break the terrain meshes' error bounds once Draco quantises them (measured on a
@@ -1022,10 +1021,14 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
                       "expected at most " + fmt(64.0 * smallest_tile_m) + " m (64 x the smallest mesh tile, " + fmt(smallest_tile_m) +
                           " m: Draco's position grid is 1/64 of the error), got " + fmt(*m));
         }
-        // Road holes cut through tiles this small leave border vertices without a partner (measured: 16 holds, 15 cracks).
-        if (w.exports.meshes.tile_quads && *w.exports.meshes.tile_quads < kMinRoadTileQuads && !w.roads.empty())
-          ctx.error(e.at("meshes") + "/tile_quads", "expected at least " + std::to_string(kMinRoadTileQuads) + " in a world with roads, got " +
-                                                        std::to_string(*w.exports.meshes.tile_quads));
+        // A tile no wider than a deck can lie wholly under it and have no surface to write
+        // (measured: width 4 m, 4 quads fail, 5 build); twice the widest deck keeps junctions clear.
+        double widest = 0.0;
+        for (const auto& r : w.roads) widest = std::max(widest, r.width + 2.0 * r.verge);
+        if (const auto q = w.exports.meshes.tile_quads; q && !w.roads.empty() && double(*q) * w.spacing < 2.0 * widest)
+          ctx.error(e.at("meshes") + "/tile_quads", "expected tiles at least " + fmt(2.0 * widest) + " m across (twice the widest road deck, " +
+                                                        fmt(widest) + " m) in a world with roads, got " + std::to_string(*q) + " quads of " +
+                                                        fmt(w.spacing) + " m");
       }
     }
   }

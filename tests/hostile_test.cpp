@@ -336,7 +336,7 @@ TEST(Hostile, SpecsBeyondWhatTheBuildCanMakeAreRefusedAtValidation) {
       {"max_triangles 2e9", spec(b + R"(, "export": {"meshes": {"lods": [{"max_triangles": 2000000000}]}})"),
        "test.json: /export/meshes/lods/0/max_triangles: expected at most 31752 (the full-resolution mesh, 2 per quad)"},
       {"tile_quads 1 with roads", spec(b + R"(, "export": {"meshes": {"tile_quads": 1}}, "roads": [{"name": "r", "points": [[20, 20], [100, 100]]}])"),
-       "test.json: /export/meshes/tile_quads: expected at least 16 in a world with roads, got 1"},
+       "test.json: /export/meshes/tile_quads: expected tiles at least 12 m across (twice the widest road deck, 6 m) in a world with roads, got 1 quads of 1 m"},
       {"spacing 1000", spec(b + R"(, "spacing": 1000)"), "test.json: /spacing: expected a world at most 100000 m across"},
       {"250-character name", spec(R"("biotopes": [{"name": ")" + std::string(250, 'b') + R"(", "noise": {}}])"),
        "test.json: /biotopes/0/name: expected a name of at most 231 characters"},

@@ -478,3 +478,19 @@ TEST(Roads, BadRoadSpecsExitTwoNamingTheField) {
           "/roads/0 (\"climb\"): cannot be planned: road plan: no path from (20.0, 120.0) to (230.0, 120.0) m within the 1% grade limit; the search got stuck at");
   fs::remove_all(dir);
 }
+
+// Tiles of one LOD quantise alike even when the last row and column are
+// narrower (17 quads into 126: Draco once gave the narrow tiles fewer bits and
+// their shared corner vertices decoded an ulp apart), down to the smallest
+// tile a world with roads accepts.
+TEST(Roads, UnevenAndSmallTilesKeepTheirSharedBorders) {
+  const auto dir = wstest::scratch("roads-tiles");
+  for (const int quads : {12, 17, 33}) {
+    wstest::write_file(dir / "w.json", R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 3}}], "layout": {"type": "random_voronoi", "count": 4},
+      "export": {"meshes": {"tile_quads": )" + std::to_string(quads) + R"(}}, "roads": [{"name": "r", "points": [[20, 20], [100, 100]]}]})");
+    fs::remove_all(dir / "out");
+    const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+    EXPECT_EQ(r.status, 0) << quads << " quads: " << r.output;
+  }
+  fs::remove_all(dir);
+}
