@@ -193,9 +193,6 @@ constexpr double kInf = 1e308;
 constexpr std::size_t kMaxBiotopeName = 255 - std::char_traits<char>::length("_x63_y63.png.tmp-4194304");
 // The build's own mesh QA refuses a primitive more than this across (the diagonal of its bounding box).
 constexpr double kMaxWorldAcross = 1e5;
-// Heights spanning more break the terrain meshes' error bounds once Draco quantises them (measured on a
-// 127-sample world: 40 km of relief builds, 60 km does not).
-constexpr double kMaxRelief = 4e4;
 // Deeper nesting is refused before anything recurses over the document; a spec needs 8 levels.
 constexpr std::size_t kMaxSpecDepth = 64;
 
@@ -820,8 +817,8 @@ double noise_reach(const NoiseSpec& n) {
   return reach;
 }
 
-// The build's mesh QA refuses a mesh more than kMaxWorldAcross across, heights included, and Draco's grid
-// breaks the error bounds beyond kMaxRelief: a world that could exceed either is refused here, by its field. Heights are bounded by the noise stacks' sums of
+// The build's mesh QA refuses a mesh more than kMaxWorldAcross across, heights included: a world that
+// could exceed it is refused here, by its field. Heights are bounded by the noise stacks' sums of
 // octave amplitudes, which fBm seldom reaches, so this errs on the side of refusing.
 void check_world_extent(Ctx& ctx, const WorldSpec& w) {
   const double across = std::hypot((w.width - 1) * w.spacing, (w.height - 1) * w.spacing);
@@ -843,9 +840,9 @@ void check_world_extent(Ctx& ctx, const WorldSpec& w) {
   if (w.biotopes.empty()) return;
   if (w.base_heightmap) hi += std::max(0.0, w.base_heightmap->range_m[1]), lo += std::min(0.0, w.base_heightmap->range_m[0]);
   const double relief = hi - lo;
-  if (!(relief <= kMaxRelief) || !(std::hypot(across, relief) <= kMaxWorldAcross))
+  if (!(std::hypot(across, relief) <= kMaxWorldAcross))
     ctx.error("/biotopes/" + std::to_string(widest) + "/noise",
-              "expected heights spanning at most " + fmt(kMaxRelief) + " m, within " + fmt(kMaxWorldAcross) + " m across with the world "
+              "expected heights within " + fmt(kMaxWorldAcross) + " m across with the world (the diagonal; the build's mesh QA refuses larger meshes) "
               "(the sum of every octave's amplitude, times height_scale, either way from base_height), got up to " + fmt(relief) +
               " m (" + fmt(widest_reach) + " m either way from this biotope)");
 }

@@ -328,9 +328,9 @@ TEST(Hostile, SpecsBeyondWhatTheBuildCanMakeAreRefusedAtValidation) {
   const auto spec = [](const std::string& body) { return R"({"size": 127, "layout": {"type": "random_voronoi", "count": 4}, )" + body + "}"; };
   const struct { const char* name; std::string json, expect; } cases[] = {
       {"amplitude 1e5", spec(R"("biotopes": [{"name": "a", "noise": {"octaves": 3, "amplitude": -100000}}])"),
-       "test.json: /biotopes/0/noise: expected heights spanning at most 40000 m"},
+       "test.json: /biotopes/0/noise: expected heights within 100000 m across with the world"},
       {"24 octaves at persistence 4", spec(R"("biotopes": [{"name": "a", "noise": {"octaves": 24, "persistence": 4}}])"),
-       "test.json: /biotopes/0/noise: expected heights spanning at most 40000 m"},
+       "test.json: /biotopes/0/noise: expected heights within 100000 m across with the world"},
       {"lods [100000]", spec(b + R"(, "export": {"meshes": {"lods": [100000]}})"),
        "test.json: /export/meshes/lods/0: expected at most 8064 m (64 x the smallest mesh tile, 126 m"},
       {"max_triangles 2e9", spec(b + R"(, "export": {"meshes": {"lods": [{"max_triangles": 2000000000}]}})"),
@@ -350,7 +350,7 @@ TEST(Hostile, SpecsBeyondWhatTheBuildCanMakeAreRefusedAtValidation) {
 TEST(Hostile, SpecsAtTheLimitsBuild) {
   const auto dir = wstest::scratch("hostile-limits");
   wstest::write_file(dir / "limits.json", R"({"size": 127, "layout": {"type": "random_voronoi", "count": 4},
-    "biotopes": [{"name": ")" + std::string(231, 'b') + R"(", "noise": {"octaves": 1, "amplitude": 20000}}],
+    "biotopes": [{"name": ")" + std::string(231, 'b') + R"(", "noise": {"octaves": 1, "amplitude": 45000}}],
     "export": {"meshes": {"lods": [8064, {"max_triangles": 31752}]}}})");
   const auto r = wstest::run("build " + (dir / "limits.json").string() + " -q -o " + (dir / "out").string());
   EXPECT_EQ(r.status, 0) << r.output;
