@@ -50,6 +50,7 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   std::vector<std::array<std::uint8_t, 3>> colors;
   for (const auto& b : spec.biotopes) names.push_back(b.name), colors.push_back(b.color);
   const auto encoding = exporters::height_encoding_for(terrain.heights);
+  info.landscape = exporters::landscape_import(terrain.heights, layout, encoding);
   std::optional<exporters::LandscapeTiling> tiling;
   if (spec.exports.landscape_tiles) {
     tiling = exporters::landscape_tiling(spec.width, spec.height, *spec.exports.landscape_tiles, "/export/landscape/tiles");
@@ -109,7 +110,7 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   std::vector<exporters::PreviewDot> dots, culled;
   if (!spec.scatter.species.empty())
     timed("scatter", [&] {
-      const exporters::LandscapeSurface landscape(terrain.heights, encoding, exporters::landscape_import(terrain.heights, layout, encoding));
+      const exporters::LandscapeSurface landscape(terrain.heights, encoding, info.landscape);
       const auto sc = run_scatter(spec, std::move(assets), terrain, landscape, lod0_bytes, roads_bytes, [&](double f) { log.progress(f); });
       write_scatter_files(out, spec, sc, mesh_options.draco, info);
       dots = preview_dots(sc);
@@ -164,7 +165,6 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   info.height = spec.height;
   info.spacing = spec.spacing;
   info.encoding = encoding;
-  info.landscape = exporters::landscape_import(terrain.heights, layout, encoding);
   out.write("manifest.json", exporters::manifest_json(info, out.files()));
   for (const auto& stale : out.remove_stale()) log.info("removed " + stale + ", left by an earlier build");
   for (const auto& r : qa)
