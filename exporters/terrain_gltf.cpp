@@ -140,9 +140,10 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
     worst = std::min(worst, error_bound);  // equal to it but for rounding
     for (std::size_t k = 0; k < nodes.size(); ++k) {
       if (!draco) nodes[k].draco.reset();  // plain accessors of the decoded mesh
-      nodes[k].extras["max_error_m"] = std::min(errors[k], error_bound);
+      const double error = std::min(errors[k], error_bound);
+      nodes[k].extras["max_error_m"] = error;
       const std::size_t tris = nodes[k].extras["triangles"];
-      out.tiles.push_back({nodes[k].extras["tile"][0], nodes[k].extras["tile"][1], tris, std::min(errors[k], error_bound)});
+      out.tiles.push_back({nodes[k].extras["tile"][0], nodes[k].extras["tile"][1], tris, error});
       out.triangles += tris;
     }
     out.bytes = assemble_glb(nodes, encoded, SharedMaterial{"Terrain", std::nullopt, std::move(base_color_png), 1.0}, generator);

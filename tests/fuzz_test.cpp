@@ -124,15 +124,6 @@ void pointers(const nlohmann::json& j, const std::string& at, std::vector<std::s
     for (std::size_t i = 0; i < j.size(); ++i) pointers(j[i], at + "/" + std::to_string(i), out);
 }
 
-// The spec's verdict: "" when valid, else the refusal's message.
-std::string verdict(const std::string& text) {
-  try {
-    wstest::spec_from(text);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 }  // namespace
 
@@ -194,7 +185,7 @@ TEST(Fuzz, MutatedSpecsAreValidOrRefusedWhereTheyWereChanged) {
         must_refuse = false;
       }
     }
-    const std::string v = verdict(text);
+    const std::string v = wstest::spec_error(text);
     (v.empty() ? valid : refused) += 1;
     if (must_refuse) {
       EXPECT_FALSE(v.empty()) << "case " << n % 9 << " at " << at << " was accepted";
@@ -252,7 +243,7 @@ TEST(Fuzz, MutatedPngsDecodeOrAreRefusedByFileAndField) {
     }
     if (n % 4 == 0) {  // as a base heightmap: valid, or refused by the field
       const std::string spec = R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 2}}], "base_heightmap": {"path": ")" + file.string() + R"(", "range_m": [0, 100]}})";
-      const std::string v = verdict(spec);
+      const std::string v = wstest::spec_error(spec);
       if (!v.empty()) EXPECT_EQ(v.rfind("test.json: /base_heightmap/path: ", 0), 0u) << v.substr(0, 300);
     }
   }

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
-#include <cstring>
 #include <regex>
 
 #include "exporters/gltf.h"
@@ -250,17 +249,6 @@ TEST(Gltf, WorldBuildMeshesPassTheValidator) {
   fs::remove_all(dir);
 }
 
-namespace {
-
-// A GLB's JSON chunk and its BIN chunk.
-std::pair<json, std::string> glb_chunks(const std::string& glb) {
-  auto u32 = [&](std::size_t at) { std::uint32_t v; std::memcpy(&v, glb.data() + at, 4); return v; };
-  const std::size_t json_len = u32(12), bin_at = 20 + json_len;
-  return {json::parse(glb.substr(20, json_len)), glb.size() > bin_at + 8 ? glb.substr(bin_at + 8, u32(bin_at)) : std::string()};
-}
-
-}  // namespace
-
 // The terrain carries the biotope colours as a base colour texture and the roads
 // an asphalt material, so that glTF clients show the world, not a white sheet.
 TEST(Gltf, TerrainShowsItsBiotopeColoursAndRoadsAreAsphalt) {
@@ -290,7 +278,7 @@ TEST(Gltf, TerrainShowsItsBiotopeColoursAndRoadsAreAsphalt) {
     return (at(i, j) * (1 - u) + at(i + 1, j) * u) * (1 - v) + (at(i, j + 1) * (1 - u) + at(i + 1, j + 1) * u) * v;
   };
   for (const char* lod : {"meshes/terrain_lod0.glb", "meshes/terrain_lod1.glb"}) {
-    const auto [j, bin] = glb_chunks(wstest::read_file(dir / "out" / lod));
+    const auto [j, bin] = wstest::glb_chunks(wstest::read_file(dir / "out" / lod));
     ASSERT_EQ(j["materials"].size(), 1u) << lod;
     const auto& pbr = j["materials"][0]["pbrMetallicRoughness"];
     EXPECT_EQ(pbr["metallicFactor"], 0.0);
@@ -314,7 +302,7 @@ TEST(Gltf, TerrainShowsItsBiotopeColoursAndRoadsAreAsphalt) {
         }
     EXPECT_LE(worst, 0.51 + 1e-9) << lod;  // rounding only
   }
-  const auto [roads, roads_bin] = glb_chunks(wstest::read_file(dir / "out/meshes/roads.glb"));
+  const auto [roads, roads_bin] = wstest::glb_chunks(wstest::read_file(dir / "out/meshes/roads.glb"));
   ASSERT_EQ(roads["materials"].size(), 1u);
   EXPECT_EQ(roads["materials"][0]["name"], "Asphalt");
   for (int c = 0; c < 3; ++c) EXPECT_LT(roads["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"][c].get<double>(), 0.1);

@@ -30,14 +30,6 @@ const std::string kWorld = R"({"size": 127, "biotopes": [{"name": "a", "noise": 
 // kWorld with more top-level keys (`extra` starts with a comma).
 std::string world(const std::string& extra) { return kWorld.substr(0, kWorld.size() - 1) + extra + "}"; }
 
-std::string error_of(const std::string& json, const std::string& dir = ".") {
-  try {
-    wstest::spec_from(json, dir);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 std::string nested(std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); }
 
@@ -54,13 +46,7 @@ std::string triangle_glb(const std::string& nodes, const std::string& scene_node
                      R"({"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}],)"
                      R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)"
                      R"("nodes":)" + nodes + R"(,"scenes":[{"nodes":)" + scene_nodes + "}]}";
-  while (json.size() % 4) json += ' ';
-  std::string glb = "glTF";
-  auto u32 = [&](std::uint32_t v) { glb.append(reinterpret_cast<const char*>(&v), 4); };
-  u32(2), u32(std::uint32_t(12 + 8 + json.size() + 8 + bin.size()));
-  u32(std::uint32_t(json.size())), u32(0x4E4F534Au), glb += json;
-  u32(std::uint32_t(bin.size())), u32(0x004E4942u), glb += bin;
-  return glb;
+  return wstest::glb_of(json, bin);
 }
 
 // A chain of `n` nodes, each drawing the triangle and holding the next.
@@ -84,12 +70,12 @@ std::string refusal(const std::string& bytes, const std::string& name) {
 // ---- 1. nesting ----
 
 TEST(Hostile, SpecNested100kLevelsIsRefusedWithLineColumnAndPath) {
-  const std::string msg = error_of(world(R"(, "x": )" + nested(100000)));
+  const std::string msg = wstest::spec_error(world(R"(, "x": )" + nested(100000)));
   EXPECT_EQ(msg.rfind("test.json:1:", 0), 0u) << msg.substr(0, 300);
   EXPECT_NE(msg.find(": /x/0/0/0/0/0/0/0/.../0/0/0/0: expected JSON nested at most 64 levels deep"), std::string::npos) << msg.substr(0, 300);
   EXPECT_LT(msg.size(), 300u);
   // As deep as a spec may go, it parses (and is then only an unknown key).
-  EXPECT_NE(error_of(world(R"(, "x": )" + nested(63))).find("test.json: /x: unknown key"), std::string::npos);
+  EXPECT_NE(wstest::spec_error(world(R"(, "x": )" + nested(63))).find("test.json: /x: unknown key"), std::string::npos);
 }
 
 TEST(Hostile, GlbExtrasNested100kLevelsAreRefusedNamingTheFile) {
@@ -182,12 +168,12 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 TEST(Hostile, SmallPngClaimingGigabytesIsRefusedFromItsHeaderWhereverNamed) {
   const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_NE(error_of(with_base("claim65535x65535_16bit.png"), kHostile)
+  EXPECT_NE(wstest::spec_error(with_base("claim65535x65535_16bit.png"), kHostile)
                 .find("test.json: /base_heightmap/path: " + kHostile + "claim65535x65535_16bit.png: corrupt PNG (the header claims 65535 x 65535 pixels"),
             std::string::npos);
-  EXPECT_NE(error_of(with_mask("claim65535x65535_8bit.png"), kHostile).find("test.json: /layout/image: " + kHostile + "claim65535x65535_8bit.png: corrupt PNG (the header claims"),
+  EXPECT_NE(wstest::spec_error(with_mask("claim65535x65535_8bit.png"), kHostile).find("test.json: /layout/image: " + kHostile + "claim65535x65535_8bit.png: corrupt PNG (the header claims"),
             std::string::npos);
-  EXPECT_NE(error_of(with_density_mask("claim65535x65535_8bit.png"), kHostile)
+  EXPECT_NE(wstest::spec_error(with_density_mask("claim65535x65535_8bit.png"), kHostile)
                 .find("test.json: /scatter/species/0/density_mask: " + kHostile + "claim65535x65535_8bit.png: corrupt PNG (the header claims"),
             std::string::npos);
   EXPECT_LT(seconds_since(t0), 5.0);  // was 74 s and 8.4 GB each
@@ -197,7 +183,7 @@ TEST(Hostile, PlausiblePngBeyondTheImageLimitIsRefusedBeforeDecoding) {
   const auto dir = wstest::scratch("hostile-big-png");
   // 20000 x 20000 8-bit: 400 MB of rows, which 400 kB of deflate could hold; beyond the 2^28-pixel limit.
   wstest::write_file(dir / "big.png", png_claiming(20000, 20000, 8, 400000));
-  EXPECT_NE(error_of(with_mask("big.png"), dir.string()).find("/layout/image: " + (dir / "big.png").string() +
+  EXPECT_NE(wstest::spec_error(with_mask("big.png"), dir.string()).find("/layout/image: " + (dir / "big.png").string() +
                                                               ": expected an image of at most 268435456 pixels (16384 x 16384), got 20000 x 20000"),
             std::string::npos);
   fs::remove_all(dir);
@@ -236,16 +222,16 @@ TEST(Hostile, FifosAndKernelFilesAreRefusedByTheFieldThatNamesThem) {
   fs::create_symlink("/proc/self/mem", dir / "mem.glb");
   fs::create_symlink("/proc/self/mem", dir / "mem.png");
   const std::string fifo = (dir / "fifo.png").string();
-  EXPECT_NE(error_of(with_mask("fifo.png"), dir.string()).find("test.json: /layout/image: " + fifo + ": expected a regular file, got a FIFO"), std::string::npos);
-  EXPECT_NE(error_of(with_base("fifo.png"), dir.string()).find("test.json: /base_heightmap/path: " + fifo + ": expected a regular file, got a FIFO"), std::string::npos);
-  EXPECT_NE(error_of(with_base("fifo.r16"), dir.string()).find("/base_heightmap/path: " + (dir / "fifo.r16").string() + ": expected a regular file, got a FIFO"),
+  EXPECT_NE(wstest::spec_error(with_mask("fifo.png"), dir.string()).find("test.json: /layout/image: " + fifo + ": expected a regular file, got a FIFO"), std::string::npos);
+  EXPECT_NE(wstest::spec_error(with_base("fifo.png"), dir.string()).find("test.json: /base_heightmap/path: " + fifo + ": expected a regular file, got a FIFO"), std::string::npos);
+  EXPECT_NE(wstest::spec_error(with_base("fifo.r16"), dir.string()).find("/base_heightmap/path: " + (dir / "fifo.r16").string() + ": expected a regular file, got a FIFO"),
             std::string::npos);
-  EXPECT_NE(error_of(with_density_mask("fifo.png"), dir.string()).find("/scatter/species/0/density_mask: " + fifo + ": expected a regular file, got a FIFO"),
+  EXPECT_NE(wstest::spec_error(with_density_mask("fifo.png"), dir.string()).find("/scatter/species/0/density_mask: " + fifo + ": expected a regular file, got a FIFO"),
             std::string::npos);
-  EXPECT_NE(error_of(with_base("mem.png"), dir.string()).find("/base_heightmap/path: " + (dir / "mem.png").string() + ": expected a regular file, got a file of /proc or /sys"),
+  EXPECT_NE(wstest::spec_error(with_base("mem.png"), dir.string()).find("/base_heightmap/path: " + (dir / "mem.png").string() + ": expected a regular file, got a file of /proc or /sys"),
             std::string::npos);
   const std::string asset = world(R"(, "scatter": {"species": [{"name": "t", "asset": "mem.glb", "biotopes": ["a"], "density": 1}]})");
-  EXPECT_NE(error_of(asset, dir.string()).find("test.json: /scatter/species/0/asset: " + (dir / "mem.glb").string() + ": expected a regular file, got a file of /proc or /sys"),
+  EXPECT_NE(wstest::spec_error(asset, dir.string()).find("test.json: /scatter/species/0/asset: " + (dir / "mem.glb").string() + ": expected a regular file, got a file of /proc or /sys"),
             std::string::npos);
   wstest::write_file(dir / "asset.json", asset);
   const auto v = wstest::run("validate " + (dir / "asset.json").string());
@@ -300,25 +286,25 @@ TEST(Hostile, MessagesNameTheLineColumnAndEscapedPath) {
   EXPECT_NE(colour.output.find("colour_overflow.json: /biotopes/0/color: expected a colour \"#rrggbb\" or [r, g, b] in 0..255"), std::string::npos)
       << colour.output;
   // Values and file names with control characters are escaped too.
-  EXPECT_NE(error_of(world(R"(, "name": 5, "base_heightmap": {"path": "x\u001b]0;owned\u0007.png", "range_m": [0, 1]})"))
+  EXPECT_NE(wstest::spec_error(world(R"(, "name": 5, "base_heightmap": {"path": "x\u001b]0;owned\u0007.png", "range_m": [0, 1]})"))
                 .find("/base_heightmap/path: x\\u001b]0;owned\\u0007.png: cannot open for reading"),
             std::string::npos);
-  EXPECT_NE(error_of(R"({"size": 127, "biotopes": [{"name": "a\u0085b", "noise": {}}]})").find("/biotopes/0/name: expected a name of letters"), std::string::npos);
-  EXPECT_EQ(error_of(R"({"size": 127, "biotopes": [{"name": "a\u0085b", "noise": {}}]})").find("\xc2\x85"), std::string::npos);
+  EXPECT_NE(wstest::spec_error(R"({"size": 127, "biotopes": [{"name": "a\u0085b", "noise": {}}]})").find("/biotopes/0/name: expected a name of letters"), std::string::npos);
+  EXPECT_EQ(wstest::spec_error(R"({"size": 127, "biotopes": [{"name": "a\u0085b", "noise": {}}]})").find("\xc2\x85"), std::string::npos);
 }
 
 TEST(Hostile, IntegersOutOfRangeAreRefusedNotTruncated) {
-  EXPECT_NE(error_of(R"({"size": 4294967424, "biotopes": [{"name": "a", "noise": {}}]})").find("/size: expected an integer in 2..1048576, got 4294967424"),
+  EXPECT_NE(wstest::spec_error(R"({"size": 4294967424, "biotopes": [{"name": "a", "noise": {}}]})").find("/size: expected an integer in 2..1048576, got 4294967424"),
             std::string::npos);
-  EXPECT_NE(error_of(R"({"size": 127, "biotopes": [{"name": "a", "color": [0, 0, 18446744073709551615], "noise": {}}]})").find("/biotopes/0/color: expected a colour"),
+  EXPECT_NE(wstest::spec_error(R"({"size": 127, "biotopes": [{"name": "a", "color": [0, 0, 18446744073709551615], "noise": {}}]})").find("/biotopes/0/color: expected a colour"),
             std::string::npos);
-  EXPECT_NE(error_of(R"({"size": 127, "biotopes": [{"name": "a", "color": [-1, 0, 0], "noise": {}}]})").find("/biotopes/0/color: expected a colour"),
+  EXPECT_NE(wstest::spec_error(R"({"size": 127, "biotopes": [{"name": "a", "color": [-1, 0, 0], "noise": {}}]})").find("/biotopes/0/color: expected a colour"),
             std::string::npos);
-  EXPECT_NE(error_of(R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 4294967297}}]})").find("/biotopes/0/noise/octaves: expected an integer in 1..24"),
+  EXPECT_NE(wstest::spec_error(R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 4294967297}}]})").find("/biotopes/0/noise/octaves: expected an integer in 1..24"),
             std::string::npos);
-  EXPECT_NE(error_of(R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 1e300}}]})").find("/biotopes/0/noise/octaves: expected an integer in 1..24"),
+  EXPECT_NE(wstest::spec_error(R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 1e300}}]})").find("/biotopes/0/noise/octaves: expected an integer in 1..24"),
             std::string::npos);
-  EXPECT_EQ(error_of(R"({"size": 127, "biotopes": [{"name": "a", "color": [255, 0, 7], "noise": {}}]})"), "");
+  EXPECT_EQ(wstest::spec_error(R"({"size": 127, "biotopes": [{"name": "a", "color": [255, 0, 7], "noise": {}}]})"), "");
 }
 
 // ---- 6. specs validate accepted and the build then failed on ----
@@ -342,7 +328,7 @@ TEST(Hostile, SpecsBeyondWhatTheBuildCanMakeAreRefusedAtValidation) {
        "test.json: /biotopes/0/name: expected a name of at most 231 characters"},
   };
   for (const auto& c : cases) {
-    const std::string msg = error_of(c.json);
+    const std::string msg = wstest::spec_error(c.json);
     EXPECT_NE(msg.find(c.expect), std::string::npos) << c.name << "\n  wanted: " << c.expect << "\n  got:    " << msg;
   }
 }

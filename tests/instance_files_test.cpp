@@ -138,11 +138,7 @@ std::vector<std::string> asset_names() {
   return n;
 }
 
-json glb_json(const std::string& bytes) {
-  std::uint32_t length;
-  std::memcpy(&length, bytes.data() + 12, 4);
-  return json::parse(bytes.substr(20, length));
-}
+json glb_json(const std::string& bytes) { return wstest::glb_chunks(bytes).first; }
 
 // The GLB with its JSON chunk replaced (BIN chunk kept, chunks re-padded).
 std::string with_json(const std::string& bytes, const json& j) {

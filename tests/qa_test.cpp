@@ -253,14 +253,7 @@ TEST(Qa, QuantizedAccessorsAreRead) {
   std::string strided;
   for (int v = 0; v < 4; ++v) strided += bin.substr(std::size_t(v) * 6, 6) + std::string(2, '\0');
   bin = strided + bin.substr(24);
-  std::string text = j.dump();
-  while (text.size() % 4) text += ' ';
-  while (bin.size() % 4) bin += '\0';
-  std::string glb = "glTF";
-  auto put32 = [&](std::uint32_t v) { glb.append(reinterpret_cast<const char*>(&v), 4); };
-  put32(2), put32(std::uint32_t(12 + 8 + text.size() + 8 + bin.size()));
-  put32(std::uint32_t(text.size())), put32(0x4E4F534Au), glb += text;
-  put32(std::uint32_t(bin.size())), put32(0x004E4942u), glb += bin;
+  const std::string glb = wstest::glb_of(j.dump(), bin);
 
   const auto prims = exporters::read_gltf(glb, "q.glb", ".");
   ASSERT_EQ(prims.size(), 1u);

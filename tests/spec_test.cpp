@@ -21,14 +21,6 @@ std::string edit(const std::string& from, const std::string& to, std::string bas
   return base.replace(at, from.size(), to);
 }
 
-std::string error_of(const std::string& json, const std::string& dir = ".") {
-  try {
-    wstest::spec_from(json, dir);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 struct BadCase {
   const char* name;
@@ -39,7 +31,7 @@ struct BadCase {
 }  // namespace
 
 TEST(Spec, GoodSpecAndDefaultWorldParse) {
-  EXPECT_EQ(error_of(kGood), "");
+  EXPECT_EQ(wstest::spec_error(kGood), "");
   const auto d = pipeline::default_world_spec();
   EXPECT_EQ(d.width, 2017);
   EXPECT_GE(d.biotopes.size(), 4u);
@@ -123,13 +115,13 @@ TEST(Spec, BadInputNamesTheFieldWhatWasExpectedAndWhatWasFound) {
   };
   EXPECT_GE(cases.size(), 25u);
   for (const auto& c : cases) {
-    const std::string msg = error_of(c.json);
+    const std::string msg = wstest::spec_error(c.json);
     EXPECT_NE(msg.find(c.expect), std::string::npos) << c.name << "\n  wanted: " << c.expect << "\n  got:    " << msg;
   }
 }
 
 TEST(Spec, EveryProblemIsReportedAtOnce) {
-  const std::string msg = error_of(edit(R"("octaves": 3)", R"("octaves": 99, "frequency": -2, "colour": 1)"));
+  const std::string msg = wstest::spec_error(edit(R"("octaves": 3)", R"("octaves": 99, "frequency": -2, "colour": 1)"));
   EXPECT_NE(msg.find("/biotopes/0/noise/octaves"), std::string::npos);
   EXPECT_NE(msg.find("/biotopes/0/noise/frequency"), std::string::npos);
   EXPECT_NE(msg.find("/biotopes/0/noise/colour: unknown key"), std::string::npos);
@@ -150,14 +142,14 @@ TEST(Spec, ImagesAreCheckedAtValidation) {
   auto mask = [&](const std::string& file, const std::string& values = R"({"7": "a"})") {
     return edit(R"("type": "random_voronoi", "count": 4)", R"("type": "mask", "image": ")" + file + R"(", "values": )" + values);
   };
-  EXPECT_NE(error_of(base("grey8.png"), dir.string()).find("/base_heightmap/path: " + (dir / "grey8.png").string() +
+  EXPECT_NE(wstest::spec_error(base("grey8.png"), dir.string()).find("/base_heightmap/path: " + (dir / "grey8.png").string() +
                                                            ": expected a 16-bit grayscale PNG, got 8-bit"), std::string::npos);
-  EXPECT_NE(error_of(base("corrupt.png"), dir.string()).find("corrupt PNG"), std::string::npos);
-  EXPECT_NE(error_of(base("text.png"), dir.string()).find("expected a PNG file"), std::string::npos);
-  EXPECT_NE(error_of(base("odd.r16"), dir.string()).find("expected a square 16-bit little-endian .r16 heightmap, got 7 bytes"), std::string::npos);
-  EXPECT_NE(error_of(mask("rgb.png"), dir.string()).find("expected an 8-bit grayscale or indexed PNG, got 8-bit with 3 channel(s)"), std::string::npos);
-  EXPECT_NE(error_of(mask("grey8.png", R"({"8": "a"})"), dir.string()).find("the mask uses pixel value 7 that is not mapped"), std::string::npos);
-  EXPECT_EQ(error_of(mask("grey8.png"), dir.string()), "");
+  EXPECT_NE(wstest::spec_error(base("corrupt.png"), dir.string()).find("corrupt PNG"), std::string::npos);
+  EXPECT_NE(wstest::spec_error(base("text.png"), dir.string()).find("expected a PNG file"), std::string::npos);
+  EXPECT_NE(wstest::spec_error(base("odd.r16"), dir.string()).find("expected a square 16-bit little-endian .r16 heightmap, got 7 bytes"), std::string::npos);
+  EXPECT_NE(wstest::spec_error(mask("rgb.png"), dir.string()).find("expected an 8-bit grayscale or indexed PNG, got 8-bit with 3 channel(s)"), std::string::npos);
+  EXPECT_NE(wstest::spec_error(mask("grey8.png", R"({"8": "a"})"), dir.string()).find("the mask uses pixel value 7 that is not mapped"), std::string::npos);
+  EXPECT_EQ(wstest::spec_error(mask("grey8.png"), dir.string()), "");
   std::filesystem::remove_all(dir);
 }
 
@@ -183,8 +175,8 @@ TEST(SpecScatter, AbsentOrEmptySectionMeansNoSpecies) {
   const auto w = wstest::spec_from(kWorld + "}");
   EXPECT_TRUE(w.scatter.species.empty());
   EXPECT_FALSE(w.scatter.write_rejected);
-  EXPECT_EQ(error_of(kWorld + R"(, "scatter": {}})"), "");
-  EXPECT_EQ(error_of(with_species("")), "");
+  EXPECT_EQ(wstest::spec_error(kWorld + R"(, "scatter": {}})"), "");
+  EXPECT_EQ(wstest::spec_error(with_species("")), "");
 }
 
 TEST(SpecScatter, DefaultsOfAMinimalSpecies) {
@@ -330,7 +322,7 @@ TEST(SpecScatter, DensityMasksAre8Or16BitGrayscale) {
   EXPECT_EQ(m.at(1, 1), 65535);
   ASSERT_EQ(w.inputs.size(), 1u);
   EXPECT_EQ(w.inputs[0].path, "m16.png");
-  const std::string msg = error_of(pine(R"("density": 40)", R"("density": 40, "density_mask": "rgb.png")"), dir.string());
+  const std::string msg = wstest::spec_error(pine(R"("density": 40)", R"("density": 40, "density_mask": "rgb.png")"), dir.string());
   EXPECT_NE(msg.find("/scatter/species/0/density_mask: " + (dir / "rgb.png").string() +
                      ": expected an 8- or 16-bit grayscale PNG, got 8-bit with 3 channel(s)"), std::string::npos) << msg;
   std::filesystem::remove_all(dir);
@@ -425,17 +417,17 @@ TEST(SpecScatter, BadSpeciesAreRefusedNamingTheField) {
       {"scatter not an object", kWorld + R"(, "scatter": []})", "test.json: /scatter: expected an object, got an array of 0"},
   };
   for (const auto& c : cases) {
-    const std::string msg = error_of(c.json, d);
+    const std::string msg = wstest::spec_error(c.json, d);
     EXPECT_NE(msg.find(c.expect), std::string::npos) << c.name << "\n  wanted: " << c.expect << "\n  got:    " << msg;
   }
   // The good species itself, with a file asset, is valid: the cases fail for their one edit.
-  EXPECT_EQ(error_of(pine("builtin:tree", "pine.glb"), d), "");
-  EXPECT_EQ(error_of(with_species(kPine), d), "");
+  EXPECT_EQ(wstest::spec_error(pine("builtin:tree", "pine.glb"), d), "");
+  EXPECT_EQ(wstest::spec_error(with_species(kPine), d), "");
   std::filesystem::remove_all(dir);
 }
 
 TEST(SpecScatter, EveryScatterProblemIsReportedAtOnce) {
-  const std::string msg = error_of(pine(R"("density": 40)", R"("density": -1, "spacing": 0, "slope": [40, 10], "colide": true)"));
+  const std::string msg = wstest::spec_error(pine(R"("density": 40)", R"("density": -1, "spacing": 0, "slope": [40, 10], "colide": true)"));
   EXPECT_NE(msg.find("/scatter/species/0/density: "), std::string::npos) << msg;
   EXPECT_NE(msg.find("/scatter/species/0/spacing: "), std::string::npos) << msg;
   EXPECT_NE(msg.find("/scatter/species/0/slope: "), std::string::npos) << msg;

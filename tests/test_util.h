@@ -3,18 +3,51 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
 
+#include <nlohmann/json.hpp>
+
+#include "mesh/error.h"
 #include "pipeline/spec.h"
 
 namespace wstest {
 
 inline worldsmith::pipeline::WorldSpec spec_from(const std::string& json, const std::string& base_dir = ".") {
   return worldsmith::pipeline::parse_world_spec(json, "test.json", base_dir);
+}
+
+// The spec's refusal ("" when it is valid); any other exception is the test's failure.
+inline std::string spec_error(const std::string& json, const std::string& base_dir = ".") {
+  try {
+    spec_from(json, base_dir);
+  } catch (const worldsmith::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// A GLB of a JSON text and a BIN chunk (each padded as the format asks; no BIN chunk when empty).
+inline std::string glb_of(std::string json, std::string bin) {
+  while (json.size() % 4) json += ' ';
+  while (bin.size() % 4) bin += '\0';
+  std::string glb = "glTF";
+  auto u32 = [&](std::uint32_t v) { glb.append(reinterpret_cast<const char*>(&v), 4); };
+  u32(2), u32(std::uint32_t(12 + 8 + json.size() + (bin.empty() ? 0 : 8 + bin.size())));
+  u32(std::uint32_t(json.size())), u32(0x4E4F534Au), glb += json;
+  if (!bin.empty()) u32(std::uint32_t(bin.size())), u32(0x004E4942u), glb += bin;
+  return glb;
+}
+
+// A GLB's JSON chunk and its BIN chunk (empty when it has none).
+inline std::pair<nlohmann::json, std::string> glb_chunks(const std::string& glb) {
+  auto u32 = [&](std::size_t at) { std::uint32_t v; std::memcpy(&v, glb.data() + at, 4); return v; };
+  const std::size_t json_len = u32(12), bin_at = 20 + json_len;
+  return {nlohmann::json::parse(glb.substr(20, json_len)), glb.size() > bin_at + 8 ? glb.substr(bin_at + 8, u32(bin_at)) : std::string()};
 }
 
 // The thesis's plains (table 5.1) west of its mountains (table 5.2), 100 m per amplitude unit.
