@@ -18,7 +18,21 @@ namespace worldsmith::mesh {
 
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+// CGAL's exact predicates, except that four cocircular points keep the
+// diagonal they have: CGAL would break the tie by a symbolic perturbation
+// (flipping to whichever diagonal the points' order picks), which on a
+// heightfield's lattice, where such ties are everywhere, turns diagonals away
+// from the sample just inserted and costs 5 to 8 % more vertices for the same
+// error (measured on the DEM in tests/data/dem, and with hmm's own flip rule).
+struct Kernel : CGAL::Exact_predicates_inexact_constructions_kernel {
+  struct Side_of_oriented_circle_2 {
+    CGAL::Oriented_side operator()(const Point_2& p, const Point_2& q, const Point_2& r, const Point_2& t) const {
+      const CGAL::Oriented_side side = CGAL::Exact_predicates_inexact_constructions_kernel::Side_of_oriented_circle_2()(p, q, r, t);
+      return side == CGAL::ON_ORIENTED_BOUNDARY ? CGAL::ON_NEGATIVE_SIDE : side;
+    }
+  };
+  Side_of_oriented_circle_2 side_of_oriented_circle_2_object() const { return {}; }
+};
 
 // The face's worst interior sample, and a stamp that changes whenever the face
 // is rescanned so that queue entries for its old shape are recognised as stale.

@@ -312,30 +312,33 @@ TEST(Gltf, TerrainShowsItsBiotopeColoursAndRoadsAreAsphalt) {
   fs::remove_all(dir);
 }
 
-// A real DEM (integer metres, 840 m of relief; tests/data/dem). The mesher puts
-// vertex heights on the file's grid and measures errors from there, so it may
-// use the whole bound: errors exactly at it (common with integer heights) are
-// kept, as hmm keeps them. hmm (greedy insertion) makes 231,890 triangles at
-// 1 m here; the margin the mesher used to keep cost +9 %.
+// A real DEM (integer metres, 840 m of relief; tests/data/dem), at bounds hit
+// exactly by integer heights (1, 10 m) and not (4.2 m), against hmm's triangle
+// counts on the same DEM (docs/PERFORMANCE.md). Errors are true maxima of
+// the decoded file. Before cocircular samples kept their diagonal the 4.2 m
+// mesh had 1.052x hmm's triangles.
 TEST(Gltf, RealDemMeshesToItsBoundWithinTwoPercentOfHmm) {
   const auto dir = wstest::scratch("gltf-dem");
   const std::string dem = WORLDSMITH_SOURCE_DIR "/tests/data/dem/jacksboro_fault_dem.png";
-  const auto r = wstest::run("mesh " + dem + " --z-range 236 65771 --max-error 1 -q -o " + (dir / "d.glb").string());
-  ASSERT_EQ(r.status, 0) << r.output;
   const auto image = exporters::read_png(dem);
   mesh::Heightfield f(image.width, image.height, 1.0, 0.0, 0.0);
   for (int row = 0; row < image.height; ++row)  // row 0 is the north edge
     for (int i = 0; i < image.width; ++i)
       f.at(i, image.height - 1 - row) = float(236 + image.values[std::size_t(row) * std::size_t(image.width) + std::size_t(i)]);
-  std::vector<std::array<double, 3>> all;
-  std::vector<mesh::Triangle> tris;
-  for (const auto& n : exporters::read_glb(wstest::read_file(dir / "d.glb"), "d.glb")) {
-    const auto w = world_positions(n);
-    const auto base = std::uint32_t(all.size());
-    all.insert(all.end(), w.begin(), w.end());
-    for (auto t : triangles_of(n.mesh.indices)) tris.push_back({base + t[0], base + t[1], base + t[2]});
+  for (const auto& [bound, hmm] : {std::pair{1.0, 231890}, std::pair{4.2, 132672}, std::pair{10.0, 56817}}) {
+    const auto r = wstest::run("mesh " + dem + " --z-range 236 65771 --max-error " + std::to_string(bound) + " -q -o " +
+                               (dir / "d.glb").string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    std::vector<std::array<double, 3>> all;
+    std::vector<mesh::Triangle> tris;
+    for (const auto& n : exporters::read_glb(wstest::read_file(dir / "d.glb"), "d.glb")) {
+      const auto w = world_positions(n);
+      const auto base = std::uint32_t(all.size());
+      all.insert(all.end(), w.begin(), w.end());
+      for (auto t : triangles_of(n.mesh.indices)) tris.push_back({base + t[0], base + t[1], base + t[2]});
+    }
+    EXPECT_LE(wstest::brute_force_error_world(f, all, tris), bound * (1.0 + 1e-9)) << bound << " m";
+    EXPECT_LE(double(tris.size()), 1.02 * hmm) << tris.size() << " triangles at " << bound << " m";
   }
-  EXPECT_LE(wstest::brute_force_error_world(f, all, tris), 1.0 + 1e-9);
-  EXPECT_LE(double(tris.size()), 1.02 * 231890) << tris.size() << " triangles";
   fs::remove_all(dir);
 }
