@@ -39,6 +39,7 @@ find_package(draco REQUIRED)
 find_package(meshoptimizer REQUIRED)
 
 add_subdirectory(mesh)
+add_subdirectory(terrain)
 add_subdirectory(roads)
 add_subdirectory(scatter)
 add_subdirectory(exporters)

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "mesh/heightfield.h"
-#include "pipeline/noise.h"
+#include "terrain/noise.h"
 
 namespace worldsmith::bench {
 
@@ -19,7 +19,7 @@ inline std::vector<std::uint16_t> fbm_heightmap16(int size) {
     for (int i = 0; i < size; ++i) {
       double z = 0, amp = 1.0, freq = 1.0 / 1024.0;
       for (int o = 0; o < 8; ++o, amp *= 0.5, freq *= 2.0)
-        z += amp * pipeline::noise_at(pipeline::NoiseBasis::perlin, 1000u + std::uint32_t(o), float(i * freq), float(j * freq));
+        z += amp * terrain::noise_at(terrain::NoiseBasis::perlin, 1000u + std::uint32_t(o), float(i * freq), float(j * freq));
       h[std::size_t(j) * std::size_t(size) + std::size_t(i)] = float(z);
     }
   });

@@ -13,7 +13,7 @@
 #include "qa/qa.h"
 #include "pipeline/road_network.h"
 #include "pipeline/scatter_stage.h"
-#include "pipeline/terrain.h"
+#include "terrain/terrain.h"
 #include "pipeline/terrain_meshes.h"
 #include "worldsmith_version.h"
 
@@ -35,8 +35,8 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   // the output directory (held from here on) before any work.
   std::vector<scatter::Asset> assets = load_scatter_assets(spec);
   exporters::OutputDir out(options.out_dir, exporters::OutputDir::Build{});
-  Terrain terrain;
-  timed("terrain", [&] { terrain = generate_terrain(spec, options.tile_size, [&](double f) { log.progress(f); }); });
+  terrain::Terrain terrain;
+  timed("terrain", [&] { terrain = terrain::generate_terrain(terrain_params(spec), options.tile_size, [&](double f) { log.progress(f); }); });
 
   const auto layout = *exporters::landscape_layout(spec.width, spec.height);
   const MeshesSpec& ms = spec.exports.meshes;

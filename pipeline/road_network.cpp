@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "mesh/error.h"
-#include "pipeline/noise.h"
+#include "terrain/noise.h"
 #include "roads/plan.h"
 
 namespace worldsmith::pipeline {
@@ -21,7 +21,7 @@ const char* planner_name(RoadPlanner p) {
 }
 
 // Cost multipliers per sample for the biotopes a road avoids, by their blend weights.
-std::vector<float> avoid_penalty(const RoadSpec& r, const Terrain& t) {
+std::vector<float> avoid_penalty(const RoadSpec& r, const terrain::Terrain& t) {
   if (r.avoid.empty()) return {};
   std::vector<float> p(t.heights.size(), 1.0f);
   for (std::size_t s = 0; s < p.size(); ++s) {
@@ -39,9 +39,9 @@ std::vector<roads::Vec2> manual_points(const RoadSpec& r, std::size_t index) {
   std::vector<roads::Vec2> p(r.points.begin(), r.points.end());
   if (r.tangent_jitter <= 0.0) return p;
   auto guide = [&](const roads::Vec2& end, const roads::Vec2& next, std::uint32_t which) {
-    const std::uint32_t h = hash3(std::uint32_t(r.seed), std::uint32_t(index), which);
+    const std::uint32_t h = terrain::hash3(std::uint32_t(r.seed), std::uint32_t(index), which);
     const double angle = double(h) / 4294967296.0 * 2.0 * 3.14159265358979323846;
-    const double len = r.tangent_jitter * double(hash3(std::uint32_t(r.seed), std::uint32_t(index), which + 2)) / 4294967296.0;
+    const double len = r.tangent_jitter * double(terrain::hash3(std::uint32_t(r.seed), std::uint32_t(index), which + 2)) / 4294967296.0;
     return roads::Vec2{2 * end[0] - next[0] + len * std::cos(angle), 2 * end[1] - next[1] + len * std::sin(angle)};
   };
   p.insert(p.begin(), guide(p[0], p[1], 0));
@@ -109,7 +109,7 @@ std::vector<std::vector<roads::Vec2>> split_at_crossings(const std::vector<roads
 
 }  // namespace
 
-RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile_quads, const std::function<void(double)>& progress) {
+RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain, int tile_quads, const std::function<void(double)>& progress) {
   RoadNetwork net;
   if (spec.roads.empty()) return net;
   mesh::Heightfield& f = terrain.heights;

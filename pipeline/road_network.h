@@ -7,7 +7,7 @@
 
 #include "mesh/tin.h"
 #include "pipeline/spec.h"
-#include "pipeline/terrain.h"
+#include "terrain/terrain.h"
 #include "roads/carve.h"
 #include "roads/road.h"
 
@@ -25,7 +25,7 @@ struct RoadNetwork {
 // as existing roads), builds their decks split at the mesh tile lines of
 // `tile_quads`, and carves terrain.heights. InputError (naming the road) when
 // a road cannot be planned within its grade limit or its deck cannot be built.
-RoadNetwork build_road_network(const WorldSpec& spec, Terrain& terrain, int tile_quads,
+RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain, int tile_quads,
                                const std::function<void(double)>& progress = {});
 
 }  // namespace worldsmith::pipeline

@@ -86,7 +86,7 @@ scatter::Asset load_asset(const SpeciesSpec& s, std::size_t k, const std::string
 
 // The density factor of one species per sample: its biotopes' blended weights,
 // times the noise and the mask.
-std::vector<float> density_map(const WorldSpec& spec, const SpeciesSpec& s, const Terrain& t) {
+std::vector<float> density_map(const WorldSpec& spec, const SpeciesSpec& s, const terrain::Terrain& t) {
   const int w = spec.width, h = spec.height;
   std::vector<float> map(std::size_t(w) * std::size_t(h), 0.0f);
   const auto& f = t.heights;
@@ -99,10 +99,10 @@ std::vector<float> density_map(const WorldSpec& spec, const SpeciesSpec& s, cons
     if (s.density_noise) {
       std::vector<float> xs(std::size_t(w), 0.0f), ys(std::size_t(w), float(f.y_of(j))), n(std::size_t(w), 0.0f);
       for (int i = 0; i < w; ++i) xs[std::size_t(i)] = float(f.x_of(i));
-      add_noise_layer(*s.density_noise, xs.data(), ys.data(), std::size_t(w), n.data());
+      terrain::add_noise_layer(*s.density_noise, xs.data(), ys.data(), std::size_t(w), n.data());
       for (int i = 0; i < w; ++i) row[i] *= std::clamp(0.5f + n[std::size_t(i)], 0.0f, 1.0f);
     }
-    if (const Raster& m = s.density_mask_raster; m.width > 0) {  // stretched over the world, north row first
+    if (const mesh::Image16& m = s.density_mask_raster; m.width > 0) {  // stretched over the world, north row first
       const double v = (h > 1 ? double(h - 1 - j) / double(h - 1) : 0.0) * double(m.height - 1);
       const int r0 = int(v), r1 = std::min(r0 + 1, m.height - 1);
       const double fv = v - r0;
@@ -181,7 +181,7 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
   return assets;
 }
 
-ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const Terrain& terrain,
+ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const terrain::Terrain& terrain,
                           const exporters::LandscapeSurface& landscape, std::string_view lod0_glb, std::string_view roads_glb,
                           const std::function<void(double)>& progress) {
   ScatterOutput out;

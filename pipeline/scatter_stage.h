@@ -10,7 +10,7 @@
 #include "exporters/manifest.h"
 #include "exporters/preview.h"
 #include "pipeline/spec.h"
-#include "pipeline/terrain.h"
+#include "terrain/terrain.h"
 #include "scatter/ground.h"
 #include "scatter/scatter.h"
 
@@ -40,7 +40,7 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec);
 // Makes each species' density map from the biotope weights, noise and mask,
 // and places every species on the ground.
 // Instances stand on the meshes (their Instance::position); ue_z puts them on `landscape`.
-ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const Terrain& terrain,
+ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const terrain::Terrain& terrain,
                           const exporters::LandscapeSurface& landscape, std::string_view lod0_glb, std::string_view roads_glb,
                           const std::function<void(double)>& progress = {});
 

@@ -213,9 +213,9 @@ std::array<std::uint8_t, 3> parse_color(Obj& o, const std::string& key, std::arr
   return def;
 }
 
-WarpSpec parse_warp(Ctx& ctx, const json* j, const std::string& path) {
+terrain::Warp parse_warp(Ctx& ctx, const json* j, const std::string& path) {
   Obj o(ctx, j, path);
-  WarpSpec w;
+  terrain::Warp w;
   w.amplitude = o.number("amplitude", 0.0, 0.0, 1e5, true);
   w.frequency = o.number("frequency", 0.005, 1e-7, 10.0);
   w.octaves = int(o.integer("octaves", 2, 1, 8));
@@ -225,19 +225,19 @@ WarpSpec parse_warp(Ctx& ctx, const json* j, const std::string& path) {
   return w;
 }
 
-const std::vector<std::pair<std::string, NoiseBasis>> kBases = {
-    {"perlin", NoiseBasis::perlin},   {"value", NoiseBasis::value},
-    {"simplex", NoiseBasis::simplex}, {"cellular", NoiseBasis::cellular_f1},
-    {"cellular_f1", NoiseBasis::cellular_f1}, {"cellular_f2_f1", NoiseBasis::cellular_f2f1}};
-const std::vector<std::pair<std::string, OctaveShape>> kShapes = {{"none", OctaveShape::plain},
-                                                                  {"turbulence", OctaveShape::turbulence},
-                                                                  {"ridged", OctaveShape::ridged},
-                                                                  {"billow", OctaveShape::billow}};
+const std::vector<std::pair<std::string, terrain::NoiseBasis>> kBases = {
+    {"perlin", terrain::NoiseBasis::perlin},   {"value", terrain::NoiseBasis::value},
+    {"simplex", terrain::NoiseBasis::simplex}, {"cellular", terrain::NoiseBasis::cellular_f1},
+    {"cellular_f1", terrain::NoiseBasis::cellular_f1}, {"cellular_f2_f1", terrain::NoiseBasis::cellular_f2f1}};
+const std::vector<std::pair<std::string, terrain::OctaveShape>> kShapes = {{"none", terrain::OctaveShape::plain},
+                                                                  {"turbulence", terrain::OctaveShape::turbulence},
+                                                                  {"ridged", terrain::OctaveShape::ridged},
+                                                                  {"billow", terrain::OctaveShape::billow}};
 
-NoiseSpec parse_noise(Ctx& ctx, const json* j, const std::string& path) {
+terrain::NoiseLayer parse_noise(Ctx& ctx, const json* j, const std::string& path) {
   Obj o(ctx, j, path);
-  NoiseSpec n;
-  n.basis = o.choice("type", kBases, NoiseBasis::perlin);
+  terrain::NoiseLayer n;
+  n.basis = o.choice("type", kBases, terrain::NoiseBasis::perlin);
   n.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
   n.octaves = int(o.integer("octaves", 1, 1, 24));
   n.amplitude = o.number("amplitude", 1.0, -1e5, 1e5);
@@ -245,7 +245,7 @@ NoiseSpec parse_noise(Ctx& ctx, const json* j, const std::string& path) {
   n.frequency = o.number("frequency", 0.01, 1e-7, 10.0);
   n.lacunarity = o.number("lacunarity", 2.0, 0.01, 8.0);
   n.offset = o.pair("offset", {0.0, 0.0}, -1e7, 1e7);
-  n.modifier = o.choice("modifier", kShapes, OctaveShape::plain);
+  n.modifier = o.choice("modifier", kShapes, terrain::OctaveShape::plain);
   if (o.has("cutoff")) n.cutoff = o.number("cutoff", 0.0, -1e6, 1e6);
   if (o.has("inverted_cutoff")) n.inverted_cutoff = o.number("inverted_cutoff", 0.0, -1e6, 1e6);
   if (n.cutoff && n.inverted_cutoff && *n.cutoff > *n.inverted_cutoff)
@@ -256,7 +256,7 @@ NoiseSpec parse_noise(Ctx& ctx, const json* j, const std::string& path) {
     else
       for (std::size_t i = 0; i < ov->size(); ++i) {
         Obj e(ctx, &(*ov)[i], o.at("octave_overrides") + "/" + std::to_string(i));
-        OctaveOverride x;
+        terrain::OctaveOverride x;
         x.octave = int(e.integer("octave", 0, 0, std::max(0, n.octaves - 1), true));
         if (e.has("amplitude")) x.amplitude = e.number("amplitude", 0.0, -1e5, 1e5);
         if (e.has("frequency")) x.frequency = e.number("frequency", 0.01, 1e-7, 10.0);
@@ -266,8 +266,8 @@ NoiseSpec parse_noise(Ctx& ctx, const json* j, const std::string& path) {
   return n;
 }
 
-std::vector<NoiseSpec> parse_noise_stack(Ctx& ctx, const json* j, const std::string& path) {
-  std::vector<NoiseSpec> stack;
+std::vector<terrain::NoiseLayer> parse_noise_stack(Ctx& ctx, const json* j, const std::string& path) {
+  std::vector<terrain::NoiseLayer> stack;
   if (!j) {
     ctx.expected(path, "a noise object or an array of them", nullptr);
   } else if (j->is_array()) {
@@ -312,9 +312,9 @@ void check_image_size(const std::string& file, int width, int height) {
                      std::to_string(width) + " x " + std::to_string(height));
 }
 
-Raster read_raster(Ctx& ctx, const std::string& path, const std::string& file, RasterFormat format, std::string* sha) {
+mesh::Image16 read_raster(Ctx& ctx, const std::string& path, const std::string& file, RasterFormat format, std::string* sha) {
   const std::filesystem::path p = resolve(ctx, file);
-  Raster r;
+  mesh::Image16 r;
   if (!regular_input_file(ctx, path, p)) return r;
   try {
     // Headers first: the format and the size are checked before anything the size claims is allocated.
@@ -349,12 +349,12 @@ Raster read_raster(Ctx& ctx, const std::string& path, const std::string& file, R
     *sha = exporters::file_sha256_hex(p.string());
   } catch (const InputError& e) {
     ctx.error(path, e.what());
-    r = Raster{};
+    r = mesh::Image16{};
   }
   return r;
 }
 
-int biotope_index(Ctx& ctx, const std::vector<BiotopeSpec>& biotopes, const json* v, const std::string& path) {
+int biotope_index(Ctx& ctx, const std::vector<terrain::Biotope>& biotopes, const json* v, const std::string& path) {
   std::vector<std::string> names;
   for (auto& b : biotopes) names.push_back(b.name);
   if (v && v->is_string()) {
@@ -367,8 +367,8 @@ int biotope_index(Ctx& ctx, const std::vector<BiotopeSpec>& biotopes, const json
   return 0;
 }
 
-NoiseSpec default_noise(std::int64_t seed, int octaves, double amplitude, double frequency) {
-  NoiseSpec n;
+terrain::NoiseLayer default_noise(std::int64_t seed, int octaves, double amplitude, double frequency) {
+  terrain::NoiseLayer n;
   n.seed = seed;
   n.octaves = octaves;
   n.amplitude = amplitude;
@@ -500,29 +500,29 @@ void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w)
 }
 
 void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
-  LayoutSpec& l = w.layout;
+  terrain::Layout& l = w.layout;
   Obj o(ctx, j, path);
   l.kind = o.choice("type",
-                    std::vector<std::pair<std::string, LayoutKind>>{{"random_voronoi", LayoutKind::random_voronoi},
-                                                                    {"manual_voronoi", LayoutKind::manual_voronoi},
-                                                                    {"tile_grid", LayoutKind::tile_grid},
-                                                                    {"mask", LayoutKind::mask},
-                                                                    {"climate", LayoutKind::climate}},
-                    LayoutKind::random_voronoi);
+                    std::vector<std::pair<std::string, terrain::LayoutKind>>{{"random_voronoi", terrain::LayoutKind::random_voronoi},
+                                                                    {"manual_voronoi", terrain::LayoutKind::manual_voronoi},
+                                                                    {"tile_grid", terrain::LayoutKind::tile_grid},
+                                                                    {"mask", terrain::LayoutKind::mask},
+                                                                    {"climate", terrain::LayoutKind::climate}},
+                    terrain::LayoutKind::random_voronoi);
   if (j && o.ok() && !o.has("type")) ctx.expected(o.at("type"), "a layout type", nullptr);
   if (const json* bw = o.get("border_warp")) {
-    if (l.kind == LayoutKind::mask || l.kind == LayoutKind::climate)
+    if (l.kind == terrain::LayoutKind::mask || l.kind == terrain::LayoutKind::climate)
       ctx.error(o.at("border_warp"), "applies to random_voronoi, manual_voronoi and tile_grid layouts only");
     else
       l.border_warp = parse_warp(ctx, bw, o.at("border_warp"));
   }
   const double x1 = w.origin[0] + (w.width - 1) * w.spacing, y1 = w.origin[1] + (w.height - 1) * w.spacing;
   switch (l.kind) {
-    case LayoutKind::random_voronoi:
+    case terrain::LayoutKind::random_voronoi:
       l.count = int(o.integer("count", 16, 1, 4096));
       l.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
       break;
-    case LayoutKind::manual_voronoi: {
+    case terrain::LayoutKind::manual_voronoi: {
       const json* s = o.get("sites");
       if (!s || !s->is_array() || s->empty()) {
         ctx.expected(o.at("sites"), "a non-empty array of {x, y, biotope}", s);
@@ -530,7 +530,7 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       }
       for (std::size_t i = 0; i < s->size(); ++i) {
         Obj e(ctx, &(*s)[i], o.at("sites") + "/" + std::to_string(i));
-        Site site;
+        terrain::Site site;
         site.x = e.number("x", 0.0, w.origin[0], x1, true);
         site.y = e.number("y", 0.0, w.origin[1], y1, true);
         site.biotope = biotope_index(ctx, w.biotopes, e.get("biotope"), e.at("biotope"));
@@ -538,7 +538,7 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       }
       break;
     }
-    case LayoutKind::tile_grid: {
+    case terrain::LayoutKind::tile_grid: {
       const json* t = o.get("tiles");
       if (!t || !t->is_array() || t->empty() || !(*t)[0].is_array() || (*t)[0].empty()) {
         ctx.expected(o.at("tiles"), "a non-empty array of rows of biotope names (north row first)", t);
@@ -552,7 +552,7 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
           continue;
         }
         for (std::size_t c = 0; c < cols; ++c) {
-          Site site;
+          terrain::Site site;
           // Tile centres: the Voronoi cells of a regular lattice are exactly its tiles.
           site.x = w.origin[0] + (x1 - w.origin[0]) * (double(c) + 0.5) / double(cols);
           site.y = y1 - (y1 - w.origin[1]) * (double(r) + 0.5) / double(rows);
@@ -562,7 +562,7 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       }
       break;
     }
-    case LayoutKind::mask: {
+    case terrain::LayoutKind::mask: {
       l.mask_path = o.string("image", "", true);
       l.mask_biotope_of_value.assign(256, -1);
       const json* vals = o.get("values");
@@ -594,8 +594,8 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       }
       break;
     }
-    case LayoutKind::climate: {
-      ClimateSpec& c = l.climate;
+    case terrain::LayoutKind::climate: {
+      terrain::ClimateModel& c = l.climate;
       c.sea_level_temperature_c = o.number("sea_level_temperature_c", 15.0, -100.0, 100.0);
       c.lapse_rate_c_per_km = o.number("lapse_rate_c_per_km", 6.5, 0.0, 50.0);
       c.latitude_gradient_c_per_km = o.number("latitude_gradient_c_per_km", 0.0, -1000.0, 1000.0);
@@ -806,7 +806,7 @@ void parse_scatter(Ctx& ctx, const json* j, const std::string& path, WorldSpec& 
 }
 
 // Heights a noise layer can reach: every octave at most its amplitude either way.
-double noise_reach(const NoiseSpec& n) {
+double noise_reach(const terrain::NoiseLayer& n) {
   double reach = 0.0, amplitude = std::fabs(n.amplitude);
   for (int k = 0; k < n.octaves; ++k, amplitude *= n.persistence) {
     double a = amplitude;
@@ -911,7 +911,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
       for (std::size_t i = 0; i < biotopes->size(); ++i) {
         const std::string bp = o.at("biotopes") + "/" + std::to_string(i);
         Obj b(ctx, &(*biotopes)[i], bp);
-        BiotopeSpec bt;
+        terrain::Biotope bt;
         bt.name = b.string("name", "biotope" + std::to_string(i), true);
         if (!std::all_of(bt.name.begin(), bt.name.end(), [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; }))
           ctx.expected(b.at("name"), "a name of letters, digits, '_' and '-' (it names a file)", b.get("name"));
@@ -923,12 +923,12 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         bt.color = parse_color(b, "color", bt.color);
         bt.base_height = b.number("base_height", 0.0, -1e5, 1e5);
         bt.height_scale = b.number("height_scale", 1.0, -1e4, 1e4);
-        bt.base_mode = b.choice("base", std::vector<std::pair<std::string, BaseMode>>{{"add", BaseMode::add}, {"replace", BaseMode::replace}},
-                                BaseMode::add);
+        bt.base_mode = b.choice("base", std::vector<std::pair<std::string, terrain::BaseMode>>{{"add", terrain::BaseMode::add}, {"replace", terrain::BaseMode::replace}},
+                                terrain::BaseMode::add);
         bt.noise = parse_noise_stack(ctx, b.get("noise"), b.at("noise"));
         if (const json* c = b.get("climate")) {
           Obj co(ctx, c, b.at("climate"));
-          bt.climate = ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true), co.number("moisture", 0.5, 0.0, 1.0, true)};
+          bt.climate = terrain::ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true), co.number("moisture", 0.5, 0.0, 1.0, true)};
         }
         w.biotopes.push_back(std::move(bt));
       }
@@ -936,7 +936,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
 
     if (const json* base = o.get("base_heightmap")) {
       Obj bo(ctx, base, o.at("base_heightmap"));
-      BaseHeightmapSpec b;
+      terrain::BaseHeightmap b;
       b.path = bo.string("path", "", true);
       b.range_m = bo.pair("range_m", {0.0, 1.0}, -1e5, 1e5, true);
       if (b.range_m[1] <= b.range_m[0]) ctx.expected(bo.at("range_m"), "[min, max] with max > min", bo.get("range_m"));
@@ -953,9 +953,9 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
 
     if (const json* bl = o.get("blend")) {
       Obj b(ctx, bl, o.at("blend"));
-      BlendSpec& s = w.blend;
-      s.mode = b.choice("mode", std::vector<std::pair<std::string, BlendMode>>{{"smooth", BlendMode::smooth}, {"gaussian", BlendMode::gaussian}},
-                        BlendMode::smooth);
+      terrain::Blend& s = w.blend;
+      s.mode = b.choice("mode", std::vector<std::pair<std::string, terrain::BlendMode>>{{"smooth", terrain::BlendMode::smooth}, {"gaussian", terrain::BlendMode::gaussian}},
+                        terrain::BlendMode::smooth);
       s.width = b.number("width", 120.0, 0.0, 1e5);
       s.kernel = int(b.integer("kernel", 3, 1, 31));
       if (s.kernel % 2 == 0) ctx.expected(b.at("kernel"), "an odd kernel size", b.get("kernel"));
@@ -1051,5 +1051,10 @@ WorldSpec load_world_spec(const std::string& path) {
 }
 
 WorldSpec default_world_spec() { return parse_world_spec(default_world_json(), "default.json", "."); }
+
+terrain::TerrainParams terrain_params(const WorldSpec& spec) {
+  return {spec.width, spec.height, spec.spacing, spec.origin, &spec.biotopes, &spec.layout, &spec.blend,
+          spec.base_heightmap ? &*spec.base_heightmap : nullptr};
+}
 
 }  // namespace worldsmith::pipeline

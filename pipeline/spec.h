@@ -6,110 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "mesh/huge_pages.h"
-#include "pipeline/noise.h"
+#include "mesh/image.h"
+#include "terrain/terrain.h"
 
 namespace worldsmith::pipeline {
-
-struct OctaveOverride {
-  int octave = 0;
-  std::optional<double> amplitude, frequency;
-};
-
-struct WarpSpec {
-  double amplitude = 0.0;  // metres of displacement at most per octave sum
-  double frequency = 0.005;
-  int octaves = 2;
-  double persistence = 0.5, lacunarity = 2.0;
-  std::int64_t seed = 0;
-};
-
-// One fBm layer of a biotope's noise stack.
-struct NoiseSpec {
-  NoiseBasis basis = NoiseBasis::perlin;
-  std::int64_t seed = 0;
-  int octaves = 1;
-  double amplitude = 1.0;     // metres, first octave
-  double persistence = 0.5;   // amplitude factor per octave
-  double frequency = 0.01;    // cycles per metre, first octave
-  double lacunarity = 2.0;    // frequency factor per octave
-  std::array<double, 2> offset{0.0, 0.0};  // metres added to the sampling position
-  OctaveShape modifier = OctaveShape::plain;
-  std::optional<double> cutoff;           // values below become this (metres)
-  std::optional<double> inverted_cutoff;  // values above become this (metres)
-  std::optional<WarpSpec> domain_warp;
-  std::vector<OctaveOverride> octave_overrides;
-};
-
-enum class BaseMode { add, replace };
-
-struct ClimatePoint {
-  double temperature_c = 10.0;
-  double moisture = 0.5;  // 0 dry .. 1 wet
-};
-
-struct BiotopeSpec {
-  std::string name;
-  std::array<std::uint8_t, 3> color{128, 128, 128};
-  double base_height = 0.0;   // metres
-  double height_scale = 1.0;  // multiplies the noise stack
-  std::vector<NoiseSpec> noise;
-  BaseMode base_mode = BaseMode::add;  // with a base heightmap: add to it or replace it
-  std::optional<ClimatePoint> climate;
-};
-
-// A decoded single-channel image, rows top (north) to bottom.
-struct Raster {
-  int width = 0, height = 0;
-  mesh::BigVector<std::uint16_t> values;
-  std::uint16_t at(int x, int y) const { return values[std::size_t(y) * std::size_t(width) + std::size_t(x)]; }
-};
-
-struct Site {
-  double x = 0.0, y = 0.0;  // metres
-  int biotope = 0;
-};
-
-enum class LayoutKind { random_voronoi, manual_voronoi, tile_grid, mask, climate };
-
-struct ClimateSpec {
-  double sea_level_temperature_c = 15.0;
-  double lapse_rate_c_per_km = 6.5;
-  double latitude_gradient_c_per_km = 0.0;  // cooling per km northwards
-  double temperature_span_c = 40.0;         // one unit of climate distance
-  double blend_width = 0.08;                // in climate units
-  NoiseSpec altitude;                       // metres; ignored with a base heightmap
-  NoiseSpec moisture;                       // mapped to 0..1
-};
-
-struct LayoutSpec {
-  LayoutKind kind = LayoutKind::random_voronoi;
-  int count = 16;          // random_voronoi
-  std::int64_t seed = 0;   // random_voronoi
-  std::vector<Site> sites;  // manual_voronoi and tile_grid (tile centres)
-  std::string mask_path;   // mask: as written in the spec
-  Raster mask;             // mask: decoded at validation
-  std::vector<int> mask_biotope_of_value;  // 256 entries, -1 unmapped
-  std::optional<WarpSpec> border_warp;
-  ClimateSpec climate;
-};
-
-enum class BlendMode { smooth, gaussian };
-
-struct BlendSpec {
-  BlendMode mode = BlendMode::smooth;
-  double width = 120.0;  // metres, smooth mode
-  int kernel = 3;        // gaussian: kernel size (odd)
-  double sigma = 1.0;    // gaussian: in samples
-  int range = 30;        // gaussian: samples either side of a border that get filtered
-  int passes = 20;
-};
-
-struct BaseHeightmapSpec {
-  std::string path;  // as written in the spec
-  std::array<double, 2> range_m{0.0, 1.0};  // metres that values 0 and 65535 stand for
-  Raster raster;     // decoded at validation, so a bad file is bad input
-};
 
 // One terrain mesh LOD: a maximum vertical error (metres) or a triangle budget.
 struct MeshLodSpec {
@@ -173,9 +73,9 @@ struct SpeciesSpec {
   std::vector<std::pair<int, double>> biotopes;  // biotope index, density factor (the weights blend them)
   double density = 0.0;                 // instances per hectare where the biotope weights sum to 1
   std::optional<std::int64_t> count;    // instead of density: this many in the world (fewer if the rules refuse)
-  std::optional<NoiseSpec> density_noise;  // density factor clamp(0.5 + noise, 0, 1)
+  std::optional<terrain::NoiseLayer> density_noise;  // density factor clamp(0.5 + noise, 0, 1)
   std::string density_mask, density_mask_path;  // optional grayscale PNG over the world, north up
-  Raster density_mask_raster;           // decoded at validation (values 0..65535)
+  mesh::Image16 density_mask_raster;           // decoded at validation (values 0..65535)
   double spacing = 1.0;                 // metres between two instances of this species
   double spacing_others = 0.0;          // metres from instances of species placed before it
   Interval slope_deg{0.0, 90.0};        // of the surface the instance stands on
@@ -208,16 +108,19 @@ struct WorldSpec {
   int width = 2017, height = 2017;  // samples
   double spacing = 1.0;             // metres
   std::array<double, 2> origin{0.0, 0.0};
-  std::vector<BiotopeSpec> biotopes;
-  LayoutSpec layout;
-  BlendSpec blend;
-  std::optional<BaseHeightmapSpec> base_heightmap;
+  std::vector<terrain::Biotope> biotopes;
+  terrain::Layout layout;
+  terrain::Blend blend;
+  std::optional<terrain::BaseHeightmap> base_heightmap;
   std::vector<RoadSpec> roads;
   ScatterSpec scatter;
   ExportSpec exports;
   std::vector<InputFile> inputs;  // files the spec refers to, for the manifest
   std::string normalised_json;  // sorted keys, no whitespace: what spec_sha256 hashes
 };
+
+// The terrain stage's view of a spec.
+terrain::TerrainParams terrain_params(const WorldSpec& spec);
 
 // Parses and validates a spec completely; throws InputError listing every problem
 // ("<source>: <json path>: expected ..., got ..."). `base_dir` resolves relative paths.

@@ -9,7 +9,7 @@
 #include "exporters/png.h"
 #include "exporters/preview.h"
 #include "mesh/error.h"
-#include "pipeline/terrain.h"
+#include "terrain/terrain.h"
 #include "test_util.h"
 
 using namespace worldsmith;
@@ -33,7 +33,7 @@ TEST(Landscape, EpicsRecommendedSizesGetEpicsLayout) {
 
 TEST(Landscape, HeightmapPngAndR16ReproduceEverySample) {
   const auto spec = wstest::spec_from(wstest::plains_beside_mountains(R"({"width": 80})", 253));
-  const auto t = pipeline::generate_terrain(spec, 64);
+  const auto t = terrain::generate_terrain(pipeline::terrain_params(spec), 64);
   const auto dir = wstest::scratch("roundtrip");
   OutputDir out(dir.string());
   const HeightEncoding enc = height_encoding_for(t.heights);
@@ -81,7 +81,7 @@ TEST(Landscape, WorldPartitionTilesAreTheHeightmapCut) {
   EXPECT_EQ(tl.tile_width, 1008);
   const auto spec = wstest::spec_from(R"({"size": 2017, "biotopes": [{"name": "a", "noise": {"amplitude": 50, "frequency": 0.01}}],
                                           "export": {"landscape": {"tiles": [2, 2]}}})");
-  const auto t = pipeline::generate_terrain(spec, 256);
+  const auto t = terrain::generate_terrain(pipeline::terrain_params(spec), 256);
   const auto dir = wstest::scratch("tiles");
   OutputDir out(dir.string());
   const HeightEncoding enc = height_encoding_for(t.heights);
@@ -105,7 +105,7 @@ TEST(Preview, DownsamplesToAtMostMaxSizeNorthUp) {
     {"name": "south", "color": "#ff0000", "noise": {"amplitude": 1}}, {"name": "north", "color": "#0000ff", "noise": {"amplitude": 1}}],
     "layout": {"type": "manual_voronoi", "sites": [{"x": 126, "y": 20, "biotope": "south"}, {"x": 126, "y": 230, "biotope": "north"}]},
     "blend": {"width": 10}})");
-  const auto t = pipeline::generate_terrain(spec, 64);
+  const auto t = terrain::generate_terrain(pipeline::terrain_params(spec), 64);
   const auto dir = wstest::scratch("preview");
   OutputDir out(dir.string());
   write_previews(out, t.heights, {{255, 0, 0}, {0, 0, 255}}, t.layers, 50);
@@ -132,7 +132,7 @@ TEST(Layouts, MaskImageAssignsBiotopesAndBlendsBorders) {
     "biotopes": [{"name": "flat", "noise": {"amplitude": 0.5}}, {"name": "high", "base_height": 80, "noise": {"amplitude": 0.5}}],
     "layout": {"type": "mask", "image": "mask.png", "values": {"10": "flat", "200": "high"}}, "blend": {"width": 40}})",
                                       dir.string());
-  const auto t = pipeline::generate_terrain(spec, 64);
+  const auto t = terrain::generate_terrain(pipeline::terrain_params(spec), 64);
   EXPECT_LT(t.heights.at(20, 100), 2.0f);
   EXPECT_GT(t.heights.at(230, 100), 78.0f);
   EXPECT_NEAR(t.heights.at(126, 100), 40.0f, 10.0f);
@@ -151,8 +151,8 @@ TEST(Layouts, BaseHeightmapIsAddedToOrReplaced) {
     return R"({"size": 127, "base_heightmap": {"path": "base.png", "range_m": [0, 65535]},
       "biotopes": [{"name": "a", "base": ")" + mode + R"(", "base_height": 3, "noise": {"amplitude": 0}}]})";
   };
-  const auto added = pipeline::generate_terrain(wstest::spec_from(spec_json("add"), dir.string()), 64);
-  const auto replaced = pipeline::generate_terrain(wstest::spec_from(spec_json("replace"), dir.string()), 64);
+  const auto added = terrain::generate_terrain(pipeline::terrain_params(wstest::spec_from(spec_json("add"), dir.string())), 64);
+  const auto replaced = terrain::generate_terrain(pipeline::terrain_params(wstest::spec_from(spec_json("replace"), dir.string())), 64);
   for (int i = 0; i < 127; i += 9) {
     EXPECT_FLOAT_EQ(added.heights.at(i, 40), float(i * 500 + 3));
     EXPECT_FLOAT_EQ(replaced.heights.at(i, 40), 3.0f);

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "mesh/tin.h"
-#include "pipeline/noise.h"
+#include "terrain/noise.h"
 
 namespace wstest {
 using namespace worldsmith;
@@ -19,7 +19,7 @@ inline mesh::Heightfield fbm_field(int size, double relief, std::uint32_t seed, 
     for (int i = 0; i < size; ++i) {
       double z = 0, amp = 0.5, freq = 4.0 / size;
       for (int o = 0; o < 8; ++o, amp *= 0.5, freq *= 2.0)
-        z += amp * pipeline::noise_at(pipeline::NoiseBasis::perlin, seed + std::uint32_t(o), float(i * freq), float(j * freq));
+        z += amp * terrain::noise_at(terrain::NoiseBasis::perlin, seed + std::uint32_t(o), float(i * freq), float(j * freq));
       f.at(i, j) = float(relief * z);
     }
   return f;

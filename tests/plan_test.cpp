@@ -8,7 +8,7 @@
 #include <functional>
 #include <stdexcept>
 
-#include "pipeline/noise.h"
+#include "terrain/noise.h"
 #include "roads/plan.h"
 #include "roads/profile.h"
 #include "roads/spline.h"
@@ -79,7 +79,7 @@ double ridges(double x, double y) {
 double hills(std::uint32_t seed, double x, double y) {
   double z = 0, amp = 15.0, freq = 1.0 / 256.0;
   for (int o = 0; o < 3; ++o, amp *= 0.5, freq *= 2.0)
-    z += amp * pipeline::noise_at(pipeline::NoiseBasis::perlin, seed + std::uint32_t(o), float(x * freq), float(y * freq));
+    z += amp * terrain::noise_at(terrain::NoiseBasis::perlin, seed + std::uint32_t(o), float(x * freq), float(y * freq));
   return z;
 }
 

@@ -35,7 +35,7 @@ TEST(Spec, GoodSpecAndDefaultWorldParse) {
   const auto d = pipeline::default_world_spec();
   EXPECT_EQ(d.width, 2017);
   EXPECT_GE(d.biotopes.size(), 4u);
-  EXPECT_EQ(d.layout.kind, pipeline::LayoutKind::random_voronoi);
+  EXPECT_EQ(d.layout.kind, terrain::LayoutKind::random_voronoi);
 }
 
 TEST(Spec, BadInputNamesTheFieldWhatWasExpectedAndWhatWasFound) {
@@ -247,7 +247,7 @@ TEST(SpecScatter, FullSpeciesParsesEveryField) {
   EXPECT_EQ(s.density, 12.5);
   EXPECT_FALSE(s.count);
   ASSERT_TRUE(s.density_noise);
-  EXPECT_EQ(s.density_noise->basis, pipeline::NoiseBasis::simplex);
+  EXPECT_EQ(s.density_noise->basis, terrain::NoiseBasis::simplex);
   EXPECT_EQ(s.density_noise->octaves, 2);
   EXPECT_EQ(s.density_noise->amplitude, 0.3);
   EXPECT_EQ(s.density_noise->frequency, 0.02);

@@ -7,22 +7,23 @@
 #include <cmath>
 #include <cstring>
 
-#include "pipeline/terrain.h"
+#include "terrain/terrain.h"
 #include "test_util.h"
 
 using namespace worldsmith;
 using namespace worldsmith::pipeline;
+using terrain::Terrain;
 
 namespace {
 
-bool same_bits(const Terrain& a, const Terrain& b) {
+bool same_bits(const terrain::Terrain& a, const Terrain& b) {
   if (a.heights.size() != b.heights.size() || a.layers != b.layers) return false;
   return std::memcmp(a.heights.data().data(), b.heights.data().data(), a.heights.size() * sizeof(float)) == 0;
 }
 
-Terrain whole(const WorldSpec& s) {
-  TerrainGenerator g(s);
-  Terrain t = g.allocate();
+terrain::Terrain whole(const WorldSpec& s) {
+  terrain::TerrainGenerator g(pipeline::terrain_params(s));
+  terrain::Terrain t = g.allocate();
   g.generate_tile({0, 0, s.width, s.height}, t);
   g.finish(t);
   return t;
@@ -44,23 +45,23 @@ const char* kFourBiotopes = R"({"size": 253,
 
 TEST(Terrain, TiledBuildEqualsWholeBuildBitForBit) {
   const WorldSpec s = wstest::spec_from(kFourBiotopes);
-  const Terrain ref = whole(s);
+  const terrain::Terrain ref = whole(s);
   for (int tile : {16, 37, 64, 100}) {
     for (int threads : {1, 2}) {
       tbb::global_control c(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-      EXPECT_TRUE(same_bits(ref, generate_terrain(s, tile))) << "tile " << tile << " threads " << threads;
+      EXPECT_TRUE(same_bits(ref, terrain::generate_terrain(pipeline::terrain_params(s), tile))) << "tile " << tile << " threads " << threads;
     }
   }
   // Reverse tile order, one thread: order never matters.
-  TerrainGenerator g(s);
-  Terrain t = g.allocate();
+  terrain::TerrainGenerator g(pipeline::terrain_params(s));
+  terrain::Terrain t = g.allocate();
   auto tiles = mesh::tile_grid(s.width, s.height, 50);
   for (auto it = tiles.rbegin(); it != tiles.rend(); ++it) g.generate_tile(it->core, t);
   EXPECT_TRUE(same_bits(ref, t));
 }
 
 TEST(Terrain, LayersSumTo255AndEveryBiotopeAppears) {
-  const Terrain t = whole(wstest::spec_from(kFourBiotopes));
+  const terrain::Terrain t = whole(wstest::spec_from(kFourBiotopes));
   std::vector<int> full(t.layers.size(), 0);
   int mixed = 0;
   for (std::size_t k = 0; k < t.heights.size(); ++k) {
@@ -80,7 +81,7 @@ TEST(Terrain, SameSpecAtFinerSpacingGivesSameTerrain) {
   // Frequencies are per metre: sample (2i, 2j) at 0.5 m is sample (i, j) at 1 m.
   std::string coarse = kFourBiotopes, fine = kFourBiotopes;
   fine.replace(fine.find("\"size\": 253"), 11, "\"size\": 505, \"spacing\": 0.5");
-  const Terrain a = whole(wstest::spec_from(coarse)), b = whole(wstest::spec_from(fine));
+  const terrain::Terrain a = whole(wstest::spec_from(coarse)), b = whole(wstest::spec_from(fine));
   double worst = 0.0;
   for (int j = 0; j < 253; ++j)
     for (int i = 0; i < 253; ++i) worst = std::max(worst, double(std::fabs(a.heights.at(i, j) - b.heights.at(2 * i, 2 * j))));
@@ -135,7 +136,7 @@ SlopeStats slope_stats(const Terrain& t, const std::vector<std::uint8_t>& band) 
 
 TEST(Terrain, SmoothBlendMeetsTheSlopeAndStepRequirement) {
   const WorldSpec s = wstest::spec_from(wstest::plains_beside_mountains(R"({"mode": "smooth", "width": 200})"));
-  const Terrain t = whole(s);
+  const terrain::Terrain t = whole(s);
   std::vector<std::uint8_t> band(t.heights.size());
   for (std::size_t k = 0; k < band.size(); ++k) band[k] = t.layers[1][k] != 0 && t.layers[1][k] != 255;
   ASSERT_GT(std::count(band.begin(), band.end(), 1), 505 * 60);
@@ -150,7 +151,7 @@ TEST(Terrain, ThesisGaussianBlendFailsTheSameRequirement) {
   // Table 4.1 (b): 3x3 kernel, sigma 1, range 30, 20 passes.
   const WorldSpec s =
       wstest::spec_from(wstest::plains_beside_mountains(R"({"mode": "gaussian", "kernel": 3, "sigma": 1.0, "range": 30, "passes": 20})"));
-  const Terrain t = whole(s);
+  const terrain::Terrain t = whole(s);
   // The band is what the filter touched: within 30 samples of the border.
   const int w = t.heights.width(), h = t.heights.height();
   std::vector<std::uint8_t> band(t.heights.size(), 0);
@@ -173,7 +174,7 @@ TEST(Terrain, BiotopeHeightIsOnlyEvaluatedWhereItHasWeight) {
   // the sample does not change it: heights far from the border equal the
   // single-biotope world's.
   const WorldSpec two = wstest::spec_from(wstest::plains_beside_mountains(R"({"width": 60})"));
-  const Terrain t = whole(two);
+  const terrain::Terrain t = whole(two);
   std::string only = wstest::plains_beside_mountains(R"({"width": 60})");
   only.replace(only.find("\"x\": 404"), 8, "\"x\": 101");  // both sites plains-side: mountains never win
   only.replace(only.find("\"biotope\": \"mountains\""), 22, "\"biotope\": \"plains\"");
@@ -186,7 +187,7 @@ TEST(Terrain, TileGridLayoutPutsEachBiotopeInItsTile) {
   const WorldSpec s = wstest::spec_from(R"({"size": 253,
     "biotopes": [{"name": "low", "base_height": 0, "noise": {"amplitude": 1}}, {"name": "high", "base_height": 100, "noise": {"amplitude": 1}}],
     "layout": {"type": "tile_grid", "tiles": [["low", "high"], ["high", "low"]]}, "blend": {"width": 20}})");
-  const Terrain t = whole(s);
+  const terrain::Terrain t = whole(s);
   // North-west (image top-left) is "low": sample (10, 242). South-west is "high".
   EXPECT_LT(t.heights.at(10, 242), 5.0f);
   EXPECT_GT(t.heights.at(10, 10), 95.0f);
@@ -201,7 +202,7 @@ TEST(Terrain, ClimateLayoutFollowsTemperatureWithAltitude) {
                  {"name": "cold", "noise": {"amplitude": 1}, "climate": {"temperature_c": -5, "moisture": 0.5}}],
     "layout": {"type": "climate", "latitude_gradient_c_per_km": 80,
                "altitude": {"amplitude": 0.001}, "moisture": {"amplitude": 0.001}}})");
-  const Terrain t = whole(s);
+  const terrain::Terrain t = whole(s);
   // 80 C per km northwards over 252 m: 15 C at the south edge, ~-5 C at the north edge.
   EXPECT_EQ(t.layers[0][std::size_t(5) * 253 + 100], 255);
   EXPECT_EQ(t.layers[1][std::size_t(250) * 253 + 100], 255);

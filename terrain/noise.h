@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace worldsmith::pipeline {
+namespace worldsmith::terrain {
 
 enum class NoiseBasis : int {
   value = 0,         // hashed lattice values, quintic interpolation
@@ -43,4 +43,4 @@ float noise_at(NoiseBasis basis, std::uint32_t seed, float x, float y);
 // Counter-based 32-bit hash of (a, b, c): how every seed in the program is derived.
 std::uint32_t hash3(std::uint32_t a, std::uint32_t b, std::uint32_t c);
 
-}  // namespace worldsmith::pipeline
+}  // namespace worldsmith::terrain

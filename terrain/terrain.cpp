@@ -1,6 +1,6 @@
 // Terrain generation: layouts (Voronoi, tile grid, mask, climate), smooth
 // partition-of-unity blending, the thesis's Gaussian mode, base heightmaps.
-#include "pipeline/terrain.h"
+#include "terrain/terrain.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -10,7 +10,7 @@
 #include <cmath>
 #include <numeric>
 
-namespace worldsmith::pipeline {
+namespace worldsmith::terrain {
 namespace {
 
 std::uint32_t seed_lo(std::int64_t s) { return std::uint32_t(std::uint64_t(s)); }
@@ -42,7 +42,7 @@ void fbm(NoiseBasis basis, OctaveShape shape, std::int64_t seed, int octaves, do
 }
 
 // p += amplitude * (fbm_x(p), fbm_y(p)) with two decorrelated Perlin fields.
-void warp(const WarpSpec& w, std::size_t n, float* x, float* y) {
+void warp(const Warp& w, std::size_t n, float* x, float* y) {
   std::vector<float> dx(n, 0.0f), dy(n, 0.0f);
   fbm(NoiseBasis::perlin, OctaveShape::plain, w.seed * 2 + 1, w.octaves, w.amplitude, w.persistence, w.frequency,
       w.lacunarity, {}, x, y, n, dx.data());
@@ -52,14 +52,14 @@ void warp(const WarpSpec& w, std::size_t n, float* x, float* y) {
 }
 
 // The largest displacement a warp can make (|noise| <= 1 per octave).
-double warp_bound(const std::optional<WarpSpec>& w) {
+double warp_bound(const std::optional<Warp>& w) {
   if (!w) return 0.0;
   double a = 0.0, amp = w->amplitude;
   for (int k = 0; k < w->octaves; ++k, amp *= w->persistence) a += amp;
   return a * std::sqrt(2.0);
 }
 
-void evaluate_noise(const NoiseSpec& s, const float* x, const float* y, std::size_t n, float* out) {
+void evaluate_noise(const NoiseLayer& s, const float* x, const float* y, std::size_t n, float* out) {
   std::vector<float> px(x, x + n), py(y, y + n), acc(n, 0.0f);
   const float ox = float(s.offset[0]), oy = float(s.offset[1]);
   for (std::size_t k = 0; k < n; ++k) px[k] += ox, py[k] += oy;
@@ -89,11 +89,11 @@ struct SiteSet {
 
 }  // namespace
 
-void add_noise_layer(const NoiseSpec& layer, const float* x, const float* y, std::size_t n, float* out) {
+void add_noise_layer(const NoiseLayer& layer, const float* x, const float* y, std::size_t n, float* out) {
   evaluate_noise(layer, x, y, n, out);
 }
 
-void evaluate_biotope(const BiotopeSpec& b, const float* x, const float* y, std::size_t n, float* out) {
+void evaluate_biotope(const Biotope& b, const float* x, const float* y, std::size_t n, float* out) {
   std::vector<float> acc(n, 0.0f);
   for (const auto& layer : b.noise) evaluate_noise(layer, x, y, n, acc.data());
   const float base = float(b.base_height), scale = float(b.height_scale);
@@ -204,8 +204,8 @@ void quantise(const float* w, int n, std::uint8_t* q) {
   }
 }
 
-float sample_base(const BaseHeightmapSpec& b, const mesh::Heightfield& hf, int i, int j) {
-  const Raster& r = b.raster;
+float sample_base(const BaseHeightmap& b, const mesh::Heightfield& hf, int i, int j) {
+  const mesh::Image16& r = b.raster;
   const double u = hf.width() > 1 ? double(i) * (r.width - 1) / (hf.width() - 1) : 0.0;
   const double v = hf.height() > 1 ? double(hf.height() - 1 - j) * (r.height - 1) / (hf.height() - 1) : 0.0;
   const int u0 = std::min(int(u), r.width - 2 < 0 ? 0 : r.width - 2), v0 = std::min(int(v), r.height - 2 < 0 ? 0 : r.height - 2);
@@ -219,14 +219,14 @@ float sample_base(const BaseHeightmapSpec& b, const mesh::Heightfield& hf, int i
 
 }  // namespace
 
-TerrainGenerator::TerrainGenerator(const WorldSpec& spec) : spec_(spec), prep_(std::make_unique<Prepared>()) {
+TerrainGenerator::TerrainGenerator(const TerrainParams& params) : params_(params), prep_(std::make_unique<Prepared>()) {
   Prepared& p = *prep_;
-  p.nb = int(spec.biotopes.size());
-  p.hard = spec.blend.mode == BlendMode::gaussian;
-  p.width = spec.blend.width;
-  const LayoutSpec& l = spec.layout;
-  const double x0 = spec.origin[0], y0 = spec.origin[1];
-  const double ex = (spec.width - 1) * spec.spacing, ey = (spec.height - 1) * spec.spacing;
+  p.nb = int((*params.biotopes).size());
+  p.hard = params.blend->mode == BlendMode::gaussian;
+  p.width = params.blend->width;
+  const Layout& l = *params.layout;
+  const double x0 = params.origin[0], y0 = params.origin[1];
+  const double ex = (params.width - 1) * params.spacing, ey = (params.height - 1) * params.spacing;
   switch (l.kind) {
     case LayoutKind::random_voronoi: {
       // Sites from a counter-based hash; every biotope gets count / nb sites, in a
@@ -250,8 +250,8 @@ TerrainGenerator::TerrainGenerator(const WorldSpec& spec) : spec_(spec), prep_(s
     case LayoutKind::climate:
       p.width = l.climate.blend_width;
       for (int b = 0; b < p.nb; ++b) {
-        p.sites.x.push_back(spec.biotopes[std::size_t(b)].climate->temperature_c / l.climate.temperature_span_c);
-        p.sites.y.push_back(spec.biotopes[std::size_t(b)].climate->moisture);
+        p.sites.x.push_back((*params.biotopes)[std::size_t(b)].climate->temperature_c / l.climate.temperature_span_c);
+        p.sites.y.push_back((*params.biotopes)[std::size_t(b)].climate->moisture);
         p.sites.biotope.push_back(b);
       }
       break;
@@ -260,7 +260,7 @@ TerrainGenerator::TerrainGenerator(const WorldSpec& spec) : spec_(spec), prep_(s
       p.mask_h = l.mask.height;
       const double px_m = std::max(ex / std::max(1, p.mask_w), ey / std::max(1, p.mask_h));
       // Three box passes of radius r approximate a Gaussian of sigma ~ r: a band ~ width wide.
-      const int r = p.hard ? 0 : int(std::lround(spec.blend.width / (4.0 * px_m)));
+      const int r = p.hard ? 0 : int(std::lround(params.blend->width / (4.0 * px_m)));
       p.mask_weights.assign(std::size_t(p.nb), std::vector<float>(l.mask.values.size(), 0.0f));
       for (std::size_t k = 0; k < l.mask.values.size(); ++k)
         p.mask_weights[std::size_t(l.mask_biotope_of_value[l.mask.values[k]])][k] = 1.0f;
@@ -276,8 +276,8 @@ TerrainGenerator::~TerrainGenerator() = default;
 
 Terrain TerrainGenerator::allocate() const {
   Terrain t;
-  t.heights = mesh::Heightfield(spec_.width, spec_.height, spec_.spacing, spec_.origin[0], spec_.origin[1]);
-  t.layers.assign(spec_.biotopes.size(), std::vector<std::uint8_t>(t.heights.size(), 0));
+  t.heights = mesh::Heightfield(params_.width, params_.height, params_.spacing, params_.origin[0], params_.origin[1]);
+  t.layers.assign((*params_.biotopes).size(), std::vector<std::uint8_t>(t.heights.size(), 0));
   return t;
 }
 
@@ -296,17 +296,17 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
 
   // The imported base heights, read once: the climate layout and the heights use them.
   std::vector<float> base;
-  if (spec_.base_heightmap) {
+  if (params_.base_heightmap) {
     base.resize(n);
     for (std::size_t k = 0; k < n; ++k)
-      base[k] = sample_base(*spec_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)), rect.y0 + int(k / std::size_t(tw)));
+      base[k] = sample_base(*params_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)), rect.y0 + int(k / std::size_t(tw)));
   }
 
   // 1. Weights: nb x n (only candidate biotopes are ever non-zero).
   std::vector<float> w(nb * n, 0.0f);
   auto W = [&](std::size_t b, std::size_t k) -> float& { return w[b * n + k]; };
   std::vector<char> present(nb, 0);  // biotopes with weight somewhere in the tile
-  const LayoutSpec& l = spec_.layout;
+  const Layout& l = *params_.layout;
   std::vector<double> per(nb);
   if (l.kind == LayoutKind::mask) {
     const double ex = (hf.width() - 1) * hf.spacing(), ey = (hf.height() - 1) * hf.spacing();
@@ -328,7 +328,7 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
     }
   } else if (l.kind == LayoutKind::climate) {
     std::vector<float> alt(n, 0.0f), moist(n, 0.0f);
-    if (spec_.base_heightmap) alt = base;
+    if (params_.base_heightmap) alt = base;
     else evaluate_noise(l.climate.altitude, xs.data(), ys.data(), n, alt.data());
     evaluate_noise(l.climate.moisture, xs.data(), ys.data(), n, moist.data());
     std::vector<int> cand(nb);
@@ -337,10 +337,10 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
     for (std::size_t a = 0; a < nb; ++a)
       for (std::size_t b = 0; b < nb; ++b)
         if (a != b) inv2[a * nb + b] = 0.5 / std::max(1e-12, std::hypot(p.sites.x[a] - p.sites.x[b], p.sites.y[a] - p.sites.y[b]));
-    const ClimateSpec& c = l.climate;
+    const ClimateModel& c = l.climate;
     for (std::size_t k = 0; k < n; ++k) {
       const double t = c.sea_level_temperature_c - c.lapse_rate_c_per_km * std::max(0.0f, alt[k]) / 1000.0 -
-                       c.latitude_gradient_c_per_km * (ys[k] - spec_.origin[1]) / 1000.0;
+                       c.latitude_gradient_c_per_km * (ys[k] - params_.origin[1]) / 1000.0;
       const double m = std::clamp(0.5 + 0.5 * double(moist[k]), 0.0, 1.0);
       std::fill(per.begin(), per.end(), 0.0);
       site_weights(p.sites, cand, inv2, t / c.temperature_span_c, m, p.width, p.hard, d2, per);
@@ -419,8 +419,8 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
   std::vector<float> acc(n, 0.0f), hb(static_cast<std::size_t>(tw));
   for (std::size_t b = 0; b < nb; ++b) {
     if (!present[b]) continue;
-    const BiotopeSpec& bt = spec_.biotopes[b];
-    const bool add_base = spec_.base_heightmap && bt.base_mode == BaseMode::add;
+    const Biotope& bt = (*params_.biotopes)[b];
+    const bool add_base = params_.base_heightmap && bt.base_mode == BaseMode::add;
     for (int j = 0; j < th; ++j) {
       const std::size_t row = std::size_t(j) * std::size_t(tw);
       int first = tw, last = -1;
@@ -460,7 +460,7 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
 }
 
 void TerrainGenerator::finish(Terrain& t, const std::function<void(double)>& progress) const {
-  const BlendSpec& bs = spec_.blend;
+  const Blend& bs = *params_.blend;
   if (bs.mode != BlendMode::gaussian || bs.passes == 0 || bs.range == 0) return;
   const int w = t.heights.width(), h = t.heights.height();
   const std::size_t nb = t.layers.size();
@@ -532,12 +532,12 @@ void TerrainGenerator::finish(Terrain& t, const std::function<void(double)>& pro
   std::copy(cur.begin(), cur.end(), t.heights.data().begin());
 }
 
-Terrain generate_terrain(const WorldSpec& spec, int tile_size, const std::function<void(double)>& progress) {
-  TerrainGenerator gen(spec);
+Terrain generate_terrain(const TerrainParams& params, int tile_size, const std::function<void(double)>& progress) {
+  TerrainGenerator gen(params);
   Terrain t = gen.allocate();
-  const auto tiles = mesh::tile_grid(spec.width, spec.height, tile_size);
+  const auto tiles = mesh::tile_grid(params.width, params.height, tile_size);
   std::atomic<int> done{0};
-  const bool gaussian = spec.blend.mode == BlendMode::gaussian;
+  const bool gaussian = params.blend->mode == BlendMode::gaussian;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tiles.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t k = r.begin(); k != r.end(); ++k) {
       gen.generate_tile(tiles[k].core, t);
@@ -551,4 +551,4 @@ Terrain generate_terrain(const WorldSpec& spec, int tile_size, const std::functi
   return t;
 }
 
-}  // namespace worldsmith::pipeline
+}  // namespace worldsmith::terrain

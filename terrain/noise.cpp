@@ -1,13 +1,13 @@
 // Noise kernels. This file is compiled once per SIMD target by Highway's
 // foreach_target; the dispatch table at the bottom picks the best at run time.
 #undef HWY_TARGET_INCLUDE
-#define HWY_TARGET_INCLUDE "pipeline/noise.cpp"
+#define HWY_TARGET_INCLUDE "terrain/noise.cpp"
 #include "hwy/foreach_target.h"  // IWYU pragma: keep
 #include "hwy/highway.h"
-#include "pipeline/noise.h"
+#include "terrain/noise.h"
 
 HWY_BEFORE_NAMESPACE();
-namespace worldsmith::pipeline::HWY_NAMESPACE {
+namespace worldsmith::terrain::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
 using DF = hn::ScalableTag<float>;
@@ -225,11 +225,11 @@ void AccumulateOctave(int basis, int shape, const Octave& o, const float* x, con
   }
 }
 
-}  // namespace worldsmith::pipeline::HWY_NAMESPACE
+}  // namespace worldsmith::terrain::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
 #if HWY_ONCE
-namespace worldsmith::pipeline {
+namespace worldsmith::terrain {
 
 HWY_EXPORT(AccumulateOctave);
 
@@ -258,5 +258,5 @@ std::uint32_t hash3(std::uint32_t a, std::uint32_t b, std::uint32_t c) {
   return std::uint32_t(h);
 }
 
-}  // namespace worldsmith::pipeline
+}  // namespace worldsmith::terrain
 #endif

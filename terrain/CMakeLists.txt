@@ -1,0 +1,2 @@
+add_library(worldsmith_terrain noise.cpp terrain.cpp)
+target_link_libraries(worldsmith_terrain PUBLIC worldsmith_mesh PRIVATE hwy::hwy TBB::tbb)
