@@ -4,7 +4,7 @@ JOBS    ?= 2
 OUT     ?= out
 LAUNCHER := $(shell command -v ccache >/dev/null 2>&1 && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 
-.PHONY: all deps configure build tools run test bench clean
+.PHONY: all deps configure build tools run test bench spec-docs clean
 
 all: build
 
@@ -30,6 +30,10 @@ tools: tools/node_modules/.package-lock.json
 
 test: build tools
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+# The schema's and the spec reference's generated tables, from the parser's section tables.
+spec-docs: build
+	./$(BUILD)/pipeline/worldsmith_spec_docs .
 
 bench: build
 	bash bench/run.sh $(BUILD)

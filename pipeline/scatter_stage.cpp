@@ -146,8 +146,8 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
   for (std::size_t k = 0; k < all.size(); ++k) {
     const SpeciesSpec& s = all[k];
     assets.push_back(load_asset(s, k, spec.source));
-    per_m2.push_back(std::min(s.count ? 2.0 * double(*s.count) / area : s.density / 10000.0, scatter::max_candidates_per_m2(s.spacing)));
-    reach.push_back(s.collide ? assets.back().collision.radius() * s.scale.max : 0.0);
+    per_m2.push_back(std::min(s.count ? 2.0 * double(*s.count) / area : s.density / 10000.0, scatter::max_candidates_per_m2(s.rules.spacing)));
+    reach.push_back(s.rules.collide ? assets.back().collision.radius() * s.rules.scale.max : 0.0);
   }
   // Refuse, before any work, what would not fit in memory or would take hours:
   // too many candidates, or too many neighbours within reach of each.
@@ -159,7 +159,7 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
       throw InputError(at + "would make " + std::to_string(std::int64_t(per_m2[k] * area)) +
                        " candidates in this world, more than 200 million; lower its " + what);
     // Its own choice keeps, per candidate, the list of earlier neighbours within reach.
-    const double own = std::max(s.spacing, 2.0 * reach[k]);
+    const double own = std::max(s.rules.spacing, 2.0 * reach[k]);
     const double n_own = per_m2[k] * 3.14159265358979 * own * own;
     if (n_own > 2000.0)
       throw InputError(at + "each candidate would have about " + std::to_string(std::int64_t(n_own)) + " neighbours within " +
@@ -167,10 +167,10 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
                        " or its scale");
     // Against species placed before it, each candidate visits their instances within reach.
     for (std::size_t t = 0; t < all.size(); ++t) {
-      const bool before = all[t].priority > s.priority || (all[t].priority == s.priority && t < k);
+      const bool before = all[t].rules.priority > s.rules.priority || (all[t].rules.priority == s.rules.priority && t < k);
       if (!before) continue;
-      const double r = std::max({all[t].priority_radius, all[t].spacing_others, s.spacing_others, reach[t] + reach[k]});
-      const double placed = std::min(per_m2[t], 1.16 / (all[t].spacing * all[t].spacing));  // hexagonal packing at most
+      const double r = std::max({all[t].rules.priority_radius, all[t].rules.spacing_others, s.rules.spacing_others, reach[t] + reach[k]});
+      const double placed = std::min(per_m2[t], 1.16 / (all[t].rules.spacing * all[t].rules.spacing));  // hexagonal packing at most
       const double work = per_m2[k] * area * placed * 3.14159265358979 * r * r;
       if (work > 5.0e9)
         throw InputError(at + "would test about " + std::to_string(std::int64_t(work)) + " pairs with \"" + all[t].name +
@@ -193,28 +193,15 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
   for (std::size_t k = 0; k < spec.scatter.species.size(); ++k) {
     const SpeciesSpec& s = spec.scatter.species[k];
     out.names.push_back(s.name);
-    scatter::SpeciesRules r;
+    scatter::SpeciesRules r = s.rules;
     r.name = s.name;
     r.asset = int(k);
     r.density = s.density / 10000.0;  // per hectare -> per m^2
     r.count = s.count ? *s.count : -1;
-    r.spacing = s.spacing;
-    r.spacing_others = s.spacing_others;
-    r.slope_deg = {s.slope_deg.min, s.slope_deg.max};
-    r.altitude = {s.altitude.min, s.altitude.max};
-    r.relative_height = {s.relative_height.min, s.relative_height.max};
-    r.relative_radius = s.relative_radius;
-    r.road_distance = {s.road_distance.min, s.road_distance.max};
-    r.priority = s.priority;
-    r.priority_radius = s.priority_radius;
-    r.yaw_deg = {s.yaw_deg.min, s.yaw_deg.max};
-    r.align = s.align;
-    r.scale = {s.scale.min, s.scale.max};
     // The name joins the seed, so species that share a seed (the default 0) do not share positions.
     std::uint64_t name_hash = 1469598103934665603ull;  // FNV-1a
     for (const unsigned char c : s.name) name_hash = (name_hash ^ c) * 1099511628211ull;
     r.seed = std::uint64_t(s.seed) ^ name_hash;
-    r.collide = s.collide;
     in.species.push_back(r);
     in.density.push_back(density_map(spec, s, terrain));
   }
@@ -265,7 +252,7 @@ void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const
     json rejected = json::object();
     for (int reason = 0; reason < scatter::kReasons; ++reason)
       rejected[scatter::reason_name(scatter::Reason(reason))] = st.rejected[std::size_t(reason)];
-    species.push_back({{"name", sc.names[k]}, {"asset", asset_names[k]}, {"priority", spec.scatter.species[k].priority},
+    species.push_back({{"name", sc.names[k]}, {"asset", asset_names[k]}, {"priority", spec.scatter.species[k].rules.priority},
                        {"candidates", st.candidates}, {"placed", st.placed}, {"rejected", rejected},
                        {"ground_rays", st.ground_rays}, {"collision_rays", st.collision_rays}, {"rounds", st.rounds},
                        {"seconds", st.seconds},

@@ -18,174 +18,15 @@
 #include "exporters/landscape.h"
 #include "exporters/png.h"
 #include "mesh/error.h"
+#include "pipeline/spec_fields.h"
 #include "pipeline/terrain_meshes.h"
 #include "scatter/asset.h"
 
 namespace worldsmith::pipeline {
+
+using namespace spec_reader;
+
 namespace {
-
-using nlohmann::json;
-
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
-std::string describe(const json& v) {
-  std::string s;
-  switch (v.type()) {
-    case json::value_t::object: return "an object";
-    case json::value_t::array: return "an array of " + std::to_string(v.size());
-    case json::value_t::null: return "null";
-    default: s = v.dump();
-  }
-  if (s.size() > 60) s = s.substr(0, 57) + "...";
-  return s;
-}
-
-struct Ctx {
-  std::string source, base_dir;
-  std::vector<std::string> errors;
-  // Paths and messages quote the spec and file names: control characters in them are shown escaped.
-  void error(const std::string& path, const std::string& message) { errors.push_back(exporters::printable(source + ": " + path + ": " + message)); }
-  void expected(const std::string& path, const std::string& what, const json* got) {
-    error(path, "expected " + what + ", got " + (got ? describe(*got) : std::string("nothing (required)")));
-  }
-};
-
-// A JSON object being read: remembers the keys asked for, so that finish() can
-// report unknown keys.
-class Obj {
- public:
-  Obj(Ctx& ctx, const json* j, std::string path) : ctx_(ctx), path_(std::move(path)) {
-    if (j && j->is_object()) j_ = j;
-    else if (j) ctx_.expected(path_.empty() ? "/" : path_, "an object", j);
-  }
-  ~Obj() { finish(); }
-  bool ok() const { return j_ != nullptr; }
-  std::string at(const std::string& key) const { return path_ + "/" + exporters::pointer_token(key); }
-  const std::string& path() const { return path_; }
-  Ctx& ctx() { return ctx_; }
-
-  const json* get(const std::string& key) {
-    known_.push_back(key);
-    if (!j_) return nullptr;
-    auto it = j_->find(key);
-    return it == j_->end() ? nullptr : &*it;
-  }
-  bool has(const std::string& key) { return get(key) != nullptr; }
-  bool boolean(const std::string& key, bool def) {
-    const json* v = get(key);
-    if (!v) return def;
-    if (!v->is_boolean()) {
-      ctx_.expected(at(key), "true or false", v);
-      return def;
-    }
-    return v->get<bool>();
-  }
-
-  double number(const std::string& key, double def, double lo, double hi, bool required = false) {
-    const json* v = get(key);
-    if (!v) {
-      if (required && j_) ctx_.expected(at(key), range_text("a number", lo, hi), nullptr);
-      return def;
-    }
-    if (!v->is_number() || !std::isfinite(v->get<double>()) || v->get<double>() < lo || v->get<double>() > hi) {
-      ctx_.expected(at(key), range_text("a number", lo, hi), v);
-      return def;
-    }
-    return v->get<double>();
-  }
-  std::int64_t integer(const std::string& key, std::int64_t def, std::int64_t lo, std::int64_t hi,
-                       bool required = false) {
-    const json* v = get(key);
-    if (!v) {
-      if (required && j_) ctx_.expected(at(key), range_text("an integer", double(lo), double(hi)), nullptr);
-      return def;
-    }
-    return as_integer(*v, at(key), def, lo, hi);
-  }
-  std::int64_t as_integer(const json& v, const std::string& path, std::int64_t def, std::int64_t lo, std::int64_t hi) {
-    bool integral = v.is_number_integer() ||
-                    (v.is_number_float() && std::isfinite(v.get<double>()) && std::floor(v.get<double>()) == v.get<double>() &&
-                     std::fabs(v.get<double>()) < 9e15);
-    if (v.is_number_unsigned() && v.get<std::uint64_t>() > std::uint64_t(INT64_MAX)) integral = false;
-    std::int64_t x = !integral ? 0 : v.is_number_integer() ? v.get<std::int64_t>() : std::int64_t(v.get<double>());
-    if (!integral || x < lo || x > hi) {
-      ctx_.expected(path, range_text("an integer", double(lo), double(hi)), &v);
-      return def;
-    }
-    return x;
-  }
-  std::string string(const std::string& key, const std::string& def, bool required = false) {
-    const json* v = get(key);
-    if (!v) {
-      if (required && j_) ctx_.expected(at(key), "a string", nullptr);
-      return def;
-    }
-    if (!v->is_string() || v->get<std::string>().empty()) {
-      ctx_.expected(at(key), "a non-empty string", v);
-      return def;
-    }
-    return v->get<std::string>();
-  }
-  template <typename E>
-  E choice(const std::string& key, const std::vector<std::pair<std::string, E>>& names, E def) {
-    const json* v = get(key);
-    if (!v) return def;
-    std::vector<std::string> words;
-    for (auto& [n, e] : names) {
-      if (v->is_string() && v->get<std::string>() == n) return e;
-      words.push_back(n);
-    }
-    std::string list;
-    for (std::size_t i = 0; i < words.size(); ++i) list += (i ? ", \"" : "\"") + words[i] + "\"";
-    std::string hint = v->is_string() ? did_you_mean(v->get<std::string>(), words) : "";
-    ctx_.expected(at(key), "one of " + list, v);
-    if (!hint.empty()) ctx_.errors.back() += exporters::printable(hint);
-    return def;
-  }
-  // [a, b] of numbers in lo..hi.
-  std::array<double, 2> pair(const std::string& key, std::array<double, 2> def, double lo, double hi,
-                             bool required = false) {
-    const json* v = get(key);
-    if (!v) {
-      if (required && j_) ctx_.expected(at(key), "an array of 2 numbers", nullptr);
-      return def;
-    }
-    if (!v->is_array() || v->size() != 2 || !(*v)[0].is_number() || !(*v)[1].is_number() ||
-        !std::isfinite((*v)[0].get<double>()) || !std::isfinite((*v)[1].get<double>()) ||
-        (*v)[0].get<double>() < lo || (*v)[0].get<double>() > hi || (*v)[1].get<double>() < lo || (*v)[1].get<double>() > hi) {
-      ctx_.expected(at(key), "an array of 2 numbers in " + fmt(lo) + ".." + fmt(hi), v);
-      return def;
-    }
-    return {(*v)[0].get<double>(), (*v)[1].get<double>()};
-  }
-
-  void finish() {
-    if (!j_ || finished_) return;
-    finished_ = true;
-    for (auto& [k, v] : j_->items()) {
-      if (std::find(known_.begin(), known_.end(), k) != known_.end()) continue;
-      ctx_.error(at(k), "unknown key" + did_you_mean(k, known_));
-    }
-  }
-
- private:
-  static std::string range_text(const std::string& what, double lo, double hi) {
-    if (lo <= -1e300 && hi >= 1e300) return what;
-    if (lo <= double(INT64_MIN) && hi >= double(INT64_MAX)) return what + " (64-bit)";
-    if (hi >= 1e300 || hi >= double(INT64_MAX)) return what + " >= " + fmt(lo);
-    return what + " in " + fmt(lo) + ".." + fmt(hi);
-  }
-  Ctx& ctx_;
-  const json* j_ = nullptr;
-  std::string path_;
-  std::vector<std::string> known_;
-  bool finished_ = false;
-};
 
 constexpr double kInf = 1e308;
 // The longest file a biotope names: its World Partition tile layer "<name>_x63_y63.png" while it is written,
@@ -614,53 +455,11 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
   }
 }
 
-std::string compact(const json& v) {
-  std::string s = v.dump();
-  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
-}
-
 // One file named twice (two species sharing an asset) is one input.
 void add_input(WorldSpec& w, const std::string& path, const std::string& sha) {
   for (const auto& f : w.inputs)
     if (f.path == path) return;
   w.inputs.push_back({path, sha});
-}
-
-// A number > 0 and at most hi.
-double positive(Obj& o, const std::string& key, double def, double hi) {
-  const json* v = o.get(key);
-  if (!v) return def;
-  if (!v->is_number() || !std::isfinite(v->get<double>()) || v->get<double>() <= 0.0 || v->get<double>() > hi) {
-    o.ctx().expected(o.at(key), "a number > 0 and <= " + fmt(hi), v);
-    return def;
-  }
-  return v->get<double>();
-}
-
-// [min, max] with min <= max, each end in lo..hi (strictly above lo when lo_open); with `nulls`, a null end is
-// unbounded (-1e300 / 1e300, as Interval's defaults).
-Interval parse_interval(Obj& o, const std::string& key, Interval def, double lo, double hi, bool lo_open, bool nulls) {
-  const json* v = o.get(key);
-  if (!v) return def;
-  std::string ends = lo_open ? "numbers > " + fmt(lo) + " and <= " + fmt(hi) : "numbers in " + fmt(lo) + ".." + fmt(hi);
-  if (nulls) ends += " or null (unbounded)";
-  const auto end_ok = [&](const json& e) {
-    if (e.is_null()) return nulls;
-    if (!e.is_number()) return false;
-    const double x = e.get<double>();
-    return std::isfinite(x) && (lo_open ? x > lo : x >= lo) && x <= hi;
-  };
-  if (!v->is_array() || v->size() != 2 || !end_ok((*v)[0]) || !end_ok((*v)[1])) {
-    o.ctx().error(o.at(key), "expected [min, max] of " + ends + ", got " + compact(*v));
-    return def;
-  }
-  const json &a = (*v)[0], &b = (*v)[1];
-  const Interval r{a.is_null() ? -1e300 : a.get<double>(), b.is_null() ? 1e300 : b.get<double>()};
-  if (r.min > r.max) {
-    o.ctx().error(o.at(key), "expected [min, max] with min <= max, got " + compact(*v));
-    return def;
-  }
-  return r;
 }
 
 // "builtin:<name>" or a .glb/.gltf file relative to the spec, which must be readable and is recorded in the inputs
@@ -713,80 +512,176 @@ std::string parse_asset(Obj& o, const std::string& key, bool required, WorldSpec
   return p.string();
 }
 
-void parse_species(Ctx& ctx, Obj& e, const std::string& sp, WorldSpec& w, SpeciesSpec& x) {
-  x.name = e.string("name", "", true);
-  const auto name_char = [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; };
-  if (!x.name.empty() && !std::all_of(x.name.begin(), x.name.end(), name_char))
-    ctx.expected(e.at("name"), "a name of letters, digits, '_' and '-' (it names a glTF node and a CSV value)",
-                 e.get("name"));
-  for (const auto& other : w.scatter.species)
-    if (!x.name.empty() && other.name == x.name)
-      ctx.error(e.at("name"), "expected a unique name, got \"" + x.name + "\" twice");
-
-  x.asset_path = parse_asset(e, "asset", true, w, x.asset);
-  x.collision_path = parse_asset(e, "collision", false, w, x.collision);
-
-  // Biotopes: names (factor 1 each) or {name: factor}; stored in the order of /biotopes, however they were written.
+// Biotopes: names (factor 1 each) or {name: factor}; stored in the order of /biotopes, however they were written.
+void read_species_biotopes(Obj& e, SpeciesSpec& x, WorldSpec& w) {
+  Ctx& ctx = e.ctx();
   const json* b = e.get("biotopes");
   const std::string bp = e.at("biotopes");
-  if (!b || !(b->is_array() || b->is_object()) || b->empty()) {
-    ctx.expected(bp, "a non-empty array of biotope names or an object {biotope: factor in 0..1}", b);
-  } else if (!w.biotopes.empty()) {  // otherwise /biotopes is already reported and every name would be too
-    const auto add = [&](const json& name, const std::string& np, double factor) {
-      const std::size_t before = ctx.errors.size();
-      const int k = biotope_index(ctx, w.biotopes, &name, np);
-      if (ctx.errors.size() != before) return;
-      for (const auto& [i, f] : x.biotopes)
-        if (i == k) return ctx.error(np, "expected each biotope once, got \"" + name.get<std::string>() + "\" twice");
-      x.biotopes.push_back({k, factor});
-    };
-    if (b->is_array()) {
-      for (std::size_t i = 0; i < b->size(); ++i) add((*b)[i], bp + "/" + std::to_string(i), 1.0);
-    } else {
-      for (const auto& [name, v] : b->items()) {
-        const std::string np = bp + "/" + exporters::pointer_token(name);
-        if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0.0 || v.get<double>() > 1.0) {
-          ctx.expected(np, "a density factor in 0..1", &v);
-          continue;
-        }
-        add(json(name), np, v.get<double>());
+  if (!b || !(b->is_array() || b->is_object()) || b->empty())
+    return ctx.expected(bp, "a non-empty array of biotope names or an object {biotope: factor in 0..1}", b);
+  if (w.biotopes.empty()) return;  // /biotopes is already reported and every name would be too
+  const auto add = [&](const json& name, const std::string& np, double factor) {
+    const std::size_t before = ctx.errors.size();
+    const int k = biotope_index(ctx, w.biotopes, &name, np);
+    if (ctx.errors.size() != before) return;
+    for (const auto& [i, f] : x.biotopes)
+      if (i == k) return ctx.error(np, "expected each biotope once, got \"" + name.get<std::string>() + "\" twice");
+    x.biotopes.push_back({k, factor});
+  };
+  if (b->is_array()) {
+    for (std::size_t i = 0; i < b->size(); ++i) add((*b)[i], bp + "/" + std::to_string(i), 1.0);
+  } else {
+    for (const auto& [name, v] : b->items()) {
+      const std::string np = bp + "/" + exporters::pointer_token(name);
+      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0.0 || v.get<double>() > 1.0) {
+        ctx.expected(np, "a density factor in 0..1", &v);
+        continue;
       }
-    }
-    std::sort(x.biotopes.begin(), x.biotopes.end());
-  }
-
-  const bool has_density = e.has("density"), has_count = e.has("count");
-  x.density = e.number("density", 0.0, 0.0, 1e6);
-  if (has_count) x.count = e.integer("count", 0, 0, 1000000000);
-  if (has_density == has_count)
-    ctx.error(sp, std::string("expected \"density\" (instances per hectare) or \"count\" (instances in the world), ") +
-                      (has_density ? "not both" : "got neither"));
-  if (const json* n = e.get("density_noise")) x.density_noise = parse_noise(ctx, n, e.at("density_noise"));
-  if (e.has("density_mask")) {
-    x.density_mask = e.string("density_mask", "");
-    if (!x.density_mask.empty()) {
-      x.density_mask_path = resolve(ctx, x.density_mask).string();
-      std::string sha;
-      x.density_mask_raster = read_raster(ctx, e.at("density_mask"), x.density_mask, RasterFormat::gray, &sha);
-      if (!sha.empty()) add_input(w, x.density_mask, sha);
+      add(json(name), np, v.get<double>());
     }
   }
-
-  x.spacing = positive(e, "spacing", 1.0, 1e4);
-  x.spacing_others = e.number("spacing_others", 0.0, 0.0, 1e4);
-  x.slope_deg = parse_interval(e, "slope", {0.0, 90.0}, 0.0, 90.0, false, false);
-  x.altitude = parse_interval(e, "altitude", {}, -1e6, 1e6, false, true);
-  x.relative_height = parse_interval(e, "relative_height", {}, -1e6, 1e6, false, true);
-  x.relative_radius = positive(e, "relative_radius", 50.0, 1e4);
-  x.road_distance = parse_interval(e, "road_distance", {0.0, 1e300}, -1e6, 1e6, false, true);
-  x.priority = int(e.integer("priority", 0, -1000000, 1000000));
-  x.priority_radius = e.number("priority_radius", 0.0, 0.0, 1e4);
-  x.yaw_deg = parse_interval(e, "yaw", {0.0, 360.0}, -720.0, 720.0, false, false);
-  x.align = e.number("align", 0.0, 0.0, 1.0);
-  x.scale = parse_interval(e, "scale", {1.0, 1.0}, 0.0, 1e3, true, false);
-  x.seed = e.integer("seed", 0, INT64_MIN, INT64_MAX);
-  x.collide = e.boolean("collide", true);
+  std::sort(x.biotopes.begin(), x.biotopes.end());
 }
+
+}  // namespace
+
+const Section<SpeciesSpec>& species_section() {
+  using namespace fields;
+  using S = SpeciesSpec;
+  const auto rule = [](auto m) { return [m](S& x) -> auto& { return x.rules.*m; }; };
+  static const Section<S> section{
+      "species",
+      {
+          custom<S>("name", true,
+                    {"string", "—", "required", "non-empty, letters, digits, `_` and `-` only (`[A-Za-z0-9_-]+`), unique among species",
+                     "Names the species' glTF node and its value in the CSV files."},
+                    R"({"type": "string", "pattern": "^[A-Za-z0-9_-]+$"})",
+                    [](Obj& e, S& x, WorldSpec& w) {
+                      x.name = e.string("name", "", true);
+                      const auto name_char = [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; };
+                      if (!x.name.empty() && !std::all_of(x.name.begin(), x.name.end(), name_char))
+                        e.ctx().expected(e.at("name"), "a name of letters, digits, '_' and '-' (it names a glTF node and a CSV value)",
+                                         e.get("name"));
+                      for (const auto& other : w.scatter.species)
+                        if (!x.name.empty() && other.name == x.name)
+                          e.ctx().error(e.at("name"), "expected a unique name, got \"" + x.name + "\" twice");
+                    }),
+          custom<S>("asset", true,
+                    {"string", "—", "required",
+                     "`\"builtin:tree\"`, `\"builtin:rock\"`, `\"builtin:bush\"`, `\"builtin:grass\"`, or a `.glb` / `.gltf` file "
+                     "(extension in any case) relative to the spec file",
+                     "What each instance shows. A file must exist and be readable; its SHA-256 is recorded in the build manifest. "
+                     "Whether it is valid glTF is checked by the scatter stage, not by `validate`."},
+                    R"({"type": "string", "minLength": 1, "anyOf": [
+                          {"enum": ["builtin:tree", "builtin:rock", "builtin:bush", "builtin:grass"]},
+                          {"pattern": "^(?!builtin:).*\\.[Gg][Ll]([Bb]|[Tt][Ff])$"}]})",
+                    [](Obj& e, S& x, WorldSpec& w) { x.asset_path = parse_asset(e, "asset", true, w, x.asset); }),
+          custom<S>("collision", false,
+                    {"string", "—", "`\"\"`", "as `asset`, or `\"\"`",
+                     "The mesh used for the collision tests; `\"\"` or absent: the asset's own collision mesh. In a file, nodes "
+                     "named as UE names collision meshes (`UCX_`, `UBX_`, `USP_`, `UCP_` prefixes) are the collision mesh and "
+                     "are not drawn; a file without them collides with what it draws. The built-in tree collides with its "
+                     "trunk only, so crowns may overlap."},
+                    R"({"type": "string", "default": "", "anyOf": [{"const": ""},
+                          {"enum": ["builtin:tree", "builtin:rock", "builtin:bush", "builtin:grass"]},
+                          {"pattern": "^(?!builtin:).*\\.[Gg][Ll]([Bb]|[Tt][Ff])$"}]})",
+                    [](Obj& e, S& x, WorldSpec& w) { x.collision_path = parse_asset(e, "collision", false, w, x.collision); }),
+          custom<S>("biotopes", true,
+                    {"array of names, or object `{name: factor}`", "—", "required",
+                     "non-empty; names of biotopes, each once; factors `0..1`",
+                     "Where the species grows. An array means factor 1 for each. The local density is multiplied by the sum, "
+                     "over these biotopes, of the biotope's blend weight times its factor, so a species thins out across a "
+                     "border into a biotope it does not list."},
+                    R"({"oneOf": [
+                          {"type": "array", "minItems": 1, "uniqueItems": true, "items": {"type": "string", "pattern": "^[A-Za-z0-9_-]+$"}},
+                          {"type": "object", "minProperties": 1, "propertyNames": {"pattern": "^[A-Za-z0-9_-]+$"},
+                           "additionalProperties": {"type": "number", "minimum": 0, "maximum": 1}}]})",
+                    [](Obj& e, S& x, WorldSpec& w) { read_species_biotopes(e, x, w); }),
+          custom<S>("density", false,
+                    {"number", "instances per hectare", "—", "`0..1e6`",
+                     "Instances per hectare where the biotope factor, the noise factor and the mask are all 1 (before the rules "
+                     "refuse some). 0 turns the species off. More than 4 per spacing² is clipped there (a Poisson-disk set "
+                     "holds at most about 0.7 per spacing²: ask for more to pack it tight)."},
+                    R"({"type": "number", "minimum": 0, "maximum": 1000000})",
+                    [](Obj& e, S& x, WorldSpec&) { x.density = e.number("density", 0.0, 0.0, 1e6); }),
+          custom<S>("count", false,
+                    {"integer", "instances", "—", "`0..1e9`",
+                     "Instead of `density`: this many instances in the whole world (fewer if the rules refuse). Exactly one "
+                     "of `density` and `count` must be given."},
+                    R"({"type": "integer", "minimum": 0, "maximum": 1000000000})",
+                    [](Obj& e, S& x, WorldSpec&) {
+                      const bool has_density = e.has("density"), has_count = e.has("count");
+                      if (has_count) x.count = e.integer("count", 0, 0, 1000000000);
+                      if (has_density == has_count)
+                        e.ctx().error(e.path(), std::string("expected \"density\" (instances per hectare) or \"count\" "
+                                                            "(instances in the world), ") +
+                                                    (has_density ? "not both" : "got neither"));
+                    }),
+          custom<S>("density_noise", false,
+                    {"[noise](#noise-layers) object (one, not an array)", "—", "—", "as a noise layer",
+                     "Varies the density: the factor is `clamp(0.5 + noise(x, y), 0, 1)`, so an amplitude of about 0.5 "
+                     "gives patches from bare to full."},
+                    R"({"$ref": "#/$defs/noise"})",
+                    [](Obj& e, S& x, WorldSpec&) {
+                      if (const json* n = e.get("density_noise")) x.density_noise = parse_noise(e.ctx(), n, e.at("density_noise"));
+                    }),
+          custom<S>("density_mask", false,
+                    {"string (path)", "—", "—", "an 8- or 16-bit grayscale PNG (not indexed), relative to the spec file",
+                     "Multiplies the density by its value (0 black .. 1 white; 8-bit values are scaled to 0..65535). "
+                     "Stretched over the whole world, first row north, like a layout mask. Decoded at validation; its "
+                     "SHA-256 is recorded in the manifest."},
+                    R"({"type": "string", "minLength": 1})",
+                    [](Obj& e, S& x, WorldSpec& w) {
+                      if (!e.has("density_mask")) return;
+                      x.density_mask = e.string("density_mask", "");
+                      if (x.density_mask.empty()) return;
+                      x.density_mask_path = resolve(e.ctx(), x.density_mask).string();
+                      std::string sha;
+                      x.density_mask_raster = read_raster(e.ctx(), e.at("density_mask"), x.density_mask, RasterFormat::gray, &sha);
+                      if (!sha.empty()) add_input(w, x.density_mask, sha);
+                    }),
+          above_zero<S>("spacing", rule(&scatter::SpeciesRules::spacing), 1.0, 1e4, "m",
+                        "Smallest distance between two instances of this species."),
+          number<S>("spacing_others", rule(&scatter::SpeciesRules::spacing_others), 0.0, 0.0, 1e4, "m",
+                    "Smallest distance from instances of species placed before this one; between two species the larger "
+                    "of their two values holds."),
+          interval<S>("slope", rule(&scatter::SpeciesRules::slope_deg), {0.0, 90.0}, 0.0, 90.0, false, false, "degrees",
+                      "Slope of the ground an instance stands on."),
+          interval<S>("altitude", rule(&scatter::SpeciesRules::altitude), {}, -1e6, 1e6, false, true, "m", "Height of the ground."),
+          interval<S>("relative_height", rule(&scatter::SpeciesRules::relative_height), {}, -1e6, 1e6, false, true, "m",
+                      "Height above the mean ground height within `relative_radius` (positive on ridges and knolls, "
+                      "negative in hollows and valleys)."),
+          above_zero<S>("relative_radius", rule(&scatter::SpeciesRules::relative_radius), 50.0, 1e4, "m", "Radius of that mean."),
+          interval<S>("road_distance", rule(&scatter::SpeciesRules::road_distance), {0.0, 1e300}, -1e6, 1e6, false, true, "m",
+                      "Distance from the nearest edge of a road mesh as shipped (the deck, or its verges when it has them), "
+                      "negative on a road. The default keeps instances off the roads; each instance's collision mesh is also "
+                      "tested against the road meshes. No effect in a world without roads."),
+          integer<S>("priority", rule(&scatter::SpeciesRules::priority), 0, -1000000, 1000000, "—",
+                     "Species with a higher priority are placed first; equal priorities in `species` order."),
+          number<S>("priority_radius", rule(&scatter::SpeciesRules::priority_radius), 0.0, 0.0, 1e4, "m",
+                    "Around each instance of this species, species placed after it (lower priority, or equal priority later "
+                    "in `species`) may not be placed within this distance."),
+          interval<S>("yaw", rule(&scatter::SpeciesRules::yaw_deg), {0.0, 360.0}, -720.0, 720.0, false, false, "degrees",
+                      "Random rotation about the vertical, uniform in the interval."),
+          number<S>("align", rule(&scatter::SpeciesRules::align), 0.0, 0.0, 1.0, "—",
+                    "0 stands upright; 1 along the ground's normal; in between, that fraction of the way."),
+          interval<S>("scale", rule(&scatter::SpeciesRules::scale), {1.0, 1.0}, 0.0, 1e3, true, false, "—",
+                      "Random uniform scale, in the interval."),
+          integer<S>("seed", [](S& x) -> auto& { return x.seed; }, 0, INT64_MIN, INT64_MAX, "—",
+                     "Seed of the candidate positions, rotations and scales, together with the species' `name` (so species "
+                     "that share a seed do not share positions). Changing one species' seed or name never moves another "
+                     "species' candidates."),
+          boolean<S>("collide", rule(&scatter::SpeciesRules::collide), true,
+                     "Test each instance's collision mesh exactly against other instances and the road meshes: refused when "
+                     "any of its triangles crosses one of theirs (found by casting every edge of each mesh at the other with "
+                     "Embree), or when one closed mesh holds the other whole; `false`: spacing only."),
+      },
+      {{"oneOf", {{{"required", {"density"}}, {"properties", {{"density", true}}}, {"type", "object"}},
+                  {{"required", {"count"}}, {"properties", {{"count", true}}}, {"type", "object"}}}}}};
+  return section;
+}
+
+namespace {
 
 void parse_scatter(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
   Obj o(ctx, j, path);
@@ -800,7 +695,7 @@ void parse_scatter(Ctx& ctx, const json* j, const std::string& path, WorldSpec& 
     Obj e(ctx, &(*list)[i], sp);
     if (!e.ok()) continue;
     SpeciesSpec x;
-    parse_species(ctx, e, sp, w, x);
+    species_section().read(e, x, w);
     w.scatter.species.push_back(std::move(x));
   }
 }

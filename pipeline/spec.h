@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mesh/image.h"
+#include "scatter/scatter.h"
 #include "terrain/terrain.h"
 
 namespace worldsmith::pipeline {
@@ -59,12 +60,8 @@ struct RoadSpec {
   int thesis_tries = 16;
 };
 
-// A closed interval; an absent end is unbounded.
-struct Interval {
-  double min = -1e300, max = 1e300;
-};
-
-// One scattered species (docs/world-spec.md "scatter").
+// One scattered species (docs/world-spec.md "scatter"): where and how densely
+// it grows, as written, and the placement rules the scatter stage takes as they are.
 struct SpeciesSpec {
   std::string name;
   std::string asset;                    // "builtin:<name>" or a .glb/.gltf path as written in the spec
@@ -75,21 +72,11 @@ struct SpeciesSpec {
   std::optional<std::int64_t> count;    // instead of density: this many in the world (fewer if the rules refuse)
   std::optional<terrain::NoiseLayer> density_noise;  // density factor clamp(0.5 + noise, 0, 1)
   std::string density_mask, density_mask_path;  // optional grayscale PNG over the world, north up
-  mesh::Image16 density_mask_raster;           // decoded at validation (values 0..65535)
-  double spacing = 1.0;                 // metres between two instances of this species
-  double spacing_others = 0.0;          // metres from instances of species placed before it
-  Interval slope_deg{0.0, 90.0};        // of the surface the instance stands on
-  Interval altitude;                    // metres
-  Interval relative_height;             // metres above the mean height within relative_radius
-  double relative_radius = 50.0;        // metres
-  Interval road_distance{0.0, 1e300};   // metres from the nearest deck edge (negative on a deck)
-  int priority = 0;                     // higher places first
-  double priority_radius = 0.0;         // metres around each instance that lower species may not use
-  Interval yaw_deg{0.0, 360.0};
-  double align = 0.0;                   // 0 upright .. 1 along the surface normal
-  Interval scale{1.0, 1.0};
-  std::int64_t seed = 0;
-  bool collide = true;                  // exact mesh collisions with other instances and roads
+  mesh::Image16 density_mask_raster;    // decoded at validation (values 0..65535)
+  std::int64_t seed = 0;                // as written; the stage joins the name to it
+  // spacing, spacing_others, slope, altitude, relative_height and _radius,
+  // road_distance, priority and its radius, yaw, align, scale, collide.
+  scatter::SpeciesRules rules;
 };
 
 struct ScatterSpec {

@@ -195,26 +195,26 @@ TEST(SpecScatter, DefaultsOfAMinimalSpecies) {
   EXPECT_FALSE(s.density_noise);
   EXPECT_EQ(s.density_mask, "");
   EXPECT_EQ(s.density_mask_raster.width, 0);
-  EXPECT_EQ(s.spacing, 1.0);
-  EXPECT_EQ(s.spacing_others, 0.0);
-  EXPECT_EQ(s.slope_deg.min, 0.0);
-  EXPECT_EQ(s.slope_deg.max, 90.0);
-  EXPECT_EQ(s.altitude.min, -1e300);
-  EXPECT_EQ(s.altitude.max, 1e300);
-  EXPECT_EQ(s.relative_height.min, -1e300);
-  EXPECT_EQ(s.relative_height.max, 1e300);
-  EXPECT_EQ(s.relative_radius, 50.0);
-  EXPECT_EQ(s.road_distance.min, 0.0);
-  EXPECT_EQ(s.road_distance.max, 1e300);
-  EXPECT_EQ(s.priority, 0);
-  EXPECT_EQ(s.priority_radius, 0.0);
-  EXPECT_EQ(s.yaw_deg.min, 0.0);
-  EXPECT_EQ(s.yaw_deg.max, 360.0);
-  EXPECT_EQ(s.align, 0.0);
-  EXPECT_EQ(s.scale.min, 1.0);
-  EXPECT_EQ(s.scale.max, 1.0);
+  EXPECT_EQ(s.rules.spacing, 1.0);
+  EXPECT_EQ(s.rules.spacing_others, 0.0);
+  EXPECT_EQ(s.rules.slope_deg.min, 0.0);
+  EXPECT_EQ(s.rules.slope_deg.max, 90.0);
+  EXPECT_EQ(s.rules.altitude.min, -1e300);
+  EXPECT_EQ(s.rules.altitude.max, 1e300);
+  EXPECT_EQ(s.rules.relative_height.min, -1e300);
+  EXPECT_EQ(s.rules.relative_height.max, 1e300);
+  EXPECT_EQ(s.rules.relative_radius, 50.0);
+  EXPECT_EQ(s.rules.road_distance.min, 0.0);
+  EXPECT_EQ(s.rules.road_distance.max, 1e300);
+  EXPECT_EQ(s.rules.priority, 0);
+  EXPECT_EQ(s.rules.priority_radius, 0.0);
+  EXPECT_EQ(s.rules.yaw_deg.min, 0.0);
+  EXPECT_EQ(s.rules.yaw_deg.max, 360.0);
+  EXPECT_EQ(s.rules.align, 0.0);
+  EXPECT_EQ(s.rules.scale.min, 1.0);
+  EXPECT_EQ(s.rules.scale.max, 1.0);
   EXPECT_EQ(s.seed, 0);
-  EXPECT_TRUE(s.collide);
+  EXPECT_TRUE(s.rules.collide);
   EXPECT_TRUE(w.inputs.empty());  // built-ins are not files
 }
 
@@ -260,26 +260,26 @@ TEST(SpecScatter, FullSpeciesParsesEveryField) {
   EXPECT_EQ(s.density_mask_raster.at(1, 0), 65535);  // 8-bit values are scaled to 0..65535
   EXPECT_EQ(s.density_mask_raster.at(2, 0), 128 * 257);
   EXPECT_EQ(s.density_mask_raster.at(0, 1), 257);
-  EXPECT_EQ(s.spacing, 4.0);
-  EXPECT_EQ(s.spacing_others, 1.5);
-  EXPECT_EQ(s.slope_deg.min, 0.0);
-  EXPECT_EQ(s.slope_deg.max, 30.0);
-  EXPECT_EQ(s.altitude.min, 10.0);
-  EXPECT_EQ(s.altitude.max, 400.0);
-  EXPECT_EQ(s.relative_height.min, -5.0);
-  EXPECT_EQ(s.relative_height.max, 1e300);
-  EXPECT_EQ(s.relative_radius, 60.0);
-  EXPECT_EQ(s.road_distance.min, 2.0);
-  EXPECT_EQ(s.road_distance.max, 1e300);
-  EXPECT_EQ(s.priority, 3);
-  EXPECT_EQ(s.priority_radius, 2.5);
-  EXPECT_EQ(s.yaw_deg.min, -90.0);
-  EXPECT_EQ(s.yaw_deg.max, 90.0);
-  EXPECT_EQ(s.align, 0.25);
-  EXPECT_EQ(s.scale.min, 0.8);
-  EXPECT_EQ(s.scale.max, 1.2);
+  EXPECT_EQ(s.rules.spacing, 4.0);
+  EXPECT_EQ(s.rules.spacing_others, 1.5);
+  EXPECT_EQ(s.rules.slope_deg.min, 0.0);
+  EXPECT_EQ(s.rules.slope_deg.max, 30.0);
+  EXPECT_EQ(s.rules.altitude.min, 10.0);
+  EXPECT_EQ(s.rules.altitude.max, 400.0);
+  EXPECT_EQ(s.rules.relative_height.min, -5.0);
+  EXPECT_EQ(s.rules.relative_height.max, 1e300);
+  EXPECT_EQ(s.rules.relative_radius, 60.0);
+  EXPECT_EQ(s.rules.road_distance.min, 2.0);
+  EXPECT_EQ(s.rules.road_distance.max, 1e300);
+  EXPECT_EQ(s.rules.priority, 3);
+  EXPECT_EQ(s.rules.priority_radius, 2.5);
+  EXPECT_EQ(s.rules.yaw_deg.min, -90.0);
+  EXPECT_EQ(s.rules.yaw_deg.max, 90.0);
+  EXPECT_EQ(s.rules.align, 0.25);
+  EXPECT_EQ(s.rules.scale.min, 0.8);
+  EXPECT_EQ(s.rules.scale.max, 1.2);
   EXPECT_EQ(s.seed, -7);
-  EXPECT_FALSE(s.collide);
+  EXPECT_FALSE(s.rules.collide);
 
   const pipeline::SpeciesSpec& r = w.scatter.species[1];
   EXPECT_EQ(r.name, "rock-1_b");
@@ -290,10 +290,10 @@ TEST(SpecScatter, FullSpeciesParsesEveryField) {
   ASSERT_TRUE(r.count);
   EXPECT_EQ(*r.count, 500);
   EXPECT_EQ(r.density, 0.0);
-  EXPECT_EQ(r.altitude.min, -1e300);
-  EXPECT_EQ(r.altitude.max, 20.0);
-  EXPECT_EQ(r.road_distance.min, -3.0);
-  EXPECT_EQ(r.road_distance.max, 8.0);
+  EXPECT_EQ(r.rules.altitude.min, -1e300);
+  EXPECT_EQ(r.rules.altitude.max, 20.0);
+  EXPECT_EQ(r.rules.road_distance.min, -3.0);
+  EXPECT_EQ(r.rules.road_distance.max, 8.0);
 
   // Every referenced file once (pine.glb is named twice), as written, with its sha256.
   ASSERT_EQ(w.inputs.size(), 3u);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "pipeline/spec_fields.h"
 #include "test_util.h"
 
 using namespace worldsmith;
@@ -94,4 +95,30 @@ TEST(WorldSchema, SpecsTheParserRefusesTheSchemaRefusesToo) {
     }
   }
   fs::remove_all(dir);
+}
+
+// The schema's and the docs' section tables are generated from the parser's
+// own (pipeline/spec_fields.h): `make spec-docs` writes them.
+TEST(WorldSchema, CommittedSchemaAndDocsAreWhatTheSectionTablesSay) {
+  const std::string schema = wstest::read_file(kSchema), doc = wstest::read_file(kSource + "/docs/world-spec.md");
+  EXPECT_EQ(pipeline::generated_world_schema(schema), schema) << "run `make spec-docs`";
+  EXPECT_EQ(pipeline::generated_world_spec_doc(doc), doc) << "run `make spec-docs`";
+  // And the check can fail: a table row that says something else is seen.
+  std::string changed = doc;
+  const std::string row = "| `relative_radius` | number | m | `50` |";
+  ASSERT_NE(changed.find(row), std::string::npos);
+  changed.replace(changed.find(row), row.size(), "| `relative_radius` | number | m | `60` |");
+  EXPECT_NE(pipeline::generated_world_spec_doc(changed), changed);
+}
+
+// Every key a table lists is one the parser reads: a spec with each of them
+// set to its documented default parses, and one more key is refused.
+TEST(WorldSchema, TheSpeciesTableIsWhatTheParserReads) {
+  json spec = json::parse(wstest::read_file(kSource + "/examples/default.json"));
+  json& species = spec["scatter"]["species"][0];
+  for (const auto& f : pipeline::species_section().fields)
+    if (f.schema.contains("default")) species[f.key] = json::parse(f.schema["default"].dump());
+  EXPECT_NO_THROW(wstest::spec_from(spec.dump(), kSource + "/examples"));
+  species["not_a_key"] = 1;
+  EXPECT_THROW(wstest::spec_from(spec.dump(), kSource + "/examples"), std::exception);
 }

@@ -1,0 +1,90 @@
+// The schema's and the docs' generated parts, from the section tables.
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "pipeline/spec_fields.h"
+
+namespace worldsmith::pipeline {
+
+using nlohmann::ordered_json;
+
+namespace fields {
+
+// 10000 as 10000, 1000000 as 1e6 (how the docs write big round bounds), others as the spec would.
+std::string doc_number(double v) {
+  const double a = std::fabs(v);
+  if (a >= 1e5 && a < 1e300) {
+    const double e = std::round(std::log10(a));
+    if (std::pow(10.0, e) == a) return (v < 0 ? "-1e" : "1e") + std::to_string(int(e));
+  }
+  return spec_reader::fmt(v);
+}
+
+ordered_json json_number(double v) {
+  if (std::floor(v) == v && std::fabs(v) < 9e15) return std::int64_t(v);
+  return v;
+}
+
+}  // namespace fields
+
+namespace {
+
+std::string without_backticks(std::string s) {
+  std::erase(s, '`');
+  return s;
+}
+
+}  // namespace
+
+template <class T>
+ordered_json section_schema(const Section<T>& s) {
+  ordered_json out = {{"type", "object"}, {"additionalProperties", false}};
+  ordered_json required = ordered_json::array();
+  for (const auto& f : s.fields)
+    if (f.required) required.push_back(f.key);
+  if (!required.empty()) out["required"] = required;
+  for (const auto& [k, v] : s.extra.items()) out[k] = v;
+  ordered_json properties = ordered_json::object();
+  for (const auto& f : s.fields) {
+    ordered_json p = f.schema;
+    p["description"] = without_backticks(f.doc.meaning);
+    properties[f.key] = p;
+  }
+  out["properties"] = properties;
+  return out;
+}
+
+template <class T>
+std::string section_doc_table(const Section<T>& s) {
+  std::string t = "| Key | Type | Unit | Default | Allowed | Meaning |\n|---|---|---|---|---|---|\n";
+  for (const auto& f : s.fields)
+    t += "| `" + f.key + "` | " + f.doc.type + " | " + f.doc.unit + " | " + f.doc.default_value + " | " + f.doc.allowed + " | " +
+         f.doc.meaning + " |\n";
+  return t;
+}
+
+template ordered_json section_schema(const Section<SpeciesSpec>&);
+template std::string section_doc_table(const Section<SpeciesSpec>&);
+
+std::string generated_world_schema(const std::string& committed) {
+  ordered_json schema = ordered_json::parse(committed);
+  schema["$defs"][species_section().name] = section_schema(species_section());
+  return schema.dump(2) + "\n";
+}
+
+std::string generated_world_spec_doc(const std::string& committed) {
+  std::string out = committed;
+  auto replace = [&](const std::string& name, const std::string& table) {
+    const std::string begin = "<!-- fields: " + name + " -->\n", end = "<!-- end fields -->";
+    const auto a = out.find(begin);
+    if (a == std::string::npos) throw std::runtime_error("docs/world-spec.md: no \"" + begin.substr(0, begin.size() - 1) + "\" marker");
+    const auto b = out.find(end, a);
+    if (b == std::string::npos) throw std::runtime_error("docs/world-spec.md: \"" + name + "\" has no end marker");
+    out.replace(a + begin.size(), b - a - begin.size(), table);
+  };
+  replace(species_section().name, section_doc_table(species_section()));
+  return out;
+}
+
+}  // namespace worldsmith::pipeline
