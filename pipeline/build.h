@@ -1,6 +1,7 @@
 // The `build` command: every stage in order, the output directory, the manifest.
 #pragma once
 #include <string>
+#include <vector>
 
 #include "pipeline/log.h"
 #include "pipeline/spec.h"
@@ -12,6 +13,19 @@ struct BuildOptions {
   int tile_size = 256;  // samples per terrain tile side; never changes the output
   bool no_draco = false;  // overrides the spec's export.meshes.draco
 };
+
+struct Build;  // what the stages have made so far (build.cpp)
+
+// One stage of the build: whether a spec needs it, and what it adds to the
+// Build (its typed result, its files, its part of the manifest).
+struct BuildStage {
+  const char* name;  // as the log and the manifest's "stages" say it
+  bool (*runs)(const WorldSpec&);
+  void (*run)(Build&);
+};
+
+// The stages in the order they run; each reads only what earlier ones made.
+const std::vector<BuildStage>& build_stages();
 
 // Builds a validated spec into options.out_dir. Throws std::runtime_error on
 // runtime failures; files already renamed into place are complete.
