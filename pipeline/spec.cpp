@@ -250,6 +250,165 @@ void parse_meshes(Ctx& ctx, const json* j, const std::string& path, MeshesSpec& 
 const std::vector<std::pair<std::string, RoadPlanner>> kPlanners = {
     {"manual", RoadPlanner::manual}, {"astar", RoadPlanner::astar}, {"thesis", RoadPlanner::thesis}};
 
+// Points: at least two, inside the world by half the deck (and its verges), no two consecutive equal.
+void read_road_points(Obj& o, RoadSpec& r, const WorldSpec& w) {
+  Ctx& ctx = o.ctx();
+  const double x0 = w.origin[0], y0 = w.origin[1];
+  const double x1 = x0 + (w.width - 1) * w.spacing, y1 = y0 + (w.height - 1) * w.spacing;
+  const double m = r.width / 2 + r.verge;
+  const json* pts = o.get("points");
+  if (!pts || !pts->is_array() || pts->size() < 2) {
+    ctx.expected(o.at("points"), "an array of at least 2 points [x, y] in metres", pts);
+  } else {
+    for (std::size_t k = 0; k < pts->size(); ++k) {
+      const json& q = (*pts)[k];
+      const std::string pp = o.at("points") + "/" + std::to_string(k);
+      if (!q.is_array() || q.size() != 2 || !q[0].is_number() || !q[1].is_number() || !std::isfinite(q[0].get<double>()) ||
+          !std::isfinite(q[1].get<double>())) {
+        ctx.expected(pp, "a point [x, y] in metres", &q);
+        continue;
+      }
+      const double x = q[0].get<double>(), y = q[1].get<double>();
+      if (x < x0 + m || x > x1 - m || y < y0 + m || y > y1 - m) {
+        ctx.expected(pp, "a point inside the world by half the road width: x in " + fmt(x0 + m) + ".." + fmt(x1 - m) + ", y in " +
+                             fmt(y0 + m) + ".." + fmt(y1 - m), &q);
+        continue;
+      }
+      if (!r.points.empty() && r.points.back()[0] == x && r.points.back()[1] == y) {
+        ctx.expected(pp, "a point different from the one before it", &q);
+        continue;
+      }
+      r.points.push_back({x, y});
+    }
+  }
+  if (r.planner == RoadPlanner::thesis && pts && pts->is_array() && pts->size() != 2)
+    ctx.expected(o.at("points"), "exactly 2 points (start and end) for the thesis planner", pts);
+}
+
+}  // namespace
+
+const Section<RoadSpec>& road_section() {
+  using namespace fields;
+  using R = RoadSpec;
+  const auto m = [](auto member) { return [member](R& r) -> auto& { return r.*member; }; };
+  const auto planner_is = [](RoadPlanner p) { return std::function<bool(const R&)>([p](const R& r) { return r.planner == p; }); };
+  const auto astar = planner_is(RoadPlanner::astar), thesis = planner_is(RoadPlanner::thesis);
+  static const Section<R> section{
+      "road",
+      {
+          custom<R>("name", true, {"string", "—", "required", "unique", "Names the road in messages, `roads.json` and the glTF node `Road_<name>`."},
+                    R"({"type": "string", "minLength": 1})",
+                    [](Obj& o, R& r, WorldSpec& w) {
+                      r.name = o.string("name", "road" + std::to_string(w.roads.size()), true);
+                      for (auto& other : w.roads)
+                        if (other.name == r.name) o.ctx().error(o.at("name"), "expected a unique name, got \"" + r.name + "\" twice");
+                    }),
+          custom<R>("planner", false, {"string", "—", "`\"manual\"`", "`\"manual\"`, `\"astar\"`, `\"thesis\"`", "How the road finds its way (below)."},
+                    R"({"enum": ["manual", "astar", "thesis"], "default": "manual"})",
+                    [](Obj& o, R& r, WorldSpec&) { r.planner = o.choice("planner", kPlanners, RoadPlanner::manual); }),
+          custom<R>("width", false, {"number", "m", "`6`", "`> 0` .. `1000`", "Width of the deck."},
+                    R"({"type": "number", "exclusiveMinimum": 0, "maximum": 1000, "default": 6})",
+                    [](Obj& o, R& r, WorldSpec&) {
+                      r.width = o.number("width", 6.0, 0.0, 1e3);
+                      if (o.get("width") && r.width <= 0.0) o.ctx().expected(o.at("width"), "a width in metres > 0", o.get("width"));
+                    }),
+          number<R>("verge", m(&R::verge), 0.0, 0.0, 20.0, "m",
+                    "A shoulder strip of the road mesh either side of the deck (gravel or grass verge), part of `roads.glb`; the "
+                    "terrain's hole, and `shoulder`, start at its outer edge."),
+          custom<R>("points", true,
+                    {"array of `[x, y]`", "metres (world)", "required", "at least 2; each inside the world by half the width; no two consecutive equal",
+                     "`manual`: the control points the road passes through. `astar`: start, waypoints, end. `thesis`: exactly start and end."},
+                    R"({"type": "array", "minItems": 2, "items": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}})",
+                    [](Obj& o, R& r, WorldSpec& w) { read_road_points(o, r, w); }),
+          number<R>("verge_fall", m(&R::verge_fall), 0.04, 0.0, 0.5, "fraction", "The verge's slope down and away from the deck edge."),
+          number<R>("shoulder", m(&R::shoulder), 6.0, 0.0, 1e3, "m",
+                    "Beyond the road mesh, the carved terrain blends back into the ground over this width (cut and fill)."),
+          number<R>("strength", m(&R::strength), 1.0, 0.0, 1.0, "—",
+                    "How far into the shoulder the blend reaches: 1 blends over the whole shoulder with a smoothstep, 0.3 over its "
+                    "first 30 % (steep embankments), 0 leaves a wall at the deck edge. The deck itself always takes the road's surface."),
+          number<R>("cross_fall", m(&R::cross_fall), 0.025, 0.0, 0.2, "fraction",
+                    "The deck falls from its crown to each edge by this slope (2.5 % drains water)."),
+          custom<R>("max_grade", false,
+                    {"number", "fraction", "`0.08`", "`> 0` .. `1`",
+                     "The road is never steeper than this: the profile is a moving average of the ground, then limited step by step "
+                     "forward and backward, so it cuts and fills instead of following every bump. `astar` also plans within it."},
+                    R"({"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.08})",
+                    [](Obj& o, R& r, WorldSpec&) {
+                      r.max_grade = o.number("max_grade", 0.08, 0.0, 1.0);
+                      if (o.get("max_grade") && r.max_grade <= 0.0)
+                        o.ctx().expected(o.at("max_grade"), "a grade (fraction) in 0..1, > 0", o.get("max_grade"));
+                    }),
+          number<R>("smoothing", m(&R::smoothing), 40.0, 0.0, 1e4, "m", "Length of the profile's moving average."),
+          number<R>("bank", m(&R::bank), 0.0, 0.0, 0.15, "fraction",
+                    "Superelevation in curves: the whole deck tilts towards the inside of a curve by up to this slope, reached at "
+                    "`bank_radius` and tighter (in proportion to curvature below it), run in and out over about 30 m. It adds to "
+                    "the cross fall (the inner edge falls by both, the outer by their difference). `roads.json` then lists it per "
+                    "centerline point (`superelevation`, positive: the deck falls to the left)."),
+          number<R>("bank_radius", m(&R::bank_radius), 60.0, 1.0, 1e5, "m", "The curve radius from which the full `bank` applies."),
+          integer<R>("seed", m(&R::seed), 0, INT64_MIN, INT64_MAX, "—", "`manual` tangent jitter and `thesis` random choices."),
+          only(number<R>("tangent_jitter", m(&R::tangent_jitter), 0.0, 0.0, 1e3, "m",
+                         "`manual` only: as in the thesis, randomised end tangents. The end tangents' guide points (the neighbour "
+                         "reflected through the end) move by up to this many metres, in a direction hashed from `seed`; the road "
+                         "still passes through every point. `roads.json` then lists the guides as the first and last control points."),
+               planner_is(RoadPlanner::manual)),
+          only(number<R>("grade_weight", m(&R::grade_weight), 10.0, 0.0, 1e4, "—",
+                         "`astar`: a metre at the grade limit costs 1 + this many metres (Mizdal's `d + d(1 - a)b`, quadratic in grade)."),
+               astar),
+          only(number<R>("curvature_weight", m(&R::curvature_weight), 1.0, 0.0, 1e4, "—",
+                         "`astar`: cost per radian of turn, per metre of planning cell."),
+               astar),
+          only(number<R>("water_penalty", m(&R::water_penalty), 50.0, 1.0, 1e6, "—", "`astar`: cost multiplier on the wet part of an edge."),
+               astar),
+          only(number<R>("reuse_factor", m(&R::reuse_factor), 1.0, 0.01, 1.0, "—",
+                         "`astar`: cost multiplier along the decks of roads planned before this one (Galin's network reuse). Below 1 "
+                         "the road is drawn to earlier roads, but only T junctions are built: a road whose deck then runs along or "
+                         "across an earlier deck is refused, so this is off by default."),
+               astar),
+          only(custom<R>("headings", false,
+                         {"integer", "—", "16, then 32, 48, 80 if needed", "`16`, `32`, `48`, `80`",
+                          "`astar`: the directions a move may take (Galin's neighbourhood masks). Unset, the planner tries 16 and, "
+                          "only if no road is found, the finer masks, which climb steeper ground along its contours at 2 to 5 "
+                          "times the time."},
+                         R"({"enum": [16, 32, 48, 80]})",
+                         [](Obj& o, R& r, WorldSpec&) {
+                           if (!o.has("headings")) return;
+                           const auto h = o.integer("headings", 16, 16, 80);
+                           if (h != 16 && h != 32 && h != 48 && h != 80) o.ctx().expected(o.at("headings"), "16, 32, 48 or 80", o.get("headings"));
+                           else r.headings = int(h);
+                         }),
+               astar),
+          only(custom<R>("water_level", false, {"number", "m", "none", "`-1e5..1e5`", "`astar`: ground below this height is water."},
+                         R"({"type": "number", "minimum": -100000, "maximum": 100000})",
+                         [](Obj& o, R& r, WorldSpec&) {
+                           if (o.has("water_level")) r.water_level = o.number("water_level", 0.0, -1e5, 1e5);
+                         }),
+               astar),
+          only(custom<R>("avoid", false,
+                         {"object `{biotope: multiplier}`", "—", "none", "multipliers `1..1e6`; names of biotopes",
+                          "`astar`: cost multipliers by the biotopes' blend weights, e.g. `{\"lake\": 100}`."},
+                         R"({"type": "object", "additionalProperties": {"type": "number", "minimum": 1, "maximum": 1000000}})",
+                         [](Obj& o, R& r, WorldSpec& w) {
+                           const json* av = o.get("avoid");
+                           if (!av) return;
+                           Obj a(o.ctx(), av, o.at("avoid"));
+                           if (!a.ok()) return;
+                           for (auto& [name, v] : av->items()) {
+                             const json key = name;
+                             const int b = biotope_index(o.ctx(), w.biotopes, &key, a.at(name));
+                             r.avoid.push_back({b, a.number(name, 1.0, 1.0, 1e6, true)});
+                           }
+                         }),
+               astar),
+          only(number<R>("tile", m(&R::thesis_tile), 64.0, 1.0, 1e5, "m", "`thesis`: the tile size of its grid."), thesis),
+          only(integer<R>("tries", m(&R::thesis_tries), 16, 1, 1000, "—",
+                          "`thesis`: random candidates per neighbouring tile before it backs out."),
+               thesis),
+      }};
+  return section;
+}
+
+namespace {
+
 void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
   if (!j->is_array()) return ctx.expected(path, "an array of roads", j);
   if (j->size() > 256) return ctx.expected(path, "at most 256 roads", j);
@@ -257,85 +416,11 @@ void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w)
   if (!j->empty() && std::fabs(w.spacing * 256.0 - std::round(w.spacing * 256.0)) > 1e-9)
     ctx.error("/spacing", "expected a multiple of 1/256 m (0.25, 0.5, 1, 2, ...) in a world with roads, whose meshes share the "
                           "terrain's vertices exactly on that grid; got " + fmt(w.spacing));
-  const double x0 = w.origin[0], y0 = w.origin[1];
-  const double x1 = x0 + (w.width - 1) * w.spacing, y1 = y0 + (w.height - 1) * w.spacing;
   for (std::size_t i = 0; i < j->size(); ++i) {
-    const std::string rp = path + "/" + std::to_string(i);
-    Obj o(ctx, &(*j)[i], rp);
+    Obj o(ctx, &(*j)[i], path + "/" + std::to_string(i));
     if (!o.ok()) continue;
     RoadSpec r;
-    r.name = o.string("name", "road" + std::to_string(i), true);
-    for (auto& other : w.roads)
-      if (other.name == r.name) ctx.error(o.at("name"), "expected a unique name, got \"" + r.name + "\" twice");
-    r.planner = o.choice("planner", kPlanners, RoadPlanner::manual);
-    r.width = o.number("width", 6.0, 0.0, 1e3);
-    if (o.get("width") && r.width <= 0.0) ctx.expected(o.at("width"), "a width in metres > 0", o.get("width"));
-    r.shoulder = o.number("shoulder", 6.0, 0.0, 1e3);
-    r.strength = o.number("strength", 1.0, 0.0, 1.0);
-    r.cross_fall = o.number("cross_fall", 0.025, 0.0, 0.2);
-    r.max_grade = o.number("max_grade", 0.08, 0.0, 1.0);
-    if (o.get("max_grade") && r.max_grade <= 0.0) ctx.expected(o.at("max_grade"), "a grade (fraction) in 0..1, > 0", o.get("max_grade"));
-    r.smoothing = o.number("smoothing", 40.0, 0.0, 1e4);
-    r.bank = o.number("bank", 0.0, 0.0, 0.15);
-    r.bank_radius = o.number("bank_radius", 60.0, 1.0, 1e5);
-    r.verge = o.number("verge", 0.0, 0.0, 20.0);
-    r.verge_fall = o.number("verge_fall", 0.04, 0.0, 0.5);
-    r.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
-    // Points: at least two, inside the world by half the deck width.
-    const double m = r.width / 2 + o.number("verge", 0.0, 0.0, 20.0);
-    const json* pts = o.get("points");
-    if (!pts || !pts->is_array() || pts->size() < 2) {
-      ctx.expected(o.at("points"), "an array of at least 2 points [x, y] in metres", pts);
-    } else {
-      for (std::size_t k = 0; k < pts->size(); ++k) {
-        const json& q = (*pts)[k];
-        const std::string pp = o.at("points") + "/" + std::to_string(k);
-        if (!q.is_array() || q.size() != 2 || !q[0].is_number() || !q[1].is_number() ||
-            !std::isfinite(q[0].get<double>()) || !std::isfinite(q[1].get<double>())) {
-          ctx.expected(pp, "a point [x, y] in metres", &q);
-          continue;
-        }
-        const double x = q[0].get<double>(), y = q[1].get<double>();
-        if (x < x0 + m || x > x1 - m || y < y0 + m || y > y1 - m) {
-          ctx.expected(pp, "a point inside the world by half the road width: x in " + fmt(x0 + m) + ".." + fmt(x1 - m) +
-                               ", y in " + fmt(y0 + m) + ".." + fmt(y1 - m), &q);
-          continue;
-        }
-        if (!r.points.empty() && r.points.back()[0] == x && r.points.back()[1] == y) {
-          ctx.expected(pp, "a point different from the one before it", &q);
-          continue;
-        }
-        r.points.push_back({x, y});
-      }
-    }
-    if (r.planner == RoadPlanner::thesis && pts && pts->is_array() && pts->size() != 2)
-      ctx.expected(o.at("points"), "exactly 2 points (start and end) for the thesis planner", pts);
-    if (r.planner == RoadPlanner::manual) {
-      r.tangent_jitter = o.number("tangent_jitter", 0.0, 0.0, 1e3);
-    } else if (r.planner == RoadPlanner::astar) {
-      r.grade_weight = o.number("grade_weight", 10.0, 0.0, 1e4);
-      r.curvature_weight = o.number("curvature_weight", 1.0, 0.0, 1e4);
-      r.water_penalty = o.number("water_penalty", 50.0, 1.0, 1e6);
-      r.reuse_factor = o.number("reuse_factor", 1.0, 0.01, 1.0);
-      if (o.has("headings")) {
-        const auto h = o.integer("headings", 16, 16, 80);
-        if (h != 16 && h != 32 && h != 48 && h != 80) ctx.expected(o.at("headings"), "16, 32, 48 or 80", o.get("headings"));
-        else r.headings = int(h);
-      }
-      if (o.has("water_level")) r.water_level = o.number("water_level", 0.0, -1e5, 1e5);
-      if (const json* av = o.get("avoid")) {
-        Obj a(ctx, av, o.at("avoid"));
-        if (a.ok())
-          for (auto& [name, v] : av->items()) {
-            const json key = name;
-            const int b = biotope_index(ctx, w.biotopes, &key, a.at(name));
-            r.avoid.push_back({b, a.number(name, 1.0, 1.0, 1e6, true)});
-          }
-      }
-    } else {
-      r.thesis_tile = o.number("tile", 64.0, 1.0, 1e5);
-      r.thesis_tries = int(o.integer("tries", 16, 1, 1000));
-    }
+    road_section().read(o, r, w);
     w.roads.push_back(std::move(r));
   }
 }

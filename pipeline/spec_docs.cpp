@@ -66,10 +66,13 @@ std::string section_doc_table(const Section<T>& s) {
 
 template ordered_json section_schema(const Section<SpeciesSpec>&);
 template std::string section_doc_table(const Section<SpeciesSpec>&);
+template ordered_json section_schema(const Section<RoadSpec>&);
+template std::string section_doc_table(const Section<RoadSpec>&);
 
 std::string generated_world_schema(const std::string& committed) {
   ordered_json schema = ordered_json::parse(committed);
   schema["$defs"][species_section().name] = section_schema(species_section());
+  schema["$defs"][road_section().name] = section_schema(road_section());
   return schema.dump(2) + "\n";
 }
 
@@ -84,6 +87,7 @@ std::string generated_world_spec_doc(const std::string& committed) {
     out.replace(a + begin.size(), b - a - begin.size(), table);
   };
   replace(species_section().name, section_doc_table(species_section()));
+  replace(road_section().name, section_doc_table(road_section()));
   return out;
 }
 

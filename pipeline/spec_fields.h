@@ -26,6 +26,9 @@ struct Field {
   FieldDoc doc;
   nlohmann::ordered_json schema;  // the property's schema; "description" is added from doc.meaning
   std::function<void(spec_reader::Obj&, T&, WorldSpec&)> read;
+  // Read only when this holds of what was read before it (e.g. a planner's own
+  // keys); otherwise the key is unknown there. Empty: always.
+  std::function<bool(const T&)> when;
 };
 
 // A section: its keys in the order the docs list them (and the parser reads
@@ -36,12 +39,14 @@ struct Section {
   std::vector<Field<T>> fields;
   nlohmann::ordered_json extra = nlohmann::ordered_json::object();  // e.g. "oneOf", after "required"
   void read(spec_reader::Obj& o, T& x, WorldSpec& w) const {
-    for (const auto& f : fields) f.read(o, x, w);
+    for (const auto& f : fields)
+      if (!f.when || f.when(x)) f.read(o, x, w);
   }
 };
 
 // The sections the parser reads by table.
 const Section<SpeciesSpec>& species_section();
+const Section<RoadSpec>& road_section();
 
 // The section's object schema ($defs entry) and its docs table (header included).
 template <class T>
@@ -118,6 +123,13 @@ Field<T> interval(std::string key, At at, scatter::Interval def, double lo, doub
           [key, at, def, lo, hi, lo_open, nulls](spec_reader::Obj& o, T& x, WorldSpec&) {
             at(x) = spec_reader::parse_interval(o, key, def, lo, hi, lo_open, nulls);
           }};
+}
+
+// A field read only when `when` holds of what was read before it.
+template <class T>
+Field<T> only(Field<T> f, std::function<bool(const T&)> when) {
+  f.when = std::move(when);
+  return f;
 }
 
 // Anything else: its schema and docs written out, its reader given.
