@@ -129,14 +129,14 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
         if (rs.tangent_jitter > 0.0) spline.ends = roads::SplineOptions::Ends::guides;
       } else if (rs.planner == RoadPlanner::astar) {
         roads::PlanCosts c;
-        c.max_grade = rs.max_grade;
+        c.max_grade = rs.params.max_grade;
         c.grade_weight = rs.grade_weight;
         c.curvature_weight = rs.curvature_weight;
         c.water_penalty = rs.water_penalty;
         c.reuse_factor = rs.reuse_factor;
         if (rs.water_level) c.water_level = *rs.water_level;
-        c.smoothing_m = rs.smoothing;
-        c.edge_margin = rs.width / 2 + rs.verge + rs.shoulder;
+        c.smoothing_m = rs.params.smoothing;
+        c.edge_margin = rs.params.width / 2 + rs.params.verge + rs.params.shoulder;
         const auto penalty = avoid_penalty(rs, terrain);
         roads::PlanInputs in{&f, penalty, existing};
         const std::vector<roads::Vec2> through(rs.points.begin(), rs.points.end());
@@ -155,30 +155,20 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
       } else {
         roads::ThesisOptions o;
         o.tile_m = rs.thesis_tile;
-        o.max_grade = rs.max_grade;
+        o.max_grade = rs.params.max_grade;
         o.tries = rs.thesis_tries;
         o.seed = std::uint64_t(rs.seed);
-        o.width_m = rs.width;
+        o.width_m = rs.params.width;
         points = roads::plan_thesis(f, rs.points.front(), rs.points.back(), o);
       }
     } catch (const roads::PlanError& e) {
       throw InputError(name + ": cannot be planned: " + e.what());
     }
     // A planned path's corners become curves a road of this width can take (radius at least twice the width).
-    if (rs.planner != RoadPlanner::manual) points = roads::ease_tight_turns(std::move(points), 2.0 * rs.width);
-    roads::RoadParams p;
+    if (rs.planner != RoadPlanner::manual) points = roads::ease_tight_turns(std::move(points), 2.0 * rs.params.width);
+    roads::RoadParams p = rs.params;
     p.name = rs.name;
     p.planner = planner_name(rs.planner);
-    p.width = rs.width;
-    p.shoulder = rs.shoulder;
-    p.strength = rs.strength;
-    p.cross_fall = rs.cross_fall;
-    p.max_grade = rs.max_grade;
-    p.smoothing = rs.smoothing;
-    p.bank = rs.bank;
-    p.bank_radius = rs.bank_radius;
-    p.verge = rs.verge;
-    p.verge_fall = rs.verge_fall;
     // A road whose end (or start: it is then built from its far end) lies on
     // an earlier road's deck meets that road in a T junction; one that runs
     // across an earlier deck is cut there into two roads, each ending on it.
@@ -187,7 +177,7 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
         if (roads::deck_contains(other, q[0], q[1])) return &other;
       return nullptr;
     };
-    const auto pieces = split_at_crossings(points, spline, net.roads, rs.width);
+    const auto pieces = split_at_crossings(points, spline, net.roads, rs.params.width);
     for (std::size_t piece = 0; piece < pieces.size(); ++piece) {
       std::vector<roads::Vec2> pts = pieces[piece];
       roads::RoadParams pp = p;

@@ -255,7 +255,7 @@ void read_road_points(Obj& o, RoadSpec& r, const WorldSpec& w) {
   Ctx& ctx = o.ctx();
   const double x0 = w.origin[0], y0 = w.origin[1];
   const double x1 = x0 + (w.width - 1) * w.spacing, y1 = y0 + (w.height - 1) * w.spacing;
-  const double m = r.width / 2 + r.verge;
+  const double m = r.params.outer();
   const json* pts = o.get("points");
   if (!pts || !pts->is_array() || pts->size() < 2) {
     ctx.expected(o.at("points"), "an array of at least 2 points [x, y] in metres", pts);
@@ -291,6 +291,7 @@ const Section<RoadSpec>& road_section() {
   using namespace fields;
   using R = RoadSpec;
   const auto m = [](auto member) { return [member](R& r) -> auto& { return r.*member; }; };
+  const auto param = [](auto member) { return [member](R& r) -> auto& { return r.params.*member; }; };
   const auto planner_is = [](RoadPlanner p) { return std::function<bool(const R&)>([p](const R& r) { return r.planner == p; }); };
   const auto astar = planner_is(RoadPlanner::astar), thesis = planner_is(RoadPlanner::thesis);
   static const Section<R> section{
@@ -309,10 +310,10 @@ const Section<RoadSpec>& road_section() {
           custom<R>("width", false, {"number", "m", "`6`", "`> 0` .. `1000`", "Width of the deck."},
                     R"({"type": "number", "exclusiveMinimum": 0, "maximum": 1000, "default": 6})",
                     [](Obj& o, R& r, WorldSpec&) {
-                      r.width = o.number("width", 6.0, 0.0, 1e3);
-                      if (o.get("width") && r.width <= 0.0) o.ctx().expected(o.at("width"), "a width in metres > 0", o.get("width"));
+                      r.params.width = o.number("width", 6.0, 0.0, 1e3);
+                      if (o.get("width") && r.params.width <= 0.0) o.ctx().expected(o.at("width"), "a width in metres > 0", o.get("width"));
                     }),
-          number<R>("verge", m(&R::verge), 0.0, 0.0, 20.0, "m",
+          number<R>("verge", param(&roads::RoadParams::verge), 0.0, 0.0, 20.0, "m",
                     "A shoulder strip of the road mesh either side of the deck (gravel or grass verge), part of `roads.glb`; the "
                     "terrain's hole, and `shoulder`, start at its outer edge."),
           custom<R>("points", true,
@@ -320,13 +321,13 @@ const Section<RoadSpec>& road_section() {
                      "`manual`: the control points the road passes through. `astar`: start, waypoints, end. `thesis`: exactly start and end."},
                     R"({"type": "array", "minItems": 2, "items": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}})",
                     [](Obj& o, R& r, WorldSpec& w) { read_road_points(o, r, w); }),
-          number<R>("verge_fall", m(&R::verge_fall), 0.04, 0.0, 0.5, "fraction", "The verge's slope down and away from the deck edge."),
-          number<R>("shoulder", m(&R::shoulder), 6.0, 0.0, 1e3, "m",
+          number<R>("verge_fall", param(&roads::RoadParams::verge_fall), 0.04, 0.0, 0.5, "fraction", "The verge's slope down and away from the deck edge."),
+          number<R>("shoulder", param(&roads::RoadParams::shoulder), 6.0, 0.0, 1e3, "m",
                     "Beyond the road mesh, the carved terrain blends back into the ground over this width (cut and fill)."),
-          number<R>("strength", m(&R::strength), 1.0, 0.0, 1.0, "—",
+          number<R>("strength", param(&roads::RoadParams::strength), 1.0, 0.0, 1.0, "—",
                     "How far into the shoulder the blend reaches: 1 blends over the whole shoulder with a smoothstep, 0.3 over its "
                     "first 30 % (steep embankments), 0 leaves a wall at the deck edge. The deck itself always takes the road's surface."),
-          number<R>("cross_fall", m(&R::cross_fall), 0.025, 0.0, 0.2, "fraction",
+          number<R>("cross_fall", param(&roads::RoadParams::cross_fall), 0.025, 0.0, 0.2, "fraction",
                     "The deck falls from its crown to each edge by this slope (2.5 % drains water)."),
           custom<R>("max_grade", false,
                     {"number", "fraction", "`0.08`", "`> 0` .. `1`",
@@ -334,17 +335,17 @@ const Section<RoadSpec>& road_section() {
                      "forward and backward, so it cuts and fills instead of following every bump. `astar` also plans within it."},
                     R"({"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.08})",
                     [](Obj& o, R& r, WorldSpec&) {
-                      r.max_grade = o.number("max_grade", 0.08, 0.0, 1.0);
-                      if (o.get("max_grade") && r.max_grade <= 0.0)
+                      r.params.max_grade = o.number("max_grade", 0.08, 0.0, 1.0);
+                      if (o.get("max_grade") && r.params.max_grade <= 0.0)
                         o.ctx().expected(o.at("max_grade"), "a grade (fraction) in 0..1, > 0", o.get("max_grade"));
                     }),
-          number<R>("smoothing", m(&R::smoothing), 40.0, 0.0, 1e4, "m", "Length of the profile's moving average."),
-          number<R>("bank", m(&R::bank), 0.0, 0.0, 0.15, "fraction",
+          number<R>("smoothing", param(&roads::RoadParams::smoothing), 40.0, 0.0, 1e4, "m", "Length of the profile's moving average."),
+          number<R>("bank", param(&roads::RoadParams::bank), 0.0, 0.0, 0.15, "fraction",
                     "Superelevation in curves: the whole deck tilts towards the inside of a curve by up to this slope, reached at "
                     "`bank_radius` and tighter (in proportion to curvature below it), run in and out over about 30 m. It adds to "
                     "the cross fall (the inner edge falls by both, the outer by their difference). `roads.json` then lists it per "
                     "centerline point (`superelevation`, positive: the deck falls to the left)."),
-          number<R>("bank_radius", m(&R::bank_radius), 60.0, 1.0, 1e5, "m", "The curve radius from which the full `bank` applies."),
+          number<R>("bank_radius", param(&roads::RoadParams::bank_radius), 60.0, 1.0, 1e5, "m", "The curve radius from which the full `bank` applies."),
           integer<R>("seed", m(&R::seed), 0, INT64_MIN, INT64_MAX, "—", "`manual` tangent jitter and `thesis` random choices."),
           only(number<R>("tangent_jitter", m(&R::tangent_jitter), 0.0, 0.0, 1e3, "m",
                          "`manual` only: as in the thesis, randomised end tangents. The end tangents' guide points (the neighbour "
@@ -1001,7 +1002,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         // A tile no wider than a deck can lie wholly under it and have no surface to write
         // (measured: width 4 m, 4 quads fail, 5 build); twice the widest deck keeps junctions clear.
         double widest = 0.0;
-        for (const auto& r : w.roads) widest = std::max(widest, r.width + 2.0 * r.verge);
+        for (const auto& r : w.roads) widest = std::max(widest, 2.0 * r.params.outer());
         if (const auto q = w.exports.meshes.tile_quads; q && !w.roads.empty() && double(*q) * w.spacing < 2.0 * widest)
           ctx.error(e.at("meshes") + "/tile_quads", "expected tiles at least " + fmt(2.0 * widest) + " m across (twice the widest road deck, " +
                                                         fmt(widest) + " m) in a world with roads, got " + std::to_string(*q) + " quads of " +

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mesh/image.h"
+#include "roads/road.h"
 #include "scatter/scatter.h"
 #include "terrain/terrain.h"
 
@@ -38,16 +39,9 @@ struct RoadSpec {
   std::string name;
   RoadPlanner planner = RoadPlanner::manual;
   std::vector<std::array<double, 2>> points;  // manual: control points; astar/thesis: start, waypoints, end
-  double width = 6.0;        // metres, the paved deck
-  double shoulder = 6.0;     // metres either side where the carved terrain blends back into the ground
-  double strength = 1.0;     // 0..1: how much of the cut and fill the shoulders take
-  double cross_fall = 0.025; // deck slope from the crown to each edge (fraction)
-  double max_grade = 0.08;   // fraction
-  double smoothing = 40.0;   // metres of moving average on the vertical profile
-  double bank = 0.0;         // superelevation in curves at most (fraction)
-  double bank_radius = 60.0; // metres: the full bank from this radius down
-  double verge = 0.0;        // metres of road-mesh shoulder either side of the deck
-  double verge_fall = 0.04;  // its slope away from the deck
+  // The deck, its verges, shoulders, profile and banking, as the roads stage takes them
+  // (width, shoulder, strength, cross_fall, max_grade, smoothing, bank, bank_radius, verge, verge_fall).
+  roads::RoadParams params;
   double tangent_jitter = 0.0;  // manual: metres of seeded displacement of the interior control points' tangents
   std::int64_t seed = 0;
   // astar
