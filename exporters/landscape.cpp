@@ -94,7 +94,7 @@ std::vector<std::uint16_t> encode_heightmap(const mesh::Heightfield& heights, co
   const int w = heights.width(), h = heights.height();
   std::vector<std::uint16_t> v(std::size_t(w) * std::size_t(h));
   for (int r = 0; r < h; ++r) {
-    auto src = heights.row(h - 1 - r);
+    auto src = heights.row(mesh::grid_row(r, h));
     for (int c = 0; c < w; ++c) v[std::size_t(r) * std::size_t(w) + std::size_t(c)] = enc.encode(src[std::size_t(c)]);
   }
   return v;
@@ -145,7 +145,7 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
   for (std::size_t b = 0; b < layers.size(); ++b) {
     images[b].resize(layers[b].size());
     for (int r = 0; r < h; ++r)
-      std::copy_n(layers[b].data() + std::size_t(h - 1 - r) * std::size_t(w), w, images[b].data() + std::size_t(r) * std::size_t(w));
+      std::copy_n(layers[b].data() + std::size_t(mesh::grid_row(r, h)) * std::size_t(w), w, images[b].data() + std::size_t(r) * std::size_t(w));
   }
   // Every file is independent: encode them concurrently (the bytes never depend on it).
   const std::size_t per_tile = 1 + images.size();
@@ -224,9 +224,9 @@ void Heightmap16Reader::read_row(std::uint16_t* out) {
   for (int i = 0; i < width_; ++i) out[i] = std::uint16_t(bytes[2 * std::size_t(i)] | (bytes[2 * std::size_t(i) + 1] << 8));
 }
 
-Heightmap16 read_heightmap16(const std::string& path) {
+mesh::Image16 read_heightmap16(const std::string& path) {
   Heightmap16Reader reader(path);
-  Heightmap16 r;
+  mesh::Image16 r;
   r.width = reader.width();
   r.height = reader.height();
   r.values.resize(std::size_t(r.width) * std::size_t(r.height));

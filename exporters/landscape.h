@@ -13,6 +13,7 @@
 #include "exporters/files.h"
 #include "exporters/png.h"
 #include "mesh/heightfield.h"
+#include "mesh/image.h"
 
 namespace worldsmith::exporters {
 
@@ -78,11 +79,7 @@ class LandscapeSurface {
 // A 16-bit heightmap file as UE's Landscape importer reads it: a 16-bit grayscale
 // PNG, or a square little-endian .r16/.raw. Rows top (north) to bottom. Throws
 // InputError naming the file.
-struct Heightmap16 {
-  int width = 0, height = 0;
-  mesh::BigVector<std::uint16_t> values;
-};
-Heightmap16 read_heightmap16(const std::string& path);
+mesh::Image16 read_heightmap16(const std::string& path);
 
 // Metres for a heightmap value, 0 being z_min and 65535 z_max: how `worldsmith
 // mesh` and `worldsmith qa --heightmap` read a heightmap, in the same bits.

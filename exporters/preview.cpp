@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "exporters/png.h"
+#include "mesh/image.h"
 
 namespace worldsmith::exporters {
 
@@ -22,8 +23,8 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
   const double d = 2.0 * hf.spacing() * f;
   tbb::parallel_for(0, ph, [&](int py) {
     for (int px = 0; px < pw; ++px) {
-      // The block's centre sample; image row r is sample row h - 1 - r (north up).
-      const int i = std::min(px * f + f / 2, w - 1), j = h - 1 - std::min(py * f + f / 2, h - 1);
+      // The block's centre sample (image rows north first).
+      const int i = std::min(px * f + f / 2, w - 1), j = mesh::grid_row(std::min(py * f + f / 2, h - 1), h);
       const int j0 = std::max(0, j - f), j1 = std::min(h - 1, j + f), i0 = std::max(0, i - f), i1 = std::min(w - 1, i + f);
       const double dzdx = (hf.at(i1, j) - hf.at(i0, j)) / (d * (i1 - i0) / (2.0 * f));
       const double dzdy = (hf.at(i, j1) - hf.at(i, j0)) / (d * (j1 - j0) / (2.0 * f));
@@ -34,7 +35,7 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
       double rgb[3] = {0, 0, 0}, n = 0, road = 0;
       for (int sj = py * f; sj < std::min(h, py * f + f); ++sj)
         for (int si = px * f; si < std::min(w, px * f + f); ++si, ++n) {
-          const std::size_t k = std::size_t(h - 1 - sj) * std::size_t(w) + std::size_t(si);
+          const std::size_t k = std::size_t(mesh::grid_row(sj, h)) * std::size_t(w) + std::size_t(si);
           for (std::size_t b = 0; b < layers.size(); ++b)
             for (int c = 0; c < 3; ++c) rgb[c] += layers[b][k] * double(colors[b][std::size_t(c)]) / 255.0;
           if (!road_mask.empty()) road += road_mask[k] / 255.0;
@@ -96,7 +97,7 @@ std::vector<std::uint8_t> biotope_color_texture(const mesh::Heightfield& hf, con
       const int i0 = std::min(int(fx), w - 2);
       const double u = fx - i0;
       for (int c = 0; c < 3; ++c) {
-        const double north = color_at(i0, h - 1 - j0, c) * (1 - u) + color_at(i0 + 1, h - 1 - j0, c) * u;
+        const double north = color_at(i0, mesh::grid_row(j0, h), c) * (1 - u) + color_at(i0 + 1, mesh::grid_row(j0, h), c) * u;
         const double south = color_at(i0, h - 2 - j0, c) * (1 - u) + color_at(i0 + 1, h - 2 - j0, c) * u;
         rgb[(std::size_t(ty) * std::size_t(side) + std::size_t(tx)) * 3 + std::size_t(c)] =
             std::uint8_t(std::clamp(std::lround(north * (1 - v) + south * v), 0L, 255L));

@@ -14,6 +14,7 @@
 #include "exporters/input_file.h"
 #include "exporters/landscape.h"
 #include "mesh/error.h"
+#include "mesh/image.h"
 #include "mesh/terrain_mesh.h"
 #include "pipeline/terrain_meshes.h"
 #include "worldsmith_version.h"
@@ -68,7 +69,7 @@ void run_mesh_command(const MeshCommand& c, Log& log) {
       std::vector<std::uint16_t> row(static_cast<std::size_t>(width));
       for (int r = 0; r < height; ++r) {
         reader.read_row(row.data());
-        auto dst = field.row(height - 1 - r);  // image row 0 is the north edge
+        auto dst = field.row(mesh::grid_row(r, height));
         for (int i = 0; i < width; ++i) dst[std::size_t(i)] = exporters::heightmap_metres(row[std::size_t(i)], c.z_min, c.z_max);
         if (r % 32 == 31 || r == height - 1) {
           std::lock_guard lock(mutex);

@@ -11,6 +11,7 @@
 #include "exporters/files.h"
 #include "exporters/landscape.h"
 #include "mesh/error.h"
+#include "mesh/image.h"
 #include "qa/qa.h"
 
 namespace worldsmith::pipeline {
@@ -51,7 +52,7 @@ int run_qa_command(const QaCommand& c, Log& log) {
     field = mesh::Heightfield(h.width, h.height, c.spacing, 0.0, 0.0);
     for (int row = 0; row < h.height; ++row)  // row 0 is the north edge
       for (int i = 0; i < h.width; ++i)
-        field.at(i, h.height - 1 - row) = exporters::heightmap_metres(h.values[std::size_t(row) * std::size_t(h.width) + std::size_t(i)], c.z_min, c.z_max);
+        field.at(i, mesh::grid_row(row, h.height)) = exporters::heightmap_metres(h.values[std::size_t(row) * std::size_t(h.width) + std::size_t(i)], c.z_min, c.z_max);
   }
   log.stage_begin("qa");
   const auto t0 = std::chrono::steady_clock::now();

@@ -10,6 +10,7 @@
 #include "exporters/instance_files.h"
 #include "worldsmith_version.h"
 #include "mesh/error.h"
+#include "mesh/seed.h"
 
 namespace worldsmith::pipeline {
 
@@ -103,7 +104,7 @@ std::vector<float> density_map(const WorldSpec& spec, const SpeciesSpec& s, cons
       for (int i = 0; i < w; ++i) row[i] *= std::clamp(0.5f + n[std::size_t(i)], 0.0f, 1.0f);
     }
     if (const mesh::Image16& m = s.density_mask_raster; m.width > 0) {  // stretched over the world, north row first
-      const double v = (h > 1 ? double(h - 1 - j) / double(h - 1) : 0.0) * double(m.height - 1);
+      const double v = (h > 1 ? double(mesh::grid_row(j, h)) / double(h - 1) : 0.0) * double(m.height - 1);
       const int r0 = int(v), r1 = std::min(r0 + 1, m.height - 1);
       const double fv = v - r0;
       for (int i = 0; i < w; ++i) {
@@ -199,9 +200,7 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     r.density = s.density / 10000.0;  // per hectare -> per m^2
     r.count = s.count ? *s.count : -1;
     // The name joins the seed, so species that share a seed (the default 0) do not share positions.
-    std::uint64_t name_hash = 1469598103934665603ull;  // FNV-1a
-    for (const unsigned char c : s.name) name_hash = (name_hash ^ c) * 1099511628211ull;
-    r.seed = std::uint64_t(s.seed) ^ name_hash;
+    r.seed = std::uint64_t(s.seed) ^ mesh::fnv1a64(s.name);
     in.species.push_back(r);
     in.density.push_back(density_map(spec, s, terrain));
   }

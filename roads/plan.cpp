@@ -9,6 +9,7 @@
 #include <numbers>
 #include <numeric>
 
+#include "mesh/seed.h"
 #include "roads/profile.h"
 #include "roads/road.h"
 
@@ -490,13 +491,8 @@ bool inside(const mesh::Heightfield& f, Vec2 p) {
 
 std::string percent(double g) { return fmt("%g%%", std::round(g * 1000.0) / 10.0); }
 
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-double unit(std::uint64_t h) { return double(h >> 11) * 0x1.0p-53; }
+using mesh::splitmix64;
+constexpr auto unit = mesh::unit_interval;
 
 }  // namespace
 

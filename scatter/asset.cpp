@@ -5,6 +5,8 @@
 #include <map>
 #include <numbers>
 
+#include "mesh/seed.h"
+
 namespace worldsmith::scatter {
 
 double AssetMesh::radius() const {
@@ -26,11 +28,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::uint64_t mix(std::uint64_t z) {  // splitmix64's finaliser
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
+constexpr auto mix = mesh::splitmix64_mix;
 
 std::uint32_t add_vertex(AssetMesh& m, double x, double y, double z) {
   m.positions.push_back({float(x), float(y), float(z)});

@@ -15,6 +15,7 @@
 
 #include "mesh/error.h"
 #include "mesh/huge_pages.h"
+#include "mesh/seed.h"
 
 namespace worldsmith::scatter {
 
@@ -40,16 +41,11 @@ using mesh::BigVector;  // first touches of big arrays cost far less in huge pag
 using clock_type = std::chrono::steady_clock;
 
 // Counter-based hashing: every random choice is a function of (seed, cell, slot, purpose).
-std::uint64_t mix(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
+constexpr auto mix = mesh::splitmix64;
 std::uint64_t hash(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
   return mix(mix(mix(mix(seed) ^ a) ^ b) ^ c);
 }
-double unit(std::uint64_t h) { return double(h >> 11) * 0x1.0p-53; }
+constexpr auto unit = mesh::unit_interval;
 double sq(double v) { return v * v; }
 
 enum Purpose : std::uint64_t { kCount = 1, kX, kY, kRank, kThin, kYaw, kScale };

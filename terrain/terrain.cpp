@@ -207,7 +207,7 @@ void quantise(const float* w, int n, std::uint8_t* q) {
 float sample_base(const BaseHeightmap& b, const mesh::Heightfield& hf, int i, int j) {
   const mesh::Image16& r = b.raster;
   const double u = hf.width() > 1 ? double(i) * (r.width - 1) / (hf.width() - 1) : 0.0;
-  const double v = hf.height() > 1 ? double(hf.height() - 1 - j) * (r.height - 1) / (hf.height() - 1) : 0.0;
+  const double v = hf.height() > 1 ? double(mesh::grid_row(j, hf.height())) * (r.height - 1) / (hf.height() - 1) : 0.0;
   const int u0 = std::min(int(u), r.width - 2 < 0 ? 0 : r.width - 2), v0 = std::min(int(v), r.height - 2 < 0 ? 0 : r.height - 2);
   const int u1 = std::min(u0 + 1, r.width - 1), v1 = std::min(v0 + 1, r.height - 1);
   const double fu = u - u0, fv = v - v0;
