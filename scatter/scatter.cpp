@@ -415,257 +415,390 @@ BigVector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>&
   return all;
 }
 
+// What every species is placed in, built once: the extent, the assets'
+// shapes, and what the rules of the place measure.
+struct World {
+  explicit World(const ScatterInput& input);
+  const ScatterInput& in;
+  const mesh::Heightfield& f;
+  const GroundScene& ground;
+  double x0, y0, x1, y1;
+  std::vector<Shape> shapes;           // per asset
+  std::unique_ptr<MeanHeights> means;  // only when a species has a relative-height rule
+  RoadEdges road_edges;
+  RoadTriangles road_tris;
+  const Shape& shape(const SpeciesRules& s) const { return shapes[std::size_t(s.asset)]; }
+};
+
+std::vector<Shape> shapes_of(const std::vector<Asset>& assets) {
+  std::vector<Shape> shapes(assets.size());
+  for (std::size_t a = 0; a < assets.size(); ++a) {
+    shapes[a].scene = std::make_unique<AssetScene>(assets[a].collision);
+    shapes[a].radius = assets[a].collision.radius();
+    shapes[a].box = assets[a].collision.bounds();
+    for (int c = 0; c < 3; ++c) shapes[a].box[0][c] -= 1e-4f, shapes[a].box[1][c] += 1e-4f;
+  }
+  return shapes;
+}
+
+bool any_relative_height(const std::vector<SpeciesRules>& species) {
+  return std::any_of(species.begin(), species.end(),
+                     [](const SpeciesRules& s) { return s.relative_height.min > -1e299 || s.relative_height.max < 1e299; });
+}
+
+World::World(const ScatterInput& input)
+    : in(input), f(*input.heights), ground(*input.ground),
+      x0(f.origin_x()), y0(f.origin_y()), x1(f.x_of(f.width() - 1)), y1(f.y_of(f.height() - 1)),
+      shapes(shapes_of(input.assets)),
+      means(any_relative_height(input.species) ? std::make_unique<MeanHeights>(f) : nullptr),
+      road_edges(ground.roads(), x0, y0, x1, y1), road_tris(ground.roads(), x0, y0, x1, y1) {}
+
+// Higher priority first; ties keep input order.
+std::vector<std::size_t> priority_order(const std::vector<SpeciesRules>& species) {
+  std::vector<std::size_t> order(species.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return species[a].priority > species[b].priority; });
+  return order;
+}
+
+// Every species placed so far, for the rules of the ones after.
+struct Placed {
+  BigVector<Body> bodies;
+  PointIndex grid;
+  double reach = 0.0;  // the largest radius of influence of anything placed
+};
+
+PointIndex index_bodies(const World& w, const BigVector<Body>& bodies) {
+  return PointIndex(w.x0, w.y0, w.x1, w.y1, 8.0, bodies.size(), [&](std::size_t k) { return std::array<double, 2>{bodies[k].p[0], bodies[k].p[1]}; });
+}
+
+// One species' share of the result.
+struct SpeciesOut {
+  BigVector<Instance> instances;  // by rank
+  std::vector<Rejected> rejected;
+};
+
+// Adds each phase's wall time to the species' stats, and the whole at the end.
+class PhaseClock {
+ public:
+  explicit PhaseClock(SpeciesStats& st) : st_(st), start_(clock_type::now()), last_(start_) {}
+  void lap(int phase) {
+    const auto now = clock_type::now();
+    st_.phase_seconds[std::size_t(phase)] += std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+  }
+  void stop() { st_.seconds = std::chrono::duration<double>(clock_type::now() - start_).count(); }
+
+ private:
+  SpeciesStats& st_;
+  clock_type::time_point start_, last_;
+};
+
+const std::vector<float>& density_map(const ScatterInput& in, std::size_t si) {
+  static const std::vector<float> none;  // everywhere 1
+  return si < in.density.size() ? in.density[si] : none;
+}
+
+// The density to draw candidates at: the species' own, or with a count, twice
+// the count over the area the map allows.
+double candidates_per_m2(const SpeciesRules& s, const std::vector<float>& map, const mesh::Heightfield& f) {
+  if (s.count < 0) return s.density;
+  double area = 0.0;
+  for (int j = 0; j < f.height(); ++j)
+    for (int i = 0; i < f.width(); ++i) area += map.empty() ? 1.0 : double(map[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)]);
+  area *= f.spacing() * f.spacing();
+  return area > 0.0 ? 2.0 * double(s.count) / area : 0.0;
+}
+
+// 1. Ground: one ray each, in packets, in the candidates' row order (coherent
+// rays); then the candidates into rank order. Returns the casts' wall time.
+double cast_to_ground(const GroundScene& ground, BigVector<Candidate>& cand) {
+  const auto tg = clock_type::now();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<double> xs, ys;
+    std::vector<std::optional<GroundHit>> h(r.size());
+    for (std::size_t k = r.begin(); k < r.end(); ++k) xs.push_back(cand[k].x), ys.push_back(cand[k].y);
+    ground.cast_down(xs.data(), ys.data(), xs.size(), h.data());
+    for (std::size_t k = r.begin(); k < r.end(); ++k) cand[k].hit = h[k - r.begin()];
+  });
+  const double seconds = std::chrono::duration<double>(clock_type::now() - tg).count();
+  tbb::parallel_sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
+    return a.rank != b.rank ? a.rank < b.rank : a.key < b.key;
+  });
+  return seconds;
+}
+
+constexpr int kAlive = -1;  // no rule has refused the candidate (yet)
+
+// Per candidate: kAlive or the Reason it was refused, and where it would stand.
+struct Judged {
+  BigVector<int> verdict;
+  BigVector<Body> body;
+};
+
+// A species' rules of the place in the form they are tested in.
+struct PlaceLimits {
+  explicit PlaceLimits(const SpeciesRules& s)
+      : slope_cos_min(std::cos(s.slope_deg.max * std::numbers::pi / 180.0)), slope_cos_max(std::cos(s.slope_deg.min * std::numbers::pi / 180.0)) {
+    for (double v : {s.road_distance.min, s.road_distance.max})
+      if (std::abs(v) < 1e299) road_cap = std::max(road_cap, std::abs(v) + 1.0);
+  }
+  double slope_cos_min, slope_cos_max;
+  double road_cap = 0.0;  // road distances past this are all "far"
+};
+
+// 2. The rules of the place: kAlive, or why the ground under the candidate refuses it.
+int place_verdict(const World& w, const SpeciesRules& s, const PlaceLimits& lim, const Candidate& c) {
+  if (!c.hit) return int(Reason::no_ground);
+  const GroundHit& h = *c.hit;
+  if (!s.altitude.contains(h.z)) return int(Reason::altitude);
+  // Compare cosines with a little slack so a rule of [0, 90] never refuses by rounding.
+  if (h.normal[2] < lim.slope_cos_min - 1e-12 || h.normal[2] > lim.slope_cos_max + 1e-12) return int(Reason::slope);
+  if (w.means && !s.relative_height.contains(h.z - w.means->mean(c.x, c.y, s.relative_radius))) return int(Reason::relative_height);
+  if (!w.road_edges.empty() || h.road) {
+    const double cap = lim.road_cap > 0.0 ? lim.road_cap : 1.0;
+    double d = w.road_edges.distance(c.x, c.y, cap);
+    if (d >= cap) d = 1e300;  // farther than any bound asks about
+    if (h.road) d = -d;
+    if (!s.road_distance.contains(d)) return int(Reason::road);
+  }  // a world without roads: the rule has nothing to measure
+  return kAlive;
+}
+
+// Where a candidate that the ground allows would stand: on its hit, yawed and
+// scaled by its key, leaning towards the ground's normal by `align`.
+Body pose(const SpeciesRules& s, std::size_t si, const Candidate& c) {
+  const GroundHit& h = *c.hit;
+  Body b;
+  b.species = int(si);
+  b.rank = c.rank;
+  b.p = {c.x, c.y, h.z};
+  const std::uint64_t key = c.key;
+  const double yaw = (s.yaw_deg.min + unit(hash(s.seed, key, 0, kYaw)) * (s.yaw_deg.max - s.yaw_deg.min)) * std::numbers::pi / 180.0;
+  b.s = s.scale.min + unit(hash(s.seed, key, 0, kScale)) * (s.scale.max - s.scale.min);
+  Vec3 up{s.align * h.normal[0], s.align * h.normal[1], 1.0 - s.align + s.align * h.normal[2]};
+  const double len = std::sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
+  for (double& v : up) v /= len;
+  const double cy = std::cos(yaw), sy = std::sin(yaw);
+  b.r = multiply(tilt_to(up), {cy, sy, 0.0, -sy, cy, 0.0, 0.0, 0.0, 1.0});
+  return b;
+}
+
+// 3. What earlier (higher priority) species hold: kAlive, or priority,
+// spacing or collision. Counts the collision casts in rays.
+int earlier_verdict(const World& w, const Placed& placed, const SpeciesRules& s, const Shape& shape, const Body& b, std::size_t& rays) {
+  const double x = b.p[0], y = b.p[1];
+  const double q = std::max({s.spacing_others, placed.reach + b.s * shape.radius});
+  int why = kAlive;
+  placed.grid.visit(x - q, y - q, x + q, y + q, [&](std::uint32_t p) {
+    if (why == int(Reason::priority)) return;
+    const Body& o = placed.bodies[p];
+    const SpeciesRules& os = w.in.species[std::size_t(o.species)];
+    const double d2 = sq(o.p[0] - x) + sq(o.p[1] - y);
+    if (d2 < sq(os.priority_radius)) why = int(Reason::priority);
+    else if (why == kAlive && d2 < sq(std::max(s.spacing_others, os.spacing_others))) why = int(Reason::spacing);
+  });
+  if (why == kAlive && s.collide)
+    placed.grid.visit(x - q, y - q, x + q, y + q, [&](std::uint32_t p) {
+      if (why != kAlive) return;
+      const Body& o = placed.bodies[p];
+      const SpeciesRules& os = w.in.species[std::size_t(o.species)];
+      if (os.collide && bodies_collide(b, shape, o, w.shape(os), rays)) why = int(Reason::collision);
+    });
+  return why;
+}
+
+// 2. and 3. for every candidate: the place, the pose, the road decks it may
+// not cross, and the earlier species. Adds the collision casts to rays.
+Judged judge(const World& w, std::size_t si, const BigVector<Candidate>& cand, const Placed& placed, std::size_t& rays) {
+  const SpeciesRules& s = w.in.species[si];
+  const Shape& shape = w.shape(s);
+  const PlaceLimits lim(s);
+  Judged j{BigVector<int>(cand.size(), kAlive), BigVector<Body>(cand.size())};
+  std::atomic<std::size_t> collision_rays{0};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::size_t local_rays = 0;
+    for (std::size_t k = r.begin(); k < r.end(); ++k) {
+      if ((j.verdict[k] = place_verdict(w, s, lim, cand[k])) != kAlive) continue;
+      const Body& b = j.body[k] = pose(s, si, cand[k]);
+      if (s.collide && w.road_tris.collide(b, shape, w.ground, local_rays)) { j.verdict[k] = int(Reason::collision); continue; }
+      j.verdict[k] = earlier_verdict(w, placed, s, shape, b, local_rays);
+    }
+    collision_rays += local_rays;
+  });
+  rays += collision_rays.load();
+  return j;
+}
+
+// Each alive candidate's earlier-ranked neighbours within reach, sorted, as
+// spans of one array (counted, then filled).
+struct Neighbours {
+  std::vector<std::uint32_t> first, earlier;  // alive a's: earlier[first[a] .. first[a + 1])
+};
+
+Neighbours earlier_neighbours(const World& w, const BigVector<Candidate>& cand, const std::vector<std::uint32_t>& alive, double reach) {
+  const PointIndex own(w.x0, w.y0, w.x1, w.y1, std::max(reach, 0.5), alive.size(),
+                       [&](std::size_t a) { return std::array<double, 2>{cand[alive[a]].x, cand[alive[a]].y}; });
+  Neighbours nb;
+  nb.first.assign(alive.size() + 1, 0);
+  auto visit = [&](std::size_t a, auto&& f) {
+    const Candidate& c = cand[alive[a]];
+    own.visit(c.x - reach, c.y - reach, c.x + reach, c.y + reach, [&](std::uint32_t o) {
+      if (o < a && sq(cand[alive[o]].x - c.x) + sq(cand[alive[o]].y - c.y) < sq(reach)) f(o);
+    });
+  };
+  tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t a) {
+    std::uint32_t n = 0;
+    visit(a, [&](std::uint32_t) { ++n; });
+    nb.first[a + 1] = n;
+  });
+  for (std::size_t a = 0; a < alive.size(); ++a) nb.first[a + 1] += nb.first[a];
+  nb.earlier.resize(nb.first.back());
+  tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t a) {
+    std::uint32_t at = nb.first[a];
+    visit(a, [&](std::uint32_t o) { nb.earlier[at++] = o; });
+    std::sort(nb.earlier.begin() + nb.first[a], nb.earlier.begin() + nb.first[a + 1]);
+  });
+  return nb;
+}
+
+enum : std::uint8_t { kOpen, kKept, kSpaced, kCollided };
+
+// The greedy choice in rank order (each candidate kept unless an
+// earlier-ranked kept one conflicts with it), found in parallel rounds. A
+// candidate is decided once every earlier neighbour is, so the result is the
+// sequential one at any thread count. Returns each alive candidate's state.
+std::vector<std::uint8_t> greedy_rounds(const SpeciesRules& s, const Shape& shape, const BigVector<Candidate>& cand, const Judged& j,
+                                        const std::vector<std::uint32_t>& alive, const Neighbours& nb, std::size_t& rounds, std::size_t& rays) {
+  const auto& first = nb.first;
+  const auto& earlier = nb.earlier;
+  std::vector<std::uint8_t> state(alive.size(), kOpen), next(alive.size(), kOpen);
+  std::vector<std::uint32_t> cursor(first.begin(), first.end() - 1), open(alive.size());
+  std::iota(open.begin(), open.end(), 0u);
+  std::atomic<std::size_t> collision_rays{0};
+  while (!open.empty()) {
+    ++rounds;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, open.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+      std::size_t local_rays = 0;
+      for (std::size_t n = r.begin(); n < r.end(); ++n) {
+        const std::uint32_t a = open[n];
+        auto& cur = cursor[a];
+        while (cur < first[a + 1] && state[earlier[cur]] != kOpen) ++cur;
+        if (cur < first[a + 1]) continue;  // wait for an earlier neighbour
+        std::uint8_t v = kKept;
+        const Candidate& c = cand[alive[a]];
+        const std::span<const std::uint32_t> mine(earlier.data() + first[a], first[a + 1] - first[a]);
+        for (const std::uint32_t o : mine)
+          if (state[o] == kKept && sq(cand[alive[o]].x - c.x) + sq(cand[alive[o]].y - c.y) < sq(s.spacing)) { v = kSpaced; break; }
+        if (v == kKept && s.collide)
+          for (const std::uint32_t o : mine)
+            if (state[o] == kKept && bodies_collide(j.body[alive[a]], shape, j.body[alive[o]], shape, local_rays)) { v = kCollided; break; }
+        next[a] = v;
+      }
+      collision_rays += local_rays;
+    });
+    std::vector<std::uint32_t> still;
+    for (const std::uint32_t a : open)
+      if (next[a] == kOpen) still.push_back(a);
+      else state[a] = next[a];
+    open.swap(still);
+  }
+  rays += collision_rays.load();
+  return state;
+}
+
+// 4. Among the species itself: the greedy choice over the candidates still
+// alive, then the count. Refuses the rest in j; returns how many are kept.
+std::size_t choose_own(const World& w, std::size_t si, const BigVector<Candidate>& cand, Judged& j, std::size_t& rounds, std::size_t& rays) {
+  const SpeciesRules& s = w.in.species[si];
+  const Shape& shape = w.shape(s);
+  std::vector<std::uint32_t> alive;
+  for (std::size_t k = 0; k < cand.size(); ++k)
+    if (j.verdict[k] == kAlive) alive.push_back(std::uint32_t(k));
+  const double reach = std::max(s.spacing, s.collide ? 2.0 * s.scale.max * shape.radius : 0.0);
+  const Neighbours nb = earlier_neighbours(w, cand, alive, reach);
+  const std::vector<std::uint8_t> state = greedy_rounds(s, shape, cand, j, alive, nb, rounds, rays);
+  std::size_t kept = 0;
+  for (std::uint32_t a = 0; a < alive.size(); ++a) {
+    const std::size_t k = alive[a];
+    if (state[a] == kSpaced) j.verdict[k] = int(Reason::spacing);
+    else if (state[a] == kCollided) j.verdict[k] = int(Reason::collision);
+    else if (s.count >= 0 && std::int64_t(kept) >= s.count) j.verdict[k] = int(Reason::count);
+    else ++kept;
+  }
+  return kept;
+}
+
+// 5. Keep them, in rank order, for the species after; the rest counted by reason.
+void keep(const World& w, std::size_t si, const BigVector<Candidate>& cand, const Judged& j, std::size_t kept, SpeciesStats& st,
+          SpeciesOut& out, Placed& placed) {
+  const SpeciesRules& s = w.in.species[si];
+  out.instances.reserve(kept);
+  placed.bodies.reserve(placed.bodies.size() + kept);
+  for (std::size_t k = 0; k < cand.size(); ++k) {
+    if (j.verdict[k] != kAlive) {
+      ++st.rejected[std::size_t(j.verdict[k])];
+      if (w.in.keep_rejected)
+        out.rejected.push_back({int(si), {cand[k].x, cand[k].y, cand[k].hit ? cand[k].hit->z : 0.0}, Reason(j.verdict[k])});
+      continue;
+    }
+    const Body& b = j.body[k];
+    out.instances.push_back({int(si), b.p, b.r, b.s, b.rank});
+    placed.bodies.push_back(b);
+  }
+  placed.grid = index_bodies(w, placed.bodies);
+  st.placed = out.instances.size();
+  placed.reach = std::max({placed.reach, s.priority_radius, s.spacing_others, s.collide ? s.scale.max * w.shape(s).radius : 0.0});
+}
+
+// One species through the phases, each timed: candidates, the ground, the
+// rules of the place and of earlier species, its own choice, keeping them.
+SpeciesOut place_species(const World& w, std::size_t si, Placed& placed, SpeciesStats& st, double& ground_seconds) {
+  PhaseClock clock(st);
+  const SpeciesRules& s = w.in.species[si];
+  const std::vector<float>& map = density_map(w.in, si);
+  BigVector<Candidate> cand = candidates(s, map, w.f, candidates_per_m2(s, map, w.f));
+  st.candidates = cand.size();
+  clock.lap(0);
+  ground_seconds += cast_to_ground(w.ground, cand);
+  st.ground_rays = cand.size();
+  clock.lap(1);
+  Judged j = judge(w, si, cand, placed, st.collision_rays);
+  clock.lap(2);
+  const std::size_t kept = choose_own(w, si, cand, j, st.rounds, st.collision_rays);
+  clock.lap(3);
+  SpeciesOut out;
+  keep(w, si, cand, j, kept, st, out, placed);
+  clock.lap(4);
+  clock.stop();
+  return out;
+}
+
 }  // namespace
 
 ScatterResult scatter(const ScatterInput& in, const std::function<void(double)>& progress) {
   if (!in.heights || !in.ground) throw std::invalid_argument("scatter: a heightfield and a ground scene are needed");
-  const mesh::Heightfield& f = *in.heights;
-  const double x0 = f.origin_x(), y0 = f.origin_y(), x1 = f.x_of(f.width() - 1), y1 = f.y_of(f.height() - 1);
+  const World w(in);
   const std::size_t ns = in.species.size();
   ScatterResult result;
   result.stats.resize(ns);
-
-  std::vector<Shape> shapes(in.assets.size());
-  for (std::size_t a = 0; a < in.assets.size(); ++a) {
-    shapes[a].scene = std::make_unique<AssetScene>(in.assets[a].collision);
-    shapes[a].radius = in.assets[a].collision.radius();
-    shapes[a].box = in.assets[a].collision.bounds();
-    for (int c = 0; c < 3; ++c) shapes[a].box[0][c] -= 1e-4f, shapes[a].box[1][c] += 1e-4f;
-  }
-  std::unique_ptr<MeanHeights> means;
-  for (const auto& s : in.species)
-    if (s.relative_height.min > -1e299 || s.relative_height.max < 1e299) means = std::make_unique<MeanHeights>(f);
-  const TriangleSoup empty_soup;
-  const TriangleSoup& road_soup = in.ground ? in.ground->roads() : empty_soup;
-  const RoadEdges road_edges(road_soup, x0, y0, x1, y1);
-  const RoadTriangles road_tris(road_soup, x0, y0, x1, y1);
-
-  // Higher priority first; ties keep input order.
-  std::vector<std::size_t> order(ns);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return in.species[a].priority > in.species[b].priority; });
-
-  BigVector<Body> placed;  // every species placed so far
-  auto index_placed = [&] {
-    return PointIndex(x0, y0, x1, y1, 8.0, placed.size(), [&](std::size_t k) { return std::array<double, 2>{placed[k].p[0], placed[k].p[1]}; });
-  };
-  PointIndex placed_grid = index_placed();
-  double placed_reach = 0.0;  // the largest radius of influence of anything placed
-
-  std::vector<BigVector<Instance>> per_species(ns);
-  std::vector<std::vector<Rejected>> rejected_per(ns);
+  Placed placed{{}, index_bodies(w, {}), 0.0};
+  std::vector<SpeciesOut> per_species(ns);
+  const std::vector<std::size_t> order = priority_order(in.species);
   for (std::size_t step = 0; step < ns; ++step) {
-    const auto t0 = clock_type::now();
     const std::size_t si = order[step];
-    const SpeciesRules& s = in.species[si];
-    SpeciesStats& st = result.stats[si];
-    const Shape& shape = shapes[std::size_t(s.asset)];
-    const std::vector<float> no_map;
-    const std::vector<float>& map = si < in.density.size() ? in.density[si] : no_map;
-
-    double per_m2 = s.density;
-    if (s.count >= 0) {  // twice the count as candidates, over the area the map allows
-      double area = 0.0;
-      for (int j = 0; j < f.height(); ++j)
-        for (int i = 0; i < f.width(); ++i) area += map.empty() ? 1.0 : double(map[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)]);
-      area *= f.spacing() * f.spacing();
-      per_m2 = area > 0.0 ? 2.0 * double(s.count) / area : 0.0;
-    }
-    BigVector<Candidate> cand = candidates(s, map, f, per_m2);
-    st.candidates = cand.size();
-
-    auto lap = [&, last = t0](int phase) mutable {
-      const auto now = clock_type::now();
-      st.phase_seconds[std::size_t(phase)] += std::chrono::duration<double>(now - last).count();
-      last = now;
-    };
-    lap(0);
-    // 1. Ground: one ray each, in packets, in the candidates' row order (coherent rays).
-    const auto tg = clock_type::now();
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-      std::vector<double> xs, ys;
-      std::vector<std::optional<GroundHit>> h(r.size());
-      for (std::size_t k = r.begin(); k < r.end(); ++k) xs.push_back(cand[k].x), ys.push_back(cand[k].y);
-      in.ground->cast_down(xs.data(), ys.data(), xs.size(), h.data());
-      for (std::size_t k = r.begin(); k < r.end(); ++k) cand[k].hit = h[k - r.begin()];
-    });
-    result.ground_seconds += std::chrono::duration<double>(clock_type::now() - tg).count();
-    st.ground_rays = cand.size();
-    tbb::parallel_sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
-      return a.rank != b.rank ? a.rank < b.rank : a.key < b.key;
-    });
-
-    lap(1);
-    // 2. The rules of the place, and the transform, per candidate.
-    constexpr int kAlive = -1;
-    BigVector<int> verdict(cand.size(), kAlive);
-    BigVector<Body> body(cand.size());
-    const double slope_cos_min = std::cos(s.slope_deg.max * std::numbers::pi / 180.0);
-    const double slope_cos_max = std::cos(s.slope_deg.min * std::numbers::pi / 180.0);
-    double road_cap = 0.0;
-    for (double v : {s.road_distance.min, s.road_distance.max})
-      if (std::abs(v) < 1e299) road_cap = std::max(road_cap, std::abs(v) + 1.0);
-    std::atomic<std::size_t> collision_rays{0};
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
-      std::size_t rays = 0;
-      for (std::size_t k = r.begin(); k < r.end(); ++k) {
-        const Candidate& c = cand[k];
-        if (!c.hit) { verdict[k] = int(Reason::no_ground); continue; }
-        const GroundHit& h = *c.hit;
-        if (!s.altitude.contains(h.z)) { verdict[k] = int(Reason::altitude); continue; }
-        // Compare cosines with a little slack so a rule of [0, 90] never refuses by rounding.
-        if (h.normal[2] < slope_cos_min - 1e-12 || h.normal[2] > slope_cos_max + 1e-12) { verdict[k] = int(Reason::slope); continue; }
-        if (means && !s.relative_height.contains(h.z - means->mean(c.x, c.y, s.relative_radius))) {
-          verdict[k] = int(Reason::relative_height);
-          continue;
-        }
-        if (!road_edges.empty() || h.road) {
-          const double cap = road_cap > 0.0 ? road_cap : 1.0;
-          double d = road_edges.distance(c.x, c.y, cap);
-          if (d >= cap) d = 1e300;  // farther than any bound asks about
-          if (h.road) d = -d;
-          if (!s.road_distance.contains(d)) { verdict[k] = int(Reason::road); continue; }
-        }  // a world without roads: the rule has nothing to measure
-        Body& b = body[k];
-        b.species = int(si);
-        b.rank = c.rank;
-        b.p = {c.x, c.y, h.z};
-        const std::uint64_t key = c.key;
-        const double yaw = (s.yaw_deg.min + unit(hash(s.seed, key, 0, kYaw)) * (s.yaw_deg.max - s.yaw_deg.min)) * std::numbers::pi / 180.0;
-        b.s = s.scale.min + unit(hash(s.seed, key, 0, kScale)) * (s.scale.max - s.scale.min);
-        Vec3 up{s.align * h.normal[0], s.align * h.normal[1], 1.0 - s.align + s.align * h.normal[2]};
-        const double len = std::sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
-        for (double& v : up) v /= len;
-        const double cy = std::cos(yaw), sy = std::sin(yaw);
-        b.r = multiply(tilt_to(up), {cy, sy, 0.0, -sy, cy, 0.0, 0.0, 0.0, 1.0});
-        if (s.collide && in.ground && road_tris.collide(b, shape, *in.ground, rays)) { verdict[k] = int(Reason::collision); continue; }
-        // 3. What earlier (higher priority) species hold.
-        const double q = std::max({s.spacing_others, placed_reach + b.s * shape.radius});
-        int why = kAlive;
-        placed_grid.visit(c.x - q, c.y - q, c.x + q, c.y + q, [&](std::uint32_t p) {
-          if (why == int(Reason::priority)) return;
-          const Body& o = placed[p];
-          const SpeciesRules& os = in.species[std::size_t(o.species)];
-          const double d2 = sq(o.p[0] - c.x) + sq(o.p[1] - c.y);
-          if (d2 < sq(os.priority_radius)) why = int(Reason::priority);
-          else if (why == kAlive && d2 < sq(std::max(s.spacing_others, os.spacing_others))) why = int(Reason::spacing);
-        });
-        if (why == kAlive && s.collide)
-          placed_grid.visit(c.x - q, c.y - q, c.x + q, c.y + q, [&](std::uint32_t p) {
-            if (why != kAlive) return;
-            const Body& o = placed[p];
-            const SpeciesRules& os = in.species[std::size_t(o.species)];
-            if (os.collide && bodies_collide(b, shape, o, shapes[std::size_t(os.asset)], rays)) why = int(Reason::collision);
-          });
-        verdict[k] = why;
-      }
-      collision_rays += rays;
-    });
-
-    lap(2);
-    // 4. Among the species itself: the greedy choice in rank order (each
-    // candidate kept unless an earlier-ranked kept one conflicts with it),
-    // found in parallel rounds. A candidate is decided once every earlier
-    // neighbour is, so the result is the sequential one at any thread count.
-    std::vector<std::uint32_t> alive;
-    for (std::size_t k = 0; k < cand.size(); ++k)
-      if (verdict[k] == kAlive) alive.push_back(std::uint32_t(k));
-    const double reach = std::max(s.spacing, s.collide ? 2.0 * s.scale.max * shape.radius : 0.0);
-    const PointIndex own(x0, y0, x1, y1, std::max(reach, 0.5), alive.size(),
-                         [&](std::size_t a) { return std::array<double, 2>{cand[alive[a]].x, cand[alive[a]].y}; });
-    // Earlier-ranked neighbours within reach, as offsets into one array (counted, then filled).
-    std::vector<std::uint32_t> first(alive.size() + 1, 0), earlier;
-    auto neighbours = [&](std::size_t a, auto&& f) {
-      const Candidate& c = cand[alive[a]];
-      own.visit(c.x - reach, c.y - reach, c.x + reach, c.y + reach, [&](std::uint32_t o) {
-        if (o < a && sq(cand[alive[o]].x - c.x) + sq(cand[alive[o]].y - c.y) < sq(reach)) f(o);
-      });
-    };
-    tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t a) {
-      std::uint32_t n = 0;
-      neighbours(a, [&](std::uint32_t) { ++n; });
-      first[a + 1] = n;
-    });
-    for (std::size_t a = 0; a < alive.size(); ++a) first[a + 1] += first[a];
-    earlier.resize(first.back());
-    tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t a) {
-      std::uint32_t at = first[a];
-      neighbours(a, [&](std::uint32_t o) { earlier[at++] = o; });
-      std::sort(earlier.begin() + first[a], earlier.begin() + first[a + 1]);
-    });
-    enum : std::uint8_t { kOpen, kKept, kSpaced, kCollided };
-    std::vector<std::uint8_t> state(alive.size(), kOpen), next(alive.size(), kOpen);
-    std::vector<std::uint32_t> cursor(first.begin(), first.end() - 1), open(alive.size());
-    std::iota(open.begin(), open.end(), 0u);
-    std::size_t rounds = 0;
-    while (!open.empty()) {
-      ++rounds;
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, open.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
-        std::size_t rays = 0;
-        for (std::size_t n = r.begin(); n < r.end(); ++n) {
-          const std::uint32_t a = open[n];
-          auto& cur = cursor[a];
-          while (cur < first[a + 1] && state[earlier[cur]] != kOpen) ++cur;
-          if (cur < first[a + 1]) continue;  // wait for an earlier neighbour
-          std::uint8_t v = kKept;
-          const Candidate& c = cand[alive[a]];
-          const std::span<const std::uint32_t> mine(earlier.data() + first[a], first[a + 1] - first[a]);
-          for (const std::uint32_t o : mine)
-            if (state[o] == kKept && sq(cand[alive[o]].x - c.x) + sq(cand[alive[o]].y - c.y) < sq(s.spacing)) { v = kSpaced; break; }
-          if (v == kKept && s.collide)
-            for (const std::uint32_t o : mine)
-              if (state[o] == kKept && bodies_collide(body[alive[a]], shape, body[alive[o]], shape, rays)) { v = kCollided; break; }
-          next[a] = v;
-        }
-        collision_rays += rays;
-      });
-      std::vector<std::uint32_t> still;
-      for (const std::uint32_t a : open)
-        if (next[a] == kOpen) still.push_back(a);
-        else state[a] = next[a];
-      open.swap(still);
-    }
-    std::size_t kept = 0;
-    for (std::uint32_t a = 0; a < alive.size(); ++a) {
-      const std::size_t k = alive[a];
-      if (state[a] == kSpaced) verdict[k] = int(Reason::spacing);
-      else if (state[a] == kCollided) verdict[k] = int(Reason::collision);
-      else if (s.count >= 0 && std::int64_t(kept) >= s.count) verdict[k] = int(Reason::count);
-      else ++kept;
-    }
-
-    st.rounds = rounds;
-    lap(3);
-    // 5. Keep them, in rank order, for the species after.
-    st.collision_rays = collision_rays.load();
-    per_species[si].reserve(kept);
-    placed.reserve(placed.size() + kept);
-    for (std::size_t k = 0; k < cand.size(); ++k) {
-      if (verdict[k] != kAlive) {
-        ++st.rejected[std::size_t(verdict[k])];
-        if (in.keep_rejected)
-          rejected_per[si].push_back({int(si), {cand[k].x, cand[k].y, cand[k].hit ? cand[k].hit->z : 0.0}, Reason(verdict[k])});
-        continue;
-      }
-      const Body& b = body[k];
-      per_species[si].push_back({int(si), b.p, b.r, b.s, b.rank});
-      placed.push_back(b);
-    }
-    placed_grid = index_placed();
-    st.placed = per_species[si].size();
-    placed_reach = std::max({placed_reach, s.priority_radius, s.spacing_others, s.collide ? s.scale.max * shape.radius : 0.0});
-    result.ground_rays += st.ground_rays;
-    result.collision_rays += st.collision_rays;
-    lap(4);
-    st.seconds = std::chrono::duration<double>(clock_type::now() - t0).count();
+    per_species[si] = place_species(w, si, placed, result.stats[si], result.ground_seconds);
+    result.ground_rays += result.stats[si].ground_rays;
+    result.collision_rays += result.stats[si].collision_rays;
     if (progress) progress(double(step + 1) / double(ns));
   }
+  // In species (input) order; within one, by rank.
   std::size_t total = 0;
-  for (const auto& p : per_species) total += p.size();
+  for (const auto& p : per_species) total += p.instances.size();
   result.instances.reserve(total);
-  for (std::size_t si = 0; si < ns; ++si) {
-    result.instances.insert(result.instances.end(), per_species[si].begin(), per_species[si].end());
-    result.rejected.insert(result.rejected.end(), rejected_per[si].begin(), rejected_per[si].end());
+  for (const auto& p : per_species) {
+    result.instances.insert(result.instances.end(), p.instances.begin(), p.instances.end());
+    result.rejected.insert(result.rejected.end(), p.rejected.begin(), p.rejected.end());
   }
   return result;
 }
