@@ -412,68 +412,104 @@ void measure_deck(Road& r) {
   }
 }
 
-}  // namespace
+// The outline gains a point: its section, side and place across as DeckOutline has them.
+void add_point(DeckOutline& o, const Vec3& p, double section, int side, double across) {
+  o.points.push_back(p);
+  o.section.push_back(section);
+  o.side.push_back(side);
+  o.across.push_back(across);
+}
 
-Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
-                const TileLines& lines, double tolerance, SplineOptions spline_options, Road* end_on) {
-  Road r;
-  r.params = params;
-  r.control_points = control_points;
-  const std::string name = "road \"" + params.name + "\"";
-  CatmullRom spline(control_points, spline_options);
-  // A road ending on another stops where its centerline meets the other's deck edge.
-  double length = spline.length();
-  Hit join;
-  if (end_on) {
-    const auto& loop = end_on->outline.points;
-    const auto samples = spline.sample(ground.spacing());
-    std::size_t k = 0;
-    while (k < samples.size() && !mesh::inside_loop(loop, samples[k].position[0], samples[k].position[1])) ++k;
-    if (k < 2 || k == samples.size())
-      throw InputError(name + ": its end lies on road \"" + end_on->params.name + "\" but the road " +
-                       (k == samples.size() ? "never reaches that road's deck" : "starts on it too"));
-    join = first_hit(loop, samples[k - 1].position, samples[k].position, 0.0, 1.0);
-    length = samples[k - 1].distance + join.t * (samples[k].distance - samples[k - 1].distance);
-  }
-  r.length = length;
-  // Equal steps, so the profile's grade limit holds for the last one too.
+// The deck edges' u, either side of the crown's 0.5.
+double u_in_of(const RoadParams& p) { return 0.5 * p.width / (2.0 * p.outer()); }
+
+// Where the road stops: after the whole spline, or (ending on another road)
+// where its centerline first crosses that road's deck edge.
+struct End {
+  Road* on = nullptr;   // the road it ends on, if any
+  double length = 0.0;  // metres of arc to the end
+  Vec3 edge{};          // with `on`: the crossing, on that deck's edge
+};
+
+End find_end(const CatmullRom& spline, const mesh::Heightfield& ground, Road* end_on, const std::string& name) {
+  End end{end_on, spline.length(), {}};
+  if (!end_on) return end;
+  const auto& loop = end_on->outline.points;
+  const auto samples = spline.sample(ground.spacing());
+  std::size_t k = 0;
+  while (k < samples.size() && !mesh::inside_loop(loop, samples[k].position[0], samples[k].position[1])) ++k;
+  if (k < 2 || k == samples.size())
+    throw InputError(name + ": its end lies on road \"" + end_on->params.name + "\" but the road " +
+                     (k == samples.size() ? "never reaches that road's deck" : "starts on it too"));
+  const Hit join = first_hit(loop, samples[k - 1].position, samples[k].position, 0.0, 1.0);
+  end.length = samples[k - 1].distance + join.t * (samples[k].distance - samples[k - 1].distance);
+  end.edge = on_loop(loop, join);
+  return end;
+}
+
+// What the centerline passes over: the ground's height, and the bank its curvature asks for.
+struct Under {
+  std::vector<double> ground, bank;
+};
+
+// The centerline in equal steps (so the profile's grade limit holds for the
+// last one too) of about the ground's spacing.
+Under sample_centerline(Road& r, const mesh::Heightfield& ground, const CatmullRom& spline, const std::string& name) {
+  const RoadParams& params = r.params;
   const int steps = std::max(1, int(std::ceil(r.length / ground.spacing())));
   r.spacing = r.length / steps;
-  std::vector<double> z0, bank;
+  Under under;
   for (int k = 0; k <= steps; ++k) {
     const SplineSample s = spline.at_distance(k * r.spacing);
     r.centerline.push_back({s.position[0], s.position[1], 0.0});
     r.tangents.push_back(s.tangent);
     // Superelevation grows with curvature up to `bank` at bank_radius; the inside of the curve is lower.
-    bank.push_back(params.bank * std::min(1.0, std::fabs(s.curvature) * params.bank_radius) * (s.curvature > 0 ? 1.0 : -1.0));
-    z0.push_back(ground_height(ground, s.position[0], s.position[1]));
+    under.bank.push_back(params.bank * std::min(1.0, std::fabs(s.curvature) * params.bank_radius) * (s.curvature > 0 ? 1.0 : -1.0));
+    under.ground.push_back(ground_height(ground, s.position[0], s.position[1]));
     if (std::fabs(s.curvature) * params.outer() > 0.8)
       throw InputError(name + ": turns with a radius of " + std::to_string(1.0 / std::fabs(s.curvature)) + " m near " +
                        where(s.position[0], s.position[1]) + ", tighter than its half-width of " +
                        std::to_string(params.outer()) + " m allows; move its points apart or make it narrower");
   }
-  auto z = road_profile(z0, r.spacing, params.max_grade, params.smoothing);
-  // The bank runs in and out over about 30 m (a moving average), not in a step.
-  if (params.bank > 0.0) {
-    const std::ptrdiff_t n = std::ptrdiff_t(bank.size()), half = std::max<std::ptrdiff_t>(1, std::ptrdiff_t(15.0 / r.spacing));
+  return under;
+}
+
+// The bank runs in and out over about 30 m (a moving average), not in a step.
+std::vector<double> eased_bank(const std::vector<double>& bank, double spacing, double max_bank) {
+  std::vector<double> out;
+  if (max_bank > 0.0) {
+    const std::ptrdiff_t n = std::ptrdiff_t(bank.size()), half = std::max<std::ptrdiff_t>(1, std::ptrdiff_t(15.0 / spacing));
     std::vector<double> prefix(bank.size() + 1, 0.0);
     for (std::ptrdiff_t k = 0; k < n; ++k) prefix[std::size_t(k + 1)] = prefix[std::size_t(k)] + bank[std::size_t(k)];
     for (std::ptrdiff_t k = 0; k < n; ++k) {
       const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, k - half), hi = std::min(n - 1, k + half);
-      r.superelevation.push_back((prefix[std::size_t(hi + 1)] - prefix[std::size_t(lo)]) / double(hi - lo + 1));
+      out.push_back((prefix[std::size_t(hi + 1)] - prefix[std::size_t(lo)]) / double(hi - lo + 1));
     }
   } else {
-    r.superelevation.assign(bank.size(), 0.0);
+    out.assign(bank.size(), 0.0);
   }
-  if (end_on) {
-    // The end meets the other deck's edge height; the profile is pulled to it within the grade limit.
-    const Vec3 c = on_loop(end_on->outline.points, join);
-    r.centerline.back()[0] = c[0], r.centerline.back()[1] = c[1];
-    const double step = params.max_grade * r.spacing * (1.0 - 1e-12);
-    const std::size_t n = z.size() - 1;
-    for (std::size_t k = 0; k <= n; ++k) z[k] = std::clamp(z[k], c[2] - double(n - k) * step, c[2] + double(n - k) * step);
-    z[n] = c[2];
-  }
+  return out;
+}
+
+// Ending on another deck, the end meets that deck's edge height: the profile
+// is pulled to it within the grade limit.
+void pull_to_edge(Road& r, std::vector<double>& z, const End& end) {
+  if (!end.on) return;
+  const Vec3& c = end.edge;
+  r.centerline.back()[0] = c[0], r.centerline.back()[1] = c[1];
+  const double step = r.params.max_grade * r.spacing * (1.0 - 1e-12);
+  const std::size_t n = z.size() - 1;
+  for (std::size_t k = 0; k <= n; ++k) z[k] = std::clamp(z[k], c[2] - double(n - k) * step, c[2] + double(n - k) * step);
+  z[n] = c[2];
+}
+
+// The grade-limited profile and the bank onto the centerline, and how far the
+// profile leaves the ground.
+void lay_profile(Road& r, const Under& under, const End& end) {
+  const std::vector<double>& z0 = under.ground;
+  auto z = road_profile(z0, r.spacing, r.params.max_grade, r.params.smoothing);
+  r.superelevation = eased_bank(under.bank, r.spacing, r.params.bank);
+  pull_to_edge(r, z, end);
   for (std::size_t k = 0; k < z.size(); ++k) {
     r.centerline[k][2] = z[k];
     r.max_cut = std::max(r.max_cut, z0[k] - z[k]);
@@ -483,114 +519,153 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
       r.profile_max_grade = std::max(r.profile_max_grade, std::fabs(z[k] - z[k - 1]) / r.spacing);
     }
   }
-  r.sections = place_sections(r, tolerance, 25.0);
-  // The outline: left edge forward, end cap through the crown, right edge back, start cap.
+}
+
+// Ending on another deck, the last section lies on that deck's edge, and the
+// sections before it must lie wholly outside that deck (an oblique arrival
+// reaches it with one corner first).
+void clear_of_end_deck(Road& r, const End& end, const std::string& name) {
+  if (!end.on) return;
+  if (r.sections.size() < 2) throw InputError(name + ": too short to end on road \"" + end.on->params.name + "\"");
+  auto clear = [&](int s) {
+    const Section q = section_at(r, std::size_t(r.sections[std::size_t(s)]));
+    for (const Vec3* p : {&q.left, &q.crown, &q.right})
+      if (mesh::inside_loop(end.on->outline.points, (*p)[0], (*p)[1])) return false;
+    return true;
+  };
+  while (r.sections.size() > 2 && !clear(int(r.sections.size()) - 2)) r.sections.erase(r.sections.end() - 2);
+  if (!clear(int(r.sections.size()) - 2))
+    throw InputError(name + ": too short to end on road \"" + end.on->params.name + "\"");
+}
+
+// The end cap at the road's own last section: with verges, the deck's edges on it too.
+void own_end_cap(Road& r) {
   DeckOutline& o = r.outline;
-  if (end_on) {
-    // With a join the last section lies on the other deck's edge, and the
-    // sections before it must lie wholly outside that deck (an oblique
-    // arrival reaches it with one corner first).
-    if (r.sections.size() < 2) throw InputError(name + ": too short to end on road \"" + end_on->params.name + "\"");
-    auto clear = [&](int s) {
-      const Section q = section_at(r, std::size_t(r.sections[std::size_t(s)]));
-      for (const Vec3* p : {&q.left, &q.crown, &q.right})
-        if (mesh::inside_loop(end_on->outline.points, (*p)[0], (*p)[1])) return false;
-      return true;
-    };
-    while (r.sections.size() > 2 && !clear(int(r.sections.size()) - 2)) r.sections.erase(r.sections.end() - 2);
-    if (!clear(int(r.sections.size()) - 2))
-      throw InputError(name + ": too short to end on road \"" + end_on->params.name + "\"");
-  }
   const int last = int(r.sections.size()) - 1;
-  const int own_last = end_on ? last - 1 : last;  // with a join, the last section lies on the other deck's edge
-  const double u_in = 0.5 * params.width / (2.0 * params.outer());  // the deck edges' u from the crown
-  for (int s = 0; s <= own_last; ++s) {
-    o.points.push_back(section_at(r, std::size_t(r.sections[std::size_t(s)])).left);
-    o.section.push_back(s), o.side.push_back(1), o.across.push_back(1.0);
-  }
-  std::vector<Vec3> end_cap;  // from the left corner to the right one, along the other deck
-  if (end_on) {
-    DeckOutline& other = end_on->outline;
-    const Section a = section_at(r, std::size_t(r.sections[std::size_t(last - 1)]));
-    const Section b = section_at(r, std::size_t(r.sections.back()));
-    // The edges, carried on straight from the last own section, meet the other deck's outline.
-    // (As far as two widths past the last section: an oblique arrival reaches the edge late on one side.)
-    const double reach = std::max(4.0, 2.0 * params.width / std::max(dist3(a.crown, b.crown), 1e-3));
-    const Hit hl = first_hit(other.points, {a.left[0], a.left[1]}, {b.left[0], b.left[1]}, 0.0, reach);
-    const Hit hr = first_hit(other.points, {a.right[0], a.right[1]}, {b.right[0], b.right[1]}, 0.0, reach);
-    const Hit hc = first_hit(other.points, {a.crown[0], a.crown[1]}, {b.crown[0], b.crown[1]}, 0.0, reach);
-    if (hl.t > reach || hr.t > reach || hc.t > reach)
-      throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" near " + where(b.crown[0], b.crown[1]) +
+  const double u_in = u_in_of(r.params);
+  const Section b = section_at(r, std::size_t(r.sections.back()));
+  if (r.params.verge > 0.0) add_point(o, b.left_in, last, 3, 0.5 + u_in);
+  add_point(o, r.centerline[std::size_t(r.sections.back())], last, 0, 0.5);
+  if (r.params.verge > 0.0) add_point(o, b.right_in, last, -3, 0.5 - u_in);
+}
+
+// The points of this road's end cap on the other deck's outline, snapped:
+// the corners, the crown, and with verges the deck's own edges (else the crown).
+struct CapPoints {
+  Vec3 left, crown, right, left_in, right_in;
+};
+
+// This road's edges, crown and deck edges, carried on straight from its last
+// own section, cross the other deck's outline, which gains the crossings.
+// (As far as two widths past the last section: an oblique arrival reaches the
+// edge late on one side.)
+CapPoints meet_outline(const Road& r, Road& end_on, const mesh::Heightfield& ground, const std::string& name) {
+  const RoadParams& params = r.params;
+  DeckOutline& other = end_on.outline;
+  const int last = int(r.sections.size()) - 1;
+  const Section a = section_at(r, std::size_t(r.sections[std::size_t(last - 1)]));
+  const Section b = section_at(r, std::size_t(r.sections.back()));
+  const double reach = std::max(4.0, 2.0 * params.width / std::max(dist3(a.crown, b.crown), 1e-3));
+  const Hit hl = first_hit(other.points, {a.left[0], a.left[1]}, {b.left[0], b.left[1]}, 0.0, reach);
+  const Hit hr = first_hit(other.points, {a.right[0], a.right[1]}, {b.right[0], b.right[1]}, 0.0, reach);
+  const Hit hc = first_hit(other.points, {a.crown[0], a.crown[1]}, {b.crown[0], b.crown[1]}, 0.0, reach);
+  if (hl.t > reach || hr.t > reach || hc.t > reach)
+    throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" near " + where(b.crown[0], b.crown[1]) +
+                     "; let it arrive more squarely");
+  CapPoints x;
+  x.left = snapped(on_loop(other.points, hl), ground.origin_x(), ground.origin_y());
+  x.right = snapped(on_loop(other.points, hr), ground.origin_x(), ground.origin_y());
+  x.crown = snapped(on_loop(other.points, hc), ground.origin_x(), ground.origin_y());
+  // Found again on the outline as it is now: each insertion splits a segment.
+  auto insert_hit = [&](const Vec3& from, const Vec3& to, const Vec3& p) {
+    const Hit h = first_hit(other.points, {from[0], from[1]}, {to[0], to[1]}, 0.0, reach);
+    if (h.t > reach) throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" near " + where(p[0], p[1]));
+    insert_into(other, h.segment, h.u, p);
+  };
+  insert_hit(a.left, b.left, x.left);
+  insert_hit(a.crown, b.crown, x.crown);
+  insert_hit(a.right, b.right, x.right);
+  x.left_in = x.right_in = x.crown;
+  if (params.verge > 0.0) {
+    const Hit hli = first_hit(other.points, {a.left_in[0], a.left_in[1]}, {b.left_in[0], b.left_in[1]}, 0.0, reach);
+    const Hit hri = first_hit(other.points, {a.right_in[0], a.right_in[1]}, {b.right_in[0], b.right_in[1]}, 0.0, reach);
+    if (hli.t > reach || hri.t > reach)
+      throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" near " + where(b.crown[0], b.crown[1]) +
                        "; let it arrive more squarely");
-    const Vec3 lx = snapped(on_loop(other.points, hl), ground.origin_x(), ground.origin_y());
-    const Vec3 rx = snapped(on_loop(other.points, hr), ground.origin_x(), ground.origin_y());
-    const Vec3 cx = snapped(on_loop(other.points, hc), ground.origin_x(), ground.origin_y());
-    // The other road gains these points (and the deck edges' inside verges); its outline between the
-    // corners (backwards, as both loops run counter-clockwise) becomes this road's end cap.
-    auto insert_hit = [&](const Vec3& from, const Vec3& to, const Vec3& p) {
-      const Hit h = first_hit(other.points, {from[0], from[1]}, {to[0], to[1]}, 0.0, reach);
-      if (h.t > reach) throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" near " + where(p[0], p[1]));
-      insert_into(other, h.segment, h.u, p);
-    };
-    insert_hit(a.left, b.left, lx);
-    insert_hit(a.crown, b.crown, cx);
-    insert_hit(a.right, b.right, rx);
-    Vec3 lix = cx, rix = cx;
-    if (params.verge > 0.0) {
-      const Hit hli = first_hit(other.points, {a.left_in[0], a.left_in[1]}, {b.left_in[0], b.left_in[1]}, 0.0, reach);
-      const Hit hri = first_hit(other.points, {a.right_in[0], a.right_in[1]}, {b.right_in[0], b.right_in[1]}, 0.0, reach);
-      if (hli.t > reach || hri.t > reach)
-        throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" near " + where(b.crown[0], b.crown[1]) +
-                         "; let it arrive more squarely");
-      lix = snapped(on_loop(other.points, hli), ground.origin_x(), ground.origin_y());
-      rix = snapped(on_loop(other.points, hri), ground.origin_x(), ground.origin_y());
-      insert_hit(a.left_in, b.left_in, lix);
-      insert_hit(a.right_in, b.right_in, rix);
-    }
-    const std::size_t n = other.points.size();
-    std::size_t i = index_of(other, lx);
-    for (std::size_t guard = 0; guard <= n; ++guard, i = (i + n - 1) % n) {
-      end_cap.push_back(other.points[i]);
-      if (other.points[i] == rx) break;
-    }
-    double cap_length = 0.0;
-    for (std::size_t k = 1; k < end_cap.size(); ++k) cap_length += dist3(end_cap[k - 1], end_cap[k]);
-    auto on_cap = [&](const Vec3& p) { return std::find(end_cap.begin(), end_cap.end(), p) != end_cap.end(); };
-    if (end_cap.back() != rx || !on_cap(cx) || !on_cap(lix) || !on_cap(rix) || cap_length > 4.0 * 2.0 * params.outer())
-      throw InputError(name + ": cannot meet road \"" + end_on->params.name + "\" squarely near " + where(cx[0], cx[1]));
-    r.centerline.back() = cx;
-    const Vec2 n_end{-r.tangents.back()[1], r.tangents.back()[0]};
-    for (std::size_t k = 0; k < end_cap.size(); ++k) {
-      const Vec3& p = end_cap[k];
-      const double lateral = (p[0] - cx[0]) * n_end[0] + (p[1] - cx[1]) * n_end[1];
-      o.points.push_back(p);
-      o.section.push_back(last);
-      const bool verges = params.verge > 0.0;
-      o.side.push_back(k == 0 ? 1 : k + 1 == end_cap.size() ? -1 : p == cx ? 0 : verges && p == lix ? 3 : verges && p == rix ? -3 : 2);
-      o.across.push_back(std::clamp(0.5 + lateral / (2.0 * params.outer()), 0.0, 1.0));
-    }
-    o.fixed.assign(o.points.size(), 0);
-    for (std::size_t k = o.points.size() - end_cap.size(); k < o.points.size(); ++k) o.fixed[k] = 1;
-  } else {
-    // The end cap: with verges, the deck's edges on it too.
-    const Section b = section_at(r, std::size_t(r.sections.back()));
-    if (params.verge > 0.0) o.points.push_back(b.left_in), o.section.push_back(last), o.side.push_back(3), o.across.push_back(0.5 + u_in);
-    o.points.push_back(r.centerline[std::size_t(r.sections.back())]);
-    o.section.push_back(last), o.side.push_back(0), o.across.push_back(0.5);
-    if (params.verge > 0.0) o.points.push_back(b.right_in), o.section.push_back(last), o.side.push_back(-3), o.across.push_back(0.5 - u_in);
+    x.left_in = snapped(on_loop(other.points, hli), ground.origin_x(), ground.origin_y());
+    x.right_in = snapped(on_loop(other.points, hri), ground.origin_x(), ground.origin_y());
+    insert_hit(a.left_in, b.left_in, x.left_in);
+    insert_hit(a.right_in, b.right_in, x.right_in);
   }
-  for (int s = own_last; s >= 0; --s) {
-    o.points.push_back(section_at(r, std::size_t(r.sections[std::size_t(s)])).right);
-    o.section.push_back(s), o.side.push_back(-1), o.across.push_back(0.0);
+  return x;
+}
+
+// The other deck's outline from this road's left corner back to its right
+// one (both loops run counter-clockwise): the end cap, if it passes through
+// every cap point and is not much longer than the road is wide.
+std::vector<Vec3> cap_along(const Road& r, const Road& end_on, const CapPoints& x, const std::string& name) {
+  const DeckOutline& other = end_on.outline;
+  std::vector<Vec3> end_cap;  // from the left corner to the right one
+  const std::size_t n = other.points.size();
+  std::size_t i = index_of(other, x.left);
+  for (std::size_t guard = 0; guard <= n; ++guard, i = (i + n - 1) % n) {
+    end_cap.push_back(other.points[i]);
+    if (other.points[i] == x.right) break;
   }
-  {
-    const Section f = section_at(r, std::size_t(r.sections.front()));
-    if (params.verge > 0.0) o.points.push_back(f.right_in), o.section.push_back(0), o.side.push_back(-3), o.across.push_back(0.5 - u_in);
-    o.points.push_back(r.centerline[0]);
-    o.section.push_back(0), o.side.push_back(0), o.across.push_back(0.5);
-    if (params.verge > 0.0) o.points.push_back(f.left_in), o.section.push_back(0), o.side.push_back(3), o.across.push_back(0.5 + u_in);
+  double cap_length = 0.0;
+  for (std::size_t k = 1; k < end_cap.size(); ++k) cap_length += dist3(end_cap[k - 1], end_cap[k]);
+  auto on_cap = [&](const Vec3& p) { return std::find(end_cap.begin(), end_cap.end(), p) != end_cap.end(); };
+  if (end_cap.back() != x.right || !on_cap(x.crown) || !on_cap(x.left_in) || !on_cap(x.right_in) || cap_length > 4.0 * 2.0 * r.params.outer())
+    throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" squarely near " + where(x.crown[0], x.crown[1]));
+  return end_cap;
+}
+
+// Ending on another deck, the end cap is that deck's outline between this
+// road's corners: points both roads share, fixed (never moved) from here on.
+void cap_on_deck(Road& r, Road& end_on, const mesh::Heightfield& ground, const std::string& name) {
+  const CapPoints x = meet_outline(r, end_on, ground, name);
+  const std::vector<Vec3> end_cap = cap_along(r, end_on, x, name);
+  r.centerline.back() = x.crown;
+  DeckOutline& o = r.outline;
+  const int last = int(r.sections.size()) - 1;
+  const bool verges = r.params.verge > 0.0;
+  const Vec2 n_end{-r.tangents.back()[1], r.tangents.back()[0]};
+  for (std::size_t k = 0; k < end_cap.size(); ++k) {
+    const Vec3& p = end_cap[k];
+    const double lateral = (p[0] - x.crown[0]) * n_end[0] + (p[1] - x.crown[1]) * n_end[1];
+    const int side = k == 0 ? 1 : k + 1 == end_cap.size() ? -1 : p == x.crown ? 0 : verges && p == x.left_in ? 3 : verges && p == x.right_in ? -3 : 2;
+    add_point(o, p, last, side, std::clamp(0.5 + lateral / (2.0 * r.params.outer()), 0.0, 1.0));
   }
+  o.fixed.assign(o.points.size(), 0);
+  for (std::size_t k = o.points.size() - end_cap.size(); k < o.points.size(); ++k) o.fixed[k] = 1;
+}
+
+// The start cap, from the right edge through the crown to the left.
+void start_cap(Road& r) {
+  DeckOutline& o = r.outline;
+  const double u_in = u_in_of(r.params);
+  const Section f = section_at(r, std::size_t(r.sections.front()));
+  if (r.params.verge > 0.0) add_point(o, f.right_in, 0, -3, 0.5 - u_in);
+  add_point(o, r.centerline[0], 0, 0, 0.5);
+  if (r.params.verge > 0.0) add_point(o, f.left_in, 0, 3, 0.5 + u_in);
+}
+
+// The outline: left edge forward, end cap through the crown, right edge back, start cap.
+void trace_outline(Road& r, const End& end, const mesh::Heightfield& ground, const std::string& name) {
+  DeckOutline& o = r.outline;
+  const int last = int(r.sections.size()) - 1;
+  const int own_last = end.on ? last - 1 : last;  // ending on a deck, the last section lies on its edge
+  for (int s = 0; s <= own_last; ++s) add_point(o, section_at(r, std::size_t(r.sections[std::size_t(s)])).left, s, 1, 1.0);
+  if (end.on) cap_on_deck(r, *end.on, ground, name);
+  else own_end_cap(r);
+  for (int s = own_last; s >= 0; --s) add_point(o, section_at(r, std::size_t(r.sections[std::size_t(s)])).right, s, -1, 0.0);
+  start_cap(r);
   o.fixed.resize(o.points.size(), 0);
+}
+
+// The outline inside the world, split at the tile lines, and on the outline
+// grid (but for a junction's shared points, which are on it already).
+void fit_to_tiles(DeckOutline& o, const mesh::Heightfield& ground, const TileLines& lines, const std::string& name) {
   const double x1 = ground.x_of(ground.width() - 1), y1 = ground.y_of(ground.height() - 1);
   for (const auto& p : o.points)
     if (p[0] < ground.origin_x() || p[0] > x1 || p[1] < ground.origin_y() || p[1] > y1)
@@ -599,23 +674,46 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
   split_at_lines(o, lines);
   for (std::size_t k = 0; k < o.points.size(); ++k)
     if (!o.fixed[k]) o.points[k] = snapped(o.points[k], ground.origin_x(), ground.origin_y());
-  build_mesh(r, ground.origin_x(), ground.origin_y());
-  // Seen from above every deck triangle turns counter-clockwise; one that does
-  // not folds over its neighbours (an arrival too oblique for its cap).
-  auto unfolded = [&](const Road& road) {
-    for (const auto& t : road.mesh.triangles) {
-      const Vec3 &a = road.mesh.positions[t[0]], &b = road.mesh.positions[t[1]], &c = road.mesh.positions[t[2]];
-      if ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]) <= 0.0)
-        throw InputError(name + (end_on ? ": cannot meet road \"" + end_on->params.name + "\" squarely near " : ": folds over itself near ") +
-                         where(a[0], a[1]) + (end_on ? "; let it arrive more squarely" : "; move its points apart"));
-    }
-  };
-  unfolded(r);
-  if (end_on) {  // the other deck, with the shared points on its edge
-    end_on->mesh = {};
-    build_mesh(*end_on, ground.origin_x(), ground.origin_y());
-    unfolded(*end_on);
+}
+
+// Seen from above every deck triangle turns counter-clockwise; one that does
+// not folds over its neighbours (an arrival too oblique for its cap).
+void check_unfolded(const Road& road, const End& end, const std::string& name) {
+  for (const auto& t : road.mesh.triangles) {
+    const Vec3 &a = road.mesh.positions[t[0]], &b = road.mesh.positions[t[1]], &c = road.mesh.positions[t[2]];
+    if ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]) <= 0.0)
+      throw InputError(name + (end.on ? ": cannot meet road \"" + end.on->params.name + "\" squarely near " : ": folds over itself near ") +
+                       where(a[0], a[1]) + (end.on ? "; let it arrive more squarely" : "; move its points apart"));
   }
+}
+
+// Ending on another deck, that deck is meshed again, with the shared points on its edge.
+void rebuild_end_deck(const End& end, const mesh::Heightfield& ground, const std::string& name) {
+  if (!end.on) return;
+  end.on->mesh = {};
+  build_mesh(*end.on, ground.origin_x(), ground.origin_y());
+  check_unfolded(*end.on, end, name);
+}
+
+}  // namespace
+
+Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
+                const TileLines& lines, double tolerance, SplineOptions spline_options, Road* end_on) {
+  Road r;
+  r.params = params;
+  r.control_points = control_points;
+  const std::string name = "road \"" + params.name + "\"";
+  const CatmullRom spline(control_points, spline_options);
+  const End end = find_end(spline, ground, end_on, name);
+  r.length = end.length;
+  lay_profile(r, sample_centerline(r, ground, spline, name), end);
+  r.sections = place_sections(r, tolerance, 25.0);
+  clear_of_end_deck(r, end, name);
+  trace_outline(r, end, ground, name);
+  fit_to_tiles(r.outline, ground, lines, name);
+  build_mesh(r, ground.origin_x(), ground.origin_y());
+  check_unfolded(r, end, name);
+  rebuild_end_deck(end, ground, name);
   measure_deck(r);
   return r;
 }
