@@ -4,7 +4,7 @@ JOBS    ?= 2
 OUT     ?= out
 LAUNCHER := $(shell command -v ccache >/dev/null 2>&1 && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 
-.PHONY: all deps configure build tools run test bench spec-docs clean
+.PHONY: all deps configure build tools run test bench spec-docs format format-check clean
 
 all: build
 
@@ -34,6 +34,14 @@ test: build tools
 # The schema's and the spec reference's generated tables, from the parser's section tables.
 spec-docs: build
 	./$(BUILD)/pipeline/worldsmith_spec_docs .
+
+# The C++ sources as .clang-format lays them out (raw JSON strings in the tests stay as written).
+FORMAT_FILES = $(shell git ls-files '*.cpp' '*.h' | grep -v '^tests/data/')
+format: | deps
+	clang-format -i $(FORMAT_FILES)
+
+format-check: | deps
+	@clang-format --dry-run --Werror $(FORMAT_FILES) && echo "format: $(words $(FORMAT_FILES)) files as .clang-format lays them out"
 
 bench: build
 	bash bench/run.sh $(BUILD)

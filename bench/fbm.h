@@ -19,7 +19,8 @@ inline std::vector<std::uint16_t> fbm_heightmap16(int size) {
     for (int i = 0; i < size; ++i) {
       double z = 0, amp = 1.0, freq = 1.0 / 1024.0;
       for (int o = 0; o < 8; ++o, amp *= 0.5, freq *= 2.0)
-        z += amp * terrain::noise_at(terrain::NoiseBasis::perlin, 1000u + std::uint32_t(o), float(i * freq), float(j * freq));
+        z += amp *
+             terrain::noise_at(terrain::NoiseBasis::perlin, 1000u + std::uint32_t(o), float(i * freq), float(j * freq));
       h[std::size_t(j) * std::size_t(size) + std::size_t(i)] = float(z);
     }
   });
@@ -34,7 +35,8 @@ inline mesh::Heightfield fbm_field(int size, double relief) {
   const auto v = fbm_heightmap16(size);
   mesh::Heightfield f(size, size, 1.0, 0.0, 0.0);
   for (int row = 0; row < size; ++row)
-    for (int i = 0; i < size; ++i) f.at(i, size - 1 - row) = float(relief / 65535.0 * v[std::size_t(row) * std::size_t(size) + std::size_t(i)]);
+    for (int i = 0; i < size; ++i)
+      f.at(i, size - 1 - row) = float(relief / 65535.0 * v[std::size_t(row) * std::size_t(size) + std::size_t(i)]);
   return f;
 }
 

@@ -34,7 +34,12 @@ static void triangulate_4097(benchmark::State& state) {
   for (auto _ : state) triangles = lod_for_file(field(), tiling, error, 0.0f).triangles();
   state.counters["triangles"] = double(triangles);
 }
-BENCHMARK(triangulate_4097)->Args({100, 2})->Args({500, 2})->Args({100, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(triangulate_4097)
+    ->Args({100, 2})
+    ->Args({500, 2})
+    ->Args({100, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 static void export_glb_4097(benchmark::State& state) {
   const double error = double(state.range(0)) / 100.0;

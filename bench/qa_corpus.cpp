@@ -81,7 +81,8 @@ double value_noise(std::uint64_t seed, V3 p) {
   double c[2][2];
   for (int j = 0; j < 2; ++j)
     for (int k = 0; k < 2; ++k)
-      c[j][k] = lattice(seed, x, y + j, z + k) + fx * (lattice(seed, x + 1, y + j, z + k) - lattice(seed, x, y + j, z + k));
+      c[j][k] =
+          lattice(seed, x, y + j, z + k) + fx * (lattice(seed, x + 1, y + j, z + k) - lattice(seed, x, y + j, z + k));
   const double a = c[0][0] + fy * (c[1][0] - c[0][0]), b = c[0][1] + fy * (c[1][1] - c[0][1]);
   return a + fz * (b - a);
 }
@@ -99,7 +100,9 @@ std::uint32_t vertex(Primitive& p, V3 pos, V3 n, double u, double v) {
   p.texcoords.insert(p.texcoords.end(), {float(u), float(v)});
   return std::uint32_t(p.vertex_count() - 1);
 }
-V3 position(const Primitive& p, std::uint32_t v) { return {p.positions[3 * v], p.positions[3 * v + 1], p.positions[3 * v + 2]}; }
+V3 position(const Primitive& p, std::uint32_t v) {
+  return {p.positions[3 * v], p.positions[3 * v + 1], p.positions[3 * v + 2]};
+}
 std::size_t triangles(const Primitive& p) { return p.indices.size() / 3; }
 
 // A (nu + 1) x (nv + 1) grid of vertices over the parameter square; columns u = 1
@@ -120,7 +123,8 @@ void add_surface(Primitive& p, const Surface& s) {
       if (pole && i == s.nu) continue;  // a pole has one vertex per fan triangle: none is left unused
       double u = double(s.wrap_u ? i % s.nu : i) / s.nu, v = double(s.wrap_v ? j % s.nv : j) / s.nv;
       if (pole) u = 0;  // one position at a pole
-      ids[std::size_t(j * (s.nu + 1) + i)] = vertex(p, s.at(u, v), s.outward(u, v), (double(i) + (pole ? 0.5 : 0.0)) / s.nu, double(j) / s.nv);
+      ids[std::size_t(j * (s.nu + 1) + i)] =
+          vertex(p, s.at(u, v), s.outward(u, v), (double(i) + (pole ? 0.5 : 0.0)) / s.nu, double(j) / s.nv);
     }
   auto at = [&](int i, int j) { return ids[std::size_t(j * (s.nu + 1) + i)]; };
   // Which way round: decided once on a quad in the middle, from the intended normal.
@@ -172,7 +176,8 @@ Primitive faceted(const Primitive& in) {
   Primitive p;
   for (std::size_t t = 0; t < triangles(in); ++t) {
     const auto* ix = &in.indices[3 * t];
-    const V3 n = unit(cross(sub(position(in, ix[1]), position(in, ix[0])), sub(position(in, ix[2]), position(in, ix[0]))));
+    const V3 n =
+        unit(cross(sub(position(in, ix[1]), position(in, ix[0])), sub(position(in, ix[2]), position(in, ix[0]))));
     for (int k = 0; k < 3; ++k)
       p.indices.push_back(vertex(p, position(in, ix[k]), n, in.texcoords[2 * ix[k]], in.texcoords[2 * ix[k] + 1]));
   }
@@ -327,11 +332,14 @@ Primitive foliage(std::size_t target, double height, std::uint64_t seed) {
   Surface tube;
   tube.nu = std::max(6, b), tube.nv = std::max(1, b), tube.wrap_u = true;
   tube.outward = [](double u, double) { return V3{std::cos(u * 2 * kPi), 0, -std::sin(u * 2 * kPi)}; };
-  tube.at = [&](double u, double v) { return V3{stem * std::cos(u * 2 * kPi), v * height, -stem * std::sin(u * 2 * kPi)}; };
+  tube.at = [&](double u, double v) {
+    return V3{stem * std::cos(u * 2 * kPi), v * height, -stem * std::sin(u * 2 * kPi)};
+  };
   add_surface(p, tube);
   const double band = height / cards;
   for (int k = 0; k < cards; ++k) {
-    const double angle = k * 2.399963 + rng.range(-0.3, 0.3), length = height * rng.range(0.25, 0.5), width = band * rng.range(1.0, 3.0);
+    const double angle = k * 2.399963 + rng.range(-0.3, 0.3), length = height * rng.range(0.25, 0.5),
+                 width = band * rng.range(1.0, 3.0);
     const double y0 = k * band + 0.05 * band, rise = 0.5 * band, droop = 0.3 * band;
     const V3 along{std::cos(angle), 0, -std::sin(angle)}, across{std::sin(angle), 0, std::cos(angle)};
     Surface card;
@@ -353,11 +361,16 @@ Primitive foliage(std::size_t target, double height, std::uint64_t seed) {
 enum class Defect { none, flipped, nan, hole, crossing };
 const char* defect_name(Defect d) {
   switch (d) {
-    case Defect::flipped: return "flipped_triangle";
-    case Defect::nan: return "nan_position";
-    case Defect::hole: return "hole";
-    case Defect::crossing: return "crossing_triangle";
-    default: return "none";
+    case Defect::flipped:
+      return "flipped_triangle";
+    case Defect::nan:
+      return "nan_position";
+    case Defect::hole:
+      return "hole";
+    case Defect::crossing:
+      return "crossing_triangle";
+    default:
+      return "none";
   }
 }
 
@@ -365,21 +378,29 @@ void apply(Defect d, Primitive& p) {
   const std::size_t t = triangles(p) / 2 + 1;  // in the middle, away from a pole
   auto* ix = &p.indices[3 * t];
   switch (d) {
-    case Defect::flipped: std::swap(ix[1], ix[2]); break;
-    case Defect::nan: vertex(p, {std::nan(""), 0, 0}, {0, 1, 0}, 0, 0); break;  // an extra, unused vertex
-    case Defect::hole: p.indices.erase(p.indices.begin() + std::ptrdiff_t(3 * t), p.indices.begin() + std::ptrdiff_t(3 * t + 3)); break;
+    case Defect::flipped:
+      std::swap(ix[1], ix[2]);
+      break;
+    case Defect::nan:
+      vertex(p, {std::nan(""), 0, 0}, {0, 1, 0}, 0, 0);
+      break;  // an extra, unused vertex
+    case Defect::hole:
+      p.indices.erase(p.indices.begin() + std::ptrdiff_t(3 * t), p.indices.begin() + std::ptrdiff_t(3 * t + 3));
+      break;
     case Defect::crossing: {  // a triangle of its own standing through the surface at triangle t
       const V3 a = position(p, ix[0]), b = position(p, ix[1]), c = position(p, ix[2]);
       const V3 centre = mul(add(add(a, b), c), 1.0 / 3), n = unit(cross(sub(b, a), sub(c, a))), e = sub(b, a);
       const double size = 3 * std::sqrt(dot(e, e));
       const V3 side = mul(unit(e), size);
-      const V3 q0 = add(centre, mul(n, size)), q1 = add(sub(centre, mul(n, size)), side), q2 = sub(sub(centre, mul(n, size)), side);
+      const V3 q0 = add(centre, mul(n, size)), q1 = add(sub(centre, mul(n, size)), side),
+               q2 = sub(sub(centre, mul(n, size)), side);
       const V3 qn = unit(cross(sub(q1, q0), sub(q2, q0)));
       const auto v0 = vertex(p, q0, qn, 0, 0), v1 = vertex(p, q1, qn, 1, 0), v2 = vertex(p, q2, qn, 0, 1);
       p.indices.insert(p.indices.end(), {v0, v1, v2});
       break;
     }
-    default: break;
+    default:
+      break;
   }
 }
 
@@ -410,7 +431,8 @@ exporters::Node node(std::string name, Primitive mesh, V3 at = {}) {
 exporters::DracoSettings draco_for(const Primitive& p) {
   V3 lo{1e30, 1e30, 1e30}, hi{-1e30, -1e30, -1e30};
   for (std::size_t v = 0; v < p.vertex_count(); ++v)
-    for (std::size_t k = 0; k < 3; ++k) lo[k] = std::min(lo[k], double(p.positions[3 * v + k])), hi[k] = std::max(hi[k], double(p.positions[3 * v + k]));
+    for (std::size_t k = 0; k < 3; ++k)
+      lo[k] = std::min(lo[k], double(p.positions[3 * v + k])), hi[k] = std::max(hi[k], double(p.positions[3 * v + k]));
   exporters::DracoSettings s;
   const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 1e-3});
   s.position_step = std::exp2(std::floor(std::log2(extent / 65536.0)));
@@ -441,19 +463,23 @@ Made make_file(const fs::path& out, std::size_t index, const FileSpec& f, std::u
     nodes.push_back(std::move(n));
   } else if (f.category == "terrain") {
     const double size = rng.range(64, 512);
-    nodes.push_back(node(f.shape, terrain(f.target, size, size * rng.range(0.1, 0.5), rng.next()), {-size / 2, 0, -size / 2}));
+    nodes.push_back(
+        node(f.shape, terrain(f.target, size, size * rng.range(0.1, 0.5), rng.next()), {-size / 2, 0, -size / 2}));
   } else if (f.category == "lods") {  // one rock at three levels of detail, in the same place
     const double r = rng.range(0.3, 3.0);
     const std::uint64_t s = rng.next();
     const double share[3] = {4.0 / 7, 2.0 / 7, 1.0 / 7};
     for (int l = 0; l < 3; ++l)
-      nodes.push_back(node("rock_LOD" + std::to_string(l), rock(std::max<std::size_t>(50, std::size_t(double(f.target) * share[l])), r, s, false)));
+      nodes.push_back(node("rock_LOD" + std::to_string(l),
+                           rock(std::max<std::size_t>(50, std::size_t(double(f.target) * share[l])), r, s, false)));
   } else {  // kits: three to eight props side by side, sharing the budget
     const int count = 3 + int(rng.below(6));
     const char* shapes[] = {"box", "sphere", "torus", "cylinder"};
     for (int k = 0; k < count; ++k) {
       const std::string shape = shapes[rng.below(4)];
-      nodes.push_back(node(shape + "_" + std::to_string(k), prop(shape, std::max<std::size_t>(12, f.target / std::size_t(count)), rng), {4.0 * k, 0, 0}));
+      nodes.push_back(node(shape + "_" + std::to_string(k),
+                           prop(shape, std::max<std::size_t>(12, f.target / std::size_t(count)), rng),
+                           {4.0 * k, 0, 0}));
     }
   }
   if (f.defect != Defect::none) apply(f.defect, nodes[0].mesh);
@@ -472,7 +498,8 @@ Made make_file(const fs::path& out, std::size_t index, const FileSpec& f, std::u
   const std::string bytes = exporters::assemble_glb(nodes, encoded, "asset", "worldsmith_qa_corpus");
   m.bytes = bytes.size();
   fs::create_directories(out / f.category);
-  exporters::write_file_atomic((out / m.path).string(), std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+  exporters::write_file_atomic((out / m.path).string(),
+                               std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
   return m;
 }
 
@@ -489,7 +516,8 @@ std::vector<std::size_t> sizes(std::size_t n, std::size_t total, Rng& rng) {
   while (sum(b) < double(total)) b *= 2;
   for (int it = 0; it < 100; ++it) (sum(0.5 * (a + b)) < double(total) ? a : b) = 0.5 * (a + b);
   std::vector<std::size_t> out(n);
-  for (std::size_t i = 0; i < n; ++i) out[i] = std::size_t(std::llround(lo * std::pow(b / lo, (double(i) + 0.5) / double(n))));
+  for (std::size_t i = 0; i < n; ++i)
+    out[i] = std::size_t(std::llround(lo * std::pow(b / lo, (double(i) + 0.5) / double(n))));
   for (std::size_t i = n; i > 1; --i) std::swap(out[i - 1], out[rng.below(i)]);
   return out;
 }
@@ -512,11 +540,16 @@ int main(int argc, char** argv) {
       return std::stoull(argv[++i]);
     };
     try {
-      if (a == "--files") files = value();
-      else if (a == "--triangles") total = value();
-      else if (a == "--seed") seed = value();
-      else if (!a.empty() && a[0] != '-' && out_dir.empty()) out_dir = a;
-      else return usage(argv[0]);
+      if (a == "--files")
+        files = value();
+      else if (a == "--triangles")
+        total = value();
+      else if (a == "--seed")
+        seed = value();
+      else if (!a.empty() && a[0] != '-' && out_dir.empty())
+        out_dir = a;
+      else
+        return usage(argv[0]);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "%s: %s\n", argv[0], e.what());
       return usage(argv[0]);
@@ -551,7 +584,8 @@ int main(int argc, char** argv) {
     f.draco = rng.chance(f.category == "terrain" ? 0.5 : 0.2);
     if (rng.chance(0.03)) {
       f.defect = kinds[defects++ % 4], f.draco = false;  // plain, so the defect is exactly as made
-      if (f.defect == Defect::hole && (f.category == "foliage" || f.category == "terrain")) f.category = "rocks", f.shape = "rock";  // a hole in a closed surface
+      if (f.defect == Defect::hole && (f.category == "foliage" || f.category == "terrain"))
+        f.category = "rocks", f.shape = "rock";  // a hole in a closed surface
     }
   }
 
@@ -575,8 +609,15 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  json summary = {{"seed", seed}, {"files", files}, {"triangles", 0}, {"vertices", 0}, {"primitives", 0}, {"bytes", 0},
-                  {"draco_files", 0}, {"largest_file_triangles", 0}, {"smallest_file_triangles", std::size_t(-1)}};
+  json summary = {{"seed", seed},
+                  {"files", files},
+                  {"triangles", 0},
+                  {"vertices", 0},
+                  {"primitives", 0},
+                  {"bytes", 0},
+                  {"draco_files", 0},
+                  {"largest_file_triangles", 0},
+                  {"smallest_file_triangles", std::size_t(-1)}};
   std::map<std::string, json> categories;
   json defect_list = json::array();
   std::size_t tris = 0, verts = 0, prims = 0, bytes = 0, draco = 0, largest = 0, smallest = std::size_t(-1);
@@ -588,14 +629,17 @@ int main(int argc, char** argv) {
     if (c.is_null()) c = {{"files", 0}, {"triangles", 0}};
     c["files"] = c["files"].get<std::size_t>() + 1;
     c["triangles"] = c["triangles"].get<std::size_t>() + m.triangles;
-    if (specs[i].defect != Defect::none) defect_list.push_back({{"file", m.path}, {"defect", defect_name(specs[i].defect)}});
+    if (specs[i].defect != Defect::none)
+      defect_list.push_back({{"file", m.path}, {"defect", defect_name(specs[i].defect)}});
   }
   summary["triangles"] = tris, summary["vertices"] = verts, summary["primitives"] = prims, summary["bytes"] = bytes;
-  summary["draco_files"] = draco, summary["largest_file_triangles"] = largest, summary["smallest_file_triangles"] = smallest;
+  summary["draco_files"] = draco, summary["largest_file_triangles"] = largest,
+  summary["smallest_file_triangles"] = smallest;
   summary["categories"] = categories;
   summary["defects"] = defect_list;
   const std::string text = summary.dump(1) + "\n";
-  exporters::write_file_atomic((out / "corpus.json").string(), std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+  exporters::write_file_atomic((out / "corpus.json").string(),
+                               std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
   std::fwrite(text.data(), 1, text.size(), stdout);
   return 0;
 }

@@ -64,7 +64,8 @@ BENCHMARK(BM_PlanAstar4km)
     ->UseRealTime();
 
 static const std::vector<roads::Vec2>& plan_8_percent() {
-  static const auto plan = roads::plan_astar({&field(100), {}, {}}, std::vector<roads::Vec2>{{200, 200}, {3000, 3000}}, {});
+  static const auto plan =
+      roads::plan_astar({&field(100), {}, {}}, std::vector<roads::Vec2>{{200, 200}, {3000, 3000}}, {});
   return plan;
 }
 
@@ -75,7 +76,12 @@ static void BM_EaseCorners(benchmark::State& state) {
   state.counters["controls_in"] = double(plan_8_percent().size());
   state.counters["controls_out"] = double(eased.size());
 }
-BENCHMARK(BM_EaseCorners)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true)->UseRealTime();
+BENCHMARK(BM_EaseCorners)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true)
+    ->UseRealTime();
 
 // The planned 8 % road on the 100 m relief field, its deck split at 504-quad tile lines.
 struct PlannedRoad {
@@ -113,9 +119,15 @@ static void BM_RoadCarveAndDeck(benchmark::State& state) {
   state.counters["max_fill_m"] = fill;
   state.counters["ground_grade_1m"] = ground;
   state.counters["controls"] = double(p.points.size());
-  state.counters["s_per_km"] = benchmark::Counter(double(state.iterations()) * km, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["s_per_km"] =
+      benchmark::Counter(double(state.iterations()) * km, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_RoadCarveAndDeck)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true)->UseRealTime();
+BENCHMARK(BM_RoadCarveAndDeck)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true)
+    ->UseRealTime();
 
 // LOD0 (0.25 m) of the carved field in 504-quad tiles, without (0) and with (1) the deck as constraints and hole.
 static void BM_TerrainWithRoad(benchmark::State& state) {
@@ -130,9 +142,17 @@ static void BM_TerrainWithRoad(benchmark::State& state) {
   const auto tiling = mesh::mesh_tiling(4033, 4033, 504);
   std::size_t tris = 0;
   for (auto _ : state) {
-    const auto lod = mesh::mesh_lod(carved.first, tiling, 0.25, 0.0f, {}, {}, state.range(0) ? &carved.second : nullptr);
+    const auto lod =
+        mesh::mesh_lod(carved.first, tiling, 0.25, 0.0f, {}, {}, state.range(0) ? &carved.second : nullptr);
     tris = lod.triangles();
   }
   state.counters["triangles"] = double(tris);
 }
-BENCHMARK(BM_TerrainWithRoad)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true)->UseRealTime();
+BENCHMARK(BM_TerrainWithRoad)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true)
+    ->UseRealTime();

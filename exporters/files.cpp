@@ -47,8 +47,9 @@ std::vector<std::string> parts_of(const std::string& relative) {
 // A path a record (manifest or journal) may name: strictly below the root, and
 // not the directory's own bookkeeping. Records are files anyone can edit.
 bool recordable(const std::string& relative) {
-  if (relative.empty() || relative.front() == '/' || relative.back() == '/' || relative.find('\0') != std::string::npos ||
-      relative.find('\n') != std::string::npos || relative == kLock || relative == kJournal)
+  if (relative.empty() || relative.front() == '/' || relative.back() == '/' ||
+      relative.find('\0') != std::string::npos || relative.find('\n') != std::string::npos || relative == kLock ||
+      relative == kJournal)
     return false;
   for (const auto& part : parts_of(relative))
     if (part.empty() || part == "." || part == "..") return false;
@@ -83,7 +84,8 @@ std::map<std::string, std::set<std::string>> read_records(const fs::path& root) 
     }
   std::ifstream journal(root / kJournal);
   for (std::string line; std::getline(journal, line);)
-    if (line.size() > 65 && line[64] == ' ' && recordable(line.substr(65))) records[line.substr(65)].insert(line.substr(0, 64));
+    if (line.size() > 65 && line[64] == ' ' && recordable(line.substr(65)))
+      records[line.substr(65)].insert(line.substr(0, 64));
   return records;
 }
 
@@ -108,16 +110,17 @@ int claim_lock(const std::string& root) {
     if (fd < 0) throw InputError(root + ": " + why(errno) + " (cannot create files in the output directory)");
     if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
       const int err = errno;
-      const std::string message = err == EWOULDBLOCK
-                                      ? root + ": another worldsmith build (" + holder(fd) + ") is writing into this directory (it holds " +
-                                            path + "); wait for it to end or build into another directory"
-                                      : path + ": cannot lock (" + std::strerror(err) + ")";
+      const std::string message = err == EWOULDBLOCK ? root + ": another worldsmith build (" + holder(fd) +
+                                                           ") is writing into this directory (it holds " + path +
+                                                           "); wait for it to end or build into another directory"
+                                                     : path + ": cannot lock (" + std::strerror(err) + ")";
       ::close(fd);
       if (err == EWOULDBLOCK) throw InputError(message);
       throw std::runtime_error(message);
     }
     struct stat held, named;
-    if (::fstat(fd, &held) == 0 && ::stat(path.c_str(), &named) == 0 && held.st_dev == named.st_dev && held.st_ino == named.st_ino) {
+    if (::fstat(fd, &held) == 0 && ::stat(path.c_str(), &named) == 0 && held.st_dev == named.st_dev &&
+        held.st_ino == named.st_ino) {
       const std::string pid = std::to_string(::getpid()) + "\n";
       if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) != ssize_t(pid.size()))
         throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
@@ -178,14 +181,18 @@ OutputDir::OutputDir(std::string root, Build) : root_(std::move(root)) {
   }
   const bool itself = existing == fs::path(root_);
   if (st.type() == fs::file_type::none || st.type() == fs::file_type::not_found)
-    throw InputError(existing.string() + ": " + why(ec.value()) + (itself ? "" : " (on the way to the output directory " + root_ + ")"));
+    throw InputError(existing.string() + ": " + why(ec.value()) +
+                     (itself ? "" : " (on the way to the output directory " + root_ + ")"));
   if (!fs::is_directory(st))
     throw InputError(itself ? root_ + ": exists and is not a directory"
-                            : existing.string() + ": not a directory, so the output directory " + root_ + " cannot be made in it");
+                            : existing.string() + ": not a directory, so the output directory " + root_ +
+                                  " cannot be made in it");
   if (::access(existing.c_str(), W_OK | X_OK) != 0)
     throw InputError(existing.string() + ": " + why(errno) +
-                     (itself ? " (cannot write into the output directory)" : " (cannot make the output directory " + root_ + " in it)"));
-  for (fs::path p = root_; p != existing && !p.empty(); p = p.parent_path()) made_.push_back(p.string());  // deepest first
+                     (itself ? " (cannot write into the output directory)"
+                             : " (cannot make the output directory " + root_ + " in it)"));
+  for (fs::path p = root_; p != existing && !p.empty(); p = p.parent_path())
+    made_.push_back(p.string());  // deepest first
   fs::create_directories(root_, ec);
   if (ec) throw InputError(root_ + ": cannot create the output directory (" + ec.message() + ")");
   lock_fd_ = claim_lock(root_);  // also the probe: a file of ours made in it
@@ -238,8 +245,10 @@ void OutputDir::write(const std::string& relative, std::span<const std::uint8_t>
   write_file_atomic(full.string(), bytes);
   std::lock_guard lock(mutex_);
   auto it = std::find_if(files_.begin(), files_.end(), [&](const WrittenFile& f) { return f.path == relative; });
-  if (it != files_.end()) *it = w;
-  else files_.push_back(w);
+  if (it != files_.end())
+    *it = w;
+  else
+    files_.push_back(w);
 }
 
 void OutputDir::write(const std::string& relative, const std::string& text) {
@@ -287,11 +296,15 @@ std::vector<std::string> OutputDir::remove_stale() {
       const auto at = n.rfind(".tmp-");
       if (at == std::string::npos || at == 0 || !ours.count(n.substr(0, at))) continue;
       const std::string pid = n.substr(at + 5);
-      if (pid.empty() || pid == mine || !std::all_of(pid.begin(), pid.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
+      if (pid.empty() || pid == mine ||
+          !std::all_of(pid.begin(), pid.end(), [](char c) { return c >= '0' && c <= '9'; }))
+        continue;
       if (e.symlink_status(ec).type() == fs::file_type::regular) leftovers.push_back(e.path());
     }
     for (const auto& p : leftovers)
-      if (fs::remove(p, ec)) removed.push_back(folder.empty() ? p.filename().string() : folder + "/" + p.filename().string()), folders.insert(folder);
+      if (fs::remove(p, ec))
+        removed.push_back(folder.empty() ? p.filename().string() : folder + "/" + p.filename().string()),
+            folders.insert(folder);
   }
 
   // Folders of ours left empty, deepest first; rmdir leaves any that are not.

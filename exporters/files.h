@@ -62,7 +62,7 @@ class OutputDir {
   std::vector<WrittenFile> files_;
   int lock_fd_ = -1, journal_fd_ = -1;  // a build's directory only
   bool writing_ = false;
-  std::vector<std::string> made_;  // the folders this build created, deepest first
+  std::vector<std::string> made_;                         // the folders this build created, deepest first
   std::map<std::string, std::set<std::string>> earlier_;  // path -> sha256 of each version of ours
 };
 

@@ -36,9 +36,11 @@ namespace {
 
 constexpr int kComponentFloat = TINYGLTF_COMPONENT_TYPE_FLOAT;
 
-int add_draco_attribute(draco::Mesh& m, draco::GeometryAttribute::Type type, int components, const std::vector<float>& values) {
+int add_draco_attribute(draco::Mesh& m, draco::GeometryAttribute::Type type, int components,
+                        const std::vector<float>& values) {
   draco::GeometryAttribute a;
-  a.Init(type, nullptr, std::uint8_t(components), draco::DT_FLOAT32, false, std::int64_t(sizeof(float)) * components, 0);
+  a.Init(type, nullptr, std::uint8_t(components), draco::DT_FLOAT32, false, std::int64_t(sizeof(float)) * components,
+         0);
   const std::size_t n = values.size() / std::size_t(components);
   const int id = m.AddAttribute(a, true, std::uint32_t(n));
   auto* att = m.attribute(id);
@@ -61,17 +63,20 @@ EncodedPrimitive encode_draco(const Primitive& p, const DracoSettings& s) {
   EncodedPrimitive out;
   const int pos = add_draco_attribute(m, draco::GeometryAttribute::POSITION, 3, p.positions);
   const int nor = p.normals.empty() ? -1 : add_draco_attribute(m, draco::GeometryAttribute::NORMAL, 3, p.normals);
-  const int tex = p.texcoords.empty() ? -1 : add_draco_attribute(m, draco::GeometryAttribute::TEX_COORD, 2, p.texcoords);
+  const int tex =
+      p.texcoords.empty() ? -1 : add_draco_attribute(m, draco::GeometryAttribute::TEX_COORD, 2, p.texcoords);
   m.SetNumFaces(p.indices.size() / 3);
   for (std::size_t f = 0; f < p.indices.size() / 3; ++f)
-    m.SetFace(draco::FaceIndex(std::uint32_t(f)), {draco::PointIndex(p.indices[3 * f]), draco::PointIndex(p.indices[3 * f + 1]),
-                                                   draco::PointIndex(p.indices[3 * f + 2])});
+    m.SetFace(draco::FaceIndex(std::uint32_t(f)),
+              {draco::PointIndex(p.indices[3 * f]), draco::PointIndex(p.indices[3 * f + 1]),
+               draco::PointIndex(p.indices[3 * f + 2])});
   double extent = s.position_extent;
   for (std::size_t k = 0; k < p.positions.size(); ++k)
     extent = std::max(extent, double(p.positions[k]) - s.position_origin[k % 3]);
   const int bits = bits_for(extent, s.position_step);
   if (double((1u << bits) - 1) * s.position_step < extent)
-    throw std::runtime_error("Draco: a position grid of " + std::to_string(s.position_step) + " m needs more than 30 bits");
+    throw std::runtime_error("Draco: a position grid of " + std::to_string(s.position_step) +
+                             " m needs more than 30 bits");
   draco::ExpertEncoder enc(m);
   const float origin[3] = {float(s.position_origin[0]), float(s.position_origin[1]), float(s.position_origin[2])};
   // range = step * (2^bits - 1) makes Draco's step exactly `position_step`.
@@ -97,7 +102,8 @@ std::vector<float> point_values(const draco::Mesh& m, const draco::PointAttribut
   if (!a) return v;
   v.resize(std::size_t(m.num_points()) * std::size_t(components));
   for (draco::PointIndex i(0); i < m.num_points(); ++i)
-    a->ConvertValue<float>(a->mapped_index(i), std::int8_t(components), v.data() + std::size_t(i.value()) * std::size_t(components));
+    a->ConvertValue<float>(a->mapped_index(i), std::int8_t(components),
+                           v.data() + std::size_t(i.value()) * std::size_t(components));
   return v;
 }
 
@@ -114,7 +120,8 @@ Primitive decode_draco(const std::string& bytes) {
   buffer.Init(bytes.data(), bytes.size());
   draco::Decoder dec;
   auto result = dec.DecodeMeshFromBuffer(&buffer);
-  if (!result.ok()) throw std::runtime_error("Draco decoding of our own stream failed: " + result.status().error_msg_string());
+  if (!result.ok())
+    throw std::runtime_error("Draco decoding of our own stream failed: " + result.status().error_msg_string());
   const draco::Mesh& m = *result.value();
   Primitive p;
   p.positions = point_values(m, m.GetNamedAttribute(draco::GeometryAttribute::POSITION), 3);
@@ -196,8 +203,8 @@ EncodedPrimitive encode_primitive(const Primitive& mesh, const std::optional<Dra
   const auto& d = e.decoded;
   if (d.positions.size() != mesh.positions.size() || d.indices.size() != mesh.indices.size())
     throw std::runtime_error("Draco changed the mesh's size (" + std::to_string(mesh.vertex_count()) + " vertices, " +
-                             std::to_string(mesh.indices.size() / 3) + " triangles in; " + std::to_string(d.vertex_count()) + ", " +
-                             std::to_string(d.indices.size() / 3) + " out)");
+                             std::to_string(mesh.indices.size() / 3) + " triangles in; " +
+                             std::to_string(d.vertex_count()) + ", " + std::to_string(d.indices.size() / 3) + " out)");
   return e;
 }
 
@@ -209,7 +216,6 @@ std::size_t Instancing::count() const {
 
 std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<EncodedPrimitive>& encoded,
                          const SharedMaterial& shared_look, const std::string& generator) {
-
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = generator;
@@ -222,7 +228,8 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
     material.pbrMetallicRoughness.roughnessFactor = roughness;
     // Six decimals: a float colour written as a double would show its binary tail.
     if (color)
-      material.pbrMetallicRoughness.baseColorFactor = {std::round(double((*color)[0]) * 1e6) / 1e6, std::round(double((*color)[1]) * 1e6) / 1e6,
+      material.pbrMetallicRoughness.baseColorFactor = {std::round(double((*color)[0]) * 1e6) / 1e6,
+                                                       std::round(double((*color)[1]) * 1e6) / 1e6,
                                                        std::round(double((*color)[2]) * 1e6) / 1e6, 1.0};
     material.doubleSided = double_sided;
     model.materials.push_back(material);
@@ -280,8 +287,8 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
         attrs["TEXCOORD_0"] = tinygltf::Value(s.texcoord_id);
       }
       prim.indices = add_accessor(model, -1, index_type, d.indices.size(), TINYGLTF_TYPE_SCALAR);
-      prim.extensions["KHR_draco_mesh_compression"] =
-          tinygltf::Value(tinygltf::Value::Object{{"bufferView", tinygltf::Value(view)}, {"attributes", tinygltf::Value(attrs)}});
+      prim.extensions["KHR_draco_mesh_compression"] = tinygltf::Value(
+          tinygltf::Value::Object{{"bufferView", tinygltf::Value(view)}, {"attributes", tinygltf::Value(attrs)}});
     } else {
       const int pv = add_view(model, d.positions.data(), d.positions.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER);
       prim.attributes["POSITION"] = add_accessor(model, pv, kComponentFloat, n, TINYGLTF_TYPE_VEC3, lo, hi);
@@ -309,18 +316,21 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
     tinygltf::Node gn;
     gn.name = node.name;
     gn.mesh = int(model.meshes.size() - 1);
-    if (node.translation != std::array<double, 3>{}) gn.translation = {node.translation[0], node.translation[1], node.translation[2]};
+    if (node.translation != std::array<double, 3>{})
+      gn.translation = {node.translation[0], node.translation[1], node.translation[2]};
     if (!node.extras.is_null()) gn.extras = to_value(node.extras);
     if (node.instances) {
       any_instancing = true;
       const Instancing& in = *node.instances;
       const std::size_t count = in.count();
       const bool consistent = (in.translations.empty() || in.translations.size() == 3 * count) &&
-                              (in.rotations.empty() || in.rotations.size() == 4 * count) && (in.scales.empty() || in.scales.size() == 3 * count);
+                              (in.rotations.empty() || in.rotations.size() == 4 * count) &&
+                              (in.scales.empty() || in.scales.size() == 3 * count);
       if (count == 0 || !consistent)
         throw std::invalid_argument(node.name + ": EXT_mesh_gpu_instancing needs one common, non-zero count (" +
-                                    std::to_string(in.translations.size()) + " translation, " + std::to_string(in.rotations.size()) +
-                                    " rotation, " + std::to_string(in.scales.size()) + " scale floats)");
+                                    std::to_string(in.translations.size()) + " translation, " +
+                                    std::to_string(in.rotations.size()) + " rotation, " +
+                                    std::to_string(in.scales.size()) + " scale floats)");
       // Plain accessors in views of their own without a target: instance data is not a vertex attribute.
       tinygltf::Value::Object attrs;
       auto attribute = [&](const char* name, const std::vector<float>& v, int type) {
@@ -331,7 +341,8 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
       attribute("TRANSLATION", in.translations, TINYGLTF_TYPE_VEC3);
       attribute("ROTATION", in.rotations, TINYGLTF_TYPE_VEC4);
       attribute("SCALE", in.scales, TINYGLTF_TYPE_VEC3);
-      gn.extensions["EXT_mesh_gpu_instancing"] = tinygltf::Value(tinygltf::Value::Object{{"attributes", tinygltf::Value(attrs)}});
+      gn.extensions["EXT_mesh_gpu_instancing"] =
+          tinygltf::Value(tinygltf::Value::Object{{"attributes", tinygltf::Value(attrs)}});
     }
     model.nodes.push_back(gn);
     scene.nodes.push_back(int(model.nodes.size() - 1));
@@ -354,7 +365,8 @@ std::string assemble_glb(const std::vector<Node>& nodes, const std::vector<Encod
 
   std::ostringstream stream;
   tinygltf::TinyGLTF writer;
-  if (!writer.WriteGltfSceneToStream(&model, stream, false, true)) throw std::runtime_error("tinygltf could not write the GLB");
+  if (!writer.WriteGltfSceneToStream(&model, stream, false, true))
+    throw std::runtime_error("tinygltf could not write the GLB");
   return stream.str();
 }
 
@@ -363,20 +375,42 @@ namespace {
 // glTF-Validator's normalisation of integer components (glTF 2.0, 3.11 and KHR_mesh_quantization).
 double component(const unsigned char* p, int type, bool normalized) {
   switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); return f; }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t u; std::memcpy(&u, p, 4); return normalized ? u / 4294967295.0 : u; }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t u; std::memcpy(&u, p, 2); return normalized ? u / 65535.0 : u; }
-    case TINYGLTF_COMPONENT_TYPE_SHORT: { std::int16_t i; std::memcpy(&i, p, 2); return normalized ? std::max(i / 32767.0, -1.0) : i; }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? *p / 255.0 : *p;
-    case TINYGLTF_COMPONENT_TYPE_BYTE: { const auto i = static_cast<std::int8_t>(*p); return normalized ? std::max(i / 127.0, -1.0) : i; }
-    default: return std::nan("");
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+      float f;
+      std::memcpy(&f, p, 4);
+      return f;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+      std::uint32_t u;
+      std::memcpy(&u, p, 4);
+      return normalized ? u / 4294967295.0 : u;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+      std::uint16_t u;
+      std::memcpy(&u, p, 2);
+      return normalized ? u / 65535.0 : u;
+    }
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+      std::int16_t i;
+      std::memcpy(&i, p, 2);
+      return normalized ? std::max(i / 32767.0, -1.0) : i;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      return normalized ? *p / 255.0 : *p;
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+      const auto i = static_cast<std::int8_t>(*p);
+      return normalized ? std::max(i / 127.0, -1.0) : i;
+    }
+    default:
+      return std::nan("");
   }
 }
 
 // The bytes of `count` elements of `element` bytes, `stride` apart, at
 // `offset` into a buffer view: null (and a defect) when they run past it.
 const unsigned char* view_bytes(const tinygltf::Model& model, int view_index, std::uint64_t offset, std::uint64_t count,
-                                std::uint64_t element, std::uint64_t stride, std::vector<std::string>& defects, const std::string& what) {
+                                std::uint64_t element, std::uint64_t stride, std::vector<std::string>& defects,
+                                const std::string& what) {
   if (view_index < 0 || view_index >= int(model.bufferViews.size())) {
     defects.push_back(what + ": buffer view " + std::to_string(view_index) + " does not exist");
     return nullptr;
@@ -399,8 +433,8 @@ const unsigned char* view_bytes(const tinygltf::Model& model, int view_index, st
 // An accessor's values (sparse substitution applied), every offset checked
 // against its buffer; a defect (and no values) for anything out of range.
 // `components` 0 takes what the accessor says.
-std::vector<double> read_accessor(const tinygltf::Model& model, int index, int components, std::vector<std::string>& defects,
-                                  const std::string& what) {
+std::vector<double> read_accessor(const tinygltf::Model& model, int index, int components,
+                                  std::vector<std::string>& defects, const std::string& what) {
   if (index < 0 || index >= int(model.accessors.size())) {
     defects.push_back(what + ": accessor " + std::to_string(index) + " does not exist");
     return {};
@@ -410,7 +444,8 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
   const int ncomp = tinygltf::GetNumComponentsInType(std::uint32_t(a.type));
   if (csize <= 0 || ncomp <= 0 || (components != 0 && ncomp != components)) {
     defects.push_back(what + ": accessor " + std::to_string(index) + " has type " + std::to_string(a.type) + "/" +
-                      std::to_string(a.componentType) + (components ? ", expected " + std::to_string(components) + " components" : ""));
+                      std::to_string(a.componentType) +
+                      (components ? ", expected " + std::to_string(components) + " components" : ""));
     return {};
   }
   components = ncomp;
@@ -425,48 +460,55 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
   if (a.bufferView < 0) {
     out.assign(a.count * std::size_t(components), 0.0);  // all zeros, per the spec (sparse values may follow)
   } else {
-    const std::uint64_t stride = a.bufferView < int(model.bufferViews.size()) && model.bufferViews[std::size_t(a.bufferView)].byteStride
-                                     ? model.bufferViews[std::size_t(a.bufferView)].byteStride
-                                     : element;
+    const std::uint64_t stride =
+        a.bufferView < int(model.bufferViews.size()) && model.bufferViews[std::size_t(a.bufferView)].byteStride
+            ? model.bufferViews[std::size_t(a.bufferView)].byteStride
+            : element;
     const unsigned char* p = view_bytes(model, a.bufferView, a.byteOffset, a.count, element, stride, defects, label);
     if (!p) return {};
     out.reserve(a.count * std::size_t(components));
     for (std::size_t e = 0; e < a.count; ++e)
-      for (int c = 0; c < components; ++c) out.push_back(component(p + e * stride + std::size_t(c) * std::size_t(csize), a.componentType, a.normalized));
+      for (int c = 0; c < components; ++c)
+        out.push_back(component(p + e * stride + std::size_t(c) * std::size_t(csize), a.componentType, a.normalized));
   }
   if (a.sparse.isSparse) {
     const auto& sp = a.sparse;
     const int isize = tinygltf::GetComponentSizeInBytes(std::uint32_t(sp.indices.componentType));
-    if (sp.count <= 0 || std::size_t(sp.count) > a.count || isize <= 0 || sp.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT) {
+    if (sp.count <= 0 || std::size_t(sp.count) > a.count || isize <= 0 ||
+        sp.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT) {
       defects.push_back(label + ": sparse count " + std::to_string(sp.count) + " or index type is invalid");
       return {};
     }
-    const unsigned char* idx = view_bytes(model, sp.indices.bufferView, std::uint64_t(sp.indices.byteOffset), std::uint64_t(sp.count),
-                                          std::uint64_t(isize), std::uint64_t(isize), defects, label + " sparse indices");
-    const unsigned char* val = view_bytes(model, sp.values.bufferView, std::uint64_t(sp.values.byteOffset), std::uint64_t(sp.count),
-                                          element, element, defects, label + " sparse values");
+    const unsigned char* idx =
+        view_bytes(model, sp.indices.bufferView, std::uint64_t(sp.indices.byteOffset), std::uint64_t(sp.count),
+                   std::uint64_t(isize), std::uint64_t(isize), defects, label + " sparse indices");
+    const unsigned char* val = view_bytes(model, sp.values.bufferView, std::uint64_t(sp.values.byteOffset),
+                                          std::uint64_t(sp.count), element, element, defects, label + " sparse values");
     if (!idx || !val) return {};
     for (int k = 0; k < sp.count; ++k) {
       const double target = component(idx + std::size_t(k) * std::size_t(isize), sp.indices.componentType, false);
       if (!(target >= 0 && target < double(a.count))) {
-        defects.push_back(label + ": sparse index " + std::to_string(std::uint64_t(target)) + " is past the " + std::to_string(a.count) + " elements");
+        defects.push_back(label + ": sparse index " + std::to_string(std::uint64_t(target)) + " is past the " +
+                          std::to_string(a.count) + " elements");
         return {};
       }
       for (int c = 0; c < components; ++c)
-        out[std::size_t(target) * std::size_t(components) + std::size_t(c)] =
-            component(val + std::size_t(k) * element + std::size_t(c) * std::size_t(csize), a.componentType, a.normalized);
+        out[std::size_t(target) * std::size_t(components) + std::size_t(c)] = component(
+            val + std::size_t(k) * element + std::size_t(c) * std::size_t(csize), a.componentType, a.normalized);
     }
   }
   return out;
 }
 
 // An attribute's accessor with what it says of its components.
-ReadAttribute read_attribute(const tinygltf::Model& model, int accessor, std::vector<std::string>& defects, const std::string& what) {
+ReadAttribute read_attribute(const tinygltf::Model& model, int accessor, std::vector<std::string>& defects,
+                             const std::string& what) {
   ReadAttribute a;
   a.values = read_accessor(model, accessor, 0, defects, what);
   if (accessor >= 0 && accessor < int(model.accessors.size())) {
     const auto& acc = model.accessors[std::size_t(accessor)];
-    a.components = tinygltf::GetNumComponentsInType(std::uint32_t(acc.type)), a.component_type = acc.componentType, a.normalized = acc.normalized;
+    a.components = tinygltf::GetNumComponentsInType(std::uint32_t(acc.type)), a.component_type = acc.componentType,
+    a.normalized = acc.normalized;
   }
   return a;
 }
@@ -475,12 +517,18 @@ ReadAttribute read_attribute(const tinygltf::Model& model, int accessor, std::ve
 double normalised(double v, int type, bool normalized) {
   if (!normalized) return v;
   switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return v / 4294967295.0;
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return v / 65535.0;
-    case TINYGLTF_COMPONENT_TYPE_SHORT: return std::max(v / 32767.0, -1.0);
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return v / 255.0;
-    case TINYGLTF_COMPONENT_TYPE_BYTE: return std::max(v / 127.0, -1.0);
-    default: return v;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+      return v / 4294967295.0;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+      return v / 65535.0;
+    case TINYGLTF_COMPONENT_TYPE_SHORT:
+      return std::max(v / 32767.0, -1.0);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      return v / 255.0;
+    case TINYGLTF_COMPONENT_TYPE_BYTE:
+      return std::max(v / 127.0, -1.0);
+    default:
+      return v;
   }
 }
 
@@ -500,15 +548,29 @@ Matrix local_matrix(const tinygltf::Node& n) {
     std::copy(n.matrix.begin(), n.matrix.end(), m.begin());
     return m;
   }
-  const double tx = n.translation.size() == 3 ? n.translation[0] : 0, ty = n.translation.size() == 3 ? n.translation[1] : 0,
+  const double tx = n.translation.size() == 3 ? n.translation[0] : 0,
+               ty = n.translation.size() == 3 ? n.translation[1] : 0,
                tz = n.translation.size() == 3 ? n.translation[2] : 0;
   double qx = 0, qy = 0, qz = 0, qw = 1;
   if (n.rotation.size() == 4) qx = n.rotation[0], qy = n.rotation[1], qz = n.rotation[2], qw = n.rotation[3];
-  const double sx = n.scale.size() == 3 ? n.scale[0] : 1, sy = n.scale.size() == 3 ? n.scale[1] : 1, sz = n.scale.size() == 3 ? n.scale[2] : 1;
-  const Matrix r{1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw), 0,
-                 2 * (qx * qy - qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz + qx * qw), 0,
-                 2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw), 1 - 2 * (qx * qx + qy * qy), 0,
-                 0, 0, 0, 1};
+  const double sx = n.scale.size() == 3 ? n.scale[0] : 1, sy = n.scale.size() == 3 ? n.scale[1] : 1,
+               sz = n.scale.size() == 3 ? n.scale[2] : 1;
+  const Matrix r{1 - 2 * (qy * qy + qz * qz),
+                 2 * (qx * qy + qz * qw),
+                 2 * (qx * qz - qy * qw),
+                 0,
+                 2 * (qx * qy - qz * qw),
+                 1 - 2 * (qx * qx + qz * qz),
+                 2 * (qy * qz + qx * qw),
+                 0,
+                 2 * (qx * qz + qy * qw),
+                 2 * (qy * qz - qx * qw),
+                 1 - 2 * (qx * qx + qy * qy),
+                 0,
+                 0,
+                 0,
+                 0,
+                 1};
   Matrix m = r;
   for (int k = 0; k < 3; ++k) m[std::size_t(k)] *= sx, m[std::size_t(4 + k)] *= sy, m[std::size_t(8 + k)] *= sz;
   m[12] = tx, m[13] = ty, m[14] = tz;
@@ -517,8 +579,8 @@ Matrix local_matrix(const tinygltf::Node& n) {
 
 // Decodes a primitive's Draco stream with Draco itself; every id and size is
 // checked. Attributes the extension does not list are read from accessors.
-void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, const tinygltf::Value& ext, MeshPrimitive& out,
-                const std::string& what) {
+void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, const tinygltf::Value& ext,
+                MeshPrimitive& out, const std::string& what) {
   const auto& view_value = ext.Get("bufferView");
   const auto& attributes = ext.Get("attributes");
   if (!view_value.IsInt() || !attributes.IsObject()) {
@@ -537,7 +599,8 @@ void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, c
     return;
   }
   draco::DecoderBuffer buffer;
-  buffer.Init(reinterpret_cast<const char*>(model.buffers[std::size_t(view.buffer)].data.data() + view.byteOffset), view.byteLength);
+  buffer.Init(reinterpret_cast<const char*>(model.buffers[std::size_t(view.buffer)].data.data() + view.byteOffset),
+              view.byteLength);
   draco::Decoder decoder;
   auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
   if (!decoded.ok()) {
@@ -550,11 +613,13 @@ void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, c
     if (attributes.Has(name)) {
       const auto& id = attributes.Get(name);
       const draco::PointAttribute* a = id.IsInt() ? m.GetAttributeByUniqueId(std::uint32_t(id.Get<int>())) : nullptr;
-      const int expected = accessor >= 0 && accessor < int(model.accessors.size())
-                               ? tinygltf::GetNumComponentsInType(std::uint32_t(model.accessors[std::size_t(accessor)].type))
-                               : -1;
+      const int expected =
+          accessor >= 0 && accessor < int(model.accessors.size())
+              ? tinygltf::GetNumComponentsInType(std::uint32_t(model.accessors[std::size_t(accessor)].type))
+              : -1;
       if (!a || a->num_components() != expected || expected <= 0) {
-        out.defects.push_back(what + ": " + name + " is not in the Draco stream as " + std::to_string(expected) + " components");
+        out.defects.push_back(what + ": " + name + " is not in the Draco stream as " + std::to_string(expected) +
+                              " components");
         continue;
       }
       const auto v = point_values(m, a, expected);
@@ -562,7 +627,8 @@ void read_draco(const tinygltf::Model& model, const tinygltf::Primitive& prim, c
       r.components = expected;
       r.component_type = model.accessors[std::size_t(accessor)].componentType;
       if (model.accessors[std::size_t(accessor)].count != std::size_t(m.num_points()))
-        out.defects.push_back(what + ": " + name + " count " + std::to_string(model.accessors[std::size_t(accessor)].count) +
+        out.defects.push_back(what + ": " + name + " count " +
+                              std::to_string(model.accessors[std::size_t(accessor)].count) +
                               " differs from the Draco stream's " + std::to_string(m.num_points()) + " points");
     } else {
       r = read_attribute(model, accessor, out.defects, what + " " + name);
@@ -582,7 +648,8 @@ std::vector<float> to_floats(const std::vector<double>& v) { return {v.begin(), 
 // glTF JSON nests about 8 levels; extras may hold more, not without bound.
 constexpr std::size_t kMaxGltfJsonDepth = 128;
 
-std::string without_draco_indices(std::string_view bytes, const std::string& name, std::map<std::pair<int, int>, int>& draco_indices) {
+std::string without_draco_indices(std::string_view bytes, const std::string& name,
+                                  std::map<std::pair<int, int>, int>& draco_indices) {
   const bool binary = bytes.size() >= 4 && bytes.substr(0, 4) == "glTF";
   auto u32 = [&](std::size_t at) {
     std::uint32_t v;
@@ -591,10 +658,14 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
   };
   std::string_view json_text = bytes, rest;
   if (binary) {
-    if (bytes.size() < 20 || u32(4) != 2) throw InputError(name + ": not a glTF 2.0 GLB (header too short or version not 2)");
-    if (u32(8) > bytes.size()) throw InputError(name + ": truncated GLB: the header says " + std::to_string(u32(8)) + " bytes, the file has " + std::to_string(bytes.size()));
+    if (bytes.size() < 20 || u32(4) != 2)
+      throw InputError(name + ": not a glTF 2.0 GLB (header too short or version not 2)");
+    if (u32(8) > bytes.size())
+      throw InputError(name + ": truncated GLB: the header says " + std::to_string(u32(8)) + " bytes, the file has " +
+                       std::to_string(bytes.size()));
     const std::uint32_t json_length = u32(12);
-    if (u32(16) != 0x4E4F534Au || 20 + std::uint64_t(json_length) > bytes.size()) throw InputError(name + ": GLB without a complete JSON chunk");
+    if (u32(16) != 0x4E4F534Au || 20 + std::uint64_t(json_length) > bytes.size())
+      throw InputError(name + ": GLB without a complete JSON chunk");
     json_text = bytes.substr(20, json_length);
     rest = bytes.substr(20 + json_length, u32(8) - 20 - json_length);
   }
@@ -608,15 +679,16 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
     j = parse_json_input(json_text, kMaxGltfJsonDepth);
   } catch (const JsonInputError& e) {
     throw InputError(printable(name + ": the glTF JSON " + (e.syntax ? "does not parse" : "is refused") + " at " +
-                               std::to_string(e.line) + ":" + std::to_string(e.column) + (e.pointer.empty() ? "" : " (" + e.pointer + ")") +
-                               ": " + e.what()));
+                               std::to_string(e.line) + ":" + std::to_string(e.column) +
+                               (e.pointer.empty() ? "" : " (" + e.pointer + ")") + ": " + e.what()));
   }
   bool patched = false;
   // EXT_meshopt_compression's fallback buffers hold no bytes (tinygltf would
   // refuse them): three zero bytes stand in until the views are decoded.
   if (j.contains("buffers") && j["buffers"].is_array())
     for (auto& b : j["buffers"])
-      if (b.is_object() && b.contains("extensions") && b["extensions"].is_object() && b["extensions"].contains("EXT_meshopt_compression")) {
+      if (b.is_object() && b.contains("extensions") && b["extensions"].is_object() &&
+          b["extensions"].contains("EXT_meshopt_compression")) {
         b["byteLength"] = 3, b["uri"] = "data:application/octet-stream;base64,AAAA";
         patched = true;
       }
@@ -631,7 +703,9 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
           continue;
         if (prim.contains("indices") && prim["indices"].is_number_integer())  // -1 (none) outside int, never truncated
           draco_indices[{int(m), int(k)}] =
-              prim["indices"].is_number_unsigned() && prim["indices"].get<std::uint64_t>() <= INT32_MAX ? int(prim["indices"].get<std::uint64_t>()) : -1;
+              prim["indices"].is_number_unsigned() && prim["indices"].get<std::uint64_t>() <= INT32_MAX
+                  ? int(prim["indices"].get<std::uint64_t>())
+                  : -1;
         patched = prim.erase("indices") > 0 || patched;
       }
     }
@@ -651,8 +725,8 @@ std::string without_draco_indices(std::string_view bytes, const std::string& nam
 
 // A node's EXT_mesh_gpu_instancing with every accessor checked: a defect, and
 // no instances, for anything malformed.
-std::optional<Instancing> read_instancing(const tinygltf::Model& model, const tinygltf::Node& node, std::vector<std::string>& defects,
-                                          const std::string& what) {
+std::optional<Instancing> read_instancing(const tinygltf::Model& model, const tinygltf::Node& node,
+                                          std::vector<std::string>& defects, const std::string& what) {
   const auto ext = node.extensions.find("EXT_mesh_gpu_instancing");
   if (ext == node.extensions.end()) return std::nullopt;
   if (!ext->second.IsObject() || !ext->second.Get("attributes").IsObject()) {
@@ -680,7 +754,8 @@ std::optional<Instancing> read_instancing(const tinygltf::Model& model, const ti
     }
     const std::size_t n = v.size() / std::size_t(components);
     if (count && *count != n) {
-      defects.push_back(label + ": " + std::to_string(n) + " instances where another attribute has " + std::to_string(*count));
+      defects.push_back(label + ": " + std::to_string(n) + " instances where another attribute has " +
+                        std::to_string(*count));
       ok = false;
       return;
     }
@@ -699,7 +774,8 @@ std::optional<Instancing> read_instancing(const tinygltf::Model& model, const ti
     const float* q = in.rotations.data() + 4 * k;
     const double len = std::sqrt(double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2] + double(q[3]) * q[3]);
     if (!(std::fabs(len - 1.0) <= 1e-3)) {
-      defects.push_back(what + ": instance " + std::to_string(k) + "'s rotation is not a unit quaternion (length " + std::to_string(len) + ")");
+      defects.push_back(what + ": instance " + std::to_string(k) + "'s rotation is not a unit quaternion (length " +
+                        std::to_string(len) + ")");
       return std::nullopt;
     }
   }
@@ -710,16 +786,22 @@ std::optional<Instancing> read_instancing(const tinygltf::Model& model, const ti
 
 std::array<double, 16> instance_matrix(const Instancing& in, std::size_t k) {
   tinygltf::Node n;
-  if (in.translations.size() >= 3 * (k + 1)) n.translation.assign(in.translations.begin() + 3 * k, in.translations.begin() + 3 * k + 3);
-  if (in.rotations.size() >= 4 * (k + 1)) n.rotation.assign(in.rotations.begin() + 4 * k, in.rotations.begin() + 4 * k + 4);
+  if (in.translations.size() >= 3 * (k + 1))
+    n.translation.assign(in.translations.begin() + 3 * k, in.translations.begin() + 3 * k + 3);
+  if (in.rotations.size() >= 4 * (k + 1))
+    n.rotation.assign(in.rotations.begin() + 4 * k, in.rotations.begin() + 4 * k + 4);
   if (in.scales.size() >= 3 * (k + 1)) n.scale.assign(in.scales.begin() + 3 * k, in.scales.begin() + 3 * k + 3);
   return local_matrix(n);
 }
 
 namespace {
 
-std::uint32_t big_endian(const unsigned char* p) { return std::uint32_t(p[0]) << 24 | std::uint32_t(p[1]) << 16 | std::uint32_t(p[2]) << 8 | p[3]; }
-std::uint32_t little_endian(const unsigned char* p) { return std::uint32_t(p[3]) << 24 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[1]) << 8 | p[0]; }
+std::uint32_t big_endian(const unsigned char* p) {
+  return std::uint32_t(p[0]) << 24 | std::uint32_t(p[1]) << 16 | std::uint32_t(p[2]) << 8 | p[3];
+}
+std::uint32_t little_endian(const unsigned char* p) {
+  return std::uint32_t(p[3]) << 24 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[1]) << 8 | p[0];
+}
 
 // The format and size an image's header states (PNG, JPEG, WebP, KTX2); QA of
 // geometry does not need the pixels.
@@ -734,7 +816,10 @@ void sniff_image(const unsigned char* p, std::size_t n, ReadImage& r) {
     for (std::size_t k = 2; k + 9 < n;) {
       if (p[k] != 0xFF) break;
       const unsigned marker = p[k + 1];
-      if (marker == 0xFF) { ++k; continue; }
+      if (marker == 0xFF) {
+        ++k;
+        continue;
+      }
       const std::size_t length = std::size_t(p[k + 2]) << 8 | p[k + 3];
       if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
         r.height = int(std::size_t(p[k + 5]) << 8 | p[k + 6]), r.width = int(std::size_t(p[k + 7]) << 8 | p[k + 8]);
@@ -747,9 +832,13 @@ void sniff_image(const unsigned char* p, std::size_t n, ReadImage& r) {
     return;
   }
   if (n >= 30 && std::memcmp(p, "RIFF", 4) == 0 && std::memcmp(p + 8, "WEBP", 4) == 0) {
-    if (std::memcmp(p + 12, "VP8X", 4) == 0) r.width = int(1 + (p[24] | p[25] << 8 | p[26] << 16)), r.height = int(1 + (p[27] | p[28] << 8 | p[29] << 16));
-    else if (std::memcmp(p + 12, "VP8L", 4) == 0) r.width = int(1 + ((p[21] | p[22] << 8) & 0x3FFF)), r.height = int(1 + ((p[22] >> 6 | p[23] << 2 | p[24] << 10) & 0x3FFF));
-    else if (std::memcmp(p + 12, "VP8 ", 4) == 0) r.width = int((p[26] | p[27] << 8) & 0x3FFF), r.height = int((p[28] | p[29] << 8) & 0x3FFF);
+    if (std::memcmp(p + 12, "VP8X", 4) == 0)
+      r.width = int(1 + (p[24] | p[25] << 8 | p[26] << 16)), r.height = int(1 + (p[27] | p[28] << 8 | p[29] << 16));
+    else if (std::memcmp(p + 12, "VP8L", 4) == 0)
+      r.width = int(1 + ((p[21] | p[22] << 8) & 0x3FFF)),
+      r.height = int(1 + ((p[22] >> 6 | p[23] << 2 | p[24] << 10) & 0x3FFF));
+    else if (std::memcmp(p + 12, "VP8 ", 4) == 0)
+      r.width = int((p[26] | p[27] << 8) & 0x3FFF), r.height = int((p[28] | p[29] << 8) & 0x3FFF);
     if (r.mime.empty()) r.mime = "image/webp";
     return;
   }
@@ -761,7 +850,8 @@ void sniff_image(const unsigned char* p, std::size_t n, ReadImage& r) {
   r.defect = n == 0 ? "empty" : "not a PNG, JPEG, WebP or KTX2 image";
 }
 
-bool note_image(tinygltf::Image*, const int index, std::string*, std::string*, int, int, const unsigned char* bytes, int size, void* user) {
+bool note_image(tinygltf::Image*, const int index, std::string*, std::string*, int, int, const unsigned char* bytes,
+                int size, void* user) {
   auto& images = *static_cast<std::vector<ReadImage>*>(user);
   if (index < 0) return true;
   if (std::size_t(index) >= images.size()) images.resize(std::size_t(index) + 1);
@@ -772,9 +862,11 @@ bool note_image(tinygltf::Image*, const int index, std::string*, std::string*, i
 std::string percent_decoded(const std::string& uri) {
   std::string out;
   for (std::size_t k = 0; k < uri.size(); ++k)
-    if (uri[k] == '%' && k + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[k + 1])) && std::isxdigit(static_cast<unsigned char>(uri[k + 2])))
+    if (uri[k] == '%' && k + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[k + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(uri[k + 2])))
       out += char(std::stoi(uri.substr(k + 1, 2), nullptr, 16)), k += 2;
-    else out += uri[k];
+    else
+      out += uri[k];
   return out;
 }
 
@@ -782,14 +874,16 @@ std::string percent_decoded(const std::string& uri) {
 std::vector<std::uint32_t> triangulated(const std::vector<std::uint32_t>& v, int mode) {
   std::vector<std::uint32_t> t;
   for (std::size_t i = 0; i + 2 < v.size(); ++i) {
-    if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) t.insert(t.end(), {v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]});
-    else t.insert(t.end(), {v[i + 1], v[i + 2], v[0]});
+    if (mode == TINYGLTF_MODE_TRIANGLE_STRIP)
+      t.insert(t.end(), {v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]});
+    else
+      t.insert(t.end(), {v[i + 1], v[i + 2], v[0]});
   }
   return t;
 }
 
-MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::size_t k, const std::map<std::pair<int, int>, int>& draco_indices,
-                             const std::string& file) {
+MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::size_t k,
+                             const std::map<std::pair<int, int>, int>& draco_indices, const std::string& file) {
   const auto& mesh = model.meshes[std::size_t(mesh_index)];
   const auto& prim = mesh.primitives[k];
   MeshPrimitive r;
@@ -798,17 +892,21 @@ MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::
   if (mesh.primitives.size() > 1) r.name += " primitive " + std::to_string(k);
   r.mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
   const std::string what = file + ": " + r.name;
-  if (r.mode > TINYGLTF_MODE_TRIANGLE_FAN) r.defects.push_back(what + ": mode " + std::to_string(r.mode) + " is not a glTF primitive mode");
+  if (r.mode > TINYGLTF_MODE_TRIANGLE_FAN)
+    r.defects.push_back(what + ": mode " + std::to_string(r.mode) + " is not a glTF primitive mode");
   const auto position = prim.attributes.find("POSITION");
   if (position == prim.attributes.end()) {
     r.defects.push_back(what + ": no POSITION attribute");
     return r;
   }
-  const tinygltf::Accessor* pa = position->second >= 0 && position->second < int(model.accessors.size()) ? &model.accessors[std::size_t(position->second)] : nullptr;
+  const tinygltf::Accessor* pa = position->second >= 0 && position->second < int(model.accessors.size())
+                                     ? &model.accessors[std::size_t(position->second)]
+                                     : nullptr;
   if (pa && pa->minValues.size() == 3 && pa->maxValues.size() == 3) {
     std::array<double, 3> lo, hi;
     for (std::size_t c = 0; c < 3; ++c)
-      lo[c] = normalised(pa->minValues[c], pa->componentType, pa->normalized), hi[c] = normalised(pa->maxValues[c], pa->componentType, pa->normalized);
+      lo[c] = normalised(pa->minValues[c], pa->componentType, pa->normalized),
+      hi[c] = normalised(pa->maxValues[c], pa->componentType, pa->normalized);
     r.declared_min = lo, r.declared_max = hi;
   }
   const auto draco = prim.extensions.find("KHR_draco_mesh_compression");
@@ -821,7 +919,8 @@ MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::
       r.defects.push_back(what + ": indices count " + std::to_string(model.accessors[std::size_t(idx->second)].count) +
                           " differs from the Draco stream's " + std::to_string(r.data.indices.size()));
   } else {
-    for (const auto& [name, accessor] : prim.attributes) r.attributes[name] = read_attribute(model, accessor, r.defects, what + " " + name);
+    for (const auto& [name, accessor] : prim.attributes)
+      r.attributes[name] = read_attribute(model, accessor, r.defects, what + " " + name);
     if (prim.indices >= 0) {
       const auto idx = read_accessor(model, prim.indices, 1, r.defects, what + " indices");
       r.data.indices.reserve(idx.size());
@@ -833,7 +932,9 @@ MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::
     const auto it = r.attributes.find(name);
     if (it == r.attributes.end()) return;
     if (it->second.components != components) {
-      if (it->second.components > 0) r.defects.push_back(what + " " + name + ": " + std::to_string(it->second.components) + " components, expected " + std::to_string(components));
+      if (it->second.components > 0)
+        r.defects.push_back(what + " " + name + ": " + std::to_string(it->second.components) +
+                            " components, expected " + std::to_string(components));
     } else {
       to = to_floats(it->second.values);
     }
@@ -844,11 +945,13 @@ MeshPrimitive read_primitive(const tinygltf::Model& model, int mesh_index, std::
   take("TEXCOORD_0", 2, r.data.texcoords);
   for (const auto& [name, a] : r.attributes)
     if (a.count() != r.data.vertex_count() && a.components > 0)
-      r.defects.push_back(what + " " + name + ": " + std::to_string(a.count()) + " values for " + std::to_string(r.data.vertex_count()) + " vertices");
+      r.defects.push_back(what + " " + name + ": " + std::to_string(a.count()) + " values for " +
+                          std::to_string(r.data.vertex_count()) + " vertices");
   if (prim.indices < 0 && !r.draco)
     for (std::size_t v = 0; v < r.data.vertex_count(); ++v) r.data.indices.push_back(std::uint32_t(v));
   r.stored_indices = r.data.indices.size();
-  if (r.mode == TINYGLTF_MODE_TRIANGLE_STRIP || r.mode == TINYGLTF_MODE_TRIANGLE_FAN) r.data.indices = triangulated(r.data.indices, r.mode);
+  if (r.mode == TINYGLTF_MODE_TRIANGLE_STRIP || r.mode == TINYGLTF_MODE_TRIANGLE_FAN)
+    r.data.indices = triangulated(r.data.indices, r.mode);
   else if (r.mode == TINYGLTF_MODE_TRIANGLES && r.data.indices.size() % 3)
     r.defects.push_back(what + ": " + std::to_string(r.data.indices.size()) + " indices, not a multiple of 3");
   for (std::size_t t = 0; t < prim.targets.size(); ++t) {
@@ -870,40 +973,53 @@ void decode_meshopt(tinygltf::Model& model, std::vector<std::string>& defects) {
     if (ext == view.extensions.end()) continue;
     const auto& e = ext->second;
     const std::string what = "buffer view " + std::to_string(v) + " (EXT_meshopt_compression)";
-    auto integer = [&](const char* key, double fallback) { return e.Has(key) && e.Get(key).IsNumber() ? e.Get(key).GetNumberAsDouble() : e.Has(key) ? -1.0 : fallback; };
-    const double buffer = integer("buffer", -1), offset = integer("byteOffset", 0), length = integer("byteLength", -1), stride = integer("byteStride", -1),
-                 count = integer("count", -1);
+    auto integer = [&](const char* key, double fallback) {
+      return e.Has(key) && e.Get(key).IsNumber() ? e.Get(key).GetNumberAsDouble() : e.Has(key) ? -1.0 : fallback;
+    };
+    const double buffer = integer("buffer", -1), offset = integer("byteOffset", 0), length = integer("byteLength", -1),
+                 stride = integer("byteStride", -1), count = integer("count", -1);
     const std::string mode = e.Has("mode") && e.Get("mode").IsString() ? e.Get("mode").Get<std::string>() : "";
-    const std::string filter = e.Has("filter") && e.Get("filter").IsString() ? e.Get("filter").Get<std::string>() : "NONE";
-    if (!(buffer >= 0 && buffer < double(model.buffers.size()) && offset >= 0 && length >= 0 && stride > 0 && stride <= 256 && count >= 0 && count <= double(1 << 28))) {
+    const std::string filter =
+        e.Has("filter") && e.Get("filter").IsString() ? e.Get("filter").Get<std::string>() : "NONE";
+    if (!(buffer >= 0 && buffer < double(model.buffers.size()) && offset >= 0 && length >= 0 && stride > 0 &&
+          stride <= 256 && count >= 0 && count <= double(1 << 28))) {
       defects.push_back(what + ": buffer, byteOffset, byteLength, byteStride or count missing or out of range");
       continue;
     }
     const auto& source = model.buffers[std::size_t(buffer)].data;
     if (offset + length > double(source.size())) {
-      defects.push_back(what + ": its " + std::to_string(std::uint64_t(length)) + " bytes run past buffer " + std::to_string(std::uint64_t(buffer)));
+      defects.push_back(what + ": its " + std::to_string(std::uint64_t(length)) + " bytes run past buffer " +
+                        std::to_string(std::uint64_t(buffer)));
       continue;
     }
     const auto n = std::size_t(count), size = std::size_t(stride);
     std::vector<unsigned char> out(n * size);
     const unsigned char* in = source.data() + std::size_t(offset);
     int rc = -1;
-    if (mode == "ATTRIBUTES" && size % 4 == 0) rc = meshopt_decodeVertexBuffer(out.data(), n, size, in, std::size_t(length));
-    else if (mode == "TRIANGLES" && (size == 2 || size == 4) && n % 3 == 0) rc = meshopt_decodeIndexBuffer(out.data(), n, size, in, std::size_t(length));
-    else if (mode == "INDICES" && (size == 2 || size == 4)) rc = meshopt_decodeIndexSequence(out.data(), n, size, in, std::size_t(length));
+    if (mode == "ATTRIBUTES" && size % 4 == 0)
+      rc = meshopt_decodeVertexBuffer(out.data(), n, size, in, std::size_t(length));
+    else if (mode == "TRIANGLES" && (size == 2 || size == 4) && n % 3 == 0)
+      rc = meshopt_decodeIndexBuffer(out.data(), n, size, in, std::size_t(length));
+    else if (mode == "INDICES" && (size == 2 || size == 4))
+      rc = meshopt_decodeIndexSequence(out.data(), n, size, in, std::size_t(length));
     else {
-      defects.push_back(what + ": mode \"" + mode + "\" with byteStride " + std::to_string(size) + " is not one the extension defines");
+      defects.push_back(what + ": mode \"" + mode + "\" with byteStride " + std::to_string(size) +
+                        " is not one the extension defines");
       continue;
     }
     if (rc != 0) {
       defects.push_back(what + ": the meshopt stream does not decode (" + std::to_string(rc) + ")");
       continue;
     }
-    if (filter == "OCTAHEDRAL" && (size == 4 || size == 8)) meshopt_decodeFilterOct(out.data(), n, size);
-    else if (filter == "QUATERNION" && size == 8) meshopt_decodeFilterQuat(out.data(), n, size);
-    else if (filter == "EXPONENTIAL" && size % 4 == 0) meshopt_decodeFilterExp(out.data(), n, size);
+    if (filter == "OCTAHEDRAL" && (size == 4 || size == 8))
+      meshopt_decodeFilterOct(out.data(), n, size);
+    else if (filter == "QUATERNION" && size == 8)
+      meshopt_decodeFilterQuat(out.data(), n, size);
+    else if (filter == "EXPONENTIAL" && size % 4 == 0)
+      meshopt_decodeFilterExp(out.data(), n, size);
     else if (filter != "NONE") {
-      defects.push_back(what + ": filter \"" + filter + "\" with byteStride " + std::to_string(size) + " is not one the extension defines");
+      defects.push_back(what + ": filter \"" + filter + "\" with byteStride " + std::to_string(size) +
+                        " is not one the extension defines");
       continue;
     }
     tinygltf::Buffer decoded;
@@ -925,9 +1041,10 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
   loader.SetImageLoader(note_image, &images);
   std::string err, warn;
   const bool binary = patched.size() >= 4 && patched.substr(0, 4) == "glTF";
-  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(patched.data()),
-                                                      unsigned(patched.size()), base_dir)
-                         : loader.LoadASCIIFromString(&model, &err, &warn, patched.data(), unsigned(patched.size()), base_dir);
+  const bool ok =
+      binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(patched.data()),
+                                           unsigned(patched.size()), base_dir)
+             : loader.LoadASCIIFromString(&model, &err, &warn, patched.data(), unsigned(patched.size()), base_dir);
   if (!ok) {
     std::string why = err.empty() ? warn : err;
     while (!why.empty() && std::isspace(static_cast<unsigned char>(why.back()))) why.pop_back();
@@ -939,7 +1056,9 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
   for (std::size_t k = 0; k < model.images.size(); ++k) {
     const auto& im = model.images[k];
     auto& r = images[k];
-    r.name = !im.name.empty() ? im.name : !im.uri.empty() && im.uri.rfind("data:", 0) != 0 ? im.uri : "image " + std::to_string(k);
+    r.name = !im.name.empty()                                   ? im.name
+             : !im.uri.empty() && im.uri.rfind("data:", 0) != 0 ? im.uri
+                                                                : "image " + std::to_string(k);
     if (r.mime.empty()) r.mime = im.mimeType;
     if (r.bytes || !r.defect.empty()) continue;  // seen by note_image
     if (!im.uri.empty() && im.uri.rfind("data:", 0) != 0) {
@@ -959,7 +1078,8 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
 
   // Every scene, the default first; a node is read in the first scene that reaches it.
   asset.scenes = model.scenes.size();
-  asset.default_scene = model.defaultScene >= 0 && model.defaultScene < int(model.scenes.size()) ? model.defaultScene : 0;
+  asset.default_scene =
+      model.defaultScene >= 0 && model.defaultScene < int(model.scenes.size()) ? model.defaultScene : 0;
   asset.uses.resize(model.meshes.size());
   std::vector<int> scene_order;
   if (!model.scenes.empty()) scene_order.push_back(asset.default_scene);
@@ -967,22 +1087,30 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
     if (s != asset.default_scene) scene_order.push_back(s);
   std::vector<char> seen(model.nodes.size(), 0);
   const Matrix identity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  auto node_name = [&](int k) { return model.nodes[std::size_t(k)].name.empty() ? "node " + std::to_string(k) : model.nodes[std::size_t(k)].name; };
+  auto node_name = [&](int k) {
+    return model.nodes[std::size_t(k)].name.empty() ? "node " + std::to_string(k) : model.nodes[std::size_t(k)].name;
+  };
   // A node's path names its root and at most kPathTail nodes above it, so that a hierarchy thousands of
   // levels deep costs linear time and memory in paths, as a wide one does.
   constexpr int kPathTail = 15;
-  std::vector<int> walked_parent(model.nodes.size(), -1), walked_root(model.nodes.size(), -1), walked_depth(model.nodes.size(), 0);
+  std::vector<int> walked_parent(model.nodes.size(), -1), walked_root(model.nodes.size(), -1),
+      walked_depth(model.nodes.size(), 0);
   auto path_of = [&](int k) {
     std::vector<int> chain;
-    for (int up = k; up >= 0 && chain.size() < std::size_t(kPathTail); up = walked_parent[std::size_t(up)]) chain.push_back(up);
+    for (int up = k; up >= 0 && chain.size() < std::size_t(kPathTail); up = walked_parent[std::size_t(up)])
+      chain.push_back(up);
     const int root = walked_root[std::size_t(k)];
     std::string path;
-    if (chain.back() != root) path = node_name(root) + (walked_depth[std::size_t(k)] - int(chain.size()) == 0 ? "" : "/...");
+    if (chain.back() != root)
+      path = node_name(root) + (walked_depth[std::size_t(k)] - int(chain.size()) == 0 ? "" : "/...");
     for (auto it = chain.rbegin(); it != chain.rend(); ++it) path += (path.empty() ? "" : "/") + node_name(*it);
     return path;
   };
   auto walk = [&](int scene, const std::vector<int>& roots) {
-    struct Todo { int node, parent; Matrix to_parent; };
+    struct Todo {
+      int node, parent;
+      Matrix to_parent;
+    };
     std::vector<Todo> todo;
     for (auto it = roots.rbegin(); it != roots.rend(); ++it) todo.push_back({*it, -1, identity});
     while (!todo.empty()) {
@@ -998,19 +1126,24 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
       const Matrix world = multiply(t.to_parent, local_matrix(node));
       const std::string path = path_of(index);
       for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) {
-        if (*c < 0 || *c >= int(model.nodes.size())) asset.broken_references.push_back(path + ": child " + std::to_string(*c) + " does not exist");
+        if (*c < 0 || *c >= int(model.nodes.size()))
+          asset.broken_references.push_back(path + ": child " + std::to_string(*c) + " does not exist");
         todo.push_back({*c, index, world});
       }
-      if (node.mesh >= int(model.meshes.size())) asset.broken_references.push_back(path + ": mesh " + std::to_string(node.mesh) + " does not exist");
+      if (node.mesh >= int(model.meshes.size()))
+        asset.broken_references.push_back(path + ": mesh " + std::to_string(node.mesh) + " does not exist");
       if (node.mesh < 0 || node.mesh >= int(model.meshes.size())) continue;
       MeshUse use;
       use.node = index, use.path = path, use.scene = scene, use.to_world = world, use.extras = from_value(node.extras);
       use.instances = read_instancing(model, node, use.defects, name + ": " + path);
       if (node.skin >= 0) {
-        if (node.skin < int(model.skins.size())) use.skin_joints = int(model.skins[std::size_t(node.skin)].joints.size());
-        else use.defects.push_back(name + ": " + path + ": skin " + std::to_string(node.skin) + " does not exist");
+        if (node.skin < int(model.skins.size()))
+          use.skin_joints = int(model.skins[std::size_t(node.skin)].joints.size());
+        else
+          use.defects.push_back(name + ": " + path + ": skin " + std::to_string(node.skin) + " does not exist");
       }
-      if (scene == asset.default_scene) asset.default_order.push_back({node.mesh, asset.uses[std::size_t(node.mesh)].size()});
+      if (scene == asset.default_scene)
+        asset.default_order.push_back({node.mesh, asset.uses[std::size_t(node.mesh)].size()});
       asset.uses[std::size_t(node.mesh)].push_back(std::move(use));
     }
   };
@@ -1026,7 +1159,8 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
     for (int k = 0; k < int(model.nodes.size()); ++k) {
       chain.clear();
       int up = k;
-      for (; up >= 0 && !state[std::size_t(up)]; up = parent[std::size_t(up)]) state[std::size_t(up)] = 1, chain.push_back(up);
+      for (; up >= 0 && !state[std::size_t(up)]; up = parent[std::size_t(up)])
+        state[std::size_t(up)] = 1, chain.push_back(up);
       if (up >= 0 && state[std::size_t(up)] == 1)
         for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
           on_loop[std::size_t(*it)] = 1;
@@ -1035,8 +1169,11 @@ GltfAsset read_gltf_asset(std::string_view bytes, const std::string& name, const
       for (int c : chain) state[std::size_t(c)] = 2;
     }
     for (int k = 0; k < int(model.nodes.size()); ++k) {
-      if (parents[std::size_t(k)] > 1) asset.broken_references.push_back(node_name(k) + ": the child of " + std::to_string(parents[std::size_t(k)]) + " nodes");
-      if (on_loop[std::size_t(k)]) asset.broken_references.push_back(node_name(k) + ": its own ancestor (a loop of children)");
+      if (parents[std::size_t(k)] > 1)
+        asset.broken_references.push_back(node_name(k) + ": the child of " + std::to_string(parents[std::size_t(k)]) +
+                                          " nodes");
+      if (on_loop[std::size_t(k)])
+        asset.broken_references.push_back(node_name(k) + ": its own ancestor (a loop of children)");
     }
   }
   for (int s : scene_order) walk(s, model.scenes[std::size_t(s)].nodes);
@@ -1071,7 +1208,8 @@ std::vector<ReadPrimitive> read_gltf(std::string_view bytes, const std::string& 
       ReadPrimitive r;
       const auto& node_name = use.path.substr(use.path.rfind('/') + 1);
       r.name = node_name.rfind("node ", 0) == 0 && p.name.rfind("mesh ", 0) != 0 ? p.name : node_name;
-      if (p.name.find(" primitive ") != std::string::npos && r.name.find(" primitive ") == std::string::npos) r.name += " primitive " + std::to_string(p.index);
+      if (p.name.find(" primitive ") != std::string::npos && r.name.find(" primitive ") == std::string::npos)
+        r.name += " primitive " + std::to_string(p.index);
       r.node = use.node, r.mesh = mesh, r.index = p.index;
       r.to_world = use.to_world;
       r.extras = use.extras;

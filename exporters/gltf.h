@@ -139,7 +139,7 @@ struct MeshUse {
   nlohmann::json extras;              // the node's
   int skin_joints = -1;               // joints in the node's skin; -1: no skin
   std::optional<Instancing> instances;
-  std::vector<std::string> defects;   // of the node: its instancing, its skin
+  std::vector<std::string> defects;  // of the node: its instancing, its skin
 };
 
 struct MeshPrimitive {
@@ -147,9 +147,9 @@ struct MeshPrimitive {
   std::string name;  // the mesh's name (or "mesh N"), with " primitive K" when it has several
   int mode = 4;      // as stored
   Primitive data;    // POSITION, NORMAL, TEXCOORD_0; strips and fans triangulated; points and lines as stored
-  std::size_t stored_indices = 0;  // before strips and fans were triangulated
-  std::map<std::string, ReadAttribute> attributes;              // every attribute but POSITION
-  std::vector<std::map<std::string, ReadAttribute>> targets;    // morph targets
+  std::size_t stored_indices = 0;                             // before strips and fans were triangulated
+  std::map<std::string, ReadAttribute> attributes;            // every attribute but POSITION
+  std::vector<std::map<std::string, ReadAttribute>> targets;  // morph targets
   std::optional<std::array<double, 3>> declared_min, declared_max;
   bool draco = false;
   std::vector<std::string> defects;

@@ -23,7 +23,8 @@ inline std::string kind(bool stat_ok, const struct stat& st, bool statfs_ok, con
 }
 }  // namespace input_file_detail
 
-// "" for a regular file (or one that cannot be looked at); otherwise what it is, for "expected a regular file, got ...".
+// "" for a regular file (or one that cannot be looked at); otherwise what it is, for "expected a regular file, got
+// ...".
 inline std::string irregular_file(const std::string& path) {
   struct stat st {};
   struct statfs fs {};

@@ -36,7 +36,8 @@ char* put_number(char* p, double v, int decimals) {
   auto i = static_cast<long long>(scaled);
   if (i < 0) *p++ = '-', i = -i;
   char digits[24];
-  const auto n = std::size_t(std::to_chars(digits, digits + sizeof digits, static_cast<unsigned long long>(i)).ptr - digits);
+  const auto n =
+      std::size_t(std::to_chars(digits, digits + sizeof digits, static_cast<unsigned long long>(i)).ptr - digits);
   const auto d = std::size_t(decimals);
   if (n <= d) {
     *p++ = '0';
@@ -85,7 +86,8 @@ void put_transform(std::string& out, const UeTransform& t) {
   out.append(buf, p);
 }
 
-constexpr std::string_view kCsvHeader = "species,asset,x_cm,y_cm,z_cm,qx,qy,qz,qw,pitch,yaw,roll,scale_x,scale_y,scale_z\n";
+constexpr std::string_view kCsvHeader =
+    "species,asset,x_cm,y_cm,z_cm,qx,qy,qz,qw,pitch,yaw,roll,scale_x,scale_y,scale_z\n";
 
 std::string csv(std::span<const scatter::Instance> instances, const std::vector<std::string>& names,
                 const std::vector<std::string>& assets, bool row_names) {
@@ -101,9 +103,12 @@ std::string csv(std::span<const scatter::Instance> instances, const std::vector<
     const auto& in = instances[k];
     const std::string& name = lookup(names, in.species, "name");
     if (row_names) {
-      // FNames ignore case and stop at odd characters: keep letters, digits, '_' and '-'; the row index makes it unique.
+      // FNames ignore case and stop at odd characters: keep letters, digits, '_' and '-'; the row index makes it
+      // unique.
       for (char c : name)
-        out += ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-') ? c : '_';
+        out += ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-')
+                   ? c
+                   : '_';
       out += '_';
       out += std::to_string(k);
       out += ',';
@@ -174,7 +179,8 @@ UeTransform ue_transform(const scatter::Instance& in) {
   // FRotator::Quaternion(), from the same angles.
   const double sp = std::sin(pitch / 2), cp = std::cos(pitch / 2), sy = std::sin(yaw / 2), cy = std::cos(yaw / 2),
                sr = std::sin(roll / 2), cr = std::cos(roll / 2);
-  t.quat = {cr * sp * sy - sr * cp * cy, -cr * sp * cy - sr * cp * sy, cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy};
+  t.quat = {cr * sp * sy - sr * cp * cy, -cr * sp * cy - sr * cp * sy, cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy};
   return t;
 }
 
@@ -183,7 +189,8 @@ std::string instances_csv(std::span<const scatter::Instance> instances, const st
   return csv(instances, species_names, species_assets, false);
 }
 
-std::string instances_datatable_csv(std::span<const scatter::Instance> instances, const std::vector<std::string>& species_names,
+std::string instances_datatable_csv(std::span<const scatter::Instance> instances,
+                                    const std::vector<std::string>& species_names,
                                     const std::vector<std::string>& species_assets) {
   return csv(instances, species_names, species_assets, true);
 }
@@ -210,18 +217,22 @@ std::string instances_json(std::span<const scatter::Instance> instances, const s
   std::vector<std::uint32_t> sorted(instances.size());
   {
     std::vector<std::size_t> next(start.begin(), start.end() - 1);
-    for (std::size_t k = 0; k < instances.size(); ++k) sorted[next[std::size_t(instances[k].species)]++] = std::uint32_t(k);
+    for (std::size_t k = 0; k < instances.size(); ++k)
+      sorted[next[std::size_t(instances[k].species)]++] = std::uint32_t(k);
   }
   std::string out;
   out.reserve(512 + instances.size() * 150);
   out += "{\"units\":\"cm\",\"axes\":\"UE (X east, Y south, Z up, left-handed)\",";
   out += "\"rotation\":\"quat_xyzw = FRotator(rotator_pyr_deg).Quaternion()\",";
-  out += "\"layout\":\"per species, flat arrays: 3 numbers per instance in location_cm, rotator_pyr_deg and scale, 4 in quat_xyzw\",";
+  out +=
+      "\"layout\":\"per species, flat arrays: 3 numbers per instance in location_cm, rotator_pyr_deg and scale, 4 in "
+      "quat_xyzw\",";
   out += "\n\"species\":[";
   for (std::size_t s = 0; s < species; ++s) {
     const std::size_t b = start[s], e = start[s + 1];
     out += s ? ",\n{" : "\n{";
-    out += "\"name\":" + json_text(species_names[s]) + ",\"asset\":" + json_text(species_assets[s]) + ",\"count\":" + std::to_string(e - b);
+    out += "\"name\":" + json_text(species_names[s]) + ",\"asset\":" + json_text(species_assets[s]) +
+           ",\"count\":" + std::to_string(e - b);
     auto array = [&](const char* key, auto&& values, int decimals) {
       out += ",\n\"";
       out += key;
@@ -234,14 +245,27 @@ std::string instances_json(std::span<const scatter::Instance> instances, const s
       }
       out += ']';
     };
-    array("location_cm", [&](std::uint32_t i) { return ue_location(instances[i]); }, kCm);
-    if (!mesh_z.empty()) array("mesh_z_cm", [&](std::uint32_t i) { return std::array<double, 1>{100 * mesh_z[i]}; }, kCm);
-    array("quat_xyzw", [&](std::uint32_t i) { return ue_transform(instances[i]).quat; }, kQuat);
-    array("rotator_pyr_deg", [&](std::uint32_t i) {
-      const auto t = ue_transform(instances[i]);
-      return std::array<double, 3>{t.pitch, t.yaw, t.roll};
-    }, kAngle);
-    array("scale", [&](std::uint32_t i) { const double s = instances[i].scale; return std::array<double, 3>{s, s, s}; }, kScale);
+    array(
+        "location_cm", [&](std::uint32_t i) { return ue_location(instances[i]); }, kCm);
+    if (!mesh_z.empty())
+      array(
+          "mesh_z_cm", [&](std::uint32_t i) { return std::array<double, 1>{100 * mesh_z[i]}; }, kCm);
+    array(
+        "quat_xyzw", [&](std::uint32_t i) { return ue_transform(instances[i]).quat; }, kQuat);
+    array(
+        "rotator_pyr_deg",
+        [&](std::uint32_t i) {
+          const auto t = ue_transform(instances[i]);
+          return std::array<double, 3>{t.pitch, t.yaw, t.roll};
+        },
+        kAngle);
+    array(
+        "scale",
+        [&](std::uint32_t i) {
+          const double s = instances[i].scale;
+          return std::array<double, 3>{s, s, s};
+        },
+        kScale);
     out += '}';
   }
   out += "\n]}\n";
@@ -258,7 +282,8 @@ std::string rejected_csv(std::span<const scatter::Rejected> rejected, const std:
     char buf[3 * (kNumberChars + 1)];
     char* p = buf;
     // As ue_location.
-    for (double v : {100 * r.position[0], -100 * r.position[1], 100 * r.position[2]}) *p++ = ',', p = put_number(p, v, kCm);
+    for (double v : {100 * r.position[0], -100 * r.position[1], 100 * r.position[2]})
+      *p++ = ',', p = put_number(p, v, kCm);
     out.append(buf, p);
     out += '\n';
   }
@@ -266,7 +291,8 @@ std::string rejected_csv(std::span<const scatter::Rejected> rejected, const std:
 }
 
 InstancesGlb instances_glb(std::span<const scatter::Instance> instances, const std::vector<std::string>& species_names,
-                           const std::vector<scatter::Asset>& species_assets, bool draco, const std::string& generator) {
+                           const std::vector<scatter::Asset>& species_assets, bool draco,
+                           const std::string& generator) {
   if (species_assets.size() != species_names.size())
     throw std::invalid_argument("instances.glb: " + std::to_string(species_names.size()) + " species but " +
                                 std::to_string(species_assets.size()) + " assets");
@@ -300,14 +326,15 @@ InstancesGlb instances_glb(std::span<const scatter::Instance> instances, const s
     const scatter::Asset& asset = species_assets[s];
     const auto& mesh = asset.render;
     if (mesh.positions.empty() || mesh.triangles.empty())
-      throw std::invalid_argument("instances.glb: species " + species_names[s] + "'s asset " + asset.name + " has no triangles");
+      throw std::invalid_argument("instances.glb: species " + species_names[s] + "'s asset " + asset.name +
+                                  " has no triangles");
     // Smooth normals: area-weighted face normals summed at each vertex (the cross product's length is twice the area).
     std::vector<std::array<double, 3>> normals(mesh.positions.size(), {0, 0, 0});
     for (const auto& tri : mesh.triangles) {
       for (auto v : tri)
         if (v >= mesh.positions.size())
-          throw std::invalid_argument("instances.glb: asset " + asset.name + " has a triangle with vertex " + std::to_string(v) + " of " +
-                                      std::to_string(mesh.positions.size()));
+          throw std::invalid_argument("instances.glb: asset " + asset.name + " has a triangle with vertex " +
+                                      std::to_string(v) + " of " + std::to_string(mesh.positions.size()));
       const auto& a = mesh.positions[tri[0]];
       const auto& b = mesh.positions[tri[1]];
       const auto& c = mesh.positions[tri[2]];
@@ -325,8 +352,10 @@ InstancesGlb instances_glb(std::span<const scatter::Instance> instances, const s
       const auto g = to_gltf({p[0], p[1], p[2]});
       auto n = normals[v];
       const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-      if (len > 0) n = {n[0] / len, n[1] / len, n[2] / len};
-      else n = {0, 0, 1};  // a vertex of no (or only degenerate) triangles: up
+      if (len > 0)
+        n = {n[0] / len, n[1] / len, n[2] / len};
+      else
+        n = {0, 0, 1};  // a vertex of no (or only degenerate) triangles: up
       const auto gn = to_gltf(n);
       for (int k = 0; k < 3; ++k) {
         node.mesh.positions.push_back(float(g[std::size_t(k)]));

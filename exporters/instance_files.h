@@ -40,7 +40,8 @@ std::string instances_csv(std::span<const scatter::Instance> instances, const st
 // `<species>_<row>` (row = 0-based index in the file), because UE's DataTable
 // CSV import takes the first column as the row name and a row name must be
 // unique (UE drops a repeated one as a duplicate).
-std::string instances_datatable_csv(std::span<const scatter::Instance> instances, const std::vector<std::string>& species_names,
+std::string instances_datatable_csv(std::span<const scatter::Instance> instances,
+                                    const std::vector<std::string>& species_names,
                                     const std::vector<std::string>& species_assets);
 
 // instances.json: the same data, columnar per species (about half the size

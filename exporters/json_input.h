@@ -22,9 +22,12 @@ inline std::string pointer_token(std::string_view key) {
   std::string s;
   s.reserve(key.size());
   for (char c : key) {
-    if (c == '~') s += "~0";
-    else if (c == '/') s += "~1";
-    else s += c;
+    if (c == '~')
+      s += "~0";
+    else if (c == '/')
+      s += "~1";
+    else
+      s += c;
   }
   return s;
 }
@@ -39,7 +42,8 @@ inline std::string printable(std::string_view text) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     const auto c = static_cast<unsigned char>(text[i]);
     unsigned code = 0x100;
-    if (c < 0x20 || c == 0x7f) code = c;
+    if (c < 0x20 || c == 0x7f)
+      code = c;
     else if (c == 0xc2 && i + 1 < text.size() && static_cast<unsigned char>(text[i + 1]) >= 0x80 &&
              static_cast<unsigned char>(text[i + 1]) <= 0x9f)
       code = static_cast<unsigned char>(text[++i]);
@@ -167,7 +171,8 @@ class Handler {
   [[noreturn]] void fail(const std::string& reason, bool syntax, std::size_t position = 0) const {
     if (position == 0 && *last_) position = std::size_t(*last_ - text_.data()) + 1;
     std::size_t line = 1, column = 1;
-    for (std::size_t i = 0; i + 1 < position && i < text_.size(); ++i) text_[i] == '\n' ? (++line, column = 1) : ++column;
+    for (std::size_t i = 0; i + 1 < position && i < text_.size(); ++i)
+      text_[i] == '\n' ? (++line, column = 1) : ++column;
     throw JsonInputError(reason, line, column, pointer(), syntax);
   }
 

@@ -24,7 +24,8 @@ template <typename T>
 std::vector<T> crop(const std::vector<T>& image, int w, int x0, int y0, int cw, int ch) {
   std::vector<T> out(std::size_t(cw) * std::size_t(ch));
   for (int r = 0; r < ch; ++r)
-    std::copy_n(image.data() + std::size_t(y0 + r) * std::size_t(w) + std::size_t(x0), cw, out.data() + std::size_t(r) * std::size_t(cw));
+    std::copy_n(image.data() + std::size_t(y0 + r) * std::size_t(w) + std::size_t(x0), cw,
+                out.data() + std::size_t(r) * std::size_t(cw));
   return out;
 }
 
@@ -46,7 +47,8 @@ std::optional<LandscapeLayout> landscape_layout(int width, int height) {
   for (int s : {2, 1})
     for (int q : kQuadsPreferred)
       if (auto l = try_layout(width, height, q, s);
-          l && (!best || std::int64_t(l->components_x) * l->components_y < std::int64_t(best->components_x) * best->components_y))
+          l && (!best || std::int64_t(l->components_x) * l->components_y <
+                             std::int64_t(best->components_x) * best->components_y))
         best = l;
   return best;
 }
@@ -100,8 +102,12 @@ std::vector<std::uint16_t> encode_heightmap(const mesh::Heightfield& heights, co
   return v;
 }
 
-LandscapeSurface::LandscapeSurface(const mesh::Heightfield& heights, const HeightEncoding& encoding, const LandscapeImport& import)
-    : import_(import), width_(heights.width()), height_(heights.height()), values_(encode_heightmap(heights, encoding)) {}
+LandscapeSurface::LandscapeSurface(const mesh::Heightfield& heights, const HeightEncoding& encoding,
+                                   const LandscapeImport& import)
+    : import_(import),
+      width_(heights.width()),
+      height_(heights.height()),
+      values_(encode_heightmap(heights, encoding)) {}
 
 double LandscapeSurface::z(double x, double y) const {
   // In UE's frame: centimetres, Y south, then landscape samples.
@@ -110,7 +116,8 @@ double LandscapeSurface::z(double x, double y) const {
   const int X = std::min(int(fx), width_ - 2), Y = std::min(int(fy), height_ - 2);
   const double u = fx - X, v = fy - Y;
   auto cm = [&](int i, int j) {
-    return import_.location_cm[2] + (double(values_[std::size_t(j) * std::size_t(width_) + std::size_t(i)]) - 32768.0) * import_.scale[2] / 128.0;
+    return import_.location_cm[2] + (double(values_[std::size_t(j) * std::size_t(width_) + std::size_t(i)]) - 32768.0) *
+                                        import_.scale[2] / 128.0;
   };
   const double z00 = cm(X, Y), z10 = cm(X + 1, Y), z01 = cm(X, Y + 1), z11 = cm(X + 1, Y + 1);
   // Triangles (00, 11, 10) where u >= v and (00, 01, 11) where v >= u.
@@ -145,7 +152,8 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
   for (std::size_t b = 0; b < layers.size(); ++b) {
     images[b].resize(layers[b].size());
     for (int r = 0; r < h; ++r)
-      std::copy_n(layers[b].data() + std::size_t(mesh::grid_row(r, h)) * std::size_t(w), w, images[b].data() + std::size_t(r) * std::size_t(w));
+      std::copy_n(layers[b].data() + std::size_t(mesh::grid_row(r, h)) * std::size_t(w), w,
+                  images[b].data() + std::size_t(r) * std::size_t(w));
   }
   // Every file is independent: encode them concurrently (the bytes never depend on it).
   const std::size_t per_tile = 1 + images.size();
@@ -162,7 +170,8 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
   });
   files.run([&] {
     std::vector<std::uint8_t> r16(values.size() * 2);
-    for (std::size_t i = 0; i < values.size(); ++i) r16[2 * i] = std::uint8_t(values[i]), r16[2 * i + 1] = std::uint8_t(values[i] >> 8);
+    for (std::size_t i = 0; i < values.size(); ++i)
+      r16[2 * i] = std::uint8_t(values[i]), r16[2 * i + 1] = std::uint8_t(values[i] >> 8);
     out.write("landscape/heightmap.r16", r16);
     finished();
   });
@@ -178,7 +187,8 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
       for (int tx = 0; tx < tiling->nx; ++tx)
         files.run([&, tx, ty, tw, th] {  // tw, th by value: the tasks outlive this scope
           const std::string suffix = "_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png";
-          out.write("landscape/tiles/heightmap" + suffix, encode_png_gray16(tw, th, crop(values, w, tx * tw, ty * th, tw, th)));
+          out.write("landscape/tiles/heightmap" + suffix,
+                    encode_png_gray16(tw, th, crop(values, w, tx * tw, ty * th, tw, th)));
           finished();
           for (std::size_t b = 0; b < images.size(); ++b) {
             out.write("landscape/tiles/" + layer_names[b] + suffix,
@@ -194,7 +204,8 @@ Heightmap16Reader::Heightmap16Reader(const std::string& path) : path_(path) {
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext == ".r16" || ext == ".R16" || ext == ".raw" || ext == ".RAW") {
     // Before opening: a FIFO would block the open itself.
-    if (const std::string odd = irregular_file(path); !odd.empty()) throw InputError(path + ": expected a regular file, got " + odd);
+    if (const std::string odd = irregular_file(path); !odd.empty())
+      throw InputError(path + ": expected a regular file, got " + odd);
     raw_ = std::make_unique<std::ifstream>(path, std::ios::binary | std::ios::ate);
     if (!*raw_) throw InputError(path + ": cannot open for reading");
     const auto bytes = std::uint64_t(raw_->tellg());
@@ -202,14 +213,15 @@ Heightmap16Reader::Heightmap16Reader(const std::string& path) : path_(path) {
     const std::uint64_t n = bytes / 2;
     const auto side = std::uint64_t(std::llround(std::sqrt(double(n))));
     if (bytes % 2 || side * side != n || side < 2)
-      throw InputError(path + ": expected a square 16-bit little-endian .r16 heightmap, got " + std::to_string(bytes) + " bytes");
+      throw InputError(path + ": expected a square 16-bit little-endian .r16 heightmap, got " + std::to_string(bytes) +
+                       " bytes");
     width_ = height_ = int(side);
     return;
   }
   png_ = std::make_unique<PngRowReader>(path);
   if (png_->channels() != 1 || png_->bit_depth() != 16 || png_->indexed())
-    throw InputError(path + ": expected a 16-bit grayscale PNG, got " + std::to_string(png_->bit_depth()) + "-bit with " +
-                     std::to_string(png_->channels()) + " channel(s)");
+    throw InputError(path + ": expected a 16-bit grayscale PNG, got " + std::to_string(png_->bit_depth()) +
+                     "-bit with " + std::to_string(png_->channels()) + " channel(s)");
   width_ = png_->width();
   height_ = png_->height();
 }
@@ -221,7 +233,8 @@ void Heightmap16Reader::read_row(std::uint16_t* out) {
   std::vector<unsigned char> bytes(2 * std::size_t(width_));
   if (!raw_->read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
     throw InputError(path_ + ": could not read the whole .r16 file");
-  for (int i = 0; i < width_; ++i) out[i] = std::uint16_t(bytes[2 * std::size_t(i)] | (bytes[2 * std::size_t(i) + 1] << 8));
+  for (int i = 0; i < width_; ++i)
+    out[i] = std::uint16_t(bytes[2 * std::size_t(i)] | (bytes[2 * std::size_t(i) + 1] << 8));
 }
 
 mesh::Image16 read_heightmap16(const std::string& path) {

@@ -113,9 +113,7 @@ struct LandscapeTiling {
 LandscapeTiling landscape_tiling(int width, int height, std::array<int, 2> tiles, const std::string& field);
 
 void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const HeightEncoding& encoding,
-                     const std::vector<std::string>& layer_names,
-                     const std::vector<std::vector<std::uint8_t>>& layers,
-                     const std::optional<LandscapeTiling>& tiling,
-                     const std::function<void(double)>& progress = {});
+                     const std::vector<std::string>& layer_names, const std::vector<std::vector<std::uint8_t>>& layers,
+                     const std::optional<LandscapeTiling>& tiling, const std::function<void(double)>& progress = {});
 
 }  // namespace worldsmith::exporters

@@ -22,14 +22,13 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
   j["height_range_m"] = {m.encoding.min_m, m.encoding.max_m};
   j["height_step_m"] = m.encoding.step_m();
   const LandscapeImport& l = m.landscape;
-  j["ue5"]["landscape"] = {
-      {"size", {m.width, m.height}},
-      {"quads_per_section", l.layout.quads_per_section},
-      {"sections_per_component", l.layout.sections_per_component},  // per side: 2 means 2x2
-      {"components", {l.layout.components_x, l.layout.components_y}},
-      {"location_cm", l.location_cm},
-      {"scale", l.scale},
-      {"heightmap", "landscape/heightmap.png"}};
+  j["ue5"]["landscape"] = {{"size", {m.width, m.height}},
+                           {"quads_per_section", l.layout.quads_per_section},
+                           {"sections_per_component", l.layout.sections_per_component},  // per side: 2 means 2x2
+                           {"components", {l.layout.components_x, l.layout.components_y}},
+                           {"location_cm", l.location_cm},
+                           {"scale", l.scale},
+                           {"heightmap", "landscape/heightmap.png"}};
   // glTF is Y-up metres and UE's importer converts it; imported at the origin
   // with no rotation and unit scale, the tiles land on the Landscape above.
   j["ue5"]["meshes"] = {{"location_cm", {0, 0, 0}}, {"rotation_deg", {0, 0, 0}}, {"scale", {1, 1, 1}}};
@@ -37,8 +36,12 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
   j["meshes"]["skirt_depth_m"] = m.mesh_skirt_depth_m;
   j["meshes"]["terrain"] = json::array();
   for (const auto& e : m.meshes) {
-    json x = {{"path", e.path}, {"lod", e.lod}, {"error_bound_m", e.error_bound_m}, {"max_error_m", e.max_error_m},
-              {"triangles", e.triangles}, {"tiles", e.tiles}};
+    json x = {{"path", e.path},
+              {"lod", e.lod},
+              {"error_bound_m", e.error_bound_m},
+              {"max_error_m", e.max_error_m},
+              {"triangles", e.triangles},
+              {"tiles", e.tiles}};
     x["draco_position_step_m"] = e.draco_position_step_m > 0.0 ? json(e.draco_position_step_m) : json(nullptr);
     if (e.max_triangles) x["max_triangles"] = *e.max_triangles;
     j["meshes"]["terrain"].push_back(x);
@@ -46,9 +49,15 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
   j["meshes"]["roads"] = m.roads_mesh ? json(*m.roads_mesh) : json(nullptr);
   j["roads"] = json::array();
   for (const auto& r : m.roads)
-    j["roads"].push_back({{"name", r.name}, {"planner", r.planner}, {"length_m", r.length_m}, {"width_m", r.width_m},
-                          {"max_grade", r.max_grade}, {"profile_max_grade", r.profile_max_grade}, {"max_cut_m", r.max_cut_m},
-                          {"max_fill_m", r.max_fill_m}, {"triangles", r.triangles}});
+    j["roads"].push_back({{"name", r.name},
+                          {"planner", r.planner},
+                          {"length_m", r.length_m},
+                          {"width_m", r.width_m},
+                          {"max_grade", r.max_grade},
+                          {"profile_max_grade", r.profile_max_grade},
+                          {"max_cut_m", r.max_cut_m},
+                          {"max_fill_m", r.max_fill_m},
+                          {"triangles", r.triangles}});
   j["scatter"] = m.scatter;
   bool all = true;
   j["qa"]["files"] = json::array();

@@ -22,7 +22,7 @@ struct MeshLodEntry {
   int lod = 0;
   double error_bound_m = 0.0, max_error_m = 0.0;
   std::size_t triangles = 0, tiles = 0;
-  double draco_position_step_m = 0.0;  // 0: no Draco
+  double draco_position_step_m = 0.0;        // 0: no Draco
   std::optional<std::size_t> max_triangles;  // when the LOD was asked for as a budget
 };
 
@@ -53,7 +53,7 @@ struct ManifestInfo {
   std::vector<MeshLodEntry> meshes;
   std::vector<QaSummary> qa;
   std::vector<RoadEntry> roads;
-  std::optional<std::string> roads_mesh;  // meshes/roads.glb when there are roads
+  std::optional<std::string> roads_mesh;      // meshes/roads.glb when there are roads
   std::optional<std::string> instances_mesh;  // scatter/instances.glb when anything was scattered
   int mesh_tile_quads = 0;
   double mesh_skirt_depth_m = 0.0;

@@ -75,7 +75,7 @@ struct PngRowReader::State {
   png_infop info = nullptr;
   ErrorState error;
   std::string path;
-  std::vector<std::uint8_t> raw;  // one decoded row
+  std::vector<std::uint8_t> raw;    // one decoded row
   std::vector<std::uint8_t> whole;  // an interlaced image, decoded at once
   std::vector<png_bytep> rows;
   int next_row = 0;
@@ -94,9 +94,12 @@ std::uint64_t idat_bytes(const std::string& path) {
   if (!f || std::fseek(f.get(), 8, SEEK_SET) != 0) return 0;
   std::uint64_t total = 0;
   for (unsigned char head[8]; std::fread(head, 1, 8, f.get()) == 8;) {
-    const std::uint32_t length = std::uint32_t(head[0]) << 24 | std::uint32_t(head[1]) << 16 | std::uint32_t(head[2]) << 8 | head[3];
+    const std::uint32_t length =
+        std::uint32_t(head[0]) << 24 | std::uint32_t(head[1]) << 16 | std::uint32_t(head[2]) << 8 | head[3];
     if (std::memcmp(head + 4, "IDAT", 4) == 0) total += length;
-    if (std::memcmp(head + 4, "IEND", 4) == 0 || length > 0x7fffffffu || std::fseek(f.get(), long(length) + 4, SEEK_CUR) != 0) break;
+    if (std::memcmp(head + 4, "IEND", 4) == 0 || length > 0x7fffffffu ||
+        std::fseek(f.get(), long(length) + 4, SEEK_CUR) != 0)
+      break;
   }
   return total;
 }
@@ -119,7 +122,8 @@ PngRowReader::PngRowReader(const std::string& path) : state_(std::make_unique<St
     throw InputError(path + ": cannot open for reading (" + std::strerror(errno) + ")");
   }
   std::uint8_t sig[8];
-  if (std::fread(sig, 1, 8, s.file.get()) != 8 || png_sig_cmp(sig, 0, 8)) throw InputError(path + ": expected a PNG file, got something else");
+  if (std::fread(sig, 1, 8, s.file.get()) != 8 || png_sig_cmp(sig, 0, 8))
+    throw InputError(path + ": expected a PNG file, got something else");
   s.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &s.error, on_error, on_warning);
   s.info = s.png ? png_create_info_struct(s.png) : nullptr;
   if (!s.info) throw std::runtime_error("libpng: out of memory");
@@ -138,9 +142,10 @@ PngRowReader::PngRowReader(const std::string& path) : state_(std::make_unique<St
     const std::uint64_t raw = h * (1 + (w * png_get_channels(s.png, s.info) * std::uint64_t(depth) + 7) / 8);
     const std::uint64_t packed = idat_bytes(path);
     if (raw > 1032 * packed + 1024)
-      throw InputError(path + ": corrupt PNG (the header claims " + std::to_string(w) + " x " + std::to_string(h) + " pixels, " +
-                       std::to_string(raw) + " bytes of rows, but the file has " + std::to_string(packed) +
-                       " bytes of compressed image data, which inflate to at most " + std::to_string(1032 * packed) + ")");
+      throw InputError(path + ": corrupt PNG (the header claims " + std::to_string(w) + " x " + std::to_string(h) +
+                       " pixels, " + std::to_string(raw) + " bytes of rows, but the file has " +
+                       std::to_string(packed) + " bytes of compressed image data, which inflate to at most " +
+                       std::to_string(1032 * packed) + ")");
   }
   if (interlaced) png_set_interlace_handling(s.png);
   indexed_ = ct == PNG_COLOR_TYPE_PALETTE;
@@ -163,7 +168,8 @@ void PngRowReader::read_row(std::uint16_t* out) {
   State& s = *state_;
   if (setjmp(png_jmpbuf(s.png))) throw InputError(s.path + ": corrupt PNG (" + s.error.message + ")");
   const std::size_t n = std::size_t(width_) * std::size_t(channels_);
-  if (s.interlaced && s.rows.empty()) {  // rows only exist once every pass is in: decoded at the first row, not with the header
+  if (s.interlaced &&
+      s.rows.empty()) {  // rows only exist once every pass is in: decoded at the first row, not with the header
     const std::size_t row_bytes = s.raw.size();
     s.whole.resize(row_bytes * std::size_t(height_));
     s.rows.resize(static_cast<std::size_t>(height_));  // in State: nothing of this frame is skipped by libpng's longjmp
@@ -172,8 +178,10 @@ void PngRowReader::read_row(std::uint16_t* out) {
   }
   if (s.interlaced) {
     const std::uint8_t* row = s.whole.data() + std::size_t(s.next_row++) * s.raw.size();
-    if (bit_depth_ == 16) std::memcpy(out, row, n * 2);
-    else for (std::size_t x = 0; x < n; ++x) out[x] = row[x];
+    if (bit_depth_ == 16)
+      std::memcpy(out, row, n * 2);
+    else
+      for (std::size_t x = 0; x < n; ++x) out[x] = row[x];
   } else if (bit_depth_ == 16) {  // straight into the caller's row, already little-endian
     png_read_row(s.png, reinterpret_cast<png_bytep>(out), nullptr);
   } else {

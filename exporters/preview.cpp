@@ -25,7 +25,8 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
     for (int px = 0; px < pw; ++px) {
       // The block's centre sample (image rows north first).
       const int i = std::min(px * f + f / 2, w - 1), j = mesh::grid_row(std::min(py * f + f / 2, h - 1), h);
-      const int j0 = std::max(0, j - f), j1 = std::min(h - 1, j + f), i0 = std::max(0, i - f), i1 = std::min(w - 1, i + f);
+      const int j0 = std::max(0, j - f), j1 = std::min(h - 1, j + f), i0 = std::max(0, i - f),
+                i1 = std::min(w - 1, i + f);
       const double dzdx = (hf.at(i1, j) - hf.at(i0, j)) / (d * (i1 - i0) / (2.0 * f));
       const double dzdy = (hf.at(i, j1) - hf.at(i, j0)) / (d * (j1 - j0) / (2.0 * f));
       const double len = std::sqrt(dzdx * dzdx + dzdy * dzdy + 1.0);
@@ -78,7 +79,8 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
   out.write("preview/biotopes.png", encode_png_rgb8(pw, ph, map_rgb));
 }
 
-std::vector<std::uint8_t> biotope_color_texture(const mesh::Heightfield& hf, const std::vector<std::array<std::uint8_t, 3>>& colors,
+std::vector<std::uint8_t> biotope_color_texture(const mesh::Heightfield& hf,
+                                                const std::vector<std::array<std::uint8_t, 3>>& colors,
                                                 const std::vector<std::vector<std::uint8_t>>& layers, int side) {
   const int w = hf.width(), h = hf.height();
   auto color_at = [&](int i, int j, int c) {  // sample (i, j), row j from the south
@@ -97,7 +99,8 @@ std::vector<std::uint8_t> biotope_color_texture(const mesh::Heightfield& hf, con
       const int i0 = std::min(int(fx), w - 2);
       const double u = fx - i0;
       for (int c = 0; c < 3; ++c) {
-        const double north = color_at(i0, mesh::grid_row(j0, h), c) * (1 - u) + color_at(i0 + 1, mesh::grid_row(j0, h), c) * u;
+        const double north =
+            color_at(i0, mesh::grid_row(j0, h), c) * (1 - u) + color_at(i0 + 1, mesh::grid_row(j0, h), c) * u;
         const double south = color_at(i0, h - 2 - j0, c) * (1 - u) + color_at(i0 + 1, h - 2 - j0, c) * u;
         rgb[(std::size_t(ty) * std::size_t(side) + std::size_t(tx)) * 3 + std::size_t(c)] =
             std::uint8_t(std::clamp(std::lround(north * (1 - v) + south * v), 0L, 255L));

@@ -10,7 +10,8 @@
 
 namespace worldsmith::exporters {
 
-RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco, const std::string& generator) {
+RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco,
+                   const std::string& generator) {
   const double g = mesh::kOutlineGrid;
   RoadsGlb out;
   std::vector<Node> nodes;
@@ -18,19 +19,24 @@ RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& 
     // The node sits at the deck's north-west corner and below its lowest point, on the outline grid:
     // local positions are >= 0, small enough for floats to hold the grid exactly, and Draco's origin is 0.
     double x_min = 1e300, y_max = -1e300, lowest = 1e300;
-    for (const auto& p : r.mesh.positions) x_min = std::min(x_min, p[0]), y_max = std::max(y_max, p[1]), lowest = std::min(lowest, p[2]);
+    for (const auto& p : r.mesh.positions)
+      x_min = std::min(x_min, p[0]), y_max = std::max(y_max, p[1]), lowest = std::min(lowest, p[2]);
     const double x0 = field.origin_x() + std::floor((x_min - field.origin_x()) / g) * g;
     const double y1 = field.origin_y() + std::ceil((y_max - field.origin_y()) / g) * g;
     const double z0 = std::floor(lowest / g) * g;
     Node n;
     n.name = "Road_" + r.params.name;
     n.translation = to_gltf({x0, y1, z0});
-    n.extras = {{"road", r.params.name}, {"width_m", r.params.width}, {"length_m", r.length}, {"max_grade", r.params.max_grade}};
+    n.extras = {{"road", r.params.name},
+                {"width_m", r.params.width},
+                {"length_m", r.length},
+                {"max_grade", r.params.max_grade}};
     for (std::size_t k = 0; k < r.mesh.positions.size(); ++k) {
       const auto& p = r.mesh.positions[k];
       const auto q = to_gltf({p[0] - x0, p[1] - y1, p[2] - z0});
       const auto nn = to_gltf({r.mesh.normals[k][0], r.mesh.normals[k][1], r.mesh.normals[k][2]});
-      for (int c = 0; c < 3; ++c) n.mesh.positions.push_back(float(q[std::size_t(c)])), n.mesh.normals.push_back(float(nn[std::size_t(c)]));
+      for (int c = 0; c < 3; ++c)
+        n.mesh.positions.push_back(float(q[std::size_t(c)])), n.mesh.normals.push_back(float(nn[std::size_t(c)]));
       n.mesh.texcoords.push_back(r.mesh.uvs[k][0]);
       n.mesh.texcoords.push_back(r.mesh.uvs[k][1]);
     }
@@ -70,7 +76,8 @@ RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& 
   if (!draco)
     for (auto& n : nodes) n.draco.reset();
   // Asphalt: dark, rough, untextured; the UVs (u across, v metres along) take a tiling texture.
-  out.bytes = assemble_glb(nodes, encoded, SharedMaterial{"Asphalt", std::array<float, 3>{0.045f, 0.045f, 0.05f}, {}, 0.9}, generator);
+  out.bytes = assemble_glb(nodes, encoded,
+                           SharedMaterial{"Asphalt", std::array<float, 3>{0.045f, 0.045f, 0.05f}, {}, 0.9}, generator);
   out.position_step = g;
   return out;
 }

@@ -24,7 +24,8 @@ struct RoadsGlb {
 // exactly on the terrain tiles' seam vertices. Every mesh is decoded again and compared
 // with its own vertices before the file is made; a difference is a runtime error.
 // draco false: plain accessors of exactly what Draco decodes from the other file.
-RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco, const std::string& generator);
+RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco,
+                   const std::string& generator);
 
 // roads/roads.json: per road its name, planner, limits, control points and
 // centerline ([x, y, z] world metres, about every metre), and what was measured.

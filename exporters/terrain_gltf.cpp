@@ -32,10 +32,12 @@ namespace {
 // at height z_base, the same for every tile of the LOD) so that Draco's
 // quantisation origin is 0: Draco adds a non-zero origin in float and lands one
 // ulp off the grid, differently in each tile, which would open hairline cracks.
-Node tile_node(const mesh::Heightfield& f, const mesh::TileMesh& t, int level, int ny, double error_bound, double z_base) {
+Node tile_node(const mesh::Heightfield& f, const mesh::TileMesh& t, int level, int ny, double error_bound,
+               double z_base) {
   Node node;
   const int y_from_north = ny - 1 - t.tile_y;
-  node.name = "Tile_x" + std::to_string(t.tile_x) + "_y" + std::to_string(y_from_north) + "_LOD" + std::to_string(level);
+  node.name =
+      "Tile_x" + std::to_string(t.tile_x) + "_y" + std::to_string(y_from_north) + "_LOD" + std::to_string(level);
   const double x0 = f.x_of(t.samples.x0), y1 = f.y_of(t.samples.y1 - 1);
   node.translation = to_gltf({x0, y1, z_base});
   const double world_w = f.spacing() * (f.width() - 1), world_h = f.spacing() * (f.height() - 1);
@@ -62,14 +64,18 @@ Node tile_node(const mesh::Heightfield& f, const mesh::TileMesh& t, int level, i
     const auto& fa = facing[k];
     // (Within 87 degrees of the triangles, so that Draco's normal quantisation cannot tip it over.)
     const double len = std::sqrt(fa[0] * fa[0] + fa[1] * fa[1] + fa[2] * fa[2]);
-    if (len > 0.0 && wn[0] * fa[0] + wn[1] * fa[1] + wn[2] * fa[2] < 0.05 * len) wn = {fa[0] / len, fa[1] / len, fa[2] / len};
+    if (len > 0.0 && wn[0] * fa[0] + wn[1] * fa[1] + wn[2] * fa[2] < 0.05 * len)
+      wn = {fa[0] / len, fa[1] / len, fa[2] / len};
     const auto gn = to_gltf(wn);
-    for (int c = 0; c < 3; ++c) p.positions.push_back(float(g[std::size_t(c)])), p.normals.push_back(float(gn[std::size_t(c)]));
+    for (int c = 0; c < 3; ++c)
+      p.positions.push_back(float(g[std::size_t(c)])), p.normals.push_back(float(gn[std::size_t(c)]));
     p.texcoords.push_back(float(v.x * f.spacing() / world_w));
     p.texcoords.push_back(float((double(f.height() - 1) - v.y) * f.spacing() / world_h));
   }
   for (const auto& tri : t.triangles) p.indices.insert(p.indices.end(), tri.begin(), tri.end());
-  node.extras = {{"tile", {t.tile_x, y_from_north}}, {"lod", level}, {"error_bound_m", error_bound},
+  node.extras = {{"tile", {t.tile_x, y_from_north}},
+                 {"lod", level},
+                 {"error_bound_m", error_bound},
                  {"triangles", t.surface_triangles}};
   if (t.has_holes) node.extras["roads"] = true;
   return node;
@@ -79,19 +85,21 @@ Node tile_node(const mesh::Heightfield& f, const mesh::TileMesh& t, int level, i
 double decoded_error(const mesh::Heightfield& f, const Node& node, const Primitive& decoded) {
   std::vector<std::array<double, 3>> world(decoded.vertex_count());
   for (std::size_t v = 0; v < world.size(); ++v) {
-    const auto w = from_gltf({decoded.positions[3 * v] + node.translation[0], decoded.positions[3 * v + 1] + node.translation[1],
-                              decoded.positions[3 * v + 2] + node.translation[2]});
+    const auto w =
+        from_gltf({decoded.positions[3 * v] + node.translation[0], decoded.positions[3 * v + 1] + node.translation[1],
+                   decoded.positions[3 * v + 2] + node.translation[2]});
     world[v] = w;
   }
   std::vector<mesh::Triangle> tris(decoded.indices.size() / 3);
-  for (std::size_t k = 0; k < tris.size(); ++k) tris[k] = {decoded.indices[3 * k], decoded.indices[3 * k + 1], decoded.indices[3 * k + 2]};
+  for (std::size_t k = 0; k < tris.size(); ++k)
+    tris[k] = {decoded.indices[3 * k], decoded.indices[3 * k + 1], decoded.indices[3 * k + 2]};
   return mesh::max_vertical_error(f, world, tris);
 }
 
 }  // namespace
 
-TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& lod, int level, double error_bound, bool draco,
-                              const std::string& generator, std::vector<std::uint8_t> base_color_png) {
+TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& lod, int level, double error_bound,
+                              bool draco, const std::string& generator, std::vector<std::uint8_t> base_color_png) {
   const int ny = lod.tiles.empty() ? 0 : lod.tiles.back().tile_y + 1;
   // One base height for the LOD, below every vertex (skirts included), on the Draco grid.
   double lowest = double(f.range().first);
@@ -101,19 +109,20 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
   const double unit = draco_position_step(error_bound);
   const double z_base = std::floor(lowest / unit) * unit;
   std::vector<Node> nodes(lod.tiles.size());
-  tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t k) {
-    nodes[k] = tile_node(f, lod.tiles[k], level, ny, error_bound, z_base);
-  });
+  tbb::parallel_for(std::size_t(0), nodes.size(),
+                    [&](std::size_t k) { nodes[k] = tile_node(f, lod.tiles[k], level, ny, error_bound, z_base); });
   // Nodes in the order of their names: north row first.
   std::stable_sort(nodes.begin(), nodes.end(), [](const Node& a, const Node& b) {
-    return a.extras["tile"][1] < b.extras["tile"][1] || (a.extras["tile"][1] == b.extras["tile"][1] && a.extras["tile"][0] < b.extras["tile"][0]);
+    return a.extras["tile"][1] < b.extras["tile"][1] ||
+           (a.extras["tile"][1] == b.extras["tile"][1] && a.extras["tile"][0] < b.extras["tile"][0]);
   });
 
   TerrainLodGlb out;
   out.error_bound = error_bound;
   // With roads every tile keeps the outline's grid (neighbours must quantise
   // their shared border alike), so that seam vertices decode to the road mesh's own.
-  const bool roads = std::any_of(lod.tiles.begin(), lod.tiles.end(), [](const mesh::TileMesh& t) { return t.has_holes; });
+  const bool roads =
+      std::any_of(lod.tiles.begin(), lod.tiles.end(), [](const mesh::TileMesh& t) { return t.has_holes; });
   // Without Draco the file holds what a Draco decoder would get from the one
   // with it, vertex for vertex: the container changes, the world does not.
   double step = position_grid(error_bound, roads, f.spacing());
@@ -136,7 +145,8 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
     });
     double worst = 0.0;
     for (double e : errors) worst = std::max(worst, e);
-    if (!mesh::within_error_bound(worst, error_bound)) continue;  // a finer grid (non-dyadic spacings are not on Draco's grid)
+    if (!mesh::within_error_bound(worst, error_bound))
+      continue;                            // a finer grid (non-dyadic spacings are not on Draco's grid)
     worst = std::min(worst, error_bound);  // equal to it but for rounding
     for (std::size_t k = 0; k < nodes.size(); ++k) {
       if (!draco) nodes[k].draco.reset();  // plain accessors of the decoded mesh
@@ -146,13 +156,15 @@ TerrainLodGlb terrain_lod_glb(const mesh::Heightfield& f, const mesh::LodMesh& l
       out.tiles.push_back({nodes[k].extras["tile"][0], nodes[k].extras["tile"][1], tris, error});
       out.triangles += tris;
     }
-    out.bytes = assemble_glb(nodes, encoded, SharedMaterial{"Terrain", std::nullopt, std::move(base_color_png), 1.0}, generator);
+    out.bytes = assemble_glb(nodes, encoded, SharedMaterial{"Terrain", std::nullopt, std::move(base_color_png), 1.0},
+                             generator);
     out.max_error = worst;
     out.position_step = step;
     return out;
   }
-  throw std::runtime_error("terrain LOD" + std::to_string(level) + ": Draco quantisation keeps breaking the error bound of " +
-                           std::to_string(error_bound) + " m");
+  throw std::runtime_error("terrain LOD" + std::to_string(level) +
+                           ": Draco quantisation keeps breaking the error bound of " + std::to_string(error_bound) +
+                           " m");
 }
 
 }  // namespace worldsmith::exporters

@@ -35,9 +35,9 @@ struct TileStats {
 struct TerrainLodGlb {
   std::string bytes;
   double error_bound = 0.0;
-  double max_error = 0.0;     // measured on the decoded positions
-  double position_step = 0.0; // the positions' grid (Draco's), with or without Draco
-  std::size_t triangles = 0;  // surface triangles (skirts not counted)
+  double max_error = 0.0;      // measured on the decoded positions
+  double position_step = 0.0;  // the positions' grid (Draco's), with or without Draco
+  std::size_t triangles = 0;   // surface triangles (skirts not counted)
   std::vector<TileStats> tiles;
 };
 

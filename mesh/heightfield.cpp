@@ -5,7 +5,11 @@
 namespace worldsmith::mesh {
 
 Heightfield::Heightfield(int width, int height, double spacing, double origin_x, double origin_y)
-    : width_(width), height_(height), spacing_(spacing), origin_x_(origin_x), origin_y_(origin_y),
+    : width_(width),
+      height_(height),
+      spacing_(spacing),
+      origin_x_(origin_x),
+      origin_y_(origin_y),
       heights_(std::size_t(width) * std::size_t(height), 0.0f) {}
 
 std::pair<float, float> Heightfield::range() const {

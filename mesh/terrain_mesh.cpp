@@ -37,7 +37,8 @@ std::size_t LodMesh::triangles() const {
 }
 
 LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_error, float skirt_depth,
-                 const std::function<void(double)>& progress, const AwaitSamples& await, const Holes* holes, HeightGrid grid) {
+                 const std::function<void(double)>& progress, const AwaitSamples& await, const Holes* holes,
+                 HeightGrid grid) {
   const int nx = tiling.nx, ny = tiling.ny;
   if (holes && holes->empty()) holes = nullptr;
   // Outline vertices on a tile line: the crossings its edges must keep.
@@ -56,7 +57,9 @@ LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_
       for (const auto& b : it->second)
         if (b.t >= from && b.t <= to) out.push_back({b.t - from, b.z});
     std::sort(out.begin(), out.end(), [](const BorderPoint& a, const BorderPoint& b) { return a.t < b.t; });
-    out.erase(std::unique(out.begin(), out.end(), [](const BorderPoint& a, const BorderPoint& b) { return a.t == b.t; }), out.end());
+    out.erase(
+        std::unique(out.begin(), out.end(), [](const BorderPoint& a, const BorderPoint& b) { return a.t == b.t; }),
+        out.end());
     return out;
   };
   auto side = [&](std::span<const float> heights, std::vector<BorderPoint> cross, double fixed, double from, bool row) {
@@ -65,7 +68,8 @@ LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_
                              : holes->near(fixed, from, fixed, from + double(heights.size() - 1));
     if (near.empty() && cross.empty()) {  // no road near this side
       std::vector<BorderPoint> out;
-      for (int k : simplify_profile(heights, max_error, grid)) out.push_back({double(k), grid.snap(heights[std::size_t(k)])});
+      for (int k : simplify_profile(heights, max_error, grid))
+        out.push_back({double(k), grid.snap(heights[std::size_t(k)])});
       return out;
     }
     const std::function<bool(double)> in_hole = [&](double t) {
@@ -122,7 +126,8 @@ LodMesh mesh_lod(const Heightfield& field, const MeshTiling& tiling, double max_
 }
 
 std::array<float, 3> normal_at(const Heightfield& field, double x, double y) {
-  const int i = std::clamp(int(std::floor(x)), 0, field.width() - 2), j = std::clamp(int(std::floor(y)), 0, field.height() - 2);
+  const int i = std::clamp(int(std::floor(x)), 0, field.width() - 2),
+            j = std::clamp(int(std::floor(y)), 0, field.height() - 2);
   const double a = std::clamp(x - i, 0.0, 1.0), b = std::clamp(y - j, 0.0, 1.0);
   std::array<double, 3> n{0, 0, 0};
   const double weights[4] = {(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b};

@@ -18,10 +18,10 @@ struct MeshTiling {
 MeshTiling mesh_tiling(int width, int height, int tile_quads);
 
 struct LodMesh {
-  double error_bound = 0.0;      // what was asked, metres
-  std::vector<TileMesh> tiles;   // row-major, tile_y * nx + tile_x
-  double max_error() const;      // the largest measured tile error
-  std::size_t triangles() const; // surface triangles, skirts not counted
+  double error_bound = 0.0;       // what was asked, metres
+  std::vector<TileMesh> tiles;    // row-major, tile_y * nx + tile_x
+  double max_error() const;       // the largest measured tile error
+  std::size_t triangles() const;  // surface triangles, skirts not counted
 };
 
 // Blocks until the field's samples of a rectangle are filled in: lets meshing

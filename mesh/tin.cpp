@@ -27,7 +27,8 @@ namespace {
 struct Kernel : CGAL::Exact_predicates_inexact_constructions_kernel {
   struct Side_of_oriented_circle_2 {
     CGAL::Oriented_side operator()(const Point_2& p, const Point_2& q, const Point_2& r, const Point_2& t) const {
-      const CGAL::Oriented_side side = CGAL::Exact_predicates_inexact_constructions_kernel::Side_of_oriented_circle_2()(p, q, r, t);
+      const CGAL::Oriented_side side =
+          CGAL::Exact_predicates_inexact_constructions_kernel::Side_of_oriented_circle_2()(p, q, r, t);
       return side == CGAL::ON_ORIENTED_BOUNDARY ? CGAL::ON_NEGATIVE_SIDE : side;
     }
   };
@@ -52,7 +53,9 @@ struct VertexInfo {
 };
 
 using VertexBase = CGAL::Triangulation_vertex_base_with_info_2<VertexInfo, Kernel>;
-using FaceBase = CGAL::Constrained_triangulation_face_base_2<Kernel, CGAL::Triangulation_face_base_with_info_2<FaceCandidate, Kernel>>;
+using FaceBase =
+    CGAL::Constrained_triangulation_face_base_2<Kernel,
+                                                CGAL::Triangulation_face_base_with_info_2<FaceCandidate, Kernel>>;
 using Tds = CGAL::Triangulation_data_structure_2<VertexBase, FaceBase>;
 // Exact_predicates_tag: road outlines are constraints; outlines that cross are refused before meshing,
 // and a vertex count check below catches any intersection this tag would construct.
@@ -70,13 +73,15 @@ bool operator<(const QueueEntry& a, const QueueEntry& b) {
 }
 
 void check_border(const std::vector<BorderPoint>& side, int length, const char* name) {
-  const bool sorted = std::is_sorted(side.begin(), side.end(), [](const BorderPoint& a, const BorderPoint& b) { return a.t < b.t; });
+  const bool sorted =
+      std::is_sorted(side.begin(), side.end(), [](const BorderPoint& a, const BorderPoint& b) { return a.t < b.t; });
   if (side.size() < 2 || side.front().t != 0.0 || side.back().t != double(length - 1) || !sorted)
     throw std::invalid_argument(std::string("triangulate_tile: bad ") + name + " border");
 }
 
 // The largest error of a side's samples outside holes against its kept points.
-double side_error(std::span<const float> heights, const std::vector<BorderPoint>& kept, const std::function<bool(double)>& in_hole) {
+double side_error(std::span<const float> heights, const std::vector<BorderPoint>& kept,
+                  const std::function<bool(double)>& in_hole) {
   double worst = 0.0;
   for (std::size_t s = 1; s < kept.size(); ++s) {
     const BorderPoint a = kept[s - 1], b = kept[s];
@@ -127,7 +132,8 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
       return p[0] >= ox && p[0] <= ox + w - 1 && p[1] >= oy && p[1] <= oy + h - 1;
     };
     auto on_one_side = [&](const std::array<double, 3>& p, const std::array<double, 3>& q) {
-      return (p[0] == q[0] && (p[0] == ox || p[0] == ox + w - 1)) || (p[1] == q[1] && (p[1] == oy || p[1] == oy + h - 1));
+      return (p[0] == q[0] && (p[0] == ox || p[0] == ox + w - 1)) ||
+             (p[1] == q[1] && (p[1] == oy || p[1] == oy + h - 1));
     };
     for (std::size_t i = 0, n = loop.size(); i < n; ++i) {
       const auto& p = loop[i];
@@ -160,7 +166,8 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
     }
     FaceCandidate& info = f->info();
     info.stamp = next_stamp++;
-    info.in_hole = rim && !near.empty() && in_hole((p[0][0] + p[1][0] + p[2][0]) / 3, (p[0][1] + p[1][1] + p[2][1]) / 3);
+    info.in_hole =
+        rim && !near.empty() && in_hole((p[0][0] + p[1][0] + p[2][0]) / 3, (p[0][1] + p[1][1] + p[2][1]) / 3);
     if (info.in_hole) {
       info.error = 0.0;
       return;
@@ -215,8 +222,10 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
   // The surface: faces outside holes, and only the vertices they use.
   std::vector<Cdt::Face_handle> faces;
   for (auto f : cdt.finite_face_handles())
-    if (!f->info().in_hole) faces.push_back(f);
-    else out.has_holes = true;
+    if (!f->info().in_hole)
+      faces.push_back(f);
+    else
+      out.has_holes = true;
   for (auto v : cdt.finite_vertex_handles()) v->info().index = 0;
   for (auto f : faces)
     for (int k = 0; k < 3; ++k) f->vertex(k)->info().index = 1;
@@ -247,7 +256,8 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
     line.clear();
     const int n = horizontal ? w : h;
     for (int k = 0; k < n; ++k)
-      line.push_back(horizontal ? field.at(samples.x0 + k, samples.y0 + fixed) : field.at(samples.x0 + fixed, samples.y0 + k));
+      line.push_back(horizontal ? field.at(samples.x0 + k, samples.y0 + fixed)
+                                : field.at(samples.x0 + fixed, samples.y0 + k));
     std::function<bool(double)> hole;
     if (!near.empty()) hole = [&](double t) { return horizontal ? in_hole(t, fixed) : in_hole(fixed, t); };
     return side_error(line, kept, hole);

@@ -56,12 +56,12 @@ using Triangle = std::array<std::uint32_t, 3>;
 
 struct TileMesh {
   int tile_x = 0, tile_y = 0;
-  Rect samples;             // the samples covered; border rows and columns are shared with neighbours
-  double max_error = 0.0;   // true largest |height - surface| over `samples`, metres
+  Rect samples;                     // the samples covered; border rows and columns are shared with neighbours
+  double max_error = 0.0;           // true largest |height - surface| over `samples`, metres
   std::vector<TinVertex> vertices;  // surface vertices sorted by (y, x), then skirt vertices
   std::vector<Triangle> triangles;  // counter-clockwise seen from above; surface first, then skirts
   std::size_t surface_vertices = 0, surface_triangles = 0;
-  bool has_holes = false;           // some triangles were cut away for a hole
+  bool has_holes = false;  // some triangles were cut away for a hole
 };
 
 // The points kept on each side of a tile, ascending, both ends included.
@@ -94,8 +94,8 @@ std::vector<int> simplify_profile(std::span<const float> heights, double max_err
 // samples outside holes.
 // Kept samples' heights are on `grid` (crossings are kept as given).
 std::vector<BorderPoint> simplify_side(std::span<const float> heights, std::span<const BorderPoint> crossings,
-                                       const std::function<bool(double)>& in_hole, double max_error, double* error = nullptr,
-                                       HeightGrid grid = {});
+                                       const std::function<bool(double)>& in_hole, double max_error,
+                                       double* error = nullptr, HeightGrid grid = {});
 
 // Greedy-insertion triangulation of one tile (Garland & Heckbert): starting
 // from the border vertices, the interior sample of largest vertical error is

@@ -53,9 +53,13 @@ std::vector<BorderPoint> simplify_side(std::span<const float> heights, std::span
   st.reserve(std::size_t(n) + crossings.size());
   std::size_t c = 0;
   for (int k = 0; k < n; ++k) {
-    for (; c < crossings.size() && crossings[c].t < double(k); ++c) st.push_back({crossings[c].t, crossings[c].z, crossings[c].z, true});
-    if (c < crossings.size() && crossings[c].t == double(k)) st.push_back({double(k), crossings[c].z, crossings[c].z, true}), ++c;
-    else st.push_back({double(k), double(heights[std::size_t(k)]), double(grid.snap(heights[std::size_t(k)])), k == 0 || k == n - 1});
+    for (; c < crossings.size() && crossings[c].t < double(k); ++c)
+      st.push_back({crossings[c].t, crossings[c].z, crossings[c].z, true});
+    if (c < crossings.size() && crossings[c].t == double(k))
+      st.push_back({double(k), crossings[c].z, crossings[c].z, true}), ++c;
+    else
+      st.push_back({double(k), double(heights[std::size_t(k)]), double(grid.snap(heights[std::size_t(k)])),
+                    k == 0 || k == n - 1});
   }
   std::vector<char> keep(st.size(), 0);
   auto interpolate_error = [&](std::size_t a, std::size_t b, std::size_t k) {
@@ -101,7 +105,8 @@ std::vector<BorderPoint> simplify_side(std::span<const float> heights, std::span
 Holes::Holes(std::vector<std::vector<std::array<double, 3>>> l) : loops(std::move(l)) {
   for (const auto& loop : loops) {
     std::array<double, 4> b{1e300, 1e300, -1e300, -1e300};
-    for (const auto& p : loop) b = {std::min(b[0], p[0]), std::min(b[1], p[1]), std::max(b[2], p[0]), std::max(b[3], p[1])};
+    for (const auto& p : loop)
+      b = {std::min(b[0], p[0]), std::min(b[1], p[1]), std::max(b[2], p[0]), std::max(b[3], p[1])};
     boxes.push_back(b);
   }
 }
@@ -157,7 +162,8 @@ void add_skirt(TileMesh& tile, float depth) {
     const auto& t = tile.triangles[k];
     for (int e = 0; e < 3; ++e) {
       const std::uint32_t a = t[std::size_t(e)], b = t[std::size_t((e + 1) % 3)];
-      if (uses[{std::min(a, b), std::max(a, b)}] == 1 && (side_of(tile.vertices[a]) & side_of(tile.vertices[b])) != 0) edges.push_back({a, b});
+      if (uses[{std::min(a, b), std::max(a, b)}] == 1 && (side_of(tile.vertices[a]) & side_of(tile.vertices[b])) != 0)
+        edges.push_back({a, b});
     }
   }
   std::sort(edges.begin(), edges.end());

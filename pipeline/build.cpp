@@ -84,20 +84,24 @@ void landscape_stage(Build& b) {
   const WorldSpec& spec = b.spec;
   if (spec.exports.landscape_tiles) {
     auto& tiling = b.landscape.tiling;
-    tiling = exporters::landscape_tiling(spec.width, spec.height, *spec.exports.landscape_tiles, "/export/landscape/tiles");
+    tiling =
+        exporters::landscape_tiling(spec.width, spec.height, *spec.exports.landscape_tiles, "/export/landscape/tiles");
     if (tiling->nx * tiling->tile_width != spec.width || tiling->ny * tiling->tile_height != spec.height)
-      b.manifest.notes.push_back("landscape/tiles cover the first " + std::to_string(tiling->nx * tiling->tile_width) + " x " +
-                                 std::to_string(tiling->ny * tiling->tile_height) + " samples (north-west corner) of " +
-                                 std::to_string(spec.width) + " x " + std::to_string(spec.height));
+      b.manifest.notes.push_back("landscape/tiles cover the first " + std::to_string(tiling->nx * tiling->tile_width) +
+                                 " x " + std::to_string(tiling->ny * tiling->tile_height) +
+                                 " samples (north-west corner) of " + std::to_string(spec.width) + " x " +
+                                 std::to_string(spec.height));
   }
   std::vector<std::string> names;
   for (const auto& bt : spec.biotopes) names.push_back(bt.name);
-  exporters::write_landscape(b.out, b.terrain.heights, b.landscape.encoding, names, b.terrain.layers, b.landscape.tiling, b.progress());
+  exporters::write_landscape(b.out, b.terrain.heights, b.landscape.encoding, names, b.terrain.layers,
+                             b.landscape.tiling, b.progress());
   if (!b.roads.empty()) {  // a mask of its own, outside the biotope weights (north row first, like them)
     const int w = spec.width, h = spec.height;
     std::vector<std::uint8_t> image(b.roads.mask.size());
     for (int r = 0; r < h; ++r)
-      std::copy_n(b.roads.mask.data() + std::size_t(mesh::grid_row(r, h)) * std::size_t(w), w, image.data() + std::size_t(r) * std::size_t(w));
+      std::copy_n(b.roads.mask.data() + std::size_t(mesh::grid_row(r, h)) * std::size_t(w), w,
+                  image.data() + std::size_t(r) * std::size_t(w));
     b.out.write("landscape/layers/road_mask.png", exporters::encode_png_gray8(w, h, image));
   }
 }
@@ -107,7 +111,8 @@ void meshes_stage(Build& b) {
   const MeshesSpec& ms = spec.exports.meshes;
   TerrainMeshOptions& o = b.meshes.options;
   for (const auto& l : ms.lods)
-    o.lods.push_back({l.max_error, l.max_triangles ? std::optional<std::size_t>(std::size_t(*l.max_triangles)) : std::nullopt});
+    o.lods.push_back(
+        {l.max_error, l.max_triangles ? std::optional<std::size_t>(std::size_t(*l.max_triangles)) : std::nullopt});
   if (o.lods.empty()) o.lods = default_lods(b.terrain.heights);
   o.skirt_depth = float(ms.skirt_depth);
   o.draco = ms.draco && !b.options.no_draco;
@@ -119,7 +124,8 @@ void meshes_stage(Build& b) {
   o.base_color_png = [&](int lod) {
     int side = 256;
     while (side < 2048 && 2 * side <= (std::max(spec.width, spec.height) - 1) >> lod) side *= 2;
-    return exporters::encode_png_rgb8(side, side, exporters::biotope_color_texture(b.terrain.heights, colors, b.terrain.layers, side));
+    return exporters::encode_png_rgb8(
+        side, side, exporters::biotope_color_texture(b.terrain.heights, colors, b.terrain.layers, side));
   };
   const auto lods = build_terrain_meshes(b.terrain.heights, o, kGenerator, b.progress());
   for (std::size_t k = 0; k < lods.size(); ++k) {
@@ -139,13 +145,14 @@ void meshes_stage(Build& b) {
   b.out.write("roads/roads.json", exporters::roads_json(b.roads.roads));
   b.manifest.roads_mesh = "meshes/roads.glb";
   for (const auto& r : b.roads.roads)
-    b.manifest.roads.push_back({r.params.name, r.params.planner, r.length, r.params.width, r.params.max_grade, r.profile_max_grade,
-                                r.max_cut, r.max_fill, r.mesh.triangles.size()});
+    b.manifest.roads.push_back({r.params.name, r.params.planner, r.length, r.params.width, r.params.max_grade,
+                                r.profile_max_grade, r.max_cut, r.max_fill, r.mesh.triangles.size()});
 }
 
 void scatter_stage(Build& b) {
   const exporters::LandscapeSurface ground(b.terrain.heights, b.landscape.encoding, b.manifest.landscape);
-  const auto sc = run_scatter(b.spec, std::move(b.assets), b.terrain, ground, b.meshes.lod0_glb, b.meshes.roads_glb, b.progress());
+  const auto sc =
+      run_scatter(b.spec, std::move(b.assets), b.terrain, ground, b.meshes.lod0_glb, b.meshes.roads_glb, b.progress());
   write_scatter_files(b.out, b.spec, sc, b.meshes.options.draco, b.manifest);
   b.scatter = {preview_dots(sc), rejected_dots(sc)};
 }
@@ -153,8 +160,8 @@ void scatter_stage(Build& b) {
 void previews_stage(Build& b) {
   std::vector<std::array<std::uint8_t, 3>> colors;
   for (const auto& bt : b.spec.biotopes) colors.push_back(bt.color);
-  exporters::write_previews(b.out, b.terrain.heights, colors, b.terrain.layers, b.spec.exports.preview_max_size, b.roads.mask,
-                            b.scatter.placed, b.scatter.rejected);
+  exporters::write_previews(b.out, b.terrain.heights, colors, b.terrain.layers, b.spec.exports.preview_max_size,
+                            b.roads.mask, b.scatter.placed, b.scatter.rejected);
 }
 
 // The same checks `worldsmith qa` runs, on the files as written, with every finding an error.
@@ -167,22 +174,24 @@ void qa_stage(Build& b) {
   auto& qa = b.qa;
   qa.resize(paths.size());
   std::vector<std::string> bytes(paths.size());  // each file read once, for its checks and the road seams
-  tbb::parallel_for(std::size_t(0), qa.size(), [&](std::size_t k) { bytes[k] = exporters::read_file_bytes(b.out.root() + "/" + paths[k]); });
+  tbb::parallel_for(std::size_t(0), qa.size(),
+                    [&](std::size_t k) { bytes[k] = exporters::read_file_bytes(b.out.root() + "/" + paths[k]); });
   tbb::parallel_for(std::size_t(0), qa.size(), [&](std::size_t k) {
     qa::Rules rules = qa::profile("strict").base;
     rules.mesh.require_normals = rules.mesh.require_texcoords = true;
     const bool tile = k < info.meshes.size();
     if (!tile) rules.max_boundary_loops = 1;  // a road mesh: one outline per road
     if (info.instances_mesh && paths[k] == *info.instances_mesh) {
-      rules.mesh.require_texcoords = false;  // the assets carry no textures
+      rules.mesh.require_texcoords = false;                                // the assets carry no textures
       rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();  // grass blades are open cards
     }
     qa[k] = qa::check_file(bytes[k], paths[k], b.out.root(), rules, tile ? &b.terrain.heights : nullptr);
   });
   if (info.roads_mesh) {
     const std::string& road_bytes = bytes[info.meshes.size()];  // roads.glb follows the terrain files
-    tbb::parallel_for(std::size_t(0), info.meshes.size(),
-                      [&](std::size_t k) { qa[k].file_checks.push_back(qa::road_seams(bytes[k], road_bytes, paths[k])); });
+    tbb::parallel_for(std::size_t(0), info.meshes.size(), [&](std::size_t k) {
+      qa[k].file_checks.push_back(qa::road_seams(bytes[k], road_bytes, paths[k]));
+    });
   }
   b.out.write("qa/report.json", qa::qa_json(qa));
   b.out.write("qa/report.html", qa::qa_html(qa));
@@ -235,7 +244,8 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   // The Landscape's components and the mesh tiles follow from the size alone; the roads' holes are split on the tiles.
   b.landscape.layout = *exporters::landscape_layout(spec.width, spec.height);
   const auto& l = b.landscape.layout;
-  b.meshes.options.tile_quads = spec.exports.meshes.tile_quads.value_or(default_tile_quads(l.quads_per_section * l.sections_per_component));
+  b.meshes.options.tile_quads =
+      spec.exports.meshes.tile_quads.value_or(default_tile_quads(l.quads_per_section * l.sections_per_component));
   for (const BuildStage& stage : build_stages()) {
     if (!stage.runs(spec)) continue;
     log.stage_begin(stage.name);

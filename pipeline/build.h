@@ -10,7 +10,7 @@ namespace worldsmith::pipeline {
 
 struct BuildOptions {
   std::string out_dir = "out";
-  int tile_size = 256;  // samples per terrain tile side; never changes the output
+  int tile_size = 256;    // samples per terrain tile side; never changes the output
   bool no_draco = false;  // overrides the spec's export.meshes.draco
 };
 

@@ -38,16 +38,20 @@ void Log::emit_progress(double fraction, bool final) {
     last_ = now;
     const int width = 30, filled = int(fraction * width);
     const double eta = fraction > 0.01 ? elapsed * (1.0 - fraction) / fraction : 0.0;
-    std::fprintf(stderr, "\r%-10s [%s%s] %3d%%  ETA %5.1fs", stage_.c_str(), std::string(std::size_t(filled), '#').c_str(),
-                 std::string(std::size_t(width - filled), '.').c_str(), int(fraction * 100.0), eta);
+    std::fprintf(stderr, "\r%-10s [%s%s] %3d%%  ETA %5.1fs", stage_.c_str(),
+                 std::string(std::size_t(filled), '#').c_str(), std::string(std::size_t(width - filled), '.').c_str(),
+                 int(fraction * 100.0), eta);
     if (final) std::fprintf(stderr, "\n");
     return;
   }
   if (decile == last_decile_ || decile >= 10) return;
   last_decile_ = decile;
   if (format_ == LogFormat::json)
-    std::fprintf(stderr, "%s\n",
-                 nlohmann::json{{"event", "progress"}, {"stage", stage_}, {"fraction", decile / 10.0}, {"elapsed_s", elapsed}}.dump().c_str());
+    std::fprintf(
+        stderr, "%s\n",
+        nlohmann::json{{"event", "progress"}, {"stage", stage_}, {"fraction", decile / 10.0}, {"elapsed_s", elapsed}}
+            .dump()
+            .c_str());
   else
     std::fprintf(stderr, "%s: %d%%\n", stage_.c_str(), decile * 10);
 }
@@ -56,7 +60,8 @@ void Log::stage_end(double seconds) {
   std::lock_guard lock(mutex_);
   if (quiet_) return;
   if (format_ == LogFormat::json)
-    std::fprintf(stderr, "%s\n", nlohmann::json{{"event", "stage_end"}, {"stage", stage_}, {"seconds", seconds}}.dump().c_str());
+    std::fprintf(stderr, "%s\n",
+                 nlohmann::json{{"event", "stage_end"}, {"stage", stage_}, {"seconds", seconds}}.dump().c_str());
   else if (tty_) {
     emit_progress(1.0, true);
     std::fprintf(stderr, "%s: done in %.2f s\n", stage_.c_str(), seconds);

@@ -32,9 +32,12 @@ int main(int argc, char** argv) {
   CLI::App* build = app.add_subcommand("build", "Build a world (the embedded default world when SPEC is omitted).");
   build->add_option("SPEC", spec_path, "World spec (JSON)");
   build->add_option("-o,--out", out_dir, "Output directory")->required();
-  build->add_option("--threads", threads, "Worker threads (0 = all cores); never changes the output")->check(CLI::Range(0, 1024));
-  build->add_option("--tile-size", tile_size, "Terrain tile size in samples; never changes the output")->check(CLI::Range(16, 8192));
-  build->add_option("--log-format", log_format, "Progress and messages on stderr")->check(CLI::IsMember({"text", "json"}));
+  build->add_option("--threads", threads, "Worker threads (0 = all cores); never changes the output")
+      ->check(CLI::Range(0, 1024));
+  build->add_option("--tile-size", tile_size, "Terrain tile size in samples; never changes the output")
+      ->check(CLI::Range(16, 8192));
+  build->add_option("--log-format", log_format, "Progress and messages on stderr")
+      ->check(CLI::IsMember({"text", "json"}));
   build->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
   build->add_flag("--no-draco", no_draco, "Terrain meshes with plain accessors instead of KHR_draco_mesh_compression");
 
@@ -47,23 +50,31 @@ int main(int argc, char** argv) {
   mesh_cmd->add_option("--z-range", z_range, "Metres for values 0 and 65535")->expected(2)->required();
   mesh_cmd->add_option("--spacing", mesh.spacing, "Metres between samples (default 1)");
   auto* error_opt = mesh_cmd->add_option("--max-error", max_error, "LOD0's maximum vertical error, metres");
-  auto* budget_opt = mesh_cmd->add_option("--max-triangles", max_triangles, "LOD0's triangle budget")->check(CLI::PositiveNumber);
+  auto* budget_opt =
+      mesh_cmd->add_option("--max-triangles", max_triangles, "LOD0's triangle budget")->check(CLI::PositiveNumber);
   error_opt->excludes(budget_opt);
   mesh_cmd->add_option("--lods", mesh.lods, "Errors of LOD1, LOD2, ... in metres")->delimiter(',');
   mesh_cmd->add_option("--tile", mesh.tile, "Quads per tile side (default 512)")->check(CLI::Range(1, 1 << 20));
-  mesh_cmd->add_option("--skirt", mesh.skirt, "Skirt depth in metres below tile borders (default none)")->check(CLI::Range(0.0f, 1e6f));
-  mesh_cmd->add_option("--threads", threads, "Worker threads (0 = all cores); never changes the output")->check(CLI::Range(0, 1024));
+  mesh_cmd->add_option("--skirt", mesh.skirt, "Skirt depth in metres below tile borders (default none)")
+      ->check(CLI::Range(0.0f, 1e6f));
+  mesh_cmd->add_option("--threads", threads, "Worker threads (0 = all cores); never changes the output")
+      ->check(CLI::Range(0, 1024));
   mesh_cmd->add_flag("--no-draco", no_draco, "Plain accessors instead of KHR_draco_mesh_compression");
   mesh_cmd->add_option("-o,--out", mesh.out, "Output .glb (LOD k > 0 beside it as <name>_lod<k>.glb)")->required();
-  mesh_cmd->add_option("--log-format", log_format, "Progress and messages on stderr")->check(CLI::IsMember({"text", "json"}));
+  mesh_cmd->add_option("--log-format", log_format, "Progress and messages on stderr")
+      ->check(CLI::IsMember({"text", "json"}));
   mesh_cmd->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
 
   pipeline::QaCommand qa;
   std::vector<double> qa_z_range;
-  CLI::App* qa_cmd = app.add_subcommand("qa", "Check glTF/GLB meshes (files or directories); exit 0 all pass, 1 an error finding, 2 a file unreadable (after the report).");
+  CLI::App* qa_cmd = app.add_subcommand("qa",
+                                        "Check glTF/GLB meshes (files or directories); exit 0 all pass, 1 an error "
+                                        "finding, 2 a file unreadable (after the report).");
   qa_cmd->add_option("FILE_OR_DIR", qa.inputs, "glTF or GLB files, or directories searched for them")->required();
-  qa_cmd->add_option("--rules", qa.rules, "Rules file (JSON): severities, thresholds, overrides by path glob (docs/qa.md)");
-  auto* qa_heightmap = qa_cmd->add_option("--heightmap", qa.heightmap, "Source heightmap (16-bit PNG or .r16) for the true error of every LOD");
+  qa_cmd->add_option("--rules", qa.rules,
+                     "Rules file (JSON): severities, thresholds, overrides by path glob (docs/qa.md)");
+  auto* qa_heightmap = qa_cmd->add_option("--heightmap", qa.heightmap,
+                                          "Source heightmap (16-bit PNG or .r16) for the true error of every LOD");
   auto* qa_range = qa_cmd->add_option("--z-range", qa_z_range, "Metres for heightmap values 0 and 65535")->expected(2);
   qa_heightmap->needs(qa_range);
   qa_range->needs(qa_heightmap);
@@ -72,7 +83,8 @@ int main(int argc, char** argv) {
   qa_cmd->add_option("-o,--out", qa.out_dir, "Directory for report.json and report.html");
   qa_cmd->add_option("--junit", qa.junit, "JUnit XML report: one test case per file");
   qa_cmd->add_option("--threads", threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
-  qa_cmd->add_option("--log-format", log_format, "Progress and messages on stderr")->check(CLI::IsMember({"text", "json"}));
+  qa_cmd->add_option("--log-format", log_format, "Progress and messages on stderr")
+      ->check(CLI::IsMember({"text", "json"}));
   qa_cmd->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
 
   CLI::App* validate = app.add_subcommand("validate", "Check a world spec completely without building it.");
@@ -92,12 +104,14 @@ int main(int argc, char** argv) {
   }
 
   if (*mesh_cmd && error_opt->count() + budget_opt->count() != 1) {
-    std::fprintf(stderr, "worldsmith: mesh needs --max-error M or --max-triangles N\nRun 'worldsmith mesh --help' for usage.\n");
+    std::fprintf(
+        stderr, "worldsmith: mesh needs --max-error M or --max-triangles N\nRun 'worldsmith mesh --help' for usage.\n");
     return 2;
   }
 
   std::unique_ptr<tbb::global_control> pool;
-  if (threads > 0) pool = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+  if (threads > 0)
+    pool = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
   try {
     if (*qa_cmd) {
       if (qa_z_range.size() == 2) qa.z_min = qa_z_range[0], qa.z_max = qa_z_range[1];
@@ -113,9 +127,11 @@ int main(int argc, char** argv) {
       pipeline::run_mesh_command(mesh, log);
       return 0;
     }
-    const pipeline::WorldSpec spec = spec_path.empty() ? pipeline::default_world_spec() : pipeline::load_world_spec(spec_path);
+    const pipeline::WorldSpec spec =
+        spec_path.empty() ? pipeline::default_world_spec() : pipeline::load_world_spec(spec_path);
     if (*validate) {
-      std::printf("%s: valid (%d x %d samples, %zu biotopes)\n", spec_path.c_str(), spec.width, spec.height, spec.biotopes.size());
+      std::printf("%s: valid (%d x %d samples, %zu biotopes)\n", spec_path.c_str(), spec.width, spec.height,
+                  spec.biotopes.size());
       return 0;
     }
     pipeline::Log log(log_format == "json" ? pipeline::LogFormat::json : pipeline::LogFormat::text, quiet);

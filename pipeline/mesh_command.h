@@ -18,7 +18,7 @@ struct MeshCommand {
   int tile = 0;              // quads per tile; 0 = 512
   float skirt = 0.0f;
   bool draco = true;
-  std::string out;           // LOD0's file; LOD k goes to <stem>_lod<k>.glb beside it
+  std::string out;  // LOD0's file; LOD k goes to <stem>_lod<k>.glb beside it
 };
 
 // Checks the options and the image (InputError on anything wrong), meshes,

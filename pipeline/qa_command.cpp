@@ -21,14 +21,16 @@ namespace fs = std::filesystem;
 int run_qa_command(const QaCommand& c, Log& log) {
   const qa::RuleSet rules = c.rules ? qa::read_rules(*c.rules) : qa::profile("default");
   // Each file with the path its rules' globs match: relative to the directory it was found in.
-  struct Input { std::string path, relative; };
+  struct Input {
+    std::string path, relative;
+  };
   std::vector<Input> files;
   for (const auto& in : c.inputs) {
     std::error_code ec;
     if (fs::is_directory(in, ec)) {
       std::vector<Input> found;
-      for (auto it = fs::recursive_directory_iterator(in, fs::directory_options::skip_permission_denied, ec); !ec && it != fs::recursive_directory_iterator();
-           it.increment(ec)) {
+      for (auto it = fs::recursive_directory_iterator(in, fs::directory_options::skip_permission_denied, ec);
+           !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
         std::string ext = it->path().extension().string();
         std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
         if (it->is_regular_file(ec) && (ext == ".glb" || ext == ".gltf"))
@@ -52,14 +54,16 @@ int run_qa_command(const QaCommand& c, Log& log) {
     field = mesh::Heightfield(h.width, h.height, c.spacing, 0.0, 0.0);
     for (int row = 0; row < h.height; ++row)  // row 0 is the north edge
       for (int i = 0; i < h.width; ++i)
-        field.at(i, mesh::grid_row(row, h.height)) = exporters::heightmap_metres(h.values[std::size_t(row) * std::size_t(h.width) + std::size_t(i)], c.z_min, c.z_max);
+        field.at(i, mesh::grid_row(row, h.height)) = exporters::heightmap_metres(
+            h.values[std::size_t(row) * std::size_t(h.width) + std::size_t(i)], c.z_min, c.z_max);
   }
   log.stage_begin("qa");
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<qa::FileReport> reports(files.size());
   std::atomic<std::size_t> done{0};
   tbb::parallel_for(std::size_t(0), files.size(), std::size_t(1), [&](std::size_t k) {
-    reports[k] = qa::check_file_or_report(files[k].path, files[k].path, rules.for_path(files[k].relative), c.heightmap ? &field : nullptr);
+    reports[k] = qa::check_file_or_report(files[k].path, files[k].path, rules.for_path(files[k].relative),
+                                          c.heightmap ? &field : nullptr);
     log.progress(double(++done) / double(files.size()));
   });
   log.stage_end(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -14,9 +14,12 @@ namespace {
 
 const char* planner_name(RoadPlanner p) {
   switch (p) {
-    case RoadPlanner::astar: return "astar";
-    case RoadPlanner::thesis: return "thesis";
-    default: return "manual";
+    case RoadPlanner::astar:
+      return "astar";
+    case RoadPlanner::thesis:
+      return "thesis";
+    default:
+      return "manual";
   }
 }
 
@@ -41,7 +44,8 @@ std::vector<roads::Vec2> manual_points(const RoadSpec& r, std::size_t index) {
   auto guide = [&](const roads::Vec2& end, const roads::Vec2& next, std::uint32_t which) {
     const std::uint32_t h = terrain::hash3(std::uint32_t(r.seed), std::uint32_t(index), which);
     const double angle = double(h) / 4294967296.0 * 2.0 * 3.14159265358979323846;
-    const double len = r.tangent_jitter * double(terrain::hash3(std::uint32_t(r.seed), std::uint32_t(index), which + 2)) / 4294967296.0;
+    const double len = r.tangent_jitter *
+                       double(terrain::hash3(std::uint32_t(r.seed), std::uint32_t(index), which + 2)) / 4294967296.0;
     return roads::Vec2{2 * end[0] - next[0] + len * std::cos(angle), 2 * end[1] - next[1] + len * std::sin(angle)};
   };
   p.insert(p.begin(), guide(p[0], p[1], 0));
@@ -51,7 +55,8 @@ std::vector<roads::Vec2> manual_points(const RoadSpec& r, std::size_t index) {
 
 // Marks a road's deck in the mask of existing roads.
 void mark_existing(const roads::Road& road, const mesh::Heightfield& f, std::vector<std::uint8_t>& existing) {
-  roads::for_each_deck_sample(road, f, 0.0, [&](int x, int y) { existing[std::size_t(y) * std::size_t(f.width()) + std::size_t(x)] = 1; });
+  roads::for_each_deck_sample(
+      road, f, 0.0, [&](int x, int y) { existing[std::size_t(y) * std::size_t(f.width()) + std::size_t(x)] = 1; });
 }
 
 // The road's control points cut where its spline runs across an earlier
@@ -59,7 +64,8 @@ void mark_existing(const roads::Road& road, const mesh::Heightfield& f, std::vec
 // ends one piece in the middle of that deck and starts the next there.
 // Control points within a road width of a cut are left out, so the pieces
 // arrive without kinks.
-std::vector<std::vector<roads::Vec2>> split_at_crossings(const std::vector<roads::Vec2>& points, const roads::SplineOptions& options,
+std::vector<std::vector<roads::Vec2>> split_at_crossings(const std::vector<roads::Vec2>& points,
+                                                         const roads::SplineOptions& options,
                                                          const std::vector<roads::Road>& earlier, double width) {
   if (earlier.empty()) return {points};
   const roads::CatmullRom spline(points, options);
@@ -109,7 +115,8 @@ std::vector<std::vector<roads::Vec2>> split_at_crossings(const std::vector<roads
 
 }  // namespace
 
-RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain, int tile_quads, const std::function<void(double)>& progress) {
+RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain, int tile_quads,
+                               const std::function<void(double)>& progress) {
   RoadNetwork net;
   if (spec.roads.empty()) return net;
   mesh::Heightfield& f = terrain.heights;
@@ -141,7 +148,10 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
         roads::PlanInputs in{&f, penalty, existing};
         const std::vector<roads::Vec2> through(rs.points.begin(), rs.points.end());
         // 16 headings first; a steep world may need the finer masks to find its switchbacks.
-        const std::vector<int> masks = rs.headings ? std::vector<int>{*rs.headings == 16 ? 2 : *rs.headings == 32 ? 3 : *rs.headings == 48 ? 4 : 5}
+        const std::vector<int> masks = rs.headings ? std::vector<int>{*rs.headings == 16   ? 2
+                                                                      : *rs.headings == 32 ? 3
+                                                                      : *rs.headings == 48 ? 4
+                                                                                           : 5}
                                                    : std::vector<int>{2, 3, 4, 5};
         for (std::size_t m = 0; m < masks.size(); ++m) {
           c.mask = masks[m];
@@ -188,8 +198,10 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
       roads::Road* end_on = on_road(pts[guides ? pts.size() - 2 : pts.size() - 1]);
       if (roads::Road* start_on = on_road(pts[guides ? 1 : 0])) {
         if (end_on)
-          throw InputError(name + ": " + (pieces.size() > 1 ? "has a stretch between roads \"" : "starts on road \"") + start_on->params.name +
-                           "\" and \"" + end_on->params.name + "\"; a stretch of road may meet another road at one end only (it may cross one road, or end on one, but not both: split it in two)");
+          throw InputError(name + ": " + (pieces.size() > 1 ? "has a stretch between roads \"" : "starts on road \"") +
+                           start_on->params.name + "\" and \"" + end_on->params.name +
+                           "\"; a stretch of road may meet another road at one end only (it may cross one road, or end "
+                           "on one, but not both: split it in two)");
         std::reverse(pts.begin(), pts.end());
         end_on = start_on;
       }

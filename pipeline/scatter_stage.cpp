@@ -18,7 +18,9 @@ namespace {
 
 std::array<double, 3> transform(const std::array<double, 16>& m, const float* p) {
   std::array<double, 3> g{};
-  for (int r = 0; r < 3; ++r) g[std::size_t(r)] = m[std::size_t(r)] * p[0] + m[std::size_t(4 + r)] * p[1] + m[std::size_t(8 + r)] * p[2] + m[std::size_t(12 + r)];
+  for (int r = 0; r < 3; ++r)
+    g[std::size_t(r)] =
+        m[std::size_t(r)] * p[0] + m[std::size_t(4 + r)] * p[1] + m[std::size_t(8 + r)] * p[2] + m[std::size_t(12 + r)];
   return exporters::from_gltf(g);
 }
 
@@ -42,7 +44,9 @@ scatter::Asset asset_file(const std::string& path, const std::string& field) {
   scatter::Asset a;
   for (const auto& p : prims) {
     if (!p.defects.empty()) throw InputError(field + ": " + path + ": " + p.name + ": " + p.defects.front());
-    if (p.mode != 4) throw InputError(field + ": " + path + ": " + p.name + ": only triangle primitives can be scattered (mode " + std::to_string(p.mode) + ")");
+    if (p.mode != 4)
+      throw InputError(field + ": " + path + ": " + p.name + ": only triangle primitives can be scattered (mode " +
+                       std::to_string(p.mode) + ")");
     scatter::AssetMesh& m = is_collision_node(p.name) ? a.collision : a.render;
     const auto base = std::uint32_t(m.positions.size());
     const std::size_t n = p.data.vertex_count();
@@ -53,7 +57,8 @@ scatter::Asset asset_file(const std::string& path, const std::string& field) {
       m.positions.push_back({float(w[0]), float(w[1]), float(w[2])});
     }
     for (std::size_t t = 0; t + 2 < p.data.indices.size(); t += 3) {
-      const std::array<std::uint32_t, 3> tri{p.data.indices[t] + base, p.data.indices[t + 1] + base, p.data.indices[t + 2] + base};
+      const std::array<std::uint32_t, 3> tri{p.data.indices[t] + base, p.data.indices[t + 1] + base,
+                                             p.data.indices[t + 2] + base};
       if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) continue;
       m.triangles.push_back(tri);
     }
@@ -111,7 +116,8 @@ std::vector<float> density_map(const WorldSpec& spec, const SpeciesSpec& s, cons
         const double u = (w > 1 ? double(i) / double(w - 1) : 0.0) * double(m.width - 1);
         const int c0 = int(u), c1 = std::min(c0 + 1, m.width - 1);
         const double fu = u - c0;
-        const double val = (1 - fv) * ((1 - fu) * m.at(c0, r0) + fu * m.at(c1, r0)) + fv * ((1 - fu) * m.at(c0, r1) + fu * m.at(c1, r1));
+        const double val = (1 - fv) * ((1 - fu) * m.at(c0, r0) + fu * m.at(c1, r0)) +
+                           fv * ((1 - fu) * m.at(c0, r1) + fu * m.at(c1, r1));
         row[i] *= float(val / 65535.0);
       }
     }
@@ -127,7 +133,8 @@ scatter::TriangleSoup ground_triangles(std::string_view glb, const std::string& 
   for (const auto& p : exporters::read_gltf(glb, name, "")) {
     if (!p.defects.empty()) throw std::runtime_error(name + ": " + p.defects.front());
     const auto base = std::uint32_t(soup.positions.size());
-    for (std::size_t k = 0; k < p.data.vertex_count(); ++k) soup.positions.push_back(transform(p.to_world, p.data.positions.data() + 3 * k));
+    for (std::size_t k = 0; k < p.data.vertex_count(); ++k)
+      soup.positions.push_back(transform(p.to_world, p.data.positions.data() + 3 * k));
     for (std::size_t t = 0; t + 2 < p.data.indices.size(); t += 3) {
       const auto &a = soup.positions[base + p.data.indices[t]], &b = soup.positions[base + p.data.indices[t + 1]],
                  &c = soup.positions[base + p.data.indices[t + 2]];
@@ -147,7 +154,8 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
   for (std::size_t k = 0; k < all.size(); ++k) {
     const SpeciesSpec& s = all[k];
     assets.push_back(load_asset(s, k, spec.source));
-    per_m2.push_back(std::min(s.count ? 2.0 * double(*s.count) / area : s.density / 10000.0, scatter::max_candidates_per_m2(s.rules.spacing)));
+    per_m2.push_back(std::min(s.count ? 2.0 * double(*s.count) / area : s.density / 10000.0,
+                              scatter::max_candidates_per_m2(s.rules.spacing)));
     reach.push_back(s.rules.collide ? assets.back().collision.radius() * s.rules.scale.max : 0.0);
   }
   // Refuse, before any work, what would not fit in memory or would take hours:
@@ -163,19 +171,23 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
     const double own = std::max(s.rules.spacing, 2.0 * reach[k]);
     const double n_own = per_m2[k] * 3.14159265358979 * own * own;
     if (n_own > 2000.0)
-      throw InputError(at + "each candidate would have about " + std::to_string(std::int64_t(n_own)) + " neighbours within " +
-                       std::to_string(own) + " m (twice its collision radius at the largest scale); lower its " + what +
-                       " or its scale");
+      throw InputError(at + "each candidate would have about " + std::to_string(std::int64_t(n_own)) +
+                       " neighbours within " + std::to_string(own) +
+                       " m (twice its collision radius at the largest scale); lower its " + what + " or its scale");
     // Against species placed before it, each candidate visits their instances within reach.
     for (std::size_t t = 0; t < all.size(); ++t) {
-      const bool before = all[t].rules.priority > s.rules.priority || (all[t].rules.priority == s.rules.priority && t < k);
+      const bool before =
+          all[t].rules.priority > s.rules.priority || (all[t].rules.priority == s.rules.priority && t < k);
       if (!before) continue;
-      const double r = std::max({all[t].rules.priority_radius, all[t].rules.spacing_others, s.rules.spacing_others, reach[t] + reach[k]});
-      const double placed = std::min(per_m2[t], 1.16 / (all[t].rules.spacing * all[t].rules.spacing));  // hexagonal packing at most
+      const double r = std::max(
+          {all[t].rules.priority_radius, all[t].rules.spacing_others, s.rules.spacing_others, reach[t] + reach[k]});
+      const double placed =
+          std::min(per_m2[t], 1.16 / (all[t].rules.spacing * all[t].rules.spacing));  // hexagonal packing at most
       const double work = per_m2[k] * area * placed * 3.14159265358979 * r * r;
       if (work > 5.0e9)
-        throw InputError(at + "would test about " + std::to_string(std::int64_t(work)) + " pairs with \"" + all[t].name +
-                         "\" within " + std::to_string(r) + " m (priority_radius, spacing_others or collision radii); lower the " +
+        throw InputError(at + "would test about " + std::to_string(std::int64_t(work)) + " pairs with \"" +
+                         all[t].name + "\" within " + std::to_string(r) +
+                         " m (priority_radius, spacing_others or collision radii); lower the " +
                          "densities or that distance");
     }
   }
@@ -183,8 +195,8 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
 }
 
 ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const terrain::Terrain& terrain,
-                          const exporters::LandscapeSurface& landscape, std::string_view lod0_glb, std::string_view roads_glb,
-                          const std::function<void(double)>& progress) {
+                          const exporters::LandscapeSurface& landscape, std::string_view lod0_glb,
+                          std::string_view roads_glb, const std::function<void(double)>& progress) {
   ScatterOutput out;
   out.assets = std::move(assets);
   scatter::ScatterInput in;
@@ -232,15 +244,20 @@ void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const
   // The UE tables stand on what UE draws (the Landscape); the glTF scene on the meshes.
   std::vector<scatter::Instance> on_landscape = r.instances;
   std::vector<double> mesh_z(r.instances.size());
-  for (std::size_t k = 0; k < on_landscape.size(); ++k) mesh_z[k] = r.instances[k].position[2], on_landscape[k].position[2] = sc.ue_z[k];
+  for (std::size_t k = 0; k < on_landscape.size(); ++k)
+    mesh_z[k] = r.instances[k].position[2], on_landscape[k].position[2] = sc.ue_z[k];
   out.write("scatter/instances.csv", exporters::instances_csv(on_landscape, sc.names, asset_names));
   out.write("scatter/instances_datatable.csv", exporters::instances_datatable_csv(on_landscape, sc.names, asset_names));
   out.write("scatter/instances.json", exporters::instances_json(on_landscape, sc.names, asset_names, mesh_z));
   if (spec.scatter.write_rejected) out.write("scatter/rejected.csv", exporters::rejected_csv(r.rejected, sc.names));
-  json files = {{"csv", "scatter/instances.csv"}, {"datatable_csv", "scatter/instances_datatable.csv"}, {"json", "scatter/instances.json"}};
+  json files = {{"csv", "scatter/instances.csv"},
+                {"datatable_csv", "scatter/instances_datatable.csv"},
+                {"json", "scatter/instances.json"}};
   if (!r.instances.empty()) {
-    const auto glb = exporters::instances_glb(r.instances, sc.names, sc.assets, draco, std::string("worldsmith ") + WORLDSMITH_VERSION);
-    out.write("scatter/instances.glb", std::span(reinterpret_cast<const std::uint8_t*>(glb.bytes.data()), glb.bytes.size()));
+    const auto glb = exporters::instances_glb(r.instances, sc.names, sc.assets, draco,
+                                              std::string("worldsmith ") + WORLDSMITH_VERSION);
+    out.write("scatter/instances.glb",
+              std::span(reinterpret_cast<const std::uint8_t*>(glb.bytes.data()), glb.bytes.size()));
     info.instances_mesh = "scatter/instances.glb";
     files["glb"] = "scatter/instances.glb";
   }
@@ -251,13 +268,22 @@ void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const
     json rejected = json::object();
     for (int reason = 0; reason < scatter::kReasons; ++reason)
       rejected[scatter::reason_name(scatter::Reason(reason))] = st.rejected[std::size_t(reason)];
-    species.push_back({{"name", sc.names[k]}, {"asset", asset_names[k]}, {"priority", spec.scatter.species[k].rules.priority},
-                       {"candidates", st.candidates}, {"placed", st.placed}, {"rejected", rejected},
-                       {"ground_rays", st.ground_rays}, {"collision_rays", st.collision_rays}, {"rounds", st.rounds},
+    species.push_back({{"name", sc.names[k]},
+                       {"asset", asset_names[k]},
+                       {"priority", spec.scatter.species[k].rules.priority},
+                       {"candidates", st.candidates},
+                       {"placed", st.placed},
+                       {"rejected", rejected},
+                       {"ground_rays", st.ground_rays},
+                       {"collision_rays", st.collision_rays},
+                       {"rounds", st.rounds},
                        {"seconds", st.seconds},
-                       {"phase_seconds", {{"candidates", st.phase_seconds[0]}, {"ground", st.phase_seconds[1]},
-                                          {"rules", st.phase_seconds[2]}, {"choice", st.phase_seconds[3]},
-                                          {"keep", st.phase_seconds[4]}}}});
+                       {"phase_seconds",
+                        {{"candidates", st.phase_seconds[0]},
+                         {"ground", st.phase_seconds[1]},
+                         {"rules", st.phase_seconds[2]},
+                         {"choice", st.phase_seconds[3]},
+                         {"keep", st.phase_seconds[4]}}}});
   }
   info.scatter = {{"files", files},
                   {"instances", r.instances.size()},
@@ -269,8 +295,11 @@ void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const
                   {"collision_rays", r.collision_rays},
                   // Instances are absolute: UE centimetres in the Landscape's frame (see ue5.landscape).
                   {"ue5", {{"units", "cm"}, {"axes", "X east, Y south, Z up"}}},
-                  {"ground", {{"csv", "landscape"}, {"datatable_csv", "landscape"},
-                              {"json", "landscape (location_cm); meshes (mesh_z_cm)"}, {"glb", "meshes"}}}};
+                  {"ground",
+                   {{"csv", "landscape"},
+                    {"datatable_csv", "landscape"},
+                    {"json", "landscape (location_cm); meshes (mesh_z_cm)"},
+                    {"glb", "meshes"}}}};
 }
 
 std::vector<exporters::PreviewDot> preview_dots(const ScatterOutput& sc) {
@@ -280,11 +309,13 @@ std::vector<exporters::PreviewDot> preview_dots(const ScatterOutput& sc) {
     const auto b = sc.assets[k].render.bounds();
     footprint[k] = 0.5 * std::max(b[1][0] - b[0][0], b[1][1] - b[0][1]);
     for (int c = 0; c < 3; ++c)  // linear colour to sRGB, brightened so dark foliage shows on the hillshade
-      rgb[k][std::size_t(c)] = std::uint8_t(std::clamp(std::lround(255.0 * std::pow(std::min(1.0, 1.6 * sc.assets[k].color[std::size_t(c)]), 1.0 / 2.2)), 0L, 255L));
+      rgb[k][std::size_t(c)] = std::uint8_t(std::clamp(
+          std::lround(255.0 * std::pow(std::min(1.0, 1.6 * sc.assets[k].color[std::size_t(c)]), 1.0 / 2.2)), 0L, 255L));
   }
   std::vector<std::size_t> order(sc.assets.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return footprint[a] < footprint[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return footprint[a] < footprint[b]; });
   std::vector<exporters::PreviewDot> dots;
   dots.reserve(sc.result.instances.size());
   for (const std::size_t s : order)
@@ -295,11 +326,19 @@ std::vector<exporters::PreviewDot> preview_dots(const ScatterOutput& sc) {
 
 std::vector<exporters::PreviewDot> rejected_dots(const ScatterOutput& sc) {
   // slope, altitude, relative_height, road, spacing, priority, collision, count, no_ground
-  static constexpr std::array<std::array<std::uint8_t, 3>, scatter::kReasons> colour = {{
-      {255, 140, 0}, {150, 60, 200}, {0, 200, 220}, {230, 20, 20}, {255, 230, 0}, {255, 0, 200}, {255, 255, 255}, {120, 120, 120}, {0, 0, 0}}};
+  static constexpr std::array<std::array<std::uint8_t, 3>, scatter::kReasons> colour = {{{255, 140, 0},
+                                                                                         {150, 60, 200},
+                                                                                         {0, 200, 220},
+                                                                                         {230, 20, 20},
+                                                                                         {255, 230, 0},
+                                                                                         {255, 0, 200},
+                                                                                         {255, 255, 255},
+                                                                                         {120, 120, 120},
+                                                                                         {0, 0, 0}}};
   std::vector<exporters::PreviewDot> dots;
   dots.reserve(sc.result.rejected.size());
-  for (const auto& r : sc.result.rejected) dots.push_back({r.position[0], r.position[1], 0.0, colour[std::size_t(r.reason)]});
+  for (const auto& r : sc.result.rejected)
+    dots.push_back({r.position[0], r.position[1], 0.0, colour[std::size_t(r.reason)]});
   return dots;
 }
 

@@ -18,9 +18,9 @@ namespace worldsmith::pipeline {
 
 struct ScatterOutput {
   scatter::ScatterResult result;
-  std::vector<std::string> names;          // per species
-  std::vector<scatter::Asset> assets;      // per species (render mesh for instances.glb)
-  double ground_build_seconds = 0.0;       // reading the meshes and building the Embree scene
+  std::vector<std::string> names;      // per species
+  std::vector<scatter::Asset> assets;  // per species (render mesh for instances.glb)
+  double ground_build_seconds = 0.0;   // reading the meshes and building the Embree scene
   std::size_t ground_triangles = 0;
   // Per instance: the base height (world metres) on what UE draws, for the UE
   // tables. The Landscape as UE triangulates it; on a road deck the higher of
@@ -41,8 +41,8 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec);
 // and places every species on the ground.
 // Instances stand on the meshes (their Instance::position); ue_z puts them on `landscape`.
 ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const terrain::Terrain& terrain,
-                          const exporters::LandscapeSurface& landscape, std::string_view lod0_glb, std::string_view roads_glb,
-                          const std::function<void(double)>& progress = {});
+                          const exporters::LandscapeSurface& landscape, std::string_view lod0_glb,
+                          std::string_view roads_glb, const std::function<void(double)>& progress = {});
 
 // Writes scatter/instances.csv, instances_datatable.csv, instances.json,
 // instances.glb (and rejected.csv when the spec asks) and fills info.scatter.

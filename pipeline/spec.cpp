@@ -42,13 +42,16 @@ std::array<std::uint8_t, 3> parse_color(Obj& o, const std::string& key, std::arr
   if (!v) return def;
   if (v->is_string()) {
     const std::string s = v->get<std::string>();
-    if (s.size() == 7 && s[0] == '#' && std::all_of(s.begin() + 1, s.end(), [](char c) { return std::isxdigit((unsigned char)c) != 0; })) {
+    if (s.size() == 7 && s[0] == '#' &&
+        std::all_of(s.begin() + 1, s.end(), [](char c) { return std::isxdigit((unsigned char)c) != 0; })) {
       unsigned long x = std::stoul(s.substr(1), nullptr, 16);
       return {std::uint8_t(x >> 16), std::uint8_t(x >> 8), std::uint8_t(x)};
     }
-  } else if (v->is_array() && v->size() == 3 &&
-             std::all_of(v->begin(), v->end(), [](const json& c) { return c.is_number_unsigned() && c.get<std::uint64_t>() <= 255; })) {
-    return {std::uint8_t((*v)[0].get<std::uint64_t>()), std::uint8_t((*v)[1].get<std::uint64_t>()), std::uint8_t((*v)[2].get<std::uint64_t>())};
+  } else if (v->is_array() && v->size() == 3 && std::all_of(v->begin(), v->end(), [](const json& c) {
+               return c.is_number_unsigned() && c.get<std::uint64_t>() <= 255;
+             })) {
+    return {std::uint8_t((*v)[0].get<std::uint64_t>()), std::uint8_t((*v)[1].get<std::uint64_t>()),
+            std::uint8_t((*v)[2].get<std::uint64_t>())};
   }
   o.ctx().expected(o.at(key), "a colour \"#rrggbb\" or [r, g, b] in 0..255", v);
   return def;
@@ -67,13 +70,14 @@ terrain::Warp parse_warp(Ctx& ctx, const json* j, const std::string& path) {
 }
 
 const std::vector<std::pair<std::string, terrain::NoiseBasis>> kBases = {
-    {"perlin", terrain::NoiseBasis::perlin},   {"value", terrain::NoiseBasis::value},
-    {"simplex", terrain::NoiseBasis::simplex}, {"cellular", terrain::NoiseBasis::cellular_f1},
+    {"perlin", terrain::NoiseBasis::perlin},           {"value", terrain::NoiseBasis::value},
+    {"simplex", terrain::NoiseBasis::simplex},         {"cellular", terrain::NoiseBasis::cellular_f1},
     {"cellular_f1", terrain::NoiseBasis::cellular_f1}, {"cellular_f2_f1", terrain::NoiseBasis::cellular_f2f1}};
-const std::vector<std::pair<std::string, terrain::OctaveShape>> kShapes = {{"none", terrain::OctaveShape::plain},
-                                                                  {"turbulence", terrain::OctaveShape::turbulence},
-                                                                  {"ridged", terrain::OctaveShape::ridged},
-                                                                  {"billow", terrain::OctaveShape::billow}};
+const std::vector<std::pair<std::string, terrain::OctaveShape>> kShapes = {
+    {"none", terrain::OctaveShape::plain},
+    {"turbulence", terrain::OctaveShape::turbulence},
+    {"ridged", terrain::OctaveShape::ridged},
+    {"billow", terrain::OctaveShape::billow}};
 
 terrain::NoiseLayer parse_noise(Ctx& ctx, const json* j, const std::string& path) {
   Obj o(ctx, j, path);
@@ -93,7 +97,8 @@ terrain::NoiseLayer parse_noise(Ctx& ctx, const json* j, const std::string& path
     ctx.expected(o.at("inverted_cutoff"), "a number >= cutoff (" + fmt(*n.cutoff) + ")", o.get("inverted_cutoff"));
   if (const json* w = o.get("domain_warp")) n.domain_warp = parse_warp(ctx, w, o.at("domain_warp"));
   if (const json* ov = o.get("octave_overrides")) {
-    if (!ov->is_array()) ctx.expected(o.at("octave_overrides"), "an array of objects", ov);
+    if (!ov->is_array())
+      ctx.expected(o.at("octave_overrides"), "an array of objects", ov);
     else
       for (std::size_t i = 0; i < ov->size(); ++i) {
         Obj e(ctx, &(*ov)[i], o.at("octave_overrides") + "/" + std::to_string(i));
@@ -113,7 +118,8 @@ std::vector<terrain::NoiseLayer> parse_noise_stack(Ctx& ctx, const json* j, cons
     ctx.expected(path, "a noise object or an array of them", nullptr);
   } else if (j->is_array()) {
     if (j->empty()) ctx.expected(path, "at least one noise layer", j);
-    for (std::size_t i = 0; i < j->size(); ++i) stack.push_back(parse_noise(ctx, &(*j)[i], path + "/" + std::to_string(i)));
+    for (std::size_t i = 0; i < j->size(); ++i)
+      stack.push_back(parse_noise(ctx, &(*j)[i], path + "/" + std::to_string(i)));
   } else {
     stack.push_back(parse_noise(ctx, j, path));
   }
@@ -149,11 +155,12 @@ constexpr std::int64_t kMaxImagePixels = std::int64_t(1) << 28;  // 16384 x 1638
 
 void check_image_size(const std::string& file, int width, int height) {
   if (std::int64_t(width) * height > kMaxImagePixels)
-    throw InputError(file + ": expected an image of at most " + std::to_string(kMaxImagePixels) + " pixels (16384 x 16384), got " +
-                     std::to_string(width) + " x " + std::to_string(height));
+    throw InputError(file + ": expected an image of at most " + std::to_string(kMaxImagePixels) +
+                     " pixels (16384 x 16384), got " + std::to_string(width) + " x " + std::to_string(height));
 }
 
-mesh::Image16 read_raster(Ctx& ctx, const std::string& path, const std::string& file, RasterFormat format, std::string* sha) {
+mesh::Image16 read_raster(Ctx& ctx, const std::string& path, const std::string& file, RasterFormat format,
+                          std::string* sha) {
   const std::filesystem::path p = resolve(ctx, file);
   mesh::Image16 r;
   if (!regular_input_file(ctx, path, p)) return r;
@@ -163,21 +170,24 @@ mesh::Image16 read_raster(Ctx& ctx, const std::string& path, const std::string& 
       exporters::Heightmap16Reader reader(p.string());
       check_image_size(p.string(), reader.width(), reader.height());
       r.values.resize(std::size_t(reader.width()) * std::size_t(reader.height()));
-      for (int y = 0; y < reader.height(); ++y) reader.read_row(r.values.data() + std::size_t(y) * std::size_t(reader.width()));
+      for (int y = 0; y < reader.height(); ++y)
+        reader.read_row(r.values.data() + std::size_t(y) * std::size_t(reader.width()));
       r.width = reader.width();
       r.height = reader.height();
     } else {
       exporters::PngRowReader reader(p.string());
       if (format == RasterFormat::mask8 && (reader.channels() != 1 || reader.bit_depth() != 8))
-        throw InputError(p.string() + ": expected an 8-bit grayscale or indexed PNG, got " + std::to_string(reader.bit_depth()) +
-                         "-bit with " + std::to_string(reader.channels()) + " channel(s)");
+        throw InputError(p.string() + ": expected an 8-bit grayscale or indexed PNG, got " +
+                         std::to_string(reader.bit_depth()) + "-bit with " + std::to_string(reader.channels()) +
+                         " channel(s)");
       // Palette indices are not intensities, so a density mask must be true grayscale.
-      const bool gray = reader.channels() == 1 && !reader.indexed() && (reader.bit_depth() == 8 || reader.bit_depth() == 16);
+      const bool gray =
+          reader.channels() == 1 && !reader.indexed() && (reader.bit_depth() == 8 || reader.bit_depth() == 16);
       if (format == RasterFormat::gray && !gray)
         throw InputError(p.string() + ": expected an 8- or 16-bit grayscale PNG, got " +
                          (reader.indexed() ? std::string("an indexed (palette) PNG")
-                                           : std::to_string(reader.bit_depth()) + "-bit with " + std::to_string(reader.channels()) +
-                                                 " channel(s)"));
+                                           : std::to_string(reader.bit_depth()) + "-bit with " +
+                                                 std::to_string(reader.channels()) + " channel(s)"));
       check_image_size(p.string(), reader.width(), reader.height());
       const std::size_t row = std::size_t(reader.width());
       r.values.resize(row * std::size_t(reader.height()));
@@ -221,7 +231,8 @@ void parse_meshes(Ctx& ctx, const json* j, const std::string& path, MeshesSpec& 
   Obj o(ctx, j, path);
   if (const json* lods = o.get("lods")) {
     if (!lods->is_array() || lods->empty() || lods->size() > 8) {
-      ctx.expected(o.at("lods"), "an array of 1 to 8 LODs (errors in metres, or {\"max_error\": m} / {\"max_triangles\": n})", lods);
+      ctx.expected(o.at("lods"),
+                   "an array of 1 to 8 LODs (errors in metres, or {\"max_error\": m} / {\"max_triangles\": n})", lods);
     } else {
       for (std::size_t k = 0; k < lods->size(); ++k) {
         const json& l = (*lods)[k];
@@ -230,7 +241,8 @@ void parse_meshes(Ctx& ctx, const json* j, const std::string& path, MeshesSpec& 
         if (l.is_number()) {
           if (!std::isfinite(l.get<double>()) || l.get<double>() < 1e-4 || l.get<double>() > 1e5)
             ctx.expected(lp, "a maximum error in metres in 0.0001..100000", &l);
-          else lod.max_error = l.get<double>();
+          else
+            lod.max_error = l.get<double>();
         } else {
           Obj lo(ctx, &l, lp);
           if (lo.ok() && lo.has("max_error") == lo.has("max_triangles"))
@@ -263,15 +275,17 @@ void read_road_points(Obj& o, RoadSpec& r, const WorldSpec& w) {
     for (std::size_t k = 0; k < pts->size(); ++k) {
       const json& q = (*pts)[k];
       const std::string pp = o.at("points") + "/" + std::to_string(k);
-      if (!q.is_array() || q.size() != 2 || !q[0].is_number() || !q[1].is_number() || !std::isfinite(q[0].get<double>()) ||
-          !std::isfinite(q[1].get<double>())) {
+      if (!q.is_array() || q.size() != 2 || !q[0].is_number() || !q[1].is_number() ||
+          !std::isfinite(q[0].get<double>()) || !std::isfinite(q[1].get<double>())) {
         ctx.expected(pp, "a point [x, y] in metres", &q);
         continue;
       }
       const double x = q[0].get<double>(), y = q[1].get<double>();
       if (x < x0 + m || x > x1 - m || y < y0 + m || y > y1 - m) {
-        ctx.expected(pp, "a point inside the world by half the road width: x in " + fmt(x0 + m) + ".." + fmt(x1 - m) + ", y in " +
-                             fmt(y0 + m) + ".." + fmt(y1 - m), &q);
+        ctx.expected(pp,
+                     "a point inside the world by half the road width: x in " + fmt(x0 + m) + ".." + fmt(x1 - m) +
+                         ", y in " + fmt(y0 + m) + ".." + fmt(y1 - m),
+                     &q);
         continue;
       }
       if (!r.points.empty() && r.points.back()[0] == x && r.points.back()[1] == y) {
@@ -290,117 +304,161 @@ void read_road_points(Obj& o, RoadSpec& r, const WorldSpec& w) {
 const Section<RoadSpec>& road_section() {
   using namespace fields;
   using R = RoadSpec;
-  const auto m = [](auto member) { return [member](R& r) -> auto& { return r.*member; }; };
-  const auto param = [](auto member) { return [member](R& r) -> auto& { return r.params.*member; }; };
-  const auto planner_is = [](RoadPlanner p) { return std::function<bool(const R&)>([p](const R& r) { return r.planner == p; }); };
+  const auto m = [](auto member) {
+    return [member](R & r) -> auto& { return r.*member; };
+  };
+  const auto param = [](auto member) {
+    return [member](R & r) -> auto& { return r.params.*member; };
+  };
+  const auto planner_is = [](RoadPlanner p) {
+    return std::function<bool(const R&)>([p](const R& r) { return r.planner == p; });
+  };
   const auto astar = planner_is(RoadPlanner::astar), thesis = planner_is(RoadPlanner::thesis);
   static const Section<R> section{
       "road",
       {
-          custom<R>("name", true, {"string", "—", "required", "unique", "Names the road in messages, `roads.json` and the glTF node `Road_<name>`."},
+          custom<R>("name", true,
+                    {"string", "—", "required", "unique",
+                     "Names the road in messages, `roads.json` and the glTF node `Road_<name>`."},
                     R"({"type": "string", "minLength": 1})",
                     [](Obj& o, R& r, WorldSpec& w) {
                       r.name = o.string("name", "road" + std::to_string(w.roads.size()), true);
                       for (auto& other : w.roads)
-                        if (other.name == r.name) o.ctx().error(o.at("name"), "expected a unique name, got \"" + r.name + "\" twice");
+                        if (other.name == r.name)
+                          o.ctx().error(o.at("name"), "expected a unique name, got \"" + r.name + "\" twice");
                     }),
-          custom<R>("planner", false, {"string", "—", "`\"manual\"`", "`\"manual\"`, `\"astar\"`, `\"thesis\"`", "How the road finds its way (below)."},
+          custom<R>("planner", false,
+                    {"string", "—", "`\"manual\"`", "`\"manual\"`, `\"astar\"`, `\"thesis\"`",
+                     "How the road finds its way (below)."},
                     R"({"enum": ["manual", "astar", "thesis"], "default": "manual"})",
                     [](Obj& o, R& r, WorldSpec&) { r.planner = o.choice("planner", kPlanners, RoadPlanner::manual); }),
           custom<R>("width", false, {"number", "m", "`6`", "`> 0` .. `1000`", "Width of the deck."},
                     R"({"type": "number", "exclusiveMinimum": 0, "maximum": 1000, "default": 6})",
                     [](Obj& o, R& r, WorldSpec&) {
                       r.params.width = o.number("width", 6.0, 0.0, 1e3);
-                      if (o.get("width") && r.params.width <= 0.0) o.ctx().expected(o.at("width"), "a width in metres > 0", o.get("width"));
+                      if (o.get("width") && r.params.width <= 0.0)
+                        o.ctx().expected(o.at("width"), "a width in metres > 0", o.get("width"));
                     }),
           number<R>("verge", param(&roads::RoadParams::verge), 0.0, 0.0, 20.0, "m",
-                    "A shoulder strip of the road mesh either side of the deck (gravel or grass verge), part of `roads.glb`; the "
+                    "A shoulder strip of the road mesh either side of the deck (gravel or grass verge), part of "
+                    "`roads.glb`; the "
                     "terrain's hole, and `shoulder`, start at its outer edge."),
-          custom<R>("points", true,
-                    {"array of `[x, y]`", "metres (world)", "required", "at least 2; each inside the world by half the width; no two consecutive equal",
-                     "`manual`: the control points the road passes through. `astar`: start, waypoints, end. `thesis`: exactly start and end."},
-                    R"({"type": "array", "minItems": 2, "items": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}})",
-                    [](Obj& o, R& r, WorldSpec& w) { read_road_points(o, r, w); }),
-          number<R>("verge_fall", param(&roads::RoadParams::verge_fall), 0.04, 0.0, 0.5, "fraction", "The verge's slope down and away from the deck edge."),
-          number<R>("shoulder", param(&roads::RoadParams::shoulder), 6.0, 0.0, 1e3, "m",
-                    "Beyond the road mesh, the carved terrain blends back into the ground over this width (cut and fill)."),
+          custom<R>(
+              "points", true,
+              {"array of `[x, y]`", "metres (world)", "required",
+               "at least 2; each inside the world by half the width; no two consecutive equal",
+               "`manual`: the control points the road passes through. `astar`: start, waypoints, end. `thesis`: "
+               "exactly start and end."},
+              R"({"type": "array", "minItems": 2, "items": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}})",
+              [](Obj& o, R& r, WorldSpec& w) { read_road_points(o, r, w); }),
+          number<R>("verge_fall", param(&roads::RoadParams::verge_fall), 0.04, 0.0, 0.5, "fraction",
+                    "The verge's slope down and away from the deck edge."),
+          number<R>(
+              "shoulder", param(&roads::RoadParams::shoulder), 6.0, 0.0, 1e3, "m",
+              "Beyond the road mesh, the carved terrain blends back into the ground over this width (cut and fill)."),
           number<R>("strength", param(&roads::RoadParams::strength), 1.0, 0.0, 1.0, "—",
-                    "How far into the shoulder the blend reaches: 1 blends over the whole shoulder with a smoothstep, 0.3 over its "
-                    "first 30 % (steep embankments), 0 leaves a wall at the deck edge. The deck itself always takes the road's surface."),
+                    "How far into the shoulder the blend reaches: 1 blends over the whole shoulder with a smoothstep, "
+                    "0.3 over its "
+                    "first 30 % (steep embankments), 0 leaves a wall at the deck edge. The deck itself always takes "
+                    "the road's surface."),
           number<R>("cross_fall", param(&roads::RoadParams::cross_fall), 0.025, 0.0, 0.2, "fraction",
                     "The deck falls from its crown to each edge by this slope (2.5 % drains water)."),
           custom<R>("max_grade", false,
                     {"number", "fraction", "`0.08`", "`> 0` .. `1`",
-                     "The road is never steeper than this: the profile is a moving average of the ground, then limited step by step "
-                     "forward and backward, so it cuts and fills instead of following every bump. `astar` also plans within it."},
+                     "The road is never steeper than this: the profile is a moving average of the ground, then limited "
+                     "step by step "
+                     "forward and backward, so it cuts and fills instead of following every bump. `astar` also plans "
+                     "within it."},
                     R"({"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.08})",
                     [](Obj& o, R& r, WorldSpec&) {
                       r.params.max_grade = o.number("max_grade", 0.08, 0.0, 1.0);
                       if (o.get("max_grade") && r.params.max_grade <= 0.0)
                         o.ctx().expected(o.at("max_grade"), "a grade (fraction) in 0..1, > 0", o.get("max_grade"));
                     }),
-          number<R>("smoothing", param(&roads::RoadParams::smoothing), 40.0, 0.0, 1e4, "m", "Length of the profile's moving average."),
+          number<R>("smoothing", param(&roads::RoadParams::smoothing), 40.0, 0.0, 1e4, "m",
+                    "Length of the profile's moving average."),
           number<R>("bank", param(&roads::RoadParams::bank), 0.0, 0.0, 0.15, "fraction",
-                    "Superelevation in curves: the whole deck tilts towards the inside of a curve by up to this slope, reached at "
-                    "`bank_radius` and tighter (in proportion to curvature below it), run in and out over about 30 m. It adds to "
-                    "the cross fall (the inner edge falls by both, the outer by their difference). `roads.json` then lists it per "
+                    "Superelevation in curves: the whole deck tilts towards the inside of a curve by up to this slope, "
+                    "reached at "
+                    "`bank_radius` and tighter (in proportion to curvature below it), run in and out over about 30 m. "
+                    "It adds to "
+                    "the cross fall (the inner edge falls by both, the outer by their difference). `roads.json` then "
+                    "lists it per "
                     "centerline point (`superelevation`, positive: the deck falls to the left)."),
-          number<R>("bank_radius", param(&roads::RoadParams::bank_radius), 60.0, 1.0, 1e5, "m", "The curve radius from which the full `bank` applies."),
-          integer<R>("seed", m(&R::seed), 0, INT64_MIN, INT64_MAX, "—", "`manual` tangent jitter and `thesis` random choices."),
+          number<R>("bank_radius", param(&roads::RoadParams::bank_radius), 60.0, 1.0, 1e5, "m",
+                    "The curve radius from which the full `bank` applies."),
+          integer<R>("seed", m(&R::seed), 0, INT64_MIN, INT64_MAX, "—",
+                     "`manual` tangent jitter and `thesis` random choices."),
           only(number<R>("tangent_jitter", m(&R::tangent_jitter), 0.0, 0.0, 1e3, "m",
-                         "`manual` only: as in the thesis, randomised end tangents. The end tangents' guide points (the neighbour "
-                         "reflected through the end) move by up to this many metres, in a direction hashed from `seed`; the road "
-                         "still passes through every point. `roads.json` then lists the guides as the first and last control points."),
+                         "`manual` only: as in the thesis, randomised end tangents. The end tangents' guide points "
+                         "(the neighbour "
+                         "reflected through the end) move by up to this many metres, in a direction hashed from "
+                         "`seed`; the road "
+                         "still passes through every point. `roads.json` then lists the guides as the first and last "
+                         "control points."),
                planner_is(RoadPlanner::manual)),
           only(number<R>("grade_weight", m(&R::grade_weight), 10.0, 0.0, 1e4, "—",
-                         "`astar`: a metre at the grade limit costs 1 + this many metres (Mizdal's `d + d(1 - a)b`, quadratic in grade)."),
+                         "`astar`: a metre at the grade limit costs 1 + this many metres (Mizdal's `d + d(1 - a)b`, "
+                         "quadratic in grade)."),
                astar),
           only(number<R>("curvature_weight", m(&R::curvature_weight), 1.0, 0.0, 1e4, "—",
                          "`astar`: cost per radian of turn, per metre of planning cell."),
                astar),
-          only(number<R>("water_penalty", m(&R::water_penalty), 50.0, 1.0, 1e6, "—", "`astar`: cost multiplier on the wet part of an edge."),
+          only(number<R>("water_penalty", m(&R::water_penalty), 50.0, 1.0, 1e6, "—",
+                         "`astar`: cost multiplier on the wet part of an edge."),
                astar),
           only(number<R>("reuse_factor", m(&R::reuse_factor), 1.0, 0.01, 1.0, "—",
-                         "`astar`: cost multiplier along the decks of roads planned before this one (Galin's network reuse). Below 1 "
-                         "the road is drawn to earlier roads, but only T junctions are built: a road whose deck then runs along or "
+                         "`astar`: cost multiplier along the decks of roads planned before this one (Galin's network "
+                         "reuse). Below 1 "
+                         "the road is drawn to earlier roads, but only T junctions are built: a road whose deck then "
+                         "runs along or "
                          "across an earlier deck is refused, so this is off by default."),
                astar),
-          only(custom<R>("headings", false,
-                         {"integer", "—", "16, then 32, 48, 80 if needed", "`16`, `32`, `48`, `80`",
-                          "`astar`: the directions a move may take (Galin's neighbourhood masks). Unset, the planner tries 16 and, "
-                          "only if no road is found, the finer masks, which climb steeper ground along its contours at 2 to 5 "
-                          "times the time."},
-                         R"({"enum": [16, 32, 48, 80]})",
-                         [](Obj& o, R& r, WorldSpec&) {
-                           if (!o.has("headings")) return;
-                           const auto h = o.integer("headings", 16, 16, 80);
-                           if (h != 16 && h != 32 && h != 48 && h != 80) o.ctx().expected(o.at("headings"), "16, 32, 48 or 80", o.get("headings"));
-                           else r.headings = int(h);
-                         }),
-               astar),
-          only(custom<R>("water_level", false, {"number", "m", "none", "`-1e5..1e5`", "`astar`: ground below this height is water."},
+          only(
+              custom<R>(
+                  "headings", false,
+                  {"integer", "—", "16, then 32, 48, 80 if needed", "`16`, `32`, `48`, `80`",
+                   "`astar`: the directions a move may take (Galin's neighbourhood masks). Unset, the planner tries 16 "
+                   "and, "
+                   "only if no road is found, the finer masks, which climb steeper ground along its contours at 2 to 5 "
+                   "times the time."},
+                  R"({"enum": [16, 32, 48, 80]})",
+                  [](Obj& o, R& r, WorldSpec&) {
+                    if (!o.has("headings")) return;
+                    const auto h = o.integer("headings", 16, 16, 80);
+                    if (h != 16 && h != 32 && h != 48 && h != 80)
+                      o.ctx().expected(o.at("headings"), "16, 32, 48 or 80", o.get("headings"));
+                    else
+                      r.headings = int(h);
+                  }),
+              astar),
+          only(custom<R>("water_level", false,
+                         {"number", "m", "none", "`-1e5..1e5`", "`astar`: ground below this height is water."},
                          R"({"type": "number", "minimum": -100000, "maximum": 100000})",
                          [](Obj& o, R& r, WorldSpec&) {
                            if (o.has("water_level")) r.water_level = o.number("water_level", 0.0, -1e5, 1e5);
                          }),
                astar),
-          only(custom<R>("avoid", false,
-                         {"object `{biotope: multiplier}`", "—", "none", "multipliers `1..1e6`; names of biotopes",
-                          "`astar`: cost multipliers by the biotopes' blend weights, e.g. `{\"lake\": 100}`."},
-                         R"({"type": "object", "additionalProperties": {"type": "number", "minimum": 1, "maximum": 1000000}})",
-                         [](Obj& o, R& r, WorldSpec& w) {
-                           const json* av = o.get("avoid");
-                           if (!av) return;
-                           Obj a(o.ctx(), av, o.at("avoid"));
-                           if (!a.ok()) return;
-                           for (auto& [name, v] : av->items()) {
-                             const json key = name;
-                             const int b = biotope_index(o.ctx(), w.biotopes, &key, a.at(name));
-                             r.avoid.push_back({b, a.number(name, 1.0, 1.0, 1e6, true)});
-                           }
-                         }),
-               astar),
-          only(number<R>("tile", m(&R::thesis_tile), 64.0, 1.0, 1e5, "m", "`thesis`: the tile size of its grid."), thesis),
+          only(
+              custom<R>(
+                  "avoid", false,
+                  {"object `{biotope: multiplier}`", "—", "none", "multipliers `1..1e6`; names of biotopes",
+                   "`astar`: cost multipliers by the biotopes' blend weights, e.g. `{\"lake\": 100}`."},
+                  R"({"type": "object", "additionalProperties": {"type": "number", "minimum": 1, "maximum": 1000000}})",
+                  [](Obj& o, R& r, WorldSpec& w) {
+                    const json* av = o.get("avoid");
+                    if (!av) return;
+                    Obj a(o.ctx(), av, o.at("avoid"));
+                    if (!a.ok()) return;
+                    for (auto& [name, v] : av->items()) {
+                      const json key = name;
+                      const int b = biotope_index(o.ctx(), w.biotopes, &key, a.at(name));
+                      r.avoid.push_back({b, a.number(name, 1.0, 1.0, 1e6, true)});
+                    }
+                  }),
+              astar),
+          only(number<R>("tile", m(&R::thesis_tile), 64.0, 1.0, 1e5, "m", "`thesis`: the tile size of its grid."),
+               thesis),
           only(integer<R>("tries", m(&R::thesis_tries), 16, 1, 1000, "—",
                           "`thesis`: random candidates per neighbouring tile before it backs out."),
                thesis),
@@ -415,8 +473,10 @@ void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w)
   if (j->size() > 256) return ctx.expected(path, "at most 256 roads", j);
   // Road and terrain meshes share their seam vertices exactly on a 1/256 m grid, which the samples must lie on.
   if (!j->empty() && std::fabs(w.spacing * 256.0 - std::round(w.spacing * 256.0)) > 1e-9)
-    ctx.error("/spacing", "expected a multiple of 1/256 m (0.25, 0.5, 1, 2, ...) in a world with roads, whose meshes share the "
-                          "terrain's vertices exactly on that grid; got " + fmt(w.spacing));
+    ctx.error("/spacing",
+              "expected a multiple of 1/256 m (0.25, 0.5, 1, 2, ...) in a world with roads, whose meshes share the "
+              "terrain's vertices exactly on that grid; got " +
+                  fmt(w.spacing));
   for (std::size_t i = 0; i < j->size(); ++i) {
     Obj o(ctx, &(*j)[i], path + "/" + std::to_string(i));
     if (!o.ok()) continue;
@@ -429,13 +489,14 @@ void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w)
 void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
   terrain::Layout& l = w.layout;
   Obj o(ctx, j, path);
-  l.kind = o.choice("type",
-                    std::vector<std::pair<std::string, terrain::LayoutKind>>{{"random_voronoi", terrain::LayoutKind::random_voronoi},
-                                                                    {"manual_voronoi", terrain::LayoutKind::manual_voronoi},
-                                                                    {"tile_grid", terrain::LayoutKind::tile_grid},
-                                                                    {"mask", terrain::LayoutKind::mask},
-                                                                    {"climate", terrain::LayoutKind::climate}},
-                    terrain::LayoutKind::random_voronoi);
+  l.kind = o.choice(
+      "type",
+      std::vector<std::pair<std::string, terrain::LayoutKind>>{{"random_voronoi", terrain::LayoutKind::random_voronoi},
+                                                               {"manual_voronoi", terrain::LayoutKind::manual_voronoi},
+                                                               {"tile_grid", terrain::LayoutKind::tile_grid},
+                                                               {"mask", terrain::LayoutKind::mask},
+                                                               {"climate", terrain::LayoutKind::climate}},
+      terrain::LayoutKind::random_voronoi);
   if (j && o.ok() && !o.has("type")) ctx.expected(o.at("type"), "a layout type", nullptr);
   if (const json* bw = o.get("border_warp")) {
     if (l.kind == terrain::LayoutKind::mask || l.kind == terrain::LayoutKind::climate)
@@ -498,7 +559,8 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       } else {
         for (auto& [k, v] : vals->items()) {
           const std::string vp = o.at("values") + "/" + exporters::pointer_token(k);
-          const bool digits = !k.empty() && k.size() <= 3 && std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; });
+          const bool digits = !k.empty() && k.size() <= 3 &&
+                              std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; });
           const long value = digits ? std::stol(k) : -1;
           if (!digits || value > 255 || std::to_string(value) != k) {
             ctx.error(vp, "expected a pixel value key \"0\"..\"255\", got \"" + k + "\"");
@@ -528,10 +590,14 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       c.latitude_gradient_c_per_km = o.number("latitude_gradient_c_per_km", 0.0, -1000.0, 1000.0);
       c.temperature_span_c = o.number("temperature_span_c", 40.0, 0.1, 200.0);
       c.blend_width = o.number("blend_width", 0.08, 0.0, 10.0);
-      if (const json* a = o.get("altitude")) c.altitude = parse_noise(ctx, a, o.at("altitude"));
-      else c.altitude = default_noise(11, 4, 400.0, 0.0008);
-      if (const json* m = o.get("moisture")) c.moisture = parse_noise(ctx, m, o.at("moisture"));
-      else c.moisture = default_noise(12, 3, 1.0, 0.0012);
+      if (const json* a = o.get("altitude"))
+        c.altitude = parse_noise(ctx, a, o.at("altitude"));
+      else
+        c.altitude = default_noise(11, 4, 400.0, 0.0008);
+      if (const json* m = o.get("moisture"))
+        c.moisture = parse_noise(ctx, m, o.at("moisture"));
+      else
+        c.moisture = default_noise(12, 3, 1.0, 0.0012);
       for (std::size_t i = 0; i < w.biotopes.size(); ++i)
         if (!w.biotopes[i].climate)
           ctx.expected("/biotopes/" + std::to_string(i) + "/climate", "{temperature_c, moisture} with a climate layout",
@@ -634,136 +700,163 @@ void read_species_biotopes(Obj& e, SpeciesSpec& x, WorldSpec& w) {
 const Section<SpeciesSpec>& species_section() {
   using namespace fields;
   using S = SpeciesSpec;
-  const auto rule = [](auto m) { return [m](S& x) -> auto& { return x.rules.*m; }; };
+  const auto rule = [](auto m) {
+    return [m](S & x) -> auto& { return x.rules.*m; };
+  };
   static const Section<S> section{
       "species",
       {
-          custom<S>("name", true,
-                    {"string", "—", "required", "non-empty, letters, digits, `_` and `-` only (`[A-Za-z0-9_-]+`), unique among species",
-                     "Names the species' glTF node and its value in the CSV files."},
-                    R"({"type": "string", "pattern": "^[A-Za-z0-9_-]+$"})",
-                    [](Obj& e, S& x, WorldSpec& w) {
-                      x.name = e.string("name", "", true);
-                      const auto name_char = [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; };
-                      if (!x.name.empty() && !std::all_of(x.name.begin(), x.name.end(), name_char))
-                        e.ctx().expected(e.at("name"), "a name of letters, digits, '_' and '-' (it names a glTF node and a CSV value)",
-                                         e.get("name"));
-                      for (const auto& other : w.scatter.species)
-                        if (!x.name.empty() && other.name == x.name)
-                          e.ctx().error(e.at("name"), "expected a unique name, got \"" + x.name + "\" twice");
-                    }),
+          custom<S>(
+              "name", true,
+              {"string", "—", "required",
+               "non-empty, letters, digits, `_` and `-` only (`[A-Za-z0-9_-]+`), unique among species",
+               "Names the species' glTF node and its value in the CSV files."},
+              R"({"type": "string", "pattern": "^[A-Za-z0-9_-]+$"})",
+              [](Obj& e, S& x, WorldSpec& w) {
+                x.name = e.string("name", "", true);
+                const auto name_char = [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; };
+                if (!x.name.empty() && !std::all_of(x.name.begin(), x.name.end(), name_char))
+                  e.ctx().expected(e.at("name"),
+                                   "a name of letters, digits, '_' and '-' (it names a glTF node and a CSV value)",
+                                   e.get("name"));
+                for (const auto& other : w.scatter.species)
+                  if (!x.name.empty() && other.name == x.name)
+                    e.ctx().error(e.at("name"), "expected a unique name, got \"" + x.name + "\" twice");
+              }),
           custom<S>("asset", true,
                     {"string", "—", "required",
-                     "`\"builtin:tree\"`, `\"builtin:rock\"`, `\"builtin:bush\"`, `\"builtin:grass\"`, or a `.glb` / `.gltf` file "
+                     "`\"builtin:tree\"`, `\"builtin:rock\"`, `\"builtin:bush\"`, `\"builtin:grass\"`, or a `.glb` / "
+                     "`.gltf` file "
                      "(extension in any case) relative to the spec file",
-                     "What each instance shows. A file must exist and be readable; its SHA-256 is recorded in the build manifest. "
+                     "What each instance shows. A file must exist and be readable; its SHA-256 is recorded in the "
+                     "build manifest. "
                      "Whether it is valid glTF is checked by the scatter stage, not by `validate`."},
                     R"({"type": "string", "minLength": 1, "anyOf": [
                           {"enum": ["builtin:tree", "builtin:rock", "builtin:bush", "builtin:grass"]},
                           {"pattern": "^(?!builtin:).*\\.[Gg][Ll]([Bb]|[Tt][Ff])$"}]})",
                     [](Obj& e, S& x, WorldSpec& w) { x.asset_path = parse_asset(e, "asset", true, w, x.asset); }),
-          custom<S>("collision", false,
-                    {"string", "—", "`\"\"`", "as `asset`, or `\"\"`",
-                     "The mesh used for the collision tests; `\"\"` or absent: the asset's own collision mesh. In a file, nodes "
-                     "named as UE names collision meshes (`UCX_`, `UBX_`, `USP_`, `UCP_` prefixes) are the collision mesh and "
-                     "are not drawn; a file without them collides with what it draws. The built-in tree collides with its "
-                     "trunk only, so crowns may overlap."},
-                    R"({"type": "string", "default": "", "anyOf": [{"const": ""},
+          custom<S>(
+              "collision", false,
+              {"string", "—", "`\"\"`", "as `asset`, or `\"\"`",
+               "The mesh used for the collision tests; `\"\"` or absent: the asset's own collision mesh. In a file, "
+               "nodes "
+               "named as UE names collision meshes (`UCX_`, `UBX_`, `USP_`, `UCP_` prefixes) are the collision mesh "
+               "and "
+               "are not drawn; a file without them collides with what it draws. The built-in tree collides with its "
+               "trunk only, so crowns may overlap."},
+              R"({"type": "string", "default": "", "anyOf": [{"const": ""},
                           {"enum": ["builtin:tree", "builtin:rock", "builtin:bush", "builtin:grass"]},
                           {"pattern": "^(?!builtin:).*\\.[Gg][Ll]([Bb]|[Tt][Ff])$"}]})",
-                    [](Obj& e, S& x, WorldSpec& w) { x.collision_path = parse_asset(e, "collision", false, w, x.collision); }),
-          custom<S>("biotopes", true,
-                    {"array of names, or object `{name: factor}`", "—", "required",
-                     "non-empty; names of biotopes, each once; factors `0..1`",
-                     "Where the species grows. An array means factor 1 for each. The local density is multiplied by the sum, "
-                     "over these biotopes, of the biotope's blend weight times its factor, so a species thins out across a "
-                     "border into a biotope it does not list."},
-                    R"({"oneOf": [
+              [](Obj& e, S& x, WorldSpec& w) {
+                x.collision_path = parse_asset(e, "collision", false, w, x.collision);
+              }),
+          custom<S>(
+              "biotopes", true,
+              {"array of names, or object `{name: factor}`", "—", "required",
+               "non-empty; names of biotopes, each once; factors `0..1`",
+               "Where the species grows. An array means factor 1 for each. The local density is multiplied by the sum, "
+               "over these biotopes, of the biotope's blend weight times its factor, so a species thins out across a "
+               "border into a biotope it does not list."},
+              R"({"oneOf": [
                           {"type": "array", "minItems": 1, "uniqueItems": true, "items": {"type": "string", "pattern": "^[A-Za-z0-9_-]+$"}},
                           {"type": "object", "minProperties": 1, "propertyNames": {"pattern": "^[A-Za-z0-9_-]+$"},
                            "additionalProperties": {"type": "number", "minimum": 0, "maximum": 1}}]})",
-                    [](Obj& e, S& x, WorldSpec& w) { read_species_biotopes(e, x, w); }),
-          custom<S>("density", false,
-                    {"number", "instances per hectare", "—", "`0..1e6`",
-                     "Instances per hectare where the biotope factor, the noise factor and the mask are all 1 (before the rules "
-                     "refuse some). 0 turns the species off. More than 4 per spacing² is clipped there (a Poisson-disk set "
-                     "holds at most about 0.7 per spacing²: ask for more to pack it tight)."},
-                    R"({"type": "number", "minimum": 0, "maximum": 1000000})",
-                    [](Obj& e, S& x, WorldSpec&) { x.density = e.number("density", 0.0, 0.0, 1e6); }),
-          custom<S>("count", false,
-                    {"integer", "instances", "—", "`0..1e9`",
-                     "Instead of `density`: this many instances in the whole world (fewer if the rules refuse). Exactly one "
-                     "of `density` and `count` must be given."},
-                    R"({"type": "integer", "minimum": 0, "maximum": 1000000000})",
-                    [](Obj& e, S& x, WorldSpec&) {
-                      const bool has_density = e.has("density"), has_count = e.has("count");
-                      if (has_count) x.count = e.integer("count", 0, 0, 1000000000);
-                      if (has_density == has_count)
-                        e.ctx().error(e.path(), std::string("expected \"density\" (instances per hectare) or \"count\" "
-                                                            "(instances in the world), ") +
-                                                    (has_density ? "not both" : "got neither"));
-                    }),
+              [](Obj& e, S& x, WorldSpec& w) { read_species_biotopes(e, x, w); }),
+          custom<S>(
+              "density", false,
+              {"number", "instances per hectare", "—", "`0..1e6`",
+               "Instances per hectare where the biotope factor, the noise factor and the mask are all 1 (before the "
+               "rules "
+               "refuse some). 0 turns the species off. More than 4 per spacing² is clipped there (a Poisson-disk set "
+               "holds at most about 0.7 per spacing²: ask for more to pack it tight)."},
+              R"({"type": "number", "minimum": 0, "maximum": 1000000})",
+              [](Obj& e, S& x, WorldSpec&) { x.density = e.number("density", 0.0, 0.0, 1e6); }),
+          custom<S>(
+              "count", false,
+              {"integer", "instances", "—", "`0..1e9`",
+               "Instead of `density`: this many instances in the whole world (fewer if the rules refuse). Exactly one "
+               "of `density` and `count` must be given."},
+              R"({"type": "integer", "minimum": 0, "maximum": 1000000000})",
+              [](Obj& e, S& x, WorldSpec&) {
+                const bool has_density = e.has("density"), has_count = e.has("count");
+                if (has_count) x.count = e.integer("count", 0, 0, 1000000000);
+                if (has_density == has_count)
+                  e.ctx().error(e.path(), std::string("expected \"density\" (instances per hectare) or \"count\" "
+                                                      "(instances in the world), ") +
+                                              (has_density ? "not both" : "got neither"));
+              }),
           custom<S>("density_noise", false,
                     {"[noise](#noise-layers) object (one, not an array)", "—", "—", "as a noise layer",
                      "Varies the density: the factor is `clamp(0.5 + noise(x, y), 0, 1)`, so an amplitude of about 0.5 "
                      "gives patches from bare to full."},
                     R"({"$ref": "#/$defs/noise"})",
                     [](Obj& e, S& x, WorldSpec&) {
-                      if (const json* n = e.get("density_noise")) x.density_noise = parse_noise(e.ctx(), n, e.at("density_noise"));
+                      if (const json* n = e.get("density_noise"))
+                        x.density_noise = parse_noise(e.ctx(), n, e.at("density_noise"));
                     }),
-          custom<S>("density_mask", false,
-                    {"string (path)", "—", "—", "an 8- or 16-bit grayscale PNG (not indexed), relative to the spec file",
-                     "Multiplies the density by its value (0 black .. 1 white; 8-bit values are scaled to 0..65535). "
-                     "Stretched over the whole world, first row north, like a layout mask. Decoded at validation; its "
-                     "SHA-256 is recorded in the manifest."},
-                    R"({"type": "string", "minLength": 1})",
-                    [](Obj& e, S& x, WorldSpec& w) {
-                      if (!e.has("density_mask")) return;
-                      x.density_mask = e.string("density_mask", "");
-                      if (x.density_mask.empty()) return;
-                      x.density_mask_path = resolve(e.ctx(), x.density_mask).string();
-                      std::string sha;
-                      x.density_mask_raster = read_raster(e.ctx(), e.at("density_mask"), x.density_mask, RasterFormat::gray, &sha);
-                      if (!sha.empty()) add_input(w, x.density_mask, sha);
-                    }),
+          custom<S>(
+              "density_mask", false,
+              {"string (path)", "—", "—", "an 8- or 16-bit grayscale PNG (not indexed), relative to the spec file",
+               "Multiplies the density by its value (0 black .. 1 white; 8-bit values are scaled to 0..65535). "
+               "Stretched over the whole world, first row north, like a layout mask. Decoded at validation; its "
+               "SHA-256 is recorded in the manifest."},
+              R"({"type": "string", "minLength": 1})",
+              [](Obj& e, S& x, WorldSpec& w) {
+                if (!e.has("density_mask")) return;
+                x.density_mask = e.string("density_mask", "");
+                if (x.density_mask.empty()) return;
+                x.density_mask_path = resolve(e.ctx(), x.density_mask).string();
+                std::string sha;
+                x.density_mask_raster =
+                    read_raster(e.ctx(), e.at("density_mask"), x.density_mask, RasterFormat::gray, &sha);
+                if (!sha.empty()) add_input(w, x.density_mask, sha);
+              }),
           above_zero<S>("spacing", rule(&scatter::SpeciesRules::spacing), 1.0, 1e4, "m",
                         "Smallest distance between two instances of this species."),
-          number<S>("spacing_others", rule(&scatter::SpeciesRules::spacing_others), 0.0, 0.0, 1e4, "m",
-                    "Smallest distance from instances of species placed before this one; between two species the larger "
-                    "of their two values holds."),
+          number<S>(
+              "spacing_others", rule(&scatter::SpeciesRules::spacing_others), 0.0, 0.0, 1e4, "m",
+              "Smallest distance from instances of species placed before this one; between two species the larger "
+              "of their two values holds."),
           interval<S>("slope", rule(&scatter::SpeciesRules::slope_deg), {0.0, 90.0}, 0.0, 90.0, false, false, "degrees",
                       "Slope of the ground an instance stands on."),
-          interval<S>("altitude", rule(&scatter::SpeciesRules::altitude), {}, -1e6, 1e6, false, true, "m", "Height of the ground."),
+          interval<S>("altitude", rule(&scatter::SpeciesRules::altitude), {}, -1e6, 1e6, false, true, "m",
+                      "Height of the ground."),
           interval<S>("relative_height", rule(&scatter::SpeciesRules::relative_height), {}, -1e6, 1e6, false, true, "m",
                       "Height above the mean ground height within `relative_radius` (positive on ridges and knolls, "
                       "negative in hollows and valleys)."),
-          above_zero<S>("relative_radius", rule(&scatter::SpeciesRules::relative_radius), 50.0, 1e4, "m", "Radius of that mean."),
-          interval<S>("road_distance", rule(&scatter::SpeciesRules::road_distance), {0.0, 1e300}, -1e6, 1e6, false, true, "m",
-                      "Distance from the nearest edge of a road mesh as shipped (the deck, or its verges when it has them), "
-                      "negative on a road. The default keeps instances off the roads; each instance's collision mesh is also "
-                      "tested against the road meshes. No effect in a world without roads."),
+          above_zero<S>("relative_radius", rule(&scatter::SpeciesRules::relative_radius), 50.0, 1e4, "m",
+                        "Radius of that mean."),
+          interval<S>(
+              "road_distance", rule(&scatter::SpeciesRules::road_distance), {0.0, 1e300}, -1e6, 1e6, false, true, "m",
+              "Distance from the nearest edge of a road mesh as shipped (the deck, or its verges when it has them), "
+              "negative on a road. The default keeps instances off the roads; each instance's collision mesh is also "
+              "tested against the road meshes. No effect in a world without roads."),
           integer<S>("priority", rule(&scatter::SpeciesRules::priority), 0, -1000000, 1000000, "—",
                      "Species with a higher priority are placed first; equal priorities in `species` order."),
-          number<S>("priority_radius", rule(&scatter::SpeciesRules::priority_radius), 0.0, 0.0, 1e4, "m",
-                    "Around each instance of this species, species placed after it (lower priority, or equal priority later "
-                    "in `species`) may not be placed within this distance."),
-          interval<S>("yaw", rule(&scatter::SpeciesRules::yaw_deg), {0.0, 360.0}, -720.0, 720.0, false, false, "degrees",
-                      "Random rotation about the vertical, uniform in the interval."),
+          number<S>(
+              "priority_radius", rule(&scatter::SpeciesRules::priority_radius), 0.0, 0.0, 1e4, "m",
+              "Around each instance of this species, species placed after it (lower priority, or equal priority later "
+              "in `species`) may not be placed within this distance."),
+          interval<S>("yaw", rule(&scatter::SpeciesRules::yaw_deg), {0.0, 360.0}, -720.0, 720.0, false, false,
+                      "degrees", "Random rotation about the vertical, uniform in the interval."),
           number<S>("align", rule(&scatter::SpeciesRules::align), 0.0, 0.0, 1.0, "—",
                     "0 stands upright; 1 along the ground's normal; in between, that fraction of the way."),
           interval<S>("scale", rule(&scatter::SpeciesRules::scale), {1.0, 1.0}, 0.0, 1e3, true, false, "—",
                       "Random uniform scale, in the interval."),
-          integer<S>("seed", [](S& x) -> auto& { return x.seed; }, 0, INT64_MIN, INT64_MAX, "—",
-                     "Seed of the candidate positions, rotations and scales, together with the species' `name` (so species "
-                     "that share a seed do not share positions). Changing one species' seed or name never moves another "
-                     "species' candidates."),
-          boolean<S>("collide", rule(&scatter::SpeciesRules::collide), true,
-                     "Test each instance's collision mesh exactly against other instances and the road meshes: refused when "
-                     "any of its triangles crosses one of theirs (found by casting every edge of each mesh at the other with "
-                     "Embree), or when one closed mesh holds the other whole; `false`: spacing only."),
+          integer<S>(
+              "seed", [](S & x) -> auto& { return x.seed; }, 0, INT64_MIN, INT64_MAX, "—",
+              "Seed of the candidate positions, rotations and scales, together with the species' `name` (so species "
+              "that share a seed do not share positions). Changing one species' seed or name never moves another "
+              "species' candidates."),
+          boolean<S>(
+              "collide", rule(&scatter::SpeciesRules::collide), true,
+              "Test each instance's collision mesh exactly against other instances and the road meshes: refused when "
+              "any of its triangles crosses one of theirs (found by casting every edge of each mesh at the other with "
+              "Embree), or when one closed mesh holds the other whole; `false`: spacing only."),
       },
-      {{"oneOf", {{{"required", {"density"}}, {"properties", {{"density", true}}}, {"type", "object"}},
-                  {{"required", {"count"}}, {"properties", {{"count", true}}}, {"type", "object"}}}}}};
+      {{"oneOf",
+        {{{"required", {"density"}}, {"properties", {{"density", true}}}, {"type", "object"}},
+         {{"required", {"count"}}, {"properties", {{"count", true}}}, {"type", "object"}}}}}};
   return section;
 }
 
@@ -804,9 +897,11 @@ double noise_reach(const terrain::NoiseLayer& n) {
 void check_world_extent(Ctx& ctx, const WorldSpec& w) {
   const double across = std::hypot((w.width - 1) * w.spacing, (w.height - 1) * w.spacing);
   if (across > kMaxWorldAcross)
-    return ctx.error("/spacing", "expected a world at most " + fmt(kMaxWorldAcross) + " m across (the diagonal; the build's mesh QA "
-                                 "refuses larger meshes), got " + std::to_string(w.width) + " x " + std::to_string(w.height) +
-                                 " samples " + fmt(w.spacing) + " m apart: " + fmt(across) + " m");
+    return ctx.error("/spacing", "expected a world at most " + fmt(kMaxWorldAcross) +
+                                     " m across (the diagonal; the build's mesh QA "
+                                     "refuses larger meshes), got " +
+                                     std::to_string(w.width) + " x " + std::to_string(w.height) + " samples " +
+                                     fmt(w.spacing) + " m apart: " + fmt(across) + " m");
   double hi = -kInf, lo = kInf;
   std::size_t widest = 0;
   double widest_reach = -1.0;
@@ -819,13 +914,15 @@ void check_world_extent(Ctx& ctx, const WorldSpec& w) {
     hi = std::max(hi, b.base_height + reach), lo = std::min(lo, b.base_height - reach);
   }
   if (w.biotopes.empty()) return;
-  if (w.base_heightmap) hi += std::max(0.0, w.base_heightmap->range_m[1]), lo += std::min(0.0, w.base_heightmap->range_m[0]);
+  if (w.base_heightmap)
+    hi += std::max(0.0, w.base_heightmap->range_m[1]), lo += std::min(0.0, w.base_heightmap->range_m[0]);
   const double relief = hi - lo;
   if (!(std::hypot(across, relief) <= kMaxWorldAcross))
     ctx.error("/biotopes/" + std::to_string(widest) + "/noise",
-              "expected heights within " + fmt(kMaxWorldAcross) + " m across with the world (the diagonal; the build's mesh QA refuses larger meshes) "
-              "(the sum of every octave's amplitude, times height_scale, either way from base_height), got up to " + fmt(relief) +
-              " m (" + fmt(widest_reach) + " m either way from this biotope)");
+              "expected heights within " + fmt(kMaxWorldAcross) +
+                  " m across with the world (the diagonal; the build's mesh QA refuses larger meshes) "
+                  "(the sum of every octave's amplitude, times height_scale, either way from base_height), got up to " +
+                  fmt(relief) + " m (" + fmt(widest_reach) + " m either way from this biotope)");
 }
 
 }  // namespace
@@ -837,7 +934,8 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
   } catch (const exporters::JsonInputError& e) {
     const std::string at = source + ":" + std::to_string(e.line) + ":" + std::to_string(e.column) + ": ";
     if (!e.syntax) throw InputError(exporters::printable(at + (e.pointer.empty() ? "/" : e.pointer) + ": " + e.what()));
-    throw InputError(exporters::printable(at + "invalid JSON" + (e.pointer.empty() ? "" : " at " + e.pointer) + ": " + e.what()));
+    throw InputError(
+        exporters::printable(at + "invalid JSON" + (e.pointer.empty() ? "" : " at " + e.pointer) + ": " + e.what()));
   }
   Ctx ctx{source, base_dir, {}};
   WorldSpec w;
@@ -866,9 +964,12 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         hint += "; nearest valid to " + std::to_string(side) + ": " + near;
       }
       if (hint.empty()) hint = "; each side is valid alone, but not with the same quads per section and sections";
-      const std::string got = w.width == w.height ? std::to_string(w.width) : std::to_string(w.width) + " x " + std::to_string(w.height);
-      ctx.error(o.at("size"), "expected a valid UE landscape size ((N - 1) divisible by quads per section x sections per "
-                              "component, the same for both sides), got " + got + hint);
+      const std::string got =
+          w.width == w.height ? std::to_string(w.width) : std::to_string(w.width) + " x " + std::to_string(w.height);
+      ctx.error(o.at("size"),
+                "expected a valid UE landscape size ((N - 1) divisible by quads per section x sections per "
+                "component, the same for both sides), got " +
+                    got + hint);
     }
     // Refuse sizes that cannot fit in memory before anything is allocated.
     const double samples = double(w.width) * double(w.height);
@@ -894,22 +995,28 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         Obj b(ctx, &(*biotopes)[i], bp);
         terrain::Biotope bt;
         bt.name = b.string("name", "biotope" + std::to_string(i), true);
-        if (!std::all_of(bt.name.begin(), bt.name.end(), [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; }))
+        if (!std::all_of(bt.name.begin(), bt.name.end(),
+                         [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; }))
           ctx.expected(b.at("name"), "a name of letters, digits, '_' and '-' (it names a file)", b.get("name"));
         if (bt.name.size() > kMaxBiotopeName)
-          ctx.error(b.at("name"), "expected a name of at most " + std::to_string(kMaxBiotopeName) + " characters (it names the files <name>_x<i>_y<j>.png, "
-                                  "written as <file>.tmp-<pid> first, within 255 bytes), got " + std::to_string(bt.name.size()));
+          ctx.error(b.at("name"), "expected a name of at most " + std::to_string(kMaxBiotopeName) +
+                                      " characters (it names the files <name>_x<i>_y<j>.png, "
+                                      "written as <file>.tmp-<pid> first, within 255 bytes), got " +
+                                      std::to_string(bt.name.size()));
         for (auto& other : w.biotopes)
           if (other.name == bt.name) ctx.error(b.at("name"), "expected a unique name, got \"" + bt.name + "\" twice");
         bt.color = parse_color(b, "color", bt.color);
         bt.base_height = b.number("base_height", 0.0, -1e5, 1e5);
         bt.height_scale = b.number("height_scale", 1.0, -1e4, 1e4);
-        bt.base_mode = b.choice("base", std::vector<std::pair<std::string, terrain::BaseMode>>{{"add", terrain::BaseMode::add}, {"replace", terrain::BaseMode::replace}},
+        bt.base_mode = b.choice("base",
+                                std::vector<std::pair<std::string, terrain::BaseMode>>{
+                                    {"add", terrain::BaseMode::add}, {"replace", terrain::BaseMode::replace}},
                                 terrain::BaseMode::add);
         bt.noise = parse_noise_stack(ctx, b.get("noise"), b.at("noise"));
         if (const json* c = b.get("climate")) {
           Obj co(ctx, c, b.at("climate"));
-          bt.climate = terrain::ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true), co.number("moisture", 0.5, 0.0, 1.0, true)};
+          bt.climate = terrain::ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true),
+                                             co.number("moisture", 0.5, 0.0, 1.0, true)};
         }
         w.biotopes.push_back(std::move(bt));
       }
@@ -929,13 +1036,17 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
       w.base_heightmap = std::move(b);
     }
 
-    if (!w.biotopes.empty()) parse_layout(ctx, o.get("layout"), o.at("layout"), w);
-    else o.get("layout");
+    if (!w.biotopes.empty())
+      parse_layout(ctx, o.get("layout"), o.at("layout"), w);
+    else
+      o.get("layout");
 
     if (const json* bl = o.get("blend")) {
       Obj b(ctx, bl, o.at("blend"));
       terrain::Blend& s = w.blend;
-      s.mode = b.choice("mode", std::vector<std::pair<std::string, terrain::BlendMode>>{{"smooth", terrain::BlendMode::smooth}, {"gaussian", terrain::BlendMode::gaussian}},
+      s.mode = b.choice("mode",
+                        std::vector<std::pair<std::string, terrain::BlendMode>>{
+                            {"smooth", terrain::BlendMode::smooth}, {"gaussian", terrain::BlendMode::gaussian}},
                         terrain::BlendMode::smooth);
       s.width = b.number("width", 120.0, 0.0, 1e5);
       s.kernel = int(b.integer("kernel", 3, 1, 31));
@@ -954,7 +1065,8 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
       if (const json* land = e.get("landscape")) {
         Obj l(ctx, land, e.at("landscape"));
         if (const json* t = l.get("tiles")) {
-          if (!t->is_array() || t->size() != 2) ctx.expected(l.at("tiles"), "[tiles_x, tiles_y]", t);
+          if (!t->is_array() || t->size() != 2)
+            ctx.expected(l.at("tiles"), "[tiles_x, tiles_y]", t);
           else {
             std::array<int, 2> n{int(l.as_integer((*t)[0], l.at("tiles") + "/0", 1, 1, 64)),
                                  int(l.as_integer((*t)[1], l.at("tiles") + "/1", 1, 1, 64))};
@@ -989,24 +1101,25 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
           const std::string lp = e.at("meshes") + "/lods/" + std::to_string(k);
           const auto& lod = w.exports.meshes.lods[k];
           if (const auto n = lod.max_triangles; n && *n < 2 * tiles)
-            ctx.error(lp + "/max_triangles", "expected at least " + std::to_string(2 * tiles) + " (2 per tile, " + std::to_string(tiles) +
-                                                 " tiles), got " + std::to_string(*n));
+            ctx.error(lp + "/max_triangles", "expected at least " + std::to_string(2 * tiles) + " (2 per tile, " +
+                                                 std::to_string(tiles) + " tiles), got " + std::to_string(*n));
           else if (n && *n > full)
-            ctx.error(lp + "/max_triangles", "expected at most " + std::to_string(full) + " (the full-resolution mesh, 2 per quad), got " +
-                                                 std::to_string(*n));
+            ctx.error(lp + "/max_triangles", "expected at most " + std::to_string(full) +
+                                                 " (the full-resolution mesh, 2 per quad), got " + std::to_string(*n));
           if (const auto m = lod.max_error; m && *m > 64.0 * smallest_tile_m)
             ctx.error(lp + (e.get("meshes")->at("lods")[k].is_object() ? "/max_error" : ""),
-                      "expected at most " + fmt(64.0 * smallest_tile_m) + " m (64 x the smallest mesh tile, " + fmt(smallest_tile_m) +
-                          " m: Draco's position grid is 1/64 of the error), got " + fmt(*m));
+                      "expected at most " + fmt(64.0 * smallest_tile_m) + " m (64 x the smallest mesh tile, " +
+                          fmt(smallest_tile_m) + " m: Draco's position grid is 1/64 of the error), got " + fmt(*m));
         }
         // A tile no wider than a deck can lie wholly under it and have no surface to write
         // (measured: width 4 m, 4 quads fail, 5 build); twice the widest deck keeps junctions clear.
         double widest = 0.0;
         for (const auto& r : w.roads) widest = std::max(widest, 2.0 * r.params.outer());
         if (const auto q = w.exports.meshes.tile_quads; q && !w.roads.empty() && double(*q) * w.spacing < 2.0 * widest)
-          ctx.error(e.at("meshes") + "/tile_quads", "expected tiles at least " + fmt(2.0 * widest) + " m across (twice the widest road deck, " +
-                                                        fmt(widest) + " m) in a world with roads, got " + std::to_string(*q) + " quads of " +
-                                                        fmt(w.spacing) + " m");
+          ctx.error(e.at("meshes") + "/tile_quads", "expected tiles at least " + fmt(2.0 * widest) +
+                                                        " m across (twice the widest road deck, " + fmt(widest) +
+                                                        " m) in a world with roads, got " + std::to_string(*q) +
+                                                        " quads of " + fmt(w.spacing) + " m");
       }
     }
   }
@@ -1034,8 +1147,8 @@ WorldSpec load_world_spec(const std::string& path) {
 WorldSpec default_world_spec() { return parse_world_spec(default_world_json(), "default.json", "."); }
 
 terrain::TerrainParams terrain_params(const WorldSpec& spec) {
-  return {spec.width, spec.height, spec.spacing, spec.origin, &spec.biotopes, &spec.layout, &spec.blend,
-          spec.base_heightmap ? &*spec.base_heightmap : nullptr};
+  return {spec.width,     spec.height,  spec.spacing, spec.origin,
+          &spec.biotopes, &spec.layout, &spec.blend,  spec.base_heightmap ? &*spec.base_heightmap : nullptr};
 }
 
 }  // namespace worldsmith::pipeline

@@ -58,16 +58,16 @@ struct RoadSpec {
 // it grows, as written, and the placement rules the scatter stage takes as they are.
 struct SpeciesSpec {
   std::string name;
-  std::string asset;                    // "builtin:<name>" or a .glb/.gltf path as written in the spec
-  std::string asset_path;               // resolved against the spec's folder ("" for built-ins)
-  std::string collision, collision_path;  // optional collision mesh, the same way; "" = the asset itself
+  std::string asset;                             // "builtin:<name>" or a .glb/.gltf path as written in the spec
+  std::string asset_path;                        // resolved against the spec's folder ("" for built-ins)
+  std::string collision, collision_path;         // optional collision mesh, the same way; "" = the asset itself
   std::vector<std::pair<int, double>> biotopes;  // biotope index, density factor (the weights blend them)
-  double density = 0.0;                 // instances per hectare where the biotope weights sum to 1
-  std::optional<std::int64_t> count;    // instead of density: this many in the world (fewer if the rules refuse)
+  double density = 0.0;                          // instances per hectare where the biotope weights sum to 1
+  std::optional<std::int64_t> count;  // instead of density: this many in the world (fewer if the rules refuse)
   std::optional<terrain::NoiseLayer> density_noise;  // density factor clamp(0.5 + noise, 0, 1)
-  std::string density_mask, density_mask_path;  // optional grayscale PNG over the world, north up
-  mesh::Image16 density_mask_raster;    // decoded at validation (values 0..65535)
-  std::int64_t seed = 0;                // as written; the stage joins the name to it
+  std::string density_mask, density_mask_path;       // optional grayscale PNG over the world, north up
+  mesh::Image16 density_mask_raster;                 // decoded at validation (values 0..65535)
+  std::int64_t seed = 0;                             // as written; the stage joins the name to it
   // spacing, spacing_others, slope, altitude, relative_height and _radius,
   // road_distance, priority and its radius, yaw, align, scale, collide.
   scatter::SpeciesRules rules;
@@ -85,7 +85,7 @@ struct InputFile {
 
 struct WorldSpec {
   std::string name = "world";
-  std::string source;  // file name used in messages
+  std::string source;               // file name used in messages
   int width = 2017, height = 2017;  // samples
   double spacing = 1.0;             // metres
   std::array<double, 2> origin{0.0, 0.0};
@@ -97,7 +97,7 @@ struct WorldSpec {
   ScatterSpec scatter;
   ExportSpec exports;
   std::vector<InputFile> inputs;  // files the spec refers to, for the manifest
-  std::string normalised_json;  // sorted keys, no whitespace: what spec_sha256 hashes
+  std::string normalised_json;    // sorted keys, no whitespace: what spec_sha256 hashes
 };
 
 // The terrain stage's view of a spec.

@@ -59,8 +59,8 @@ template <class T>
 std::string section_doc_table(const Section<T>& s) {
   std::string t = "| Key | Type | Unit | Default | Allowed | Meaning |\n|---|---|---|---|---|---|\n";
   for (const auto& f : s.fields)
-    t += "| `" + f.key + "` | " + f.doc.type + " | " + f.doc.unit + " | " + f.doc.default_value + " | " + f.doc.allowed + " | " +
-         f.doc.meaning + " |\n";
+    t += "| `" + f.key + "` | " + f.doc.type + " | " + f.doc.unit + " | " + f.doc.default_value + " | " +
+         f.doc.allowed + " | " + f.doc.meaning + " |\n";
   return t;
 }
 
@@ -81,7 +81,8 @@ std::string generated_world_spec_doc(const std::string& committed) {
   auto replace = [&](const std::string& name, const std::string& table) {
     const std::string begin = "<!-- fields: " + name + " -->\n", end = "<!-- end fields -->";
     const auto a = out.find(begin);
-    if (a == std::string::npos) throw std::runtime_error("docs/world-spec.md: no \"" + begin.substr(0, begin.size() - 1) + "\" marker");
+    if (a == std::string::npos)
+      throw std::runtime_error("docs/world-spec.md: no \"" + begin.substr(0, begin.size() - 1) + "\" marker");
     const auto b = out.find(end, a);
     if (b == std::string::npos) throw std::runtime_error("docs/world-spec.md: \"" + name + "\" has no end marker");
     out.replace(a + begin.size(), b - a - begin.size(), table);

@@ -28,7 +28,7 @@ struct Field {
   std::function<void(spec_reader::Obj&, T&, WorldSpec&)> read;
   // Read only when this holds of what was read before it (e.g. a planner's own
   // keys); otherwise the key is unknown there. Empty: always.
-  std::function<bool(const T&)> when;
+  std::function<bool(const T&)> when = {};
 };
 
 // A section: its keys in the order the docs list them (and the parser reads
@@ -69,57 +69,78 @@ nlohmann::ordered_json json_number(double v);
 
 template <class T, class At>
 Field<T> number(std::string key, At at, double def, double lo, double hi, std::string unit, std::string meaning) {
-  nlohmann::ordered_json s = {{"type", "number"}, {"minimum", json_number(lo)}, {"maximum", json_number(hi)},
-                              {"default", json_number(def)}};
-  return {key, false, {"number", unit, "`" + doc_number(def) + "`", "`" + doc_number(lo) + ".." + doc_number(hi) + "`", meaning}, s,
+  nlohmann::ordered_json s = {
+      {"type", "number"}, {"minimum", json_number(lo)}, {"maximum", json_number(hi)}, {"default", json_number(def)}};
+  return {key,
+          false,
+          {"number", unit, "`" + doc_number(def) + "`", "`" + doc_number(lo) + ".." + doc_number(hi) + "`", meaning},
+          s,
           [key, at, def, lo, hi](spec_reader::Obj& o, T& x, WorldSpec&) { at(x) = o.number(key, def, lo, hi); }};
 }
 
 // A number > 0 and at most hi.
 template <class T, class At>
 Field<T> above_zero(std::string key, At at, double def, double hi, std::string unit, std::string meaning) {
-  nlohmann::ordered_json s = {{"type", "number"}, {"exclusiveMinimum", 0}, {"maximum", json_number(hi)}, {"default", json_number(def)}};
-  return {key, false, {"number", unit, "`" + doc_number(def) + "`", "`> 0` .. `" + doc_number(hi) + "`", meaning}, s,
-          [key, at, def, hi](spec_reader::Obj& o, T& x, WorldSpec&) { at(x) = spec_reader::positive(o, key, def, hi); }};
+  nlohmann::ordered_json s = {
+      {"type", "number"}, {"exclusiveMinimum", 0}, {"maximum", json_number(hi)}, {"default", json_number(def)}};
+  return {
+      key,
+      false,
+      {"number", unit, "`" + doc_number(def) + "`", "`> 0` .. `" + doc_number(hi) + "`", meaning},
+      s,
+      [key, at, def, hi](spec_reader::Obj& o, T& x, WorldSpec&) { at(x) = spec_reader::positive(o, key, def, hi); }};
 }
 
 template <class T, class At>
-Field<T> integer(std::string key, At at, std::int64_t def, std::int64_t lo, std::int64_t hi, std::string unit, std::string meaning) {
+Field<T> integer(std::string key, At at, std::int64_t def, std::int64_t lo, std::int64_t hi, std::string unit,
+                 std::string meaning) {
   const bool full = lo == INT64_MIN && hi == INT64_MAX;
   nlohmann::ordered_json s = {{"type", "integer"}};
   if (!full) s["minimum"] = lo, s["maximum"] = hi;
   s["default"] = def;
-  return {key, false,
-          {"integer", unit, "`" + doc_number(double(def)) + "`", full ? "int64" : "`" + doc_number(double(lo)) + ".." + doc_number(double(hi)) + "`", meaning},
-          s, [key, at, def, lo, hi](spec_reader::Obj& o, T& x, WorldSpec&) {
+  return {key,
+          false,
+          {"integer", unit, "`" + doc_number(double(def)) + "`",
+           full ? "int64" : "`" + doc_number(double(lo)) + ".." + doc_number(double(hi)) + "`", meaning},
+          s,
+          [key, at, def, lo, hi](spec_reader::Obj& o, T& x, WorldSpec&) {
             at(x) = static_cast<std::remove_reference_t<decltype(at(x))>>(o.integer(key, def, lo, hi));
           }};
 }
 
 template <class T, class At>
 Field<T> boolean(std::string key, At at, bool def, std::string meaning) {
-  return {key, false, {"boolean", "—", def ? "`true`" : "`false`", "", meaning}, {{"type", "boolean"}, {"default", def}},
+  return {key,
+          false,
+          {"boolean", "—", def ? "`true`" : "`false`", "", meaning},
+          {{"type", "boolean"}, {"default", def}},
           [key, at, def](spec_reader::Obj& o, T& x, WorldSpec&) { at(x) = o.boolean(key, def); }};
 }
 
 // [min, max], each end in lo..hi (above lo when lo_open); with `nulls` an end
 // may be null for "unbounded".
 template <class T, class At>
-Field<T> interval(std::string key, At at, scatter::Interval def, double lo, double hi, bool lo_open, bool nulls, std::string unit,
-                  std::string meaning) {
+Field<T> interval(std::string key, At at, scatter::Interval def, double lo, double hi, bool lo_open, bool nulls,
+                  std::string unit, std::string meaning) {
   using nlohmann::ordered_json;
   ordered_json end = {{"type", nulls ? ordered_json::array({"number", "null"}) : ordered_json("number")}};
-  if (lo_open) end["exclusiveMinimum"] = json_number(lo);
-  else end["minimum"] = json_number(lo);
+  if (lo_open)
+    end["exclusiveMinimum"] = json_number(lo);
+  else
+    end["minimum"] = json_number(lo);
   end["maximum"] = json_number(hi);
   auto end_value = [](double v) { return std::fabs(v) >= 1e300 ? ordered_json(nullptr) : json_number(v); };
   auto end_text = [](double v) { return std::fabs(v) >= 1e300 ? std::string("null") : doc_number(v); };
-  ordered_json s = {{"type", "array"}, {"prefixItems", {end, end}}, {"minItems", 2}, {"maxItems", 2}, {"items", false},
-                    {"default", {end_value(def.min), end_value(def.max)}}};
+  ordered_json s = {{"type", "array"}, {"prefixItems", {end, end}},
+                    {"minItems", 2},   {"maxItems", 2},
+                    {"items", false},  {"default", {end_value(def.min), end_value(def.max)}}};
   std::string allowed = lo_open ? "each `> " + doc_number(lo) + "` .. `" + doc_number(hi) + "`"
                                 : "each `" + doc_number(lo) + ".." + doc_number(hi) + "`";
   allowed += nulls ? " or `null` (unbounded); min <= max" : "; min <= max (no nulls)";
-  return {key, false, {"`[min, max]`", unit, "`[" + end_text(def.min) + ", " + end_text(def.max) + "]`", allowed, meaning}, s,
+  return {key,
+          false,
+          {"`[min, max]`", unit, "`[" + end_text(def.min) + ", " + end_text(def.max) + "]`", allowed, meaning},
+          s,
           [key, at, def, lo, hi, lo_open, nulls](spec_reader::Obj& o, T& x, WorldSpec&) {
             at(x) = spec_reader::parse_interval(o, key, def, lo, hi, lo_open, nulls);
           }};

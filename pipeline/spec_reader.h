@@ -30,10 +30,14 @@ inline std::string fmt(double v) {
 inline std::string describe(const json& v) {
   std::string s;
   switch (v.type()) {
-    case json::value_t::object: return "an object";
-    case json::value_t::array: return "an array of " + std::to_string(v.size());
-    case json::value_t::null: return "null";
-    default: s = v.dump();
+    case json::value_t::object:
+      return "an object";
+    case json::value_t::array:
+      return "an array of " + std::to_string(v.size());
+    case json::value_t::null:
+      return "null";
+    default:
+      s = v.dump();
   }
   if (s.size() > 60) s = s.substr(0, 57) + "...";
   return s;
@@ -43,7 +47,9 @@ struct Ctx {
   std::string source, base_dir;
   std::vector<std::string> errors;
   // Paths and messages quote the spec and file names: control characters in them are shown escaped.
-  void error(const std::string& path, const std::string& message) { errors.push_back(exporters::printable(source + ": " + path + ": " + message)); }
+  void error(const std::string& path, const std::string& message) {
+    errors.push_back(exporters::printable(source + ": " + path + ": " + message));
+  }
   void expected(const std::string& path, const std::string& what, const json* got) {
     error(path, "expected " + what + ", got " + (got ? describe(*got) : std::string("nothing (required)")));
   }
@@ -54,8 +60,10 @@ struct Ctx {
 class Obj {
  public:
   Obj(Ctx& ctx, const json* j, std::string path) : ctx_(ctx), path_(std::move(path)) {
-    if (j && j->is_object()) j_ = j;
-    else if (j) ctx_.expected(path_.empty() ? "/" : path_, "an object", j);
+    if (j && j->is_object())
+      j_ = j;
+    else if (j)
+      ctx_.expected(path_.empty() ? "/" : path_, "an object", j);
   }
   ~Obj() { finish(); }
   bool ok() const { return j_ != nullptr; }
@@ -102,9 +110,9 @@ class Obj {
     return as_integer(*v, at(key), def, lo, hi);
   }
   std::int64_t as_integer(const json& v, const std::string& path, std::int64_t def, std::int64_t lo, std::int64_t hi) {
-    bool integral = v.is_number_integer() ||
-                    (v.is_number_float() && std::isfinite(v.get<double>()) && std::floor(v.get<double>()) == v.get<double>() &&
-                     std::fabs(v.get<double>()) < 9e15);
+    bool integral =
+        v.is_number_integer() || (v.is_number_float() && std::isfinite(v.get<double>()) &&
+                                  std::floor(v.get<double>()) == v.get<double>() && std::fabs(v.get<double>()) < 9e15);
     if (v.is_number_unsigned() && v.get<std::uint64_t>() > std::uint64_t(INT64_MAX)) integral = false;
     std::int64_t x = !integral ? 0 : v.is_number_integer() ? v.get<std::int64_t>() : std::int64_t(v.get<double>());
     if (!integral || x < lo || x > hi) {
@@ -150,8 +158,8 @@ class Obj {
       return def;
     }
     if (!v->is_array() || v->size() != 2 || !(*v)[0].is_number() || !(*v)[1].is_number() ||
-        !std::isfinite((*v)[0].get<double>()) || !std::isfinite((*v)[1].get<double>()) ||
-        (*v)[0].get<double>() < lo || (*v)[0].get<double>() > hi || (*v)[1].get<double>() < lo || (*v)[1].get<double>() > hi) {
+        !std::isfinite((*v)[0].get<double>()) || !std::isfinite((*v)[1].get<double>()) || (*v)[0].get<double>() < lo ||
+        (*v)[0].get<double>() > hi || (*v)[1].get<double>() < lo || (*v)[1].get<double>() > hi) {
       ctx_.expected(at(key), "an array of 2 numbers in " + fmt(lo) + ".." + fmt(hi), v);
       return def;
     }
@@ -199,7 +207,8 @@ inline double positive(Obj& o, const std::string& key, double def, double hi) {
 
 // [min, max] with min <= max, each end in lo..hi (strictly above lo when lo_open); with `nulls`, a null end is
 // unbounded (-1e300 / 1e300, as Interval's defaults).
-inline Interval parse_interval(Obj& o, const std::string& key, Interval def, double lo, double hi, bool lo_open, bool nulls) {
+inline Interval parse_interval(Obj& o, const std::string& key, Interval def, double lo, double hi, bool lo_open,
+                               bool nulls) {
   const json* v = o.get(key);
   if (!v) return def;
   std::string ends = lo_open ? "numbers > " + fmt(lo) + " and <= " + fmt(hi) : "numbers in " + fmt(lo) + ".." + fmt(hi);

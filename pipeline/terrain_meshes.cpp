@@ -21,9 +21,7 @@ std::vector<LodRequest> default_lods(const mesh::Heightfield& field) {
   return lods;
 }
 
-int default_tile_quads(int component_quads) {
-  return std::max(1, 512 / component_quads) * component_quads;
-}
+int default_tile_quads(int component_quads) { return std::max(1, 512 / component_quads) * component_quads; }
 
 namespace {
 
@@ -38,13 +36,15 @@ mesh::LodMesh mesh_to_budget(const mesh::Heightfield& field, const mesh::MeshTil
   mesh::LodMesh ok = mesh::mesh_lod(field, tiling, at(ok_error).max_error, skirt, {}, {}, holes, at(ok_error).grid);
   if (ok.triangles() > budget)
     throw InputError("--max-triangles " + std::to_string(budget) + " is impossible: the coarsest mesh of these " +
-                     std::to_string(tiling.nx * tiling.ny) + " tiles has " + std::to_string(ok.triangles()) + " triangles");
+                     std::to_string(tiling.nx * tiling.ny) + " tiles has " + std::to_string(ok.triangles()) +
+                     " triangles");
   double bad_error = 0.0;
   std::size_t ok_count = ok.triangles(), bad_count = 0;
   double guess = relief / 1000.0;
   for (int trial = 0; trial < 14; ++trial) {
     if (bad_error > 0.0 && ok_error / bad_error < 1.002) break;
-    if (!(guess < ok_error && guess > bad_error)) guess = bad_error > 0.0 ? std::sqrt(ok_error * bad_error) : ok_error / 8.0;
+    if (!(guess < ok_error && guess > bad_error))
+      guess = bad_error > 0.0 ? std::sqrt(ok_error * bad_error) : ok_error / 8.0;
     mesh::LodMesh m = mesh::mesh_lod(field, tiling, at(guess).max_error, skirt, {}, {}, holes, at(guess).grid);
     const std::size_t n = m.triangles();
     if (n <= budget) {
@@ -87,13 +87,16 @@ std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, cons
     const LodRequest& r = options.lods[k];
     double bound = r.max_error.value_or(0.0);
     const auto asked = exporters::mesher_bound(bound, field.spacing(), options.holes != nullptr);
-    if (r.max_triangles && await) await(mesh::Rect{0, 0, field.width(), field.height()});  // the search needs the relief
+    if (r.max_triangles && await)
+      await(mesh::Rect{0, 0, field.width(), field.height()});  // the search needs the relief
     mesh::LodMesh lod = r.max_triangles
                             ? mesh_to_budget(field, tiling, *r.max_triangles, options.skirt_depth, options.holes, bound)
-                            : mesh::mesh_lod(field, tiling, asked.max_error, options.skirt_depth,
-                                             [&](double f) { advance(k, 0.6 * f); }, await, options.holes, asked.grid);
-    out[k] = {r, exporters::terrain_lod_glb(field, lod, int(k), bound, options.draco, generator,
-                                            options.base_color_png ? options.base_color_png(int(k)) : std::vector<std::uint8_t>{})};
+                            : mesh::mesh_lod(
+                                  field, tiling, asked.max_error, options.skirt_depth,
+                                  [&](double f) { advance(k, 0.6 * f); }, await, options.holes, asked.grid);
+    out[k] = {r, exporters::terrain_lod_glb(
+                     field, lod, int(k), bound, options.draco, generator,
+                     options.base_color_png ? options.base_color_png(int(k)) : std::vector<std::uint8_t>{})};
     advance(k, 1.0);
   });
   return out;

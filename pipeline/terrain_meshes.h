@@ -20,7 +20,7 @@ struct LodRequest {
 struct TerrainMeshOptions {
   std::vector<LodRequest> lods;  // LOD0 first
   int tile_quads = 512;
-  float skirt_depth = 0.0f;      // metres, 0 = no skirts
+  float skirt_depth = 0.0f;  // metres, 0 = no skirts
   bool draco = true;
   const mesh::Holes* holes = nullptr;  // road decks cut out of every LOD
   // The terrain material's base colour texture for LOD k (PNG bytes), or none.
@@ -44,7 +44,8 @@ int default_tile_quads(int component_quads);
 // (never from the previous LOD). Throws InputError for an impossible budget.
 // `await`: see mesh::AwaitSamples; for a field still being filled in.
 std::vector<MeshedLod> build_terrain_meshes(const mesh::Heightfield& field, const TerrainMeshOptions& options,
-                                            const std::string& generator, const std::function<void(double)>& progress = {},
+                                            const std::string& generator,
+                                            const std::function<void(double)>& progress = {},
                                             const mesh::AwaitSamples& await = {});
 
 }  // namespace worldsmith::pipeline

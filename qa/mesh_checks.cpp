@@ -19,15 +19,19 @@ using mesh::Triangle;
 namespace {
 
 Vec sub(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec cross(const Vec& a, const Vec& b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
+Vec cross(const Vec& a, const Vec& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
 double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 double length(const Vec& a) { return std::sqrt(dot(a, a)); }
 struct EdgeUse {
   std::uint32_t count = 0, forward = 0;  // uses, and uses in the direction low -> high
-  std::uint32_t triangles[2] = {0, 0};  // the first two
+  std::uint32_t triangles[2] = {0, 0};   // the first two
 };
 
-std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) { return (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
+std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
+  return (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+}
 
 struct OmTraits : OpenMesh::DefaultTraits {
   using Point = OpenMesh::Vec3d;
@@ -38,10 +42,14 @@ using OMesh = OpenMesh::TriMesh_ArrayKernelT<OmTraits>;
 
 const char* severity_name(Severity s) {
   switch (s) {
-    case Severity::off: return "off";
-    case Severity::info: return "info";
-    case Severity::warning: return "warning";
-    default: return "error";
+    case Severity::off:
+      return "off";
+    case Severity::info:
+      return "info";
+    case Severity::warning:
+      return "warning";
+    default:
+      return "error";
   }
 }
 
@@ -61,10 +69,11 @@ std::vector<std::uint32_t> weld(const std::vector<Vec>& p, const std::vector<cha
   std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells;
   cells.reserve(p.size());
   std::unordered_map<Vec, std::uint32_t, decltype([](const Vec& v) {
-    std::uint64_t h = 0, u;
-    for (double c : v) std::memcpy(&u, &c, 8), h = (h ^ u) * 1099511628211ull, h ^= h >> 31;
-    return std::size_t(h);
-  })> exact;
+                       std::uint64_t h = 0, u;
+                       for (double c : v) std::memcpy(&u, &c, 8), h = (h ^ u) * 1099511628211ull, h ^= h >> 31;
+                       return std::size_t(h);
+                     })>
+      exact;
   if (cell == 0) exact.reserve(p.size());
   for (std::uint32_t v = 0; v < p.size(); ++v) {
     if (bad[v]) continue;
@@ -87,7 +96,8 @@ std::vector<std::uint32_t> weld(const std::vector<Vec>& p, const std::vector<cha
           const auto it = cells.find(key_of({c[0] + dx, c[1] + dy, c[2] + dz}));
           if (it == cells.end()) continue;
           for (auto r : it->second)
-            if (std::fabs(p[r][0] - p[v][0]) <= tol && std::fabs(p[r][1] - p[v][1]) <= tol && std::fabs(p[r][2] - p[v][2]) <= tol) {
+            if (std::fabs(p[r][0] - p[v][0]) <= tol && std::fabs(p[r][1] - p[v][1]) <= tol &&
+                std::fabs(p[r][2] - p[v][2]) <= tol) {
               rep[v] = r, found = true;
               break;
             }
@@ -131,10 +141,14 @@ QaCheck check_indices(const QaMesh& m, std::vector<std::uint32_t>& live) {
   live.reserve(m.triangles.size());
   for (std::uint32_t t = 0; t < m.triangles.size(); ++t) {
     const auto& tri = m.triangles[t];
-    if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv) indices.add({{t}, {}, {}, {}});
-    else live.push_back(t);
+    if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv)
+      indices.add({{t}, {}, {}, {}});
+    else
+      live.push_back(t);
   }
-  indices.summary = indices.passed ? "every index names a vertex" : std::to_string(indices.count) + " triangles index past the " + std::to_string(nv) + " vertices";
+  indices.summary =
+      indices.passed ? "every index names a vertex"
+                     : std::to_string(indices.count) + " triangles index past the " + std::to_string(nv) + " vertices";
   return indices;
 }
 
@@ -146,8 +160,11 @@ QaCheck check_finite_positions(const QaMesh& m, std::vector<char>& bad_vertex, s
   for (std::uint32_t v = 0; v < nv; ++v)
     if (!std::isfinite(m.positions[v][0]) || !std::isfinite(m.positions[v][1]) || !std::isfinite(m.positions[v][2]))
       bad_vertex[v] = 1, finite.add({{v}, {}, {}, {}});
-  std::erase_if(live, [&](std::uint32_t t) { return bad_vertex[m.triangles[t][0]] || bad_vertex[m.triangles[t][1]] || bad_vertex[m.triangles[t][2]]; });
-  finite.summary = finite.passed ? "all positions finite" : std::to_string(finite.count) + " vertices are NaN or infinite";
+  std::erase_if(live, [&](std::uint32_t t) {
+    return bad_vertex[m.triangles[t][0]] || bad_vertex[m.triangles[t][1]] || bad_vertex[m.triangles[t][2]];
+  });
+  finite.summary =
+      finite.passed ? "all positions finite" : std::to_string(finite.count) + " vertices are NaN or infinite";
   return finite;
 }
 
@@ -155,13 +172,15 @@ Box finite_box(const QaMesh& m, const std::vector<char>& bad_vertex) {
   Box b;
   for (std::uint32_t v = 0; v < m.positions.size(); ++v)
     if (!bad_vertex[v])
-      for (std::size_t k = 0; k < 3; ++k) b.lo[k] = std::min(b.lo[k], m.positions[v][k]), b.hi[k] = std::max(b.hi[k], m.positions[v][k]);
+      for (std::size_t k = 0; k < 3; ++k)
+        b.lo[k] = std::min(b.lo[k], m.positions[v][k]), b.hi[k] = std::max(b.hi[k], m.positions[v][k]);
   b.diagonal = b.empty() ? 0.0 : length(sub(b.hi, b.lo));
   return b;
 }
 
 // One vertex per position, so that UV and normal seams are not holes.
-Welded weld_surface(const QaMesh& m, const std::vector<char>& bad_vertex, double tol, const std::vector<std::uint32_t>& live) {
+Welded weld_surface(const QaMesh& m, const std::vector<char>& bad_vertex, double tol,
+                    const std::vector<std::uint32_t>& live) {
   Welded w;
   w.rep = weld(m.positions, bad_vertex, tol);
   w.triangles.resize(m.triangles.size());
@@ -171,19 +190,23 @@ Welded weld_surface(const QaMesh& m, const std::vector<char>& bad_vertex, double
 
 // Zero-area triangles leave. Fills each live triangle's face normal (twice the
 // area, along the normal) on the way, for the normal checks.
-QaCheck check_degenerate(const QaMesh& m, const Welded& w, std::vector<std::uint32_t>& live, std::vector<Vec>& face_normal) {
+QaCheck check_degenerate(const QaMesh& m, const Welded& w, std::vector<std::uint32_t>& live,
+                         std::vector<Vec>& face_normal) {
   QaCheck degenerate = named("degenerate_triangles");
   face_normal.assign(m.triangles.size(), Vec{});
   std::erase_if(live, [&](std::uint32_t t) {
     const auto& tri = w.triangles[t];
-    face_normal[t] = cross(sub(m.positions[tri[1]], m.positions[tri[0]]), sub(m.positions[tri[2]], m.positions[tri[0]]));
+    face_normal[t] =
+        cross(sub(m.positions[tri[1]], m.positions[tri[0]]), sub(m.positions[tri[2]], m.positions[tri[0]]));
     if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || length(face_normal[t]) < 2e-12) {
       degenerate.add({{t}, centroid(m.positions, tri), {}, length(face_normal[t]) / 2});
       return true;
     }
     return false;
   });
-  degenerate.summary = degenerate.passed ? "no zero-area triangles" : std::to_string(degenerate.count) + " triangles have (nearly) zero area or repeat a corner";
+  degenerate.summary = degenerate.passed
+                           ? "no zero-area triangles"
+                           : std::to_string(degenerate.count) + " triangles have (nearly) zero area or repeat a corner";
   return degenerate;
 }
 
@@ -192,7 +215,8 @@ bool same_vertex(const QaMesh& m, std::uint32_t a, std::uint32_t b) {
   const std::size_t stride = m.attribute_stride;
   return m.positions[a] == m.positions[b] && (a >= m.normals.size() || m.normals[a] == m.normals[b]) &&
          (a >= m.texcoords.size() || m.texcoords[a] == m.texcoords[b]) &&
-         (stride == 0 || std::equal(m.attributes.begin() + std::ptrdiff_t(a * stride), m.attributes.begin() + std::ptrdiff_t((a + 1) * stride),
+         (stride == 0 || std::equal(m.attributes.begin() + std::ptrdiff_t(a * stride),
+                                    m.attributes.begin() + std::ptrdiff_t((a + 1) * stride),
                                     m.attributes.begin() + std::ptrdiff_t(b * stride)));
 }
 
@@ -207,9 +231,12 @@ std::uint64_t vertex_hash(const QaMesh& m, std::uint32_t v, bool full_attributes
   };
   std::uint64_t h = 0;
   for (double c : m.positions[v]) h = mix(h, c);
-  if (v < m.normals.size()) for (double c : m.normals[v]) h = mix(h, c);
-  if (v < m.texcoords.size()) for (double c : m.texcoords[v]) h = mix(h, c);
-  if (full_attributes) for (std::size_t k = 0; k < m.attribute_stride; ++k) h = mix(h, m.attributes[v * m.attribute_stride + k]);
+  if (v < m.normals.size())
+    for (double c : m.normals[v]) h = mix(h, c);
+  if (v < m.texcoords.size())
+    for (double c : m.texcoords[v]) h = mix(h, c);
+  if (full_attributes)
+    for (std::size_t k = 0; k < m.attribute_stride; ++k) h = mix(h, m.attributes[v * m.attribute_stride + k]);
   return h;
 }
 
@@ -238,7 +265,9 @@ QaCheck check_duplicates(const QaMesh& m, const std::vector<char>& bad_vertex, c
         }
     i = j;
   }
-  duplicates.summary = duplicates.passed ? "no duplicate vertices" : std::to_string(duplicates.count) + " vertices repeat another's position and every attribute";
+  duplicates.summary =
+      duplicates.passed ? "no duplicate vertices"
+                        : std::to_string(duplicates.count) + " vertices repeat another's position and every attribute";
   return duplicates;
 }
 
@@ -251,7 +280,10 @@ QaCheck check_seams(const QaMesh& m, const std::vector<char>& bad_vertex, const 
   std::size_t split = 0;
   for (std::uint32_t v = 0; v < nv; ++v)
     if (members[v] > 1) ++split, seams.add({{v, members[v]}, m.positions[v], {}, double(members[v])});
-  seams.summary = split == 0 ? "one vertex per position" : std::to_string(split) + " positions carry several vertices (UV, normal or other attribute seams), welded for the surface checks";
+  seams.summary = split == 0 ? "one vertex per position"
+                             : std::to_string(split) +
+                                   " positions carry several vertices (UV, normal or other attribute seams), welded "
+                                   "for the surface checks";
   return seams;
 }
 
@@ -295,7 +327,8 @@ std::vector<char> off_bad_edges(const Welded& w, const std::vector<std::uint32_t
   if (!over_shared.empty())
     for (auto t : live)
       for (int e = 0; e < 3; ++e)
-        if (over_shared.count(edge_key(w.triangles[t][std::size_t(e)], w.triangles[t][std::size_t((e + 1) % 3)]))) excluded[t] = 1;
+        if (over_shared.count(edge_key(w.triangles[t][std::size_t(e)], w.triangles[t][std::size_t((e + 1) % 3)])))
+          excluded[t] = 1;
   return excluded;
 }
 
@@ -313,12 +346,16 @@ std::array<QaCheck, 2> check_edges(const QaMesh& m, const Welded& w, std::vector
     const EdgeUse& u = edges.at(k);
     const auto a = std::uint32_t(k >> 32), b = std::uint32_t(k & 0xffffffffu);
     std::vector<std::uint64_t> ids{u.triangles[0], u.triangles[1]};
-    if (u.count > 2) non_manifold_edges.add({ids, m.positions[a], m.positions[b], double(u.count)});
-    else winding.add({ids, m.positions[a], m.positions[b], {}});
+    if (u.count > 2)
+      non_manifold_edges.add({ids, m.positions[a], m.positions[b], double(u.count)});
+    else
+      winding.add({ids, m.positions[a], m.positions[b], {}});
   }
   non_manifold_edges.summary = non_manifold_edges.passed ? "every edge has at most two triangles"
-                                                         : std::to_string(non_manifold_edges.count) + " edges are shared by more than two triangles";
-  winding.summary = winding.passed ? "neighbours agree on winding" : std::to_string(winding.count) + " edges join triangles of opposite winding";
+                                                         : std::to_string(non_manifold_edges.count) +
+                                                               " edges are shared by more than two triangles";
+  winding.summary = winding.passed ? "neighbours agree on winding"
+                                   : std::to_string(winding.count) + " edges join triangles of opposite winding";
   std::erase_if(live, [&](std::uint32_t t) { return excluded[t] != 0; });
   return {std::move(non_manifold_edges), std::move(winding)};
 }
@@ -332,13 +369,16 @@ std::vector<std::uint32_t> add_faces(OMesh& om, const QaMesh& m, const std::vect
   om.reserve(nv, live.size() * 3 / 2 + 3, live.size());
   std::vector<OMesh::VertexHandle> vh(nv);
   for (std::uint32_t v = 0; v < nv; ++v)
-    vh[v] = bad_vertex[v] || w.rep[v] != v ? om.add_vertex(OMesh::Point(0, 0, 0))  // isolated
-                                           : om.add_vertex(OMesh::Point(m.positions[v][0], m.positions[v][1], m.positions[v][2]));
+    vh[v] = bad_vertex[v] || w.rep[v] != v
+                ? om.add_vertex(OMesh::Point(0, 0, 0))  // isolated
+                : om.add_vertex(OMesh::Point(m.positions[v][0], m.positions[v][1], m.positions[v][2]));
   std::vector<std::uint32_t> in_mesh;
   for (auto t : live) {
     const auto& tri = w.triangles[t];
-    if (om.add_face(vh[tri[0]], vh[tri[1]], vh[tri[2]]).is_valid()) in_mesh.push_back(t);
-    else pinched.add({{t}, centroid(m.positions, tri), {}, {}});
+    if (om.add_face(vh[tri[0]], vh[tri[1]], vh[tri[2]]).is_valid())
+      in_mesh.push_back(t);
+    else
+      pinched.add({{t}, centroid(m.positions, tri), {}, {}});
   }
   return in_mesh;
 }
@@ -370,7 +410,8 @@ QaCheck check_boundaries(const OMesh& om, const QaMesh& m, const std::vector<std
     }
     if (from_removed) continue;
     ++loops;
-    loop_findings.push_back({{std::uint64_t(om.from_vertex_handle(h).idx()), length}, Vec{p[0], p[1], p[2]}, {}, double(length)});
+    loop_findings.push_back(
+        {{std::uint64_t(om.from_vertex_handle(h).idx()), length}, Vec{p[0], p[1], p[2]}, {}, double(length)});
   }
   if (loops > rules.max_boundary_loops)
     for (auto& f : loop_findings) boundaries.add(std::move(f));
@@ -395,17 +436,20 @@ std::array<QaCheck, 2> check_fans_and_boundaries(const QaMesh& m, const std::vec
       pinched.add({{std::uint64_t(v.idx())}, Vec{p[0], p[1], p[2]}, {}, {}});
     }
   QaCheck boundaries = check_boundaries(om, m, w.rep, in_mesh, rules);
-  pinched.summary = pinched.passed ? "every vertex has one fan of triangles" : std::to_string(pinched.count) + " vertices are pinched";
+  pinched.summary = pinched.passed ? "every vertex has one fan of triangles"
+                                   : std::to_string(pinched.count) + " vertices are pinched";
   return {std::move(pinched), std::move(boundaries)};
 }
 
-QaCheck check_self_intersections(const QaMesh& m, const Welded& w, const std::vector<std::uint32_t>& in_mesh, const MeshRules& rules) {
+QaCheck check_self_intersections(const QaMesh& m, const Welded& w, const std::vector<std::uint32_t>& in_mesh,
+                                 const MeshRules& rules) {
   QaCheck intersections = named("self_intersections");
   std::vector<Triangle> tris;
   if (rules.self_intersections)
     for (auto t : in_mesh) tris.push_back(w.triangles[t]);
   auto corners = [&](std::uint32_t t) {
-    return std::array<Vec, 3>{m.positions[w.triangles[t][0]], m.positions[w.triangles[t][1]], m.positions[w.triangles[t][2]]};
+    return std::array<Vec, 3>{m.positions[w.triangles[t][0]], m.positions[w.triangles[t][1]],
+                              m.positions[w.triangles[t][2]]};
   };
   for (const auto& [a, b] : self_intersections(m.positions, tris)) {
     const auto ta = in_mesh[a], tb = in_mesh[b];
@@ -416,17 +460,20 @@ QaCheck check_self_intersections(const QaMesh& m, const Welded& w, const std::ve
       intersections.add({});
     }
   }
-  intersections.summary = intersections.passed ? "no triangles cross" : std::to_string(intersections.count) + " pairs of triangles cross";
+  intersections.summary =
+      intersections.passed ? "no triangles cross" : std::to_string(intersections.count) + " pairs of triangles cross";
   return intersections;
 }
 
 // Unit length, and facing the side their triangles face.
-std::array<QaCheck, 2> check_normals(const QaMesh& m, const std::vector<Vec>& face_normal, const std::vector<std::uint32_t>& in_mesh,
-                                     const MeshRules& rules) {
+std::array<QaCheck, 2> check_normals(const QaMesh& m, const std::vector<Vec>& face_normal,
+                                     const std::vector<std::uint32_t>& in_mesh, const MeshRules& rules) {
   QaCheck normals = named("normals"), orientation = named("normal_orientation");
   if (m.normals.empty()) {
-    if (rules.require_normals) normals.add({}), normals.summary = "no NORMAL attribute";
-    else normals.summary = "no normals (not required: glTF clients compute flat normals)";
+    if (rules.require_normals)
+      normals.add({}), normals.summary = "no NORMAL attribute";
+    else
+      normals.summary = "no normals (not required: glTF clients compute flat normals)";
     orientation.summary = "no normals";
     return {std::move(normals), std::move(orientation)};
   }
@@ -440,35 +487,46 @@ std::array<QaCheck, 2> check_normals(const QaMesh& m, const std::vector<Vec>& fa
     const Vec& n = m.normals[v];
     const bool finite_n = std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2]);
     const double len = finite_n ? length(n) : std::nan("");
-    if (!finite_n || std::fabs(len - 1.0) > rules.normal_length_tolerance) normals.add({{v}, m.positions[v], {}, len});
-    else if (dot(n, face_sum[v]) < 0.0) orientation.add({{v}, m.positions[v], {}, dot(n, face_sum[v]) / length(face_sum[v])});
+    if (!finite_n || std::fabs(len - 1.0) > rules.normal_length_tolerance)
+      normals.add({{v}, m.positions[v], {}, len});
+    else if (dot(n, face_sum[v]) < 0.0)
+      orientation.add({{v}, m.positions[v], {}, dot(n, face_sum[v]) / length(face_sum[v])});
   }
-  normals.summary = normals.passed ? "unit normals" : std::to_string(normals.count) + " normals are not finite unit vectors";
-  orientation.summary = orientation.passed ? "normals agree with the winding"
-                                           : std::to_string(orientation.count) + " normals point against the side their triangles face";
+  normals.summary =
+      normals.passed ? "unit normals" : std::to_string(normals.count) + " normals are not finite unit vectors";
+  orientation.summary =
+      orientation.passed ? "normals agree with the winding"
+                         : std::to_string(orientation.count) + " normals point against the side their triangles face";
   return {std::move(normals), std::move(orientation)};
 }
 
 QaCheck check_texcoords(const QaMesh& m, const MeshRules& rules) {
   QaCheck texcoords = named("texcoords");
   if (m.texcoords.empty()) {
-    if (rules.require_texcoords) texcoords.add({}), texcoords.summary = "no TEXCOORD_0 attribute";
-    else texcoords.summary = "no UVs (not required)";
+    if (rules.require_texcoords)
+      texcoords.add({}), texcoords.summary = "no TEXCOORD_0 attribute";
+    else
+      texcoords.summary = "no UVs (not required)";
     return texcoords;
   }
   for (std::uint32_t v = 0; v < m.texcoords.size(); ++v)
-    if (!std::isfinite(m.texcoords[v][0]) || !std::isfinite(m.texcoords[v][1])) texcoords.add({{v}, m.positions[v], {}, {}});
-  texcoords.summary = texcoords.passed ? "UVs present and finite" : std::to_string(texcoords.count) + " UVs are not finite";
+    if (!std::isfinite(m.texcoords[v][0]) || !std::isfinite(m.texcoords[v][1]))
+      texcoords.add({{v}, m.positions[v], {}, {}});
+  texcoords.summary =
+      texcoords.passed ? "UVs present and finite" : std::to_string(texcoords.count) + " UVs are not finite";
   return texcoords;
 }
 
 QaCheck check_scale(const Box& box, const MeshRules& rules) {
   QaCheck scale = named("scale");
   char text[160];
-  std::snprintf(text, sizeof text, "%.4g m across (allowed %.3g..%.3g m)", box.diagonal, rules.min_extent_m, rules.max_extent_m);
+  std::snprintf(text, sizeof text, "%.4g m across (allowed %.3g..%.3g m)", box.diagonal, rules.min_extent_m,
+                rules.max_extent_m);
   scale.summary = text;
-  if (box.empty()) scale.summary = "no finite positions";  // finite_positions says so
-  else if (box.diagonal < rules.min_extent_m || box.diagonal > rules.max_extent_m) scale.add({{}, box.lo, {}, box.diagonal});
+  if (box.empty())
+    scale.summary = "no finite positions";  // finite_positions says so
+  else if (box.diagonal < rules.min_extent_m || box.diagonal > rules.max_extent_m)
+    scale.add({{}, box.lo, {}, box.diagonal});
   return scale;
 }
 
@@ -476,7 +534,9 @@ QaCheck check_budget(const QaMesh& m, const MeshRules& rules) {
   QaCheck budget = named("triangle_budget");
   if (m.triangles.size() > rules.max_triangles) budget.add({{m.triangles.size()}, {}, {}, double(m.triangles.size())});
   budget.summary = std::to_string(m.triangles.size()) + " triangles" +
-                   (rules.max_triangles == std::numeric_limits<std::size_t>::max() ? "" : " (budget " + std::to_string(rules.max_triangles) + ")");
+                   (rules.max_triangles == std::numeric_limits<std::size_t>::max()
+                        ? ""
+                        : " (budget " + std::to_string(rules.max_triangles) + ")");
   return budget;
 }
 

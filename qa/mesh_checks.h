@@ -23,8 +23,8 @@ const char* severity_name(Severity s);
 struct QaMesh {
   std::vector<Vec> positions;
   std::vector<mesh::Triangle> triangles;
-  std::vector<Vec> normals;                     // world axes; empty: none
-  std::vector<std::array<double, 2>> texcoords; // TEXCOORD_0; empty: none
+  std::vector<Vec> normals;                      // world axes; empty: none
+  std::vector<std::array<double, 2>> texcoords;  // TEXCOORD_0; empty: none
   // Every other attribute's values, `attribute_stride` per vertex: two
   // vertices are duplicates only when these agree too.
   std::vector<double> attributes;
@@ -33,7 +33,7 @@ struct QaMesh {
 
 struct MeshRules {
   std::size_t max_triangles = std::numeric_limits<std::size_t>::max();  // per primitive
-  std::size_t max_boundary_loops = 0;     // closed assets have none; a heightfield tile one
+  std::size_t max_boundary_loops = 0;                    // closed assets have none; a heightfield tile one
   double min_extent_m = 0.001, max_extent_m = 100000.0;  // the bounding box diagonal
   double normal_length_tolerance = 0.01;
   double weld_tolerance = 1e-6;  // times the bounding box diagonal: positions this close are one vertex of the surface
@@ -52,7 +52,7 @@ struct QaFinding {
 
 struct QaCheck {
   static constexpr std::size_t kKept = 50;  // findings kept per check; `count` has them all
-  std::string name;  // stable id: "degenerate_triangles", "winding", ...
+  std::string name;                         // stable id: "degenerate_triangles", "winding", ...
   Severity severity = Severity::error;
   bool passed = true;     // nothing found
   std::size_t count = 0;  // offending elements
@@ -60,7 +60,9 @@ struct QaCheck {
   std::vector<QaFinding> findings;
   std::optional<QaFinding> worst;  // only for checks that measure a value
   void add(QaFinding f) {
-    auto finite = [](const std::optional<Vec>& p) { return !p || (std::isfinite((*p)[0]) && std::isfinite((*p)[1]) && std::isfinite((*p)[2])); };
+    auto finite = [](const std::optional<Vec>& p) {
+      return !p || (std::isfinite((*p)[0]) && std::isfinite((*p)[1]) && std::isfinite((*p)[2]));
+    };
     if (!finite(f.position)) f.position.reset();  // a NaN vertex is located by its id alone
     if (!finite(f.to)) f.to.reset();
     if (f.value && !std::isfinite(*f.value)) f.value.reset();

@@ -45,12 +45,18 @@ std::string point(const Vec& p) { return "(" + number(p[0]) + ", " + number(p[1]
 std::string escape(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else if (c == '"') o += "&quot;";
-    else if (c == '\'') o += "&#39;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else if (c == '"')
+      o += "&quot;";
+    else if (c == '\'')
+      o += "&#39;";
+    else
+      o += c;
   }
   return o;
 }
@@ -58,8 +64,11 @@ std::string escape(const std::string& s) {
 // Where a primitive is: its mesh and the nodes that draw it.
 std::string where(const PrimitiveReport& p) {
   std::string s = "mesh '" + p.name + "'";
-  if (p.nodes.empty()) s += " (in no scene)";
-  else s += " at node " + p.nodes.front() + (p.nodes.size() > 1 ? " (+" + std::to_string(p.nodes.size() - 1) + " more nodes)" : "");
+  if (p.nodes.empty())
+    s += " (in no scene)";
+  else
+    s += " at node " + p.nodes.front() +
+         (p.nodes.size() > 1 ? " (+" + std::to_string(p.nodes.size() - 1) + " more nodes)" : "");
   return s;
 }
 
@@ -88,9 +97,11 @@ std::string qa_table(const std::vector<FileReport>& files) {
   for (const auto& f : files) {
     const auto errors = f.failed(), warnings = f.warnings();
     const char* verdict = !f.readable() ? "UNREADABLE" : !errors.empty() ? "FAIL" : !warnings.empty() ? "WARN" : "PASS";
-    failed += f.readable() && !errors.empty(), unreadable += !f.readable(), warned += f.readable() && errors.empty() && !warnings.empty();
+    failed += f.readable() && !errors.empty(), unreadable += !f.readable(),
+        warned += f.readable() && errors.empty() && !warnings.empty();
     char line[160];
-    std::snprintf(line, sizeof line, "%-10s %5zu primitives %10zu triangles  ", verdict, f.primitives.size(), f.triangles);
+    std::snprintf(line, sizeof line, "%-10s %5zu primitives %10zu triangles  ", verdict, f.primitives.size(),
+                  f.triangles);
     out += line + f.path + "\n";
     if (!f.readable()) {
       out += "    " + f.unreadable + "\n";
@@ -103,19 +114,23 @@ std::string qa_table(const std::vector<FileReport>& files) {
       if (shown == 8) return void(++more);
       ++shown;
       out += "    error " + c.name + " in " + (p ? where(*p) : "the file") + ": " + c.summary;
-      if (c.worst) out += "; worst " + finding_text(*c.worst);
-      else if (!c.findings.empty() && !finding_text(c.findings.front()).empty()) out += "; first " + finding_text(c.findings.front());
+      if (c.worst)
+        out += "; worst " + finding_text(*c.worst);
+      else if (!c.findings.empty() && !finding_text(c.findings.front()).empty())
+        out += "; first " + finding_text(c.findings.front());
       out += "\n";
     });
     if (more) out += "    ... and " + std::to_string(more) + " more failing checks\n";
     if (!warnings.empty()) {
       std::string w;
-      for (const auto& [name, n] : counts(warnings)) w += (w.empty() ? "" : ", ") + name + " (" + std::to_string(n) + ")";
+      for (const auto& [name, n] : counts(warnings))
+        w += (w.empty() ? "" : ", ") + name + " (" + std::to_string(n) + ")";
       out += "    warnings: " + w + "\n";
     }
   }
-  out += std::to_string(files.size()) + " files: " + std::to_string(files.size() - failed - unreadable) + " passed (" + std::to_string(warned) +
-         " with warnings), " + std::to_string(failed) + " failed, " + std::to_string(unreadable) + " unreadable\n";
+  out += std::to_string(files.size()) + " files: " + std::to_string(files.size() - failed - unreadable) + " passed (" +
+         std::to_string(warned) + " with warnings), " + std::to_string(failed) + " failed, " +
+         std::to_string(unreadable) + " unreadable\n";
   return out;
 }
 
@@ -132,10 +147,15 @@ nlohmann::json finding_json(const QaFinding& f) {
 }
 
 nlohmann::json check_json(const QaCheck& c) {
-  nlohmann::json j = {{"name", c.name}, {"severity", severity_name(c.severity)}, {"passed", c.passed}, {"count", c.count}, {"summary", c.summary}};
+  nlohmann::json j = {{"name", c.name},
+                      {"severity", severity_name(c.severity)},
+                      {"passed", c.passed},
+                      {"count", c.count},
+                      {"summary", c.summary}};
   if (c.passed) return j;
   j["findings"] = nlohmann::json::array();
-  for (std::size_t k = 0; k < c.findings.size() && k < kJsonFindings; ++k) j["findings"].push_back(finding_json(c.findings[k]));
+  for (std::size_t k = 0; k < c.findings.size() && k < kJsonFindings; ++k)
+    j["findings"].push_back(finding_json(c.findings[k]));
   if (c.worst) j["worst"] = finding_json(*c.worst);
   return j;
 }
@@ -155,15 +175,16 @@ std::string qa_json(const std::vector<FileReport>& files) {
   j["files"] = nlohmann::json::array();
   std::size_t passed = 0, unreadable = 0, triangles = 0;
   for (const auto& f : files) {
-    nlohmann::json jf = {{"path", f.path}, {"readable", f.readable()}, {"passed", f.passed()}, {"triangles", f.triangles}};
+    nlohmann::json jf = {
+        {"path", f.path}, {"readable", f.readable()}, {"passed", f.passed()}, {"triangles", f.triangles}};
     passed += f.passed(), unreadable += !f.readable(), triangles += f.triangles;
     if (!f.readable()) jf["reason"] = f.unreadable;
     jf["errors"] = counts(f.failed());
     jf["warnings"] = counts(f.warnings());
     jf["primitives"] = nlohmann::json::array();
     for (const auto& p : f.primitives) {
-      nlohmann::json jp = {{"name", p.name}, {"mesh", p.mesh}, {"index", p.index}, {"nodes", p.nodes}, {"mode", p.mode},
-                           {"vertices", p.vertices}, {"triangles", p.triangles}};
+      nlohmann::json jp = {{"name", p.name}, {"mesh", p.mesh},         {"index", p.index},        {"nodes", p.nodes},
+                           {"mode", p.mode}, {"vertices", p.vertices}, {"triangles", p.triangles}};
       jp["checks"] = checks_json(p.checks);
       jf["primitives"].push_back(std::move(jp));
     }
@@ -171,14 +192,20 @@ std::string qa_json(const std::vector<FileReport>& files) {
     if (f.readable() && f.lo[0] <= f.hi[0]) jf["bounds"] = {{"min", f.lo}, {"max", f.hi}};
     j["files"].push_back(std::move(jf));
   }
-  j["summary"] = {{"files", files.size()}, {"passed", passed}, {"failed", files.size() - passed - unreadable}, {"unreadable", unreadable}, {"triangles", triangles}};
+  j["summary"] = {{"files", files.size()},
+                  {"passed", passed},
+                  {"failed", files.size() - passed - unreadable},
+                  {"unreadable", unreadable},
+                  {"triangles", triangles}};
   j["passed"] = passed == files.size();
   return j.dump() + "\n";
 }
 
 namespace {
 
-const char* colour(Severity s) { return s == Severity::error ? "#c0392b" : s == Severity::warning ? "#d68910" : "#7f8c8d"; }
+const char* colour(Severity s) {
+  return s == Severity::error ? "#c0392b" : s == Severity::warning ? "#d68910" : "#7f8c8d";
+}
 
 // Top, front and side views of the file's box, a sample of its vertices in
 // grey for its shape, and its findings: glTF axes,
@@ -186,18 +213,26 @@ const char* colour(Severity s) { return s == Severity::error ? "#c0392b" : s == 
 // along -x (-z right, y up).
 std::string views(const FileReport& f) {
   if (f.lo[0] > f.hi[0]) return "";  // no finite position to draw
-  struct View { const char* name; int u, v; double su, sv; };
+  struct View {
+    const char* name;
+    int u, v;
+    double su, sv;
+  };
   static const View kViews[] = {{"top", 0, 2, 1, 1}, {"front", 0, 1, 1, -1}, {"side", 2, 1, -1, -1}};
   std::string svg;
   for (const auto& view : kViews) {
-    auto axis = [&](int a, double s) { return std::pair{s > 0 ? f.lo[std::size_t(a)] : -f.hi[std::size_t(a)], s > 0 ? f.hi[std::size_t(a)] : -f.lo[std::size_t(a)]}; };
+    auto axis = [&](int a, double s) {
+      return std::pair{s > 0 ? f.lo[std::size_t(a)] : -f.hi[std::size_t(a)],
+                       s > 0 ? f.hi[std::size_t(a)] : -f.lo[std::size_t(a)]};
+    };
     const auto [u0, u1] = axis(view.u, view.su);
     const auto [v0, v1] = axis(view.v, view.sv);
     const double w = std::max(u1 - u0, 1e-9), h = std::max(v1 - v0, 1e-9), scale = 150.0 / std::max(w, h);
     auto X = [&](const Vec& p) { return number(8 + (view.su * p[std::size_t(view.u)] - u0) * scale); };
     auto Y = [&](const Vec& p) { return number(8 + (view.sv * p[std::size_t(view.v)] - v0) * scale); };
-    svg += "<figure><svg xmlns='http://www.w3.org/2000/svg' width='" + number(w * scale + 16) + "' height='" + number(h * scale + 16) +
-           "'><rect x='8' y='8' width='" + number(w * scale) + "' height='" + number(h * scale) + "' fill='#f4f6f0' stroke='#888'/>";
+    svg += "<figure><svg xmlns='http://www.w3.org/2000/svg' width='" + number(w * scale + 16) + "' height='" +
+           number(h * scale + 16) + "'><rect x='8' y='8' width='" + number(w * scale) + "' height='" +
+           number(h * scale) + "' fill='#f4f6f0' stroke='#888'/>";
     for (const auto& p : f.sample) svg += "<circle cx='" + X(p) + "' cy='" + Y(p) + "' r='1' fill='#9aa39a'/>";
     std::size_t drawn = 0;
     each_check(f, [&](const PrimitiveReport*, const QaCheck& c) {
@@ -208,9 +243,10 @@ std::string views(const FileReport& f) {
         ++drawn;
         const std::string title = "<title>" + escape(c.name + " " + finding_text(p)) + "</title>";
         if (p.to)
-          svg += "<line x1='" + X(*p.position) + "' y1='" + Y(*p.position) + "' x2='" + X(*p.to) + "' y2='" + Y(*p.to) + "' stroke='" +
-                 colour(c.severity) + "' stroke-width='2'>" + title + "</line>";
-        svg += "<circle cx='" + X(*p.position) + "' cy='" + Y(*p.position) + "' r='2.5' fill='" + colour(c.severity) + "'>" + title + "</circle>";
+          svg += "<line x1='" + X(*p.position) + "' y1='" + Y(*p.position) + "' x2='" + X(*p.to) + "' y2='" + Y(*p.to) +
+                 "' stroke='" + colour(c.severity) + "' stroke-width='2'>" + title + "</line>";
+        svg += "<circle cx='" + X(*p.position) + "' cy='" + Y(*p.position) + "' r='2.5' fill='" + colour(c.severity) +
+               "'>" + title + "</circle>";
       }
     });
     svg += std::string("</svg><figcaption>") + view.name + "</figcaption></figure>";
@@ -225,15 +261,21 @@ std::string qa_html(const std::vector<FileReport>& files) {
       "<!doctype html><html><head><meta charset='utf-8'><title>worldsmith QA</title><style>"
       "body{font:14px sans-serif;margin:2em;max-width:70em}td,th{padding:2px 8px;text-align:left;vertical-align:top}"
       ".pass{color:#1a7f37}.fail,.error{color:#c0392b}.warning{color:#b9770e}.info{color:#7f8c8d}"
-      "section{border-top:1px solid #ccc;margin-top:1.5em}code{font-size:12px}.views{display:flex;gap:1em}figure{margin:0}"
+      "section{border-top:1px solid "
+      "#ccc;margin-top:1.5em}code{font-size:12px}.views{display:flex;gap:1em}figure{margin:0}"
       "figcaption{font-size:11px;color:#666;text-align:center}</style></head><body><h1>worldsmith QA</h1>";
   std::size_t passed = 0, unreadable = 0;
   for (const auto& f : files) passed += f.passed(), unreadable += !f.readable();
-  h += "<p>" + std::to_string(files.size()) + " files: <span class='pass'>" + std::to_string(passed) + " passed</span>, <span class='fail'>" +
-       std::to_string(files.size() - passed - unreadable) + " failed</span>, " + std::to_string(unreadable) + " unreadable. Only errors fail a file.</p>";
+  h += "<p>" + std::to_string(files.size()) + " files: <span class='pass'>" + std::to_string(passed) +
+       " passed</span>, <span class='fail'>" + std::to_string(files.size() - passed - unreadable) + " failed</span>, " +
+       std::to_string(unreadable) + " unreadable. Only errors fail a file.</p>";
 
   // By check: how many files and findings.
-  struct Tally { Severity severity; std::size_t files = 0, findings = 0; std::vector<std::string> paths; };
+  struct Tally {
+    Severity severity;
+    std::size_t files = 0, findings = 0;
+    std::vector<std::string> paths;
+  };
   std::map<std::string, Tally> by_check;
   for (const auto& f : files) {
     std::map<std::string, std::pair<Severity, std::size_t>> here;
@@ -248,32 +290,42 @@ std::string qa_html(const std::vector<FileReport>& files) {
       if (t.paths.size() < 5) t.paths.push_back(f.path);
     }
   }
-  h += "<h2>By check</h2><table><tr><th>check</th><th>severity</th><th>files</th><th>findings</th><th>first files</th></tr>";
+  h += "<h2>By check</h2><table><tr><th>check</th><th>severity</th><th>files</th><th>findings</th><th>first "
+       "files</th></tr>";
   for (const auto& [name, t] : by_check) {
-    h += "<tr><td>" + escape(name) + "</td><td class='" + severity_name(t.severity) + "'>" + severity_name(t.severity) + "</td><td>" +
-         std::to_string(t.files) + "</td><td>" + std::to_string(t.findings) + "</td><td>";
+    h += "<tr><td>" + escape(name) + "</td><td class='" + severity_name(t.severity) + "'>" + severity_name(t.severity) +
+         "</td><td>" + std::to_string(t.files) + "</td><td>" + std::to_string(t.findings) + "</td><td>";
     for (const auto& p : t.paths) h += "<a href='#" + escape(p) + "'>" + escape(p) + "</a> ";
     h += "</td></tr>";
   }
   if (by_check.empty()) h += "<tr><td colspan='5'>no errors or warnings</td></tr>";
   h += "</table>";
 
-  h += "<h2>By asset</h2><table><tr><th>file</th><th>result</th><th>primitives</th><th>triangles</th><th>errors</th><th>warnings</th></tr>";
+  h += "<h2>By "
+       "asset</h2><table><tr><th>file</th><th>result</th><th>primitives</th><th>triangles</th><th>errors</"
+       "th><th>warnings</th></tr>";
   for (const auto& f : files) {
     std::string e, w;
     for (const auto& [name, n] : counts(f.failed())) e += escape(name) + " (" + std::to_string(n) + ") ";
     for (const auto& [name, n] : counts(f.warnings())) w += escape(name) + " (" + std::to_string(n) + ") ";
     const bool detail = !f.readable() || !e.empty() || !w.empty();
-    h += "<tr><td>" + (detail ? "<a href='#" + escape(f.path) + "'>" + escape(f.path) + "</a>" : escape(f.path)) + "</td><td class='" +
-         (f.passed() ? "pass'>pass" : f.readable() ? "fail'>FAIL" : "fail'>unreadable") + "</td><td>" + std::to_string(f.primitives.size()) +
-         "</td><td>" + std::to_string(f.triangles) + "</td><td>" + e + "</td><td>" + w + "</td></tr>";
+    h += "<tr><td>" + (detail ? "<a href='#" + escape(f.path) + "'>" + escape(f.path) + "</a>" : escape(f.path)) +
+         "</td><td class='" +
+         (f.passed()     ? "pass'>pass"
+          : f.readable() ? "fail'>FAIL"
+                         : "fail'>unreadable") +
+         "</td><td>" + std::to_string(f.primitives.size()) + "</td><td>" + std::to_string(f.triangles) + "</td><td>" +
+         e + "</td><td>" + w + "</td></tr>";
   }
   h += "</table>";
 
   for (const auto& f : files) {
     if (f.readable() && f.failed().empty() && f.warnings().empty()) continue;
     h += "<section id='" + escape(f.path) + "'><h3>" + escape(f.path) + " <span class='" +
-         (f.passed() ? "pass'>pass" : f.readable() ? "fail'>FAIL" : "fail'>unreadable") + "</span></h3>";
+         (f.passed()     ? "pass'>pass"
+          : f.readable() ? "fail'>FAIL"
+                         : "fail'>unreadable") +
+         "</span></h3>";
     if (!f.readable()) {
       h += "<p class='fail'>" + escape(f.unreadable) + "</p></section>";
       continue;
@@ -281,9 +333,10 @@ std::string qa_html(const std::vector<FileReport>& files) {
     h += views(f) + "<ul>";
     each_check(f, [&](const PrimitiveReport* p, const QaCheck& c) {
       if (c.passed || c.severity == Severity::info) return;
-      h += std::string("<li><b class='") + severity_name(c.severity) + "'>" + severity_name(c.severity) + " " + escape(c.name) + "</b> in " +
-           escape(p ? where(*p) : "the file") + ": " + escape(c.summary) + "<br><code>";
-      for (std::size_t k = 0; k < c.findings.size() && k < kHtmlFindings; ++k) h += escape(finding_text(c.findings[k])) + "<br>";
+      h += std::string("<li><b class='") + severity_name(c.severity) + "'>" + severity_name(c.severity) + " " +
+           escape(c.name) + "</b> in " + escape(p ? where(*p) : "the file") + ": " + escape(c.summary) + "<br><code>";
+      for (std::size_t k = 0; k < c.findings.size() && k < kHtmlFindings; ++k)
+        h += escape(finding_text(c.findings[k])) + "<br>";
       if (c.count > std::min(c.findings.size(), kHtmlFindings))
         h += "and " + std::to_string(c.count - std::min(c.findings.size(), kHtmlFindings)) + " more";
       h += "</code></li>";
@@ -296,9 +349,11 @@ std::string qa_html(const std::vector<FileReport>& files) {
 std::string qa_junit(const std::vector<FileReport>& files) {
   std::size_t failures = 0, errors = 0;
   for (const auto& f : files) failures += f.readable() && !f.passed(), errors += !f.readable();
-  std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"worldsmith qa\" tests=\"" + std::to_string(files.size()) +
-                  "\" failures=\"" + std::to_string(failures) + "\" errors=\"" + std::to_string(errors) + "\">\n<testsuite name=\"worldsmith qa\" tests=\"" +
-                  std::to_string(files.size()) + "\" failures=\"" + std::to_string(failures) + "\" errors=\"" + std::to_string(errors) + "\">\n";
+  std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"worldsmith qa\" tests=\"" +
+                  std::to_string(files.size()) + "\" failures=\"" + std::to_string(failures) + "\" errors=\"" +
+                  std::to_string(errors) + "\">\n<testsuite name=\"worldsmith qa\" tests=\"" +
+                  std::to_string(files.size()) + "\" failures=\"" + std::to_string(failures) + "\" errors=\"" +
+                  std::to_string(errors) + "\">\n";
   for (const auto& f : files) {
     const auto slash = f.path.find_last_of('/');
     const std::string dir = slash == std::string::npos ? "." : f.path.substr(0, slash), file = f.path.substr(slash + 1);
@@ -309,9 +364,12 @@ std::string qa_junit(const std::vector<FileReport>& files) {
       std::string fail, out;
       each_check(f, [&](const PrimitiveReport* p, const QaCheck& c) {
         if (c.passed || c.severity == Severity::info) return;
-        std::string line = std::string(severity_name(c.severity)) + " " + c.name + " in " + (p ? where(*p) : "the file") + ": " + c.summary;
-        if (c.worst) line += "; worst " + finding_text(*c.worst);
-        else if (!c.findings.empty()) line += "; first " + finding_text(c.findings.front());
+        std::string line = std::string(severity_name(c.severity)) + " " + c.name + " in " +
+                           (p ? where(*p) : "the file") + ": " + c.summary;
+        if (c.worst)
+          line += "; worst " + finding_text(*c.worst);
+        else if (!c.findings.empty())
+          line += "; first " + finding_text(c.findings.front());
         (c.severity == Severity::error ? fail : out) += line + "\n";
       });
       if (!fail.empty()) {

@@ -10,12 +10,12 @@
 namespace worldsmith::qa {
 
 struct PrimitiveReport {
-  std::string name;                // the mesh's name (or "mesh N"), " primitive K" when it has several
+  std::string name;  // the mesh's name (or "mesh N"), " primitive K" when it has several
   int mesh = -1, index = -1;
   std::vector<std::string> nodes;  // the nodes that draw it; empty: in no scene (checked in its own frame)
   int mode = 4;
   std::size_t vertices = 0, triangles = 0;
-  std::vector<QaCheck> checks;     // every check that ran, severity applied
+  std::vector<QaCheck> checks;  // every check that ran, severity applied
 };
 
 struct FileReport {
@@ -27,7 +27,7 @@ struct FileReport {
   Vec lo{}, hi{};                    // the bounding box of its positions (glTF axes), for the pictures
   std::vector<Vec> sample;           // up to 150 of its vertices, evenly spread: the asset's shape in the pictures
   bool readable() const { return unreadable.empty(); }
-  bool passed() const;  // readable and no error-severity finding
+  bool passed() const;                           // readable and no error-severity finding
   std::vector<const QaCheck*> failed() const;    // checks with error findings
   std::vector<const QaCheck*> warnings() const;  // checks with warning findings
 };

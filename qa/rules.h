@@ -27,10 +27,10 @@ struct Rules {
   MeshRules mesh;
   std::optional<std::size_t> max_boundary_loops;  // as stated; unstated: 0, and 1 for a terrain tile
   std::optional<std::size_t> max_file_triangles;
-  std::optional<double> max_error_m;               // for heightmap_error when a file states no bound
-  std::optional<bool> terrain;                     // unstated: the file's node extras say (our terrain tiles)
-  std::map<std::string, Severity> severity;        // every known check
-  std::map<std::string, Severity> stated;          // the severities the rules file named
+  std::optional<double> max_error_m;         // for heightmap_error when a file states no bound
+  std::optional<bool> terrain;               // unstated: the file's node extras say (our terrain tiles)
+  std::map<std::string, Severity> severity;  // every known check
+  std::map<std::string, Severity> stated;    // the severities the rules file named
   Severity of(const std::string& check) const;
 };
 

@@ -18,14 +18,16 @@ using OMesh = OpenMesh::TriMesh_ArrayKernelT<Traits>;
 }  // namespace
 
 std::string TopologyReport::summary() const {
-  return std::to_string(vertices) + " vertices, " + std::to_string(faces) + " faces, " + std::to_string(rejected_faces) +
-         " rejected faces, " + std::to_string(non_manifold_vertices) + " non-manifold vertices, " +
-         std::to_string(boundary_loops) + " boundary loops, " + std::to_string(degenerate_faces) + " degenerate, " +
-         std::to_string(flipped_faces) + " flipped, " + std::to_string(isolated_vertices) + " isolated vertices";
+  return std::to_string(vertices) + " vertices, " + std::to_string(faces) + " faces, " +
+         std::to_string(rejected_faces) + " rejected faces, " + std::to_string(non_manifold_vertices) +
+         " non-manifold vertices, " + std::to_string(boundary_loops) + " boundary loops, " +
+         std::to_string(degenerate_faces) + " degenerate, " + std::to_string(flipped_faces) + " flipped, " +
+         std::to_string(isolated_vertices) + " isolated vertices";
 }
 
-TopologyReport check_topology(std::span<const std::array<double, 3>> positions, std::span<const mesh::Triangle> triangles,
-                              std::optional<std::array<double, 3>> up, std::size_t check_up_faces) {
+TopologyReport check_topology(std::span<const std::array<double, 3>> positions,
+                              std::span<const mesh::Triangle> triangles, std::optional<std::array<double, 3>> up,
+                              std::size_t check_up_faces) {
   TopologyReport r;
   r.vertices = positions.size();
   r.faces = triangles.size();
@@ -49,8 +51,10 @@ TopologyReport check_topology(std::span<const std::array<double, 3>> positions, 
     if (!m.add_face(vh[t[0]], vh[t[1]], vh[t[2]]).is_valid()) ++r.rejected_faces;
   }
   for (auto v : m.vertices()) {
-    if (m.is_isolated(v)) ++r.isolated_vertices;
-    else if (!m.is_manifold(v)) ++r.non_manifold_vertices;
+    if (m.is_isolated(v))
+      ++r.isolated_vertices;
+    else if (!m.is_manifold(v))
+      ++r.non_manifold_vertices;
   }
   // Boundary loops: walk each unvisited boundary half-edge around its hole.
   std::vector<char> seen(m.n_halfedges(), 0);

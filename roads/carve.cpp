@@ -64,7 +64,8 @@ Placement place(const Road& r, int segment, double x, double y) {
   p.lateral = (dx * (y - a[1]) - dy * (x - a[0])) / len;
   p.crown_z = a[2] + (b[2] - a[2]) * best_t;
   if (!r.superelevation.empty())
-    p.superelevation = r.superelevation[std::size_t(best_s)] + (r.superelevation[std::size_t(best_s + 1)] - r.superelevation[std::size_t(best_s)]) * best_t;
+    p.superelevation = r.superelevation[std::size_t(best_s)] +
+                       (r.superelevation[std::size_t(best_s + 1)] - r.superelevation[std::size_t(best_s)]) * best_t;
   const double half = r.params.outer();
   // Beyond the ends the deck stops square: distance to the end cap.
   const double beyond = best_s == 0 && along < 0 ? -along : best_s == n - 1 && along > len ? along - len : 0.0;
@@ -94,7 +95,8 @@ void check_outlines(std::span<const Road> roads) {
       segs.push_back({a, b, r, std::min(a[0], b[0]), std::max(a[0], b[0])});
     }
   }
-  std::sort(segs.begin(), segs.end(), [](const Seg& u, const Seg& v) { return u.x0 < v.x0 || (u.x0 == v.x0 && u.x1 < v.x1); });
+  std::sort(segs.begin(), segs.end(),
+            [](const Seg& u, const Seg& v) { return u.x0 < v.x0 || (u.x0 == v.x0 && u.x1 < v.x1); });
   auto orient = [](const Vec3& a, const Vec3& b, const Vec3& c) {
     const double v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
     return v > 0 ? 1 : v < 0 ? -1 : 0;
@@ -103,18 +105,22 @@ void check_outlines(std::span<const Road> roads) {
     for (std::size_t j = i + 1; j < segs.size() && segs[j].x0 <= segs[i].x1; ++j) {
       const Seg &u = segs[i], &v = segs[j];
       if (u.a == v.a || u.a == v.b || u.b == v.a || u.b == v.b) continue;  // neighbours, or a junction's shared vertex
-      if (std::max(u.a[1], u.b[1]) < std::min(v.a[1], v.b[1]) || std::max(v.a[1], v.b[1]) < std::min(u.a[1], u.b[1])) continue;
-      const int o1 = orient(u.a, u.b, v.a), o2 = orient(u.a, u.b, v.b), o3 = orient(v.a, v.b, u.a), o4 = orient(v.a, v.b, u.b);
+      if (std::max(u.a[1], u.b[1]) < std::min(v.a[1], v.b[1]) || std::max(v.a[1], v.b[1]) < std::min(u.a[1], u.b[1]))
+        continue;
+      const int o1 = orient(u.a, u.b, v.a), o2 = orient(u.a, u.b, v.b), o3 = orient(v.a, v.b, u.a),
+                o4 = orient(v.a, v.b, u.b);
       if (o1 * o2 > 0 || o3 * o4 > 0 || (o1 == 0 && o2 == 0)) continue;  // apart, or collinear (a shared junction edge)
       std::ostringstream s;
       s.setf(std::ios::fixed);
       s.precision(1);
       if (u.road == v.road)
-        s << "road \"" << roads[u.road].params.name << "\" crosses itself near (" << u.a[0] << ", " << u.a[1] << "); move its points so that it does not loop over itself";
+        s << "road \"" << roads[u.road].params.name << "\" crosses itself near (" << u.a[0] << ", " << u.a[1]
+          << "); move its points so that it does not loop over itself";
       else
-        s << "roads \"" << roads[std::min(u.road, v.road)].params.name << "\" and \"" << roads[std::max(u.road, v.road)].params.name
-          << "\" overlap near (" << u.a[0] << ", " << u.a[1]
-          << "); roads may end on or cross an earlier road (its deck is the junction), but their decks may not run into each other otherwise";
+        s << "roads \"" << roads[std::min(u.road, v.road)].params.name << "\" and \""
+          << roads[std::max(u.road, v.road)].params.name << "\" overlap near (" << u.a[0] << ", " << u.a[1]
+          << "); roads may end on or cross an earlier road (its deck is the junction), but their decks may not run "
+             "into each other otherwise";
       throw InputError(s.str());
     }
 }
@@ -131,8 +137,10 @@ std::vector<std::uint16_t> deck_owners(const mesh::Heightfield& field, std::span
         std::ostringstream s;
         s.setf(std::ios::fixed);
         s.precision(1);
-        s << "roads \"" << roads[o - 1].params.name << "\" and \"" << roads[r].params.name << "\" overlap near (" << field.x_of(x) << ", "
-          << field.y_of(y) << "); roads may end on or cross an earlier road (its deck is the junction), but their decks may not run into each other otherwise";
+        s << "roads \"" << roads[o - 1].params.name << "\" and \"" << roads[r].params.name << "\" overlap near ("
+          << field.x_of(x) << ", " << field.y_of(y)
+          << "); roads may end on or cross an earlier road (its deck is the junction), but their decks may not run "
+             "into each other otherwise";
         throw InputError(s.str());
       }
       o = std::uint16_t(r + 1);
@@ -186,12 +194,13 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
   // own sample, so the leaves run in parallel.
   openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
   const int w = field.width(), hgt = field.height();
-  leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
+  leaves.foreach ([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
     auto idx = index.getConstAccessor();
     for (auto v = leaf.beginValueOn(); v; ++v) {
       const openvdb::Coord c = v.getCoord();
       const int poly = idx.getValue(c);
-      if (c.z() != 0 || c.x() < 0 || c.y() < 0 || c.x() >= w || c.y() >= hgt || poly < 0 || std::size_t(poly) >= owner.size()) {
+      if (c.z() != 0 || c.x() < 0 || c.y() < 0 || c.x() >= w || c.y() >= hgt || poly < 0 ||
+          std::size_t(poly) >= owner.size()) {
         v.setValueOff();
         continue;
       }
@@ -232,7 +241,8 @@ std::vector<std::uint8_t> road_mask(const mesh::Heightfield& field, const RoadDi
   for (auto v = distance.grid_->sdf->cbeginValueOn(); v; ++v) {
     const openvdb::Coord c = v.getCoord();
     const double cover = std::clamp(0.5 - double(*v) / field.spacing(), 0.0, 1.0);
-    mask[std::size_t(c.y()) * std::size_t(field.width()) + std::size_t(c.x())] = std::uint8_t(std::lround(cover * 255.0));
+    mask[std::size_t(c.y()) * std::size_t(field.width()) + std::size_t(c.x())] =
+        std::uint8_t(std::lround(cover * 255.0));
   }
   return mask;
 }

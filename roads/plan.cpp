@@ -111,10 +111,10 @@ Level make_level(const PlanInputs& in, const PlanCosts& costs, int k) {
 // (1,1), (1,2), ... A move may turn at most 45 degrees from the last one.
 struct Mask {
   std::vector<std::array<int, 2>> move;
-  std::vector<int> first;       // successors of heading h: succ[first[h] .. first[h + 1])
+  std::vector<int> first;  // successors of heading h: succ[first[h] .. first[h + 1])
   std::vector<int> succ;
-  std::vector<double> turn;     // their turn angles, radians
-  std::vector<double> length;   // of each move, in cells
+  std::vector<double> turn;    // their turn angles, radians
+  std::vector<double> length;  // of each move, in cells
   int headings() const { return int(move.size()); }
 };
 
@@ -123,13 +123,17 @@ Mask make_mask(int k) {
   for (int a = -k; a <= k; ++a)
     for (int b = -k; b <= k; ++b)
       if (std::gcd(a, b) == 1) m.move.push_back({a, b});
-  auto angle = [](std::array<int, 2> v) { const double t = std::atan2(v[1], v[0]); return t < 0 ? t + 2 * std::numbers::pi : t; };
+  auto angle = [](std::array<int, 2> v) {
+    const double t = std::atan2(v[1], v[0]);
+    return t < 0 ? t + 2 * std::numbers::pi : t;
+  };
   std::sort(m.move.begin(), m.move.end(), [&](auto u, auto v) { return angle(u) < angle(v); });
   for (const auto& v : m.move) m.length.push_back(std::hypot(v[0], v[1]));
   for (int h = 0; h < m.headings(); ++h) {
     m.first.push_back(int(m.succ.size()));
     for (int d = 0; d < m.headings(); ++d) {
-      const double t = std::fabs(std::remainder(angle(m.move[std::size_t(d)]) - angle(m.move[std::size_t(h)]), 2 * std::numbers::pi));
+      const double t = std::fabs(
+          std::remainder(angle(m.move[std::size_t(d)]) - angle(m.move[std::size_t(h)]), 2 * std::numbers::pi));
       if (t <= std::numbers::pi / 4 + 1e-9) m.succ.push_back(d), m.turn.push_back(t);
     }
   }
@@ -149,8 +153,8 @@ struct Search {
 // nearest and its eight neighbours) by a connection priced like an edge but exempt from
 // the limit: a point on a slope may have no grid node reachable within it in any of
 // the grid's directions, however gentle the road that could leave it.
-Search astar(const Level& L, const Mask& M, const std::vector<std::uint8_t>& active, Vec2 a, Vec2 b, const PlanCosts& costs,
-             double min_cost_per_m) {
+Search astar(const Level& L, const Mask& M, const std::vector<std::uint8_t>& active, Vec2 a, Vec2 b,
+             const PlanCosts& costs, double min_cost_per_m) {
   const int nh = M.headings();
   const std::size_t ncell = std::size_t(L.nx) * L.ny;
   // Compact numbering of the active cells, so a corridor costs memory by its own size.
@@ -207,14 +211,17 @@ Search astar(const Level& L, const Mask& M, const std::vector<std::uint8_t>& act
   auto around = [&](Vec2 p) {
     std::vector<std::pair<int, double>> out;
     const int c0 = L.nearest(p), I0 = c0 % L.nx, J0 = c0 / L.nx;
-    const double zp = L.z_at(std::clamp((p[0] - L.ox) / L.c, 0.0, L.nx - 1.0), std::clamp((p[1] - L.oy) / L.c, 0.0, L.ny - 1.0));
+    const double zp =
+        L.z_at(std::clamp((p[0] - L.ox) / L.c, 0.0, L.nx - 1.0), std::clamp((p[1] - L.oy) / L.c, 0.0, L.ny - 1.0));
     for (int J = std::max(0, J0 - 1); J <= std::min(L.ny - 1, J0 + 1); ++J)
       for (int I = std::max(0, I0 - 1); I <= std::min(L.nx - 1, I0 + 1); ++I) {
         const int cell = J * L.nx + I;
         if (compact(cell) < 0) continue;
         const double d = dist(p, L.pos(cell));
         const double m = L.mult.empty() ? 1.0 : L.mult[std::size_t(cell)];
-        out.push_back({cell, d * std::min(penalty(d > 0 ? std::fabs(L.z[std::size_t(cell)] - zp) / d : 0.0), penalty(3 * gmax)) * m});
+        out.push_back(
+            {cell,
+             d * std::min(penalty(d > 0 ? std::fabs(L.z[std::size_t(cell)] - zp) / d : 0.0), penalty(3 * gmax)) * m});
       }
     return out;
   };
@@ -296,7 +303,8 @@ Search astar(const Level& L, const Mask& M, const std::vector<std::uint8_t>& act
 
 // The cells at least `margin` from the field's edge, and those around the road's own
 // points, which the user placed (empty = all, when margin is 0).
-std::vector<std::uint8_t> away_from_edge(const Level& L, const mesh::Heightfield& f, double margin, std::span<const Vec2> through) {
+std::vector<std::uint8_t> away_from_edge(const Level& L, const mesh::Heightfield& f, double margin,
+                                         std::span<const Vec2> through) {
   if (!(margin > 0)) return {};
   const double x0 = f.origin_x() + margin, x1 = f.x_of(f.width() - 1) - margin;
   const double y0 = f.origin_y() + margin, y1 = f.y_of(f.height() - 1) - margin;
@@ -314,7 +322,8 @@ std::vector<std::uint8_t> away_from_edge(const Level& L, const mesh::Heightfield
 }
 
 // Fine cells within `radius` of the polyline (and in `allowed`, unless that is empty).
-std::vector<std::uint8_t> corridor(const Level& L, const std::vector<Vec2>& line, double radius, const std::vector<std::uint8_t>& allowed) {
+std::vector<std::uint8_t> corridor(const Level& L, const std::vector<Vec2>& line, double radius,
+                                   const std::vector<std::uint8_t>& allowed) {
   std::vector<std::uint8_t> a(std::size_t(L.nx) * L.ny, 0);
   for (std::size_t n = 0; n + 1 < line.size(); ++n) {
     const Vec2 p = line[n], q = line[n + 1];
@@ -347,7 +356,8 @@ Track resample(const mesh::Heightfield& f, const std::vector<Vec2>& pts, const s
     const double l = dist(pts[n], pts[n + 1]);
     while (next <= at + l) {
       const double u = l > 0 ? (next - at) / l : 0;
-      t.z.push_back(ground_height(f, pts[n][0] + u * (pts[n + 1][0] - pts[n][0]), pts[n][1] + u * (pts[n + 1][1] - pts[n][1])));
+      t.z.push_back(
+          ground_height(f, pts[n][0] + u * (pts[n + 1][0] - pts[n][0]), pts[n][1] + u * (pts[n + 1][1] - pts[n][1])));
       t.owner.push_back(owner[n]);
       next += step;
     }
@@ -361,8 +371,8 @@ Track resample(const mesh::Heightfield& f, const std::vector<Vec2>& pts, const s
 }
 
 // Per sample: raw grade over the baseline (window starting there) and |cut/fill| of road_profile.
-void grade_and_cut(const Track& t, double step, double baseline, double max_grade, double smoothing, std::vector<double>& grade,
-                   std::vector<double>& cut) {
+void grade_and_cut(const Track& t, double step, double baseline, double max_grade, double smoothing,
+                   std::vector<double>& grade, std::vector<double>& cut) {
   const std::size_t n = t.z.size();
   const std::size_t b = std::max<std::size_t>(1, std::size_t(std::lround(baseline / step)));
   grade.assign(n, 0.0);
@@ -425,7 +435,8 @@ std::vector<int> simplify(const std::vector<Vec2>& p, double tol) {
 
 // Control points for the grid path `path` (start and end exact): simplified, then refined
 // where the spline asks clearly more of the ground than the path did (see plan.h).
-std::vector<Vec2> fit_controls(const mesh::Heightfield& f, const std::vector<Vec2>& path, double cell, const PlanCosts& costs) {
+std::vector<Vec2> fit_controls(const mesh::Heightfield& f, const std::vector<Vec2>& path, double cell,
+                               const PlanCosts& costs) {
   if (path.size() <= 2) return path;
   const double step = sample_step(f), gtol = 0.1 * costs.max_grade, ctol = 0.5;
   std::vector<int> edges(path.size() - 1);
@@ -486,7 +497,8 @@ std::vector<Vec2> fit_controls(const mesh::Heightfield& f, const std::vector<Vec
 
 bool inside(const mesh::Heightfield& f, Vec2 p) {
   const double x1 = f.x_of(f.width() - 1), y1 = f.y_of(f.height() - 1);
-  return std::isfinite(p[0]) && std::isfinite(p[1]) && p[0] >= f.origin_x() && p[0] <= x1 && p[1] >= f.origin_y() && p[1] <= y1;
+  return std::isfinite(p[0]) && std::isfinite(p[1]) && p[0] >= f.origin_x() && p[0] <= x1 && p[1] >= f.origin_y() &&
+         p[1] <= y1;
 }
 
 std::string percent(double g) { return fmt("%g%%", std::round(g * 1000.0) / 10.0); }
@@ -500,28 +512,35 @@ std::vector<Vec2> plan_astar(const PlanInputs& in, std::span<const Vec2> through
   if (!in.field || in.field->width() < 2 || in.field->height() < 2)
     throw std::invalid_argument("plan_astar: needs a heightfield of at least 2 x 2 samples");
   const mesh::Heightfield& f = *in.field;
-  if ((!in.penalty.empty() && in.penalty.size() != f.size()) || (!in.existing.empty() && in.existing.size() != f.size()))
+  if ((!in.penalty.empty() && in.penalty.size() != f.size()) ||
+      (!in.existing.empty() && in.existing.size() != f.size()))
     throw std::invalid_argument("plan_astar: penalty and existing-road masks must match the heightfield's size");
   if (!(costs.max_grade > 0) || !(costs.reuse_factor > 0) || !(costs.water_penalty > 0) || costs.grade_weight < 0 ||
       costs.curvature_weight < 0)
-    throw std::invalid_argument("plan_astar: max_grade, reuse_factor and water_penalty must be positive, weights not negative");
+    throw std::invalid_argument(
+        "plan_astar: max_grade, reuse_factor and water_penalty must be positive, weights not negative");
   if (costs.mask < 1 || costs.mask > 5) throw std::invalid_argument("plan_astar: mask must be 1..5");
   for (float p : in.penalty)
-    if (!(p > 0) || !std::isfinite(p)) throw std::invalid_argument("plan_astar: penalty multipliers must be positive and finite");
+    if (!(p > 0) || !std::isfinite(p))
+      throw std::invalid_argument("plan_astar: penalty multipliers must be positive and finite");
   if (through.size() < 2) throw std::invalid_argument("plan_astar: needs a start and an end");
   for (std::size_t n = 0; n < through.size(); ++n) {
     if (!inside(f, through[n]))
-      throw std::invalid_argument(fmt("plan_astar: point (%.2f, %.2f) lies outside the heightfield", through[n][0], through[n][1]));
-    if (n > 0 && dist(through[n], through[n - 1]) < 1e-9) throw std::invalid_argument("plan_astar: two consecutive points coincide");
+      throw std::invalid_argument(
+          fmt("plan_astar: point (%.2f, %.2f) lies outside the heightfield", through[n][0], through[n][1]));
+    if (n > 0 && dist(through[n], through[n - 1]) < 1e-9)
+      throw std::invalid_argument("plan_astar: two consecutive points coincide");
   }
 
   // Levels: the fine grid has at most ~1024 cells across unless told otherwise; a coarse
   // grid four times coarser steers it when the fine grid is big.
   const int span = std::max(f.width(), f.height()) - 1;
   const int kmax = std::min(f.width(), f.height()) - 1;  // keeps at least 2 x 2 fine nodes
-  const int kf = std::min(kmax, costs.cell_m > 0 ? std::max(1, int(std::lround(costs.cell_m / f.spacing()))) : std::max(1, (span + 1023) / 1024));
+  const int kf = std::min(kmax, costs.cell_m > 0 ? std::max(1, int(std::lround(costs.cell_m / f.spacing())))
+                                                 : std::max(1, (span + 1023) / 1024));
   const Level fine = make_level(in, costs, kf);
-  const int factor = costs.coarse_factor > 0 ? costs.coarse_factor : (std::size_t(fine.nx) * fine.ny > 300u * 300u ? 4 : 1);
+  const int factor =
+      costs.coarse_factor > 0 ? costs.coarse_factor : (std::size_t(fine.nx) * fine.ny > 300u * 300u ? 4 : 1);
   const bool two = factor > 1 && (fine.nx - 1) / factor >= 2 && (fine.ny - 1) / factor >= 2;
   Level coarse;
   if (two) coarse = make_level(in, costs, kf * factor);
@@ -529,7 +548,9 @@ std::vector<Vec2> plan_astar(const PlanInputs& in, std::span<const Vec2> through
   const Mask mask = make_mask(costs.mask);
   const std::size_t fine_states = std::size_t(fine.nx) * fine.ny * std::size_t(mask.headings());
   if (!two && fine_states > kLimitStates)
-    throw std::invalid_argument(fmt("plan_astar: a %g m planning grid over this field is too fine for one level; raise cell_m or coarse_factor", fine.c));
+    throw std::invalid_argument(
+        fmt("plan_astar: a %g m planning grid over this field is too fine for one level; raise cell_m or coarse_factor",
+            fine.c));
 
   // The heuristic's cost per metre: no multiplier below this exists anywhere.
   double mmin = 1;
@@ -540,15 +561,18 @@ std::vector<Vec2> plan_astar(const PlanInputs& in, std::span<const Vec2> through
 
   auto fail = [&](const Level& L, const Search& s, Vec2 a, Vec2 b) {
     const Vec2 c = s.closest >= 0 ? L.pos(s.closest) : a;
-    return PlanError(fmt("road plan: no path from (%.1f, %.1f) to (%.1f, %.1f) m within the ", a[0], a[1], b[0], b[1]) + percent(costs.max_grade) +
-                         fmt(" grade limit; the search got stuck at (%.1f, %.1f) m, %.1f m from the goal", c[0], c[1], dist(c, b)),
-                     c, dist(c, b));
+    return PlanError(
+        fmt("road plan: no path from (%.1f, %.1f) to (%.1f, %.1f) m within the ", a[0], a[1], b[0], b[1]) +
+            percent(costs.max_grade) +
+            fmt(" grade limit; the search got stuck at (%.1f, %.1f) m, %.1f m from the goal", c[0], c[1], dist(c, b)),
+        c, dist(c, b));
   };
 
   // The deck and its shoulders stay inside the world: the search never goes near its edge.
   const double margin = costs.edge_margin > 0 ? costs.edge_margin + fine.c : 0.0;
   const std::vector<std::uint8_t> fine_inside = away_from_edge(fine, f, margin, through);
-  const std::vector<std::uint8_t> coarse_inside = two ? away_from_edge(coarse, f, margin, through) : std::vector<std::uint8_t>{};
+  const std::vector<std::uint8_t> coarse_inside =
+      two ? away_from_edge(coarse, f, margin, through) : std::vector<std::uint8_t>{};
   std::vector<Vec2> out;
   for (std::size_t leg = 0; leg + 1 < through.size(); ++leg) {
     const Vec2 a = through[leg], b = through[leg + 1];
@@ -585,8 +609,8 @@ std::vector<Vec2> plan_astar(const PlanInputs& in, std::span<const Vec2> through
   return out;
 }
 
-RoadCheck check_road(const mesh::Heightfield& f, std::span<const Vec2> control_points, double baseline_m, double max_grade,
-                     double smoothing_m) {
+RoadCheck check_road(const mesh::Heightfield& f, std::span<const Vec2> control_points, double baseline_m,
+                     double max_grade, double smoothing_m) {
   const double step = sample_step(f);
   std::vector<Vec2> pts;
   std::vector<int> owner;
@@ -607,8 +631,10 @@ RoadCheck check_road(const mesh::Heightfield& f, std::span<const Vec2> control_p
 }
 
 std::vector<Vec2> plan_thesis(const mesh::Heightfield& f, Vec2 start, Vec2 end, const ThesisOptions& o) {
-  if (f.width() < 2 || f.height() < 2) throw std::invalid_argument("plan_thesis: needs a heightfield of at least 2 x 2 samples");
-  if (!inside(f, start) || !inside(f, end)) throw std::invalid_argument("plan_thesis: start or end lies outside the heightfield");
+  if (f.width() < 2 || f.height() < 2)
+    throw std::invalid_argument("plan_thesis: needs a heightfield of at least 2 x 2 samples");
+  if (!inside(f, start) || !inside(f, end))
+    throw std::invalid_argument("plan_thesis: start or end lies outside the heightfield");
   if (dist(start, end) < 1e-9) throw std::invalid_argument("plan_thesis: start and end coincide");
   if (!(o.tile_m > 0) || !(o.max_grade > 0) || o.tries < 1 || !(o.width_m >= 0))
     throw std::invalid_argument("plan_thesis: tile_m and max_grade must be positive, tries at least 1");
@@ -628,7 +654,8 @@ std::vector<Vec2> plan_thesis(const mesh::Heightfield& f, Vec2 start, Vec2 end, 
     for (int k = 1; k <= n; ++k) {
       const double t = double(k) / n, x = p[0] + t * (q[0] - p[0]), y = p[1] + t * (q[1] - p[1]);
       if (std::fabs(ground_height(f, x, y) - zp) > o.max_grade * t * l) return false;
-      if (w > 0 && std::fabs(ground_height(f, x + w * nx, y + w * ny) - ground_height(f, x - w * nx, y - w * ny)) > o.max_grade * 2 * w)
+      if (w > 0 && std::fabs(ground_height(f, x + w * nx, y + w * ny) - ground_height(f, x - w * nx, y - w * ny)) >
+                       o.max_grade * 2 * w)
         return false;
     }
     return true;
@@ -660,11 +687,13 @@ std::vector<Vec2> plan_thesis(const mesh::Heightfield& f, Vec2 start, Vec2 end, 
         q = end;  // the end's tile offers the end itself (also from within it)
       } else {
         if (nb == 4 || visited[std::size_t(t)]) continue;
-        const std::uint64_t h = splitmix64(splitmix64(splitmix64(o.seed) ^ step) ^ (std::uint64_t(attempt) << 8 | std::uint64_t(nb)));
+        const std::uint64_t h =
+            splitmix64(splitmix64(splitmix64(o.seed) ^ step) ^ (std::uint64_t(attempt) << 8 | std::uint64_t(nb)));
         // A road's width (and its spline's swing) clear of the world's edge.
         const double m = std::min(o.width_m, 0.25 * std::min(ex, ey));
         q = {std::clamp(f.origin_x() + (i + unit(h)) * o.tile_m, f.origin_x() + m, f.x_of(f.width() - 1) - m),
-             std::clamp(f.origin_y() + (j + unit(splitmix64(h))) * o.tile_m, f.origin_y() + m, f.y_of(f.height() - 1) - m)};
+             std::clamp(f.origin_y() + (j + unit(splitmix64(h))) * o.tile_m, f.origin_y() + m,
+                        f.y_of(f.height() - 1) - m)};
       }
       const double dq = dist(q, end);
       if (dist(q, cur) < 1e-9 || (regard_dist && dq >= dcur) || !passes(cur, q)) continue;
@@ -683,9 +712,11 @@ std::vector<Vec2> plan_thesis(const mesh::Heightfield& f, Vec2 start, Vec2 end, 
     if (tries > 0) continue;
     // goBack: a dead end; its tile stays visited, so the road looks elsewhere.
     if (road.size() == 1)
-      throw PlanError(fmt("thesis road: no road from (%.1f, %.1f) to (%.1f, %.1f) m within the ", start[0], start[1], end[0], end[1]) +
+      throw PlanError(fmt("thesis road: no road from (%.1f, %.1f) to (%.1f, %.1f) m within the ", start[0], start[1],
+                          end[0], end[1]) +
                           percent(o.max_grade) +
-                          fmt(" slope threshold; it got closest at (%.1f, %.1f) m, %.1f m from the end", best[0], best[1], dist(best, end)),
+                          fmt(" slope threshold; it got closest at (%.1f, %.1f) m, %.1f m from the end", best[0],
+                              best[1], dist(best, end)),
                       best, dist(best, end));
     road.pop_back();
     tiles.pop_back();

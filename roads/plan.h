@@ -29,12 +29,12 @@ struct PlanCosts {
   double grade_weight = 10.0;     // at the limit a metre costs 1 + grade_weight metres
   double curvature_weight = 1.0;  // metres of cost per radian of turn per metre of cell
   double water_level = -std::numeric_limits<double>::infinity();  // ground below this is water
-  double water_penalty = 50.0;    // cost multiplier on the wet part of an edge
-  double reuse_factor = 0.5;      // cost multiplier along existing roads
-  double cell_m = 0;              // fine planning cell, rounded to whole samples; 0 = automatic
-  int mask = 2;                   // Galin's neighbourhood mask size: 2 = 16 headings, 3 = 32, 4 = 48, 5 = 80
-  int coarse_factor = 0;          // coarse cell = coarse_factor * fine cell; 0 automatic, 1 single level
-  double smoothing_m = 16;        // road_profile smoothing used by the final spline check
+  double water_penalty = 50.0;                                    // cost multiplier on the wet part of an edge
+  double reuse_factor = 0.5;                                      // cost multiplier along existing roads
+  double cell_m = 0;        // fine planning cell, rounded to whole samples; 0 = automatic
+  int mask = 2;             // Galin's neighbourhood mask size: 2 = 16 headings, 3 = 32, 4 = 48, 5 = 80
+  int coarse_factor = 0;    // coarse cell = coarse_factor * fine cell; 0 automatic, 1 single level
+  double smoothing_m = 16;  // road_profile smoothing used by the final spline check
   // Metres the road keeps from the world's edge (half its deck and verges, and
   // its shoulders): grid nodes nearer than that plus one fine cell (how far the
   // spline may stray from the grid path) are not used. 0 = the whole grid.
@@ -103,7 +103,7 @@ struct ThesisOptions {
   double max_grade = 0.08;  // the thesis's single slope threshold, along and across
   int tries = 16;
   std::uint64_t seed = 0;
-  double width_m = 10;      // road width for the across check
+  double width_m = 10;  // road width for the across check
 };
 std::vector<Vec2> plan_thesis(const mesh::Heightfield& field, Vec2 start, Vec2 end, const ThesisOptions& options);
 

@@ -63,7 +63,8 @@ std::vector<int> place_sections(const Road& r, double tolerance, double max_gap_
       const auto& sa = s[std::size_t(a)];
       const auto& sb = s[std::size_t(b)];
       const auto& sk = s[std::size_t(k)];
-      if (dist3(lerp(sa.left, sb.left, t), sk.left) > tolerance || dist3(lerp(sa.crown, sb.crown, t), sk.crown) > tolerance ||
+      if (dist3(lerp(sa.left, sb.left, t), sk.left) > tolerance ||
+          dist3(lerp(sa.crown, sb.crown, t), sk.crown) > tolerance ||
           dist3(lerp(sa.right, sb.right, t), sk.right) > tolerance)
         return false;
     }
@@ -112,9 +113,11 @@ void split_at_lines(DeckOutline& o, const TileLines& lines) {
     };
     std::vector<Cut> cuts;
     for (int axis = 0; axis < 2; ++axis) {
-      const double lo = std::min(a[std::size_t(axis)], b[std::size_t(axis)]), hi = std::max(a[std::size_t(axis)], b[std::size_t(axis)]);
+      const double lo = std::min(a[std::size_t(axis)], b[std::size_t(axis)]),
+                   hi = std::max(a[std::size_t(axis)], b[std::size_t(axis)]);
       for (double v : axis == 0 ? lines.x : lines.y)
-        if (v > lo && v < hi) cuts.push_back({(v - a[std::size_t(axis)]) / (b[std::size_t(axis)] - a[std::size_t(axis)]), axis, v});
+        if (v > lo && v < hi)
+          cuts.push_back({(v - a[std::size_t(axis)]) / (b[std::size_t(axis)] - a[std::size_t(axis)]), axis, v});
     }
     std::sort(cuts.begin(), cuts.end(), [](const Cut& p, const Cut& q) { return p.t < q.t; });
     // The end section of the segment (the loop wraps from the last point to the first).
@@ -130,7 +133,9 @@ void split_at_lines(DeckOutline& o, const TileLines& lines) {
       for (double v : other == 0 ? lines.x : lines.y)
         if (std::fabs(p[std::size_t(other)] - v) < snap) p[std::size_t(other)] = v;
       if (!out.points.empty() && out.points.back()[0] == p[0] && out.points.back()[1] == p[1]) continue;
-      if (c + 1 < cuts.size() && cuts[c + 1].axis == other && std::fabs(cuts[c + 1].value - p[std::size_t(other)]) == 0.0) ++c;
+      if (c + 1 < cuts.size() && cuts[c + 1].axis == other &&
+          std::fabs(cuts[c + 1].value - p[std::size_t(other)]) == 0.0)
+        ++c;
       out.points.push_back(p);
       out.section.push_back(sa + (sb - sa) * cuts[c].t);
       out.side.push_back(o.side[k] == o.side[m] ? o.side[k] : 2);
@@ -148,7 +153,9 @@ void split_at_lines(DeckOutline& o, const TileLines& lines) {
     const Vec3 &p = out.points[i], &q = out.points[j];
     const bool along = (p[0] == q[0] && on_x(p[0])) || (p[1] == q[1] && on_y(p[1]));
     // Only crossings go (cap points, or fractions between sections), never a section's own corner or crown.
-    auto crossing = [&](std::size_t k) { return !out.fixed[k] && (out.side[k] == 2 || out.section[k] != std::floor(out.section[k])); };
+    auto crossing = [&](std::size_t k) {
+      return !out.fixed[k] && (out.side[k] == 2 || out.section[k] != std::floor(out.section[k]));
+    };
     std::size_t drop = out.points.size();
     if (along && corner(p) && !corner(q) && crossing(j)) drop = j;
     if (along && corner(q) && !corner(p) && crossing(i)) drop = i;
@@ -157,7 +164,8 @@ void split_at_lines(DeckOutline& o, const TileLines& lines) {
       continue;
     }
     const auto at = std::ptrdiff_t(drop);
-    out.points.erase(out.points.begin() + at), out.section.erase(out.section.begin() + at), out.side.erase(out.side.begin() + at);
+    out.points.erase(out.points.begin() + at), out.section.erase(out.section.begin() + at),
+        out.side.erase(out.side.begin() + at);
     out.across.erase(out.across.begin() + at), out.fixed.erase(out.fixed.begin() + at);
   }
   o = std::move(out);
@@ -242,7 +250,8 @@ void build_mesh(Road& r, double ox, double oy) {
         }
         if (cap.a == q && cap.b == p) {
           std::uint32_t prev = p;
-          for (auto it = cap.inner.rbegin(); it != cap.inner.rend(); ++it) m.triangles.push_back({prev, *it, apex}), prev = *it;
+          for (auto it = cap.inner.rbegin(); it != cap.inner.rend(); ++it)
+            m.triangles.push_back({prev, *it, apex}), prev = *it;
           m.triangles.push_back({prev, q, apex});
           return;
         }
@@ -252,18 +261,23 @@ void build_mesh(Road& r, double ox, double oy) {
   };
   // Zips a chain (vertices with their sections) to a line of one vertex per
   // section further in, in the order that keeps triangles counter-clockwise.
-  auto zip = [&](const std::vector<std::uint32_t>& edge, const std::vector<double>& at, const std::vector<std::uint32_t>& inner, bool is_left) {
+  auto zip = [&](const std::vector<std::uint32_t>& edge, const std::vector<double>& at,
+                 const std::vector<std::uint32_t>& inner, bool is_left) {
     std::size_t i = 0;
     int j = 0;
     while (i + 1 < edge.size() || j < last) {
       const bool advance_edge = j >= last || (i + 1 < edge.size() && at[i + 1] <= double(j + 1));
       if (advance_edge) {
-        if (is_left) emit(inner[std::size_t(j)], edge[i + 1], edge[i]);
-        else emit(inner[std::size_t(j)], edge[i], edge[i + 1]);
+        if (is_left)
+          emit(inner[std::size_t(j)], edge[i + 1], edge[i]);
+        else
+          emit(inner[std::size_t(j)], edge[i], edge[i + 1]);
         ++i;
       } else {
-        if (is_left) emit(inner[std::size_t(j)], inner[std::size_t(j + 1)], edge[i]);
-        else emit(inner[std::size_t(j)], edge[i], inner[std::size_t(j + 1)]);
+        if (is_left)
+          emit(inner[std::size_t(j)], inner[std::size_t(j + 1)], edge[i]);
+        else
+          emit(inner[std::size_t(j)], edge[i], inner[std::size_t(j + 1)]);
         ++j;
       }
     }
@@ -295,7 +309,8 @@ void build_mesh(Road& r, double ox, double oy) {
   }
   for (const auto& n : acc) {
     const double l = std::hypot(n[0], n[1], n[2]);
-    m.normals.push_back(l > 0 ? std::array<float, 3>{float(n[0] / l), float(n[1] / l), float(n[2] / l)} : std::array<float, 3>{0, 0, 1});
+    m.normals.push_back(l > 0 ? std::array<float, 3>{float(n[0] / l), float(n[1] / l), float(n[2] / l)}
+                              : std::array<float, 3>{0, 0, 1});
   }
 }
 
@@ -319,7 +334,8 @@ std::vector<Vec2> ease_tight_turns(std::vector<Vec2> points, double min_radius) 
       std::size_t near = 1;
       double best = 1e300;
       for (std::size_t k = 1; k + 1 < points.size(); ++k)
-        if (const double d = std::hypot(points[k][0] - s.position[0], points[k][1] - s.position[1]); d < best) best = d, near = k;
+        if (const double d = std::hypot(points[k][0] - s.position[0], points[k][1] - s.position[1]); d < best)
+          best = d, near = k;
       tight[near] = 1;
       if (std::fabs(s.curvature) > worst) worst = std::fabs(s.curvature), at = s.position, found = true;
     }
@@ -329,11 +345,13 @@ std::vector<Vec2> ease_tight_turns(std::vector<Vec2> points, double min_radius) 
       for (std::size_t k = 1; k + 1 < points.size(); ++k)
         if (tight[k])
           for (int c = 0; c < 2; ++c)
-            points[k][std::size_t(c)] = 0.5 * before[k][std::size_t(c)] + 0.25 * (before[k - 1][std::size_t(c)] + before[k + 1][std::size_t(c)]);
+            points[k][std::size_t(c)] = 0.5 * before[k][std::size_t(c)] +
+                                        0.25 * (before[k - 1][std::size_t(c)] + before[k + 1][std::size_t(c)]);
       // Points that came together are merged (the spline needs distinct neighbours).
       std::vector<Vec2> kept{points.front()};
       for (std::size_t k = 1; k < points.size(); ++k)
-        if (std::hypot(points[k][0] - kept.back()[0], points[k][1] - kept.back()[1]) > 0.5 || k + 1 == points.size()) kept.push_back(points[k]);
+        if (std::hypot(points[k][0] - kept.back()[0], points[k][1] - kept.back()[1]) > 0.5 || k + 1 == points.size())
+          kept.push_back(points[k]);
       points = kept;
       continue;
     }
@@ -351,7 +369,8 @@ double ground_height(const mesh::Heightfield& f, double x, double y) {
   const double v = std::clamp((y - f.origin_y()) / f.spacing(), 0.0, double(f.height() - 1));
   const int i = std::min(int(u), f.width() - 2), j = std::min(int(v), f.height() - 2);
   const double a = u - i, b = v - j;
-  return (1 - b) * ((1 - a) * f.at(i, j) + a * f.at(i + 1, j)) + b * ((1 - a) * f.at(i, j + 1) + a * f.at(i + 1, j + 1));
+  return (1 - b) * ((1 - a) * f.at(i, j) + a * f.at(i + 1, j)) +
+         b * ((1 - a) * f.at(i, j + 1) + a * f.at(i + 1, j + 1));
 }
 
 namespace {
@@ -406,7 +425,8 @@ void measure_deck(Road& r) {
     const int a = r.sections[std::size_t(s)], b = r.sections[std::size_t(s + 1)];
     for (int k = a; k <= b; ++k) {
       const double t = double(k - a) / double(b - a);
-      const double zc = r.centerline[std::size_t(a)][2] + (r.centerline[std::size_t(b)][2] - r.centerline[std::size_t(a)][2]) * t;
+      const double zc =
+          r.centerline[std::size_t(a)][2] + (r.centerline[std::size_t(b)][2] - r.centerline[std::size_t(a)][2]) * t;
       r.deck_error = std::max(r.deck_error, std::fabs(zc - r.centerline[std::size_t(k)][2]));
     }
   }
@@ -464,7 +484,8 @@ Under sample_centerline(Road& r, const mesh::Heightfield& ground, const CatmullR
     r.centerline.push_back({s.position[0], s.position[1], 0.0});
     r.tangents.push_back(s.tangent);
     // Superelevation grows with curvature up to `bank` at bank_radius; the inside of the curve is lower.
-    under.bank.push_back(params.bank * std::min(1.0, std::fabs(s.curvature) * params.bank_radius) * (s.curvature > 0 ? 1.0 : -1.0));
+    under.bank.push_back(params.bank * std::min(1.0, std::fabs(s.curvature) * params.bank_radius) *
+                         (s.curvature > 0 ? 1.0 : -1.0));
     under.ground.push_back(ground_height(ground, s.position[0], s.position[1]));
     if (std::fabs(s.curvature) * params.outer() > 0.8)
       throw InputError(name + ": turns with a radius of " + std::to_string(1.0 / std::fabs(s.curvature)) + " m near " +
@@ -478,7 +499,8 @@ Under sample_centerline(Road& r, const mesh::Heightfield& ground, const CatmullR
 std::vector<double> eased_bank(const std::vector<double>& bank, double spacing, double max_bank) {
   std::vector<double> out;
   if (max_bank > 0.0) {
-    const std::ptrdiff_t n = std::ptrdiff_t(bank.size()), half = std::max<std::ptrdiff_t>(1, std::ptrdiff_t(15.0 / spacing));
+    const std::ptrdiff_t n = std::ptrdiff_t(bank.size()),
+                         half = std::max<std::ptrdiff_t>(1, std::ptrdiff_t(15.0 / spacing));
     std::vector<double> prefix(bank.size() + 1, 0.0);
     for (std::ptrdiff_t k = 0; k < n; ++k) prefix[std::size_t(k + 1)] = prefix[std::size_t(k)] + bank[std::size_t(k)];
     for (std::ptrdiff_t k = 0; k < n; ++k) {
@@ -499,7 +521,8 @@ void pull_to_edge(Road& r, std::vector<double>& z, const End& end) {
   r.centerline.back()[0] = c[0], r.centerline.back()[1] = c[1];
   const double step = r.params.max_grade * r.spacing * (1.0 - 1e-12);
   const std::size_t n = z.size() - 1;
-  for (std::size_t k = 0; k <= n; ++k) z[k] = std::clamp(z[k], c[2] - double(n - k) * step, c[2] + double(n - k) * step);
+  for (std::size_t k = 0; k <= n; ++k)
+    z[k] = std::clamp(z[k], c[2] - double(n - k) * step, c[2] + double(n - k) * step);
   z[n] = c[2];
 }
 
@@ -579,7 +602,8 @@ CapPoints meet_outline(const Road& r, Road& end_on, const mesh::Heightfield& gro
   // Found again on the outline as it is now: each insertion splits a segment.
   auto insert_hit = [&](const Vec3& from, const Vec3& to, const Vec3& p) {
     const Hit h = first_hit(other.points, {from[0], from[1]}, {to[0], to[1]}, 0.0, reach);
-    if (h.t > reach) throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" near " + where(p[0], p[1]));
+    if (h.t > reach)
+      throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" near " + where(p[0], p[1]));
     insert_into(other, h.segment, h.u, p);
   };
   insert_hit(a.left, b.left, x.left);
@@ -590,8 +614,8 @@ CapPoints meet_outline(const Road& r, Road& end_on, const mesh::Heightfield& gro
     const Hit hli = first_hit(other.points, {a.left_in[0], a.left_in[1]}, {b.left_in[0], b.left_in[1]}, 0.0, reach);
     const Hit hri = first_hit(other.points, {a.right_in[0], a.right_in[1]}, {b.right_in[0], b.right_in[1]}, 0.0, reach);
     if (hli.t > reach || hri.t > reach)
-      throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" near " + where(b.crown[0], b.crown[1]) +
-                       "; let it arrive more squarely");
+      throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" near " +
+                       where(b.crown[0], b.crown[1]) + "; let it arrive more squarely");
     x.left_in = snapped(on_loop(other.points, hli), ground.origin_x(), ground.origin_y());
     x.right_in = snapped(on_loop(other.points, hri), ground.origin_x(), ground.origin_y());
     insert_hit(a.left_in, b.left_in, x.left_in);
@@ -615,8 +639,10 @@ std::vector<Vec3> cap_along(const Road& r, const Road& end_on, const CapPoints& 
   double cap_length = 0.0;
   for (std::size_t k = 1; k < end_cap.size(); ++k) cap_length += dist3(end_cap[k - 1], end_cap[k]);
   auto on_cap = [&](const Vec3& p) { return std::find(end_cap.begin(), end_cap.end(), p) != end_cap.end(); };
-  if (end_cap.back() != x.right || !on_cap(x.crown) || !on_cap(x.left_in) || !on_cap(x.right_in) || cap_length > 4.0 * 2.0 * r.params.outer())
-    throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" squarely near " + where(x.crown[0], x.crown[1]));
+  if (end_cap.back() != x.right || !on_cap(x.crown) || !on_cap(x.left_in) || !on_cap(x.right_in) ||
+      cap_length > 4.0 * 2.0 * r.params.outer())
+    throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" squarely near " +
+                     where(x.crown[0], x.crown[1]));
   return end_cap;
 }
 
@@ -633,7 +659,12 @@ void cap_on_deck(Road& r, Road& end_on, const mesh::Heightfield& ground, const s
   for (std::size_t k = 0; k < end_cap.size(); ++k) {
     const Vec3& p = end_cap[k];
     const double lateral = (p[0] - x.crown[0]) * n_end[0] + (p[1] - x.crown[1]) * n_end[1];
-    const int side = k == 0 ? 1 : k + 1 == end_cap.size() ? -1 : p == x.crown ? 0 : verges && p == x.left_in ? 3 : verges && p == x.right_in ? -3 : 2;
+    const int side = k == 0                      ? 1
+                     : k + 1 == end_cap.size()   ? -1
+                     : p == x.crown              ? 0
+                     : verges && p == x.left_in  ? 3
+                     : verges && p == x.right_in ? -3
+                                                 : 2;
     add_point(o, p, last, side, std::clamp(0.5 + lateral / (2.0 * r.params.outer()), 0.0, 1.0));
   }
   o.fixed.assign(o.points.size(), 0);
@@ -655,10 +686,14 @@ void trace_outline(Road& r, const End& end, const mesh::Heightfield& ground, con
   DeckOutline& o = r.outline;
   const int last = int(r.sections.size()) - 1;
   const int own_last = end.on ? last - 1 : last;  // ending on a deck, the last section lies on its edge
-  for (int s = 0; s <= own_last; ++s) add_point(o, section_at(r, std::size_t(r.sections[std::size_t(s)])).left, s, 1, 1.0);
-  if (end.on) cap_on_deck(r, *end.on, ground, name);
-  else own_end_cap(r);
-  for (int s = own_last; s >= 0; --s) add_point(o, section_at(r, std::size_t(r.sections[std::size_t(s)])).right, s, -1, 0.0);
+  for (int s = 0; s <= own_last; ++s)
+    add_point(o, section_at(r, std::size_t(r.sections[std::size_t(s)])).left, s, 1, 1.0);
+  if (end.on)
+    cap_on_deck(r, *end.on, ground, name);
+  else
+    own_end_cap(r);
+  for (int s = own_last; s >= 0; --s)
+    add_point(o, section_at(r, std::size_t(r.sections[std::size_t(s)])).right, s, -1, 0.0);
   start_cap(r);
   o.fixed.resize(o.points.size(), 0);
 }
@@ -682,8 +717,10 @@ void check_unfolded(const Road& road, const End& end, const std::string& name) {
   for (const auto& t : road.mesh.triangles) {
     const Vec3 &a = road.mesh.positions[t[0]], &b = road.mesh.positions[t[1]], &c = road.mesh.positions[t[2]];
     if ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]) <= 0.0)
-      throw InputError(name + (end.on ? ": cannot meet road \"" + end.on->params.name + "\" squarely near " : ": folds over itself near ") +
-                       where(a[0], a[1]) + (end.on ? "; let it arrive more squarely" : "; move its points apart"));
+      throw InputError(
+          name +
+          (end.on ? ": cannot meet road \"" + end.on->params.name + "\" squarely near " : ": folds over itself near ") +
+          where(a[0], a[1]) + (end.on ? "; let it arrive more squarely" : "; move its points apart"));
   }
 }
 
@@ -720,7 +757,8 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
 
 bool deck_contains(const Road& road, double x, double y) { return mesh::inside_loop(road.outline.points, x, y); }
 
-void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink, const std::function<void(int, int)>& fn) {
+void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink,
+                          const std::function<void(int, int)>& fn) {
   const mesh::Rect all{0, 0, field.width(), field.height()};
   const auto& m = road.mesh;
   for (const auto& t : m.triangles) {

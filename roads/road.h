@@ -20,16 +20,16 @@ using Vec3 = std::array<double, 3>;  // world metres, X east, Y north, Z up
 struct RoadParams {
   std::string name;
   std::string planner;
-  double width = 6.0;       // deck, metres
-  double shoulder = 6.0;    // terrain blend either side, metres
-  double strength = 1.0;    // 0..1: 1 blends over the whole shoulder, 0 leaves a wall at the deck edge
+  double width = 6.0;     // deck, metres
+  double shoulder = 6.0;  // terrain blend either side, metres
+  double strength = 1.0;  // 0..1: 1 blends over the whole shoulder, 0 leaves a wall at the deck edge
   double cross_fall = 0.025;
   double max_grade = 0.08;
-  double smoothing = 40.0;  // metres of moving average on the profile
-  double bank = 0.0;        // superelevation in curves at most (fraction); 0 = none
+  double smoothing = 40.0;    // metres of moving average on the profile
+  double bank = 0.0;          // superelevation in curves at most (fraction); 0 = none
   double bank_radius = 60.0;  // the full bank is reached at this curve radius (metres) and tighter
-  double verge = 0.0;       // a shoulder strip of the road mesh either side of the deck, metres
-  double verge_fall = 0.04; // its slope down and away from the deck edge
+  double verge = 0.0;         // a shoulder strip of the road mesh either side of the deck, metres
+  double verge_fall = 0.04;   // its slope down and away from the deck edge
   double outer() const { return width / 2 + verge; }  // half the road mesh's width
 };
 
@@ -62,18 +62,19 @@ struct RoadMesh {
 struct Road {
   RoadParams params;
   std::vector<Vec2> control_points;
-  std::vector<Vec3> centerline;       // every `spacing` metres of arc, z = the road's profile at the crown
-  std::vector<Vec2> tangents;         // unit, per centerline point
-  std::vector<double> superelevation; // per centerline point: the deck falls this much per metre to the left (negative: right)
+  std::vector<Vec3> centerline;  // every `spacing` metres of arc, z = the road's profile at the crown
+  std::vector<Vec2> tangents;    // unit, per centerline point
+  std::vector<double>
+      superelevation;  // per centerline point: the deck falls this much per metre to the left (negative: right)
   double spacing = 1.0;
-  double length = 0.0;                // metres of arc
-  double ground_max_grade = 0.0;      // the steepest 1-spacing step of the raw ground under the centerline
-  double profile_max_grade = 0.0;     // the steepest step of the finished profile (<= max_grade)
+  double length = 0.0;                   // metres of arc
+  double ground_max_grade = 0.0;         // the steepest 1-spacing step of the raw ground under the centerline
+  double profile_max_grade = 0.0;        // the steepest step of the finished profile (<= max_grade)
   double max_cut = 0.0, max_fill = 0.0;  // metres of terrain removed / added under the crown
-  std::vector<int> sections;          // centerline indices of the deck's cross-sections
+  std::vector<int> sections;             // centerline indices of the deck's cross-sections
   DeckOutline outline;
   RoadMesh mesh;
-  double deck_error = 0.0;            // largest |deck surface - mesh| at the centerline points
+  double deck_error = 0.0;  // largest |deck surface - mesh| at the centerline points
 };
 
 // The deck's height at a lateral offset (positive left) from a crown at
@@ -111,7 +112,8 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
 // Calls fn(i, j) for every field sample under the road's deck triangles, each
 // triangle shrunk towards its centre by the fraction `shrink` (so decks that
 // only touch share no sample).
-void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink, const std::function<void(int, int)>& fn);
+void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink,
+                          const std::function<void(int, int)>& fn);
 
 // Whether (x, y) lies on the road's deck (inside its outline).
 bool deck_contains(const Road& road, double x, double y);

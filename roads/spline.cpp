@@ -15,16 +15,20 @@ double norm(Vec2 a) { return std::hypot(a[0], a[1]); }
 
 // Gauss-Legendre, 5 points on [0, 1].
 constexpr double kNodes[5] = {0.04691007703066800, 0.23076534494715845, 0.5, 0.76923465505284155, 0.95308992296933200};
-constexpr double kWeights[5] = {0.11846344252809454, 0.23931433524968324, 0.28444444444444444, 0.23931433524968324, 0.11846344252809454};
+constexpr double kWeights[5] = {0.11846344252809454, 0.23931433524968324, 0.28444444444444444, 0.23931433524968324,
+                                0.11846344252809454};
 
 }  // namespace
 
 CatmullRom::CatmullRom(std::vector<Vec2> pts, SplineOptions options) : options_(options) {
   if (options.alpha < 0.0 || options.alpha > 1.0) throw std::invalid_argument("Catmull-Rom: alpha must be in 0..1");
   const bool guides = options.ends == SplineOptions::Ends::guides;
-  if (pts.size() < (guides ? 4u : 2u)) throw std::invalid_argument(guides ? "Catmull-Rom: needs at least 4 points with end guides" : "Catmull-Rom: needs at least 2 points");
+  if (pts.size() < (guides ? 4u : 2u))
+    throw std::invalid_argument(guides ? "Catmull-Rom: needs at least 4 points with end guides"
+                                       : "Catmull-Rom: needs at least 2 points");
   for (std::size_t k = 1; k < pts.size(); ++k)
-    if (norm(sub(pts[k], pts[k - 1])) < 1e-9) throw std::invalid_argument("Catmull-Rom: two consecutive points coincide");
+    if (norm(sub(pts[k], pts[k - 1])) < 1e-9)
+      throw std::invalid_argument("Catmull-Rom: two consecutive points coincide");
   if (!guides) {  // phantom ends: the second point reflected through the first, likewise at the end
     pts.insert(pts.begin(), sub(mul(pts[0], 2.0), pts[1]));
     pts.push_back(sub(mul(pts.back(), 2.0), pts[pts.size() - 2]));
@@ -35,10 +39,14 @@ CatmullRom::CatmullRom(std::vector<Vec2> pts, SplineOptions options) : options_(
     s.p = {pts[k], pts[k + 1], pts[k + 2], pts[k + 3]};
     s.knot[0] = 0.0;
     for (int i = 1; i < 4; ++i)
-      s.knot[std::size_t(i)] = s.knot[std::size_t(i - 1)] + (options.alpha > 0.0 ? std::pow(norm(sub(s.p[std::size_t(i)], s.p[std::size_t(i - 1)])), options.alpha) : 1.0);
+      s.knot[std::size_t(i)] =
+          s.knot[std::size_t(i - 1)] +
+          (options.alpha > 0.0 ? std::pow(norm(sub(s.p[std::size_t(i)], s.p[std::size_t(i - 1)])), options.alpha)
+                               : 1.0);
     // The thesis's matrix form: P(t) = [1 t t^2 t^3] M [p0 p1 p2 p3].
     const double tau = options.tension;
-    const double m[4][4] = {{0, 1, 0, 0}, {-tau, 0, tau, 0}, {2 * tau, tau - 3, 3 - 2 * tau, -tau}, {-tau, 2 - tau, tau - 2, tau}};
+    const double m[4][4] = {
+        {0, 1, 0, 0}, {-tau, 0, tau, 0}, {2 * tau, tau - 3, 3 - 2 * tau, -tau}, {-tau, 2 - tau, tau - 2, tau}};
     for (int r = 0; r < 4; ++r) {
       Vec2 c{0, 0};
       for (int i = 0; i < 4; ++i) c = add(c, mul(s.p[std::size_t(i)], m[r][i]));
@@ -66,8 +74,11 @@ Vec2 CatmullRom::position(int segment, double t) const {
   // Barry and Goldman's pyramid, on the knots t0..t3, evaluated between t1 and t2.
   const auto& k = s.knot;
   const double u = k[1] + t * (k[2] - k[1]);
-  auto lerp = [](Vec2 a, Vec2 b, double ta, double tb, double x) { return add(mul(a, (tb - x) / (tb - ta)), mul(b, (x - ta) / (tb - ta))); };
-  const Vec2 a1 = lerp(s.p[0], s.p[1], k[0], k[1], u), a2 = lerp(s.p[1], s.p[2], k[1], k[2], u), a3 = lerp(s.p[2], s.p[3], k[2], k[3], u);
+  auto lerp = [](Vec2 a, Vec2 b, double ta, double tb, double x) {
+    return add(mul(a, (tb - x) / (tb - ta)), mul(b, (x - ta) / (tb - ta)));
+  };
+  const Vec2 a1 = lerp(s.p[0], s.p[1], k[0], k[1], u), a2 = lerp(s.p[1], s.p[2], k[1], k[2], u),
+             a3 = lerp(s.p[2], s.p[3], k[2], k[3], u);
   const Vec2 b1 = lerp(a1, a2, k[0], k[2], u), b2 = lerp(a2, a3, k[1], k[3], u);
   return lerp(b1, b2, k[1], k[2], u);
 }
@@ -91,7 +102,8 @@ Vec2 CatmullRom::second_derivative(int segment, double t) const {
   }
   const double h = 1e-4;
   const double a = std::max(0.0, t - h), b = std::min(1.0, t + h), m = (a + b) / 2;
-  return mul(sub(add(position(segment, b), position(segment, a)), mul(position(segment, m), 2.0)), 4.0 / ((b - a) * (b - a)));
+  return mul(sub(add(position(segment, b), position(segment, a)), mul(position(segment, m), 2.0)),
+             4.0 / ((b - a) * (b - a)));
 }
 
 double CatmullRom::segment_t(int segment, double s) const {

@@ -22,9 +22,9 @@ struct SplineOptions {
 
 struct SplineSample {
   Vec2 position;
-  Vec2 tangent;  // unit
-  Vec2 normal;   // unit, the tangent turned left (west of a road heading north)
-  double distance = 0.0;  // arc length from the start, metres
+  Vec2 tangent;            // unit
+  Vec2 normal;             // unit, the tangent turned left (west of a road heading north)
+  double distance = 0.0;   // arc length from the start, metres
   double curvature = 0.0;  // signed, 1/m, positive turning left
 };
 
@@ -46,10 +46,10 @@ class CatmullRom {
 
  private:
   struct Segment {
-    std::array<Vec2, 4> p;          // the four control points
-    std::array<double, 4> knot;     // their parameters (alpha > 0) or 0,1,2,3
-    std::array<Vec2, 4> cubic;      // the uniform matrix form's coefficients (alpha == 0)
-    std::vector<double> arc;        // arc length at t = k / kSteps
+    std::array<Vec2, 4> p;       // the four control points
+    std::array<double, 4> knot;  // their parameters (alpha > 0) or 0,1,2,3
+    std::array<Vec2, 4> cubic;   // the uniform matrix form's coefficients (alpha == 0)
+    std::vector<double> arc;     // arc length at t = k / kSteps
   };
   static constexpr int kSteps = 64;
   double segment_t(int segment, double s_in_segment) const;

@@ -21,9 +21,9 @@ struct AssetMesh {
 };
 
 struct Asset {
-  std::string name;       // "builtin:tree", or the file as written in the spec
-  AssetMesh render;       // what instances.glb shows
-  AssetMesh collision;    // what the exact collision tests use
+  std::string name;                              // "builtin:tree", or the file as written in the spec
+  AssetMesh render;                              // what instances.glb shows
+  AssetMesh collision;                           // what the exact collision tests use
   std::array<float, 3> color{0.5f, 0.5f, 0.5f};  // linear base colour of its material in instances.glb
 };
 

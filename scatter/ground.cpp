@@ -23,7 +23,9 @@ RTCDevice shared_device() {
   // One device for the process, so its creation cost is paid once.
   static RTCDevice device = [] {
     RTCDevice d = rtcNewDevice(nullptr);
-    if (!d) throw std::runtime_error("Embree: cannot create a device (error " + std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+    if (!d)
+      throw std::runtime_error("Embree: cannot create a device (error " +
+                               std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
     return d;
   }();
   return device;
@@ -34,8 +36,10 @@ void attach_triangles(RTCScene scene, const std::vector<std::array<float, 3>>& v
                       const std::vector<std::array<std::uint32_t, 3>>& t) {
   if (t.empty()) return;
   RTCGeometry g = rtcNewGeometry(shared_device(), RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), v.size()));
-  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), t.size()));
+  auto* vb = static_cast<float*>(
+      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), v.size()));
+  auto* ib = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), t.size()));
   for (std::size_t k = 0; k < v.size(); ++k) std::copy_n(v[k].data(), 3, vb + 3 * k);
   for (std::size_t k = 0; k < t.size(); ++k) std::copy_n(t[k].data(), 3, ib + 3 * k);
   rtcCommitGeometry(g);
@@ -52,7 +56,8 @@ RTCScene new_scene() {
 }
 
 // Lane k of a packet: a ray from org along dir, from 0 to tfar (in units of dir).
-void set_lane(RTCRay16& r, std::size_t k, const std::array<float, 3>& org, const std::array<float, 3>& dir, float tfar) {
+void set_lane(RTCRay16& r, std::size_t k, const std::array<float, 3>& org, const std::array<float, 3>& dir,
+              float tfar) {
   r.org_x[k] = org[0], r.org_y[k] = org[1], r.org_z[k] = org[2];
   r.dir_x[k] = dir[0], r.dir_y[k] = dir[1], r.dir_z[k] = dir[2];
   r.tnear[k] = 0.0f;
@@ -147,7 +152,8 @@ GroundScene::~GroundScene() {
   if (impl_ && impl_->road_scene) rtcReleaseScene(impl_->road_scene);
 }
 
-bool GroundScene::road_segments_hit(const std::array<double, 3>* a, const std::array<double, 3>* b, std::size_t n) const {
+bool GroundScene::road_segments_hit(const std::array<double, 3>* a, const std::array<double, 3>* b,
+                                    std::size_t n) const {
   if (!impl_->road_scene) return false;
   std::vector<std::array<float, 3>> fa(n), fb(n);
   for (std::size_t k = 0; k < n; ++k) {
@@ -176,8 +182,8 @@ void GroundScene::cast_down(const double* x, const double* y, std::size_t n, std
     for (std::size_t k = 0; k < 16; ++k) {
       valid[k] = k < m ? -1 : 0;
       const std::size_t i = base + std::min(k, m - 1);
-      set_lane(rh.ray, k, {float(x[i] - impl_->origin[0]), float(y[i] - impl_->origin[1]), impl_->top}, {0.0f, 0.0f, -1.0f},
-               std::numeric_limits<float>::infinity());
+      set_lane(rh.ray, k, {float(x[i] - impl_->origin[0]), float(y[i] - impl_->origin[1]), impl_->top},
+               {0.0f, 0.0f, -1.0f}, std::numeric_limits<float>::infinity());
       rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
     }

@@ -21,7 +21,7 @@ struct TriangleSoup {
 struct GroundHit {
   double z = 0.0;
   std::array<double, 3> normal{0.0, 0.0, 1.0};  // unit, facing up
-  bool road = false;                           // the hit triangle is a road mesh's
+  bool road = false;                            // the hit triangle is a road mesh's
 };
 
 // The surface instances stand on. Embree works in float, so positions are kept

@@ -21,15 +21,24 @@ namespace worldsmith::scatter {
 
 const char* reason_name(Reason r) {
   switch (r) {
-    case Reason::slope: return "slope";
-    case Reason::altitude: return "altitude";
-    case Reason::relative_height: return "relative_height";
-    case Reason::road: return "road";
-    case Reason::spacing: return "spacing";
-    case Reason::priority: return "priority";
-    case Reason::collision: return "collision";
-    case Reason::count: return "count";
-    case Reason::no_ground: return "no_ground";
+    case Reason::slope:
+      return "slope";
+    case Reason::altitude:
+      return "altitude";
+    case Reason::relative_height:
+      return "relative_height";
+    case Reason::road:
+      return "road";
+    case Reason::spacing:
+      return "spacing";
+    case Reason::priority:
+      return "priority";
+    case Reason::collision:
+      return "collision";
+    case Reason::count:
+      return "count";
+    case Reason::no_ground:
+      return "no_ground";
   }
   return "?";
 }
@@ -76,7 +85,7 @@ Vec3 to_world(const Body& b, const std::array<float, 3>& l) {
 struct Shape {
   std::unique_ptr<AssetScene> scene;
   std::array<std::array<float, 3>, 2> box{};  // local bounds, slightly widened
-  double radius = 0.0;                          // about the base, scale 1
+  double radius = 0.0;                        // about the base, scale 1
 };
 
 bool box_overlaps(const std::array<std::array<float, 3>, 2>& box, const Vec3& lo, const Vec3& hi) {
@@ -147,7 +156,9 @@ class Grid {
   }
   int cx(double x) const { return std::clamp(int(std::floor((x - x0_) / cell_)), 0, nx_ - 1); }
   int cy(double y) const { return std::clamp(int(std::floor((y - y0_) / cell_)), 0, ny_ - 1); }
-  void insert(double x, double y, std::uint32_t item) { cells_[std::size_t(cy(y)) * std::size_t(nx_) + std::size_t(cx(x))].push_back(item); }
+  void insert(double x, double y, std::uint32_t item) {
+    cells_[std::size_t(cy(y)) * std::size_t(nx_) + std::size_t(cx(x))].push_back(item);
+  }
   void insert_box(double xa, double ya, double xb, double yb, std::uint32_t item) {
     for (int j = cy(ya); j <= cy(yb); ++j)
       for (int i = cx(xa); i <= cx(xb); ++i) cells_[std::size_t(j) * std::size_t(nx_) + std::size_t(i)].push_back(item);
@@ -302,8 +313,8 @@ class RoadTriangles {
     grid_.visit(b.p[0] - r, b.p[1] - r, b.p[0] + r, b.p[1] + r, [&](std::uint32_t k) {
       Vec3 lo, hi;
       bounds(k, lo, hi);
-      if (hi[0] >= b.p[0] - r && lo[0] <= b.p[0] + r && hi[1] >= b.p[1] - r && lo[1] <= b.p[1] + r && hi[2] >= b.p[2] - r &&
-          lo[2] <= b.p[2] + r)
+      if (hi[0] >= b.p[0] - r && lo[0] <= b.p[0] + r && hi[1] >= b.p[1] - r && lo[1] <= b.p[1] + r &&
+          hi[2] >= b.p[2] - r && lo[2] <= b.p[2] + r)
         near.push_back(k);
     });
     if (near.empty()) return false;
@@ -315,7 +326,8 @@ class RoadTriangles {
     for (const std::uint32_t k : near) {
       const auto& t = soup_.triangles[k];
       for (int e = 0; e < 3; ++e)
-        segments.add_if_near(shape.box, to_local(b, soup_.positions[t[e]]), to_local(b, soup_.positions[t[(e + 1) % 3]]));
+        segments.add_if_near(shape.box, to_local(b, soup_.positions[t[e]]),
+                             to_local(b, soup_.positions[t[(e + 1) % 3]]));
     }
     if (segments.hit(*shape.scene, rays)) return true;
     // ... and the asset's edges through the road.
@@ -336,15 +348,22 @@ class RoadTriangles {
 // The rotation taking +Z to the unit vector u (the shortest arc), column-major.
 std::array<double, 9> tilt_to(const Vec3& u) {
   const double k = 1.0 / (1.0 + u[2]);
-  return {1.0 - u[0] * u[0] * k, -u[0] * u[1] * k, -u[0],  // image of X
-          -u[0] * u[1] * k, 1.0 - u[1] * u[1] * k, -u[1],  // image of Y
-          u[0], u[1], u[2]};                                 // image of Z
+  return {1.0 - u[0] * u[0] * k,
+          -u[0] * u[1] * k,
+          -u[0],  // image of X
+          -u[0] * u[1] * k,
+          1.0 - u[1] * u[1] * k,
+          -u[1],  // image of Y
+          u[0],
+          u[1],
+          u[2]};  // image of Z
 }
 std::array<double, 9> multiply(const std::array<double, 9>& a, const std::array<double, 9>& b) {
   std::array<double, 9> c{};
   for (int col = 0; col < 3; ++col)
     for (int row = 0; row < 3; ++row)
-      c[col * 3 + row] = a[0 * 3 + row] * b[col * 3 + 0] + a[1 * 3 + row] * b[col * 3 + 1] + a[2 * 3 + row] * b[col * 3 + 2];
+      c[col * 3 + row] =
+          a[0 * 3 + row] * b[col * 3 + 0] + a[1 * 3 + row] * b[col * 3 + 1] + a[2 * 3 + row] * b[col * 3 + 2];
   return c;
 }
 
@@ -359,7 +378,8 @@ double bilinear(const std::vector<float>& map, const mesh::Heightfield& f, doubl
   if (map.empty()) return 1.0;
   const double u = std::clamp((x - f.origin_x()) / f.spacing(), 0.0, double(f.width() - 1));
   const double v = std::clamp((y - f.origin_y()) / f.spacing(), 0.0, double(f.height() - 1));
-  const int i = std::min(int(u), f.width() - 2 < 0 ? 0 : f.width() - 2), j = std::min(int(v), f.height() - 2 < 0 ? 0 : f.height() - 2);
+  const int i = std::min(int(u), f.width() - 2 < 0 ? 0 : f.width() - 2),
+            j = std::min(int(v), f.height() - 2 < 0 ? 0 : f.height() - 2);
   const double a = u - i, b = v - j;
   const int i1 = std::min(i + 1, f.width() - 1), j1 = std::min(j + 1, f.height() - 1);
   auto at = [&](int ii, int jj) { return double(map[std::size_t(jj) * std::size_t(f.width()) + std::size_t(ii)]); };
@@ -370,7 +390,7 @@ double bilinear(const std::vector<float>& map, const mesh::Heightfield& f, doubl
 // number of points (one more with the fractional chance), thinned by the density
 // map. Cells are only a way to count: the points carry no trace of them.
 BigVector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>& map, const mesh::Heightfield& f,
-                                  double per_m2) {
+                                double per_m2) {
   if (!(per_m2 > 0.0)) return {};
   // A Poisson-disk set of this spacing holds at most about 0.7 per spacing^2:
   // more than 4 candidates per spacing^2 would only slow the choice down.
@@ -438,22 +458,30 @@ std::vector<Shape> shapes_of(const std::vector<Asset>& assets) {
 }
 
 bool any_relative_height(const std::vector<SpeciesRules>& species) {
-  return std::any_of(species.begin(), species.end(),
-                     [](const SpeciesRules& s) { return s.relative_height.min > -1e299 || s.relative_height.max < 1e299; });
+  return std::any_of(species.begin(), species.end(), [](const SpeciesRules& s) {
+    return s.relative_height.min > -1e299 || s.relative_height.max < 1e299;
+  });
 }
 
 World::World(const ScatterInput& input)
-    : in(input), f(*input.heights), ground(*input.ground),
-      x0(f.origin_x()), y0(f.origin_y()), x1(f.x_of(f.width() - 1)), y1(f.y_of(f.height() - 1)),
+    : in(input),
+      f(*input.heights),
+      ground(*input.ground),
+      x0(f.origin_x()),
+      y0(f.origin_y()),
+      x1(f.x_of(f.width() - 1)),
+      y1(f.y_of(f.height() - 1)),
       shapes(shapes_of(input.assets)),
       means(any_relative_height(input.species) ? std::make_unique<MeanHeights>(f) : nullptr),
-      road_edges(ground.roads(), x0, y0, x1, y1), road_tris(ground.roads(), x0, y0, x1, y1) {}
+      road_edges(ground.roads(), x0, y0, x1, y1),
+      road_tris(ground.roads(), x0, y0, x1, y1) {}
 
 // Higher priority first; ties keep input order.
 std::vector<std::size_t> priority_order(const std::vector<SpeciesRules>& species) {
   std::vector<std::size_t> order(species.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return species[a].priority > species[b].priority; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return species[a].priority > species[b].priority; });
   return order;
 }
 
@@ -465,7 +493,9 @@ struct Placed {
 };
 
 PointIndex index_bodies(const World& w, const BigVector<Body>& bodies) {
-  return PointIndex(w.x0, w.y0, w.x1, w.y1, 8.0, bodies.size(), [&](std::size_t k) { return std::array<double, 2>{bodies[k].p[0], bodies[k].p[1]}; });
+  return PointIndex(w.x0, w.y0, w.x1, w.y1, 8.0, bodies.size(), [&](std::size_t k) {
+    return std::array<double, 2>{bodies[k].p[0], bodies[k].p[1]};
+  });
 }
 
 // One species' share of the result.
@@ -501,7 +531,8 @@ double candidates_per_m2(const SpeciesRules& s, const std::vector<float>& map, c
   if (s.count < 0) return s.density;
   double area = 0.0;
   for (int j = 0; j < f.height(); ++j)
-    for (int i = 0; i < f.width(); ++i) area += map.empty() ? 1.0 : double(map[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)]);
+    for (int i = 0; i < f.width(); ++i)
+      area += map.empty() ? 1.0 : double(map[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)]);
   area *= f.spacing() * f.spacing();
   return area > 0.0 ? 2.0 * double(s.count) / area : 0.0;
 }
@@ -510,13 +541,15 @@ double candidates_per_m2(const SpeciesRules& s, const std::vector<float>& map, c
 // rays); then the candidates into rank order. Returns the casts' wall time.
 double cast_to_ground(const GroundScene& ground, BigVector<Candidate>& cand) {
   const auto tg = clock_type::now();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-    std::vector<double> xs, ys;
-    std::vector<std::optional<GroundHit>> h(r.size());
-    for (std::size_t k = r.begin(); k < r.end(); ++k) xs.push_back(cand[k].x), ys.push_back(cand[k].y);
-    ground.cast_down(xs.data(), ys.data(), xs.size(), h.data());
-    for (std::size_t k = r.begin(); k < r.end(); ++k) cand[k].hit = h[k - r.begin()];
-  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 1024),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      std::vector<double> xs, ys;
+                      std::vector<std::optional<GroundHit>> h(r.size());
+                      for (std::size_t k = r.begin(); k < r.end(); ++k)
+                        xs.push_back(cand[k].x), ys.push_back(cand[k].y);
+                      ground.cast_down(xs.data(), ys.data(), xs.size(), h.data());
+                      for (std::size_t k = r.begin(); k < r.end(); ++k) cand[k].hit = h[k - r.begin()];
+                    });
   const double seconds = std::chrono::duration<double>(clock_type::now() - tg).count();
   tbb::parallel_sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
     return a.rank != b.rank ? a.rank < b.rank : a.key < b.key;
@@ -535,7 +568,8 @@ struct Judged {
 // A species' rules of the place in the form they are tested in.
 struct PlaceLimits {
   explicit PlaceLimits(const SpeciesRules& s)
-      : slope_cos_min(std::cos(s.slope_deg.max * std::numbers::pi / 180.0)), slope_cos_max(std::cos(s.slope_deg.min * std::numbers::pi / 180.0)) {
+      : slope_cos_min(std::cos(s.slope_deg.max * std::numbers::pi / 180.0)),
+        slope_cos_max(std::cos(s.slope_deg.min * std::numbers::pi / 180.0)) {
     for (double v : {s.road_distance.min, s.road_distance.max})
       if (std::abs(v) < 1e299) road_cap = std::max(road_cap, std::abs(v) + 1.0);
   }
@@ -550,7 +584,8 @@ int place_verdict(const World& w, const SpeciesRules& s, const PlaceLimits& lim,
   if (!s.altitude.contains(h.z)) return int(Reason::altitude);
   // Compare cosines with a little slack so a rule of [0, 90] never refuses by rounding.
   if (h.normal[2] < lim.slope_cos_min - 1e-12 || h.normal[2] > lim.slope_cos_max + 1e-12) return int(Reason::slope);
-  if (w.means && !s.relative_height.contains(h.z - w.means->mean(c.x, c.y, s.relative_radius))) return int(Reason::relative_height);
+  if (w.means && !s.relative_height.contains(h.z - w.means->mean(c.x, c.y, s.relative_radius)))
+    return int(Reason::relative_height);
   if (!w.road_edges.empty() || h.road) {
     const double cap = lim.road_cap > 0.0 ? lim.road_cap : 1.0;
     double d = w.road_edges.distance(c.x, c.y, cap);
@@ -570,7 +605,8 @@ Body pose(const SpeciesRules& s, std::size_t si, const Candidate& c) {
   b.rank = c.rank;
   b.p = {c.x, c.y, h.z};
   const std::uint64_t key = c.key;
-  const double yaw = (s.yaw_deg.min + unit(hash(s.seed, key, 0, kYaw)) * (s.yaw_deg.max - s.yaw_deg.min)) * std::numbers::pi / 180.0;
+  const double yaw =
+      (s.yaw_deg.min + unit(hash(s.seed, key, 0, kYaw)) * (s.yaw_deg.max - s.yaw_deg.min)) * std::numbers::pi / 180.0;
   b.s = s.scale.min + unit(hash(s.seed, key, 0, kScale)) * (s.scale.max - s.scale.min);
   Vec3 up{s.align * h.normal[0], s.align * h.normal[1], 1.0 - s.align + s.align * h.normal[2]};
   const double len = std::sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
@@ -582,7 +618,8 @@ Body pose(const SpeciesRules& s, std::size_t si, const Candidate& c) {
 
 // 3. What earlier (higher priority) species hold: kAlive, or priority,
 // spacing or collision. Counts the collision casts in rays.
-int earlier_verdict(const World& w, const Placed& placed, const SpeciesRules& s, const Shape& shape, const Body& b, std::size_t& rays) {
+int earlier_verdict(const World& w, const Placed& placed, const SpeciesRules& s, const Shape& shape, const Body& b,
+                    std::size_t& rays) {
   const double x = b.p[0], y = b.p[1];
   const double q = std::max({s.spacing_others, placed.reach + b.s * shape.radius});
   int why = kAlive;
@@ -591,8 +628,10 @@ int earlier_verdict(const World& w, const Placed& placed, const SpeciesRules& s,
     const Body& o = placed.bodies[p];
     const SpeciesRules& os = w.in.species[std::size_t(o.species)];
     const double d2 = sq(o.p[0] - x) + sq(o.p[1] - y);
-    if (d2 < sq(os.priority_radius)) why = int(Reason::priority);
-    else if (why == kAlive && d2 < sq(std::max(s.spacing_others, os.spacing_others))) why = int(Reason::spacing);
+    if (d2 < sq(os.priority_radius))
+      why = int(Reason::priority);
+    else if (why == kAlive && d2 < sq(std::max(s.spacing_others, os.spacing_others)))
+      why = int(Reason::spacing);
   });
   if (why == kAlive && s.collide)
     placed.grid.visit(x - q, y - q, x + q, y + q, [&](std::uint32_t p) {
@@ -606,22 +645,27 @@ int earlier_verdict(const World& w, const Placed& placed, const SpeciesRules& s,
 
 // 2. and 3. for every candidate: the place, the pose, the road decks it may
 // not cross, and the earlier species. Adds the collision casts to rays.
-Judged judge(const World& w, std::size_t si, const BigVector<Candidate>& cand, const Placed& placed, std::size_t& rays) {
+Judged judge(const World& w, std::size_t si, const BigVector<Candidate>& cand, const Placed& placed,
+             std::size_t& rays) {
   const SpeciesRules& s = w.in.species[si];
   const Shape& shape = w.shape(s);
   const PlaceLimits lim(s);
   Judged j{BigVector<int>(cand.size(), kAlive), BigVector<Body>(cand.size())};
   std::atomic<std::size_t> collision_rays{0};
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
-    std::size_t local_rays = 0;
-    for (std::size_t k = r.begin(); k < r.end(); ++k) {
-      if ((j.verdict[k] = place_verdict(w, s, lim, cand[k])) != kAlive) continue;
-      const Body& b = j.body[k] = pose(s, si, cand[k]);
-      if (s.collide && w.road_tris.collide(b, shape, w.ground, local_rays)) { j.verdict[k] = int(Reason::collision); continue; }
-      j.verdict[k] = earlier_verdict(w, placed, s, shape, b, local_rays);
-    }
-    collision_rays += local_rays;
-  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 256),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      std::size_t local_rays = 0;
+                      for (std::size_t k = r.begin(); k < r.end(); ++k) {
+                        if ((j.verdict[k] = place_verdict(w, s, lim, cand[k])) != kAlive) continue;
+                        const Body& b = j.body[k] = pose(s, si, cand[k]);
+                        if (s.collide && w.road_tris.collide(b, shape, w.ground, local_rays)) {
+                          j.verdict[k] = int(Reason::collision);
+                          continue;
+                        }
+                        j.verdict[k] = earlier_verdict(w, placed, s, shape, b, local_rays);
+                      }
+                      collision_rays += local_rays;
+                    });
   rays += collision_rays.load();
   return j;
 }
@@ -632,9 +676,11 @@ struct Neighbours {
   std::vector<std::uint32_t> first, earlier;  // alive a's: earlier[first[a] .. first[a + 1])
 };
 
-Neighbours earlier_neighbours(const World& w, const BigVector<Candidate>& cand, const std::vector<std::uint32_t>& alive, double reach) {
-  const PointIndex own(w.x0, w.y0, w.x1, w.y1, std::max(reach, 0.5), alive.size(),
-                       [&](std::size_t a) { return std::array<double, 2>{cand[alive[a]].x, cand[alive[a]].y}; });
+Neighbours earlier_neighbours(const World& w, const BigVector<Candidate>& cand, const std::vector<std::uint32_t>& alive,
+                              double reach) {
+  const PointIndex own(w.x0, w.y0, w.x1, w.y1, std::max(reach, 0.5), alive.size(), [&](std::size_t a) {
+    return std::array<double, 2>{cand[alive[a]].x, cand[alive[a]].y};
+  });
   Neighbours nb;
   nb.first.assign(alive.size() + 1, 0);
   auto visit = [&](std::size_t a, auto&& f) {
@@ -664,8 +710,9 @@ enum : std::uint8_t { kOpen, kKept, kSpaced, kCollided };
 // earlier-ranked kept one conflicts with it), found in parallel rounds. A
 // candidate is decided once every earlier neighbour is, so the result is the
 // sequential one at any thread count. Returns each alive candidate's state.
-std::vector<std::uint8_t> greedy_rounds(const SpeciesRules& s, const Shape& shape, const BigVector<Candidate>& cand, const Judged& j,
-                                        const std::vector<std::uint32_t>& alive, const Neighbours& nb, std::size_t& rounds, std::size_t& rays) {
+std::vector<std::uint8_t> greedy_rounds(const SpeciesRules& s, const Shape& shape, const BigVector<Candidate>& cand,
+                                        const Judged& j, const std::vector<std::uint32_t>& alive, const Neighbours& nb,
+                                        std::size_t& rounds, std::size_t& rays) {
   const auto& first = nb.first;
   const auto& earlier = nb.earlier;
   std::vector<std::uint8_t> state(alive.size(), kOpen), next(alive.size(), kOpen);
@@ -674,29 +721,38 @@ std::vector<std::uint8_t> greedy_rounds(const SpeciesRules& s, const Shape& shap
   std::atomic<std::size_t> collision_rays{0};
   while (!open.empty()) {
     ++rounds;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, open.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
-      std::size_t local_rays = 0;
-      for (std::size_t n = r.begin(); n < r.end(); ++n) {
-        const std::uint32_t a = open[n];
-        auto& cur = cursor[a];
-        while (cur < first[a + 1] && state[earlier[cur]] != kOpen) ++cur;
-        if (cur < first[a + 1]) continue;  // wait for an earlier neighbour
-        std::uint8_t v = kKept;
-        const Candidate& c = cand[alive[a]];
-        const std::span<const std::uint32_t> mine(earlier.data() + first[a], first[a + 1] - first[a]);
-        for (const std::uint32_t o : mine)
-          if (state[o] == kKept && sq(cand[alive[o]].x - c.x) + sq(cand[alive[o]].y - c.y) < sq(s.spacing)) { v = kSpaced; break; }
-        if (v == kKept && s.collide)
-          for (const std::uint32_t o : mine)
-            if (state[o] == kKept && bodies_collide(j.body[alive[a]], shape, j.body[alive[o]], shape, local_rays)) { v = kCollided; break; }
-        next[a] = v;
-      }
-      collision_rays += local_rays;
-    });
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, open.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+          std::size_t local_rays = 0;
+          for (std::size_t n = r.begin(); n < r.end(); ++n) {
+            const std::uint32_t a = open[n];
+            auto& cur = cursor[a];
+            while (cur < first[a + 1] && state[earlier[cur]] != kOpen) ++cur;
+            if (cur < first[a + 1]) continue;  // wait for an earlier neighbour
+            std::uint8_t v = kKept;
+            const Candidate& c = cand[alive[a]];
+            const std::span<const std::uint32_t> mine(earlier.data() + first[a], first[a + 1] - first[a]);
+            for (const std::uint32_t o : mine)
+              if (state[o] == kKept && sq(cand[alive[o]].x - c.x) + sq(cand[alive[o]].y - c.y) < sq(s.spacing)) {
+                v = kSpaced;
+                break;
+              }
+            if (v == kKept && s.collide)
+              for (const std::uint32_t o : mine)
+                if (state[o] == kKept && bodies_collide(j.body[alive[a]], shape, j.body[alive[o]], shape, local_rays)) {
+                  v = kCollided;
+                  break;
+                }
+            next[a] = v;
+          }
+          collision_rays += local_rays;
+        });
     std::vector<std::uint32_t> still;
     for (const std::uint32_t a : open)
-      if (next[a] == kOpen) still.push_back(a);
-      else state[a] = next[a];
+      if (next[a] == kOpen)
+        still.push_back(a);
+      else
+        state[a] = next[a];
     open.swap(still);
   }
   rays += collision_rays.load();
@@ -705,7 +761,8 @@ std::vector<std::uint8_t> greedy_rounds(const SpeciesRules& s, const Shape& shap
 
 // 4. Among the species itself: the greedy choice over the candidates still
 // alive, then the count. Refuses the rest in j; returns how many are kept.
-std::size_t choose_own(const World& w, std::size_t si, const BigVector<Candidate>& cand, Judged& j, std::size_t& rounds, std::size_t& rays) {
+std::size_t choose_own(const World& w, std::size_t si, const BigVector<Candidate>& cand, Judged& j, std::size_t& rounds,
+                       std::size_t& rays) {
   const SpeciesRules& s = w.in.species[si];
   const Shape& shape = w.shape(s);
   std::vector<std::uint32_t> alive;
@@ -717,17 +774,21 @@ std::size_t choose_own(const World& w, std::size_t si, const BigVector<Candidate
   std::size_t kept = 0;
   for (std::uint32_t a = 0; a < alive.size(); ++a) {
     const std::size_t k = alive[a];
-    if (state[a] == kSpaced) j.verdict[k] = int(Reason::spacing);
-    else if (state[a] == kCollided) j.verdict[k] = int(Reason::collision);
-    else if (s.count >= 0 && std::int64_t(kept) >= s.count) j.verdict[k] = int(Reason::count);
-    else ++kept;
+    if (state[a] == kSpaced)
+      j.verdict[k] = int(Reason::spacing);
+    else if (state[a] == kCollided)
+      j.verdict[k] = int(Reason::collision);
+    else if (s.count >= 0 && std::int64_t(kept) >= s.count)
+      j.verdict[k] = int(Reason::count);
+    else
+      ++kept;
   }
   return kept;
 }
 
 // 5. Keep them, in rank order, for the species after; the rest counted by reason.
-void keep(const World& w, std::size_t si, const BigVector<Candidate>& cand, const Judged& j, std::size_t kept, SpeciesStats& st,
-          SpeciesOut& out, Placed& placed) {
+void keep(const World& w, std::size_t si, const BigVector<Candidate>& cand, const Judged& j, std::size_t kept,
+          SpeciesStats& st, SpeciesOut& out, Placed& placed) {
   const SpeciesRules& s = w.in.species[si];
   out.instances.reserve(kept);
   placed.bodies.reserve(placed.bodies.size() + kept);
@@ -735,7 +796,8 @@ void keep(const World& w, std::size_t si, const BigVector<Candidate>& cand, cons
     if (j.verdict[k] != kAlive) {
       ++st.rejected[std::size_t(j.verdict[k])];
       if (w.in.keep_rejected)
-        out.rejected.push_back({int(si), {cand[k].x, cand[k].y, cand[k].hit ? cand[k].hit->z : 0.0}, Reason(j.verdict[k])});
+        out.rejected.push_back(
+            {int(si), {cand[k].x, cand[k].y, cand[k].hit ? cand[k].hit->z : 0.0}, Reason(j.verdict[k])});
       continue;
     }
     const Body& b = j.body[k];
@@ -744,7 +806,8 @@ void keep(const World& w, std::size_t si, const BigVector<Candidate>& cand, cons
   }
   placed.grid = index_bodies(w, placed.bodies);
   st.placed = out.instances.size();
-  placed.reach = std::max({placed.reach, s.priority_radius, s.spacing_others, s.collide ? s.scale.max * w.shape(s).radius : 0.0});
+  placed.reach =
+      std::max({placed.reach, s.priority_radius, s.spacing_others, s.collide ? s.scale.max * w.shape(s).radius : 0.0});
 }
 
 // One species through the phases, each timed: candidates, the ground, the

@@ -20,11 +20,11 @@ struct Interval {
 
 struct SpeciesRules {
   std::string name;
-  int asset = 0;                 // index into ScatterInput::assets
-  double density = 0.0;          // instances per m^2 where the density map is 1
-  std::int64_t count = -1;       // >= 0: keep the first `count` placed (by rank) instead
-  double spacing = 1.0;          // metres between instances of this species
-  double spacing_others = 0.0;   // metres from instances of species placed earlier
+  int asset = 0;                // index into ScatterInput::assets
+  double density = 0.0;         // instances per m^2 where the density map is 1
+  std::int64_t count = -1;      // >= 0: keep the first `count` placed (by rank) instead
+  double spacing = 1.0;         // metres between instances of this species
+  double spacing_others = 0.0;  // metres from instances of species placed earlier
   Interval slope_deg{0.0, 90.0};
   Interval altitude;
   Interval relative_height;
@@ -33,7 +33,7 @@ struct SpeciesRules {
   int priority = 0;
   double priority_radius = 0.0;
   Interval yaw_deg{0.0, 360.0};
-  double align = 0.0;            // 0 upright .. 1 the surface normal
+  double align = 0.0;  // 0 upright .. 1 the surface normal
   Interval scale{1.0, 1.0};
   std::uint64_t seed = 0;
   bool collide = true;
@@ -46,7 +46,7 @@ struct Instance {
   std::array<double, 3> position{};  // world metres (X east, Y north, Z up)
   std::array<double, 9> rotation{};  // column-major 3x3, world axes
   double scale = 1.0;
-  std::uint64_t rank = 0;            // the candidate's rank (lower places first)
+  std::uint64_t rank = 0;  // the candidate's rank (lower places first)
 };
 
 enum class Reason : int { slope, altitude, relative_height, road, spacing, priority, collision, count, no_ground };
@@ -64,7 +64,7 @@ struct SpeciesStats {
   std::size_t placed = 0;
   std::array<std::size_t, kReasons> rejected{};
   std::size_t ground_rays = 0, collision_rays = 0;
-  std::size_t rounds = 0;      // parallel rounds of the rank-order choice
+  std::size_t rounds = 0;  // parallel rounds of the rank-order choice
   double seconds = 0.0;
   // Wall time of: candidates, ground casts (and rank sort), place rules and
   // earlier species, the species' own choice, bookkeeping.
@@ -72,7 +72,7 @@ struct SpeciesStats {
 };
 
 struct ScatterInput {
-  const mesh::Heightfield* heights = nullptr;   // the carved field: extent, relative heights
+  const mesh::Heightfield* heights = nullptr;  // the carved field: extent, relative heights
   // The shipped terrain and road meshes. Road distances are measured to the
   // road meshes' open edges (the deck outlines), negative where the ground is a road.
   const GroundScene* ground = nullptr;

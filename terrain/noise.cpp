@@ -124,9 +124,9 @@ HWY_INLINE VF Simplex(DF d, VU seed, VF x, VF y) {
   auto upper_u = hn::RebindMask(du, upper);
   VU hx1 = hn::Add(hx, hn::IfThenElseZero(upper_u, px));
   VU hy1 = hn::Add(hy, hn::IfThenZeroElse(upper_u, py));
-  VF n = hn::Add(hn::Add(SimplexCorner(d, Hash(du, seed, hx, hy), x0, y0),
-                         SimplexCorner(d, Hash(du, seed, hx1, hy1), x1, y1)),
-                 SimplexCorner(d, Hash(du, seed, hn::Add(hx, px), hn::Add(hy, py)), x2, y2));
+  VF n = hn::Add(
+      hn::Add(SimplexCorner(d, Hash(du, seed, hx, hy), x0, y0), SimplexCorner(d, Hash(du, seed, hx1, hy1), x1, y1)),
+      SimplexCorner(d, Hash(du, seed, hn::Add(hx, px), hn::Add(hy, py)), x2, y2));
   return Clamp1(d, hn::Mul(n, hn::Set(d, 90.0f)));
 }
 
@@ -206,22 +206,30 @@ void AccumulateT(const Octave& o, const float* HWY_RESTRICT x, const float* HWY_
 template <int kBasis>
 void AccumulateShape(int shape, const Octave& o, const float* x, const float* y, std::size_t n, float* acc) {
   switch (shape) {
-    case int(OctaveShape::turbulence): return AccumulateT<kBasis, int(OctaveShape::turbulence)>(o, x, y, n, acc);
-    case int(OctaveShape::billow): return AccumulateT<kBasis, int(OctaveShape::billow)>(o, x, y, n, acc);
-    case int(OctaveShape::ridged): return AccumulateT<kBasis, int(OctaveShape::ridged)>(o, x, y, n, acc);
-    default: return AccumulateT<kBasis, int(OctaveShape::plain)>(o, x, y, n, acc);
+    case int(OctaveShape::turbulence):
+      return AccumulateT<kBasis, int(OctaveShape::turbulence)>(o, x, y, n, acc);
+    case int(OctaveShape::billow):
+      return AccumulateT<kBasis, int(OctaveShape::billow)>(o, x, y, n, acc);
+    case int(OctaveShape::ridged):
+      return AccumulateT<kBasis, int(OctaveShape::ridged)>(o, x, y, n, acc);
+    default:
+      return AccumulateT<kBasis, int(OctaveShape::plain)>(o, x, y, n, acc);
   }
 }
 
 void AccumulateOctave(int basis, int shape, const Octave& o, const float* x, const float* y, std::size_t n,
                       float* acc) {
   switch (basis) {
-    case int(NoiseBasis::value): return AccumulateShape<int(NoiseBasis::value)>(shape, o, x, y, n, acc);
-    case int(NoiseBasis::simplex): return AccumulateShape<int(NoiseBasis::simplex)>(shape, o, x, y, n, acc);
-    case int(NoiseBasis::cellular_f1): return AccumulateShape<int(NoiseBasis::cellular_f1)>(shape, o, x, y, n, acc);
+    case int(NoiseBasis::value):
+      return AccumulateShape<int(NoiseBasis::value)>(shape, o, x, y, n, acc);
+    case int(NoiseBasis::simplex):
+      return AccumulateShape<int(NoiseBasis::simplex)>(shape, o, x, y, n, acc);
+    case int(NoiseBasis::cellular_f1):
+      return AccumulateShape<int(NoiseBasis::cellular_f1)>(shape, o, x, y, n, acc);
     case int(NoiseBasis::cellular_f2f1):
       return AccumulateShape<int(NoiseBasis::cellular_f2f1)>(shape, o, x, y, n, acc);
-    default: return AccumulateShape<int(NoiseBasis::perlin)>(shape, o, x, y, n, acc);
+    default:
+      return AccumulateShape<int(NoiseBasis::perlin)>(shape, o, x, y, n, acc);
   }
 }
 

@@ -102,9 +102,9 @@ void evaluate_biotope(const Biotope& b, const float* x, const float* y, std::siz
 
 struct TerrainGenerator::Prepared {
   int nb = 0;
-  double width = 0.0;  // blend width in layout units (metres, or climate units)
-  bool hard = false;   // gaussian mode: one biotope per sample before the filter
-  SiteSet sites;       // Voronoi kinds, or climate points
+  double width = 0.0;                            // blend width in layout units (metres, or climate units)
+  bool hard = false;                             // gaussian mode: one biotope per sample before the filter
+  SiteSet sites;                                 // Voronoi kinds, or climate points
   std::vector<std::vector<float>> mask_weights;  // mask: per biotope, at mask resolution
   int mask_w = 0, mask_h = 0;
 };
@@ -166,7 +166,8 @@ void box_blur(std::vector<float>& v, int w, int h, int r) {
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       double s = 0;
-      for (int k = -r; k <= r; ++k) s += tmp[std::size_t(std::clamp(y + k, 0, h - 1)) * std::size_t(w) + std::size_t(x)];
+      for (int k = -r; k <= r; ++k)
+        s += tmp[std::size_t(std::clamp(y + k, 0, h - 1)) * std::size_t(w) + std::size_t(x)];
       v[std::size_t(y) * std::size_t(w) + std::size_t(x)] = float(s / (2 * r + 1));
     }
 }
@@ -208,7 +209,8 @@ float sample_base(const BaseHeightmap& b, const mesh::Heightfield& hf, int i, in
   const mesh::Image16& r = b.raster;
   const double u = hf.width() > 1 ? double(i) * (r.width - 1) / (hf.width() - 1) : 0.0;
   const double v = hf.height() > 1 ? double(mesh::grid_row(j, hf.height())) * (r.height - 1) / (hf.height() - 1) : 0.0;
-  const int u0 = std::min(int(u), r.width - 2 < 0 ? 0 : r.width - 2), v0 = std::min(int(v), r.height - 2 < 0 ? 0 : r.height - 2);
+  const int u0 = std::min(int(u), r.width - 2 < 0 ? 0 : r.width - 2),
+            v0 = std::min(int(v), r.height - 2 < 0 ? 0 : r.height - 2);
   const int u1 = std::min(u0 + 1, r.width - 1), v1 = std::min(v0 + 1, r.height - 1);
   const double fu = u - u0, fv = v - v0;
   const double a = r.at(u0, v0) + fu * (r.at(u1, v0) - r.at(u0, v0));
@@ -234,7 +236,8 @@ TerrainGenerator::TerrainGenerator(const TerrainParams& params) : params_(params
       std::vector<int> order(std::size_t(l.count));
       std::iota(order.begin(), order.end(), 0);
       std::sort(order.begin(), order.end(), [&](int a, int b) {
-        return std::pair(hash3(seed_lo(l.seed), std::uint32_t(a), 77u), a) < std::pair(hash3(seed_lo(l.seed), std::uint32_t(b), 77u), b);
+        return std::pair(hash3(seed_lo(l.seed), std::uint32_t(a), 77u), a) <
+               std::pair(hash3(seed_lo(l.seed), std::uint32_t(b), 77u), b);
       });
       for (int k = 0; k < l.count; ++k) {
         p.sites.x.push_back(x0 + ex * unit(hash3(seed_lo(l.seed), seed_hi(l.seed) ^ 0x51u, std::uint32_t(k))));
@@ -245,7 +248,8 @@ TerrainGenerator::TerrainGenerator(const TerrainParams& params) : params_(params
     }
     case LayoutKind::manual_voronoi:
     case LayoutKind::tile_grid:
-      for (const Site& s : l.sites) p.sites.x.push_back(s.x), p.sites.y.push_back(s.y), p.sites.biotope.push_back(s.biotope);
+      for (const Site& s : l.sites)
+        p.sites.x.push_back(s.x), p.sites.y.push_back(s.y), p.sites.biotope.push_back(s.biotope);
       break;
     case LayoutKind::climate:
       p.width = l.climate.blend_width;
@@ -299,7 +303,8 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
   if (params_.base_heightmap) {
     base.resize(n);
     for (std::size_t k = 0; k < n; ++k)
-      base[k] = sample_base(*params_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)), rect.y0 + int(k / std::size_t(tw)));
+      base[k] = sample_base(*params_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)),
+                            rect.y0 + int(k / std::size_t(tw)));
   }
 
   // 1. Weights: nb x n (only candidate biotopes are ever non-zero).
@@ -312,8 +317,10 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
     const double ex = (hf.width() - 1) * hf.spacing(), ey = (hf.height() - 1) * hf.spacing();
     for (std::size_t k = 0; k < n; ++k) {
       const int i = rect.x0 + int(k % std::size_t(tw)), j = rect.y0 + int(k / std::size_t(tw));
-      const double u = std::clamp((hf.x_of(i) - hf.origin_x()) / std::max(ex, 1e-9) * p.mask_w - 0.5, 0.0, p.mask_w - 1.0);
-      const double v = std::clamp((hf.origin_y() + ey - hf.y_of(j)) / std::max(ey, 1e-9) * p.mask_h - 0.5, 0.0, p.mask_h - 1.0);
+      const double u =
+          std::clamp((hf.x_of(i) - hf.origin_x()) / std::max(ex, 1e-9) * p.mask_w - 0.5, 0.0, p.mask_w - 1.0);
+      const double v =
+          std::clamp((hf.origin_y() + ey - hf.y_of(j)) / std::max(ey, 1e-9) * p.mask_h - 0.5, 0.0, p.mask_h - 1.0);
       const int u0 = int(u), v0 = int(v), u1 = std::min(u0 + 1, p.mask_w - 1), v1 = std::min(v0 + 1, p.mask_h - 1);
       const double fu = p.hard ? std::round(u - u0) : u - u0, fv = p.hard ? std::round(v - v0) : v - v0;
       double total = 0.0;
@@ -328,15 +335,19 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
     }
   } else if (l.kind == LayoutKind::climate) {
     std::vector<float> alt(n, 0.0f), moist(n, 0.0f);
-    if (params_.base_heightmap) alt = base;
-    else evaluate_noise(l.climate.altitude, xs.data(), ys.data(), n, alt.data());
+    if (params_.base_heightmap)
+      alt = base;
+    else
+      evaluate_noise(l.climate.altitude, xs.data(), ys.data(), n, alt.data());
     evaluate_noise(l.climate.moisture, xs.data(), ys.data(), n, moist.data());
     std::vector<int> cand(nb);
     std::iota(cand.begin(), cand.end(), 0);
     std::vector<double> inv2(nb * nb, 0.0), d2(nb);
     for (std::size_t a = 0; a < nb; ++a)
       for (std::size_t b = 0; b < nb; ++b)
-        if (a != b) inv2[a * nb + b] = 0.5 / std::max(1e-12, std::hypot(p.sites.x[a] - p.sites.x[b], p.sites.y[a] - p.sites.y[b]));
+        if (a != b)
+          inv2[a * nb + b] =
+              0.5 / std::max(1e-12, std::hypot(p.sites.x[a] - p.sites.x[b], p.sites.y[a] - p.sites.y[b]));
     const ClimateModel& c = l.climate;
     for (std::size_t k = 0; k < n; ++k) {
       const double t = c.sea_level_temperature_c - c.lapse_rate_c_per_km * std::max(0.0f, alt[k]) / 1000.0 -
@@ -374,7 +385,8 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
           int only = -2;  // the single biotope that can have weight here, or -1 if several
           for (std::size_t s = 0; s < ns; ++s) {
             if (mind[s] <= nearest_max + 2.0 * width + 1e-6) cand.push_back(int(s));
-            if (mind[s] <= nearest_max + width + 1e-6) only = (only == -2 || only == p.sites.biotope[s]) ? p.sites.biotope[s] : -1;
+            if (mind[s] <= nearest_max + width + 1e-6)
+              only = (only == -2 || only == p.sites.biotope[s]) ? p.sites.biotope[s] : -1;
           }
           return only;
         };
@@ -405,8 +417,9 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
         for (std::size_t u = 0; u < c; ++u)
           for (std::size_t v = 0; v < c; ++v)
             if (u != v)
-              inv2[u * c + v] = 0.5 / std::max(1e-9, std::hypot(p.sites.x[std::size_t(cand[u])] - p.sites.x[std::size_t(cand[v])],
-                                                                p.sites.y[std::size_t(cand[u])] - p.sites.y[std::size_t(cand[v])]));
+              inv2[u * c + v] =
+                  0.5 / std::max(1e-9, std::hypot(p.sites.x[std::size_t(cand[u])] - p.sites.x[std::size_t(cand[v])],
+                                                  p.sites.y[std::size_t(cand[u])] - p.sites.y[std::size_t(cand[v])]));
         for (std::size_t m = 0; m < idx.size(); ++m) {
           std::fill(per.begin(), per.end(), 0.0);
           site_weights(p.sites, cand, inv2, qx[m], qy[m], width, p.hard, d2, per);
@@ -444,7 +457,8 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
     const std::size_t only = std::size_t(std::find(present.begin(), present.end(), 1) - present.begin());
     for (std::size_t b = 0; b < nb; ++b)
       for (int j = 0; j < th; ++j)
-        std::fill_n(out.layers[b].data() + std::size_t(rect.y0 + j) * field_w + std::size_t(rect.x0), tw, b == only ? 255 : 0);
+        std::fill_n(out.layers[b].data() + std::size_t(rect.y0 + j) * field_w + std::size_t(rect.x0), tw,
+                    b == only ? 255 : 0);
     return;
   }
   std::vector<float> wk(nb);
@@ -496,7 +510,8 @@ void TerrainGenerator::finish(Terrain& t, const std::function<void(double)>& pro
   tbb::parallel_for(0, w, [&](int i) {
     for (int j = 0; j < h; ++j) {
       bool hit = false;
-      for (int y = std::max(0, j - r); y <= std::min(h - 1, j + r) && !hit; ++y) hit = tmp[std::size_t(y) * std::size_t(w) + std::size_t(i)];
+      for (int y = std::max(0, j - r); y <= std::min(h - 1, j + r) && !hit; ++y)
+        hit = tmp[std::size_t(y) * std::size_t(w) + std::size_t(i)];
       region[std::size_t(j) * std::size_t(w) + std::size_t(i)] = hit;
     }
   });
@@ -510,7 +525,9 @@ void TerrainGenerator::finish(Terrain& t, const std::function<void(double)>& pro
     tbb::parallel_for(0, h, [&](int j) {
       for (int i = 0; i < w; ++i) {
         double s = 0;
-        for (int k = -kr; k <= kr; ++k) s += kernel[std::size_t(k + kr)] * cur[std::size_t(j) * std::size_t(w) + std::size_t(std::clamp(i + k, 0, w - 1))];
+        for (int k = -kr; k <= kr; ++k)
+          s += kernel[std::size_t(k + kr)] *
+               cur[std::size_t(j) * std::size_t(w) + std::size_t(std::clamp(i + k, 0, w - 1))];
         mid[std::size_t(j) * std::size_t(w) + std::size_t(i)] = float(s);
       }
     });
@@ -522,7 +539,9 @@ void TerrainGenerator::finish(Terrain& t, const std::function<void(double)>& pro
           continue;
         }
         double s = 0;
-        for (int k = -kr; k <= kr; ++k) s += kernel[std::size_t(k + kr)] * mid[std::size_t(std::clamp(j + k, 0, h - 1)) * std::size_t(w) + std::size_t(i)];
+        for (int k = -kr; k <= kr; ++k)
+          s += kernel[std::size_t(k + kr)] *
+               mid[std::size_t(std::clamp(j + k, 0, h - 1)) * std::size_t(w) + std::size_t(i)];
         nxt[k0] = float(s);
       }
     });

@@ -33,10 +33,10 @@ struct NoiseLayer {
   NoiseBasis basis = NoiseBasis::perlin;
   std::int64_t seed = 0;
   int octaves = 1;
-  double amplitude = 1.0;     // metres, first octave
-  double persistence = 0.5;   // amplitude factor per octave
-  double frequency = 0.01;    // cycles per metre, first octave
-  double lacunarity = 2.0;    // frequency factor per octave
+  double amplitude = 1.0;                  // metres, first octave
+  double persistence = 0.5;                // amplitude factor per octave
+  double frequency = 0.01;                 // cycles per metre, first octave
+  double lacunarity = 2.0;                 // frequency factor per octave
   std::array<double, 2> offset{0.0, 0.0};  // metres added to the sampling position
   OctaveShape modifier = OctaveShape::plain;
   std::optional<double> cutoff;           // values below become this (metres)
@@ -75,17 +75,17 @@ struct ClimateModel {
   double latitude_gradient_c_per_km = 0.0;  // cooling per km northwards
   double temperature_span_c = 40.0;         // one unit of climate distance
   double blend_width = 0.08;                // in climate units
-  NoiseLayer altitude;                       // metres; ignored with a base heightmap
-  NoiseLayer moisture;                       // mapped to 0..1
+  NoiseLayer altitude;                      // metres; ignored with a base heightmap
+  NoiseLayer moisture;                      // mapped to 0..1
 };
 
 struct Layout {
   LayoutKind kind = LayoutKind::random_voronoi;
-  int count = 16;          // random_voronoi
-  std::int64_t seed = 0;   // random_voronoi
-  std::vector<Site> sites;  // manual_voronoi and tile_grid (tile centres)
-  std::string mask_path;   // mask: as written in the spec
-  mesh::Image16 mask;             // mask: decoded at validation
+  int count = 16;                          // random_voronoi
+  std::int64_t seed = 0;                   // random_voronoi
+  std::vector<Site> sites;                 // manual_voronoi and tile_grid (tile centres)
+  std::string mask_path;                   // mask: as written in the spec
+  mesh::Image16 mask;                      // mask: decoded at validation
   std::vector<int> mask_biotope_of_value;  // 256 entries, -1 unmapped
   std::optional<Warp> border_warp;
   ClimateModel climate;
@@ -103,9 +103,9 @@ struct Blend {
 };
 
 struct BaseHeightmap {
-  std::string path;  // as written in the spec
+  std::string path;                         // as written in the spec
   std::array<double, 2> range_m{0.0, 1.0};  // metres that values 0 and 65535 stand for
-  mesh::Image16 raster;     // decoded at validation, so a bad file is bad input
+  mesh::Image16 raster;                     // decoded at validation, so a bad file is bad input
 };
 
 // What the stage reads: the world's sample grid and its terrain sections. A
@@ -119,7 +119,6 @@ struct TerrainParams {
   const Blend* blend = nullptr;
   const BaseHeightmap* base_heightmap = nullptr;  // none: heights from the noise alone
 };
-
 
 struct Terrain {
   mesh::Heightfield heights;

@@ -17,8 +17,9 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   ASSERT_EQ(r.status, 0) << r.output;
   const fs::path out = dir / "out";
   const json m = json::parse(wstest::read_file(out / "manifest.json"));
-  for (const char* f : {"landscape/heightmap.png", "landscape/heightmap.r16", "landscape/layers/plains.png", "landscape/layers/hills.png",
-                        "landscape/layers/mountains.png", "landscape/layers/lake.png", "preview/preview.png", "preview/biotopes.png"})
+  for (const char* f : {"landscape/heightmap.png", "landscape/heightmap.r16", "landscape/layers/plains.png",
+                        "landscape/layers/hills.png", "landscape/layers/mountains.png", "landscape/layers/lake.png",
+                        "preview/preview.png", "preview/biotopes.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   // Every listed file exists with the listed size and hash; nothing is left half-written.
   ASSERT_GE(m["files"].size(), 8u);
@@ -28,7 +29,8 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
     EXPECT_EQ(fs::file_size(p), f["bytes"].get<std::uint64_t>());
     EXPECT_EQ(worldsmith::exporters::file_sha256_hex(p.string()), f["sha256"].get<std::string>());
   }
-  for (const auto& e : fs::recursive_directory_iterator(out)) EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos);
+  for (const auto& e : fs::recursive_directory_iterator(out))
+    EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos);
   EXPECT_EQ(m["spec_sha256"].get<std::string>().size(), 64u);
   EXPECT_LT(m["height_range_m"][0].get<double>(), m["height_range_m"][1].get<double>());
   const json& l = m["ue5"]["landscape"];
@@ -65,14 +67,18 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
 TEST(Cli, SameSpecGivesSameBytesAtAnyThreadCountAndTileSize) {
   const auto dir = wstest::scratch("determinism");
   wstest::write_file(dir / "w.json", wstest::plains_beside_mountains(R"({"width": 100})", 253));
-  const auto a = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "a").string() + " --threads 1 --tile-size 64 -q");
-  const auto b = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "b").string() + " --threads 2 --tile-size 100 -q");
+  const auto a = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "a").string() +
+                             " --threads 1 --tile-size 64 -q");
+  const auto b = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "b").string() +
+                             " --threads 2 --tile-size 100 -q");
   ASSERT_EQ(a.status, 0) << a.output;
   ASSERT_EQ(b.status, 0) << b.output;
   EXPECT_EQ(a.output, "");  // --quiet
-  json ma = json::parse(wstest::read_file(dir / "a/manifest.json")), mb = json::parse(wstest::read_file(dir / "b/manifest.json"));
+  json ma = json::parse(wstest::read_file(dir / "a/manifest.json")),
+       mb = json::parse(wstest::read_file(dir / "b/manifest.json"));
   for (const auto& f : ma["files"])
-    EXPECT_EQ(wstest::read_file(dir / "a" / f["path"].get<std::string>()), wstest::read_file(dir / "b" / f["path"].get<std::string>()))
+    EXPECT_EQ(wstest::read_file(dir / "a" / f["path"].get<std::string>()),
+              wstest::read_file(dir / "b" / f["path"].get<std::string>()))
         << f["path"];
   // The manifest differs only in its timings.
   ma.erase("stages"), mb.erase("stages");
@@ -85,7 +91,9 @@ TEST(Cli, BadInputExitsTwoAndWritesNothing) {
   wstest::write_file(dir / "bad.json", R"({"size": 2017, "biotopes": [{"name": "a", "noise": {"octaves": 40}}]})");
   auto r = wstest::run("build " + (dir / "bad.json").string() + " -o " + (dir / "out").string());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("bad.json: /biotopes/0/noise/octaves: expected an integer in 1..24, got 40"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bad.json: /biotopes/0/noise/octaves: expected an integer in 1..24, got 40"),
+            std::string::npos)
+      << r.output;
   EXPECT_FALSE(fs::exists(dir / "out"));
 
   r = wstest::run("build " + (dir / "missing.json").string() + " -o " + (dir / "out").string());
@@ -180,7 +188,8 @@ TEST(Cli, ValidateVersionHelpAndJsonLog) {
   }
   EXPECT_GE(events, 6);
   for (const auto& ex : fs::recursive_directory_iterator(fs::path(WORLDSMITH_SOURCE_DIR) / "examples"))
-    if (ex.path().extension() == ".json" && ex.path().parent_path().filename() != "qa") {  // examples/qa/ holds QA rules, not worlds
+    if (ex.path().extension() == ".json" &&
+        ex.path().parent_path().filename() != "qa") {  // examples/qa/ holds QA rules, not worlds
       EXPECT_EQ(wstest::run("validate " + ex.path().string()).status, 0) << ex.path();
     }
   fs::remove_all(dir);

@@ -16,7 +16,9 @@ using namespace worldsmith;
 using namespace worldsmith::exporters;
 
 TEST(Landscape, EpicsRecommendedSizesGetEpicsLayout) {
-  struct Row { int size, quads, sections, components; };
+  struct Row {
+    int size, quads, sections, components;
+  };
   for (Row r : {Row{8129, 127, 2, 32}, Row{4033, 63, 2, 32}, Row{2017, 63, 2, 16}, Row{1009, 63, 2, 8},
                 Row{505, 63, 2, 4}, Row{253, 63, 2, 2}, Row{127, 63, 2, 1}}) {
     auto l = landscape_layout(r.size, r.size);
@@ -79,7 +81,8 @@ TEST(Landscape, WorldPartitionTilesAreTheHeightmapCut) {
   EXPECT_THROW(landscape_tiling(253, 253, {3, 3}, "/export/landscape/tiles"), InputError);
   const LandscapeTiling tl = landscape_tiling(2017, 2017, {2, 2}, "x");  // 2 x 1008 = 2016: valid (2015 = 65 x 31)
   EXPECT_EQ(tl.tile_width, 1008);
-  const auto spec = wstest::spec_from(R"({"size": 2017, "biotopes": [{"name": "a", "noise": {"amplitude": 50, "frequency": 0.01}}],
+  const auto spec =
+      wstest::spec_from(R"({"size": 2017, "biotopes": [{"name": "a", "noise": {"amplitude": 50, "frequency": 0.01}}],
                                           "export": {"landscape": {"tiles": [2, 2]}}})");
   const auto t = terrain::generate_terrain(pipeline::terrain_params(spec), 256);
   const auto dir = wstest::scratch("tiles");
@@ -89,12 +92,15 @@ TEST(Landscape, WorldPartitionTilesAreTheHeightmapCut) {
   const Image whole = read_png((dir / "landscape/heightmap.png").string());
   for (int ty = 0; ty < 2; ++ty)
     for (int tx = 0; tx < 2; ++tx) {
-      const Image tile = read_png((dir / ("landscape/tiles/heightmap_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png")).string());
+      const Image tile = read_png(
+          (dir / ("landscape/tiles/heightmap_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png")).string());
       ASSERT_EQ(tile.width, 1008);
       for (int r = 0; r < 1008; r += 13)
         for (int c = 0; c < 1008; c += 11)
-          ASSERT_EQ(tile.values[std::size_t(r) * 1008 + std::size_t(c)], whole.values[std::size_t(ty * 1008 + r) * 2017 + std::size_t(tx * 1008 + c)]);
-      EXPECT_TRUE(std::filesystem::exists(dir / ("landscape/tiles/a_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png")));
+          ASSERT_EQ(tile.values[std::size_t(r) * 1008 + std::size_t(c)],
+                    whole.values[std::size_t(ty * 1008 + r) * 2017 + std::size_t(tx * 1008 + c)]);
+      EXPECT_TRUE(std::filesystem::exists(
+          dir / ("landscape/tiles/a_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png")));
     }
   std::filesystem::remove_all(dir);
 }
@@ -115,7 +121,7 @@ TEST(Preview, DownsamplesToAtMostMaxSizeNorthUp) {
     ASSERT_EQ(img.height, 43) << f;
   }
   const Image map = read_png((dir / "preview/biotopes.png").string());
-  EXPECT_EQ(map.values[2], 255);                      // top-left pixel: north, blue
+  EXPECT_EQ(map.values[2], 255);                         // top-left pixel: north, blue
   EXPECT_EQ(map.values[std::size_t(42 * 43) * 3], 255);  // bottom-left pixel: south, red
   std::filesystem::remove_all(dir);
 }
@@ -149,10 +155,13 @@ TEST(Layouts, BaseHeightmapIsAddedToOrReplaced) {
   write_file_atomic((dir / "base.png").string(), encode_png_gray16(127, 127, px));
   auto spec_json = [](const std::string& mode) {
     return R"({"size": 127, "base_heightmap": {"path": "base.png", "range_m": [0, 65535]},
-      "biotopes": [{"name": "a", "base": ")" + mode + R"(", "base_height": 3, "noise": {"amplitude": 0}}]})";
+      "biotopes": [{"name": "a", "base": ")" +
+           mode + R"(", "base_height": 3, "noise": {"amplitude": 0}}]})";
   };
-  const auto added = terrain::generate_terrain(pipeline::terrain_params(wstest::spec_from(spec_json("add"), dir.string())), 64);
-  const auto replaced = terrain::generate_terrain(pipeline::terrain_params(wstest::spec_from(spec_json("replace"), dir.string())), 64);
+  const auto added =
+      terrain::generate_terrain(pipeline::terrain_params(wstest::spec_from(spec_json("add"), dir.string())), 64);
+  const auto replaced =
+      terrain::generate_terrain(pipeline::terrain_params(wstest::spec_from(spec_json("replace"), dir.string())), 64);
   for (int i = 0; i < 127; i += 9) {
     EXPECT_FLOAT_EQ(added.heights.at(i, 40), float(i * 500 + 3));
     EXPECT_FLOAT_EQ(replaced.heights.at(i, 40), 3.0f);

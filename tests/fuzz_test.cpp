@@ -51,10 +51,12 @@ TEST(Fuzz, MutatedSampleModelsReadOrAreRefusedByName) {
   };
   const auto rules = qa::profile("strict").base;
   std::size_t mutants = 0, read = 0, refused = 0;
-  for (const auto& e : std::filesystem::recursive_directory_iterator(WORLDSMITH_SOURCE_DIR "/tests/data/gltf-corpus/valid")) {
+  for (const auto& e :
+       std::filesystem::recursive_directory_iterator(WORLDSMITH_SOURCE_DIR "/tests/data/gltf-corpus/valid")) {
     const auto ext = e.path().extension();
     if (ext != ".glb" && ext != ".gltf") continue;
-    const std::string original = wstest::read_file(e.path()), name = e.path().filename().string(), dir = e.path().parent_path().string();
+    const std::string original = wstest::read_file(e.path()), name = e.path().filename().string(),
+                      dir = e.path().parent_path().string();
     for (int k = 0; k < 60; ++k) {
       std::string bytes = original;
       const auto kind = next() % 3;
@@ -75,7 +77,8 @@ TEST(Fuzz, MutatedSampleModelsReadOrAreRefusedByName) {
         const std::string r = replacements[next() % 7];
         const std::size_t at = digits[next() % digits.size()];
         bytes.replace(at, 1, r);
-        if (ext == ".glb" && r.size() != 1) bytes = original;  // a GLB's chunk lengths would no longer hold: overwrite instead
+        if (ext == ".glb" && r.size() != 1)
+          bytes = original;  // a GLB's chunk lengths would no longer hold: overwrite instead
         if (ext == ".glb") bytes[at] = r[0];
       }
       ++mutants;
@@ -124,7 +127,6 @@ void pointers(const nlohmann::json& j, const std::string& at, std::vector<std::s
     for (std::size_t i = 0; i < j.size(); ++i) pointers(j[i], at + "/" + std::to_string(i), out);
 }
 
-
 }  // namespace
 
 // Mutants of the default world spec, each with the verdict its mutation calls
@@ -156,8 +158,13 @@ TEST(Fuzz, MutatedSpecsAreValidOrRefusedWhereTheyWereChanged) {
     std::string text, must_name;
     bool must_refuse = true;
     switch (n % 9) {
-      case 0: text = with_raw(at, "1e999"), must_name = at; break;
-      case 1: text = with_raw(at, std::string(5000, '[') + std::string(5000, ']')), must_name = "nested at most 64 levels deep"; break;
+      case 0:
+        text = with_raw(at, "1e999"), must_name = at;
+        break;
+      case 1:
+        text = with_raw(at, std::string(5000, '[') + std::string(5000, ']')),
+        must_name = "nested at most 64 levels deep";
+        break;
       case 2: {  // an object's first key twice
         const std::string obj = parent.empty() ? "" : parent;
         const json& o = base.at(json::json_pointer(obj));
@@ -178,9 +185,12 @@ TEST(Fuzz, MutatedSpecsAreValidOrRefusedWhereTheyWereChanged) {
         text = j.dump(), must_name = parent + "/a~1b~0c\\u0007";
         break;
       }
-      case 4: text = with_raw(at, base.at(json::json_pointer(at)).is_string() ? "[[1]]" : "\"x\\u0001\""), must_name = parent; break;
+      case 4:
+        text = with_raw(at, base.at(json::json_pointer(at)).is_string() ? "[[1]]" : "\"x\\u0001\""), must_name = parent;
+        break;
       default: {  // values that may or may not be valid there
-        static const char* kValues[] = {"-1e308", "1e308", "4294967424", "-1", "0", "0.5", "1e-300", "-0.0", "true", "null", "\"\""};
+        static const char* kValues[] = {"-1e308", "1e308", "4294967424", "-1",   "0",   "0.5",
+                                        "1e-300", "-0.0",  "true",       "null", "\"\""};
         text = with_raw(at, kValues[splitmix(state) % std::size(kValues)]);
         must_refuse = false;
       }
@@ -224,25 +234,42 @@ TEST(Fuzz, MutatedPngsDecodeOrAreRefusedByFileAndField) {
   for (int n = 0; n < 240; ++n) {
     std::string png = seeds[std::size_t(n) % 2];
     switch (n % 7) {  // 6: the seed itself
-      case 0: for (int k = 0; k < 4; ++k) png[8 + splitmix(state) % (png.size() - 8)] ^= char(1 + splitmix(state) % 255); break;
-      case 1: png.resize(8 + splitmix(state) % (png.size() - 8)); break;
-      case 2: put_u32(png, 16, std::uint32_t(1 + splitmix(state) % 70000)), put_u32(png, 20, std::uint32_t(1 + splitmix(state) % 70000)), fix_ihdr_crc(png); break;
-      case 3: put_u32(png, 16, 0xffffffffu - std::uint32_t(splitmix(state) % 16)), fix_ihdr_crc(png); break;
-      case 4: png[24] = char(std::array<int, 6>{1, 2, 4, 8, 16, 32}[splitmix(state) % 6]), png[25] = char(splitmix(state) % 8), fix_ihdr_crc(png); break;
-      case 5: put_u32(png, 33, std::uint32_t(splitmix(state))); break;  // the IDAT length
+      case 0:
+        for (int k = 0; k < 4; ++k) png[8 + splitmix(state) % (png.size() - 8)] ^= char(1 + splitmix(state) % 255);
+        break;
+      case 1:
+        png.resize(8 + splitmix(state) % (png.size() - 8));
+        break;
+      case 2:
+        put_u32(png, 16, std::uint32_t(1 + splitmix(state) % 70000)),
+            put_u32(png, 20, std::uint32_t(1 + splitmix(state) % 70000)), fix_ihdr_crc(png);
+        break;
+      case 3:
+        put_u32(png, 16, 0xffffffffu - std::uint32_t(splitmix(state) % 16)), fix_ihdr_crc(png);
+        break;
+      case 4:
+        png[24] = char(std::array<int, 6>{1, 2, 4, 8, 16, 32}[splitmix(state) % 6]),
+        png[25] = char(splitmix(state) % 8), fix_ihdr_crc(png);
+        break;
+      case 5:
+        put_u32(png, 33, std::uint32_t(splitmix(state)));
+        break;  // the IDAT length
     }
     const auto file = dir / ("m" + std::to_string(n) + ".png");
     wstest::write_file(file, png);
     try {
       const auto image = exporters::read_png(file.string());
-      EXPECT_EQ(image.values.size(), std::size_t(image.width) * std::size_t(image.height) * std::size_t(image.channels));
+      EXPECT_EQ(image.values.size(),
+                std::size_t(image.width) * std::size_t(image.height) * std::size_t(image.channels));
       ++decoded;
     } catch (const InputError& e) {
       EXPECT_EQ(std::string(e.what()).rfind(file.string() + ": ", 0), 0u) << e.what();
       ++refused;
     }
     if (n % 4 == 0) {  // as a base heightmap: valid, or refused by the field
-      const std::string spec = R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 2}}], "base_heightmap": {"path": ")" + file.string() + R"(", "range_m": [0, 100]}})";
+      const std::string spec =
+          R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 2}}], "base_heightmap": {"path": ")" +
+          file.string() + R"(", "range_m": [0, 100]}})";
       const std::string v = wstest::spec_error(spec);
       if (!v.empty()) EXPECT_EQ(v.rfind("test.json: /base_heightmap/path: ", 0), 0u) << v.substr(0, 300);
     }

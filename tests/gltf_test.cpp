@@ -25,14 +25,14 @@ mesh::LodMesh lod_for_file(const mesh::Heightfield& f, const mesh::MeshTiling& t
   return mesh::mesh_lod(f, tiling, b.max_error, skirt, {}, {}, nullptr, b.grid);
 }
 
-
 // glTF -> UE as UE's Interchange importer converts it: (x, y, z) m -> (x, z, y) * 100 cm.
 std::array<double, 3> gltf_to_ue_cm(const std::array<double, 3>& g) { return {100 * g[0], 100 * g[2], 100 * g[1]}; }
 
 std::vector<std::array<double, 3>> world_positions(const exporters::Node& n) {
   std::vector<std::array<double, 3>> w;
   for (std::size_t v = 0; v < n.mesh.vertex_count(); ++v)
-    w.push_back(exporters::from_gltf({n.mesh.positions[3 * v] + n.translation[0], n.mesh.positions[3 * v + 1] + n.translation[1],
+    w.push_back(exporters::from_gltf({n.mesh.positions[3 * v] + n.translation[0],
+                                      n.mesh.positions[3 * v + 1] + n.translation[1],
                                       n.mesh.positions[3 * v + 2] + n.translation[2]}));
   return w;
 }
@@ -105,14 +105,16 @@ TEST(Gltf, DecodedTilesMeetTheBoundOnTheSampleGrid) {
       const auto w = world_positions(n);
       const double step = glb.position_step;
       for (const auto& p : w) {
-        const int i = int(std::lround((p[0] - f.origin_x()) / f.spacing())), j = int(std::lround((p[1] - f.origin_y()) / f.spacing()));
+        const int i = int(std::lround((p[0] - f.origin_x()) / f.spacing())),
+                  j = int(std::lround((p[1] - f.origin_y()) / f.spacing()));
         const double below = double(f.at(i, j)) - p[2];  // 0 on the surface, 2 m on the skirt
         EXPECT_TRUE(std::fabs(below) <= step / 2 + 1e-4 || std::fabs(below - 2.0) <= step / 2 + 1e-4) << below;
       }
       for (std::size_t v = 0; v < n.mesh.vertex_count(); ++v) {
         const double len = std::hypot(n.mesh.normals[3 * v], n.mesh.normals[3 * v + 1], n.mesh.normals[3 * v + 2]);
         EXPECT_NEAR(len, 1.0, 2e-3);
-        const int i = int(std::lround((w[v][0] - f.origin_x()) / f.spacing())), j = int(std::lround((w[v][1] - f.origin_y()) / f.spacing()));
+        const int i = int(std::lround((w[v][0] - f.origin_x()) / f.spacing())),
+                  j = int(std::lround((w[v][1] - f.origin_y()) / f.spacing()));
         if (std::fabs(double(f.at(i, j)) - w[v][2]) < 1.0) {
           EXPECT_GT(n.mesh.normals[3 * v + 1], 0.0f);  // surface: glTF +Y is up
         }
@@ -159,13 +161,15 @@ TEST(Gltf, MeshCommandOutputPassesTheValidatorAndDecodesElsewhere) {
   std::vector<std::uint16_t> v(std::size_t(n) * n);
   for (int row = 0; row < n; ++row)
     for (int i = 0; i < n; ++i)
-      v[std::size_t(row) * n + std::size_t(i)] = std::uint16_t(32768 + 20000 * std::sin(i * 0.05) * std::cos(row * 0.07) + 37 * ((i * 7 + row * 13) % 11));
+      v[std::size_t(row) * n + std::size_t(i)] =
+          std::uint16_t(32768 + 20000 * std::sin(i * 0.05) * std::cos(row * 0.07) + 37 * ((i * 7 + row * 13) % 11));
   const auto png = exporters::encode_png_gray16(n, n, v);
   wstest::write_file(dir / "dem.png", std::string(png.begin(), png.end()));
   // The heightfield `mesh` reads: value 0 -> -50 m, 65535 -> 450 m, north row first.
   mesh::Heightfield f(n, n, 2.0, 0.0, 0.0);
   for (int row = 0; row < n; ++row)
-    for (int i = 0; i < n; ++i) f.at(i, n - 1 - row) = float(-50.0 + 500.0 / 65535.0 * v[std::size_t(row) * n + std::size_t(i)]);
+    for (int i = 0; i < n; ++i)
+      f.at(i, n - 1 - row) = float(-50.0 + 500.0 / 65535.0 * v[std::size_t(row) * n + std::size_t(i)]);
 
   const std::string base = "mesh " + (dir / "dem.png").string() + " --z-range -50 450 --spacing 2 ";
   ASSERT_EQ(wstest::run(base + "--max-error 0.5 --lods 2,8 --tile 64 -q -o " + (dir / "d.glb").string()).status, 0);
@@ -173,19 +177,25 @@ TEST(Gltf, MeshCommandOutputPassesTheValidatorAndDecodesElsewhere) {
   const auto budget = wstest::run(base + "--max-triangles 3000 -o " + (dir / "b.glb").string());
   ASSERT_EQ(budget.status, 0) << budget.output;
   // Thread count and tile order never change the bytes.
-  ASSERT_EQ(wstest::run(base + "--max-error 0.5 --lods 2,8 --tile 64 -q --threads 1 -o " + (dir / "t1.glb").string()).status, 0);
+  ASSERT_EQ(
+      wstest::run(base + "--max-error 0.5 --lods 2,8 --tile 64 -q --threads 1 -o " + (dir / "t1.glb").string()).status,
+      0);
   for (const char* f : {"", "_lod1", "_lod2"})
-    EXPECT_EQ(wstest::read_file(dir / ("d" + std::string(f) + ".glb")), wstest::read_file(dir / ("t1" + std::string(f) + ".glb"))) << f;
+    EXPECT_EQ(wstest::read_file(dir / ("d" + std::string(f) + ".glb")),
+              wstest::read_file(dir / ("t1" + std::string(f) + ".glb")))
+        << f;
 
   std::string files;
   for (const char* f : {"d.glb", "d_lod1.glb", "d_lod2.glb", "p.glb", "b.glb"}) files += " " + (dir / f).string();
   const auto validation = wstest::node_tool("validate.mjs", files);
   EXPECT_EQ(validation.status, 0) << validation.output;
   std::size_t reports = 0;
-  for (std::size_t at = 0; (at = validation.output.find("\"errors\":0,\"warnings\":0", at)) != std::string::npos; ++at) ++reports;
+  for (std::size_t at = 0; (at = validation.output.find("\"errors\":0,\"warnings\":0", at)) != std::string::npos; ++at)
+    ++reports;
   EXPECT_EQ(reports, 5u) << validation.output;
 
-  const std::vector<std::pair<std::string, double>> checks{{"d.glb", 0.5}, {"d_lod1.glb", 2.0}, {"d_lod2.glb", 8.0}, {"p.glb", 0.5}};
+  const std::vector<std::pair<std::string, double>> checks{
+      {"d.glb", 0.5}, {"d_lod1.glb", 2.0}, {"d_lod2.glb", 8.0}, {"p.glb", 0.5}};
   for (const auto& [file, bound] : checks) {
     const auto decoded = wstest::node_tool("decode.mjs", (dir / file).string());
     ASSERT_EQ(decoded.status, 0) << decoded.output;
@@ -205,7 +215,8 @@ TEST(Gltf, MeshCommandOutputPassesTheValidatorAndDecodesElsewhere) {
         const auto w = exporters::from_gltf({pos[3 * k] + t[0], pos[3 * k + 1] + t[1], pos[3 * k + 2] + t[2]});
         const int i = int(std::lround(w[0] / 2.0)), j = int(std::lround(w[1] / 2.0));
         const double below = double(f.at(i, j)) - w[2];
-        EXPECT_TRUE(std::fabs(below) <= step / 2 + 1e-4 || std::fabs(below - 3.0) <= step / 2 + 1e-4) << file << " " << node["name"] << " " << below;
+        EXPECT_TRUE(std::fabs(below) <= step / 2 + 1e-4 || std::fabs(below - 3.0) <= step / 2 + 1e-4)
+            << file << " " << node["name"] << " " << below;
         all.push_back(w);
       }
       for (int c = 0; c < 3; ++c) {
@@ -213,7 +224,8 @@ TEST(Gltf, MeshCommandOutputPassesTheValidatorAndDecodesElsewhere) {
         EXPECT_EQ(node["stored_max"][c].get<double>(), hi[c]) << file << " POSITION max";
       }
       const auto idx = node["indices"].get<std::vector<std::uint32_t>>();
-      for (auto tri : triangles_of(idx)) tris.push_back({base_index + tri[0], base_index + tri[1], base_index + tri[2]});
+      for (auto tri : triangles_of(idx))
+        tris.push_back({base_index + tri[0], base_index + tri[1], base_index + tri[2]});
     }
     EXPECT_LE(wstest::brute_force_error_world(f, all, tris), bound) << file;
   }
@@ -229,7 +241,9 @@ TEST(Gltf, MeshCommandOutputPassesTheValidatorAndDecodesElsewhere) {
 TEST(Gltf, WorldBuildMeshesPassTheValidator) {
   const auto dir = wstest::scratch("gltf-world");
   std::string spec = wstest::plains_beside_mountains(R"({"width": 100})", 253);
-  spec.insert(spec.rfind('}'), R"(, "export": {"meshes": {"lods": [0.5, {"max_triangles": 4000}, 8], "skirt_depth": 4, "tile_quads": 63}})");
+  spec.insert(
+      spec.rfind('}'),
+      R"(, "export": {"meshes": {"lods": [0.5, {"max_triangles": 4000}, 8], "skirt_depth": 4, "tile_quads": 63}})");
   wstest::write_file(dir / "w.json", spec);
   std::string files;
   for (const std::string variant : {"draco", "plain"}) {
@@ -240,11 +254,13 @@ TEST(Gltf, WorldBuildMeshesPassTheValidator) {
     ASSERT_EQ(m["meshes"]["terrain"].size(), 3u);
     EXPECT_LE(m["meshes"]["terrain"][1]["triangles"].get<std::size_t>(), 4000u);
     EXPECT_EQ(m["meshes"]["terrain"][1]["max_triangles"], 4000);
-    for (int k = 0; k < 3; ++k) files += " " + (dir / variant / ("meshes/terrain_lod" + std::to_string(k) + ".glb")).string();
+    for (int k = 0; k < 3; ++k)
+      files += " " + (dir / variant / ("meshes/terrain_lod" + std::to_string(k) + ".glb")).string();
   }
   const auto v = wstest::node_tool("validate.mjs", files);
   EXPECT_EQ(v.status, 0) << v.output;
-  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " + (dir / "draco/meshes/terrain_lod0.glb").string());
+  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " +
+                               (dir / "draco/meshes/terrain_lod0.glb").string());
   EXPECT_EQ(t.status, 0) << t.output;
   fs::remove_all(dir);
 }
@@ -273,7 +289,8 @@ TEST(Gltf, TerrainShowsItsBiotopeColoursAndRoadsAreAsphalt) {
     auto at = [&](int x, int y) {
       const std::size_t k = std::size_t(y) * 253 + std::size_t(x);
       return (plains.values[k] * std::array<double, 3>{200, 50, 20}[std::size_t(c)] +
-              mountains.values[k] * std::array<double, 3>{20, 60, 200}[std::size_t(c)]) / 255.0;
+              mountains.values[k] * std::array<double, 3>{20, 60, 200}[std::size_t(c)]) /
+             255.0;
     };
     return (at(i, j) * (1 - u) + at(i + 1, j) * u) * (1 - v) + (at(i, j + 1) * (1 - u) + at(i + 1, j + 1) * u) * v;
   };
@@ -287,7 +304,8 @@ TEST(Gltf, TerrainShowsItsBiotopeColoursAndRoadsAreAsphalt) {
     EXPECT_EQ(j["samplers"][0]["wrapS"], 33071);  // clamp: one image over the whole world
     const auto& view = j["bufferViews"][j["images"][0]["bufferView"].get<std::size_t>()];
     EXPECT_EQ(j["images"][0]["mimeType"], "image/png");
-    wstest::write_file(dir / "texture.png", bin.substr(view.value("byteOffset", 0), view["byteLength"].get<std::size_t>()));
+    wstest::write_file(dir / "texture.png",
+                       bin.substr(view.value("byteOffset", 0), view["byteLength"].get<std::size_t>()));
     const auto tex = exporters::read_png((dir / "texture.png").string());
     ASSERT_EQ(tex.width, tex.height);
     EXPECT_EQ(tex.width & (tex.width - 1), 0) << "a power of two";
@@ -298,16 +316,21 @@ TEST(Gltf, TerrainShowsItsBiotopeColoursAndRoadsAreAsphalt) {
       for (int tx = 0; tx < tex.width; tx += 5)
         for (int c = 0; c < 3; ++c) {
           const double want = expected((tx + 0.5) / tex.width * 252, (ty + 0.5) / tex.height * 252, c);
-          worst = std::max(worst, std::abs(tex.values[(std::size_t(ty) * std::size_t(tex.width) + std::size_t(tx)) * 3 + std::size_t(c)] - want));
+          worst = std::max(
+              worst,
+              std::abs(tex.values[(std::size_t(ty) * std::size_t(tex.width) + std::size_t(tx)) * 3 + std::size_t(c)] -
+                       want));
         }
     EXPECT_LE(worst, 0.51 + 1e-9) << lod;  // rounding only
   }
   const auto [roads, roads_bin] = wstest::glb_chunks(wstest::read_file(dir / "out/meshes/roads.glb"));
   ASSERT_EQ(roads["materials"].size(), 1u);
   EXPECT_EQ(roads["materials"][0]["name"], "Asphalt");
-  for (int c = 0; c < 3; ++c) EXPECT_LT(roads["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"][c].get<double>(), 0.1);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_LT(roads["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"][c].get<double>(), 0.1);
   EXPECT_TRUE(roads["meshes"][0]["primitives"][0]["attributes"].contains("TEXCOORD_0"));
-  const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/terrain_lod0.glb").string() + " " + (dir / "out/meshes/roads.glb").string());
+  const auto v = wstest::node_tool(
+      "validate.mjs", (dir / "out/meshes/terrain_lod0.glb").string() + " " + (dir / "out/meshes/roads.glb").string());
   EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
 }
@@ -324,7 +347,8 @@ TEST(Gltf, RealDemMeshesToItsBoundWithinTwoPercentOfHmm) {
   mesh::Heightfield f(image.width, image.height, 1.0, 0.0, 0.0);
   for (int row = 0; row < image.height; ++row)  // row 0 is the north edge
     for (int i = 0; i < image.width; ++i)
-      f.at(i, image.height - 1 - row) = float(236 + image.values[std::size_t(row) * std::size_t(image.width) + std::size_t(i)]);
+      f.at(i, image.height - 1 - row) =
+          float(236 + image.values[std::size_t(row) * std::size_t(image.width) + std::size_t(i)]);
   for (const auto& [bound, hmm] : {std::pair{1.0, 231890}, std::pair{4.2, 132672}, std::pair{10.0, 56817}}) {
     const auto r = wstest::run("mesh " + dem + " --z-range 236 65771 --max-error " + std::to_string(bound) + " -q -o " +
                                (dir / "d.glb").string());

@@ -78,7 +78,8 @@ Mat3 ue_rows(const Mat3& r) {
 double max_diff(const Mat3& a, const Mat3& b) {
   double d = 0;
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) d = std::max(d, std::fabs(a[std::size_t(r)][std::size_t(c)] - b[std::size_t(r)][std::size_t(c)]));
+    for (int c = 0; c < 3; ++c)
+      d = std::max(d, std::fabs(a[std::size_t(r)][std::size_t(c)] - b[std::size_t(r)][std::size_t(c)]));
   return d;
 }
 
@@ -93,13 +94,16 @@ std::array<double, 4> random_quaternion(std::mt19937_64& rng) {
 // Upright with a yaw, tilted by up to `tilt` degrees about a random horizontal axis, as scatter aligns them.
 Mat3 tilted(std::mt19937_64& rng, double tilt_deg) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  const double yaw = 2 * std::numbers::pi * u(rng), axis = 2 * std::numbers::pi * u(rng), tilt = tilt_deg * kRad * u(rng);
+  const double yaw = 2 * std::numbers::pi * u(rng), axis = 2 * std::numbers::pi * u(rng),
+               tilt = tilt_deg * kRad * u(rng);
   const Mat3 z = matrix_of({0, 0, std::sin(yaw / 2), std::cos(yaw / 2)});
-  const Mat3 t = matrix_of({std::cos(axis) * std::sin(tilt / 2), std::sin(axis) * std::sin(tilt / 2), 0, std::cos(tilt / 2)});
+  const Mat3 t =
+      matrix_of({std::cos(axis) * std::sin(tilt / 2), std::sin(axis) * std::sin(tilt / 2), 0, std::cos(tilt / 2)});
   Mat3 m{};
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c)
-      for (int k = 0; k < 3; ++k) m[std::size_t(r)][std::size_t(c)] += t[std::size_t(r)][std::size_t(k)] * z[std::size_t(k)][std::size_t(c)];
+      for (int k = 0; k < 3; ++k)
+        m[std::size_t(r)][std::size_t(c)] += t[std::size_t(r)][std::size_t(k)] * z[std::size_t(k)][std::size_t(c)];
   return m;
 }
 
@@ -122,7 +126,8 @@ std::vector<scatter::Instance> forest(std::size_t n, std::uint64_t seed) {
   const int species[3] = {0, 1, 3};
   for (int s : species)
     for (std::size_t k = 0; k < n; ++k)
-      out.push_back(instance(s, {-1000 + 2000 * u(rng), -1000 + 2000 * u(rng), 50 + 300 * u(rng)}, tilted(rng, 30), 0.5 + u(rng)));
+      out.push_back(instance(s, {-1000 + 2000 * u(rng), -1000 + 2000 * u(rng), 50 + 300 * u(rng)}, tilted(rng, 30),
+                             0.5 + u(rng)));
   return out;
 }
 
@@ -178,7 +183,8 @@ TEST(InstanceUe, RotatorAndQuaternionReproduceTheRotationInUeAxes) {
 TEST(InstanceUe, KnownRotationsBecomeUeRotators) {
   for (double theta : {0.0, 30.0, 90.0, 135.0, -60.0}) {
     // +theta about world Z, counter-clockwise seen from above (east turns to north): UE yaw -theta (UE Y is south).
-    const auto t = exporters::ue_transform(instance(0, {0, 0, 0}, matrix_of({0, 0, std::sin(theta * kRad / 2), std::cos(theta * kRad / 2)}), 1));
+    const auto t = exporters::ue_transform(
+        instance(0, {0, 0, 0}, matrix_of({0, 0, std::sin(theta * kRad / 2), std::cos(theta * kRad / 2)}), 1));
     EXPECT_NEAR(t.yaw, -theta, 1e-9) << theta;
     EXPECT_NEAR(t.pitch, 0.0, 1e-9);
     EXPECT_NEAR(t.roll, 0.0, 1e-9);
@@ -214,15 +220,19 @@ TEST(InstanceUe, TransformPlacesTheImportedMeshWhereTheWorldHasIt) {
     for (std::size_t v = 0; v < tree.render.positions.size(); v += 7) {
       const auto& p = tree.render.positions[v];
       const auto g = exporters::to_gltf({p[0], p[1], p[2]});
-      const std::array<double, 3> mesh_ue{100 * g[0], 100 * g[2], 100 * g[1]};  // what UE's importer makes of the vertex
+      const std::array<double, 3> mesh_ue{100 * g[0], 100 * g[2],
+                                          100 * g[1]};  // what UE's importer makes of the vertex
       std::array<double, 3> world{};
       for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) world[std::size_t(a)] += r[std::size_t(a)][std::size_t(b)] * in.scale * p[std::size_t(b)];
-      const std::array<double, 3> want{100 * (in.position[0] + world[0]), -100 * (in.position[1] + world[1]), 100 * (in.position[2] + world[2])};
+        for (int b = 0; b < 3; ++b)
+          world[std::size_t(a)] += r[std::size_t(a)][std::size_t(b)] * in.scale * p[std::size_t(b)];
+      const std::array<double, 3> want{100 * (in.position[0] + world[0]), -100 * (in.position[1] + world[1]),
+                                       100 * (in.position[2] + world[2])};
       for (const Mat3* rows : {&m, &q})
         for (int c = 0; c < 3; ++c) {
           double got = t.location_cm[std::size_t(c)];
-          for (int a = 0; a < 3; ++a) got += mesh_ue[std::size_t(a)] * t.scale[std::size_t(a)] * (*rows)[std::size_t(a)][std::size_t(c)];
+          for (int a = 0; a < 3; ++a)
+            got += mesh_ue[std::size_t(a)] * t.scale[std::size_t(a)] * (*rows)[std::size_t(a)][std::size_t(c)];
           EXPECT_NEAR(got, want[std::size_t(c)], 1e-6) << k << " " << v << " " << c;
         }
     }
@@ -232,16 +242,22 @@ TEST(InstanceUe, TransformPlacesTheImportedMeshWhereTheWorldHasIt) {
 TEST(InstanceFiles, CsvHasTheExactColumnsAndRows) {
   // East turned to north (+90 degrees about Z): UE yaw -90.
   const Mat3 quarter{{{0, -1, 0}, {1, 0, 0}, {0, 0, 1}}};
-  const std::vector<scatter::Instance> in{instance(0, {1.5, -2.25, 10}, quarter, 1.25), instance(1, {-0.001, 0.0000001, 0}, kIdentity, 1)};
+  const std::vector<scatter::Instance> in{instance(0, {1.5, -2.25, 10}, quarter, 1.25),
+                                          instance(1, {-0.001, 0.0000001, 0}, kIdentity, 1)};
   const std::vector<std::string> names{"tree", "odd, \"one\""}, files{"builtin:tree", "assets/rock.glb"};
   const std::string rows =
-      "tree,builtin:tree,150.000,225.000,1000.000,0.000000000,0.000000000,-0.707106781,0.707106781,0.000000,-90.000000,0.000000,1.250000,1.250000,1.250000\n"
-      "\"odd, \"\"one\"\"\",assets/rock.glb,-0.100,0.000,0.000,0.000000000,0.000000000,0.000000000,1.000000000,0.000000,0.000000,0.000000,1.000000,1.000000,1.000000\n";
+      "tree,builtin:tree,150.000,225.000,1000.000,0.000000000,0.000000000,-0.707106781,0.707106781,0.000000,-90.000000,"
+      "0.000000,1.250000,1.250000,1.250000\n"
+      "\"odd, "
+      "\"\"one\"\"\",assets/"
+      "rock.glb,-0.100,0.000,0.000,0.000000000,0.000000000,0.000000000,1.000000000,0.000000,0.000000,0.000000,1.000000,"
+      "1.000000,1.000000\n";
   const std::string header = "species,asset,x_cm,y_cm,z_cm,qx,qy,qz,qw,pitch,yaw,roll,scale_x,scale_y,scale_z\n";
   EXPECT_EQ(exporters::instances_csv(in, names, files), header + rows);
   // The DataTable file: a unique row name first (UE takes the first column as the row name).
   const std::string table = exporters::instances_datatable_csv(in, names, files);
-  EXPECT_EQ(table, "Name," + header + "tree_0," + rows.substr(0, rows.find('\n') + 1) + "odd___one__1," + rows.substr(rows.find('\n') + 1));
+  EXPECT_EQ(table, "Name," + header + "tree_0," + rows.substr(0, rows.find('\n') + 1) + "odd___one__1," +
+                       rows.substr(rows.find('\n') + 1));
   EXPECT_EQ(exporters::instances_csv({}, names, files), header);
   const std::vector<scatter::Instance> bad{instance(2, {0, 0, 0}, kIdentity, 1)};
   EXPECT_THROW(exporters::instances_csv(bad, names, files), std::invalid_argument);
@@ -262,7 +278,8 @@ TEST(InstanceFiles, RejectedCsvNamesSpeciesAndReason) {
   r[0].species = 1, r[0].position = {2, 3, 4}, r[0].reason = scatter::Reason::collision;
   r[1].species = 0, r[1].position = {-0.5, -0.25, 100.125}, r[1].reason = scatter::Reason::relative_height;
   EXPECT_EQ(exporters::rejected_csv(r, {"fern", "pine"}),
-            "species,reason,x_cm,y_cm,z_cm\npine,collision,200.000,-300.000,400.000\nfern,relative_height,-50.000,25.000,10012.500\n");
+            "species,reason,x_cm,y_cm,z_cm\npine,collision,200.000,-300.000,400.000\nfern,relative_height,-50.000,25."
+            "000,10012.500\n");
 }
 
 TEST(InstanceFiles, JsonParsesBackToTheSameTransforms) {
@@ -291,7 +308,8 @@ TEST(InstanceFiles, JsonParsesBackToTheSameTransforms) {
         EXPECT_NEAR(sp["location_cm"][3 * k + std::size_t(c)].get<double>(), t.location_cm[std::size_t(c)], 5e-4);
         EXPECT_NEAR(sp["scale"][3 * k + std::size_t(c)].get<double>(), t.scale[std::size_t(c)], 5e-7);
       }
-      for (int c = 0; c < 4; ++c) EXPECT_NEAR(sp["quat_xyzw"][4 * k + std::size_t(c)].get<double>(), t.quat[std::size_t(c)], 5e-10);
+      for (int c = 0; c < 4; ++c)
+        EXPECT_NEAR(sp["quat_xyzw"][4 * k + std::size_t(c)].get<double>(), t.quat[std::size_t(c)], 5e-10);
       EXPECT_NEAR(sp["rotator_pyr_deg"][3 * k].get<double>(), t.pitch, 5e-7);
       EXPECT_NEAR(sp["rotator_pyr_deg"][3 * k + 1].get<double>(), t.yaw, 5e-7);
       EXPECT_NEAR(sp["rotator_pyr_deg"][3 * k + 2].get<double>(), t.roll, 5e-7);
@@ -307,7 +325,8 @@ TEST(InstanceGlb, ReadsBackWithEveryInstance) {
     const auto glb = exporters::instances_glb(in, kNames, all, draco, "test");
     EXPECT_EQ(glb.instances, in.size());
     const json j = glb_json(glb.bytes);
-    EXPECT_NE(std::find(j["extensionsUsed"].begin(), j["extensionsUsed"].end(), "EXT_mesh_gpu_instancing"), j["extensionsUsed"].end());
+    EXPECT_NE(std::find(j["extensionsUsed"].begin(), j["extensionsUsed"].end(), "EXT_mesh_gpu_instancing"),
+              j["extensionsUsed"].end());
     const json required = j.value("extensionsRequired", json::array());
     EXPECT_EQ(std::find(required.begin(), required.end(), "EXT_mesh_gpu_instancing"), required.end());
     EXPECT_EQ(required.size(), draco ? 1u : 0u);
@@ -325,7 +344,8 @@ TEST(InstanceGlb, ReadsBackWithEveryInstance) {
       EXPECT_EQ(r.name, kNames[std::size_t(s)]);
       EXPECT_EQ(r.draco, draco);
       EXPECT_FALSE(j["nodes"][std::size_t(k)].contains("translation"));
-      const auto& material = j["materials"][j["meshes"][std::size_t(k)]["primitives"][0]["material"].get<std::size_t>()];
+      const auto& material =
+          j["materials"][j["meshes"][std::size_t(k)]["primitives"][0]["material"].get<std::size_t>()];
       EXPECT_EQ(material["name"], kNames[std::size_t(s)]);
       const auto& color = material["pbrMetallicRoughness"]["baseColorFactor"];
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(color[std::size_t(c)].get<double>(), asset.color[std::size_t(c)], 1e-6);
@@ -336,7 +356,8 @@ TEST(InstanceGlb, ReadsBackWithEveryInstance) {
       ASSERT_EQ(r.data.vertex_count(), asset.render.positions.size());
       EXPECT_EQ(r.data.indices.size(), 3 * asset.render.triangles.size());
       const auto b = asset.render.bounds();
-      const auto lo = exporters::to_gltf({b[0][0], b[1][1], b[0][2]}), hi = exporters::to_gltf({b[1][0], b[0][1], b[1][2]});
+      const auto lo = exporters::to_gltf({b[0][0], b[1][1], b[0][2]}),
+                 hi = exporters::to_gltf({b[1][0], b[0][1], b[1][2]});
       for (int c = 0; c < 3; ++c) {
         EXPECT_NEAR((*r.declared_min)[std::size_t(c)], lo[std::size_t(c)], 1.0 / 8192 + 1e-6);
         EXPECT_NEAR((*r.declared_max)[std::size_t(c)], hi[std::size_t(c)], 1.0 / 8192 + 1e-6);
@@ -363,11 +384,13 @@ TEST(InstanceGlb, ReadsBackWithEveryInstance) {
           const auto& p = asset.render.positions[v];
           std::array<double, 3> w = mine[i]->position;
           for (int a = 0; a < 3; ++a)
-            for (int c = 0; c < 3; ++c) w[std::size_t(a)] += rot[std::size_t(a)][std::size_t(c)] * mine[i]->scale * p[std::size_t(c)];
+            for (int c = 0; c < 3; ++c)
+              w[std::size_t(a)] += rot[std::size_t(a)][std::size_t(c)] * mine[i]->scale * p[std::size_t(c)];
           const auto want = exporters::to_gltf(w);
           const auto g = exporters::to_gltf({p[0], p[1], p[2]});
           for (int c = 0; c < 3; ++c) {
-            const double got = m[std::size_t(12 + c)] + m[std::size_t(c)] * g[0] + m[std::size_t(4 + c)] * g[1] + m[std::size_t(8 + c)] * g[2];
+            const double got = m[std::size_t(12 + c)] + m[std::size_t(c)] * g[0] + m[std::size_t(4 + c)] * g[1] +
+                               m[std::size_t(8 + c)] * g[2];
             EXPECT_NEAR(got, want[std::size_t(c)], 2e-4) << i << " " << v;  // float translations of up to 1 km
           }
         }
@@ -387,7 +410,8 @@ TEST(InstanceGlb, SameInputSameBytes) {
   const auto in = forest(500, 13);
   const auto all = assets();
   for (bool draco : {true, false})
-    EXPECT_EQ(exporters::instances_glb(in, kNames, all, draco, "test").bytes, exporters::instances_glb(in, kNames, all, draco, "test").bytes);
+    EXPECT_EQ(exporters::instances_glb(in, kNames, all, draco, "test").bytes,
+              exporters::instances_glb(in, kNames, all, draco, "test").bytes);
   EXPECT_EQ(exporters::instances_csv(in, kNames, asset_names()), exporters::instances_csv(in, kNames, asset_names()));
   EXPECT_EQ(exporters::instances_json(in, kNames, asset_names()), exporters::instances_json(in, kNames, asset_names()));
   // A different forest is a different file.
@@ -407,20 +431,25 @@ TEST(InstanceGlb, PassesTheValidatorsAndGltfTransformReadsTheInstances) {
     const auto path = dir / (draco ? "draco.glb" : "plain.glb");
     wstest::write_file(path, exporters::instances_glb(in, kNames, all, draco, "test").bytes);
     files += " " + path.string();
-    const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " + path.string());
+    const auto t =
+        wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " + path.string());
     EXPECT_EQ(t.status, 0) << t.output;
     EXPECT_NE(t.output.find("No errors found"), std::string::npos) << t.output;
     EXPECT_NE(t.output.find("No warnings found"), std::string::npos) << t.output;
     const std::string script =
         "import { NodeIO } from '@gltf-transform/core'; import { ALL_EXTENSIONS } from '@gltf-transform/extensions';"
         "import draco3d from 'draco3dgltf';"
-        "const io = new NodeIO().registerExtensions(ALL_EXTENSIONS).registerDependencies({'draco3d.decoder': await draco3d.createDecoderModule()});"
+        "const io = new NodeIO().registerExtensions(ALL_EXTENSIONS).registerDependencies({'draco3d.decoder': await "
+        "draco3d.createDecoderModule()});"
         "const doc = await io.read(process.argv[1]);"
-        "console.log(JSON.stringify(doc.getRoot().listNodes().map((n) => { const b = n.getExtension('EXT_mesh_gpu_instancing');"
+        "console.log(JSON.stringify(doc.getRoot().listNodes().map((n) => { const b = "
+        "n.getExtension('EXT_mesh_gpu_instancing');"
         "const t = b.getAttribute('TRANSLATION'), r = b.getAttribute('ROTATION');"
-        "return {name: n.getName(), count: t.getCount(), t0: Array.from(t.getElement(0, [])), r0: Array.from(r.getElement(0, [])),"
+        "return {name: n.getName(), count: t.getCount(), t0: Array.from(t.getElement(0, [])), r0: "
+        "Array.from(r.getElement(0, [])),"
         "vertices: n.getMesh().listPrimitives()[0].getAttribute('POSITION').getCount()}; })));";
-    const auto read = wstest::shell("cd " WORLDSMITH_SOURCE_DIR "/tools && node --input-type=module -e \"" + script + "\" " + path.string());
+    const auto read = wstest::shell("cd " WORLDSMITH_SOURCE_DIR "/tools && node --input-type=module -e \"" + script +
+                                    "\" " + path.string());
     ASSERT_EQ(read.status, 0) << read.output;
     const json nodes = json::parse(read.output);
     ASSERT_EQ(nodes.size(), 3u);
@@ -498,14 +527,19 @@ TEST(InstanceGltf, MalformedInstancingIsADefect) {
       {"does not exist", [&](json& j) { attrs(j)["ROTATION"] = 999; }},
       {"not an accessor index", [&](json& j) { attrs(j)["SCALE"] = "one"; }},
       {"runs past", [&](json& j) { j["accessors"][attrs(j)["TRANSLATION"].get<int>()]["count"] = 100000; }},
-      {"instances where another", [&](json& j) {
+      {"instances where another",
+       [&](json& j) {
          const int a = attrs(j)["SCALE"];
          j["accessors"][a]["count"] = j["accessors"][a]["count"].get<int>() - 1;
        }},
       {"expected 4 components", [&](json& j) { attrs(j)["ROTATION"] = attrs(j)["SCALE"]; }},
       {"without an attributes object", [&](json& j) { attrs(j) = 5; }},
-      {"without instances", [&](json& j) { attrs(j) = {{"_COLOR", 1}}; }},
-      {"claims", [&](json& j) {
+      {"without instances",
+       [&](json& j) {
+         attrs(j) = {{"_COLOR", 1}};
+       }},
+      {"claims",
+       [&](json& j) {
          auto& a = j["accessors"][attrs(j)["TRANSLATION"].get<int>()];
          a.erase("bufferView");
          a["count"] = 2000000000;

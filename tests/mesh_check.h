@@ -19,7 +19,8 @@ inline mesh::Heightfield fbm_field(int size, double relief, std::uint32_t seed, 
     for (int i = 0; i < size; ++i) {
       double z = 0, amp = 0.5, freq = 4.0 / size;
       for (int o = 0; o < 8; ++o, amp *= 0.5, freq *= 2.0)
-        z += amp * terrain::noise_at(terrain::NoiseBasis::perlin, seed + std::uint32_t(o), float(i * freq), float(j * freq));
+        z += amp *
+             terrain::noise_at(terrain::NoiseBasis::perlin, seed + std::uint32_t(o), float(i * freq), float(j * freq));
       f.at(i, j) = float(relief * z);
     }
   return f;
@@ -35,7 +36,9 @@ inline double brute_force_error(const mesh::Heightfield& f, const mesh::TileMesh
   for (std::size_t k = 0; k < t.surface_triangles; ++k) {
     const auto& tri = t.triangles[k];
     // Terrain without holes: every vertex is on a sample.
-    struct Grid { int i, j; };
+    struct Grid {
+      int i, j;
+    };
     auto grid = [&](const mesh::TinVertex& v) {
       EXPECT_TRUE(v.on_sample());
       return Grid{int(v.x), int(v.y)};
@@ -50,7 +53,8 @@ inline double brute_force_error(const mesh::Heightfield& f, const mesh::TileMesh
         const long w1 = long(c.i - x) * (a.j - y) - long(a.i - x) * (c.j - y);
         const long w2 = area - w0 - w1;
         if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-        const double z = (w0 * double(f.at(a.i, a.j)) + w1 * double(f.at(b.i, b.j)) + w2 * double(f.at(c.i, c.j))) / double(area);
+        const double z =
+            (w0 * double(f.at(a.i, a.j)) + w1 * double(f.at(b.i, b.j)) + w2 * double(f.at(c.i, c.j))) / double(area);
         worst = std::max(worst, std::fabs(double(f.at(x, y)) - z));
         covered[std::size_t((y - r.y0) * r.width() + (x - r.x0))] = 1;
       }

@@ -11,10 +11,12 @@
 using namespace worldsmith;
 
 namespace {
-const terrain::NoiseBasis kAll[] = {terrain::NoiseBasis::value, terrain::NoiseBasis::perlin, terrain::NoiseBasis::simplex, terrain::NoiseBasis::cellular_f1,
-                           terrain::NoiseBasis::cellular_f2f1};
+const terrain::NoiseBasis kAll[] = {terrain::NoiseBasis::value, terrain::NoiseBasis::perlin,
+                                    terrain::NoiseBasis::simplex, terrain::NoiseBasis::cellular_f1,
+                                    terrain::NoiseBasis::cellular_f2f1};
 
-std::vector<float> grid(terrain::NoiseBasis b, std::uint32_t seed, int n, float step, float x0 = -37.3f, float y0 = 12.9f) {
+std::vector<float> grid(terrain::NoiseBasis b, std::uint32_t seed, int n, float step, float x0 = -37.3f,
+                        float y0 = 12.9f) {
   std::vector<float> xs, ys, out(std::size_t(n) * std::size_t(n), 0.0f);
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) xs.push_back(x0 + step * float(i)), ys.push_back(y0 + step * float(j));
@@ -38,24 +40,30 @@ TEST(Noise, RangeIsMinusOneToOneAndUsesIt) {
 
 TEST(Noise, ContinuousBetweenNeighbours) {
   // A step of 1e-3 lattice units moves a continuous noise by far less than 0.05.
-  for (terrain::NoiseBasis b : {terrain::NoiseBasis::value, terrain::NoiseBasis::perlin, terrain::NoiseBasis::simplex, terrain::NoiseBasis::cellular_f1}) {
+  for (terrain::NoiseBasis b : {terrain::NoiseBasis::value, terrain::NoiseBasis::perlin, terrain::NoiseBasis::simplex,
+                                terrain::NoiseBasis::cellular_f1}) {
     auto v = grid(b, 9, 300, 0.001f);
     float worst = 0.0f;
     for (int j = 0; j < 300; ++j)
-      for (int i = 1; i < 300; ++i) worst = std::max(worst, std::fabs(v[std::size_t(j * 300 + i)] - v[std::size_t(j * 300 + i - 1)]));
+      for (int i = 1; i < 300; ++i)
+        worst = std::max(worst, std::fabs(v[std::size_t(j * 300 + i)] - v[std::size_t(j * 300 + i - 1)]));
     EXPECT_LT(worst, 0.05f) << int(b);
   }
 }
 
 TEST(Noise, PerlinIsZeroOnLatticePointsAndSeedsDiffer) {
-  for (int i = -5; i <= 5; ++i) EXPECT_EQ(terrain::noise_at(terrain::NoiseBasis::perlin, 77, float(i), float(2 * i)), 0.0f);
-  EXPECT_NE(terrain::noise_at(terrain::NoiseBasis::perlin, 1, 0.3f, 0.6f), terrain::noise_at(terrain::NoiseBasis::perlin, 2, 0.3f, 0.6f));
-  EXPECT_NE(terrain::noise_at(terrain::NoiseBasis::value, 1, 0.3f, 0.6f), terrain::noise_at(terrain::NoiseBasis::value, 2, 0.3f, 0.6f));
+  for (int i = -5; i <= 5; ++i)
+    EXPECT_EQ(terrain::noise_at(terrain::NoiseBasis::perlin, 77, float(i), float(2 * i)), 0.0f);
+  EXPECT_NE(terrain::noise_at(terrain::NoiseBasis::perlin, 1, 0.3f, 0.6f),
+            terrain::noise_at(terrain::NoiseBasis::perlin, 2, 0.3f, 0.6f));
+  EXPECT_NE(terrain::noise_at(terrain::NoiseBasis::value, 1, 0.3f, 0.6f),
+            terrain::noise_at(terrain::NoiseBasis::value, 2, 0.3f, 0.6f));
 }
 
 TEST(Noise, ValueNoiseInterpolatesLatticeValues) {
   // At a lattice point value noise is the hashed value there; halfway, the mean of the two.
-  const float a = terrain::noise_at(terrain::NoiseBasis::value, 5, 3.0f, 4.0f), b = terrain::noise_at(terrain::NoiseBasis::value, 5, 4.0f, 4.0f);
+  const float a = terrain::noise_at(terrain::NoiseBasis::value, 5, 3.0f, 4.0f),
+              b = terrain::noise_at(terrain::NoiseBasis::value, 5, 4.0f, 4.0f);
   EXPECT_NEAR(terrain::noise_at(terrain::NoiseBasis::value, 5, 3.5f, 4.0f), 0.5f * (a + b), 1e-6f);
 }
 
@@ -96,8 +104,10 @@ TEST(Noise, TailAndBodyAgree) {
   for (int i = 0; i < 37; ++i) xs[std::size_t(i)] = 0.13f * float(i);
   terrain::Octave o;
   o.seed = 3;
-  terrain::accumulate_octave(terrain::NoiseBasis::simplex, terrain::OctaveShape::plain, o, xs.data(), ys.data(), 37, out.data());
-  for (int i = 0; i < 37; ++i) EXPECT_EQ(out[std::size_t(i)], terrain::noise_at(terrain::NoiseBasis::simplex, 3, xs[std::size_t(i)], 1.7f));
+  terrain::accumulate_octave(terrain::NoiseBasis::simplex, terrain::OctaveShape::plain, o, xs.data(), ys.data(), 37,
+                             out.data());
+  for (int i = 0; i < 37; ++i)
+    EXPECT_EQ(out[std::size_t(i)], terrain::noise_at(terrain::NoiseBasis::simplex, 3, xs[std::size_t(i)], 1.7f));
 }
 
 TEST(Noise, ShapesTransformEachOctave) {

@@ -106,7 +106,8 @@ TEST(OutputDir, KilledRebuildLeavesNoOldManifestAndNoHalfFile) {
   const pid_t child = ::fork();
   if (child == 0) {
     ::freopen("/dev/null", "w", stderr);
-    ::execl(WORLDSMITH_BINARY, WORLDSMITH_BINARY, "build", (w.dir / "plain.json").c_str(), "-o", w.out.c_str(), "-q", nullptr);
+    ::execl(WORLDSMITH_BINARY, WORLDSMITH_BINARY, "build", (w.dir / "plain.json").c_str(), "-o", w.out.c_str(), "-q",
+            nullptr);
     ::_exit(127);
   }
   // Killed as soon as its first file is in place.
@@ -129,12 +130,14 @@ TEST(OutputDir, CompletedRebuildRemovesOnlyOurStaleFiles) {
   auto r = wstest::run(w.build("rich.json"));
   ASSERT_EQ(r.status, 0) << r.output;
   const auto rich = expect_manifest_holds(w.out);
-  for (const char* f : {"meshes/roads.glb", "meshes/terrain_lod2.glb", "roads/roads.json", "scatter/instances.csv",
-                        "scatter/rejected.csv", "preview/rejected.png", "landscape/layers/road_mask.png", "landscape/layers/rough.png"})
+  for (const char* f :
+       {"meshes/roads.glb", "meshes/terrain_lod2.glb", "roads/roads.json", "scatter/instances.csv",
+        "scatter/rejected.csv", "preview/rejected.png", "landscape/layers/road_mask.png", "landscape/layers/rough.png"})
     ASSERT_TRUE(rich.count(f)) << f;
 
   // The user's: files beside ours and in our folders, one of ours since edited, temporaries not beside ours.
-  const std::vector<std::string> users{"notes.txt", "meshes/my_prop.glb", "scatter/keep.csv", "notes.txt.tmp-12", "meshes/roads.glb.tmp-x"};
+  const std::vector<std::string> users{"notes.txt", "meshes/my_prop.glb", "scatter/keep.csv", "notes.txt.tmp-12",
+                                       "meshes/roads.glb.tmp-x"};
   for (const auto& f : users) wstest::write_file(w.out / f, "the user's " + f);
   wstest::write_file(w.out / "preview/rejected.png", "edited");
   // Temporaries of a killed build beside files of ours.
@@ -147,8 +150,11 @@ TEST(OutputDir, CompletedRebuildRemovesOnlyOurStaleFiles) {
   json m = json::parse(wstest::read_file(w.out / "manifest.json"));
   const auto outside = worldsmith::exporters::file_sha256_hex((w.dir / "victim.txt").string());
   const auto linked = worldsmith::exporters::file_sha256_hex((w.dir / "elsewhere/f.txt").string());
-  for (const auto& [path, sha] : std::vector<std::pair<std::string, std::string>>{
-           {"../victim.txt", outside}, {(w.dir / "victim.txt").string(), outside}, {"meshes/../../victim.txt", outside}, {"linked/f.txt", linked}})
+  for (const auto& [path, sha] :
+       std::vector<std::pair<std::string, std::string>>{{"../victim.txt", outside},
+                                                        {(w.dir / "victim.txt").string(), outside},
+                                                        {"meshes/../../victim.txt", outside},
+                                                        {"linked/f.txt", linked}})
     m["files"].push_back({{"path", path}, {"bytes", 1}, {"sha256", sha}});
   wstest::write_file(w.out / "manifest.json", m.dump(2));
 
@@ -160,7 +166,7 @@ TEST(OutputDir, CompletedRebuildRemovesOnlyOurStaleFiles) {
   expected.insert("preview/rejected.png");
   expected.insert("linked");
   expected.insert(users.begin(), users.end());
-  EXPECT_EQ(files_under(w.out), expected);  // no lock, no journal, nothing of the rich world's
+  EXPECT_EQ(files_under(w.out), expected);    // no lock, no journal, nothing of the rich world's
   EXPECT_FALSE(fs::exists(w.out / "roads"));  // a folder of ours left empty
   EXPECT_EQ(wstest::read_file(w.out / "preview/rejected.png"), "edited");
   EXPECT_EQ(wstest::read_file(w.dir / "victim.txt"), "outside");
@@ -182,7 +188,9 @@ TEST(OutputDir, ABuildIntoADirectoryAnotherBuildHoldsIsRefused) {
     ASSERT_EQ(::write(fd, pid.data(), pid.size()), ssize_t(pid.size()));
     r = wstest::run(w.build("rich.json", " --log-format json"));
     EXPECT_EQ(r.status, 2) << r.output;
-    EXPECT_NE(r.output.find(w.out.string() + ": another worldsmith build (pid " + std::to_string(::getpid()) + ")"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(w.out.string() + ": another worldsmith build (pid " + std::to_string(::getpid()) + ")"),
+              std::string::npos)
+        << r.output;
     EXPECT_NE(r.output.find(lock.string()), std::string::npos) << r.output;
     EXPECT_EQ(r.output.find("stage_begin"), std::string::npos) << r.output;
     EXPECT_EQ(wstest::read_file(w.out / "manifest.json"), manifest);  // the holder's output untouched
@@ -193,8 +201,8 @@ TEST(OutputDir, ABuildIntoADirectoryAnotherBuildHoldsIsRefused) {
   fs::remove_all(w.out);
   const std::string a = std::string(WORLDSMITH_BINARY) + " " + w.build("slow.json");
   const std::string d = w.dir.string();
-  r = wstest::shell("(" + a + " >" + d + "/a.log 2>&1; echo $? >" + d + "/a.rc) & (" + a + " >" + d + "/b.log 2>&1; echo $? >" + d +
-                    "/b.rc) & wait");
+  r = wstest::shell("(" + a + " >" + d + "/a.log 2>&1; echo $? >" + d + "/a.rc) & (" + a + " >" + d +
+                    "/b.log 2>&1; echo $? >" + d + "/b.rc) & wait");
   const std::string rc = wstest::read_file(w.dir / "a.rc") + wstest::read_file(w.dir / "b.rc");
   const std::string log = wstest::read_file(w.dir / "a.log") + wstest::read_file(w.dir / "b.log");
   EXPECT_TRUE(rc == "0\n2\n" || rc == "2\n0\n") << rc << log;
@@ -226,13 +234,15 @@ TEST(OutputDir, UnwritableDirectoryIsPermissionDeniedBeforeAnyWork) {
   std::string as = std::string(WORLDSMITH_BINARY) + " ";
   if (::geteuid() == 0) {
     as = "setpriv --reuid=65534 --regid=65534 --clear-groups " + as;
-    if (wstest::shell(as + "--version").status != 0) GTEST_SKIP() << "running as root and the binary cannot be run as nobody";
+    if (wstest::shell(as + "--version").status != 0)
+      GTEST_SKIP() << "running as root and the binary cannot be run as nobody";
   }
   fs::create_directories(w.dir / "ro");
-  fs::permissions(w.dir / "ro", fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read | fs::perms::group_exec |
-                                    fs::perms::others_read | fs::perms::others_exec);
+  fs::permissions(w.dir / "ro", fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                                    fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
   for (const std::string out : {"ro", "ro/new"}) {
-    const auto r = wstest::shell(as + "build " + (w.dir / "plain.json").string() + " -o " + (w.dir / out).string() + " --log-format json");
+    const auto r = wstest::shell(as + "build " + (w.dir / "plain.json").string() + " -o " + (w.dir / out).string() +
+                                 " --log-format json");
     EXPECT_EQ(r.status, 2) << out << "\n" << r.output;
     EXPECT_NE(r.output.find((w.dir / "ro").string() + ": permission denied"), std::string::npos) << r.output;
     EXPECT_EQ(r.output.find("stage_begin"), std::string::npos) << r.output;

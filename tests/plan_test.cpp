@@ -28,10 +28,12 @@ mesh::Heightfield make_field(const std::function<double(double, double)>& z, int
 
 // Bilinear ground height, written out here rather than taken from the planner.
 double ground(const mesh::Heightfield& f, double x, double y) {
-  const double fx = std::clamp(x / f.spacing(), 0.0, f.width() - 1.0), fy = std::clamp(y / f.spacing(), 0.0, f.height() - 1.0);
+  const double fx = std::clamp(x / f.spacing(), 0.0, f.width() - 1.0),
+               fy = std::clamp(y / f.spacing(), 0.0, f.height() - 1.0);
   const int i = std::min(int(fx), f.width() - 2), j = std::min(int(fy), f.height() - 2);
   const double u = fx - i, v = fy - j;
-  return (f.at(i, j) * (1 - u) + f.at(i + 1, j) * u) * (1 - v) + (f.at(i, j + 1) * (1 - u) + f.at(i + 1, j + 1) * u) * v;
+  return (f.at(i, j) * (1 - u) + f.at(i + 1, j) * u) * (1 - v) +
+         (f.at(i, j + 1) * (1 - u) + f.at(i + 1, j + 1) * u) * v;
 }
 
 struct Along {
@@ -79,7 +81,8 @@ double ridges(double x, double y) {
 double hills(std::uint32_t seed, double x, double y) {
   double z = 0, amp = 15.0, freq = 1.0 / 256.0;
   for (int o = 0; o < 3; ++o, amp *= 0.5, freq *= 2.0)
-    z += amp * terrain::noise_at(terrain::NoiseBasis::perlin, seed + std::uint32_t(o), float(x * freq), float(y * freq));
+    z +=
+        amp * terrain::noise_at(terrain::NoiseBasis::perlin, seed + std::uint32_t(o), float(x * freq), float(y * freq));
   return z;
 }
 
@@ -137,7 +140,8 @@ TEST(PlanAstar, AnEdgeOverAThinWallIsNotFlat) {
 }
 
 TEST(PlanAstar, FbmRoadsKeepTheGradeAlongTheirSplines) {
-  const std::vector<std::pair<Vec2, Vec2>> legs{{{20, 20}, {490, 490}}, {{20, 490}, {490, 20}}, {{256, 10}, {256, 500}}};
+  const std::vector<std::pair<Vec2, Vec2>> legs{
+      {{20, 20}, {490, 490}}, {{20, 490}, {490, 20}}, {{256, 10}, {256, 500}}};
   for (std::uint32_t seed : {2u, 3u}) {
     const auto f = make_field([&](double x, double y) { return hills(seed * 10, x, y); });
     for (int coarse : {1, 4}) {  // single level, and 8 m cells steering 2 m cells
@@ -178,7 +182,8 @@ TEST(PlanAstar, SecondRoadSharesTheFirstRoadsTrunk) {
     for (int j = -2; j <= 2; ++j)
       for (int i = -2; i <= 2; ++i) {
         const int x = int(std::lround(s.position[0] / 2)) + i, y = int(std::lround(s.position[1] / 2)) + j;
-        if (x >= 0 && y >= 0 && x < f.width() && y < f.height() && i * i + j * j <= 2) existing[std::size_t(y) * f.width() + x] = 1;
+        if (x >= 0 && y >= 0 && x < f.width() && y < f.height() && i * i + j * j <= 2)
+          existing[std::size_t(y) * f.width() + x] = 1;
       }
   auto shared = [&](double reuse) {
     roads::PlanCosts c;
@@ -187,7 +192,8 @@ TEST(PlanAstar, SecondRoadSharesTheFirstRoadsTrunk) {
     const auto a = along(f, roads::plan_astar({&f, {}, existing}, through, c));
     double on = 0;  // samples of the second road on a cell of the first
     for (const auto& s : a.s)
-      on += existing[std::size_t(std::lround(s.position[1] / 2)) * f.width() + std::size_t(std::lround(s.position[0] / 2))];
+      on += existing[std::size_t(std::lround(s.position[1] / 2)) * f.width() +
+                     std::size_t(std::lround(s.position[0] / 2))];
     return on / double(a.s.size());
   };
   EXPECT_GT(shared(0.5), 0.5);  // up 60 m, along the trunk at half price, down again
@@ -204,7 +210,8 @@ TEST(PlanAstar, DeterministicWithExactEndsAndWaypoints) {
   EXPECT_EQ(one.front(), through[0]);
   EXPECT_EQ(one.back(), through[2]);
   EXPECT_NE(std::find(one.begin(), one.end(), through[1]), one.end());
-  for (std::size_t k = 1; k < one.size(); ++k) EXPECT_GT(std::hypot(one[k][0] - one[k - 1][0], one[k][1] - one[k - 1][1]), 1e-6);
+  for (std::size_t k = 1; k < one.size(); ++k)
+    EXPECT_GT(std::hypot(one[k][0] - one[k - 1][0], one[k][1] - one[k - 1][1]), 1e-6);
 }
 
 TEST(PlanAstar, UnreachableMesaTopThrowsWithWhereItGotStuck) {

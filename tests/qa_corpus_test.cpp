@@ -61,18 +61,30 @@ TEST(QaCorpus, EveryValidSampleModelPasses) {
 
 // The strict profile finds what the models really have, and nothing else.
 TEST(QaCorpus, StrictProfileFindsExactlyWhatTheModelsHave) {
-  const std::map<std::string, Set> expected = {
-      {"valid/AnimatedTriangle.gltf", {"open_boundaries"}},  {"valid/Cameras.gltf", {"open_boundaries"}},
-      {"valid/Duck.glb", {"self_intersections"}},             {"valid/Fox.glb", {"duplicate_vertices"}},
-      {"valid/MeshPrimitiveModes.gltf", {"open_boundaries"}}, {"valid/MultipleScenes.gltf", {"open_boundaries"}},
-      {"valid/NegativeScaleTest.glb", {"open_boundaries"}},   {"valid/SimpleMeshes.gltf", {"open_boundaries"}},
-      {"valid/SimpleMorph.gltf", {"open_boundaries"}},        {"valid/SimpleSkin.gltf", {"open_boundaries"}},
-      {"valid/SimpleSparseAccessor.gltf", {"open_boundaries"}}, {"valid/TextureCoordinateTest.glb", {"open_boundaries"}},
-      {"valid/Triangle.gltf", {"open_boundaries"}},           {"valid/TriangleWithoutIndices.gltf", {"open_boundaries"}},
-      {"valid/Box.glb", {}}, {"valid/BoxInterleaved.glb", {}}, {"valid/BoxTextured.glb", {}}, {"valid/BoxVertexColors.glb", {}},
-      {"valid/Box-Draco/Box.gltf", {}}, {"valid/AnimatedMorphCube-Quantized/AnimatedMorphCube.gltf", {}},
-      {"valid/OrientationTest.glb", {}}, {"valid/RiggedSimple.glb", {}}};
-  for (const auto& [file, checks] : expected) EXPECT_EQ(names(check(file, qa::profile("strict").base).failed()), checks) << file;
+  const std::map<std::string, Set> expected = {{"valid/AnimatedTriangle.gltf", {"open_boundaries"}},
+                                               {"valid/Cameras.gltf", {"open_boundaries"}},
+                                               {"valid/Duck.glb", {"self_intersections"}},
+                                               {"valid/Fox.glb", {"duplicate_vertices"}},
+                                               {"valid/MeshPrimitiveModes.gltf", {"open_boundaries"}},
+                                               {"valid/MultipleScenes.gltf", {"open_boundaries"}},
+                                               {"valid/NegativeScaleTest.glb", {"open_boundaries"}},
+                                               {"valid/SimpleMeshes.gltf", {"open_boundaries"}},
+                                               {"valid/SimpleMorph.gltf", {"open_boundaries"}},
+                                               {"valid/SimpleSkin.gltf", {"open_boundaries"}},
+                                               {"valid/SimpleSparseAccessor.gltf", {"open_boundaries"}},
+                                               {"valid/TextureCoordinateTest.glb", {"open_boundaries"}},
+                                               {"valid/Triangle.gltf", {"open_boundaries"}},
+                                               {"valid/TriangleWithoutIndices.gltf", {"open_boundaries"}},
+                                               {"valid/Box.glb", {}},
+                                               {"valid/BoxInterleaved.glb", {}},
+                                               {"valid/BoxTextured.glb", {}},
+                                               {"valid/BoxVertexColors.glb", {}},
+                                               {"valid/Box-Draco/Box.gltf", {}},
+                                               {"valid/AnimatedMorphCube-Quantized/AnimatedMorphCube.gltf", {}},
+                                               {"valid/OrientationTest.glb", {}},
+                                               {"valid/RiggedSimple.glb", {}}};
+  for (const auto& [file, checks] : expected)
+    EXPECT_EQ(names(check(file, qa::profile("strict").base).failed()), checks) << file;
 }
 
 TEST(QaCorpus, ValidatorsInvalidFilesAreRefusedOrFailedForTheirReason) {
@@ -100,8 +112,11 @@ TEST(QaCorpus, ValidatorsInvalidFilesAreRefusedOrFailedForTheirReason) {
       {"invalid/mesh_data__index_buffer_oob/index_buffer_oob.gltf", {"indices", "position_bounds"}},
       {"invalid/node__node_loop.gltf", {"references", "nothing_checked"}}};
   for (const auto& [file, checks] : failed) EXPECT_EQ(names(check(file).failed()), checks) << file;
-  EXPECT_NE(find(check("invalid/mesh__accessor_unequal_count.gltf"), "structure").summary.find("COLOR_0: 4 values for 3 vertices"), std::string::npos);
-  EXPECT_EQ(find(check("invalid/mesh_data__index_buffer_oob/index_buffer_oob.gltf"), "indices").summary, "1 triangles index past the 4 vertices");
+  EXPECT_NE(find(check("invalid/mesh__accessor_unequal_count.gltf"), "structure")
+                .summary.find("COLOR_0: 4 values for 3 vertices"),
+            std::string::npos);
+  EXPECT_EQ(find(check("invalid/mesh_data__index_buffer_oob/index_buffer_oob.gltf"), "indices").summary,
+            "1 triangles index past the 4 vertices");
 }
 
 // The cube split at its normal seams is one closed surface (it once failed with 40 crossings and 6 holes).
@@ -118,9 +133,11 @@ TEST(QaCorpus, FeaturesAreReadAsTheModelsHaveThem) {
   // Sparse: position_bounds only matches with the substituted values.
   EXPECT_TRUE(find(check("valid/SimpleSparseAccessor.gltf"), "position_bounds").passed);
   // Draco: the declared box encloses the decoded data within its quantisation.
-  EXPECT_EQ(find(check("valid/Box-Draco/Box.gltf"), "position_bounds").summary, "POSITION min/max enclose the decoded data within its quantisation");
+  EXPECT_EQ(find(check("valid/Box-Draco/Box.gltf"), "position_bounds").summary,
+            "POSITION min/max enclose the decoded data within its quantisation");
   // KHR_mesh_quantization with morph targets.
-  EXPECT_EQ(find(check("valid/AnimatedMorphCube-Quantized/AnimatedMorphCube.gltf"), "morph_targets").summary, "2 morph targets of matching size");
+  EXPECT_EQ(find(check("valid/AnimatedMorphCube-Quantized/AnimatedMorphCube.gltf"), "morph_targets").summary,
+            "2 morph targets of matching size");
   // Skins: weights and joints.
   EXPECT_EQ(find(check("valid/Fox.glb"), "skin").summary, "weights sum to 1 and name the skin's 24 joints");
   EXPECT_EQ(find(check("valid/RiggedSimple.glb"), "skin").summary, "weights sum to 1 and name the skin's 2 joints");
@@ -135,14 +152,16 @@ TEST(QaCorpus, FeaturesAreReadAsTheModelsHaveThem) {
   const auto modes = check("valid/MeshPrimitiveModes.gltf");
   std::map<int, std::size_t> triangles;
   for (const auto& p : modes.primitives) triangles[p.mode] = p.triangles;
-  EXPECT_EQ(triangles, (std::map<int, std::size_t>{{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 18 / 3}, {5, 6 - 2}, {6, 8 - 2}}));
+  EXPECT_EQ(triangles,
+            (std::map<int, std::size_t>{{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 18 / 3}, {5, 6 - 2}, {6, 8 - 2}}));
   std::size_t reported = 0;
   for (std::size_t k = 0; k < modes.primitives.size(); ++k)
     for (const auto& c : modes.primitives[k].checks) reported += c.name == "primitive_mode";
   EXPECT_EQ(reported, 4u);
   // Mirrored nodes (4 of 11): winding flipped with the determinant, so no normal opposes its face.
   const auto mirrored = check("valid/NegativeScaleTest.glb", qa::profile("strict").base);
-  for (std::size_t k = 0; k < mirrored.primitives.size(); ++k) EXPECT_TRUE(find(mirrored, "normal_orientation", k).passed) << mirrored.primitives[k].name;
+  for (std::size_t k = 0; k < mirrored.primitives.size(); ++k)
+    EXPECT_TRUE(find(mirrored, "normal_orientation", k).passed) << mirrored.primitives[k].name;
 }
 
 // The valid set is valid to the Khronos glTF-Validator too (0 errors; RiggedSimple has one warning).
@@ -169,7 +188,8 @@ TEST(QaCorpus, KhronosValidatorFindsNoErrorInTheValidSet) {
 TEST(QaCorpus, MeshoptCompressedFilesAreDecoded) {
   const auto dir = wstest::scratch("qa-meshopt");
   const auto out = (dir / "fox.glb").string();
-  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform meshopt " + kCorpus + "valid/Fox.glb " + out);
+  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform meshopt " + kCorpus +
+                               "valid/Fox.glb " + out);
   ASSERT_EQ(t.status, 0) << t.output;
   const std::string bytes = wstest::read_file(out);
   ASSERT_NE(bytes.find("EXT_meshopt_compression"), std::string::npos);
@@ -186,9 +206,11 @@ TEST(QaCorpus, MeshoptCompressedFilesAreDecoded) {
   const auto gltf = nlohmann::json::parse(bytes.substr(20, json_length));
   std::string broken = bytes;
   for (const auto& view : gltf["bufferViews"])
-    if (view.contains("extensions")) broken[20 + json_length + 8 + view["extensions"]["EXT_meshopt_compression"].value("byteOffset", 0u)] = '\x00';
+    if (view.contains("extensions"))
+      broken[20 + json_length + 8 + view["extensions"]["EXT_meshopt_compression"].value("byteOffset", 0u)] = '\x00';
   const auto b = qa::check_file(broken, "fox.glb", dir.string(), qa::profile("default").base);
   EXPECT_TRUE(find(b, "compression").fails()) << find(b, "compression").summary;
-  EXPECT_NE(find(b, "compression").summary.find("does not decode"), std::string::npos) << find(b, "compression").summary;
+  EXPECT_NE(find(b, "compression").summary.find("does not decode"), std::string::npos)
+      << find(b, "compression").summary;
   std::filesystem::remove_all(dir);
 }

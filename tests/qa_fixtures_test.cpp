@@ -19,21 +19,26 @@ namespace {
 
 // A .gltf with one embedded buffer; accessors appended as typed arrays.
 struct Gltf {
-  json j = {{"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", {{{"nodes", {0}}}}}, {"nodes", {{{"mesh", 0}, {"name", "n"}}}},
-            {"accessors", json::array()}, {"bufferViews", json::array()}};
+  json j = {{"asset", {{"version", "2.0"}}}, {"scene", 0},
+            {"scenes", {{{"nodes", {0}}}}},  {"nodes", {{{"mesh", 0}, {"name", "n"}}}},
+            {"accessors", json::array()},    {"bufferViews", json::array()}};
   std::string bin;
   template <class T>
-  int add(const std::vector<T>& values, const char* type, int component_type, bool with_bounds = false, int components = 1) {
+  int add(const std::vector<T>& values, const char* type, int component_type, bool with_bounds = false,
+          int components = 1) {
     while (bin.size() % 4) bin += '\0';
     const std::size_t offset = bin.size();
     bin.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
     j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", values.size() * sizeof(T)}});
-    json a = {{"bufferView", j["bufferViews"].size() - 1}, {"componentType", component_type}, {"count", values.size() / std::size_t(components)}, {"type", type}};
+    json a = {{"bufferView", j["bufferViews"].size() - 1},
+              {"componentType", component_type},
+              {"count", values.size() / std::size_t(components)},
+              {"type", type}};
     if (with_bounds) {
       std::vector<double> lo(std::size_t(components), 1e300), hi(std::size_t(components), -1e300);
       for (std::size_t k = 0; k < values.size(); ++k)
         lo[k % std::size_t(components)] = std::min(lo[k % std::size_t(components)], double(values[k])),
-        hi[k % std::size_t(components)] = std::max(hi[k % std::size_t(components)], double(values[k]));
+               hi[k % std::size_t(components)] = std::max(hi[k % std::size_t(components)], double(values[k]));
       a["min"] = lo, a["max"] = hi;
     }
     j["accessors"].push_back(a);
@@ -44,7 +49,9 @@ struct Gltf {
   int indices(const std::vector<std::uint16_t>& v) { return add(v, "SCALAR", 5123); }
   std::string text() const {
     json out = j;
-    if (!bin.empty()) out["buffers"] = {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + wstest::base64(bin)}}};
+    if (!bin.empty())
+      out["buffers"] = {
+          {{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + wstest::base64(bin)}}};
     return out.dump();
   }
 };
@@ -85,7 +92,8 @@ struct Tet {
   Gltf gltf() const {
     Gltf g;
     const int pos = g.vec3(p, true), nor = g.vec3(n), idx = g.indices(i);
-    g.j["meshes"] = json::array({mesh_of({{{"attributes", attributes({{"POSITION", pos}, {"NORMAL", nor}})}, {"indices", idx}}})});
+    g.j["meshes"] =
+        json::array({mesh_of({{{"attributes", attributes({{"POSITION", pos}, {"NORMAL", nor}})}, {"indices", idx}}})});
     return g;
   }
 };
@@ -93,7 +101,9 @@ struct Tet {
 qa::Rules strict() { return qa::profile("strict").base; }
 qa::Rules defaults() { return qa::profile("default").base; }
 
-qa::FileReport check(const std::string& text, const qa::Rules& rules = strict()) { return qa::check_file(text, "f.gltf", ".", rules); }
+qa::FileReport check(const std::string& text, const qa::Rules& rules = strict()) {
+  return qa::check_file(text, "f.gltf", ".", rules);
+}
 
 std::set<std::string> failed(const qa::FileReport& r) {
   std::set<std::string> s;
@@ -150,7 +160,9 @@ TEST(QaFixtures, MirroringNodeFlipsTheWindingAsGltfSays) {
 
 TEST(QaFixtures, SharedMeshIsCheckedOnceWithItsNodes) {
   auto g = Tet().gltf();
-  g.j["nodes"] = {{{"name", "root"}, {"children", {1, 2}}}, {{"mesh", 0}, {"name", "a"}}, {{"mesh", 0}, {"name", "b"}, {"translation", {5, 0, 0}}}};
+  g.j["nodes"] = {{{"name", "root"}, {"children", {1, 2}}},
+                  {{"mesh", 0}, {"name", "a"}},
+                  {{"mesh", 0}, {"name", "b"}, {"translation", {5, 0, 0}}}};
   const auto r = check(g.text());
   ASSERT_EQ(r.primitives.size(), 1u);
   EXPECT_EQ(r.primitives[0].nodes, (std::vector<std::string>{"root/a", "root/b"}));
@@ -222,17 +234,20 @@ TEST(QaFixtures, SparseAccessorsAreAppliedAndCheckedForRange) {
   const int val = g.vec3({0, 0, 2});  // the third vertex moves to z = 2
   auto& a = g.j["accessors"][base];
   a["min"] = {0, 0, 0}, a["max"] = {1, 0, 2};
-  a["sparse"] = {{"count", 1}, {"indices", {{"bufferView", g.j["accessors"][idx]["bufferView"]}, {"componentType", 5123}}},
+  a["sparse"] = {{"count", 1},
+                 {"indices", {{"bufferView", g.j["accessors"][idx]["bufferView"]}, {"componentType", 5123}}},
                  {"values", {{"bufferView", g.j["accessors"][val]["bufferView"]}}}};
   g.j["meshes"] = json::array({mesh_of({{{"attributes", attributes({{"POSITION", base}})}}})});
   auto rules = defaults();
   const auto r = check(g.text(), rules);
   EXPECT_EQ(failed(r), Set{});  // position_bounds passes only with the sparse value applied
   g.j["accessors"][base]["sparse"]["count"] = 1;
-  g.bin[std::size_t(g.j["bufferViews"][g.j["accessors"][idx]["bufferView"].get<int>()]["byteOffset"].get<int>())] = 9;  // index 9 of 3
+  g.bin[std::size_t(g.j["bufferViews"][g.j["accessors"][idx]["bufferView"].get<int>()]["byteOffset"].get<int>())] =
+      9;  // index 9 of 3
   const auto bad = check(g.text(), rules);
   EXPECT_EQ(failed(bad), (Set{"structure", "nothing_checked"}));
-  EXPECT_NE(find(bad, "structure")->summary.find("sparse index 9 is past the 3 elements"), std::string::npos) << find(bad, "structure")->summary;
+  EXPECT_NE(find(bad, "structure")->summary.find("sparse index 9 is past the 3 elements"), std::string::npos)
+      << find(bad, "structure")->summary;
 }
 
 TEST(QaFixtures, SkinWeightsAndJointsAreChecked) {
@@ -338,7 +353,8 @@ TEST(QaFixtures, ImagesAreReadOrReportedMissing) {
   const auto r = check(g.text());
   EXPECT_EQ(failed(r), Set{"images"});
   EXPECT_EQ(find(r, "images")->count, 1u);
-  EXPECT_NE(find(r, "images")->summary.find("the external file 'missing%20texture.png' cannot be read"), std::string::npos);
+  EXPECT_NE(find(r, "images")->summary.find("the external file 'missing%20texture.png' cannot be read"),
+            std::string::npos);
   g.j["images"].erase(1);
   const auto ok = check(g.text());
   EXPECT_EQ(failed(ok), Set{});

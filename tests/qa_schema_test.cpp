@@ -70,7 +70,8 @@ void undocumented(const json& schema, const std::string& at, std::vector<std::st
     for (const auto& [key, v] : schema.items()) {
       if (key == "properties" && v.is_object())
         for (const auto& [name, p] : v.items())
-          if (!p.is_boolean() && !(p.is_object() && p.contains("description"))) out.push_back(at + "/properties/" + name);
+          if (!p.is_boolean() && !(p.is_object() && p.contains("description")))
+            out.push_back(at + "/properties/" + name);
       undocumented(v, at + "/" + key, out);
     }
   } else if (schema.is_array()) {
@@ -89,7 +90,8 @@ TEST(QaSchema, SchemasCompileAndDocumentEveryProperty) {
   EXPECT_EQ(r.status, 0) << r.output;
   r = validate(kReportSchema, {dir / "empty.json"});
   EXPECT_EQ(r.status, 1) << r.output;  // compiles, and {} is not a report
-  EXPECT_NE(line_for(r.output, dir / "empty.json").find("must have required property 'report'"), std::string::npos) << r.output;
+  EXPECT_NE(line_for(r.output, dir / "empty.json").find("must have required property 'report'"), std::string::npos)
+      << r.output;
   for (const auto& schema : {kReportSchema, kRulesSchema}) {
     const json s = read_json(schema);
     EXPECT_EQ(s["$schema"], "https://json-schema.org/draft/2020-12/schema") << schema;
@@ -98,12 +100,15 @@ TEST(QaSchema, SchemasCompileAndDocumentEveryProperty) {
     undocumented(s, "", missing);
     EXPECT_TRUE(missing.empty()) << schema << ": no description at " << json(missing).dump();
   }
-  wstest::write_file(dir / "broken.schema.json", R"({"$schema": "https://json-schema.org/draft/2020-12/schema", "type": "objekt"})");
+  wstest::write_file(dir / "broken.schema.json",
+                     R"({"$schema": "https://json-schema.org/draft/2020-12/schema", "type": "objekt"})");
   r = validate((dir / "broken.schema.json").string(), {dir / "empty.json"});
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("does not compile"), std::string::npos) << r.output;
   // Strict mode: an unknown keyword is a schema error, not ignored.
-  wstest::write_file(dir / "unknown-keyword.schema.json", R"({"$schema": "https://json-schema.org/draft/2020-12/schema", "type": "object", "requird": ["a"]})");
+  wstest::write_file(
+      dir / "unknown-keyword.schema.json",
+      R"({"$schema": "https://json-schema.org/draft/2020-12/schema", "type": "object", "requird": ["a"]})");
   r = validate((dir / "unknown-keyword.schema.json").string(), {dir / "empty.json"});
   EXPECT_EQ(r.status, 2) << r.output;
   fs::remove_all(dir);
@@ -165,9 +170,11 @@ TEST(QaSchema, StrictReportWithFindingsValidates) {
     }
   });
   EXPECT_GE(failed.size(), 6u) << json(failed).dump();
-  EXPECT_TRUE(failed.count("self_intersections") && failed.count("open_boundaries") && failed.count("nothing_checked")) << json(failed).dump();
+  EXPECT_TRUE(failed.count("self_intersections") && failed.count("open_boundaries") && failed.count("nothing_checked"))
+      << json(failed).dump();
   EXPECT_EQ(severities, (std::set<std::string>{"error", "info"}));
-  for (const char* s : {"elements", "elements+position", "elements+value", "elements+position+value", "elements+position+to+value"})
+  for (const char* s :
+       {"elements", "elements+position", "elements+value", "elements+position+value", "elements+position+to+value"})
     EXPECT_TRUE(shapes.count(s)) << s << " not in " << json(shapes).dump();
   EXPECT_FALSE(report["passed"].get<bool>());
   const auto v = validate(kReportSchema, {dir / "report.json"});
@@ -189,7 +196,8 @@ TEST(QaSchema, BuildReportValidates) {
   std::set<std::string> file_checks;
   for (const auto& f : report["files"])
     for (const auto& c : f["file_checks"]) file_checks.insert(c["name"].get<std::string>());
-  for (const char* c : {"tile_borders", "heightmap_error", "road_seams"}) EXPECT_TRUE(file_checks.count(c)) << c << " not in " << json(file_checks).dump();
+  for (const char* c : {"tile_borders", "heightmap_error", "road_seams"})
+    EXPECT_TRUE(file_checks.count(c)) << c << " not in " << json(file_checks).dump();
   const auto v = validate(kReportSchema, {dir / "out/qa/report.json"});
   EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
@@ -199,7 +207,8 @@ TEST(QaSchema, BuildReportValidates) {
 TEST(QaSchema, ChangedReportsAreRejected) {
   const auto dir = wstest::scratch("qa-schema-mutated");
   wstest::write_file(dir / "strict.json", R"({"profile": "strict"})");
-  ASSERT_EQ(qa_to_file(kCorpus + " --json -q --rules " + (dir / "strict.json").string(), dir / "report.json").status, 2);
+  ASSERT_EQ(qa_to_file(kCorpus + " --json -q --rules " + (dir / "strict.json").string(), dir / "report.json").status,
+            2);
   const json original = read_json(dir / "report.json");
   // Pointers to the parts the changes need.
   json::json_pointer unreadable, readable, primitive, passed_check, failed_check, located;
@@ -215,35 +224,65 @@ TEST(QaSchema, ChangedReportsAreRejected) {
         const auto here = at / "primitives" / p / "checks" / c;
         if (check["passed"].get<bool>() && passed_check.empty()) passed_check = here;
         if (!check["passed"].get<bool>() && failed_check.empty()) failed_check = here;
-        if (!check["passed"].get<bool>() && located.empty() && check["findings"][0].contains("position")) located = here / "findings" / std::size_t(0);
+        if (!check["passed"].get<bool>() && located.empty() && check["findings"][0].contains("position"))
+          located = here / "findings" / std::size_t(0);
       }
   }
-  ASSERT_FALSE(unreadable.empty() || readable.empty() || passed_check.empty() || failed_check.empty() || located.empty());
+  ASSERT_FALSE(unreadable.empty() || readable.empty() || passed_check.empty() || failed_check.empty() ||
+               located.empty());
 
   // Each change, and a piece of the validator's complaint.
   const std::vector<std::tuple<std::string, std::function<void(json&)>, std::string>> changes = {
       {"unknown-top-key", [](json& j) { j["extra"] = 1; }, "must NOT have additional properties (\"extra\")"},
       {"old-version", [](json& j) { j["report"] = "worldsmith-qa/1"; }, "/report must be equal to constant"},
-      {"fatal-severity", [&](json& j) { j[passed_check / "severity"] = "fatal"; }, "/severity must be equal to one of the allowed values"},
-      {"off-severity", [&](json& j) { j[failed_check / "severity"] = "off"; }, "/severity must be equal to one of the allowed values"},
-      {"unknown-check", [&](json& j) { j[passed_check / "name"] = "no_such_check"; }, "/name must be equal to one of the allowed values"},
-      {"file-check-on-a-primitive", [&](json& j) { j[passed_check / "name"] = "images"; }, "/name must be equal to one of the allowed values"},
+      {"fatal-severity", [&](json& j) { j[passed_check / "severity"] = "fatal"; },
+       "/severity must be equal to one of the allowed values"},
+      {"off-severity", [&](json& j) { j[failed_check / "severity"] = "off"; },
+       "/severity must be equal to one of the allowed values"},
+      {"unknown-check", [&](json& j) { j[passed_check / "name"] = "no_such_check"; },
+       "/name must be equal to one of the allowed values"},
+      {"file-check-on-a-primitive", [&](json& j) { j[passed_check / "name"] = "images"; },
+       "/name must be equal to one of the allowed values"},
       {"unknown-check-key", [&](json& j) { j[passed_check / "hint"] = "x"; }, "(\"hint\")"},
       {"count-as-string", [&](json& j) { j[failed_check / "count"] = "3"; }, "/count must be integer"},
-      {"passed-with-findings", [&](json& j) { j[passed_check / "findings"] = json::array({{{"elements", json::array()}}}); }, "must match \"then\" schema"},
-      {"failed-without-findings", [&](json& j) { j[failed_check].erase("findings"); }, "must have required property 'findings'"},
-      {"too-many-findings", [&](json& j) { j[failed_check / "findings"] = json::array(); for (int k = 0; k < 21; ++k) j[failed_check / "findings"].push_back({{"elements", {k}}}); }, "must NOT have more than 20 items"},
-      {"unknown-finding-key", [&](json& j) { j[located / "normal"] = {0, 1, 0}; }, "(\"normal\")"},
-      {"short-position", [&](json& j) { j[located / "position"] = {1.0, 2.0}; }, "/position must NOT have fewer than 3 items"},
+      {"passed-with-findings",
+       [&](json& j) {
+         j[passed_check / "findings"] = json::array({{{"elements", json::array()}}});
+       },
+       "must match \"then\" schema"},
+      {"failed-without-findings", [&](json& j) { j[failed_check].erase("findings"); },
+       "must have required property 'findings'"},
+      {"too-many-findings",
+       [&](json& j) {
+         j[failed_check / "findings"] = json::array();
+         for (int k = 0; k < 21; ++k) j[failed_check / "findings"].push_back({{"elements", {k}}});
+       },
+       "must NOT have more than 20 items"},
+      {"unknown-finding-key",
+       [&](json& j) {
+         j[located / "normal"] = {0, 1, 0};
+       },
+       "(\"normal\")"},
+      {"short-position",
+       [&](json& j) {
+         j[located / "position"] = {1.0, 2.0};
+       },
+       "/position must NOT have fewer than 3 items"},
       {"null-position", [&](json& j) { j[located / "position"][0] = nullptr; }, "/position/0 must be number"},
       {"negative-element", [&](json& j) { j[located / "elements"] = {-1}; }, "/elements/0 must be >= 0"},
       {"no-mode", [&](json& j) { j[primitive].erase("mode"); }, "must have required property 'mode'"},
       {"unknown-error-name", [&](json& j) { j[readable / "errors" / "windng"] = 1; }, "property name \"windng\""},
-      {"unreadable-with-bounds", [&](json& j) { j[unreadable / "bounds"] = {{"min", {0, 0, 0}}, {"max", {1, 1, 1}}}; }, "/bounds boolean schema is false"},
+      {"unreadable-with-bounds",
+       [&](json& j) {
+         j[unreadable / "bounds"] = {{"min", {0, 0, 0}}, {"max", {1, 1, 1}}};
+       },
+       "/bounds boolean schema is false"},
       {"readable-with-reason", [&](json& j) { j[readable / "reason"] = "why"; }, "/reason boolean schema is false"},
-      {"unreadable-without-reason", [&](json& j) { j[unreadable].erase("reason"); }, "must have required property 'reason'"},
+      {"unreadable-without-reason", [&](json& j) { j[unreadable].erase("reason"); },
+       "must have required property 'reason'"},
       {"unreadable-passed", [&](json& j) { j[unreadable / "passed"] = true; }, "/passed must be equal to constant"},
-      {"summary-without-unreadable", [](json& j) { j["summary"].erase("unreadable"); }, "must have required property 'unreadable'"},
+      {"summary-without-unreadable", [](json& j) { j["summary"].erase("unreadable"); },
+       "must have required property 'unreadable'"},
   };
   std::vector<fs::path> files = {dir / "unchanged.json"};
   wstest::write_file(files[0], original.dump());
@@ -273,9 +312,11 @@ TEST(QaSchema, ExampleRulesValidateAndTheCommandAcceptsThem) {
   EXPECT_TRUE(r.status == 0 || r.status == 1) << r.status << "\n" << r.output;
 
   const auto dir = wstest::scratch("qa-schema-example");
-  const std::vector<std::pair<std::string, std::string>> pack = {
-      {"Box.glb", "props/crates/Box.glb"}, {"Duck.glb", "foliage/Duck.glb"}, {"BoxVertexColors.glb", "terrain/tile_0_0.glb"},
-      {"RiggedSimple.glb", "characters/RiggedSimple.glb"}, {"BoxTextured.glb", "misc/BoxTextured.glb"}};
+  const std::vector<std::pair<std::string, std::string>> pack = {{"Box.glb", "props/crates/Box.glb"},
+                                                                 {"Duck.glb", "foliage/Duck.glb"},
+                                                                 {"BoxVertexColors.glb", "terrain/tile_0_0.glb"},
+                                                                 {"RiggedSimple.glb", "characters/RiggedSimple.glb"},
+                                                                 {"BoxTextured.glb", "misc/BoxTextured.glb"}};
   for (const auto& [from, to] : pack) {
     fs::create_directories((dir / "assets" / to).parent_path());
     fs::copy_file(kCorpus + "/valid/" + from, dir / "assets" / to);
@@ -295,8 +336,8 @@ TEST(QaSchema, ExampleRulesValidateAndTheCommandAcceptsThem) {
   };
   EXPECT_EQ(severity("props/crates/Box.glb", "self_intersections"), "error");
   EXPECT_EQ(severity("props/crates/Box.glb", "open_boundaries"), "error");
-  EXPECT_EQ(severity("foliage/Duck.glb", "self_intersections"), "info");  // a warning in the default profile
-  EXPECT_EQ(severity("foliage/Duck.glb", "open_boundaries"), "(absent)");  // off
+  EXPECT_EQ(severity("foliage/Duck.glb", "self_intersections"), "info");    // a warning in the default profile
+  EXPECT_EQ(severity("foliage/Duck.glb", "open_boundaries"), "(absent)");   // off
   EXPECT_EQ(severity("terrain/tile_0_0.glb", "open_boundaries"), "error");  // terrain: true
   EXPECT_EQ(severity("characters/RiggedSimple.glb", "skin"), "error");
   EXPECT_EQ(severity("misc/BoxTextured.glb", "self_intersections"), "warning");  // no override
@@ -329,14 +370,20 @@ TEST(QaSchema, RulesSchemaAgreesWithTheCommand) {
   };
   const std::vector<std::pair<std::string, std::string>> good = {
       {"empty", "{}"},
-      {"strict-edges", R"({"profile": "strict", "max_boundary_loops": 0, "weld_tolerance": 0, "max_triangles": 1.0, "max_error_m": 0})"},
-      {"every-severity", R"({"checks": {"road_seams": "off", "primitive_mode": "warning", "winding": "error", "scale": "info"}})"},
-      {"overrides", R"({"$schema": "x", "description": "y", "overrides": [{"match": ["a/**", "b/*.glb"], "description": "z", "terrain": false, "checks": {}}, {"match": "c/?.glb"}]})"},
-      {"extents", R"({"min_extent_m": 0, "max_extent_m": 0, "normal_length_tolerance": 0.5, "require_texcoords": true})"},
+      {"strict-edges",
+       R"({"profile": "strict", "max_boundary_loops": 0, "weld_tolerance": 0, "max_triangles": 1.0, "max_error_m": 0})"},
+      {"every-severity",
+       R"({"checks": {"road_seams": "off", "primitive_mode": "warning", "winding": "error", "scale": "info"}})"},
+      {"overrides",
+       R"({"$schema": "x", "description": "y", "overrides": [{"match": ["a/**", "b/*.glb"], "description": "z", "terrain": false, "checks": {}}, {"match": "c/?.glb"}]})"},
+      {"extents",
+       R"({"min_extent_m": 0, "max_extent_m": 0, "normal_length_tolerance": 0.5, "require_texcoords": true})"},
   };
   std::vector<fs::path> bad_files, good_files;
-  for (const auto& [name, text] : bad) wstest::write_file(bad_files.emplace_back(dir / ("bad-" + name + ".json")), text);
-  for (const auto& [name, text] : good) wstest::write_file(good_files.emplace_back(dir / ("good-" + name + ".json")), text);
+  for (const auto& [name, text] : bad)
+    wstest::write_file(bad_files.emplace_back(dir / ("bad-" + name + ".json")), text);
+  for (const auto& [name, text] : good)
+    wstest::write_file(good_files.emplace_back(dir / ("good-" + name + ".json")), text);
 
   auto v = validate(kRulesSchema, bad_files);
   EXPECT_EQ(v.status, 1) << v.output;
@@ -387,14 +434,26 @@ TEST(QaSchema, ReportOfNonFinitePositionsValidates) {
   std::string bin(reinterpret_cast<const char*>(pos), sizeof pos);
   bin.append(reinterpret_cast<const char*>(nrm), sizeof nrm).append(reinterpret_cast<const char*>(idx), sizeof idx);
   const json gltf = {
-      {"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", {{{"nodes", {0}}}}}, {"nodes", {{{"mesh", 0}}}},
+      {"asset", {{"version", "2.0"}}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", {0}}}}},
+      {"nodes", {{{"mesh", 0}}}},
       {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}, {"indices", 2}}}}}}},
-      {"buffers", {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + wstest::base64(bin)}}}},
-      {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 48}}, {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 48}},
-                       {{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 6}}}},
-      {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"}, {"min", {0, 0, 0}}, {"max", {1, 0, 1}}},
-                     {{"bufferView", 1}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"}},
-                     {{"bufferView", 2}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}}}};
+      {"buffers",
+       {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + wstest::base64(bin)}}}},
+      {"bufferViews",
+       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 48}},
+        {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 48}},
+        {{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 6}}}},
+      {"accessors",
+       {{{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", 4},
+         {"type", "VEC3"},
+         {"min", {0, 0, 0}},
+         {"max", {1, 0, 1}}},
+        {{"bufferView", 1}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"}},
+        {{"bufferView", 2}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}}}};
   wstest::write_file(dir / "nan.gltf", gltf.dump());
   const auto r = qa_to_file((dir / "nan.gltf").string() + " --json -q", dir / "report.json");
   ASSERT_EQ(r.status, 1) << r.output;  // finite_positions and normals are errors

@@ -89,7 +89,7 @@ TEST(Qa, CrossingTrianglesAreASelfIntersection) {
   exporters::Node n;
   n.name = "crossing";
   auto& p = n.mesh;
-  p.positions = {0, 0, 0, 2, 0, 0, 1, 0, -2,        // flat, facing +y
+  p.positions = {0, 0,  0,  2, 0, 0,  1, 0,    -2,  // flat, facing +y
                  1, -1, -1, 1, 1, -1, 1, 0.0f, 1};  // vertical, piercing the first
   p.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, -1, 0, 0, -1, 0, 0, -1, 0, 0};
   p.texcoords = std::vector<float>(12, 0.5f);
@@ -138,7 +138,8 @@ TEST(Qa, DracoStreamCutShortIsAStructureDefect) {
   ASSERT_EQ(report.failed().size(), 2u);
   EXPECT_EQ(report.failed()[0]->name, "structure");
   EXPECT_EQ(report.failed()[1]->name, "nothing_checked");  // its only primitive could not be read
-  EXPECT_NE(report.failed()[0]->summary.find("Draco stream does not decode"), std::string::npos) << report.failed()[0]->summary;
+  EXPECT_NE(report.failed()[0]->summary.find("Draco stream does not decode"), std::string::npos)
+      << report.failed()[0]->summary;
 }
 
 TEST(Qa, CommandTableReportsAndExitCodes) {
@@ -151,10 +152,13 @@ TEST(Qa, CommandTableReportsAndExitCodes) {
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("PASS"), std::string::npos);
   // A flipped triangle is a warning by default: reported, not failed.
-  r = wstest::run("qa " + (dir / "in").string() + " -q -o " + (dir / "report").string() + " --junit " + (dir / "junit.xml").string());
+  r = wstest::run("qa " + (dir / "in").string() + " -q -o " + (dir / "report").string() + " --junit " +
+                  (dir / "junit.xml").string());
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("WARN"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("warnings: non_manifold_vertices (2), normal_orientation (1), winding (1)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("warnings: non_manifold_vertices (2), normal_orientation (1), winding (1)"),
+            std::string::npos)
+      << r.output;
   const json report = json::parse(wstest::read_file(dir / "report/report.json"));
   EXPECT_EQ(report["files"].size(), 2u);
   EXPECT_TRUE(report["passed"].get<bool>());
@@ -162,7 +166,9 @@ TEST(Qa, CommandTableReportsAndExitCodes) {
   const std::string html = wstest::read_file(dir / "report/report.html");
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find("winding"), std::string::npos);
-  EXPECT_NE(wstest::read_file(dir / "junit.xml").find("<testcase classname=\"" + (dir / "in/sub").string() + "\" name=\"flipped.glb\">"), std::string::npos);
+  EXPECT_NE(wstest::read_file(dir / "junit.xml")
+                .find("<testcase classname=\"" + (dir / "in/sub").string() + "\" name=\"flipped.glb\">"),
+            std::string::npos);
   // The studio's rules make it an error under sub/.
   wstest::write_file(dir / "rules.json", R"({"overrides": [{"match": "sub/**", "checks": {"winding": "error"}}]})");
   r = wstest::run("qa " + (dir / "in").string() + " --json -q --rules " + (dir / "rules.json").string());
@@ -184,18 +190,25 @@ TEST(Qa, CommandTableReportsAndExitCodes) {
   r = wstest::run("qa " + (dir / "missing.glb").string());
   EXPECT_EQ(r.status, 2);
   // A bad rules file: exit 2 before anything is read or written.
-  wstest::write_file(dir / "rules.json", R"({"max_triangels": 5, "checks": {"windng": "error", "normals": "fatal"}, "overrides": [{"checks": {}}]})");
-  r = wstest::run("qa " + (dir / "in").string() + " --rules " + (dir / "rules.json").string() + " -o " + (dir / "never").string());
+  wstest::write_file(
+      dir / "rules.json",
+      R"({"max_triangels": 5, "checks": {"windng": "error", "normals": "fatal"}, "overrides": [{"checks": {}}]})");
+  r = wstest::run("qa " + (dir / "in").string() + " --rules " + (dir / "rules.json").string() + " -o " +
+                  (dir / "never").string());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("/max_triangels: unknown rule (did you mean \"max_triangles\"?)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/max_triangels: unknown rule (did you mean \"max_triangles\"?)"), std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("/checks/windng: unknown check (did you mean \"winding\"?)"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("/checks/normals: expected \"error\", \"warning\", \"info\" or \"off\", got \"fatal\""), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/checks/normals: expected \"error\", \"warning\", \"info\" or \"off\", got \"fatal\""),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("/overrides/0: no \"match\" glob"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "never"));
   wstest::write_file(dir / "rules.json", R"({"max_triangles": 5})");
   r = wstest::run("qa " + (dir / "in/clean.glb").string() + " -q --rules " + (dir / "rules.json").string());
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("error triangle_budget in mesh 'a' at node a: 32 triangles (budget 5)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("error triangle_budget in mesh 'a' at node a: 32 triangles (budget 5)"), std::string::npos)
+      << r.output;
   fs::remove_all(dir);
 }
 
@@ -203,19 +216,27 @@ TEST(Qa, HeightmapErrorOfAMeshedImageIsMeasured) {
   const auto dir = wstest::scratch("qa-heightmap");
   std::vector<std::uint16_t> v(129 * 129);
   for (int row = 0; row < 129; ++row)
-    for (int i = 0; i < 129; ++i) v[std::size_t(row) * 129 + std::size_t(i)] = std::uint16_t(30000 + 20000 * std::sin(i * 0.07) * std::cos(row * 0.05));
+    for (int i = 0; i < 129; ++i)
+      v[std::size_t(row) * 129 + std::size_t(i)] =
+          std::uint16_t(30000 + 20000 * std::sin(i * 0.07) * std::cos(row * 0.05));
   const auto png = exporters::encode_png_gray16(129, 129, v);
   wstest::write_file(dir / "h.png", std::string(png.begin(), png.end()));
-  ASSERT_EQ(wstest::run("mesh " + (dir / "h.png").string() + " --z-range 0 100 --max-error 0.2 --tile 64 -q -o " + (dir / "m.glb").string()).status, 0);
-  auto r = wstest::run("qa " + (dir / "m.glb").string() + " --heightmap " + (dir / "h.png").string() + " --z-range 0 100 --json -q");
+  ASSERT_EQ(wstest::run("mesh " + (dir / "h.png").string() + " --z-range 0 100 --max-error 0.2 --tile 64 -q -o " +
+                        (dir / "m.glb").string())
+                .status,
+            0);
+  auto r = wstest::run("qa " + (dir / "m.glb").string() + " --heightmap " + (dir / "h.png").string() +
+                       " --z-range 0 100 --json -q");
   EXPECT_EQ(r.status, 0) << r.output;
   const json j = json::parse(r.output);
   bool measured = false;
   for (const auto& c : j["files"][0]["file_checks"])
-    if (c["name"] == "heightmap_error") measured = c["passed"].get<bool>() && c["summary"].get<std::string>().find("bound 0.2") != std::string::npos;
+    if (c["name"] == "heightmap_error")
+      measured = c["passed"].get<bool>() && c["summary"].get<std::string>().find("bound 0.2") != std::string::npos;
   EXPECT_TRUE(measured) << r.output;
   // Against a different heightmap (the range doubled) the bound is broken.
-  r = wstest::run("qa " + (dir / "m.glb").string() + " --heightmap " + (dir / "h.png").string() + " --z-range 0 200 -q");
+  r = wstest::run("qa " + (dir / "m.glb").string() + " --heightmap " + (dir / "h.png").string() +
+                  " --z-range 0 200 -q");
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("heightmap_error"), std::string::npos) << r.output;
   fs::remove_all(dir);
@@ -226,29 +247,33 @@ TEST(Qa, HeightmapErrorOfAMeshedImageIsMeasured) {
 TEST(Qa, QuantizedAccessorsAreRead) {
   std::string bin;
   auto put16 = [&](std::uint16_t v) { bin.append(reinterpret_cast<const char*>(&v), 2); };
-  const std::uint16_t pos[] = {0, 0, 0, 100, 0, 0, 0, 0, 100, 100, 0, 100};  // a 1 m square, y up, in cm
-  for (auto v : pos) put16(v);                                              // 24 bytes, strided to 32 below
+  const std::uint16_t pos[] = {0, 0, 0, 100, 0, 0, 0, 0, 100, 100, 0, 100};            // a 1 m square, y up, in cm
+  for (auto v : pos) put16(v);                                                         // 24 bytes, strided to 32 below
   const std::int8_t nrm[] = {0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0, 0};  // VEC3 padded to 4 bytes
-  bin.append(reinterpret_cast<const char*>(nrm), sizeof nrm);               // 16 bytes
+  bin.append(reinterpret_cast<const char*>(nrm), sizeof nrm);                          // 16 bytes
   const std::uint16_t idx[] = {0, 2, 1, 1, 2, 3};
-  for (auto v : idx) put16(v);                                              // 12 bytes
-  const json j = {
-      {"asset", {{"version", "2.0"}}},
-      {"extensionsUsed", {"KHR_mesh_quantization"}},
-      {"extensionsRequired", {"KHR_mesh_quantization"}},
-      {"scene", 0},
-      {"scenes", {{{"nodes", {0}}}}},
-      {"nodes", {{{"mesh", 0}, {"scale", {0.01, 0.01, 0.01}}, {"name", "q"}}}},
-      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}, {"indices", 2}}}}}}},
-      {"accessors",
-       {{{"bufferView", 0}, {"componentType", 5123}, {"count", 4}, {"type", "VEC3"}, {"min", {0, 0, 0}}, {"max", {100, 0, 100}}},
-        {{"bufferView", 1}, {"componentType", 5120}, {"normalized", true}, {"count", 4}, {"type", "VEC3"}},
-        {{"bufferView", 2}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}}},
-      {"bufferViews",
-       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 32}, {"byteStride", 8}},
-        {{"buffer", 0}, {"byteOffset", 32}, {"byteLength", 16}, {"byteStride", 4}},
-        {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 12}}}},
-      {"buffers", {{{"byteLength", 60}}}}};
+  for (auto v : idx) put16(v);  // 12 bytes
+  const json j = {{"asset", {{"version", "2.0"}}},
+                  {"extensionsUsed", {"KHR_mesh_quantization"}},
+                  {"extensionsRequired", {"KHR_mesh_quantization"}},
+                  {"scene", 0},
+                  {"scenes", {{{"nodes", {0}}}}},
+                  {"nodes", {{{"mesh", 0}, {"scale", {0.01, 0.01, 0.01}}, {"name", "q"}}}},
+                  {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}, {"indices", 2}}}}}}},
+                  {"accessors",
+                   {{{"bufferView", 0},
+                     {"componentType", 5123},
+                     {"count", 4},
+                     {"type", "VEC3"},
+                     {"min", {0, 0, 0}},
+                     {"max", {100, 0, 100}}},
+                    {{"bufferView", 1}, {"componentType", 5120}, {"normalized", true}, {"count", 4}, {"type", "VEC3"}},
+                    {{"bufferView", 2}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}}},
+                  {"bufferViews",
+                   {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 32}, {"byteStride", 8}},
+                    {{"buffer", 0}, {"byteOffset", 32}, {"byteLength", 16}, {"byteStride", 4}},
+                    {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 12}}}},
+                  {"buffers", {{{"byteLength", 60}}}}};
   // The positions' view has a stride of 8 (6 bytes of data, padded): rewrite them so.
   std::string strided;
   for (int v = 0; v < 4; ++v) strided += bin.substr(std::size_t(v) * 6, 6) + std::string(2, '\0');
@@ -266,7 +291,8 @@ TEST(Qa, QuantizedAccessorsAreRead) {
   rules.max_boundary_loops = 1;
   const auto report = qa::check_file(glb, "q.glb", ".", rules);
   for (const auto* c : report.failed()) ADD_FAILURE() << c->name << ": " << c->summary;
-  const auto checked = std::find_if(report.file_checks.begin(), report.file_checks.end(), [](const auto& c) { return c.name == "nothing_checked"; });
+  const auto checked = std::find_if(report.file_checks.begin(), report.file_checks.end(),
+                                    [](const auto& c) { return c.name == "nothing_checked"; });
   ASSERT_NE(checked, report.file_checks.end());
   EXPECT_EQ(checked->summary, "2 triangles checked");
 }
@@ -276,7 +302,8 @@ TEST(Qa, DocsListEveryCheckAsTheCodeHasIt) {
   const std::string docs = wstest::read_file(WORLDSMITH_SOURCE_DIR "/docs/qa.md");
   std::size_t rows = 0;
   for (const auto& c : qa::known_checks()) {
-    const std::string row = std::string("| `") + c.name + "` | " + qa::severity_name(c.severity) + " | " + c.scope + " | " + c.finds + " |";
+    const std::string row =
+        std::string("| `") + c.name + "` | " + qa::severity_name(c.severity) + " | " + c.scope + " | " + c.finds + " |";
     EXPECT_NE(docs.find(row), std::string::npos) << row;
     rows += docs.find(row) != std::string::npos;
   }

@@ -61,8 +61,11 @@ void expect_valid_deck(const roads::Road& r) {
   std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
   for (const auto& t : m.triangles) {
     const auto &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
-    EXPECT_GT((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]), 1e-9) << r.params.name << ": flipped or degenerate at " << a[0] << "," << a[1];
-    for (int e = 0; e < 3; ++e) ++uses[{std::min(t[std::size_t(e)], t[std::size_t((e + 1) % 3)]), std::max(t[std::size_t(e)], t[std::size_t((e + 1) % 3)])}];
+    EXPECT_GT((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]), 1e-9)
+        << r.params.name << ": flipped or degenerate at " << a[0] << "," << a[1];
+    for (int e = 0; e < 3; ++e)
+      ++uses[{std::min(t[std::size_t(e)], t[std::size_t((e + 1) % 3)]),
+              std::max(t[std::size_t(e)], t[std::size_t((e + 1) % 3)])}];
   }
   std::size_t open = 0;
   for (const auto& [e, n] : uses) {
@@ -82,7 +85,8 @@ TEST(Roads, ProfileNeverExceedsTheGradeAndTheRoadPassesThroughItsPoints) {
     ASSERT_LE(std::fabs(r.centerline[k][2] - r.centerline[k - 1][2]) / r.spacing, 0.06 + 1e-9) << k;
   for (const auto& p : pts) {
     double d = 1e300;
-    for (std::size_t k = 1; k < r.centerline.size(); ++k) d = std::min(d, segment_distance(p, r.centerline[k - 1], r.centerline[k]));
+    for (std::size_t k = 1; k < r.centerline.size(); ++k)
+      d = std::min(d, segment_distance(p, r.centerline[k - 1], r.centerline[k]));
     EXPECT_LT(d, 0.01) << p[0] << "," << p[1];
   }
   EXPECT_GT(r.max_cut, 1.0);
@@ -100,8 +104,11 @@ TEST(Roads, DeckMeshIsOneCounterClockwiseStripWithinTolerance) {
   std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
   for (const auto& t : m.triangles) {
     const auto &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
-    EXPECT_GT((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]), 1e-6);  // counter-clockwise, not degenerate
-    for (int e = 0; e < 3; ++e) ++uses[{std::min(t[std::size_t(e)], t[std::size_t((e + 1) % 3)]), std::max(t[std::size_t(e)], t[std::size_t((e + 1) % 3)])}];
+    EXPECT_GT((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]),
+              1e-6);  // counter-clockwise, not degenerate
+    for (int e = 0; e < 3; ++e)
+      ++uses[{std::min(t[std::size_t(e)], t[std::size_t((e + 1) % 3)]),
+              std::max(t[std::size_t(e)], t[std::size_t((e + 1) % 3)])}];
   }
   // Open edges: exactly the outline's segments, each once.
   std::size_t open = 0;
@@ -136,7 +143,8 @@ TEST(Roads, TJunctionSharesTheEdgeOfTheRoadItEndsOn) {
   const std::size_t before = main.outline.points.size();
   p.name = "branch";
   p.width = 5;
-  const roads::Road branch = roads::build_road(f, p, {{120, 236}, {126, 190}, {128, 126}}, lines_of(tiling, f), 0.02, {}, &main);
+  const roads::Road branch =
+      roads::build_road(f, p, {{120, 236}, {126, 190}, {128, 126}}, lines_of(tiling, f), 0.02, {}, &main);
   expect_valid_deck(main);
   expect_valid_deck(branch);
   EXPECT_EQ(main.outline.points.size(), before + 3);  // the branch's corners and crown
@@ -162,7 +170,8 @@ TEST(Roads, BankTiltsTheDeckTowardsTheInsideOfCurves) {
   p.bank_radius = 100;
   // A left-hand arc of radius 80 m around (128, 40).
   std::vector<roads::Vec2> arc;
-  for (int k = 0; k <= 8; ++k) arc.push_back({128 + 80 * std::cos(-0.3 + 0.25 * k), 40 + 80 * std::sin(-0.3 + 0.25 * k)});
+  for (int k = 0; k <= 8; ++k)
+    arc.push_back({128 + 80 * std::cos(-0.3 + 0.25 * k), 40 + 80 * std::sin(-0.3 + 0.25 * k)});
   std::vector<roads::Road> rs{roads::build_road(f, p, arc, {})};
   const auto& r = rs[0];
   const std::size_t mid = r.centerline.size() / 2;
@@ -179,7 +188,8 @@ TEST(Roads, BankTiltsTheDeckTowardsTheInsideOfCurves) {
   roads::carve_roads(g, rs);
   const auto& c = r.centerline[mid];
   const roads::Vec2 n{-r.tangents[mid][1], r.tangents[mid][0]};
-  const double inner = roads::ground_height(g, c[0] + 3 * n[0], c[1] + 3 * n[1]), outer = roads::ground_height(g, c[0] - 3 * n[0], c[1] - 3 * n[1]);
+  const double inner = roads::ground_height(g, c[0] + 3 * n[0], c[1] + 3 * n[1]),
+               outer = roads::ground_height(g, c[0] - 3 * n[0], c[1] - 3 * n[1]);
   EXPECT_NEAR(outer - inner, 0.06 * 6, 0.05);
 }
 
@@ -207,7 +217,8 @@ TEST(Roads, VergesWidenTheRoadMeshAndJoinToo) {
   p.name = "branch";
   p.width = 5;
   p.verge = 1.0;
-  const roads::Road branch = roads::build_road(f, p, {{120, 236}, {126, 190}, {128, 126}}, lines_of(tiling, f), 0.02, {}, &main);
+  const roads::Road branch =
+      roads::build_road(f, p, {{120, 236}, {126, 190}, {128, 126}}, lines_of(tiling, f), 0.02, {}, &main);
   expect_valid_deck(main);
   expect_valid_deck(branch);
   std::vector<roads::Road> both{main, branch};
@@ -282,7 +293,8 @@ TEST(Roads, OverlappingDecksAreRefusedWhenCarved) {
 TEST(Roads, TerrainTilesConformToTheDeckAtEveryLod) {
   auto f = hills(257);
   const auto tiling = mesh::mesh_tiling(257, 257, 64);
-  std::vector<roads::Road> rs{roads::build_road(f, params(), {{15, 30}, {100, 90}, {160, 60}, {240, 200}}, lines_of(tiling, f))};
+  std::vector<roads::Road> rs{
+      roads::build_road(f, params(), {{15, 30}, {100, 90}, {160, 60}, {240, 200}}, lines_of(tiling, f))};
   roads::carve_roads(f, rs);
   std::vector<std::array<double, 3>> loop;
   for (const auto& p : rs[0].outline.points) loop.push_back(p);  // spacing 1, origin 0: sample units are metres
@@ -312,7 +324,8 @@ TEST(Roads, TerrainTilesConformToTheDeckAtEveryLod) {
       for (const auto& [edge, n] : uses) {
         if (n != 1) continue;
         const auto &a = t.vertices[edge.first], &b = t.vertices[edge.second];
-        const bool side = (a.x == b.x && (a.x == r.x0 || a.x == r.x1 - 1)) || (a.y == b.y && (a.y == r.y0 || a.y == r.y1 - 1));
+        const bool side =
+            (a.x == b.x && (a.x == r.x0 || a.x == r.x1 - 1)) || (a.y == b.y && (a.y == r.y0 || a.y == r.y1 - 1));
         if (side) continue;
         std::array<double, 2> p{a.x, a.y}, q{b.x, b.y};
         hole_edges.insert({std::min(p, q), std::max(p, q)});
@@ -333,11 +346,12 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
               {"name": "planned", "planner": "astar", "points": [[90, 240], [100, 140]], "width": 4, "max_grade": 0.6, "headings": 32}])");
   wstest::write_file(dir / "w.json", spec);
   const auto a = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "a").string() + " --threads 1");
-  const auto b = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "b").string() + " --threads 2 --tile-size 50");
+  const auto b = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "b").string() +
+                             " --threads 2 --tile-size 50");
   ASSERT_EQ(a.status, 0) << a.output;
   ASSERT_EQ(b.status, 0) << b.output;
-  for (const char* f : {"meshes/roads.glb", "roads/roads.json", "landscape/layers/road_mask.png", "meshes/terrain_lod0.glb",
-                        "landscape/heightmap.png", "preview/preview.png"})
+  for (const char* f : {"meshes/roads.glb", "roads/roads.json", "landscape/layers/road_mask.png",
+                        "meshes/terrain_lod0.glb", "landscape/heightmap.png", "preview/preview.png"})
     EXPECT_EQ(wstest::read_file(dir / "a" / f), wstest::read_file(dir / "b" / f)) << f;
   const json m = json::parse(wstest::read_file(dir / "a/manifest.json"));
   EXPECT_TRUE(m["qa"]["passed"].get<bool>());
@@ -350,7 +364,8 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
     const auto& c = road["centerline"];
     ASSERT_GT(c.size(), 100u);
     for (std::size_t k = 1; k < c.size(); ++k) {
-      const double d = std::hypot(c[k][0].get<double>() - c[k - 1][0].get<double>(), c[k][1].get<double>() - c[k - 1][1].get<double>());
+      const double d = std::hypot(c[k][0].get<double>() - c[k - 1][0].get<double>(),
+                                  c[k][1].get<double>() - c[k - 1][1].get<double>());
       ASSERT_LT(d, 1.5);
     }
     if (road["planner"] == "manual") {
@@ -372,9 +387,11 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
     for (const auto& c : f["file_checks"])
       if (c["name"] == "road_seams") seams += c["passed"].get<bool>();
   EXPECT_EQ(seams, 2);
-  const auto v = wstest::node_tool("validate.mjs", (dir / "a/meshes/roads.glb").string() + " " + (dir / "a/meshes/terrain_lod0.glb").string());
+  const auto v = wstest::node_tool(
+      "validate.mjs", (dir / "a/meshes/roads.glb").string() + " " + (dir / "a/meshes/terrain_lod0.glb").string());
   EXPECT_EQ(v.status, 0) << v.output;
-  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " + (dir / "a/meshes/roads.glb").string());
+  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " +
+                               (dir / "a/meshes/roads.glb").string());
   EXPECT_EQ(t.status, 0) << t.output;
   fs::remove_all(dir);
 }
@@ -383,7 +400,8 @@ TEST(Roads, WorldWithRoadsBuildsValidFilesDeterministically) {
 TEST(Roads, PlannedRoadsBuildThroughTheCli) {
   const auto dir = wstest::scratch("roads-planned");
   // Gentle downs: 6 m of relief over 100 m waves.
-  std::string spec = R"({"size": 253, "biotopes": [{"name": "downs", "noise": {"octaves": 3, "amplitude": 3, "frequency": 0.01}}]})";
+  std::string spec =
+      R"({"size": 253, "biotopes": [{"name": "downs", "noise": {"octaves": 3, "amplitude": 3, "frequency": 0.01}}]})";
   spec.insert(spec.rfind('}'), R"(, "export": {"meshes": {"tile_quads": 63, "lods": [0.25]}},
     "roads": [{"name": "planned", "planner": "astar", "points": [[75, 20], [100, 110], [75, 230]], "max_grade": 0.08, "width": 5},
               {"name": "heuristic", "planner": "thesis", "points": [[25, 20], [25, 230]], "tile": 24, "seed": 7, "max_grade": 0.3, "width": 5},
@@ -397,7 +415,8 @@ TEST(Roads, PlannedRoadsBuildThroughTheCli) {
   ASSERT_EQ(roads.size(), 3u);
   EXPECT_EQ(roads[0]["planner"], "astar");
   EXPECT_EQ(roads[1]["planner"], "thesis");
-  for (const auto& road : roads) EXPECT_LE(road["profile_max_grade"].get<double>(), road["max_grade"].get<double>()) << road["name"];
+  for (const auto& road : roads)
+    EXPECT_LE(road["profile_max_grade"].get<double>(), road["max_grade"].get<double>()) << road["name"];
   // The planned road starts and ends where asked.
   const auto& c = roads[0]["centerline"];
   EXPECT_NEAR(c.front()[0].get<double>(), 75, 1e-3);
@@ -412,7 +431,9 @@ TEST(Roads, PlannedRoadsBuildThroughTheCli) {
 // it build into files whose seams QA checks at every LOD.
 TEST(Roads, TJunctionsBuildThroughTheCli) {
   const auto dir = wstest::scratch("roads-junction");
-  wstest::write_file(dir / "w.json", R"({"size": 253, "biotopes": [{"name": "downs", "noise": {"octaves": 3, "amplitude": 3, "frequency": 0.01}}],
+  wstest::write_file(
+      dir / "w.json",
+      R"({"size": 253, "biotopes": [{"name": "downs", "noise": {"octaves": 3, "amplitude": 3, "frequency": 0.01}}],
     "export": {"meshes": {"tile_quads": 63, "lods": [0.1, 1]}},
     "roads": [{"name": "main", "points": [[20, 120], [130, 128], [236, 110]], "width": 7, "verge": 1.5},
               {"name": "branch", "points": [[120, 236], [126, 190], [128, 126]], "width": 5},
@@ -451,31 +472,40 @@ TEST(Roads, BadRoadSpecsExitTwoNamingTheField) {
     EXPECT_FALSE(fs::exists(dir / "out")) << roads;
   };
   attempt(R"([{"name": "a", "points": [[20, 20]]}])", "/roads/0/points: expected an array of at least 2 points");
-  attempt(R"([{"name": "a", "points": [[20, 20], [400, 20]]}])", "/roads/0/points/1: expected a point inside the world");
-  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "width": 0}])", "/roads/0/width: expected a width in metres > 0");
+  attempt(R"([{"name": "a", "points": [[20, 20], [400, 20]]}])",
+          "/roads/0/points/1: expected a point inside the world");
+  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "width": 0}])",
+          "/roads/0/width: expected a width in metres > 0");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "width": -2}])", "/roads/0/width");
-  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "smart"}])", "/roads/0/planner: expected one of");
+  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "smart"}])",
+          "/roads/0/planner: expected one of");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]]}, {"name": "a", "points": [[20, 50], [100, 50]]}])",
           "/roads/1/name: expected a unique name");
   attempt(R"([{"name": "a", "points": [[20, 120], [230, 120]]}, {"name": "b", "points": [[20, 125], [230, 125]]}])",
           "roads \"a\" and \"b\" overlap");
   attempt(R"([{"name": "a", "points": [[20, 60], [230, 60]]}, {"name": "b", "points": [[20, 180], [230, 180]]},
-              {"name": "c", "points": [[120, 20], [120, 230]]}])", "/roads/2 (\"c\"): has a stretch between roads");
+              {"name": "c", "points": [[120, 20], [120, 230]]}])",
+          "/roads/2 (\"c\"): has a stretch between roads");
   attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "max_grade": 0}])", "/roads/0/max_grade");
   {  // seams need the samples on the outline grid
-    std::string spec = R"({"size": 253, "spacing": 0.7, "biotopes": [{"name": "a", "noise": {"amplitude": 2}}], "roads": [{"name": "a", "points": [[20, 20], [100, 20]]}]})";
+    std::string spec =
+        R"({"size": 253, "spacing": 0.7, "biotopes": [{"name": "a", "noise": {"amplitude": 2}}], "roads": [{"name": "a", "points": [[20, 20], [100, 20]]}]})";
     wstest::write_file(dir / "w.json", spec);
     const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
     EXPECT_EQ(r.status, 2) << r.output;
     EXPECT_NE(r.output.find("/spacing: expected a multiple of 1/256 m"), std::string::npos) << r.output;
   }
-  attempt(R"([{"name": "loop", "points": [[40, 40], [200, 200], [200, 60], [40, 200]]}])", "road \"loop\" crosses itself near");
-  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "astar", "headings": 20}])", "/roads/0/headings: expected 16, 32, 48 or 80");
+  attempt(R"([{"name": "loop", "points": [[40, 40], [200, 200], [200, 60], [40, 200]]}])",
+          "road \"loop\" crosses itself near");
+  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "astar", "headings": 20}])",
+          "/roads/0/headings: expected 16, 32, 48 or 80");
   attempt(R"([{"name": "a", "points": [[20, 20], [60, 20], [100, 20]], "planner": "thesis"}])", "exactly 2 points");
-  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "astar", "avoid": {"lakes": 5}}])", "/roads/0/avoid/lakes: expected the name of a biotope");
+  attempt(R"([{"name": "a", "points": [[20, 20], [100, 20]], "planner": "astar", "avoid": {"lakes": 5}}])",
+          "/roads/0/avoid/lakes: expected the name of a biotope");
   // Into the mountains at 1 %: no way up, and the message says where the search stopped.
   attempt(R"([{"name": "climb", "planner": "astar", "points": [[20, 120], [230, 120]], "max_grade": 0.01}])",
-          "/roads/0 (\"climb\"): cannot be planned: road plan: no path from (20.0, 120.0) to (230.0, 120.0) m within the 1% grade limit; the search got stuck at");
+          "/roads/0 (\"climb\"): cannot be planned: road plan: no path from (20.0, 120.0) to (230.0, 120.0) m within "
+          "the 1% grade limit; the search got stuck at");
   fs::remove_all(dir);
 }
 
@@ -486,8 +516,11 @@ TEST(Roads, BadRoadSpecsExitTwoNamingTheField) {
 TEST(Roads, UnevenAndSmallTilesKeepTheirSharedBorders) {
   const auto dir = wstest::scratch("roads-tiles");
   for (const int quads : {12, 17, 33}) {
-    wstest::write_file(dir / "w.json", R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 3}}], "layout": {"type": "random_voronoi", "count": 4},
-      "export": {"meshes": {"tile_quads": )" + std::to_string(quads) + R"(}}, "roads": [{"name": "r", "points": [[20, 20], [100, 100]]}]})");
+    wstest::write_file(
+        dir / "w.json",
+        R"({"size": 127, "biotopes": [{"name": "a", "noise": {"octaves": 3}}], "layout": {"type": "random_voronoi", "count": 4},
+      "export": {"meshes": {"tile_quads": )" +
+            std::to_string(quads) + R"(}}, "roads": [{"name": "r", "points": [[20, 20], [100, 100]]}]})");
     fs::remove_all(dir / "out");
     const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
     EXPECT_EQ(r.status, 0) << quads << " quads: " << r.output;

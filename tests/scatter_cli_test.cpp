@@ -23,14 +23,17 @@ using V3 = std::array<double, 3>;
 
 V3 apply(const std::array<double, 16>& m, const V3& p) {
   V3 r{};
-  for (int k = 0; k < 3; ++k) r[std::size_t(k)] = m[std::size_t(k)] * p[0] + m[std::size_t(4 + k)] * p[1] + m[std::size_t(8 + k)] * p[2] + m[std::size_t(12 + k)];
+  for (int k = 0; k < 3; ++k)
+    r[std::size_t(k)] =
+        m[std::size_t(k)] * p[0] + m[std::size_t(4 + k)] * p[1] + m[std::size_t(8 + k)] * p[2] + m[std::size_t(12 + k)];
   return r;
 }
 std::array<double, 16> multiply(const std::array<double, 16>& a, const std::array<double, 16>& b) {
   std::array<double, 16> c{};
   for (int col = 0; col < 4; ++col)
     for (int row = 0; row < 4; ++row)
-      for (int k = 0; k < 4; ++k) c[std::size_t(col * 4 + row)] += a[std::size_t(k * 4 + row)] * b[std::size_t(col * 4 + k)];
+      for (int k = 0; k < 4; ++k)
+        c[std::size_t(col * 4 + row)] += a[std::size_t(k * 4 + row)] * b[std::size_t(col * 4 + k)];
   return c;
 }
 
@@ -39,10 +42,12 @@ exporters::Node box(const std::string& name, float side) {
   exporters::Node n;
   n.name = name;
   const float h = side / 2;
-  const float v[8][3] = {{-h, 0, -h}, {h, 0, -h}, {h, 0, h}, {-h, 0, h}, {-h, side, -h}, {h, side, -h}, {h, side, h}, {-h, side, h}};
+  const float v[8][3] = {{-h, 0, -h},    {h, 0, -h},    {h, 0, h},    {-h, 0, h},
+                         {-h, side, -h}, {h, side, -h}, {h, side, h}, {-h, side, h}};
   for (const auto& p : v) n.mesh.positions.insert(n.mesh.positions.end(), p, p + 3);
   // Counter-clockwise from outside (glTF is right-handed, Y up).
-  n.mesh.indices = {0, 1, 2, 0, 2, 3, 4, 6, 5, 4, 7, 6, 0, 4, 5, 0, 5, 1, 1, 5, 6, 1, 6, 2, 2, 6, 7, 2, 7, 3, 3, 7, 4, 3, 4, 0};
+  n.mesh.indices = {0, 1, 2, 0, 2, 3, 4, 6, 5, 4, 7, 6, 0, 4, 5, 0, 5, 1,
+                    1, 5, 6, 1, 6, 2, 2, 6, 7, 2, 7, 3, 3, 7, 4, 3, 4, 0};
   return n;
 }
 
@@ -63,7 +68,8 @@ std::string world(const std::string& scatter) {
     "blend": {"width": 60},
     "export": {"meshes": {"tile_quads": 63, "lods": [0.1, 0.8]}},
     "roads": [{"name": "lane", "points": [[10, 40], [120, 90], [240, 60]], "width": 5, "max_grade": 0.2}],
-    "scatter": )" + scatter + "}";
+    "scatter": )" +
+         scatter + "}";
 }
 
 const char* kSpecies = R"({"write_rejected": true, "species": [
@@ -92,7 +98,8 @@ std::vector<Row> read_csv(const fs::path& path) {
     for (std::string c; std::getline(s, c, ',');) f.push_back(c);
     EXPECT_EQ(f.size(), 15u) << line;
     if (f.size() != 15) continue;
-    rows.push_back({f[0], {std::stod(f[2]) / 100.0, -std::stod(f[3]) / 100.0, std::stod(f[4]) / 100.0}});  // UE cm -> world m
+    rows.push_back(
+        {f[0], {std::stod(f[2]) / 100.0, -std::stod(f[3]) / 100.0, std::stod(f[4]) / 100.0}});  // UE cm -> world m
   }
   return rows;
 }
@@ -109,10 +116,13 @@ void add_file(const fs::path& file, Soup& s, bool instanced) {
     ASSERT_TRUE(prim.defects.empty()) << prim.defects.front();
     const std::size_t n = instanced && prim.instances ? prim.instances->count() : 1;
     for (std::size_t k = 0; k < n; ++k, ++owner) {
-      const auto m = instanced && prim.instances ? multiply(prim.to_world, exporters::instance_matrix(*prim.instances, k)) : prim.to_world;
+      const auto m = instanced && prim.instances
+                         ? multiply(prim.to_world, exporters::instance_matrix(*prim.instances, k))
+                         : prim.to_world;
       const auto base = std::uint32_t(s.p.size());
       for (std::size_t v = 0; v < prim.data.vertex_count(); ++v)
-        s.p.push_back(exporters::from_gltf(apply(m, {prim.data.positions[3 * v], prim.data.positions[3 * v + 1], prim.data.positions[3 * v + 2]})));
+        s.p.push_back(exporters::from_gltf(
+            apply(m, {prim.data.positions[3 * v], prim.data.positions[3 * v + 1], prim.data.positions[3 * v + 2]})));
       for (std::size_t i = 0; i + 2 < prim.data.indices.size(); i += 3) {
         s.t.push_back({base + prim.data.indices[i], base + prim.data.indices[i + 1], base + prim.data.indices[i + 2]});
         s.owner.push_back(owner);
@@ -129,7 +139,8 @@ struct Ground {
     for (std::size_t k = 0; k < soup.t.size(); ++k) {
       double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
       for (const auto v : soup.t[k])
-        for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], soup.p[v][std::size_t(a)]), hi[a] = std::max(hi[a], soup.p[v][std::size_t(a)]);
+        for (int a = 0; a < 2; ++a)
+          lo[a] = std::min(lo[a], soup.p[v][std::size_t(a)]), hi[a] = std::max(hi[a], soup.p[v][std::size_t(a)]);
       for (int j = int(std::floor(lo[1] / 4)); j <= int(std::floor(hi[1] / 4)); ++j)
         for (int i = int(std::floor(lo[0] / 4)); i <= int(std::floor(hi[0] / 4)); ++i) cells[{i, j}].push_back(k);
     }
@@ -146,7 +157,8 @@ struct Ground {
       const double v = ((b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0])) / d;
       if (u < -1e-9 || v < -1e-9 || u + v > 1 + 1e-9) continue;
       const double z = a[2] + u * (b[2] - a[2]) + v * (c[2] - a[2]);
-      V3 n{(b[1] - a[1]) * (c[2] - a[2]) - (b[2] - a[2]) * (c[1] - a[1]), (b[2] - a[2]) * (c[0] - a[0]) - (b[0] - a[0]) * (c[2] - a[2]), d};
+      V3 n{(b[1] - a[1]) * (c[2] - a[2]) - (b[2] - a[2]) * (c[1] - a[1]),
+           (b[2] - a[2]) * (c[0] - a[0]) - (b[0] - a[0]) * (c[2] - a[2]), d};
       const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
       for (auto& q : n) q /= (d < 0 ? -len : len);
       if (!best || z > best->first) best = {{z, n}};
@@ -188,8 +200,11 @@ Ground unreal_landscape(const fs::path& pack, const json& manifest) {
   Ground g;
   for (int Y = 0; Y < image.height; ++Y)
     for (int X = 0; X < image.width; ++X) {
-      const double z_cm = loc[2] + (double(image.values[std::size_t(Y) * std::size_t(image.width) + std::size_t(X)]) - 32768.0) * scale[2] / 128.0;
-      g.soup.p.push_back({(loc[0] + X * scale[0]) / 100.0, -(loc[1] + Y * scale[1]) / 100.0, z_cm / 100.0});  // UE cm -> world m
+      const double z_cm =
+          loc[2] + (double(image.values[std::size_t(Y) * std::size_t(image.width) + std::size_t(X)]) - 32768.0) *
+                       scale[2] / 128.0;
+      g.soup.p.push_back(
+          {(loc[0] + X * scale[0]) / 100.0, -(loc[1] + Y * scale[1]) / 100.0, z_cm / 100.0});  // UE cm -> world m
     }
   const auto at = [&](int X, int Y) { return std::uint32_t(Y * image.width + X); };
   for (int Y = 0; Y + 1 < image.height; ++Y)
@@ -207,25 +222,29 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
   wstest::write_file(dir / "w.json", world(kSpecies));
   const auto a = wstest::run("build " + (dir / "w.json").string() + " -q --threads 1 -o " + (dir / "a").string());
   ASSERT_EQ(a.status, 0) << a.output;
-  const auto b = wstest::run("build " + (dir / "w.json").string() + " -q --threads 2 --tile-size 50 -o " + (dir / "b").string());
+  const auto b =
+      wstest::run("build " + (dir / "w.json").string() + " -q --threads 2 --tile-size 50 -o " + (dir / "b").string());
   ASSERT_EQ(b.status, 0) << b.output;
-  for (const char* f : {"scatter/instances.csv", "scatter/instances_datatable.csv", "scatter/instances.json", "scatter/instances.glb",
-                        "scatter/rejected.csv", "preview/preview.png", "preview/rejected.png"})
+  for (const char* f : {"scatter/instances.csv", "scatter/instances_datatable.csv", "scatter/instances.json",
+                        "scatter/instances.glb", "scatter/rejected.csv", "preview/preview.png", "preview/rejected.png"})
     EXPECT_EQ(wstest::read_file(dir / "a" / f), wstest::read_file(dir / "b" / f)) << f;
   // Draco is a container choice: the same world without it, the same tables, the same triangles.
   const auto c = wstest::run("build " + (dir / "w.json").string() + " -q --no-draco -o " + (dir / "c").string());
   ASSERT_EQ(c.status, 0) << c.output;
-  for (const char* f : {"scatter/instances.csv", "scatter/instances_datatable.csv", "scatter/instances.json", "scatter/rejected.csv"})
+  for (const char* f :
+       {"scatter/instances.csv", "scatter/instances_datatable.csv", "scatter/instances.json", "scatter/rejected.csv"})
     EXPECT_EQ(wstest::read_file(dir / "a" / f), wstest::read_file(dir / "c" / f)) << f;
   {
-    const json ma = json::parse(wstest::read_file(dir / "a/manifest.json")), mc = json::parse(wstest::read_file(dir / "c/manifest.json"));
+    const json ma = json::parse(wstest::read_file(dir / "a/manifest.json")),
+               mc = json::parse(wstest::read_file(dir / "c/manifest.json"));
     ASSERT_EQ(ma["meshes"]["terrain"].size(), mc["meshes"]["terrain"].size());
     for (std::size_t k = 0; k < ma["meshes"]["terrain"].size(); ++k) {
       EXPECT_EQ(ma["meshes"]["terrain"][k]["triangles"], mc["meshes"]["terrain"][k]["triangles"]) << k;
       EXPECT_EQ(ma["meshes"]["terrain"][k]["max_error_m"], mc["meshes"]["terrain"][k]["max_error_m"]) << k;
     }
     for (const char* f : {"meshes/terrain_lod0.glb", "meshes/roads.glb", "scatter/instances.glb"}) {
-      const auto pa = exporters::read_gltf_file((dir / "a" / f).string()), pc = exporters::read_gltf_file((dir / "c" / f).string());
+      const auto pa = exporters::read_gltf_file((dir / "a" / f).string()),
+                 pc = exporters::read_gltf_file((dir / "c" / f).string());
       ASSERT_EQ(pa.size(), pc.size()) << f;
       for (std::size_t k = 0; k < pa.size(); ++k) {
         EXPECT_EQ(pa[k].data.positions, pc[k].data.positions) << f;
@@ -245,7 +264,9 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
     EXPECT_GT(s["placed"].get<std::size_t>(), 100u) << s["name"];
     for (const auto& [reason, n] : s["rejected"].items()) rejected += n.get<std::size_t>();
   }
-  EXPECT_GT(m["scatter"]["species"][0]["rejected"]["priority"].get<int>() + m["scatter"]["species"][2]["rejected"]["priority"].get<int>(), 0);
+  EXPECT_GT(m["scatter"]["species"][0]["rejected"]["priority"].get<int>() +
+                m["scatter"]["species"][2]["rejected"]["priority"].get<int>(),
+            0);
   const std::string rej = wstest::read_file(dir / "a/scatter/rejected.csv");
   EXPECT_EQ(std::size_t(std::count(rej.begin(), rej.end(), '\n')), rejected + 1);
 
@@ -307,13 +328,15 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
   all.p.insert(all.p.end(), roads.p.begin(), roads.p.end());
   for (const auto& t : roads.t) all.t.push_back({t[0] + rb, t[1] + rb, t[2] + rb}), all.owner.push_back(SIZE_MAX);
   std::size_t crossing = 0;
-  for (const auto& [p, q] : qa::self_intersections(all.p, all.t)) crossing += all.owner[p] != all.owner[q] && !(all.owner[p] == SIZE_MAX && all.owner[q] == SIZE_MAX);
+  for (const auto& [p, q] : qa::self_intersections(all.p, all.t))
+    crossing += all.owner[p] != all.owner[q] && !(all.owner[p] == SIZE_MAX && all.owner[q] == SIZE_MAX);
   EXPECT_EQ(crossing, 0u);
 
   // What glTF clients say.
   const auto v = wstest::node_tool("validate.mjs", (dir / "a/scatter/instances.glb").string());
   EXPECT_EQ(v.status, 0) << v.output;
-  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " + (dir / "a/scatter/instances.glb").string());
+  const auto t = wstest::shell(WORLDSMITH_SOURCE_DIR "/tools/node_modules/.bin/gltf-transform validate " +
+                               (dir / "a/scatter/instances.glb").string());
   EXPECT_EQ(t.status, 0) << t.output;
   fs::remove_all(dir);
 }
@@ -322,7 +345,8 @@ TEST(ScatterCli, InstancesSitOnTheShippedMeshesFollowTheRulesAndNeverIntersect) 
 TEST(ScatterCli, AnAssetFilesUeCollisionNodeCollidesAndIsNotDrawn) {
   const auto dir = wstest::scratch("scatter-ucx");
   write_cube(dir / "crate.glb", 3.0f);
-  wstest::write_file(dir / "w.json", world(R"({"species": [{"name": "crate", "asset": "crate.glb", "biotopes": ["downs", "rough"],
+  wstest::write_file(dir / "w.json",
+                     world(R"({"species": [{"name": "crate", "asset": "crate.glb", "biotopes": ["downs", "rough"],
       "density": 600, "spacing": 0.5, "yaw": [0, 0], "road_distance": [-1000, null], "seed": 5}]})"));
   const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
   ASSERT_EQ(r.status, 0) << r.output;
@@ -331,7 +355,8 @@ TEST(ScatterCli, AnAssetFilesUeCollisionNodeCollidesAndIsNotDrawn) {
   for (std::size_t a = 0; a < rows.size(); ++a)
     for (std::size_t b = a + 1; b < rows.size(); ++b)
       ASSERT_GE(std::max({std::abs(rows[a].p[0] - rows[b].p[0]), std::abs(rows[a].p[1] - rows[b].p[1]),
-                          std::abs(rows[a].p[2] - rows[b].p[2])}), 3.0 - 0.05);  // upright 3 m boxes do not overlap
+                          std::abs(rows[a].p[2] - rows[b].p[2])}),
+                3.0 - 0.05);  // upright 3 m boxes do not overlap
   const auto prims = exporters::read_gltf_file((dir / "out/scatter/instances.glb").string());
   ASSERT_EQ(prims.size(), 1u);
   EXPECT_EQ(prims[0].data.vertex_count(), 8u);  // the crate, not its collision box
@@ -348,9 +373,11 @@ TEST(ScatterCli, BadScatterInputIsRefusedByNameWithNoOutput) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {species(R"("asset": "missing.glb")"), "/scatter/species/0/asset"},
       {species(R"("asset": "junk.glb")"), "/scatter/species/0/asset"},
-      {R"({"species": [{"name": "s", "asset": "builtin:rock", "biotopes": ["downs"], "density": -1}]})", "/scatter/species/0/density"},
+      {R"({"species": [{"name": "s", "asset": "builtin:rock", "biotopes": ["downs"], "density": -1}]})",
+       "/scatter/species/0/density"},
       {species(R"("asset": "builtin:rock", "spacing": 0)"), "/scatter/species/0/spacing"},
-      {R"({"species": [{"name": "s", "asset": "builtin:rock", "biotopes": ["dwons"], "density": 1}]})", "/scatter/species/0/biotopes"},
+      {R"({"species": [{"name": "s", "asset": "builtin:rock", "biotopes": ["dwons"], "density": 1}]})",
+       "/scatter/species/0/biotopes"},
       {species(R"("asset": "builtin:rokc")"), "/scatter/species/0/asset"},
       {species(R"("asset": "crate.glb", "collision": "junk.glb")"), "/scatter/species/0/collision"},
       {species(R"("asset": "builtin:tree", "scale": [500, 1000])"), "each candidate would have about"},

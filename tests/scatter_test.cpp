@@ -69,7 +69,8 @@ struct World {
   std::unique_ptr<scatter::GroundScene> ground;
   explicit World(bool with_road = false) {
     if (with_road) road = road_strip(heights);
-    ground = std::make_unique<scatter::GroundScene>(terrain, road, std::array<double, 2>{heights.origin_x(), heights.origin_y()});
+    ground = std::make_unique<scatter::GroundScene>(terrain, road,
+                                                    std::array<double, 2>{heights.origin_x(), heights.origin_y()});
   }
   scatter::ScatterInput input() const {
     scatter::ScatterInput in;
@@ -92,15 +93,17 @@ scatter::SpeciesRules rocks(double density_per_m2, double spacing) {
 }
 
 // Every instance's collision mesh in world metres, tagged with its instance.
-void world_meshes(const scatter::ScatterInput& in, const std::vector<Instance>& inst, std::vector<std::array<double, 3>>& pos,
-                  std::vector<mesh::Triangle>& tris, std::vector<std::size_t>& owner) {
+void world_meshes(const scatter::ScatterInput& in, const std::vector<Instance>& inst,
+                  std::vector<std::array<double, 3>>& pos, std::vector<mesh::Triangle>& tris,
+                  std::vector<std::size_t>& owner) {
   for (std::size_t k = 0; k < inst.size(); ++k) {
     const auto& m = in.assets[std::size_t(in.species[std::size_t(inst[k].species)].asset)].collision;
     const auto base = std::uint32_t(pos.size());
     const auto& r = inst[k].rotation;
     for (const auto& p : m.positions) {
       const double x = p[0] * inst[k].scale, y = p[1] * inst[k].scale, z = p[2] * inst[k].scale;
-      pos.push_back({inst[k].position[0] + r[0] * x + r[3] * y + r[6] * z, inst[k].position[1] + r[1] * x + r[4] * y + r[7] * z,
+      pos.push_back({inst[k].position[0] + r[0] * x + r[3] * y + r[6] * z,
+                     inst[k].position[1] + r[1] * x + r[4] * y + r[7] * z,
                      inst[k].position[2] + r[2] * x + r[5] * y + r[8] * z});
     }
     for (const auto& t : m.triangles) tris.push_back({t[0] + base, t[1] + base, t[2] + base}), owner.push_back(k);
@@ -172,7 +175,8 @@ TEST(Scatter, SpacingSlopeAltitudeAndRoadRulesHoldForEveryInstance) {
     EXPECT_GT(yaw, 10.0 - 8.0);
     EXPECT_LT(yaw, 80.0 + 8.0);
     for (std::size_t b = a + 1; b < res.instances.size(); ++b)
-      ASSERT_GE(std::hypot(i.position[0] - res.instances[b].position[0], i.position[1] - res.instances[b].position[1]), 2.5);
+      ASSERT_GE(std::hypot(i.position[0] - res.instances[b].position[0], i.position[1] - res.instances[b].position[1]),
+                2.5);
   }
 }
 
@@ -216,7 +220,8 @@ TEST(Scatter, PriorityClaimsSpaceAndLowerSpeciesNeverMoveHigherOnes) {
   EXPECT_GT(both.stats[0].rejected[int(scatter::Reason::priority)], 0u);
   for (const auto& b : both.instances) {
     if (b.species != 0) continue;
-    for (const auto& t : trees_both) ASSERT_GE(std::hypot(b.position[0] - t.position[0], b.position[1] - t.position[1]), 3.0);
+    for (const auto& t : trees_both)
+      ASSERT_GE(std::hypot(b.position[0] - t.position[0], b.position[1] - t.position[1]), 3.0);
   }
   EXPECT_EQ(crossing_pairs(in, both.instances), 0u);
 
@@ -288,7 +293,8 @@ TEST(Scatter, NoCellGridShowsEvenAtSaturation) {
   const double g = std::sqrt(4.0 / 2.0);
   std::array<std::size_t, 10> bx{}, by{};
   for (const auto& i : res.instances) {
-    const double fx = std::fmod((i.position[0] - w.heights.origin_x()) / g, 1.0), fy = std::fmod((i.position[1] - w.heights.origin_y()) / g, 1.0);
+    const double fx = std::fmod((i.position[0] - w.heights.origin_x()) / g, 1.0),
+                 fy = std::fmod((i.position[1] - w.heights.origin_y()) / g, 1.0);
     ++bx[std::min<std::size_t>(9, std::size_t(fx * 10))];
     ++by[std::min<std::size_t>(9, std::size_t(fy * 10))];
   }
@@ -305,7 +311,8 @@ namespace {
 
 // Parity of a ray's crossings with the triangles (Moller-Trumbore, double), written here
 // without Embree: is p inside the closed mesh?
-bool inside_mesh(const std::vector<std::array<double, 3>>& v, const std::vector<mesh::Triangle>& tris, const std::array<double, 3>& p) {
+bool inside_mesh(const std::vector<std::array<double, 3>>& v, const std::vector<mesh::Triangle>& tris,
+                 const std::array<double, 3>& p) {
   const double d[3] = {0.5773, 0.6123, 0.5401};
   int n = 0;
   for (const auto& t : tris) {
@@ -350,7 +357,8 @@ TEST(Scatter, NothingHidesWhollyInsideAClosedAsset) {
     const auto& first = in.assets[1].collision.positions.front();
     const auto& r = s.rotation;
     const double x = first[0] * s.scale, y = first[1] * s.scale, z = first[2] * s.scale;
-    const std::array<double, 3> p{s.position[0] + r[0] * x + r[3] * y + r[6] * z, s.position[1] + r[1] * x + r[4] * y + r[7] * z,
+    const std::array<double, 3> p{s.position[0] + r[0] * x + r[3] * y + r[6] * z,
+                                  s.position[1] + r[1] * x + r[4] * y + r[7] * z,
                                   s.position[2] + r[2] * x + r[5] * y + r[8] * z};
     hidden += inside_mesh(pos, tris, p);
   }

@@ -85,17 +85,20 @@ TEST(Spline, SamplesAreEvenlySpacedAlongTheArc) {
   EXPECT_NEAR(samples.back().distance, c.length(), 1e-9);
   for (std::size_t k = 1; k + 1 < samples.size(); ++k) {
     EXPECT_NEAR(samples[k].distance - samples[k - 1].distance, 2.0, 1e-9);
-    const double chord = std::hypot(samples[k].position[0] - samples[k - 1].position[0], samples[k].position[1] - samples[k - 1].position[1]);
+    const double chord = std::hypot(samples[k].position[0] - samples[k - 1].position[0],
+                                    samples[k].position[1] - samples[k - 1].position[1]);
     EXPECT_LE(chord, 2.0 + 1e-6);
     EXPECT_GT(chord, 1.99);
     EXPECT_NEAR(std::hypot(samples[k].tangent[0], samples[k].tangent[1]), 1.0, 1e-9);
-    EXPECT_NEAR(samples[k].tangent[0] * samples[k].normal[0] + samples[k].tangent[1] * samples[k].normal[1], 0.0, 1e-12);
+    EXPECT_NEAR(samples[k].tangent[0] * samples[k].normal[0] + samples[k].tangent[1] * samples[k].normal[1], 0.0,
+                1e-12);
   }
 }
 
 TEST(Spline, CurvatureOfACircleIsOneOverItsRadius) {
   std::vector<Vec2> p;
-  for (int k = 0; k <= 36; ++k) p.push_back({100 * std::cos(k * M_PI / 36), 100 * std::sin(k * M_PI / 36)});  // every 5 degrees
+  for (int k = 0; k <= 36; ++k)
+    p.push_back({100 * std::cos(k * M_PI / 36), 100 * std::sin(k * M_PI / 36)});  // every 5 degrees
   const CatmullRom c(p);
   for (double s : {0.3, 0.5, 0.7}) {
     const auto q = c.at_distance(s * c.length());
@@ -124,7 +127,8 @@ TEST(RoadProfile, NeverSteeperThanTheGradeAndCloseToGentleGround) {
   ASSERT_EQ(z.size(), bumpy.size());
   for (std::size_t k = 1; k < z.size(); ++k) EXPECT_LE(std::fabs(z[k] - z[k - 1]) / 2.0, 0.08 + 1e-12) << k;
   double ground_grade = 0.0;
-  for (std::size_t k = 1; k < bumpy.size(); ++k) ground_grade = std::max(ground_grade, std::fabs(bumpy[k] - bumpy[k - 1]) / 2.0);
+  for (std::size_t k = 1; k < bumpy.size(); ++k)
+    ground_grade = std::max(ground_grade, std::fabs(bumpy[k] - bumpy[k - 1]) / 2.0);
   EXPECT_GT(ground_grade, 0.5);  // the ground itself is far steeper
   const auto g = road_profile(gentle, 2.0, 0.08, 20.0);
   for (std::size_t k = 0; k < g.size(); ++k) EXPECT_NEAR(g[k], gentle[k], 1e-9);  // a plane stays a plane

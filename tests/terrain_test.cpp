@@ -49,7 +49,8 @@ TEST(Terrain, TiledBuildEqualsWholeBuildBitForBit) {
   for (int tile : {16, 37, 64, 100}) {
     for (int threads : {1, 2}) {
       tbb::global_control c(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-      EXPECT_TRUE(same_bits(ref, terrain::generate_terrain(pipeline::terrain_params(s), tile))) << "tile " << tile << " threads " << threads;
+      EXPECT_TRUE(same_bits(ref, terrain::generate_terrain(pipeline::terrain_params(s), tile)))
+          << "tile " << tile << " threads " << threads;
     }
   }
   // Reverse tile order, one thread: order never matters.
@@ -84,7 +85,8 @@ TEST(Terrain, SameSpecAtFinerSpacingGivesSameTerrain) {
   const terrain::Terrain a = whole(wstest::spec_from(coarse)), b = whole(wstest::spec_from(fine));
   double worst = 0.0;
   for (int j = 0; j < 253; ++j)
-    for (int i = 0; i < 253; ++i) worst = std::max(worst, double(std::fabs(a.heights.at(i, j) - b.heights.at(2 * i, 2 * j))));
+    for (int i = 0; i < 253; ++i)
+      worst = std::max(worst, double(std::fabs(a.heights.at(i, j) - b.heights.at(2 * i, 2 * j))));
   EXPECT_LT(worst, 1e-3);
 }
 
@@ -116,15 +118,18 @@ SlopeStats slope_stats(const Terrain& t, const std::vector<std::uint8_t>& band) 
       const double gx = (hf.at(i + 1, j) - hf.at(i - 1, j)) / (2 * hf.spacing());
       const double gy = (hf.at(i, j + 1) - hf.at(i, j - 1)) / (2 * hf.spacing());
       const double slope = std::hypot(gx, gy);
-      if (band[k]) band_slopes.push_back(slope);
+      if (band[k])
+        band_slopes.push_back(slope);
       else if (mountains[k] == 255 && inside(i - 1, j) && inside(i + 1, j) && inside(i, j - 1) && inside(i, j + 1))
         mountain_slopes.push_back(slope);
       for (auto [di, dj] : {std::pair{1, 0}, std::pair{0, 1}}) {
         const double step = std::fabs(hf.at(i + di, j + dj) - hf.at(i, j));
         const std::size_t k2 = std::size_t(j + dj) * std::size_t(w) + std::size_t(i + di);
         const bool same_side = mountains[k] == mountains[k2];
-        if (band[k] || band[k2]) s.max_step_band = std::max(s.max_step_band, step);
-        else if (inside(i, j) && inside(i + di, j + dj) && same_side) s.max_step_inside = std::max(s.max_step_inside, step);
+        if (band[k] || band[k2])
+          s.max_step_band = std::max(s.max_step_band, step);
+        else if (inside(i, j) && inside(i + di, j + dj) && same_side)
+          s.max_step_inside = std::max(s.max_step_inside, step);
       }
     }
   s.p99_band = p99(band_slopes);
@@ -149,8 +154,8 @@ TEST(Terrain, SmoothBlendMeetsTheSlopeAndStepRequirement) {
 
 TEST(Terrain, ThesisGaussianBlendFailsTheSameRequirement) {
   // Table 4.1 (b): 3x3 kernel, sigma 1, range 30, 20 passes.
-  const WorldSpec s =
-      wstest::spec_from(wstest::plains_beside_mountains(R"({"mode": "gaussian", "kernel": 3, "sigma": 1.0, "range": 30, "passes": 20})"));
+  const WorldSpec s = wstest::spec_from(
+      wstest::plains_beside_mountains(R"({"mode": "gaussian", "kernel": 3, "sigma": 1.0, "range": 30, "passes": 20})"));
   const terrain::Terrain t = whole(s);
   // The band is what the filter touched: within 30 samples of the border.
   const int w = t.heights.width(), h = t.heights.height();
@@ -160,7 +165,8 @@ TEST(Terrain, ThesisGaussianBlendFailsTheSameRequirement) {
       const auto m = t.layers[1][std::size_t(j) * std::size_t(w) + std::size_t(i)];
       for (int d = -30; d <= 30; ++d) {
         const int ii = std::clamp(i + d, 0, w - 1);
-        if (t.layers[1][std::size_t(j) * std::size_t(w) + std::size_t(ii)] != m) band[std::size_t(j) * std::size_t(w) + std::size_t(i)] = 1;
+        if (t.layers[1][std::size_t(j) * std::size_t(w) + std::size_t(ii)] != m)
+          band[std::size_t(j) * std::size_t(w) + std::size_t(i)] = 1;
       }
     }
   const SlopeStats st = slope_stats(t, band);

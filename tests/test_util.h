@@ -45,9 +45,14 @@ inline std::string glb_of(std::string json, std::string bin) {
 
 // A GLB's JSON chunk and its BIN chunk (empty when it has none).
 inline std::pair<nlohmann::json, std::string> glb_chunks(const std::string& glb) {
-  auto u32 = [&](std::size_t at) { std::uint32_t v; std::memcpy(&v, glb.data() + at, 4); return v; };
+  auto u32 = [&](std::size_t at) {
+    std::uint32_t v;
+    std::memcpy(&v, glb.data() + at, 4);
+    return v;
+  };
   const std::size_t json_len = u32(12), bin_at = 20 + json_len;
-  return {nlohmann::json::parse(glb.substr(20, json_len)), glb.size() > bin_at + 8 ? glb.substr(bin_at + 8, u32(bin_at)) : std::string()};
+  return {nlohmann::json::parse(glb.substr(20, json_len)),
+          glb.size() > bin_at + 8 ? glb.substr(bin_at + 8, u32(bin_at)) : std::string()};
 }
 
 // The thesis's plains (table 5.1) west of its mountains (table 5.2), 100 m per amplitude unit.
@@ -57,10 +62,12 @@ inline std::string plains_beside_mountains(const std::string& blend, int size = 
       {"name": "plains", "height_scale": 100, "noise": {"seed": 0, "octaves": 3, "amplitude": 0.25, "persistence": 0.5, "frequency": 0.015, "lacunarity": 1.0}},
       {"name": "mountains", "height_scale": 100, "noise": {"seed": 0, "octaves": 12, "amplitude": 7.0, "persistence": 0.5, "frequency": 0.0015, "lacunarity": 2.0, "modifier": "turbulence"}}
     ],
-    "layout": {"type": "manual_voronoi", "sites": [{"x": )" + std::to_string(size / 5) + R"(, "y": )" + std::to_string(size / 2) +
-         R"(, "biotope": "plains"}, {"x": )" + std::to_string(4 * size / 5) + R"(, "y": )" + std::to_string(size / 2) +
+    "layout": {"type": "manual_voronoi", "sites": [{"x": )" +
+         std::to_string(size / 5) + R"(, "y": )" + std::to_string(size / 2) + R"(, "biotope": "plains"}, {"x": )" +
+         std::to_string(4 * size / 5) + R"(, "y": )" + std::to_string(size / 2) +
          R"(, "biotope": "mountains"}]},
-    "blend": )" + blend + "}";
+    "blend": )" +
+         blend + "}";
 }
 
 struct RunResult {

@@ -14,7 +14,6 @@ using mesh::Heightfield;
 using wstest::brute_force_error;
 using wstest::fbm_field;
 
-
 TEST(Tin, ProfileSimplificationKeepsEveryPointWithinTheBound) {
   std::vector<float> h;
   for (int k = 0; k < 500; ++k) h.push_back(float(20.0 * std::sin(k * 0.05) + 3.0 * std::sin(k * 0.7)));
@@ -25,7 +24,8 @@ TEST(Tin, ProfileSimplificationKeepsEveryPointWithinTheBound) {
     for (std::size_t s = 1; s < kept.size(); ++s)
       for (int k = kept[s - 1] + 1; k < kept[s]; ++k) {
         const double t = double(k - kept[s - 1]) / double(kept[s] - kept[s - 1]);
-        EXPECT_LE(std::fabs(h[std::size_t(k)] - (h[std::size_t(kept[s - 1])] * (1 - t) + h[std::size_t(kept[s])] * t)), e + 1e-9);
+        EXPECT_LE(std::fabs(h[std::size_t(k)] - (h[std::size_t(kept[s - 1])] * (1 - t) + h[std::size_t(kept[s])] * t)),
+                  e + 1e-9);
       }
     if (e == 100.0) {
       EXPECT_EQ(kept.size(), 2u);

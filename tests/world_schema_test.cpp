@@ -73,7 +73,10 @@ TEST(WorldSchema, SpecsTheParserRefusesTheSchemaRefusesToo) {
       {"/scatter/species/0/align", [](json& j) { j["scatter"]["species"][0]["align"] = 2; }},
       {"/scatter/species/0/spacing_other", [](json& j) { j["scatter"]["species"][0]["spacing_other"] = 1; }},
       {"/scatter/species/0", [](json& j) { j["scatter"]["species"][0]["count"] = 10; }},  // both density and count
-      {"/biotopes/0/climate", [](json& j) { j["layout"] = {{"type", "climate"}}; }},    // climate needs every biotope's
+      {"/biotopes/0/climate",
+       [](json& j) {
+         j["layout"] = {{"type", "climate"}};
+       }},  // climate needs every biotope's
   };
   std::vector<fs::path> files;
   for (std::size_t k = 0; k < changes.size(); ++k) {

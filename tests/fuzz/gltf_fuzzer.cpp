@@ -10,7 +10,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {
-    const auto prims = worldsmith::exporters::read_gltf(std::string_view(reinterpret_cast<const char*>(data), size), "fuzz.glb", "/nonexistent");
+    const auto prims = worldsmith::exporters::read_gltf(std::string_view(reinterpret_cast<const char*>(data), size),
+                                                        "fuzz.glb", "/nonexistent");
     std::size_t n = 0;
     for (const auto& p : prims) n += p.data.indices.size();
     (void)n;
