@@ -35,8 +35,9 @@ class RoadDistance {
 // Across each deck the terrain takes the road's surface (profile and cross
 // fall); over the shoulders it blends back into the ground with a smoothstep
 // whose reach is strength x shoulder (0 leaves a wall at the deck edge).
-// Each sample follows its nearest road. Throws InputError when two roads'
-// decks overlap (junctions are not built).
+// Each sample follows its nearest road; at a T junction or a crossing the
+// earlier road's deck is the junction. Throws InputError when two decks
+// overlap otherwise (side by side).
 RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads);
 
 // 8-bit road coverage per sample (sample order, row 0 = south), antialiased

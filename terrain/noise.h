@@ -40,7 +40,8 @@ void accumulate_octave(NoiseBasis basis, OctaveShape shape, const Octave& octave
 // accumulate_octave with frequency 1, amplitude 1, no offset and plain shape.
 float noise_at(NoiseBasis basis, std::uint32_t seed, float x, float y);
 
-// Counter-based 32-bit hash of (a, b, c): how every seed in the program is derived.
+// Counter-based 32-bit hash of (a, b, c): how noise octaves and lattices get
+// their seeds. Other random streams use mesh/seed.h.
 std::uint32_t hash3(std::uint32_t a, std::uint32_t b, std::uint32_t c);
 
 }  // namespace worldsmith::terrain
