@@ -38,7 +38,7 @@ spec-docs: build
 # The C++ sources as .clang-format lays them out (raw JSON strings in the tests stay as written).
 FORMAT_FILES = $(shell git ls-files '*.cpp' '*.h' | grep -v '^tests/data/')
 format: | deps
-	clang-format -i $(FORMAT_FILES)
+	@clang-format -i $(FORMAT_FILES)
 
 format-check: | deps
 	@clang-format --dry-run --Werror $(FORMAT_FILES) && echo "format: $(words $(FORMAT_FILES)) files as .clang-format lays them out"

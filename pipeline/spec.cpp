@@ -227,37 +227,80 @@ terrain::NoiseLayer default_noise(std::int64_t seed, int octaves, double amplitu
   return n;
 }
 
-void parse_meshes(Ctx& ctx, const json* j, const std::string& path, MeshesSpec& m) {
-  Obj o(ctx, j, path);
-  if (const json* lods = o.get("lods")) {
-    if (!lods->is_array() || lods->empty() || lods->size() > 8) {
-      ctx.expected(o.at("lods"),
-                   "an array of 1 to 8 LODs (errors in metres, or {\"max_error\": m} / {\"max_triangles\": n})", lods);
+// LOD0 first: each a maximum error, {"max_error": m} or {"max_triangles": n}.
+void read_lods(Obj& o, MeshesSpec& m) {
+  Ctx& ctx = o.ctx();
+  const json* lods = o.get("lods");
+  if (!lods) return;
+  if (!lods->is_array() || lods->empty() || lods->size() > 8)
+    return ctx.expected(o.at("lods"),
+                        "an array of 1 to 8 LODs (errors in metres, or {\"max_error\": m} / {\"max_triangles\": n})",
+                        lods);
+  for (std::size_t k = 0; k < lods->size(); ++k) {
+    const json& l = (*lods)[k];
+    const std::string lp = o.at("lods") + "/" + std::to_string(k);
+    MeshLodSpec lod;
+    if (l.is_number()) {
+      if (!std::isfinite(l.get<double>()) || l.get<double>() < 1e-4 || l.get<double>() > 1e5)
+        ctx.expected(lp, "a maximum error in metres in 0.0001..100000", &l);
+      else
+        lod.max_error = l.get<double>();
     } else {
-      for (std::size_t k = 0; k < lods->size(); ++k) {
-        const json& l = (*lods)[k];
-        const std::string lp = o.at("lods") + "/" + std::to_string(k);
-        MeshLodSpec lod;
-        if (l.is_number()) {
-          if (!std::isfinite(l.get<double>()) || l.get<double>() < 1e-4 || l.get<double>() > 1e5)
-            ctx.expected(lp, "a maximum error in metres in 0.0001..100000", &l);
-          else
-            lod.max_error = l.get<double>();
-        } else {
-          Obj lo(ctx, &l, lp);
-          if (lo.ok() && lo.has("max_error") == lo.has("max_triangles"))
-            ctx.error(lp, "expected exactly one of \"max_error\" (metres) and \"max_triangles\"");
-          if (lo.has("max_error")) lod.max_error = lo.number("max_error", 1.0, 1e-4, 1e5);
-          if (lo.has("max_triangles")) lod.max_triangles = lo.integer("max_triangles", 2, 2, 2000000000);
-        }
-        m.lods.push_back(lod);
-      }
+      Obj lo(ctx, &l, lp);
+      if (lo.ok() && lo.has("max_error") == lo.has("max_triangles"))
+        ctx.error(lp, "expected exactly one of \"max_error\" (metres) and \"max_triangles\"");
+      if (lo.has("max_error")) lod.max_error = lo.number("max_error", 1.0, 1e-4, 1e5);
+      if (lo.has("max_triangles")) lod.max_triangles = lo.integer("max_triangles", 2, 2, 2000000000);
     }
+    m.lods.push_back(lod);
   }
-  if (o.has("tile_quads")) m.tile_quads = int(o.integer("tile_quads", 512, 1, 8192));
-  m.skirt_depth = o.number("skirt_depth", 0.0, 0.0, 1e4);
-  m.draco = o.boolean("draco", true);
 }
+
+}  // namespace
+
+const Section<MeshesSpec>& meshes_section() {
+  using namespace fields;
+  using M = MeshesSpec;
+  static const Section<M> section{
+      "meshes",
+      {
+          custom<M>(
+              "lods", false,
+              {"array of 1..8", "—", "4 levels from the relief",
+               "each a number (max error), `{\"max_error\": m}` or `{\"max_triangles\": n}`",
+               "LOD0 first. A number or `max_error` is the largest vertical distance, in metres, between the mesh a "
+               "consumer decodes and any heightfield sample; `max_triangles` is a budget, met by the smallest error "
+               "that "
+               "fits it. The default is `2^round(log2(relief / 1000))` m (at least 1 cm), then x4 per level: a world "
+               "of "
+               "500 m relief gets 0.5, 2, 8, 32 m."},
+              R"({"type": "array", "minItems": 1, "maxItems": 8, "items": {"oneOf": [
+                          {"type": "number", "minimum": 0.0001, "maximum": 100000},
+                          {"type": "object", "properties": {"max_error": {"type": "number", "minimum": 0.0001, "maximum": 100000}},
+                           "required": ["max_error"], "additionalProperties": false},
+                          {"type": "object", "properties": {"max_triangles": {"type": "integer", "minimum": 2, "maximum": 2000000000}},
+                           "required": ["max_triangles"], "additionalProperties": false}]}})",
+              [](Obj& o, M& m, WorldSpec&) { read_lods(o, m); }),
+          custom<M>("tile_quads", false,
+                    {"integer", "quads", "largest multiple of a UE component <= 512", "`1..8192`",
+                     "Mesh tile size. 2017 samples (components of 126 quads): 504, so 4 x 4 tiles."},
+                    R"({"type": "integer", "minimum": 1, "maximum": 8192})",
+                    [](Obj& o, M& m, WorldSpec&) {
+                      if (o.has("tile_quads")) m.tile_quads = int(o.integer("tile_quads", 512, 1, 8192));
+                    }),
+          number<M>(
+              "skirt_depth", [](M & m) -> auto& { return m.skirt_depth; }, 0.0, 0.0, 1e4, "m",
+              "A vertical skirt this deep below every tile border, to hide gaps where neighbours are drawn at "
+              "different LODs. 0 = none."),
+          boolean<M>(
+              "draco", [](M & m) -> auto& { return m.draco; }, true,
+              "KHR_draco_mesh_compression (required extension). `false`, or `worldsmith build --no-draco`, writes "
+              "plain accessors of exactly what Draco decodes: the same world, another container."),
+      }};
+  return section;
+}
+
+namespace {
 
 const std::vector<std::pair<std::string, RoadPlanner>> kPlanners = {
     {"manual", RoadPlanner::manual}, {"astar", RoadPlanner::astar}, {"thesis", RoadPlanner::thesis}};
@@ -1084,7 +1127,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         w.exports.preview_max_size = int(p.integer("max_size", 2048, 16, 2048));
       }
       if (const json* me = e.get("meshes")) {
-        parse_meshes(ctx, me, e.at("meshes"), w.exports.meshes);
+        if (Obj o(ctx, me, e.at("meshes")); o.ok()) meshes_section().read(o, w.exports.meshes, w);
         // A budget below two triangles per tile cannot be met: say so now, not halfway through the build.
         const auto layout = exporters::landscape_layout(w.width, w.height);
         const int quads = w.exports.meshes.tile_quads.value_or(

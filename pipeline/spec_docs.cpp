@@ -67,12 +67,15 @@ std::string section_doc_table(const Section<T>& s) {
 template ordered_json section_schema(const Section<SpeciesSpec>&);
 template std::string section_doc_table(const Section<SpeciesSpec>&);
 template ordered_json section_schema(const Section<RoadSpec>&);
+template ordered_json section_schema(const Section<MeshesSpec>&);
+template std::string section_doc_table(const Section<MeshesSpec>&);
 template std::string section_doc_table(const Section<RoadSpec>&);
 
 std::string generated_world_schema(const std::string& committed) {
   ordered_json schema = ordered_json::parse(committed);
   schema["$defs"][species_section().name] = section_schema(species_section());
   schema["$defs"][road_section().name] = section_schema(road_section());
+  schema["$defs"][meshes_section().name] = section_schema(meshes_section());
   return schema.dump(2) + "\n";
 }
 
@@ -89,6 +92,7 @@ std::string generated_world_spec_doc(const std::string& committed) {
   };
   replace(species_section().name, section_doc_table(species_section()));
   replace(road_section().name, section_doc_table(road_section()));
+  replace(meshes_section().name, section_doc_table(meshes_section()));
   return out;
 }
 

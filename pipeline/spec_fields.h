@@ -47,6 +47,7 @@ struct Section {
 // The sections the parser reads by table.
 const Section<SpeciesSpec>& species_section();
 const Section<RoadSpec>& road_section();
+const Section<MeshesSpec>& meshes_section();
 
 // The section's object schema ($defs entry) and its docs table (header included).
 template <class T>
