@@ -57,18 +57,6 @@ std::array<std::uint8_t, 3> parse_color(Obj& o, const std::string& key, std::arr
   return def;
 }
 
-terrain::Warp parse_warp(Ctx& ctx, const json* j, const std::string& path) {
-  Obj o(ctx, j, path);
-  terrain::Warp w;
-  w.amplitude = o.number("amplitude", 0.0, 0.0, 1e5, true);
-  w.frequency = o.number("frequency", 0.005, 1e-7, 10.0);
-  w.octaves = int(o.integer("octaves", 2, 1, 8));
-  w.persistence = o.number("persistence", 0.5, 0.0, 1.0);
-  w.lacunarity = o.number("lacunarity", 2.0, 0.1, 8.0);
-  w.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
-  return w;
-}
-
 const std::vector<std::pair<std::string, terrain::NoiseBasis>> kBases = {
     {"perlin", terrain::NoiseBasis::perlin},           {"value", terrain::NoiseBasis::value},
     {"simplex", terrain::NoiseBasis::simplex},         {"cellular", terrain::NoiseBasis::cellular_f1},
@@ -79,49 +67,142 @@ const std::vector<std::pair<std::string, terrain::OctaveShape>> kShapes = {
     {"ridged", terrain::OctaveShape::ridged},
     {"billow", terrain::OctaveShape::billow}};
 
-terrain::NoiseLayer parse_noise(Ctx& ctx, const json* j, const std::string& path) {
+terrain::Warp parse_warp(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
+  Obj o(ctx, j, path);
+  terrain::Warp warp;
+  warp_section().read(o, warp, w);
+  return warp;
+}
+
+terrain::NoiseLayer parse_noise(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
   Obj o(ctx, j, path);
   terrain::NoiseLayer n;
-  n.basis = o.choice("type", kBases, terrain::NoiseBasis::perlin);
-  n.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
-  n.octaves = int(o.integer("octaves", 1, 1, 24));
-  n.amplitude = o.number("amplitude", 1.0, -1e5, 1e5);
-  n.persistence = o.number("persistence", 0.5, 0.0, 4.0);
-  n.frequency = o.number("frequency", 0.01, 1e-7, 10.0);
-  n.lacunarity = o.number("lacunarity", 2.0, 0.01, 8.0);
-  n.offset = o.pair("offset", {0.0, 0.0}, -1e7, 1e7);
-  n.modifier = o.choice("modifier", kShapes, terrain::OctaveShape::plain);
-  if (o.has("cutoff")) n.cutoff = o.number("cutoff", 0.0, -1e6, 1e6);
-  if (o.has("inverted_cutoff")) n.inverted_cutoff = o.number("inverted_cutoff", 0.0, -1e6, 1e6);
-  if (n.cutoff && n.inverted_cutoff && *n.cutoff > *n.inverted_cutoff)
-    ctx.expected(o.at("inverted_cutoff"), "a number >= cutoff (" + fmt(*n.cutoff) + ")", o.get("inverted_cutoff"));
-  if (const json* w = o.get("domain_warp")) n.domain_warp = parse_warp(ctx, w, o.at("domain_warp"));
-  if (const json* ov = o.get("octave_overrides")) {
-    if (!ov->is_array())
-      ctx.expected(o.at("octave_overrides"), "an array of objects", ov);
-    else
-      for (std::size_t i = 0; i < ov->size(); ++i) {
-        Obj e(ctx, &(*ov)[i], o.at("octave_overrides") + "/" + std::to_string(i));
-        terrain::OctaveOverride x;
-        x.octave = int(e.integer("octave", 0, 0, std::max(0, n.octaves - 1), true));
-        if (e.has("amplitude")) x.amplitude = e.number("amplitude", 0.0, -1e5, 1e5);
-        if (e.has("frequency")) x.frequency = e.number("frequency", 0.01, 1e-7, 10.0);
-        n.octave_overrides.push_back(x);
-      }
-  }
+  noise_section().read(o, n, w);
   return n;
 }
 
-std::vector<terrain::NoiseLayer> parse_noise_stack(Ctx& ctx, const json* j, const std::string& path) {
+void read_octave_overrides(Obj& o, terrain::NoiseLayer& n) {
+  const json* ov = o.get("octave_overrides");
+  if (!ov) return;
+  if (!ov->is_array()) return o.ctx().expected(o.at("octave_overrides"), "an array of objects", ov);
+  for (std::size_t i = 0; i < ov->size(); ++i) {
+    Obj e(o.ctx(), &(*ov)[i], o.at("octave_overrides") + "/" + std::to_string(i));
+    terrain::OctaveOverride x;
+    x.octave = int(e.integer("octave", 0, 0, std::max(0, n.octaves - 1), true));
+    if (e.has("amplitude")) x.amplitude = e.number("amplitude", 0.0, -1e5, 1e5);
+    if (e.has("frequency")) x.frequency = e.number("frequency", 0.01, 1e-7, 10.0);
+    n.octave_overrides.push_back(x);
+  }
+}
+
+}  // namespace
+
+const Section<terrain::Warp>& warp_section() {
+  using namespace fields;
+  using W = terrain::Warp;
+  const auto m = [](auto member) {
+    return [member](W & w) -> auto& { return w.*member; };
+  };
+  static const Section<W> section{
+      "warp",
+      {
+          number<W>("amplitude", m(&W::amplitude), 0.0, 0.0, 1e5, "metres",
+                    "Displacement amplitude of the first octave.", true),
+          number<W>("frequency", m(&W::frequency), 0.005, 1e-7, 10.0, "cycles per metre",
+                    "Frequency of the first octave."),
+          integer<W>("octaves", m(&W::octaves), 2, 1, 8, "—", "Number of octaves."),
+          number<W>("persistence", m(&W::persistence), 0.5, 0.0, 1.0, "—",
+                    "Amplitude factor per octave (note: a narrower range than a noise layer's)."),
+          number<W>("lacunarity", m(&W::lacunarity), 2.0, 0.1, 8.0, "—",
+                    "Frequency factor per octave (note: a narrower range than a noise layer's)."),
+          integer<W>("seed", m(&W::seed), 0, INT64_MIN, INT64_MAX, "—", "Seed of the two warp fields."),
+      }};
+  return section;
+}
+
+const Section<terrain::NoiseLayer>& noise_section() {
+  using namespace fields;
+  using N = terrain::NoiseLayer;
+  const auto m = [](auto member) {
+    return [member](N & n) -> auto& { return n.*member; };
+  };
+  static const Section<N> section{
+      "noise",
+      {
+          choice<N>("type", m(&N::basis), kBases, terrain::NoiseBasis::perlin,
+                    "Noise basis (below). `\"cellular\"` is the same as `\"cellular_f1\"`."),
+          integer<N>("seed", m(&N::seed), 0, INT64_MIN, INT64_MAX, "—",
+                     "Seed of the layer; each octave derives its own seed from it and its index."),
+          integer<N>("octaves", m(&N::octaves), 1, 1, 24, "—", "Number of octaves summed."),
+          number<N>("amplitude", m(&N::amplitude), 1.0, -1e5, 1e5, "noise units (metres at `height_scale` 1)",
+                    "Amplitude of the first octave."),
+          number<N>("persistence", m(&N::persistence), 0.5, 0.0, 4.0, "—",
+                    "Amplitude factor from one octave to the next."),
+          number<N>("frequency", m(&N::frequency), 0.01, 1e-7, 10.0, "cycles per metre",
+                    "Frequency of the first octave."),
+          number<N>(
+              "lacunarity", m(&N::lacunarity), 2.0, 0.01, 8.0, "—",
+              "Frequency factor from one octave to the next. With 1.0 all octaves share one frequency and differ only "
+              "by seed."),
+          custom<N>("offset", false,
+                    {"`[x, y]` numbers", "metres", "`[0, 0]`", "each `-1e7..1e7`",
+                     "Added to the sampling position, to move the pattern."},
+                    R"({"type": "array", "prefixItems": [{"type": "number", "minimum": -10000000, "maximum": 10000000},
+                          {"type": "number", "minimum": -10000000, "maximum": 10000000}],
+                        "minItems": 2, "maxItems": 2, "items": false, "default": [0, 0]})",
+                    [](Obj& o, N& n, WorldSpec&) {
+                      n.offset = o.pair("offset", {0.0, 0.0}, -1e7, 1e7);
+                    }),
+          choice<N>(
+              "modifier", m(&N::modifier), kShapes, terrain::OctaveShape::plain,
+              "Shape applied to each octave's value n in [-1, 1] before it is summed: none n, turbulence \\|n\\|, "
+              "billow 2\\|n\\| - 1, ridged (1 - \\|n\\|)²."),
+          custom<N>("cutoff", false,
+                    {"number", "noise units", "—", "`-1e6..1e6`",
+                     "After the octaves are summed, values below this become this: a flat floor."},
+                    R"({"type": "number", "minimum": -1000000, "maximum": 1000000})",
+                    [](Obj& o, N& n, WorldSpec&) {
+                      if (o.has("cutoff")) n.cutoff = o.number("cutoff", 0.0, -1e6, 1e6);
+                    }),
+          custom<N>("inverted_cutoff", false,
+                    {"number", "noise units", "—", "`-1e6..1e6`, and `>= cutoff` when both are given",
+                     "Values above this become this: a flat top."},
+                    R"({"type": "number", "minimum": -1000000, "maximum": 1000000})",
+                    [](Obj& o, N& n, WorldSpec&) {
+                      if (o.has("inverted_cutoff")) n.inverted_cutoff = o.number("inverted_cutoff", 0.0, -1e6, 1e6);
+                      if (n.cutoff && n.inverted_cutoff && *n.cutoff > *n.inverted_cutoff)
+                        o.ctx().expected(o.at("inverted_cutoff"), "a number >= cutoff (" + fmt(*n.cutoff) + ")",
+                                         o.get("inverted_cutoff"));
+                    }),
+          custom<N>("domain_warp", false,
+                    {"[warp](#warps-domain_warp-and-border_warp) object", "—", "—", "—",
+                     "Displaces the sampling position before the fBm (after `offset`)."},
+                    R"({"$ref": "#/$defs/warp"})",
+                    [](Obj& o, N& n, WorldSpec& w) {
+                      if (const json* j = o.get("domain_warp"))
+                        n.domain_warp = parse_warp(o.ctx(), j, o.at("domain_warp"), w);
+                    }),
+          custom<N>("octave_overrides", false,
+                    {"array of [override](#octave_overrides) objects", "—", "`[]`", "—",
+                     "Per-octave amplitude/frequency replacements."},
+                    R"({"type": "array", "items": {"$ref": "#/$defs/octave_override"}})",
+                    [](Obj& o, N& n, WorldSpec&) { read_octave_overrides(o, n); }),
+      }};
+  return section;
+}
+
+namespace {
+
+std::vector<terrain::NoiseLayer> parse_noise_stack(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
   std::vector<terrain::NoiseLayer> stack;
   if (!j) {
     ctx.expected(path, "a noise object or an array of them", nullptr);
   } else if (j->is_array()) {
     if (j->empty()) ctx.expected(path, "at least one noise layer", j);
     for (std::size_t i = 0; i < j->size(); ++i)
-      stack.push_back(parse_noise(ctx, &(*j)[i], path + "/" + std::to_string(i)));
+      stack.push_back(parse_noise(ctx, &(*j)[i], path + "/" + std::to_string(i), w));
   } else {
-    stack.push_back(parse_noise(ctx, j, path));
+    stack.push_back(parse_noise(ctx, j, path, w));
   }
   return stack;
 }
@@ -545,7 +626,7 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
     if (l.kind == terrain::LayoutKind::mask || l.kind == terrain::LayoutKind::climate)
       ctx.error(o.at("border_warp"), "applies to random_voronoi, manual_voronoi and tile_grid layouts only");
     else
-      l.border_warp = parse_warp(ctx, bw, o.at("border_warp"));
+      l.border_warp = parse_warp(ctx, bw, o.at("border_warp"), w);
   }
   const double x1 = w.origin[0] + (w.width - 1) * w.spacing, y1 = w.origin[1] + (w.height - 1) * w.spacing;
   switch (l.kind) {
@@ -634,11 +715,11 @@ void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w
       c.temperature_span_c = o.number("temperature_span_c", 40.0, 0.1, 200.0);
       c.blend_width = o.number("blend_width", 0.08, 0.0, 10.0);
       if (const json* a = o.get("altitude"))
-        c.altitude = parse_noise(ctx, a, o.at("altitude"));
+        c.altitude = parse_noise(ctx, a, o.at("altitude"), w);
       else
         c.altitude = default_noise(11, 4, 400.0, 0.0008);
       if (const json* m = o.get("moisture"))
-        c.moisture = parse_noise(ctx, m, o.at("moisture"));
+        c.moisture = parse_noise(ctx, m, o.at("moisture"), w);
       else
         c.moisture = default_noise(12, 3, 1.0, 0.0012);
       for (std::size_t i = 0; i < w.biotopes.size(); ++i)
@@ -833,9 +914,9 @@ const Section<SpeciesSpec>& species_section() {
                      "Varies the density: the factor is `clamp(0.5 + noise(x, y), 0, 1)`, so an amplitude of about 0.5 "
                      "gives patches from bare to full."},
                     R"({"$ref": "#/$defs/noise"})",
-                    [](Obj& e, S& x, WorldSpec&) {
+                    [](Obj& e, S& x, WorldSpec& w) {
                       if (const json* n = e.get("density_noise"))
-                        x.density_noise = parse_noise(e.ctx(), n, e.at("density_noise"));
+                        x.density_noise = parse_noise(e.ctx(), n, e.at("density_noise"), w);
                     }),
           custom<S>(
               "density_mask", false,
@@ -1055,7 +1136,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
                                 std::vector<std::pair<std::string, terrain::BaseMode>>{
                                     {"add", terrain::BaseMode::add}, {"replace", terrain::BaseMode::replace}},
                                 terrain::BaseMode::add);
-        bt.noise = parse_noise_stack(ctx, b.get("noise"), b.at("noise"));
+        bt.noise = parse_noise_stack(ctx, b.get("noise"), b.at("noise"), w);
         if (const json* c = b.get("climate")) {
           Obj co(ctx, c, b.at("climate"));
           bt.climate = terrain::ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true),

@@ -14,7 +14,7 @@ namespace fields {
 // 10000 as 10000, 1000000 as 1e6 (how the docs write big round bounds), others as the spec would.
 std::string doc_number(double v) {
   const double a = std::fabs(v);
-  if (a >= 1e5 && a < 1e300) {
+  if ((a >= 1e5 && a < 1e300) || (a > 0 && a < 1e-4)) {
     const double e = std::round(std::log10(a));
     if (std::pow(10.0, e) == a) return (v < 0 ? "-1e" : "1e") + std::to_string(int(e));
   }
@@ -30,8 +30,10 @@ ordered_json json_number(double v) {
 
 namespace {
 
-std::string without_backticks(std::string s) {
+// A docs meaning as plain text: no code marks, no Markdown table escapes.
+std::string plain_text(std::string s) {
   std::erase(s, '`');
+  for (std::size_t k = s.find("\\|"); k != std::string::npos; k = s.find("\\|", k)) s.erase(k, 1);
   return s;
 }
 
@@ -48,7 +50,7 @@ ordered_json section_schema(const Section<T>& s) {
   ordered_json properties = ordered_json::object();
   for (const auto& f : s.fields) {
     ordered_json p = f.schema;
-    p["description"] = without_backticks(f.doc.meaning);
+    p["description"] = plain_text(f.doc.meaning);
     properties[f.key] = p;
   }
   out["properties"] = properties;
@@ -68,6 +70,10 @@ template ordered_json section_schema(const Section<SpeciesSpec>&);
 template std::string section_doc_table(const Section<SpeciesSpec>&);
 template ordered_json section_schema(const Section<RoadSpec>&);
 template ordered_json section_schema(const Section<MeshesSpec>&);
+template ordered_json section_schema(const Section<terrain::Warp>&);
+template std::string section_doc_table(const Section<terrain::Warp>&);
+template ordered_json section_schema(const Section<terrain::NoiseLayer>&);
+template std::string section_doc_table(const Section<terrain::NoiseLayer>&);
 template std::string section_doc_table(const Section<MeshesSpec>&);
 template std::string section_doc_table(const Section<RoadSpec>&);
 
@@ -76,6 +82,8 @@ std::string generated_world_schema(const std::string& committed) {
   schema["$defs"][species_section().name] = section_schema(species_section());
   schema["$defs"][road_section().name] = section_schema(road_section());
   schema["$defs"][meshes_section().name] = section_schema(meshes_section());
+  schema["$defs"][warp_section().name] = section_schema(warp_section());
+  schema["$defs"][noise_section().name] = section_schema(noise_section());
   return schema.dump(2) + "\n";
 }
 
@@ -93,6 +101,8 @@ std::string generated_world_spec_doc(const std::string& committed) {
   replace(species_section().name, section_doc_table(species_section()));
   replace(road_section().name, section_doc_table(road_section()));
   replace(meshes_section().name, section_doc_table(meshes_section()));
+  replace(warp_section().name, section_doc_table(warp_section()));
+  replace(noise_section().name, section_doc_table(noise_section()));
   return out;
 }
 

@@ -48,6 +48,8 @@ struct Section {
 const Section<SpeciesSpec>& species_section();
 const Section<RoadSpec>& road_section();
 const Section<MeshesSpec>& meshes_section();
+const Section<terrain::Warp>& warp_section();
+const Section<terrain::NoiseLayer>& noise_section();
 
 // The section's object schema ($defs entry) and its docs table (header included).
 template <class T>
@@ -69,14 +71,36 @@ std::string doc_number(double v);
 nlohmann::ordered_json json_number(double v);
 
 template <class T, class At>
-Field<T> number(std::string key, At at, double def, double lo, double hi, std::string unit, std::string meaning) {
-  nlohmann::ordered_json s = {
-      {"type", "number"}, {"minimum", json_number(lo)}, {"maximum", json_number(hi)}, {"default", json_number(def)}};
+Field<T> number(std::string key, At at, double def, double lo, double hi, std::string unit, std::string meaning,
+                bool required = false) {
+  nlohmann::ordered_json s = {{"type", "number"}, {"minimum", json_number(lo)}, {"maximum", json_number(hi)}};
+  if (!required) s["default"] = json_number(def);
+  return {key,
+          required,
+          {"number", unit, required ? "required" : "`" + doc_number(def) + "`",
+           "`" + doc_number(lo) + ".." + doc_number(hi) + "`", meaning},
+          s,
+          [key, at, def, lo, hi, required](spec_reader::Obj& o, T& x, WorldSpec&) {
+            at(x) = o.number(key, def, lo, hi, required);
+          }};
+}
+
+// One of `names` (a string), stored as its value.
+template <class T, class At, class E>
+Field<T> choice(std::string key, At at, const std::vector<std::pair<std::string, E>>& names, E def,
+                std::string meaning) {
+  nlohmann::ordered_json values = nlohmann::ordered_json::array();
+  std::string allowed, def_name;
+  for (const auto& [n, e] : names) {
+    values.push_back(n);
+    allowed += (allowed.empty() ? "`\"" : ", `\"") + n + "\"`";
+    if (e == def && def_name.empty()) def_name = n;
+  }
   return {key,
           false,
-          {"number", unit, "`" + doc_number(def) + "`", "`" + doc_number(lo) + ".." + doc_number(hi) + "`", meaning},
-          s,
-          [key, at, def, lo, hi](spec_reader::Obj& o, T& x, WorldSpec&) { at(x) = o.number(key, def, lo, hi); }};
+          {"string", "—", "`\"" + def_name + "\"`", allowed, meaning},
+          {{"enum", values}, {"default", def_name}},
+          [key, at, names, def](spec_reader::Obj& o, T& x, WorldSpec&) { at(x) = o.choice(key, names, def); }};
 }
 
 // A number > 0 and at most hi.
