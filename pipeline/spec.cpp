@@ -97,6 +97,40 @@ void read_octave_overrides(Obj& o, terrain::NoiseLayer& n) {
 
 }  // namespace
 
+const Section<terrain::Blend>& blend_section() {
+  using namespace fields;
+  using B = terrain::Blend;
+  const auto m = [](auto member) {
+    return [member](B & b) -> auto& { return b.*member; };
+  };
+  static const std::vector<std::pair<std::string, terrain::BlendMode>> modes = {
+      {"smooth", terrain::BlendMode::smooth}, {"gaussian", terrain::BlendMode::gaussian}};
+  static const Section<B> section{
+      "blend",
+      {
+          choice<B>("mode", m(&B::mode), modes, terrain::BlendMode::smooth, "Blending method."),
+          number<B>(
+              "width", m(&B::width), 120.0, 0.0, 1e5, "metres",
+              "Smooth mode: width of the transition band across each border, centred on it. 0 gives hard borders."),
+          custom<B>(
+              "kernel", false,
+              {"integer", "samples", "`3`", "odd, `1..31`",
+               "Gaussian mode: kernel size (kernel x kernel, applied separably)."},
+              R"({"type": "integer", "enum": [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31], "default": 3})",
+              [](Obj& o, B& b, WorldSpec&) {
+                b.kernel = int(o.integer("kernel", 3, 1, 31));
+                if (b.kernel % 2 == 0) o.ctx().expected(o.at("kernel"), "an odd kernel size", o.get("kernel"));
+              }),
+          number<B>("sigma", m(&B::sigma), 1.0, 0.01, 100.0, "samples",
+                    "Gaussian mode: standard deviation of the kernel."),
+          integer<B>(
+              "range", m(&B::range), 30, 0, 1000, "samples",
+              "Gaussian mode: samples within this (Chebyshev) distance of a border between biotopes are filtered."),
+          integer<B>("passes", m(&B::passes), 20, 0, 200, "—", "Gaussian mode: how many times the filter is applied."),
+      }};
+  return section;
+}
+
 const Section<terrain::Warp>& warp_section() {
   using namespace fields;
   using W = terrain::Warp;
@@ -1165,20 +1199,8 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
     else
       o.get("layout");
 
-    if (const json* bl = o.get("blend")) {
-      Obj b(ctx, bl, o.at("blend"));
-      terrain::Blend& s = w.blend;
-      s.mode = b.choice("mode",
-                        std::vector<std::pair<std::string, terrain::BlendMode>>{
-                            {"smooth", terrain::BlendMode::smooth}, {"gaussian", terrain::BlendMode::gaussian}},
-                        terrain::BlendMode::smooth);
-      s.width = b.number("width", 120.0, 0.0, 1e5);
-      s.kernel = int(b.integer("kernel", 3, 1, 31));
-      if (s.kernel % 2 == 0) ctx.expected(b.at("kernel"), "an odd kernel size", b.get("kernel"));
-      s.sigma = b.number("sigma", 1.0, 0.01, 100.0);
-      s.range = int(b.integer("range", 30, 0, 1000));
-      s.passes = int(b.integer("passes", 20, 0, 200));
-    }
+    if (const json* bl = o.get("blend"))
+      if (Obj b(ctx, bl, o.at("blend")); b.ok()) blend_section().read(b, w.blend, w);
 
     if (const json* rd = o.get("roads")) parse_roads(ctx, rd, o.at("roads"), w);
 
