@@ -97,6 +97,79 @@ void read_octave_overrides(Obj& o, terrain::NoiseLayer& n) {
 
 }  // namespace
 
+namespace {
+std::vector<terrain::NoiseLayer> parse_noise_stack(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w);
+}  // namespace
+
+const Section<terrain::Biotope>& biotope_section() {
+  using namespace fields;
+  using B = terrain::Biotope;
+  const auto m = [](auto member) {
+    return [member](B & b) -> auto& { return b.*member; };
+  };
+  static const std::vector<std::pair<std::string, terrain::BaseMode>> bases = {{"add", terrain::BaseMode::add},
+                                                                               {"replace", terrain::BaseMode::replace}};
+  static const Section<B> section{
+      "biotope",
+      {
+          custom<B>(
+              "name", true,
+              {"string", "—", "required", "non-empty, letters, digits, `_` and `-` only (`[A-Za-z0-9_-]+`), unique",
+               "Identifies the biotope in layouts; names its weight layer file (`landscape/layers/<name>.png`)."},
+              R"({"type": "string", "pattern": "^[A-Za-z0-9_-]+$"})",
+              [](Obj& b, B& bt, WorldSpec& w) {
+                Ctx& ctx = b.ctx();
+                bt.name = b.string("name", "biotope" + std::to_string(w.biotopes.size()), true);
+                if (!std::all_of(bt.name.begin(), bt.name.end(),
+                                 [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; }))
+                  ctx.expected(b.at("name"), "a name of letters, digits, '_' and '-' (it names a file)", b.get("name"));
+                if (bt.name.size() > kMaxBiotopeName)
+                  ctx.error(b.at("name"), "expected a name of at most " + std::to_string(kMaxBiotopeName) +
+                                              " characters (it names the files <name>_x<i>_y<j>.png, "
+                                              "written as <file>.tmp-<pid> first, within 255 bytes), got " +
+                                              std::to_string(bt.name.size()));
+                for (auto& other : w.biotopes)
+                  if (other.name == bt.name)
+                    ctx.error(b.at("name"), "expected a unique name, got \"" + bt.name + "\" twice");
+              }),
+          custom<B>("color", false,
+                    {"`\"#rrggbb\"` or `[r, g, b]`", "—", "`[128, 128, 128]`",
+                     "hex digits; or three JSON integers `0..255`", "Colour in previews."},
+                    R"({"$ref": "#/$defs/color"})",
+                    [](Obj& b, B& bt, WorldSpec&) { bt.color = parse_color(b, "color", bt.color); }),
+          number<B>("base_height", m(&B::base_height), 0.0, -1e5, 1e5, "metres", "Added to the scaled noise."),
+          number<B>("height_scale", m(&B::height_scale), 1.0, -1e4, 1e4, "—",
+                    "Multiplies the sum of the noise layers (and so their amplitudes and cutoffs)."),
+          choice<B>(
+              "base", m(&B::base_mode), bases, terrain::BaseMode::add,
+              "With a `base_heightmap`: add this biotope's height to the base heightmap, or use this biotope's height "
+              "alone. No effect without a base heightmap."),
+          custom<B>("noise", true,
+                    {"[noise](#noise-layers) object or non-empty array of them", "—", "required", "—",
+                     "The noise stack; several layers are summed."},
+                    R"({"$ref": "#/$defs/noise_stack"})",
+                    [](Obj& b, B& bt, WorldSpec& w) {
+                      bt.noise = parse_noise_stack(b.ctx(), b.get("noise"), b.at("noise"), w);
+                    }),
+          custom<B>(
+              "climate", false,
+              {"object", "—", "—", "see below",
+               "The biotope's point in climate space; required for every biotope with a `climate` layout, accepted and "
+               "unused otherwise."},
+              R"({"type": "object", "additionalProperties": false, "required": ["temperature_c", "moisture"],
+                        "properties": {"temperature_c": {"type": "number", "minimum": -100, "maximum": 100, "description": "Degrees Celsius."},
+                                       "moisture": {"type": "number", "minimum": 0, "maximum": 1, "description": "0 dry .. 1 wet."}}})",
+              [](Obj& b, B& bt, WorldSpec&) {
+                const json* c = b.get("climate");
+                if (!c) return;
+                Obj co(b.ctx(), c, b.at("climate"));
+                bt.climate = terrain::ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true),
+                                                   co.number("moisture", 0.5, 0.0, 1.0, true)};
+              }),
+      }};
+  return section;
+}
+
 const Section<terrain::Blend>& blend_section() {
   using namespace fields;
   using B = terrain::Blend;
@@ -1152,30 +1225,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
         const std::string bp = o.at("biotopes") + "/" + std::to_string(i);
         Obj b(ctx, &(*biotopes)[i], bp);
         terrain::Biotope bt;
-        bt.name = b.string("name", "biotope" + std::to_string(i), true);
-        if (!std::all_of(bt.name.begin(), bt.name.end(),
-                         [](char c) { return std::isalnum((unsigned char)c) || c == '_' || c == '-'; }))
-          ctx.expected(b.at("name"), "a name of letters, digits, '_' and '-' (it names a file)", b.get("name"));
-        if (bt.name.size() > kMaxBiotopeName)
-          ctx.error(b.at("name"), "expected a name of at most " + std::to_string(kMaxBiotopeName) +
-                                      " characters (it names the files <name>_x<i>_y<j>.png, "
-                                      "written as <file>.tmp-<pid> first, within 255 bytes), got " +
-                                      std::to_string(bt.name.size()));
-        for (auto& other : w.biotopes)
-          if (other.name == bt.name) ctx.error(b.at("name"), "expected a unique name, got \"" + bt.name + "\" twice");
-        bt.color = parse_color(b, "color", bt.color);
-        bt.base_height = b.number("base_height", 0.0, -1e5, 1e5);
-        bt.height_scale = b.number("height_scale", 1.0, -1e4, 1e4);
-        bt.base_mode = b.choice("base",
-                                std::vector<std::pair<std::string, terrain::BaseMode>>{
-                                    {"add", terrain::BaseMode::add}, {"replace", terrain::BaseMode::replace}},
-                                terrain::BaseMode::add);
-        bt.noise = parse_noise_stack(ctx, b.get("noise"), b.at("noise"), w);
-        if (const json* c = b.get("climate")) {
-          Obj co(ctx, c, b.at("climate"));
-          bt.climate = terrain::ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true),
-                                             co.number("moisture", 0.5, 0.0, 1.0, true)};
-        }
+        biotope_section().read(b, bt, w);
         w.biotopes.push_back(std::move(bt));
       }
     }

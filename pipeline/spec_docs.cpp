@@ -70,6 +70,8 @@ template ordered_json section_schema(const Section<SpeciesSpec>&);
 template std::string section_doc_table(const Section<SpeciesSpec>&);
 template ordered_json section_schema(const Section<RoadSpec>&);
 template ordered_json section_schema(const Section<MeshesSpec>&);
+template ordered_json section_schema(const Section<terrain::Biotope>&);
+template std::string section_doc_table(const Section<terrain::Biotope>&);
 template ordered_json section_schema(const Section<terrain::Blend>&);
 template std::string section_doc_table(const Section<terrain::Blend>&);
 template ordered_json section_schema(const Section<terrain::Warp>&);
@@ -84,6 +86,7 @@ std::string generated_world_schema(const std::string& committed) {
   schema["$defs"][species_section().name] = section_schema(species_section());
   schema["$defs"][road_section().name] = section_schema(road_section());
   schema["$defs"][meshes_section().name] = section_schema(meshes_section());
+  schema["$defs"][biotope_section().name] = section_schema(biotope_section());
   schema["$defs"][blend_section().name] = section_schema(blend_section());
   schema["$defs"][warp_section().name] = section_schema(warp_section());
   schema["$defs"][noise_section().name] = section_schema(noise_section());
@@ -104,6 +107,7 @@ std::string generated_world_spec_doc(const std::string& committed) {
   replace(species_section().name, section_doc_table(species_section()));
   replace(road_section().name, section_doc_table(road_section()));
   replace(meshes_section().name, section_doc_table(meshes_section()));
+  replace(biotope_section().name, section_doc_table(biotope_section()));
   replace(blend_section().name, section_doc_table(blend_section()));
   replace(warp_section().name, section_doc_table(warp_section()));
   replace(noise_section().name, section_doc_table(noise_section()));
