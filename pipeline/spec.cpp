@@ -928,6 +928,40 @@ void read_species_biotopes(Obj& e, SpeciesSpec& x, WorldSpec& w) {
 
 }  // namespace
 
+const Section<terrain::BaseHeightmap>& base_heightmap_section() {
+  using namespace fields;
+  using H = terrain::BaseHeightmap;
+  static const Section<H> section{
+      "base_heightmap",
+      {
+          custom<H>(
+              "path", true,
+              {"string (path)", "—", "required",
+               "non-empty; a 16-bit grayscale PNG, or a square 16-bit little-endian raw file with extension `.r16`, "
+               "`.R16` or `.raw`; relative to the spec file",
+               "The heightmap file."},
+              R"({"type": "string", "minLength": 1})",
+              [](Obj& o, H& b, WorldSpec& w) {
+                b.path = o.string("path", "", true);
+                if (b.path.empty()) return;
+                std::string sha;
+                b.raster = read_raster(o.ctx(), o.at("path"), b.path, RasterFormat::height16, &sha);
+                if (!sha.empty()) w.inputs.push_back({b.path, sha});
+              }),
+          custom<H>("range_m", true,
+                    {"`[min, max]` numbers", "metres", "required", "each `-1e5..1e5`, max > min",
+                     "Heights that the values 0 and 65535 stand for (linear in between)."},
+                    R"({"type": "array", "prefixItems": [{"type": "number", "minimum": -100000, "maximum": 100000},
+                          {"type": "number", "minimum": -100000, "maximum": 100000}], "minItems": 2, "maxItems": 2, "items": false})",
+                    [](Obj& o, H& b, WorldSpec&) {
+                      b.range_m = o.pair("range_m", {0.0, 1.0}, -1e5, 1e5, true);
+                      if (b.range_m[1] <= b.range_m[0])
+                        o.ctx().expected(o.at("range_m"), "[min, max] with max > min", o.get("range_m"));
+                    }),
+      }};
+  return section;
+}
+
 const Section<SpeciesSpec>& species_section() {
   using namespace fields;
   using S = SpeciesSpec;
@@ -1233,14 +1267,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
     if (const json* base = o.get("base_heightmap")) {
       Obj bo(ctx, base, o.at("base_heightmap"));
       terrain::BaseHeightmap b;
-      b.path = bo.string("path", "", true);
-      b.range_m = bo.pair("range_m", {0.0, 1.0}, -1e5, 1e5, true);
-      if (b.range_m[1] <= b.range_m[0]) ctx.expected(bo.at("range_m"), "[min, max] with max > min", bo.get("range_m"));
-      if (!b.path.empty()) {
-        std::string sha;
-        b.raster = read_raster(ctx, bo.at("path"), b.path, RasterFormat::height16, &sha);
-        if (!sha.empty()) w.inputs.push_back({b.path, sha});
-      }
+      base_heightmap_section().read(bo, b, w);
       w.base_heightmap = std::move(b);
     }
 

@@ -72,6 +72,8 @@ template ordered_json section_schema(const Section<RoadSpec>&);
 template ordered_json section_schema(const Section<MeshesSpec>&);
 template ordered_json section_schema(const Section<terrain::Biotope>&);
 template std::string section_doc_table(const Section<terrain::Biotope>&);
+template ordered_json section_schema(const Section<terrain::BaseHeightmap>&);
+template std::string section_doc_table(const Section<terrain::BaseHeightmap>&);
 template ordered_json section_schema(const Section<terrain::Blend>&);
 template std::string section_doc_table(const Section<terrain::Blend>&);
 template ordered_json section_schema(const Section<terrain::Warp>&);
@@ -87,6 +89,7 @@ std::string generated_world_schema(const std::string& committed) {
   schema["$defs"][road_section().name] = section_schema(road_section());
   schema["$defs"][meshes_section().name] = section_schema(meshes_section());
   schema["$defs"][biotope_section().name] = section_schema(biotope_section());
+  schema["$defs"][base_heightmap_section().name] = section_schema(base_heightmap_section());
   schema["$defs"][blend_section().name] = section_schema(blend_section());
   schema["$defs"][warp_section().name] = section_schema(warp_section());
   schema["$defs"][noise_section().name] = section_schema(noise_section());
@@ -108,6 +111,7 @@ std::string generated_world_spec_doc(const std::string& committed) {
   replace(road_section().name, section_doc_table(road_section()));
   replace(meshes_section().name, section_doc_table(meshes_section()));
   replace(biotope_section().name, section_doc_table(biotope_section()));
+  replace(base_heightmap_section().name, section_doc_table(base_heightmap_section()));
   replace(blend_section().name, section_doc_table(blend_section()));
   replace(warp_section().name, section_doc_table(warp_section()));
   replace(noise_section().name, section_doc_table(noise_section()));

@@ -49,6 +49,7 @@ const Section<SpeciesSpec>& species_section();
 const Section<RoadSpec>& road_section();
 const Section<MeshesSpec>& meshes_section();
 const Section<terrain::Biotope>& biotope_section();
+const Section<terrain::BaseHeightmap>& base_heightmap_section();
 const Section<terrain::Blend>& blend_section();
 const Section<terrain::Warp>& warp_section();
 const Section<terrain::NoiseLayer>& noise_section();
