@@ -1129,20 +1129,47 @@ namespace {
 
 void parse_scatter(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
   Obj o(ctx, j, path);
-  w.scatter.write_rejected = o.boolean("write_rejected", false);
+  scatter_section().read(o, w.scatter, w);
+}
+
+void read_species_list(Obj& o, WorldSpec& w) {
+  Ctx& ctx = o.ctx();
   const json* list = o.get("species");
   if (!list) return;
   if (!list->is_array()) return ctx.expected(o.at("species"), "an array of species", list);
   if (list->size() > 256) return ctx.expected(o.at("species"), "at most 256 species", list);
   for (std::size_t i = 0; i < list->size(); ++i) {
-    const std::string sp = o.at("species") + "/" + std::to_string(i);
-    Obj e(ctx, &(*list)[i], sp);
+    Obj e(ctx, &(*list)[i], o.at("species") + "/" + std::to_string(i));
     if (!e.ok()) continue;
     SpeciesSpec x;
     species_section().read(e, x, w);
     w.scatter.species.push_back(std::move(x));
   }
 }
+
+}  // namespace
+
+const Section<ScatterSpec>& scatter_section() {
+  using namespace fields;
+  using S = ScatterSpec;
+  static const Section<S> section{
+      "scatter",
+      {
+          boolean<S>(
+              "write_rejected", [](S & s) -> auto& { return s.write_rejected; }, false,
+              "Also write `scatter/rejected.csv` (every refused candidate and why) and `preview/rejected.png` (them "
+              "on the map, coloured by reason: slope orange, altitude purple, relative height cyan, road red, "
+              "spacing yellow, priority magenta, collision white, count grey)."),
+          custom<S>("species", false,
+                    {"array of species objects", "—", "`[]`", "`0..256` entries",
+                     "The species, in order (ties of `priority` place in this order)."},
+                    R"({"type": "array", "maxItems": 256, "items": {"$ref": "#/$defs/species"}, "default": []})",
+                    [](Obj& o, S&, WorldSpec& w) { read_species_list(o, w); }),
+      }};
+  return section;
+}
+
+namespace {
 
 // Heights a noise layer can reach: every octave at most its amplitude either way.
 double noise_reach(const terrain::NoiseLayer& n) {

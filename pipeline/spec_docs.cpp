@@ -66,6 +66,8 @@ std::string section_doc_table(const Section<T>& s) {
   return t;
 }
 
+template ordered_json section_schema(const Section<ScatterSpec>&);
+template std::string section_doc_table(const Section<ScatterSpec>&);
 template ordered_json section_schema(const Section<SpeciesSpec>&);
 template std::string section_doc_table(const Section<SpeciesSpec>&);
 template ordered_json section_schema(const Section<RoadSpec>&);
@@ -85,6 +87,7 @@ template std::string section_doc_table(const Section<RoadSpec>&);
 
 std::string generated_world_schema(const std::string& committed) {
   ordered_json schema = ordered_json::parse(committed);
+  schema["$defs"][scatter_section().name] = section_schema(scatter_section());
   schema["$defs"][species_section().name] = section_schema(species_section());
   schema["$defs"][road_section().name] = section_schema(road_section());
   schema["$defs"][meshes_section().name] = section_schema(meshes_section());
@@ -107,6 +110,7 @@ std::string generated_world_spec_doc(const std::string& committed) {
     if (b == std::string::npos) throw std::runtime_error("docs/world-spec.md: \"" + name + "\" has no end marker");
     out.replace(a + begin.size(), b - a - begin.size(), table);
   };
+  replace(scatter_section().name, section_doc_table(scatter_section()));
   replace(species_section().name, section_doc_table(species_section()));
   replace(road_section().name, section_doc_table(road_section()));
   replace(meshes_section().name, section_doc_table(meshes_section()));

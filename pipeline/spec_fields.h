@@ -46,6 +46,7 @@ struct Section {
 
 // The sections the parser reads by table.
 const Section<SpeciesSpec>& species_section();
+const Section<ScatterSpec>& scatter_section();
 const Section<RoadSpec>& road_section();
 const Section<MeshesSpec>& meshes_section();
 const Section<terrain::Biotope>& biotope_section();
