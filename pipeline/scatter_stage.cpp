@@ -9,6 +9,7 @@
 #include "exporters/gltf.h"
 #include "exporters/instance_files.h"
 #include "worldsmith_version.h"
+#include "mesh/bilinear.h"
 #include "mesh/error.h"
 #include "mesh/seed.h"
 
@@ -110,15 +111,10 @@ std::vector<float> density_map(const WorldSpec& spec, const SpeciesSpec& s, cons
     }
     if (const mesh::Image16& m = s.density_mask_raster; m.width > 0) {  // stretched over the world, north row first
       const double v = (h > 1 ? double(mesh::grid_row(j, h)) / double(h - 1) : 0.0) * double(m.height - 1);
-      const int r0 = int(v), r1 = std::min(r0 + 1, m.height - 1);
-      const double fv = v - r0;
+      auto at = [&](int c, int r) { return m.at(c, r); };
       for (int i = 0; i < w; ++i) {
         const double u = (w > 1 ? double(i) / double(w - 1) : 0.0) * double(m.width - 1);
-        const int c0 = int(u), c1 = std::min(c0 + 1, m.width - 1);
-        const double fu = u - c0;
-        const double val = (1 - fv) * ((1 - fu) * m.at(c0, r0) + fu * m.at(c1, r0)) +
-                           fv * ((1 - fu) * m.at(c0, r1) + fu * m.at(c1, r1));
-        row[i] *= float(val / 65535.0);
+        row[i] *= float(mesh::bilinear(at, u, v, m.width, m.height) / 65535.0);
       }
     }
     for (int i = 0; i < w; ++i) row[i] = std::min(row[i], 1.0f);

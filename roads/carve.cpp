@@ -12,6 +12,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "mesh/bilinear.h"
 #include "mesh/error.h"
 
 namespace worldsmith::roads {
@@ -30,11 +31,9 @@ std::size_t RoadDistance::active_voxels() const { return grid_ ? std::size_t(gri
 double RoadDistance::at(double x, double y) const {
   if (!grid_) return band_;
   const openvdb::Vec3d p = grid_->sdf->transform().worldToIndex(openvdb::Vec3d(x, y, 0.0));
-  const int i = int(std::floor(p.x())), j = int(std::floor(p.y()));
-  const double a = p.x() - i, b = p.y() - j;
   auto acc = grid_->sdf->getConstAccessor();
-  auto v = [&](int di, int dj) { return double(acc.getValue(openvdb::Coord(i + di, j + dj, 0))); };
-  return (1 - b) * ((1 - a) * v(0, 0) + a * v(1, 0)) + b * ((1 - a) * v(0, 1) + a * v(1, 1));
+  // Unbounded: outside the narrow band the accessor answers the background.
+  return mesh::bilinear([&](int i, int j) { return acc.getValue(openvdb::Coord(i, j, 0)); }, p.x(), p.y());
 }
 
 namespace {

@@ -9,6 +9,7 @@
 #include <numbers>
 #include <numeric>
 
+#include "mesh/bilinear.h"
 #include "mesh/seed.h"
 #include "roads/profile.h"
 #include "roads/road.h"
@@ -44,11 +45,7 @@ struct Level {
     return j * nx + i;
   }
   double z_at(double x, double y) const {  // bilinear, in grid units
-    const int i = std::min(int(x), nx - 2), j = std::min(int(y), ny - 2);
-    const double fx = x - i, fy = y - j;
-    const float* r0 = &z[std::size_t(j) * nx + i];
-    const float* r1 = r0 + nx;
-    return (r0[0] * (1 - fx) + r0[1] * fx) * (1 - fy) + (r1[0] * (1 - fx) + r1[1] * fx) * fy;
+    return mesh::bilinear([&](int i, int j) { return z[std::size_t(j) * nx + i]; }, x, y, nx, ny);
   }
 };
 

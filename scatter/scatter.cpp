@@ -13,6 +13,7 @@
 #include <span>
 #include <stdexcept>
 
+#include "mesh/bilinear.h"
 #include "mesh/error.h"
 #include "mesh/huge_pages.h"
 #include "mesh/seed.h"
@@ -374,16 +375,11 @@ struct Candidate {
   std::optional<GroundHit> hit;
 };
 
-double bilinear(const std::vector<float>& map, const mesh::Heightfield& f, double x, double y) {
+// The density map (one value per field sample) at world (x, y), edges clamped; no map: 1.
+double density_at(const std::vector<float>& map, const mesh::Heightfield& f, double x, double y) {
   if (map.empty()) return 1.0;
-  const double u = std::clamp((x - f.origin_x()) / f.spacing(), 0.0, double(f.width() - 1));
-  const double v = std::clamp((y - f.origin_y()) / f.spacing(), 0.0, double(f.height() - 1));
-  const int i = std::min(int(u), f.width() - 2 < 0 ? 0 : f.width() - 2),
-            j = std::min(int(v), f.height() - 2 < 0 ? 0 : f.height() - 2);
-  const double a = u - i, b = v - j;
-  const int i1 = std::min(i + 1, f.width() - 1), j1 = std::min(j + 1, f.height() - 1);
-  auto at = [&](int ii, int jj) { return double(map[std::size_t(jj) * std::size_t(f.width()) + std::size_t(ii)]); };
-  return (1 - b) * ((1 - a) * at(i, j) + a * at(i1, j)) + b * ((1 - a) * at(i, j1) + a * at(i1, j1));
+  auto at = [&](int i, int j) { return map[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)]; };
+  return mesh::bilinear(at, (x - f.origin_x()) / f.spacing(), (y - f.origin_y()) / f.spacing(), f.width(), f.height());
 }
 
 // Candidates of one species: a jittered grid whose cells each hold the expected
@@ -416,7 +412,7 @@ BigVector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>&
         c.x = x0 + (double(i) + unit(hash(s.seed, cell, std::uint64_t(k), kX))) * g;
         c.y = y0 + (double(j) + unit(hash(s.seed, cell, std::uint64_t(k), kY))) * g;
         if (c.x > x1 || c.y > y1) continue;
-        if (unit(hash(s.seed, cell, std::uint64_t(k), kThin)) >= bilinear(map, f, c.x, c.y)) continue;
+        if (unit(hash(s.seed, cell, std::uint64_t(k), kThin)) >= density_at(map, f, c.x, c.y)) continue;
         c.rank = hash(s.seed, cell, std::uint64_t(k), kRank);
         c.key = (cell << 16) | std::uint64_t(k);
         out.push_back(c);

@@ -205,6 +205,8 @@ void quantise(const float* w, int n, std::uint8_t* q) {
   }
 }
 
+// Nested lerps, not mesh::bilinear's weighted sum: the two round differently in
+// double, and these heights were made this way.
 float sample_base(const BaseHeightmap& b, const mesh::Heightfield& hf, int i, int j) {
   const mesh::Image16& r = b.raster;
   const double u = hf.width() > 1 ? double(i) * (r.width - 1) / (hf.width() - 1) : 0.0;
