@@ -87,6 +87,12 @@ struct SiteSet {
   std::vector<int> biotope;
 };
 
+// The mask layout's weights: per biotope, at mask resolution, blurred once per world.
+struct MaskWeights {
+  int w = 0, h = 0;
+  std::vector<std::vector<float>> per_biotope;
+};
+
 }  // namespace
 
 void add_noise_layer(const NoiseLayer& layer, const float* x, const float* y, std::size_t n, float* out) {
@@ -102,11 +108,10 @@ void evaluate_biotope(const Biotope& b, const float* x, const float* y, std::siz
 
 struct TerrainGenerator::Prepared {
   int nb = 0;
-  double width = 0.0;                            // blend width in layout units (metres, or climate units)
-  bool hard = false;                             // gaussian mode: one biotope per sample before the filter
-  SiteSet sites;                                 // Voronoi kinds, or climate points
-  std::vector<std::vector<float>> mask_weights;  // mask: per biotope, at mask resolution
-  int mask_w = 0, mask_h = 0;
+  double width = 0.0;  // blend width in layout units (metres, or climate units)
+  bool hard = false;   // gaussian mode: one biotope per sample before the filter
+  SiteSet sites;       // Voronoi kinds, or climate points
+  MaskWeights mask;
 };
 
 namespace {
@@ -205,8 +210,8 @@ void quantise(const float* w, int n, std::uint8_t* q) {
   }
 }
 
-// Nested lerps, not mesh::bilinear's weighted sum: the two round differently in
-// double, and these heights were made this way.
+// Nested lerps, not mesh::bilinear's weighted sum: the two round differently,
+// and the heights keep their bits.
 float sample_base(const BaseHeightmap& b, const mesh::Heightfield& hf, int i, int j) {
   const mesh::Image16& r = b.raster;
   const double u = hf.width() > 1 ? double(i) * (r.width - 1) / (hf.width() - 1) : 0.0;
@@ -219,6 +224,239 @@ float sample_base(const BaseHeightmap& b, const mesh::Heightfield& hf, int i, in
   const double c = r.at(u0, v1) + fu * (r.at(u1, v1) - r.at(u0, v1));
   const double value = a + fv * (c - a);
   return float(b.range_m[0] + value / 65535.0 * (b.range_m[1] - b.range_m[0]));
+}
+
+// One tile's samples, row-major: the rect and each sample's world position.
+struct TileSamples {
+  const mesh::Heightfield& field;
+  mesh::Rect rect;
+  int tw = 0, th = 0;
+  std::size_t n = 0;
+  std::vector<float> x, y;
+};
+
+TileSamples tile_samples(const mesh::Heightfield& hf, const mesh::Rect& rect) {
+  TileSamples s{hf, rect, rect.width(), rect.height(), std::size_t(rect.width()) * std::size_t(rect.height()), {}, {}};
+  s.x.resize(s.n);
+  s.y.resize(s.n);
+  for (int j = 0; j < s.th; ++j)
+    for (int i = 0; i < s.tw; ++i) {
+      s.x[std::size_t(j) * std::size_t(s.tw) + std::size_t(i)] = float(hf.x_of(rect.x0 + i));
+      s.y[std::size_t(j) * std::size_t(s.tw) + std::size_t(i)] = float(hf.y_of(rect.y0 + j));
+    }
+  return s;
+}
+
+std::vector<float> base_heights(const BaseHeightmap& b, const TileSamples& s) {
+  std::vector<float> base(s.n);
+  for (std::size_t k = 0; k < s.n; ++k)
+    base[k] = sample_base(b, s.field, s.rect.x0 + int(k % std::size_t(s.tw)), s.rect.y0 + int(k / std::size_t(s.tw)));
+  return base;
+}
+
+// Per-biotope weights of a tile's samples, nb x n biotope-major, and the biotopes
+// with weight somewhere in the tile (only those are evaluated).
+struct TileWeights {
+  TileWeights(std::size_t nb, std::size_t n) : n(n), w(nb * n, 0.0f), present(nb, 0) {}
+  float& at(std::size_t b, std::size_t k) { return w[b * n + k]; }
+  float at(std::size_t b, std::size_t k) const { return w[b * n + k]; }
+  std::size_t n;
+  std::vector<float> w;
+  std::vector<char> present;
+};
+
+// 0.5 / |site u - site v| for each ordered pair of candidates: turns a difference
+// of squared distances into the signed distance to their bisector.
+std::vector<double> bisector_factors(const SiteSet& s, const std::vector<int>& cand, double min_distance) {
+  const std::size_t c = cand.size();
+  std::vector<double> inv2(c * c, 0.0);
+  for (std::size_t u = 0; u < c; ++u)
+    for (std::size_t v = 0; v < c; ++v)
+      if (u != v)
+        inv2[u * c + v] =
+            0.5 / std::max(min_distance, std::hypot(s.x[std::size_t(cand[u])] - s.x[std::size_t(cand[v])],
+                                                    s.y[std::size_t(cand[u])] - s.y[std::size_t(cand[v])]));
+  return inv2;
+}
+
+// Mask layout: the blurred per-biotope masks, bilinear at each sample (nearest
+// pixel in gaussian mode), normalised. Nested lerps, not mesh::bilinear: the two
+// round differently, and the weights keep their bits.
+void mask_weights(const MaskWeights& m, bool hard, const TileSamples& s, TileWeights& w) {
+  const mesh::Heightfield& hf = s.field;
+  const std::size_t nb = w.present.size();
+  const double ex = (hf.width() - 1) * hf.spacing(), ey = (hf.height() - 1) * hf.spacing();
+  std::vector<double> per(nb);
+  for (std::size_t k = 0; k < s.n; ++k) {
+    const int i = s.rect.x0 + int(k % std::size_t(s.tw)), j = s.rect.y0 + int(k / std::size_t(s.tw));
+    const double u = std::clamp((hf.x_of(i) - hf.origin_x()) / std::max(ex, 1e-9) * m.w - 0.5, 0.0, m.w - 1.0);
+    const double v = std::clamp((hf.origin_y() + ey - hf.y_of(j)) / std::max(ey, 1e-9) * m.h - 0.5, 0.0, m.h - 1.0);
+    const int u0 = int(u), v0 = int(v), u1 = std::min(u0 + 1, m.w - 1), v1 = std::min(v0 + 1, m.h - 1);
+    const double fu = hard ? std::round(u - u0) : u - u0, fv = hard ? std::round(v - v0) : v - v0;
+    double total = 0.0;
+    for (std::size_t b = 0; b < nb; ++b) {
+      const auto& g = m.per_biotope[b];
+      auto at = [&](int x, int y) { return double(g[std::size_t(y) * std::size_t(m.w) + std::size_t(x)]); };
+      const double a = at(u0, v0) + fu * (at(u1, v0) - at(u0, v0)), c = at(u0, v1) + fu * (at(u1, v1) - at(u0, v1));
+      per[b] = std::max(0.0, a + fv * (c - a));
+      total += per[b];
+    }
+    for (std::size_t b = 0; b < nb; ++b) w.at(b, k) = float(per[b] / total), w.present[b] |= per[b] > 0.0;
+  }
+}
+
+// Climate layout: each sample's temperature (from altitude and latitude) and
+// moisture are its point in climate space; the biotopes' climate points are the sites.
+// `base` is the tile's base heights (the altitude then), empty without a base heightmap.
+void climate_weights(const SiteSet& points, double width, bool hard, const ClimateModel& c, double origin_y,
+                     const std::vector<float>& base, const TileSamples& s, TileWeights& w) {
+  const std::size_t n = s.n, nb = w.present.size();
+  std::vector<float> alt(n, 0.0f), moist(n, 0.0f);
+  if (!base.empty())
+    alt = base;
+  else
+    evaluate_noise(c.altitude, s.x.data(), s.y.data(), n, alt.data());
+  evaluate_noise(c.moisture, s.x.data(), s.y.data(), n, moist.data());
+  std::vector<int> cand(nb);
+  std::iota(cand.begin(), cand.end(), 0);
+  const std::vector<double> inv2 = bisector_factors(points, cand, 1e-12);
+  std::vector<double> d2(nb), per(nb);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = c.sea_level_temperature_c - c.lapse_rate_c_per_km * std::max(0.0f, alt[k]) / 1000.0 -
+                     c.latitude_gradient_c_per_km * (s.y[k] - origin_y) / 1000.0;
+    const double m = std::clamp(0.5 + 0.5 * double(moist[k]), 0.0, 1.0);
+    std::fill(per.begin(), per.end(), 0.0);
+    site_weights(points, cand, inv2, t / c.temperature_span_c, m, width, hard, d2, per);
+    for (std::size_t b = 0; b < nb; ++b) w.at(b, k) = float(per[b]), w.present[b] |= per[b] > 0.0;
+  }
+}
+
+// The sites that can shape weights in the box [x0, x1] x [y0, y1], into cand:
+// those within (nearest possible + 2 * width) of it. Returns the one biotope that
+// can have weight there, or -1 if several can.
+int block_candidates(const SiteSet& sites, double width, double x0, double x1, double y0, double y1,
+                     std::vector<double>& mind, std::vector<int>& cand) {
+  const std::size_t ns = sites.x.size();
+  double nearest_max = 1e300;
+  for (std::size_t s = 0; s < ns; ++s) {
+    const double sx = sites.x[s], sy = sites.y[s];
+    mind[s] = std::hypot(std::max({x0 - sx, 0.0, sx - x1}), std::max({y0 - sy, 0.0, sy - y1}));
+    nearest_max = std::min(nearest_max, std::hypot(std::max(std::fabs(sx - x0), std::fabs(sx - x1)),
+                                                   std::max(std::fabs(sy - y0), std::fabs(sy - y1))));
+  }
+  cand.clear();
+  int only = -2;
+  for (std::size_t s = 0; s < ns; ++s) {
+    if (mind[s] <= nearest_max + 2.0 * width + 1e-6) cand.push_back(int(s));
+    if (mind[s] <= nearest_max + width + 1e-6) only = (only == -2 || only == sites.biotope[s]) ? sites.biotope[s] : -1;
+  }
+  return only;
+}
+
+// Voronoi kinds (random, manual, tile grid), in blocks of 32 x 32 samples. Sites
+// that can have weight in a block, and sites that can shape those weights, are
+// within (nearest possible + 2 * width) of it, widened by the warp; most blocks
+// have one biotope only.
+void voronoi_weights(const SiteSet& sites, double blend_width, bool hard, const std::optional<Warp>& border_warp,
+                     const TileSamples& s, TileWeights& w) {
+  const mesh::Heightfield& hf = s.field;
+  const std::size_t nb = w.present.size();
+  const double R = warp_bound(border_warp), width = hard ? 0.0 : blend_width;
+  constexpr int kBlock = 32;
+  std::vector<double> mind(sites.x.size()), d2, per(nb);
+  std::vector<int> cand;
+  std::vector<float> qx, qy;
+  std::vector<std::size_t> idx;
+  for (int by = 0; by < s.th; by += kBlock)
+    for (int bx = 0; bx < s.tw; bx += kBlock) {
+      const int ex = std::min(bx + kBlock, s.tw), ey = std::min(by + kBlock, s.th);
+      idx.clear();
+      for (int j = by; j < ey; ++j)
+        for (int i = bx; i < ex; ++i) idx.push_back(std::size_t(j) * std::size_t(s.tw) + std::size_t(i));
+      // First against the block widened by the largest warp, then against the box
+      // of the actually warped positions.
+      int only = block_candidates(sites, width, hf.x_of(s.rect.x0 + bx) - R, hf.x_of(s.rect.x0 + ex - 1) + R,
+                                  hf.y_of(s.rect.y0 + by) - R, hf.y_of(s.rect.y0 + ey - 1) + R, mind, cand);
+      if (only < 0) {
+        qx.resize(idx.size());
+        qy.resize(idx.size());
+        for (std::size_t m = 0; m < idx.size(); ++m) qx[m] = s.x[idx[m]], qy[m] = s.y[idx[m]];
+        if (border_warp) {
+          warp(*border_warp, idx.size(), qx.data(), qy.data());
+          auto [x_lo, x_hi] = std::minmax_element(qx.begin(), qx.end());
+          auto [y_lo, y_hi] = std::minmax_element(qy.begin(), qy.end());
+          only = block_candidates(sites, width, *x_lo, *x_hi, *y_lo, *y_hi, mind, cand);
+        }
+      }
+      if (only >= 0) {
+        for (std::size_t k : idx) w.at(std::size_t(only), k) = 1.0f;
+        w.present[std::size_t(only)] = 1;
+        continue;
+      }
+      const std::vector<double> inv2 = bisector_factors(sites, cand, 1e-9);
+      d2.resize(cand.size());
+      for (std::size_t m = 0; m < idx.size(); ++m) {
+        std::fill(per.begin(), per.end(), 0.0);
+        site_weights(sites, cand, inv2, qx[m], qy[m], width, hard, d2, per);
+        for (std::size_t b = 0; b < nb; ++b) w.at(b, idx[m]) = float(per[b]), w.present[b] |= per[b] > 0.0;
+      }
+    }
+}
+
+// Heights: the weighted sum of the biotopes' heights (each on the base heights
+// if it adds to them), each biotope evaluated only on the row spans where its
+// weight > 0.
+std::vector<float> blend_heights(const std::vector<Biotope>& biotopes, const std::vector<float>& base,
+                                 const TileSamples& s, const TileWeights& w) {
+  const int tw = s.tw;
+  std::vector<float> acc(s.n, 0.0f), hb(static_cast<std::size_t>(tw));
+  for (std::size_t b = 0; b < biotopes.size(); ++b) {
+    if (!w.present[b]) continue;
+    const Biotope& bt = biotopes[b];
+    const bool add_base = !base.empty() && bt.base_mode == BaseMode::add;
+    for (int j = 0; j < s.th; ++j) {
+      const std::size_t row = std::size_t(j) * std::size_t(tw);
+      int first = tw, last = -1;
+      for (int i = 0; i < tw; ++i)
+        if (w.at(b, row + std::size_t(i)) > 0.0f) first = std::min(first, i), last = i;
+      if (last < first) continue;
+      const std::size_t len = std::size_t(last - first + 1), off = row + std::size_t(first);
+      evaluate_biotope(bt, s.x.data() + off, s.y.data() + off, len, hb.data());
+      for (std::size_t i = 0; i < len; ++i) {
+        const float wt = w.at(b, off + i);
+        if (wt > 0.0f) acc[off + i] += wt * (add_base ? base[off + i] + hb[i] : hb[i]);
+      }
+    }
+  }
+  return acc;
+}
+
+void write_heights(const std::vector<float>& heights, const TileSamples& s, mesh::Heightfield& out) {
+  for (int j = 0; j < s.th; ++j)
+    std::copy_n(heights.data() + std::size_t(j) * std::size_t(s.tw), s.tw, &out.at(s.rect.x0, s.rect.y0 + j));
+}
+
+// The 8-bit layers: each sample's weights rounded to sum to 255.
+void write_layers(const TileWeights& w, const TileSamples& s, std::vector<std::vector<std::uint8_t>>& layers) {
+  const std::size_t nb = w.present.size(), field_w = std::size_t(s.field.width());
+  if (std::count(w.present.begin(), w.present.end(), 1) == 1) {  // one biotope: 255 and zeros
+    const std::size_t only = std::size_t(std::find(w.present.begin(), w.present.end(), 1) - w.present.begin());
+    for (std::size_t b = 0; b < nb; ++b)
+      for (int j = 0; j < s.th; ++j)
+        std::fill_n(layers[b].data() + std::size_t(s.rect.y0 + j) * field_w + std::size_t(s.rect.x0), s.tw,
+                    b == only ? 255 : 0);
+    return;
+  }
+  std::vector<float> wk(nb);
+  std::vector<std::uint8_t> q(nb);
+  for (int j = 0; j < s.th; ++j)
+    for (int i = 0; i < s.tw; ++i) {
+      const std::size_t k = std::size_t(j) * std::size_t(s.tw) + std::size_t(i);
+      for (std::size_t b = 0; b < nb; ++b) wk[b] = w.at(b, k);
+      quantise(wk.data(), int(nb), q.data());
+      const std::size_t g = std::size_t(s.rect.y0 + j) * field_w + std::size_t(s.rect.x0 + i);
+      for (std::size_t b = 0; b < nb; ++b) layers[b][g] = q[b];
+    }
 }
 
 }  // namespace
@@ -262,16 +500,17 @@ TerrainGenerator::TerrainGenerator(const TerrainParams& params) : params_(params
       }
       break;
     case LayoutKind::mask: {
-      p.mask_w = l.mask.width;
-      p.mask_h = l.mask.height;
-      const double px_m = std::max(ex / std::max(1, p.mask_w), ey / std::max(1, p.mask_h));
+      MaskWeights& m = p.mask;
+      m.w = l.mask.width;
+      m.h = l.mask.height;
+      const double px_m = std::max(ex / std::max(1, m.w), ey / std::max(1, m.h));
       // Three box passes of radius r approximate a Gaussian of sigma ~ r: a band ~ width wide.
       const int r = p.hard ? 0 : int(std::lround(params.blend->width / (4.0 * px_m)));
-      p.mask_weights.assign(std::size_t(p.nb), std::vector<float>(l.mask.values.size(), 0.0f));
+      m.per_biotope.assign(std::size_t(p.nb), std::vector<float>(l.mask.values.size(), 0.0f));
       for (std::size_t k = 0; k < l.mask.values.size(); ++k)
-        p.mask_weights[std::size_t(l.mask_biotope_of_value[l.mask.values[k]])][k] = 1.0f;
+        m.per_biotope[std::size_t(l.mask_biotope_of_value[l.mask.values[k]])][k] = 1.0f;
       tbb::parallel_for(0, p.nb, [&](int b) {
-        for (int pass = 0; pass < 3; ++pass) box_blur(p.mask_weights[std::size_t(b)], p.mask_w, p.mask_h, r);
+        for (int pass = 0; pass < 3; ++pass) box_blur(m.per_biotope[std::size_t(b)], m.w, m.h, r);
       });
       break;
     }
@@ -289,190 +528,27 @@ Terrain TerrainGenerator::allocate() const {
 
 void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const {
   const Prepared& p = *prep_;
-  const mesh::Heightfield& hf = out.heights;
-  const int tw = rect.width(), th = rect.height();
-  const std::size_t n = std::size_t(tw) * std::size_t(th);
-  const std::size_t nb = std::size_t(p.nb);
-  std::vector<float> xs(n), ys(n);
-  for (int j = 0; j < th; ++j)
-    for (int i = 0; i < tw; ++i) {
-      xs[std::size_t(j) * std::size_t(tw) + std::size_t(i)] = float(hf.x_of(rect.x0 + i));
-      ys[std::size_t(j) * std::size_t(tw) + std::size_t(i)] = float(hf.y_of(rect.y0 + j));
-    }
-
-  // The imported base heights, read once: the climate layout and the heights use them.
-  std::vector<float> base;
-  if (params_.base_heightmap) {
-    base.resize(n);
-    for (std::size_t k = 0; k < n; ++k)
-      base[k] = sample_base(*params_.base_heightmap, hf, rect.x0 + int(k % std::size_t(tw)),
-                            rect.y0 + int(k / std::size_t(tw)));
-  }
-
-  // 1. Weights: nb x n (only candidate biotopes are ever non-zero).
-  std::vector<float> w(nb * n, 0.0f);
-  auto W = [&](std::size_t b, std::size_t k) -> float& { return w[b * n + k]; };
-  std::vector<char> present(nb, 0);  // biotopes with weight somewhere in the tile
   const Layout& l = *params_.layout;
-  std::vector<double> per(nb);
-  if (l.kind == LayoutKind::mask) {
-    const double ex = (hf.width() - 1) * hf.spacing(), ey = (hf.height() - 1) * hf.spacing();
-    for (std::size_t k = 0; k < n; ++k) {
-      const int i = rect.x0 + int(k % std::size_t(tw)), j = rect.y0 + int(k / std::size_t(tw));
-      const double u =
-          std::clamp((hf.x_of(i) - hf.origin_x()) / std::max(ex, 1e-9) * p.mask_w - 0.5, 0.0, p.mask_w - 1.0);
-      const double v =
-          std::clamp((hf.origin_y() + ey - hf.y_of(j)) / std::max(ey, 1e-9) * p.mask_h - 0.5, 0.0, p.mask_h - 1.0);
-      const int u0 = int(u), v0 = int(v), u1 = std::min(u0 + 1, p.mask_w - 1), v1 = std::min(v0 + 1, p.mask_h - 1);
-      const double fu = p.hard ? std::round(u - u0) : u - u0, fv = p.hard ? std::round(v - v0) : v - v0;
-      double total = 0.0;
-      for (std::size_t b = 0; b < nb; ++b) {
-        const auto& g = p.mask_weights[b];
-        auto at = [&](int x, int y) { return double(g[std::size_t(y) * std::size_t(p.mask_w) + std::size_t(x)]); };
-        const double a = at(u0, v0) + fu * (at(u1, v0) - at(u0, v0)), c = at(u0, v1) + fu * (at(u1, v1) - at(u0, v1));
-        per[b] = std::max(0.0, a + fv * (c - a));
-        total += per[b];
-      }
-      for (std::size_t b = 0; b < nb; ++b) W(b, k) = float(per[b] / total), present[b] |= per[b] > 0.0;
-    }
-  } else if (l.kind == LayoutKind::climate) {
-    std::vector<float> alt(n, 0.0f), moist(n, 0.0f);
-    if (params_.base_heightmap)
-      alt = base;
-    else
-      evaluate_noise(l.climate.altitude, xs.data(), ys.data(), n, alt.data());
-    evaluate_noise(l.climate.moisture, xs.data(), ys.data(), n, moist.data());
-    std::vector<int> cand(nb);
-    std::iota(cand.begin(), cand.end(), 0);
-    std::vector<double> inv2(nb * nb, 0.0), d2(nb);
-    for (std::size_t a = 0; a < nb; ++a)
-      for (std::size_t b = 0; b < nb; ++b)
-        if (a != b)
-          inv2[a * nb + b] =
-              0.5 / std::max(1e-12, std::hypot(p.sites.x[a] - p.sites.x[b], p.sites.y[a] - p.sites.y[b]));
-    const ClimateModel& c = l.climate;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double t = c.sea_level_temperature_c - c.lapse_rate_c_per_km * std::max(0.0f, alt[k]) / 1000.0 -
-                       c.latitude_gradient_c_per_km * (ys[k] - params_.origin[1]) / 1000.0;
-      const double m = std::clamp(0.5 + 0.5 * double(moist[k]), 0.0, 1.0);
-      std::fill(per.begin(), per.end(), 0.0);
-      site_weights(p.sites, cand, inv2, t / c.temperature_span_c, m, p.width, p.hard, d2, per);
-      for (std::size_t b = 0; b < nb; ++b) W(b, k) = float(per[b]), present[b] |= per[b] > 0.0;
-    }
-  } else {
-    // Voronoi kinds, in blocks of 32 x 32 samples. Sites that can have weight in a
-    // block, and sites that can shape those weights, are within (nearest possible +
-    // 2 * width) of it, widened by the warp; most blocks have one biotope only.
-    const double R = warp_bound(l.border_warp), width = p.hard ? 0.0 : p.width;
-    const std::size_t ns = p.sites.x.size();
-    constexpr int kBlock = 32;
-    std::vector<double> mind(ns), d2;
-    std::vector<int> cand;
-    std::vector<float> qx, qy;
-    std::vector<std::size_t> idx;
-    for (int by = 0; by < th; by += kBlock)
-      for (int bx = 0; bx < tw; bx += kBlock) {
-        const int ex = std::min(bx + kBlock, tw), ey = std::min(by + kBlock, th);
-        // First against the block widened by the largest warp, then against the
-        // box of the actually warped positions.
-        auto classify = [&](double bx0, double bx1, double by0, double by1) {
-          double nearest_max = 1e300;
-          for (std::size_t s = 0; s < ns; ++s) {
-            const double sx = p.sites.x[s], sy = p.sites.y[s];
-            mind[s] = std::hypot(std::max({bx0 - sx, 0.0, sx - bx1}), std::max({by0 - sy, 0.0, sy - by1}));
-            nearest_max = std::min(nearest_max, std::hypot(std::max(std::fabs(sx - bx0), std::fabs(sx - bx1)),
-                                                           std::max(std::fabs(sy - by0), std::fabs(sy - by1))));
-          }
-          cand.clear();
-          int only = -2;  // the single biotope that can have weight here, or -1 if several
-          for (std::size_t s = 0; s < ns; ++s) {
-            if (mind[s] <= nearest_max + 2.0 * width + 1e-6) cand.push_back(int(s));
-            if (mind[s] <= nearest_max + width + 1e-6)
-              only = (only == -2 || only == p.sites.biotope[s]) ? p.sites.biotope[s] : -1;
-          }
-          return only;
-        };
-        idx.clear();
-        for (int j = by; j < ey; ++j)
-          for (int i = bx; i < ex; ++i) idx.push_back(std::size_t(j) * std::size_t(tw) + std::size_t(i));
-        int only = classify(hf.x_of(rect.x0 + bx) - R, hf.x_of(rect.x0 + ex - 1) + R, hf.y_of(rect.y0 + by) - R,
-                            hf.y_of(rect.y0 + ey - 1) + R);
-        if (only < 0) {
-          qx.resize(idx.size());
-          qy.resize(idx.size());
-          for (std::size_t m = 0; m < idx.size(); ++m) qx[m] = xs[idx[m]], qy[m] = ys[idx[m]];
-          if (l.border_warp) {
-            warp(*l.border_warp, idx.size(), qx.data(), qy.data());
-            auto [x_lo, x_hi] = std::minmax_element(qx.begin(), qx.end());
-            auto [y_lo, y_hi] = std::minmax_element(qy.begin(), qy.end());
-            only = classify(*x_lo, *x_hi, *y_lo, *y_hi);
-          }
-        }
-        if (only >= 0) {
-          for (std::size_t k : idx) W(std::size_t(only), k) = 1.0f;
-          present[std::size_t(only)] = 1;
-          continue;
-        }
-        const std::size_t c = cand.size();
-        std::vector<double> inv2(c * c, 0.0);
-        d2.resize(c);
-        for (std::size_t u = 0; u < c; ++u)
-          for (std::size_t v = 0; v < c; ++v)
-            if (u != v)
-              inv2[u * c + v] =
-                  0.5 / std::max(1e-9, std::hypot(p.sites.x[std::size_t(cand[u])] - p.sites.x[std::size_t(cand[v])],
-                                                  p.sites.y[std::size_t(cand[u])] - p.sites.y[std::size_t(cand[v])]));
-        for (std::size_t m = 0; m < idx.size(); ++m) {
-          std::fill(per.begin(), per.end(), 0.0);
-          site_weights(p.sites, cand, inv2, qx[m], qy[m], width, p.hard, d2, per);
-          for (std::size_t b2 = 0; b2 < nb; ++b2) W(b2, idx[m]) = float(per[b2]), present[b2] |= per[b2] > 0.0;
-        }
-      }
+  const TileSamples s = tile_samples(out.heights, rect);
+  // The imported base heights, read once: the climate layout and the heights use them.
+  const std::vector<float> base =
+      params_.base_heightmap ? base_heights(*params_.base_heightmap, s) : std::vector<float>();
+  TileWeights w(std::size_t(p.nb), s.n);
+  switch (l.kind) {
+    case LayoutKind::random_voronoi:
+    case LayoutKind::manual_voronoi:
+    case LayoutKind::tile_grid:
+      voronoi_weights(p.sites, p.width, p.hard, l.border_warp, s, w);
+      break;
+    case LayoutKind::mask:
+      mask_weights(p.mask, p.hard, s, w);
+      break;
+    case LayoutKind::climate:
+      climate_weights(p.sites, p.width, p.hard, l.climate, params_.origin[1], base, s, w);
+      break;
   }
-
-  // 2. Heights: each biotope evaluated only on the row spans where its weight > 0.
-  std::vector<float> acc(n, 0.0f), hb(static_cast<std::size_t>(tw));
-  for (std::size_t b = 0; b < nb; ++b) {
-    if (!present[b]) continue;
-    const Biotope& bt = (*params_.biotopes)[b];
-    const bool add_base = params_.base_heightmap && bt.base_mode == BaseMode::add;
-    for (int j = 0; j < th; ++j) {
-      const std::size_t row = std::size_t(j) * std::size_t(tw);
-      int first = tw, last = -1;
-      for (int i = 0; i < tw; ++i)
-        if (W(b, row + std::size_t(i)) > 0.0f) first = std::min(first, i), last = i;
-      if (last < first) continue;
-      const std::size_t len = std::size_t(last - first + 1), off = row + std::size_t(first);
-      evaluate_biotope(bt, xs.data() + off, ys.data() + off, len, hb.data());
-      for (std::size_t i = 0; i < len; ++i) {
-        const float wt = W(b, off + i);
-        if (wt > 0.0f) acc[off + i] += wt * (add_base ? base[off + i] + hb[i] : hb[i]);
-      }
-    }
-  }
-
-  // 3. Store heights and 8-bit layers.
-  const std::size_t field_w = std::size_t(hf.width());
-  for (int j = 0; j < th; ++j)
-    std::copy_n(acc.data() + std::size_t(j) * std::size_t(tw), tw, &out.heights.at(rect.x0, rect.y0 + j));
-  if (std::count(present.begin(), present.end(), 1) == 1) {  // one biotope: 255 and zeros
-    const std::size_t only = std::size_t(std::find(present.begin(), present.end(), 1) - present.begin());
-    for (std::size_t b = 0; b < nb; ++b)
-      for (int j = 0; j < th; ++j)
-        std::fill_n(out.layers[b].data() + std::size_t(rect.y0 + j) * field_w + std::size_t(rect.x0), tw,
-                    b == only ? 255 : 0);
-    return;
-  }
-  std::vector<float> wk(nb);
-  std::vector<std::uint8_t> q(nb);
-  for (int j = 0; j < th; ++j)
-    for (int i = 0; i < tw; ++i) {
-      const std::size_t k = std::size_t(j) * std::size_t(tw) + std::size_t(i);
-      for (std::size_t b = 0; b < nb; ++b) wk[b] = W(b, k);
-      quantise(wk.data(), int(nb), q.data());
-      const std::size_t g = std::size_t(rect.y0 + j) * field_w + std::size_t(rect.x0 + i);
-      for (std::size_t b = 0; b < nb; ++b) out.layers[b][g] = q[b];
-    }
+  write_heights(blend_heights(*params_.biotopes, base, s, w), s, out.heights);
+  write_layers(w, s, out.layers);
 }
 
 void TerrainGenerator::finish(Terrain& t, const std::function<void(double)>& progress) const {
