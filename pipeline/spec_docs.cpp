@@ -37,8 +37,6 @@ std::string plain_text(std::string s) {
   return s;
 }
 
-}  // namespace
-
 template <class T>
 ordered_json section_schema(const Section<T>& s) {
   ordered_json out = {{"type", "object"}, {"additionalProperties", false}};
@@ -66,59 +64,39 @@ std::string section_doc_table(const Section<T>& s) {
   return t;
 }
 
-template ordered_json section_schema(const Section<ScatterSpec>&);
-template std::string section_doc_table(const Section<ScatterSpec>&);
-template ordered_json section_schema(const Section<SpeciesSpec>&);
-template std::string section_doc_table(const Section<SpeciesSpec>&);
-template ordered_json section_schema(const Section<RoadSpec>&);
-template ordered_json section_schema(const Section<MeshesSpec>&);
-template ordered_json section_schema(const Section<terrain::Biotope>&);
-template std::string section_doc_table(const Section<terrain::Biotope>&);
-template ordered_json section_schema(const Section<terrain::BaseHeightmap>&);
-template std::string section_doc_table(const Section<terrain::BaseHeightmap>&);
-template ordered_json section_schema(const Section<terrain::Blend>&);
-template std::string section_doc_table(const Section<terrain::Blend>&);
-template ordered_json section_schema(const Section<terrain::Warp>&);
-template std::string section_doc_table(const Section<terrain::Warp>&);
-template ordered_json section_schema(const Section<terrain::NoiseLayer>&);
-template std::string section_doc_table(const Section<terrain::NoiseLayer>&);
-template std::string section_doc_table(const Section<MeshesSpec>&);
-template std::string section_doc_table(const Section<RoadSpec>&);
+// Every section that is a table, each in turn.
+template <class Visit>
+void each_section(Visit&& visit) {
+  visit(biotope_section());
+  visit(base_heightmap_section());
+  visit(noise_section());
+  visit(warp_section());
+  visit(blend_section());
+  visit(road_section());
+  visit(scatter_section());
+  visit(species_section());
+  visit(meshes_section());
+}
+
+}  // namespace
 
 std::string generated_world_schema(const std::string& committed) {
   ordered_json schema = ordered_json::parse(committed);
-  schema["$defs"][scatter_section().name] = section_schema(scatter_section());
-  schema["$defs"][species_section().name] = section_schema(species_section());
-  schema["$defs"][road_section().name] = section_schema(road_section());
-  schema["$defs"][meshes_section().name] = section_schema(meshes_section());
-  schema["$defs"][biotope_section().name] = section_schema(biotope_section());
-  schema["$defs"][base_heightmap_section().name] = section_schema(base_heightmap_section());
-  schema["$defs"][blend_section().name] = section_schema(blend_section());
-  schema["$defs"][warp_section().name] = section_schema(warp_section());
-  schema["$defs"][noise_section().name] = section_schema(noise_section());
+  each_section([&](const auto& s) { schema["$defs"][s.name] = section_schema(s); });
   return schema.dump(2) + "\n";
 }
 
 std::string generated_world_spec_doc(const std::string& committed) {
   std::string out = committed;
-  auto replace = [&](const std::string& name, const std::string& table) {
-    const std::string begin = "<!-- fields: " + name + " -->\n", end = "<!-- end fields -->";
+  each_section([&](const auto& s) {
+    const std::string begin = "<!-- fields: " + s.name + " -->\n", end = "<!-- end fields -->";
     const auto a = out.find(begin);
     if (a == std::string::npos)
       throw std::runtime_error("docs/world-spec.md: no \"" + begin.substr(0, begin.size() - 1) + "\" marker");
     const auto b = out.find(end, a);
-    if (b == std::string::npos) throw std::runtime_error("docs/world-spec.md: \"" + name + "\" has no end marker");
-    out.replace(a + begin.size(), b - a - begin.size(), table);
-  };
-  replace(scatter_section().name, section_doc_table(scatter_section()));
-  replace(species_section().name, section_doc_table(species_section()));
-  replace(road_section().name, section_doc_table(road_section()));
-  replace(meshes_section().name, section_doc_table(meshes_section()));
-  replace(biotope_section().name, section_doc_table(biotope_section()));
-  replace(base_heightmap_section().name, section_doc_table(base_heightmap_section()));
-  replace(blend_section().name, section_doc_table(blend_section()));
-  replace(warp_section().name, section_doc_table(warp_section()));
-  replace(noise_section().name, section_doc_table(noise_section()));
+    if (b == std::string::npos) throw std::runtime_error("docs/world-spec.md: \"" + s.name + "\" has no end marker");
+    out.replace(a + begin.size(), b - a - begin.size(), section_doc_table(s));
+  });
   return out;
 }
 

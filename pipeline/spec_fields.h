@@ -55,12 +55,6 @@ const Section<terrain::Blend>& blend_section();
 const Section<terrain::Warp>& warp_section();
 const Section<terrain::NoiseLayer>& noise_section();
 
-// The section's object schema ($defs entry) and its docs table (header included).
-template <class T>
-nlohmann::ordered_json section_schema(const Section<T>& s);
-template <class T>
-std::string section_doc_table(const Section<T>& s);
-
 // The committed files with every generated part replaced by what the tables
 // say now. A part is a $defs entry, or the lines between
 // "<!-- fields: NAME -->" and "<!-- end fields -->" in the docs.
