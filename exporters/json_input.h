@@ -163,7 +163,8 @@ class Handler {
     for (std::size_t i = 0; i < frames_.size(); ++i) {
       if (frames_.size() > 16 && i == 8) p += "/...";
       if (frames_.size() > 16 && i >= 8 && i + 4 < frames_.size()) continue;
-      p += "/" + (frames_[i].array ? std::to_string(frames_[i].index) : pointer_token(frames_[i].key));
+      p += '/';
+      p += frames_[i].array ? std::to_string(frames_[i].index) : pointer_token(frames_[i].key);
     }
     return p;
   }

@@ -446,6 +446,50 @@ void read_lods(Obj& o, MeshesSpec& m) {
 
 }  // namespace
 
+const Section<ExportSpec>& landscape_section() {
+  using namespace fields;
+  using E = ExportSpec;
+  static const Section<E> section{
+      "landscape",
+      {
+          custom<E>("tiles", false,
+                    {"`[tiles_x, tiles_y]` integers", "tiles", "— (no tiles)",
+                     "each `1..64`; the tiles must cover a valid UE landscape size (below)",
+                     "Also write the heightmap and layers as World Partition tiles "
+                     "`landscape/tiles/heightmap_x<i>_y<j>.png` and `landscape/tiles/<biotope>_x<i>_y<j>.png`."},
+                    R"({"type": "array", "prefixItems": [{"type": "integer", "minimum": 1, "maximum": 64},
+                          {"type": "integer", "minimum": 1, "maximum": 64}], "minItems": 2, "maxItems": 2, "items": false})",
+                    [](Obj& l, E& x, WorldSpec& w) {
+                      const json* t = l.get("tiles");
+                      if (!t) return;
+                      if (!t->is_array() || t->size() != 2)
+                        return l.ctx().expected(l.at("tiles"), "[tiles_x, tiles_y]", t);
+                      std::array<int, 2> n{int(l.as_integer((*t)[0], l.at("tiles") + "/0", 1, 1, 64)),
+                                           int(l.as_integer((*t)[1], l.at("tiles") + "/1", 1, 1, 64))};
+                      try {
+                        exporters::landscape_tiling(w.width, w.height, n, w.source + ": " + l.at("tiles"));
+                        x.landscape_tiles = n;
+                      } catch (const InputError& err) {
+                        l.ctx().errors.push_back(err.what());
+                      }
+                    }),
+      }};
+  return section;
+}
+
+const Section<ExportSpec>& preview_section() {
+  using namespace fields;
+  using E = ExportSpec;
+  static const Section<E> section{
+      "preview",
+      {
+          integer<E>(
+              "max_size", [](E & x) -> auto& { return x.preview_max_size; }, 2048, 16, 2048, "pixels",
+              "Largest side of `preview/preview.png` and `preview/biotopes.png` (integer box downsampling)."),
+      }};
+  return section;
+}
+
 const Section<MeshesSpec>& meshes_section() {
   using namespace fields;
   using M = MeshesSpec;
@@ -1312,27 +1356,10 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
 
     if (const json* ex = o.get("export")) {
       Obj e(ctx, ex, o.at("export"));
-      if (const json* land = e.get("landscape")) {
-        Obj l(ctx, land, e.at("landscape"));
-        if (const json* t = l.get("tiles")) {
-          if (!t->is_array() || t->size() != 2)
-            ctx.expected(l.at("tiles"), "[tiles_x, tiles_y]", t);
-          else {
-            std::array<int, 2> n{int(l.as_integer((*t)[0], l.at("tiles") + "/0", 1, 1, 64)),
-                                 int(l.as_integer((*t)[1], l.at("tiles") + "/1", 1, 1, 64))};
-            try {
-              exporters::landscape_tiling(w.width, w.height, n, w.source + ": " + l.at("tiles"));
-              w.exports.landscape_tiles = n;
-            } catch (const InputError& err) {
-              ctx.errors.push_back(err.what());
-            }
-          }
-        }
-      }
-      if (const json* pv = e.get("preview")) {
-        Obj p(ctx, pv, e.at("preview"));
-        w.exports.preview_max_size = int(p.integer("max_size", 2048, 16, 2048));
-      }
+      if (const json* land = e.get("landscape"))
+        if (Obj l(ctx, land, e.at("landscape")); l.ok()) landscape_section().read(l, w.exports, w);
+      if (const json* pv = e.get("preview"))
+        if (Obj p(ctx, pv, e.at("preview")); p.ok()) preview_section().read(p, w.exports, w);
       if (const json* me = e.get("meshes")) {
         if (Obj o(ctx, me, e.at("meshes")); o.ok()) meshes_section().read(o, w.exports.meshes, w);
         // A budget below two triangles per tile cannot be met: say so now, not halfway through the build.

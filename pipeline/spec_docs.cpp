@@ -75,6 +75,8 @@ void each_section(Visit&& visit) {
   visit(road_section());
   visit(scatter_section());
   visit(species_section());
+  visit(landscape_section());
+  visit(preview_section());
   visit(meshes_section());
 }
 

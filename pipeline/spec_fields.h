@@ -48,6 +48,8 @@ struct Section {
 const Section<SpeciesSpec>& species_section();
 const Section<ScatterSpec>& scatter_section();
 const Section<RoadSpec>& road_section();
+const Section<ExportSpec>& landscape_section();
+const Section<ExportSpec>& preview_section();
 const Section<MeshesSpec>& meshes_section();
 const Section<terrain::Biotope>& biotope_section();
 const Section<terrain::BaseHeightmap>& base_heightmap_section();
