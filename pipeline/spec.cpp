@@ -81,17 +81,15 @@ terrain::NoiseLayer parse_noise(Ctx& ctx, const json* j, const std::string& path
   return n;
 }
 
-void read_octave_overrides(Obj& o, terrain::NoiseLayer& n) {
+void read_octave_overrides(Obj& o, terrain::NoiseLayer& n, WorldSpec& w) {
   const json* ov = o.get("octave_overrides");
   if (!ov) return;
   if (!ov->is_array()) return o.ctx().expected(o.at("octave_overrides"), "an array of objects", ov);
   for (std::size_t i = 0; i < ov->size(); ++i) {
     Obj e(o.ctx(), &(*ov)[i], o.at("octave_overrides") + "/" + std::to_string(i));
-    terrain::OctaveOverride x;
-    x.octave = int(e.integer("octave", 0, 0, std::max(0, n.octaves - 1), true));
-    if (e.has("amplitude")) x.amplitude = e.number("amplitude", 0.0, -1e5, 1e5);
-    if (e.has("frequency")) x.frequency = e.number("frequency", 0.01, 1e-7, 10.0);
-    n.octave_overrides.push_back(x);
+    OctaveOverrideRead x{{}, n.octaves};
+    octave_override_section().read(e, x, w);
+    n.octave_overrides.push_back(x.value);
   }
 }
 
@@ -227,6 +225,36 @@ const Section<terrain::Warp>& warp_section() {
   return section;
 }
 
+const Section<OctaveOverrideRead>& octave_override_section() {
+  using namespace fields;
+  using O = OctaveOverrideRead;
+  static const Section<O> section{
+      "octave_override",
+      {
+          custom<O>("octave", true,
+                    {"integer", "—", "required", "`0..octaves - 1` of the layer", "0-based octave index."},
+                    R"({"type": "integer", "minimum": 0, "maximum": 23})",
+                    [](Obj& o, O& x, WorldSpec&) {
+                      x.value.octave = int(o.integer("octave", 0, 0, std::max(0, x.octaves - 1), true));
+                    }),
+          custom<O>("amplitude", false,
+                    {"number", "noise units", "— (computed value)", "`-1e5..1e5`",
+                     "Amplitude used for this octave instead of `amplitude * persistence^k`."},
+                    R"({"type": "number", "minimum": -100000, "maximum": 100000})",
+                    [](Obj& o, O& x, WorldSpec&) {
+                      if (o.has("amplitude")) x.value.amplitude = o.number("amplitude", 0.0, -1e5, 1e5);
+                    }),
+          custom<O>("frequency", false,
+                    {"number", "cycles per metre", "— (computed value)", "`1e-7..10`",
+                     "Frequency used for this octave instead of `frequency * lacunarity^k`."},
+                    R"({"type": "number", "minimum": 1e-7, "maximum": 10})",
+                    [](Obj& o, O& x, WorldSpec&) {
+                      if (o.has("frequency")) x.value.frequency = o.number("frequency", 0.01, 1e-7, 10.0);
+                    }),
+      }};
+  return section;
+}
+
 const Section<terrain::NoiseLayer>& noise_section() {
   using namespace fields;
   using N = terrain::NoiseLayer;
@@ -293,7 +321,7 @@ const Section<terrain::NoiseLayer>& noise_section() {
                     {"array of [override](#octave_overrides) objects", "—", "`[]`", "—",
                      "Per-octave amplitude/frequency replacements."},
                     R"({"type": "array", "items": {"$ref": "#/$defs/octave_override"}})",
-                    [](Obj& o, N& n, WorldSpec&) { read_octave_overrides(o, n); }),
+                    [](Obj& o, N& n, WorldSpec& w) { read_octave_overrides(o, n, w); }),
       }};
   return section;
 }

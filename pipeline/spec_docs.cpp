@@ -70,6 +70,7 @@ void each_section(Visit&& visit) {
   visit(biotope_section());
   visit(base_heightmap_section());
   visit(noise_section());
+  visit(octave_override_section());
   visit(warp_section());
   visit(blend_section());
   visit(road_section());

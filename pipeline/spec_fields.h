@@ -44,6 +44,12 @@ struct Section {
   }
 };
 
+// An octave override as it is read: its range depends on the enclosing layer's octaves.
+struct OctaveOverrideRead {
+  terrain::OctaveOverride value;
+  int octaves = 1;
+};
+
 // The sections the parser reads by table.
 const Section<SpeciesSpec>& species_section();
 const Section<ScatterSpec>& scatter_section();
@@ -56,6 +62,7 @@ const Section<terrain::BaseHeightmap>& base_heightmap_section();
 const Section<terrain::Blend>& blend_section();
 const Section<terrain::Warp>& warp_section();
 const Section<terrain::NoiseLayer>& noise_section();
+const Section<OctaveOverrideRead>& octave_override_section();
 
 // The committed files with every generated part replaced by what the tables
 // say now. A part is a $defs entry, or the lines between
