@@ -51,12 +51,15 @@ struct ScatterResult {
 
 // What the stages have made so far.
 struct Build {
+  Build(const WorldSpec& s, const BuildOptions& o, Log& l, exporters::OutputDir& d)
+      : spec(s), options(o), log(l), out(d) {}
   const WorldSpec& spec;
   const BuildOptions& options;
   Log& log;
   exporters::OutputDir& out;
   exporters::ManifestInfo manifest;
-  std::vector<scatter::Asset> assets;  // loaded (and refused) before the first file
+  std::vector<scatter::Asset> assets;                       // loaded (and refused) before the first file
+  std::vector<std::array<std::uint8_t, 3>> biotope_colors;  // in spec order, as manifest.biotopes has the names
   terrain::Terrain terrain;
   RoadNetwork roads;
   LandscapeResult landscape;
@@ -92,9 +95,7 @@ void landscape_stage(Build& b) {
                                  " samples (north-west corner) of " + std::to_string(spec.width) + " x " +
                                  std::to_string(spec.height));
   }
-  std::vector<std::string> names;
-  for (const auto& bt : spec.biotopes) names.push_back(bt.name);
-  exporters::write_landscape(b.out, b.terrain.heights, b.landscape.encoding, names, b.terrain.layers,
+  exporters::write_landscape(b.out, b.terrain.heights, b.landscape.encoding, b.manifest.biotopes, b.terrain.layers,
                              b.landscape.tiling, b.progress());
   if (!b.roads.empty()) {  // a mask of its own, outside the biotope weights (north row first, like them)
     const int w = spec.width, h = spec.height;
@@ -119,13 +120,11 @@ void meshes_stage(Build& b) {
   if (!b.roads.empty()) o.holes = &b.roads.holes;
   // The biotope colours as the terrain's base colour: power-of-two textures (UE streams and mips
   // only those) of about two samples per texel at LOD0, halving per level, 256 to 2048 texels.
-  std::vector<std::array<std::uint8_t, 3>> colors;
-  for (const auto& bt : spec.biotopes) colors.push_back(bt.color);
   o.base_color_png = [&](int lod) {
     int side = 256;
     while (side < 2048 && 2 * side <= (std::max(spec.width, spec.height) - 1) >> lod) side *= 2;
     return exporters::encode_png_rgb8(
-        side, side, exporters::biotope_color_texture(b.terrain.heights, colors, b.terrain.layers, side));
+        side, side, exporters::biotope_color_texture(b.terrain.heights, b.biotope_colors, b.terrain.layers, side));
   };
   const auto lods = build_terrain_meshes(b.terrain.heights, o, kGenerator, b.progress());
   for (std::size_t k = 0; k < lods.size(); ++k) {
@@ -158,10 +157,8 @@ void scatter_stage(Build& b) {
 }
 
 void previews_stage(Build& b) {
-  std::vector<std::array<std::uint8_t, 3>> colors;
-  for (const auto& bt : b.spec.biotopes) colors.push_back(bt.color);
-  exporters::write_previews(b.out, b.terrain.heights, colors, b.terrain.layers, b.spec.exports.preview_max_size,
-                            b.roads.mask, b.scatter.placed, b.scatter.rejected);
+  exporters::write_previews(b.out, b.terrain.heights, b.biotope_colors, b.terrain.layers,
+                            b.spec.exports.preview_max_size, b.roads.mask, b.scatter.placed, b.scatter.rejected);
 }
 
 // The same checks `worldsmith qa` runs, on the files as written, with every finding an error.
@@ -208,7 +205,6 @@ void describe_world(Build& b) {
   info.world_name = spec.name;
   info.spec_sha256 = exporters::sha256_hex(bytes_of(spec.normalised_json));
   for (const auto& f : spec.inputs) info.inputs.push_back({f.path, 0, f.sha256});
-  for (const auto& bt : spec.biotopes) info.biotopes.push_back(bt.name);
   info.width = spec.width;
   info.height = spec.height;
   info.spacing = spec.spacing;
@@ -239,8 +235,9 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   // the output directory (held from here on) before any work.
   std::vector<scatter::Asset> assets = load_scatter_assets(spec);
   exporters::OutputDir out(options.out_dir, exporters::OutputDir::Build{});
-  Build b{spec, options, log, out};
+  Build b(spec, options, log, out);
   b.assets = std::move(assets);
+  for (const auto& bt : spec.biotopes) b.manifest.biotopes.push_back(bt.name), b.biotope_colors.push_back(bt.color);
   // The Landscape's components and the mesh tiles follow from the size alone; the roads' holes are split on the tiles.
   b.landscape.layout = *exporters::landscape_layout(spec.width, spec.height);
   const auto& l = b.landscape.layout;

@@ -102,9 +102,6 @@ std::vector<terrain::NoiseLayer> parse_noise_stack(Ctx& ctx, const json* j, cons
 const Section<terrain::Biotope>& biotope_section() {
   using namespace fields;
   using B = terrain::Biotope;
-  const auto m = [](auto member) {
-    return [member](B & b) -> auto& { return b.*member; };
-  };
   static const std::vector<std::pair<std::string, terrain::BaseMode>> bases = {{"add", terrain::BaseMode::add},
                                                                                {"replace", terrain::BaseMode::replace}};
   static const Section<B> section{
@@ -135,11 +132,11 @@ const Section<terrain::Biotope>& biotope_section() {
                      "hex digits; or three JSON integers `0..255`", "Colour in previews."},
                     R"({"$ref": "#/$defs/color"})",
                     [](Obj& b, B& bt, WorldSpec&) { bt.color = parse_color(b, "color", bt.color); }),
-          number<B>("base_height", m(&B::base_height), 0.0, -1e5, 1e5, "metres", "Added to the scaled noise."),
-          number<B>("height_scale", m(&B::height_scale), 1.0, -1e4, 1e4, "—",
+          number<B>("base_height", &B::base_height, 0.0, -1e5, 1e5, "metres", "Added to the scaled noise."),
+          number<B>("height_scale", &B::height_scale, 1.0, -1e4, 1e4, "—",
                     "Multiplies the sum of the noise layers (and so their amplitudes and cutoffs)."),
           choice<B>(
-              "base", m(&B::base_mode), bases, terrain::BaseMode::add,
+              "base", &B::base_mode, bases, terrain::BaseMode::add,
               "With a `base_heightmap`: add this biotope's height to the base heightmap, or use this biotope's height "
               "alone. No effect without a base heightmap."),
           custom<B>("noise", true,
@@ -171,17 +168,14 @@ const Section<terrain::Biotope>& biotope_section() {
 const Section<terrain::Blend>& blend_section() {
   using namespace fields;
   using B = terrain::Blend;
-  const auto m = [](auto member) {
-    return [member](B & b) -> auto& { return b.*member; };
-  };
   static const std::vector<std::pair<std::string, terrain::BlendMode>> modes = {
       {"smooth", terrain::BlendMode::smooth}, {"gaussian", terrain::BlendMode::gaussian}};
   static const Section<B> section{
       "blend",
       {
-          choice<B>("mode", m(&B::mode), modes, terrain::BlendMode::smooth, "Blending method."),
+          choice<B>("mode", &B::mode, modes, terrain::BlendMode::smooth, "Blending method."),
           number<B>(
-              "width", m(&B::width), 120.0, 0.0, 1e5, "metres",
+              "width", &B::width, 120.0, 0.0, 1e5, "metres",
               "Smooth mode: width of the transition band across each border, centred on it. 0 gives hard borders."),
           custom<B>(
               "kernel", false,
@@ -192,12 +186,12 @@ const Section<terrain::Blend>& blend_section() {
                 b.kernel = int(o.integer("kernel", 3, 1, 31));
                 if (b.kernel % 2 == 0) o.ctx().expected(o.at("kernel"), "an odd kernel size", o.get("kernel"));
               }),
-          number<B>("sigma", m(&B::sigma), 1.0, 0.01, 100.0, "samples",
+          number<B>("sigma", &B::sigma, 1.0, 0.01, 100.0, "samples",
                     "Gaussian mode: standard deviation of the kernel."),
           integer<B>(
-              "range", m(&B::range), 30, 0, 1000, "samples",
+              "range", &B::range, 30, 0, 1000, "samples",
               "Gaussian mode: samples within this (Chebyshev) distance of a border between biotopes are filtered."),
-          integer<B>("passes", m(&B::passes), 20, 0, 200, "—", "Gaussian mode: how many times the filter is applied."),
+          integer<B>("passes", &B::passes, 20, 0, 200, "—", "Gaussian mode: how many times the filter is applied."),
       }};
   return section;
 }
@@ -205,22 +199,19 @@ const Section<terrain::Blend>& blend_section() {
 const Section<terrain::Warp>& warp_section() {
   using namespace fields;
   using W = terrain::Warp;
-  const auto m = [](auto member) {
-    return [member](W & w) -> auto& { return w.*member; };
-  };
   static const Section<W> section{
       "warp",
       {
-          number<W>("amplitude", m(&W::amplitude), 0.0, 0.0, 1e5, "metres",
-                    "Displacement amplitude of the first octave.", true),
-          number<W>("frequency", m(&W::frequency), 0.005, 1e-7, 10.0, "cycles per metre",
+          number<W>("amplitude", &W::amplitude, 0.0, 0.0, 1e5, "metres", "Displacement amplitude of the first octave.",
+                    true),
+          number<W>("frequency", &W::frequency, 0.005, 1e-7, 10.0, "cycles per metre",
                     "Frequency of the first octave."),
-          integer<W>("octaves", m(&W::octaves), 2, 1, 8, "—", "Number of octaves."),
-          number<W>("persistence", m(&W::persistence), 0.5, 0.0, 1.0, "—",
+          integer<W>("octaves", &W::octaves, 2, 1, 8, "—", "Number of octaves."),
+          number<W>("persistence", &W::persistence, 0.5, 0.0, 1.0, "—",
                     "Amplitude factor per octave (note: a narrower range than a noise layer's)."),
-          number<W>("lacunarity", m(&W::lacunarity), 2.0, 0.1, 8.0, "—",
+          number<W>("lacunarity", &W::lacunarity, 2.0, 0.1, 8.0, "—",
                     "Frequency factor per octave (note: a narrower range than a noise layer's)."),
-          integer<W>("seed", m(&W::seed), 0, INT64_MIN, INT64_MAX, "—", "Seed of the two warp fields."),
+          integer<W>("seed", &W::seed, 0, INT64_MIN, INT64_MAX, "—", "Seed of the two warp fields."),
       }};
   return section;
 }
@@ -258,25 +249,21 @@ const Section<OctaveOverrideRead>& octave_override_section() {
 const Section<terrain::NoiseLayer>& noise_section() {
   using namespace fields;
   using N = terrain::NoiseLayer;
-  const auto m = [](auto member) {
-    return [member](N & n) -> auto& { return n.*member; };
-  };
   static const Section<N> section{
       "noise",
       {
-          choice<N>("type", m(&N::basis), kBases, terrain::NoiseBasis::perlin,
+          choice<N>("type", &N::basis, kBases, terrain::NoiseBasis::perlin,
                     "Noise basis (below). `\"cellular\"` is the same as `\"cellular_f1\"`."),
-          integer<N>("seed", m(&N::seed), 0, INT64_MIN, INT64_MAX, "—",
+          integer<N>("seed", &N::seed, 0, INT64_MIN, INT64_MAX, "—",
                      "Seed of the layer; each octave derives its own seed from it and its index."),
-          integer<N>("octaves", m(&N::octaves), 1, 1, 24, "—", "Number of octaves summed."),
-          number<N>("amplitude", m(&N::amplitude), 1.0, -1e5, 1e5, "noise units (metres at `height_scale` 1)",
+          integer<N>("octaves", &N::octaves, 1, 1, 24, "—", "Number of octaves summed."),
+          number<N>("amplitude", &N::amplitude, 1.0, -1e5, 1e5, "noise units (metres at `height_scale` 1)",
                     "Amplitude of the first octave."),
-          number<N>("persistence", m(&N::persistence), 0.5, 0.0, 4.0, "—",
+          number<N>("persistence", &N::persistence, 0.5, 0.0, 4.0, "—",
                     "Amplitude factor from one octave to the next."),
-          number<N>("frequency", m(&N::frequency), 0.01, 1e-7, 10.0, "cycles per metre",
-                    "Frequency of the first octave."),
+          number<N>("frequency", &N::frequency, 0.01, 1e-7, 10.0, "cycles per metre", "Frequency of the first octave."),
           number<N>(
-              "lacunarity", m(&N::lacunarity), 2.0, 0.01, 8.0, "—",
+              "lacunarity", &N::lacunarity, 2.0, 0.01, 8.0, "—",
               "Frequency factor from one octave to the next. With 1.0 all octaves share one frequency and differ only "
               "by seed."),
           custom<N>("offset", false,
@@ -289,7 +276,7 @@ const Section<terrain::NoiseLayer>& noise_section() {
                       n.offset = o.pair("offset", {0.0, 0.0}, -1e7, 1e7);
                     }),
           choice<N>(
-              "modifier", m(&N::modifier), kShapes, terrain::OctaveShape::plain,
+              "modifier", &N::modifier, kShapes, terrain::OctaveShape::plain,
               "Shape applied to each octave's value n in [-1, 1] before it is summed: none n, turbulence \\|n\\|, "
               "billow 2\\|n\\| - 1, ridged (1 - \\|n\\|)²."),
           custom<N>("cutoff", false,
@@ -511,9 +498,8 @@ const Section<ExportSpec>& preview_section() {
   static const Section<E> section{
       "preview",
       {
-          integer<E>(
-              "max_size", [](E & x) -> auto& { return x.preview_max_size; }, 2048, 16, 2048, "pixels",
-              "Largest side of `preview/preview.png` and `preview/biotopes.png` (integer box downsampling)."),
+          integer<E>("max_size", &E::preview_max_size, 2048, 16, 2048, "pixels",
+                     "Largest side of `preview/preview.png` and `preview/biotopes.png` (integer box downsampling)."),
       }};
   return section;
 }
@@ -548,12 +534,11 @@ const Section<MeshesSpec>& meshes_section() {
                     [](Obj& o, M& m, WorldSpec&) {
                       if (o.has("tile_quads")) m.tile_quads = int(o.integer("tile_quads", 512, 1, 8192));
                     }),
-          number<M>(
-              "skirt_depth", [](M & m) -> auto& { return m.skirt_depth; }, 0.0, 0.0, 1e4, "m",
-              "A vertical skirt this deep below every tile border, to hide gaps where neighbours are drawn at "
-              "different LODs. 0 = none."),
+          number<M>("skirt_depth", &M::skirt_depth, 0.0, 0.0, 1e4, "m",
+                    "A vertical skirt this deep below every tile border, to hide gaps where neighbours are drawn at "
+                    "different LODs. 0 = none."),
           boolean<M>(
-              "draco", [](M & m) -> auto& { return m.draco; }, true,
+              "draco", &M::draco, true,
               "KHR_draco_mesh_compression (required extension). `false`, or `worldsmith build --no-draco`, writes "
               "plain accessors of exactly what Draco decodes: the same world, another container."),
       }};
@@ -607,9 +592,6 @@ void read_road_points(Obj& o, RoadSpec& r, const WorldSpec& w) {
 const Section<RoadSpec>& road_section() {
   using namespace fields;
   using R = RoadSpec;
-  const auto m = [](auto member) {
-    return [member](R & r) -> auto& { return r.*member; };
-  };
   const auto param = [](auto member) {
     return [member](R & r) -> auto& { return r.params.*member; };
   };
@@ -690,9 +672,9 @@ const Section<RoadSpec>& road_section() {
                     "centerline point (`superelevation`, positive: the deck falls to the left)."),
           number<R>("bank_radius", param(&roads::RoadParams::bank_radius), 60.0, 1.0, 1e5, "m",
                     "The curve radius from which the full `bank` applies."),
-          integer<R>("seed", m(&R::seed), 0, INT64_MIN, INT64_MAX, "—",
+          integer<R>("seed", &R::seed, 0, INT64_MIN, INT64_MAX, "—",
                      "`manual` tangent jitter and `thesis` random choices."),
-          only(number<R>("tangent_jitter", m(&R::tangent_jitter), 0.0, 0.0, 1e3, "m",
+          only(number<R>("tangent_jitter", &R::tangent_jitter, 0.0, 0.0, 1e3, "m",
                          "`manual` only: as in the thesis, randomised end tangents. The end tangents' guide points "
                          "(the neighbour "
                          "reflected through the end) move by up to this many metres, in a direction hashed from "
@@ -700,17 +682,17 @@ const Section<RoadSpec>& road_section() {
                          "still passes through every point. `roads.json` then lists the guides as the first and last "
                          "control points."),
                planner_is(RoadPlanner::manual)),
-          only(number<R>("grade_weight", m(&R::grade_weight), 10.0, 0.0, 1e4, "—",
+          only(number<R>("grade_weight", &R::grade_weight, 10.0, 0.0, 1e4, "—",
                          "`astar`: a metre at the grade limit costs 1 + this many metres (Mizdal's `d + d(1 - a)b`, "
                          "quadratic in grade)."),
                astar),
-          only(number<R>("curvature_weight", m(&R::curvature_weight), 1.0, 0.0, 1e4, "—",
+          only(number<R>("curvature_weight", &R::curvature_weight, 1.0, 0.0, 1e4, "—",
                          "`astar`: cost per radian of turn, per metre of planning cell."),
                astar),
-          only(number<R>("water_penalty", m(&R::water_penalty), 50.0, 1.0, 1e6, "—",
+          only(number<R>("water_penalty", &R::water_penalty, 50.0, 1.0, 1e6, "—",
                          "`astar`: cost multiplier on the wet part of an edge."),
                astar),
-          only(number<R>("reuse_factor", m(&R::reuse_factor), 1.0, 0.01, 1.0, "—",
+          only(number<R>("reuse_factor", &R::reuse_factor, 1.0, 0.01, 1.0, "—",
                          "`astar`: cost multiplier along the decks of roads planned before this one (Galin's network "
                          "reuse). Below 1 "
                          "the road is drawn to earlier roads, but only T junctions are built: a road whose deck then "
@@ -760,9 +742,8 @@ const Section<RoadSpec>& road_section() {
                     }
                   }),
               astar),
-          only(number<R>("tile", m(&R::thesis_tile), 64.0, 1.0, 1e5, "m", "`thesis`: the tile size of its grid."),
-               thesis),
-          only(integer<R>("tries", m(&R::thesis_tries), 16, 1, 1000, "—",
+          only(number<R>("tile", &R::thesis_tile, 64.0, 1.0, 1e5, "m", "`thesis`: the tile size of its grid."), thesis),
+          only(integer<R>("tries", &R::thesis_tries, 16, 1, 1000, "—",
                           "`thesis`: random candidates per neighbouring tile before it backs out."),
                thesis),
       }};
@@ -1181,7 +1162,7 @@ const Section<SpeciesSpec>& species_section() {
           interval<S>("scale", rule(&scatter::SpeciesRules::scale), {1.0, 1.0}, 0.0, 1e3, true, false, "—",
                       "Random uniform scale, in the interval."),
           integer<S>(
-              "seed", [](S & x) -> auto& { return x.seed; }, 0, INT64_MIN, INT64_MAX, "—",
+              "seed", &S::seed, 0, INT64_MIN, INT64_MAX, "—",
               "Seed of the candidate positions, rotations and scales, together with the species' `name` (so species "
               "that share a seed do not share positions). Changing one species' seed or name never moves another "
               "species' candidates."),
@@ -1228,7 +1209,7 @@ const Section<ScatterSpec>& scatter_section() {
       "scatter",
       {
           boolean<S>(
-              "write_rejected", [](S & s) -> auto& { return s.write_rejected; }, false,
+              "write_rejected", &S::write_rejected, false,
               "Also write `scatter/rejected.csv` (every refused candidate and why) and `preview/rejected.png` (them "
               "on the map, coloured by reason: slope orange, altitude purple, relative height cyan, road red, "
               "spacing yellow, priority magenta, collision white, count grey)."),

@@ -70,8 +70,9 @@ const Section<OctaveOverrideRead>& octave_override_section();
 std::string generated_world_schema(const std::string& committed);
 std::string generated_world_spec_doc(const std::string& committed);
 
-// Builders for the common kinds of key. `at(x)` gives the member a key is read
-// into. Numbers in the docs are written as the spec would write them.
+// Builders for the common kinds of key. `at` names the member a key is read
+// into: a data member pointer (&T::width) or a callable returning a reference.
+// Numbers in the docs are written as the spec would write them.
 namespace fields {
 
 std::string doc_number(double v);
@@ -88,7 +89,7 @@ Field<T> number(std::string key, At at, double def, double lo, double hi, std::s
            "`" + doc_number(lo) + ".." + doc_number(hi) + "`", meaning},
           s,
           [key, at, def, lo, hi, required](spec_reader::Obj& o, T& x, WorldSpec&) {
-            at(x) = o.number(key, def, lo, hi, required);
+            std::invoke(at, x) = o.number(key, def, lo, hi, required);
           }};
 }
 
@@ -103,11 +104,12 @@ Field<T> choice(std::string key, At at, const std::vector<std::pair<std::string,
     allowed += (allowed.empty() ? "`\"" : ", `\"") + n + "\"`";
     if (e == def && def_name.empty()) def_name = n;
   }
-  return {key,
-          false,
-          {"string", "—", "`\"" + def_name + "\"`", allowed, meaning},
-          {{"enum", values}, {"default", def_name}},
-          [key, at, names, def](spec_reader::Obj& o, T& x, WorldSpec&) { at(x) = o.choice(key, names, def); }};
+  return {
+      key,
+      false,
+      {"string", "—", "`\"" + def_name + "\"`", allowed, meaning},
+      {{"enum", values}, {"default", def_name}},
+      [key, at, names, def](spec_reader::Obj& o, T& x, WorldSpec&) { std::invoke(at, x) = o.choice(key, names, def); }};
 }
 
 // A number > 0 and at most hi.
@@ -115,12 +117,13 @@ template <class T, class At>
 Field<T> above_zero(std::string key, At at, double def, double hi, std::string unit, std::string meaning) {
   nlohmann::ordered_json s = {
       {"type", "number"}, {"exclusiveMinimum", 0}, {"maximum", json_number(hi)}, {"default", json_number(def)}};
-  return {
-      key,
-      false,
-      {"number", unit, "`" + doc_number(def) + "`", "`> 0` .. `" + doc_number(hi) + "`", meaning},
-      s,
-      [key, at, def, hi](spec_reader::Obj& o, T& x, WorldSpec&) { at(x) = spec_reader::positive(o, key, def, hi); }};
+  return {key,
+          false,
+          {"number", unit, "`" + doc_number(def) + "`", "`> 0` .. `" + doc_number(hi) + "`", meaning},
+          s,
+          [key, at, def, hi](spec_reader::Obj& o, T& x, WorldSpec&) {
+            std::invoke(at, x) = spec_reader::positive(o, key, def, hi);
+          }};
 }
 
 template <class T, class At>
@@ -136,7 +139,8 @@ Field<T> integer(std::string key, At at, std::int64_t def, std::int64_t lo, std:
            full ? "int64" : "`" + doc_number(double(lo)) + ".." + doc_number(double(hi)) + "`", meaning},
           s,
           [key, at, def, lo, hi](spec_reader::Obj& o, T& x, WorldSpec&) {
-            at(x) = static_cast<std::remove_reference_t<decltype(at(x))>>(o.integer(key, def, lo, hi));
+            std::invoke(at, x) =
+                static_cast<std::remove_reference_t<decltype(std::invoke(at, x))>>(o.integer(key, def, lo, hi));
           }};
 }
 
@@ -146,7 +150,7 @@ Field<T> boolean(std::string key, At at, bool def, std::string meaning) {
           false,
           {"boolean", "—", def ? "`true`" : "`false`", "", meaning},
           {{"type", "boolean"}, {"default", def}},
-          [key, at, def](spec_reader::Obj& o, T& x, WorldSpec&) { at(x) = o.boolean(key, def); }};
+          [key, at, def](spec_reader::Obj& o, T& x, WorldSpec&) { std::invoke(at, x) = o.boolean(key, def); }};
 }
 
 // [min, max], each end in lo..hi (above lo when lo_open); with `nulls` an end
@@ -174,7 +178,7 @@ Field<T> interval(std::string key, At at, scatter::Interval def, double lo, doub
           {"`[min, max]`", unit, "`[" + end_text(def.min) + ", " + end_text(def.max) + "]`", allowed, meaning},
           s,
           [key, at, def, lo, hi, lo_open, nulls](spec_reader::Obj& o, T& x, WorldSpec&) {
-            at(x) = spec_reader::parse_interval(o, key, def, lo, hi, lo_open, nulls);
+            std::invoke(at, x) = spec_reader::parse_interval(o, key, def, lo, hi, lo_open, nulls);
           }};
 }
 

@@ -32,21 +32,6 @@ wstest::RunResult qa_to_file(const std::string& args, const fs::path& out) {
   return wstest::shell("(" + std::string(WORLDSMITH_BINARY) + " qa " + args + " > " + out.string() + ")");
 }
 
-wstest::RunResult validate(const std::string& schema, const std::vector<fs::path>& files) {
-  std::string args = schema;
-  for (const auto& f : files) args += " " + f.string();
-  return wstest::node_tool("validate_schema.mjs", args);
-}
-
-// The validator's line for `file`: "FILE: valid" or "FILE: invalid: ...".
-std::string line_for(const std::string& output, const fs::path& file) {
-  std::istringstream lines(output);
-  std::string line;
-  while (std::getline(lines, line))
-    if (line.rfind(file.string() + ": ", 0) == 0) return line.substr(file.string().size() + 2);
-  return "(no line for " + file.string() + ")";
-}
-
 json read_json(const fs::path& p) { return json::parse(wstest::read_file(p)); }
 
 // Every check of a report, with a way back to change it.
@@ -86,11 +71,12 @@ void undocumented(const json& schema, const std::string& at, std::vector<std::st
 TEST(QaSchema, SchemasCompileAndDocumentEveryProperty) {
   const auto dir = wstest::scratch("qa-schema-compile");
   wstest::write_file(dir / "empty.json", "{}");
-  auto r = validate(kRulesSchema, {dir / "empty.json"});
+  auto r = wstest::validate_schema(kRulesSchema, {dir / "empty.json"});
   EXPECT_EQ(r.status, 0) << r.output;
-  r = validate(kReportSchema, {dir / "empty.json"});
+  r = wstest::validate_schema(kReportSchema, {dir / "empty.json"});
   EXPECT_EQ(r.status, 1) << r.output;  // compiles, and {} is not a report
-  EXPECT_NE(line_for(r.output, dir / "empty.json").find("must have required property 'report'"), std::string::npos)
+  EXPECT_NE(wstest::schema_verdict(r.output, dir / "empty.json").find("must have required property 'report'"),
+            std::string::npos)
       << r.output;
   for (const auto& schema : {kReportSchema, kRulesSchema}) {
     const json s = read_json(schema);
@@ -102,14 +88,14 @@ TEST(QaSchema, SchemasCompileAndDocumentEveryProperty) {
   }
   wstest::write_file(dir / "broken.schema.json",
                      R"({"$schema": "https://json-schema.org/draft/2020-12/schema", "type": "objekt"})");
-  r = validate((dir / "broken.schema.json").string(), {dir / "empty.json"});
+  r = wstest::validate_schema((dir / "broken.schema.json").string(), {dir / "empty.json"});
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("does not compile"), std::string::npos) << r.output;
   // Strict mode: an unknown keyword is a schema error, not ignored.
   wstest::write_file(
       dir / "unknown-keyword.schema.json",
       R"({"$schema": "https://json-schema.org/draft/2020-12/schema", "type": "object", "requird": ["a"]})");
-  r = validate((dir / "unknown-keyword.schema.json").string(), {dir / "empty.json"});
+  r = wstest::validate_schema((dir / "unknown-keyword.schema.json").string(), {dir / "empty.json"});
   EXPECT_EQ(r.status, 2) << r.output;
   fs::remove_all(dir);
 }
@@ -143,9 +129,9 @@ TEST(QaSchema, CorpusReportValidates) {
   const json report = read_json(dir / "report.json");
   ASSERT_EQ(report["files"].size(), 37u);
   EXPECT_EQ(report["summary"]["unreadable"], 11);
-  const auto v = validate(kReportSchema, {dir / "report.json"});
+  const auto v = wstest::validate_schema(kReportSchema, {dir / "report.json"});
   EXPECT_EQ(v.status, 0) << v.output;
-  EXPECT_EQ(line_for(v.output, dir / "report.json"), "valid") << v.output;
+  EXPECT_EQ(wstest::schema_verdict(v.output, dir / "report.json"), "valid") << v.output;
   fs::remove_all(dir);
 }
 
@@ -177,7 +163,7 @@ TEST(QaSchema, StrictReportWithFindingsValidates) {
        {"elements", "elements+position", "elements+value", "elements+position+value", "elements+position+to+value"})
     EXPECT_TRUE(shapes.count(s)) << s << " not in " << json(shapes).dump();
   EXPECT_FALSE(report["passed"].get<bool>());
-  const auto v = validate(kReportSchema, {dir / "report.json"});
+  const auto v = wstest::validate_schema(kReportSchema, {dir / "report.json"});
   EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
 }
@@ -198,7 +184,7 @@ TEST(QaSchema, BuildReportValidates) {
     for (const auto& c : f["file_checks"]) file_checks.insert(c["name"].get<std::string>());
   for (const char* c : {"tile_borders", "heightmap_error", "road_seams"})
     EXPECT_TRUE(file_checks.count(c)) << c << " not in " << json(file_checks).dump();
-  const auto v = validate(kReportSchema, {dir / "out/qa/report.json"});
+  const auto v = wstest::validate_schema(kReportSchema, {dir / "out/qa/report.json"});
   EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
 }
@@ -292,11 +278,11 @@ TEST(QaSchema, ChangedReportsAreRejected) {
     files.push_back(dir / (name + ".json"));
     wstest::write_file(files.back(), j.dump());
   }
-  const auto v = validate(kReportSchema, files);
+  const auto v = wstest::validate_schema(kReportSchema, files);
   EXPECT_EQ(v.status, 1) << v.output;
-  EXPECT_EQ(line_for(v.output, files[0]), "valid") << v.output;
+  EXPECT_EQ(wstest::schema_verdict(v.output, files[0]), "valid") << v.output;
   for (std::size_t k = 0; k < changes.size(); ++k) {
-    const std::string line = line_for(v.output, files[k + 1]);
+    const std::string line = wstest::schema_verdict(v.output, files[k + 1]);
     EXPECT_EQ(line.rfind("invalid: ", 0), 0u) << std::get<0>(changes[k]) << ": " << line;
     EXPECT_NE(line.find(std::get<2>(changes[k])), std::string::npos) << std::get<0>(changes[k]) << ": " << line;
   }
@@ -306,7 +292,7 @@ TEST(QaSchema, ChangedReportsAreRejected) {
 // (d) The example rules file is valid and `worldsmith qa` takes it, on the
 // corpus and on a pack laid out as it expects (each override applied).
 TEST(QaSchema, ExampleRulesValidateAndTheCommandAcceptsThem) {
-  auto v = validate(kRulesSchema, {kExampleRules});
+  auto v = wstest::validate_schema(kRulesSchema, {kExampleRules});
   EXPECT_EQ(v.status, 0) << v.output;
   auto r = wstest::run("qa " + kCorpus + "/valid --rules " + kExampleRules + " -q");
   EXPECT_TRUE(r.status == 0 || r.status == 1) << r.status << "\n" << r.output;
@@ -323,7 +309,7 @@ TEST(QaSchema, ExampleRulesValidateAndTheCommandAcceptsThem) {
   }
   r = qa_to_file((dir / "assets").string() + " --rules " + kExampleRules + " --json -q", dir / "report.json");
   ASSERT_TRUE(r.status == 0 || r.status == 1) << r.status << "\n" << r.output;
-  v = validate(kReportSchema, {dir / "report.json"});
+  v = wstest::validate_schema(kReportSchema, {dir / "report.json"});
   EXPECT_EQ(v.status, 0) << v.output;
   const json report = read_json(dir / "report.json");
   auto severity = [&](const std::string& file, const std::string& check) -> std::string {
@@ -385,14 +371,15 @@ TEST(QaSchema, RulesSchemaAgreesWithTheCommand) {
   for (const auto& [name, text] : good)
     wstest::write_file(good_files.emplace_back(dir / ("good-" + name + ".json")), text);
 
-  auto v = validate(kRulesSchema, bad_files);
+  auto v = wstest::validate_schema(kRulesSchema, bad_files);
   EXPECT_EQ(v.status, 1) << v.output;
   for (const auto& f : bad_files) {
-    EXPECT_EQ(line_for(v.output, f).rfind("invalid: ", 0), 0u) << f << ": " << line_for(v.output, f);
+    EXPECT_EQ(wstest::schema_verdict(v.output, f).rfind("invalid: ", 0), 0u)
+        << f << ": " << wstest::schema_verdict(v.output, f);
     const auto r = wstest::run("qa " + box + " -q --rules " + f.string());
     EXPECT_EQ(r.status, 2) << f << "\n" << r.output;
   }
-  v = validate(kRulesSchema, good_files);
+  v = wstest::validate_schema(kRulesSchema, good_files);
   EXPECT_EQ(v.status, 0) << v.output;
   for (const auto& f : good_files) {
     const auto r = wstest::run("qa " + box + " -q --rules " + f.string());
@@ -400,7 +387,7 @@ TEST(QaSchema, RulesSchemaAgreesWithTheCommand) {
   }
   // The one rule the schema cannot state: min_extent_m <= max_extent_m.
   wstest::write_file(dir / "extents-crossed.json", R"({"min_extent_m": 2, "max_extent_m": 1})");
-  EXPECT_EQ(validate(kRulesSchema, {dir / "extents-crossed.json"}).status, 0);
+  EXPECT_EQ(wstest::validate_schema(kRulesSchema, {dir / "extents-crossed.json"}).status, 0);
   EXPECT_EQ(wstest::run("qa " + box + " -q --rules " + (dir / "extents-crossed.json").string()).status, 2);
   fs::remove_all(dir);
 }
@@ -418,7 +405,7 @@ TEST(QaSchema, KeysOfTheOtherLevelAreRefusedByTheCommand) {
   for (const auto& [name, text] : cases) {
     const auto f = dir / (name + ".json");
     wstest::write_file(f, text);
-    EXPECT_EQ(validate(kRulesSchema, {f}).status, 1) << name;
+    EXPECT_EQ(wstest::validate_schema(kRulesSchema, {f}).status, 1) << name;
     EXPECT_EQ(wstest::run("qa " + kCorpus + "/valid/Box.glb -q --rules " + f.string()).status, 2) << name;
   }
   fs::remove_all(dir);
@@ -457,7 +444,7 @@ TEST(QaSchema, ReportOfNonFinitePositionsValidates) {
   wstest::write_file(dir / "nan.gltf", gltf.dump());
   const auto r = qa_to_file((dir / "nan.gltf").string() + " --json -q", dir / "report.json");
   ASSERT_EQ(r.status, 1) << r.output;  // finite_positions and normals are errors
-  const auto v = validate(kReportSchema, {dir / "report.json"});
+  const auto v = wstest::validate_schema(kReportSchema, {dir / "report.json"});
   EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
 }

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 #include <sys/wait.h>
 
 #include <nlohmann/json.hpp>
@@ -93,6 +94,22 @@ inline RunResult run(const std::string& args) { return shell(std::string(WORLDSM
 // A script of tools/ (the npm glTF clients `make test` installs) run with node.
 inline RunResult node_tool(const std::string& script, const std::string& args) {
   return shell("node " WORLDSMITH_SOURCE_DIR "/tools/" + script + " " + args);
+}
+
+// tools/validate_schema.mjs (Ajv, draft 2020-12, strict): one line per file, "FILE: valid" or "FILE: invalid: ...".
+inline RunResult validate_schema(const std::string& schema, const std::vector<std::filesystem::path>& files) {
+  std::string args = schema;
+  for (const auto& f : files) args += " " + f.string();
+  return node_tool("validate_schema.mjs", args);
+}
+
+// The validator's verdict for `file`: "valid" or "invalid: ...".
+inline std::string schema_verdict(const std::string& output, const std::filesystem::path& file) {
+  std::istringstream lines(output);
+  std::string line;
+  while (std::getline(lines, line))
+    if (line.rfind(file.string() + ": ", 0) == 0) return line.substr(file.string().size() + 2);
+  return "(no line for " + file.string() + ")";
 }
 
 inline std::string read_file(const std::filesystem::path& p) {

@@ -30,15 +30,10 @@ std::vector<fs::path> example_specs() {
 
 // Ajv's verdict per file: "valid" or "invalid: <errors>".
 std::map<fs::path, std::string> ajv(const std::vector<fs::path>& files) {
-  std::string args = kSchema;
-  for (const auto& f : files) args += " " + f.string();
-  const auto r = wstest::node_tool("validate_schema.mjs", args);
+  const auto r = wstest::validate_schema(kSchema, files);
   std::map<fs::path, std::string> verdict;
-  std::istringstream lines(r.output);
-  std::string line;
-  while (std::getline(lines, line))
-    for (const auto& f : files)
-      if (line.rfind(f.string() + ": ", 0) == 0) verdict[f] = line.substr(f.string().size() + 2);
+  for (const auto& f : files)
+    if (const auto v = wstest::schema_verdict(r.output, f); v.rfind("(no line", 0) != 0) verdict[f] = v;
   return verdict;
 }
 
