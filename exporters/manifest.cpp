@@ -59,6 +59,7 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
                           {"max_fill_m", r.max_fill_m},
                           {"triangles", r.triangles}});
   j["scatter"] = m.scatter;
+  j["landform"] = m.landform;
   bool all = true;
   j["qa"]["files"] = json::array();
   for (const auto& q : m.qa) {

@@ -17,6 +17,7 @@
 #include "pipeline/road_network.h"
 #include "pipeline/scatter_stage.h"
 #include "pipeline/terrain_meshes.h"
+#include "terrain/landform.h"
 #include "terrain/terrain.h"
 #include "worldsmith_version.h"
 
@@ -61,6 +62,7 @@ struct Build {
   std::vector<scatter::Asset> assets;                       // loaded (and refused) before the first file
   std::vector<std::array<std::uint8_t, 3>> biotope_colors;  // in spec order, as manifest.biotopes has the names
   terrain::Terrain terrain;
+  terrain::ErosionResult erosion;
   RoadNetwork roads;
   LandscapeResult landscape;
   MeshesResult meshes;
@@ -75,6 +77,12 @@ namespace {
 
 void terrain_stage(Build& b) {
   b.terrain = terrain::generate_terrain(terrain_params(b.spec), b.options.tile_size, b.progress());
+  b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
+  b.manifest.landscape = exporters::landscape_import(b.terrain.heights, b.landscape.layout, b.landscape.encoding);
+}
+
+void erosion_stage(Build& b) {
+  b.erosion = terrain::erode(b.terrain.heights, b.terrain.layers, erosion_params(b.spec), b.progress());
   b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
   b.manifest.landscape = exporters::landscape_import(b.terrain.heights, b.landscape.layout, b.landscape.encoding);
 }
@@ -198,6 +206,21 @@ void qa_stage(Build& b) {
   }
 }
 
+// How the finished terrain reads as a landscape (terrain/landform.h), for the manifest.
+nlohmann::json landform_json(const terrain::Landform& f) {
+  return {{"steeper_than_45_deg", f.steeper_than_45},
+          {"steeper_than_60_deg", f.steeper_than_60},
+          {"slope_p50", f.slope_p50},
+          {"slope_p99", f.slope_p99},
+          {"pit_area", f.pit_area},
+          {"concavity", f.concavity},
+          {"concavity_r2", f.concavity_r2},
+          {"border_slope_p99", f.band_slope_p99},
+          {"inside_slope_p99", f.inside_slope_p99},
+          {"border_max_step_m", f.band_max_step},
+          {"inside_max_step_m", f.inside_max_step}};
+}
+
 // The manifest's world part: what was asked for and how heights are stored.
 void describe_world(Build& b) {
   const WorldSpec& spec = b.spec;
@@ -209,9 +232,11 @@ void describe_world(Build& b) {
   info.height = spec.height;
   info.spacing = spec.spacing;
   info.encoding = b.landscape.encoding;
+  info.landform = landform_json(terrain::measure_landform(b.terrain.heights, b.terrain.layers));
 }
 
 bool always(const WorldSpec&) { return true; }
+bool with_erosion(const WorldSpec& s) { return s.erosion.has_value(); }
 bool with_roads(const WorldSpec& s) { return !s.roads.empty(); }
 bool with_species(const WorldSpec& s) { return !s.scatter.species.empty(); }
 
@@ -220,6 +245,7 @@ bool with_species(const WorldSpec& s) { return !s.scatter.species.empty(); }
 const std::vector<BuildStage>& build_stages() {
   static const std::vector<BuildStage> stages = {
       {"terrain", always, terrain_stage},
+      {"erosion", with_erosion, erosion_stage},
       {"roads", with_roads, roads_stage},
       {"export landscape", always, landscape_stage},
       {"meshes", always, meshes_stage},

@@ -161,6 +161,58 @@ const Section<terrain::Biotope>& biotope_section() {
                 bt.climate = terrain::ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true),
                                                    co.number("moisture", 0.5, 0.0, 1.0, true)};
               }),
+          custom<B>("material", false,
+                    {"[material](#erosion) object", "—", "—", "—",
+                     "How the biotope's ground erodes; used when the world has an `erosion` section."},
+                    R"({"$ref": "#/$defs/material"})",
+                    [](Obj& b, B& bt, WorldSpec& w) {
+                      if (const json* j = b.get("material"))
+                        if (Obj m(b.ctx(), j, b.at("material")); m.ok()) material_section().read(m, bt.material, w);
+                    }),
+      }};
+  return section;
+}
+
+const Section<terrain::Material>& material_section() {
+  using namespace fields;
+  using M = terrain::Material;
+  static const Section<M> section{
+      "material",
+      {
+          number<M>("erodibility", &M::erodibility, 1.0, 0.0, 100.0, "—",
+                    "Multiplies the erosion section's `stream_power` here: hard rock below 1, soft ground above."),
+          number<M>("talus_angle", &M::talus_deg, 35.0, 5.0, 85.0, "degrees",
+                    "The steepest slope the ground holds; steeper ground falls until it is this steep (scree)."),
+          number<M>("deposition", &M::deposition, 1.0, 0.0, 10.0, "—",
+                    "Multiplies the erosion section's `deposition` here: how readily rivers drop their sediment."),
+      }};
+  return section;
+}
+
+const Section<terrain::ErosionParams>& erosion_section() {
+  using namespace fields;
+  using E = terrain::ErosionParams;
+  static const Section<E> section{
+      "erosion",
+      {
+          integer<E>("steps", &E::steps, 40, 0, 1000, "—",
+                     "Time steps of the coarse erosion (fluvial, hillslope, talus)."),
+          number<E>("cell", &E::cell, 0.0, 0.0, 1e4, "metres",
+                    "Cell size of the coarse erosion grid, rounded to whole samples; 0: the world's longer side / 512, "
+                    "at least 2 samples."),
+          number<E>(
+              "stream_power", &E::stream_power, 0.01, 0.0, 1.0, "—",
+              "K dt of the stream-power law E = K A^m S per step (A in m², S rise over run): how fast rivers cut."),
+          number<E>("area_exponent", &E::area_exponent, 0.5, 0.1, 1.0, "—",
+                    "m of the stream-power law; with n = 1, m is the concavity of the river profiles."),
+          number<E>("deposition", &E::deposition, 1.0, 0.0, 10.0, "—",
+                    "G of Yuan et al. 2019: 0 carries every grain away, about 1 fills valleys into plains and fans."),
+          number<E>("diffusion", &E::diffusion, 2.0, 0.0, 1e4, "m² per step", "Hillslope creep (kappa dt)."),
+          integer<E>("talus_iterations", &E::talus_iterations, 3, 0, 100, "—",
+                     "Talus passes per coarse step: ground steeper than its material's `talus_angle` slides down."),
+          integer<E>(
+              "fine_talus_iterations", &E::fine_talus_iterations, 24, 0, 1000, "—",
+              "Talus passes at full resolution after the coarse steps, for the slopes the coarse grid cannot see."),
       }};
   return section;
 }
@@ -186,6 +238,15 @@ const Section<terrain::Blend>& blend_section() {
                 b.kernel = int(o.integer("kernel", 3, 1, 31));
                 if (b.kernel % 2 == 0) o.ctx().expected(o.at("kernel"), "an odd kernel size", o.get("kernel"));
               }),
+          custom<B>("max_border_slope", false,
+                    {"number", "rise over run", "— (every border `width` wide)", "`0.01..10`",
+                     "Smooth mode with a Voronoi layout: a border between two biotopes whose mean heights differ by "
+                     "d is at least d / max_border_slope wide, so that high biotopes rise over foothills instead of "
+                     "walls."},
+                    R"({"type": "number", "minimum": 0.01, "maximum": 10})",
+                    [](Obj& o, B& b, WorldSpec&) {
+                      if (o.has("max_border_slope")) b.max_border_slope = o.number("max_border_slope", 0.3, 0.01, 10.0);
+                    }),
           number<B>("sigma", &B::sigma, 1.0, 0.01, 100.0, "samples",
                     "Gaussian mode: standard deviation of the kernel."),
           integer<B>(
@@ -1358,6 +1419,8 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
 
     if (const json* bl = o.get("blend"))
       if (Obj b(ctx, bl, o.at("blend")); b.ok()) blend_section().read(b, w.blend, w);
+    if (const json* er = o.get("erosion"))
+      if (Obj e(ctx, er, o.at("erosion")); e.ok()) erosion_section().read(e, w.erosion.emplace(), w);
 
     if (const json* rd = o.get("roads")) parse_roads(ctx, rd, o.at("roads"), w);
 
@@ -1435,6 +1498,13 @@ WorldSpec default_world_spec() { return parse_world_spec(default_world_json(), "
 terrain::TerrainParams terrain_params(const WorldSpec& spec) {
   return {spec.width,     spec.height,  spec.spacing, spec.origin,
           &spec.biotopes, &spec.layout, &spec.blend,  spec.base_heightmap ? &*spec.base_heightmap : nullptr};
+}
+
+terrain::ErosionParams erosion_params(const WorldSpec& spec) {
+  terrain::ErosionParams p = spec.erosion.value_or(terrain::ErosionParams{});
+  p.materials.clear();
+  for (const auto& b : spec.biotopes) p.materials.push_back(b.material);
+  return p;
 }
 
 }  // namespace worldsmith::pipeline

@@ -92,6 +92,7 @@ struct WorldSpec {
   std::vector<terrain::Biotope> biotopes;
   terrain::Layout layout;
   terrain::Blend blend;
+  std::optional<terrain::ErosionParams> erosion;  // none: the blended heights as they are
   std::optional<terrain::BaseHeightmap> base_heightmap;
   std::vector<RoadSpec> roads;
   ScatterSpec scatter;
@@ -102,6 +103,8 @@ struct WorldSpec {
 
 // The terrain stage's view of a spec.
 terrain::TerrainParams terrain_params(const WorldSpec& spec);
+// The erosion stage's: the spec's erosion section with the biotopes' materials.
+terrain::ErosionParams erosion_params(const WorldSpec& spec);
 
 // Parses and validates a spec completely; throws InputError listing every problem
 // ("<source>: <json path>: expected ..., got ..."). `base_dir` resolves relative paths.

@@ -73,6 +73,8 @@ void each_section(Visit&& visit) {
   visit(octave_override_section());
   visit(warp_section());
   visit(blend_section());
+  visit(erosion_section());
+  visit(material_section());
   visit(road_section());
   visit(scatter_section());
   visit(species_section());

@@ -60,6 +60,8 @@ const Section<MeshesSpec>& meshes_section();
 const Section<terrain::Biotope>& biotope_section();
 const Section<terrain::BaseHeightmap>& base_heightmap_section();
 const Section<terrain::Blend>& blend_section();
+const Section<terrain::Material>& material_section();
+const Section<terrain::ErosionParams>& erosion_section();
 const Section<terrain::Warp>& warp_section();
 const Section<terrain::NoiseLayer>& noise_section();
 const Section<OctaveOverrideRead>& octave_override_section();

@@ -112,6 +112,7 @@ struct TerrainGenerator::Prepared {
   bool hard = false;   // gaussian mode: one biotope per sample before the filter
   SiteSet sites;       // Voronoi kinds, or climate points
   MaskWeights mask;
+  std::vector<double> pair_width;  // Voronoi kinds with a max_border_slope: nb x nb widths, `width` the largest
 };
 
 namespace {
@@ -119,8 +120,10 @@ namespace {
 // Per-biotope weights of one point from a set of candidate sites. Only sites within
 // `width` of the nearest can have weight, and only sites within `width` of those can
 // shape it (every other factor is exactly 0 or 1), so most samples touch one site.
+// pair_width (nb x nb, or empty): the width across each border by the biotopes on its sides.
 void site_weights(const SiteSet& s, const std::vector<int>& cand, const std::vector<double>& inv2, double qx, double qy,
-                  double width, bool hard, std::vector<double>& d2, std::vector<double>& per_biotope) {
+                  double width, bool hard, std::vector<double>& d2, std::vector<double>& per_biotope,
+                  const std::vector<double>& pair_width = {}) {
   const std::size_t c = cand.size();
   std::size_t nearest = 0;
   for (std::size_t a = 0; a < c; ++a) {
@@ -150,8 +153,12 @@ void site_weights(const SiteSet& s, const std::vector<int>& cand, const std::vec
     for (std::size_t b = 0; b < c && raw > 0.0; ++b) {
       if (a == b) continue;
       const double dist = (d2[b] - d2[a]) * inv2[a * c + b];  // > 0 on a's side of the bisector
-      if (dist >= 0.5 * width) continue;
-      raw *= smoothstep01(dist / width + 0.5);
+      const double wab = pair_width.empty()
+                             ? width
+                             : pair_width[std::size_t(s.biotope[std::size_t(cand[a])]) * per_biotope.size() +
+                                          std::size_t(s.biotope[std::size_t(cand[b])])];
+      if (dist >= 0.5 * wab) continue;
+      raw *= smoothstep01(dist / wab + 0.5);
     }
     if (raw > 0.0) per_biotope[std::size_t(s.biotope[std::size_t(cand[a])])] += raw, total += raw;
   }
@@ -357,8 +364,8 @@ int block_candidates(const SiteSet& sites, double width, double x0, double x1, d
 // that can have weight in a block, and sites that can shape those weights, are
 // within (nearest possible + 2 * width) of it, widened by the warp; most blocks
 // have one biotope only.
-void voronoi_weights(const SiteSet& sites, double blend_width, bool hard, const std::optional<Warp>& border_warp,
-                     const TileSamples& s, TileWeights& w) {
+void voronoi_weights(const SiteSet& sites, double blend_width, const std::vector<double>& pair_width, bool hard,
+                     const std::optional<Warp>& border_warp, const TileSamples& s, TileWeights& w) {
   const mesh::Heightfield& hf = s.field;
   const std::size_t nb = w.present.size();
   const double R = warp_bound(border_warp), width = hard ? 0.0 : blend_width;
@@ -397,7 +404,7 @@ void voronoi_weights(const SiteSet& sites, double blend_width, bool hard, const 
       d2.resize(cand.size());
       for (std::size_t m = 0; m < idx.size(); ++m) {
         std::fill(per.begin(), per.end(), 0.0);
-        site_weights(sites, cand, inv2, qx[m], qy[m], width, hard, d2, per);
+        site_weights(sites, cand, inv2, qx[m], qy[m], width, hard, d2, per, pair_width);
         for (std::size_t b = 0; b < nb; ++b) w.at(b, idx[m]) = float(per[b]), w.present[b] |= per[b] > 0.0;
       }
     }
@@ -515,6 +522,33 @@ TerrainGenerator::TerrainGenerator(const TerrainParams& params) : params_(params
       break;
     }
   }
+  const bool voronoi =
+      l.kind == LayoutKind::random_voronoi || l.kind == LayoutKind::manual_voronoi || l.kind == LayoutKind::tile_grid;
+  if (voronoi && !p.hard && params.blend->max_border_slope) {
+    // Each biotope's mean height over a 64 x 64 lattice of the world; a border is
+    // at least as wide as its two sides' difference over the slope allowed.
+    constexpr int kLattice = 64;
+    std::vector<float> lx, ly;
+    for (int j = 0; j < kLattice; ++j)
+      for (int i = 0; i < kLattice; ++i)
+        lx.push_back(float(x0 + ex * (i + 0.5) / kLattice)), ly.push_back(float(y0 + ey * (j + 0.5) / kLattice));
+    std::vector<double> mean(std::size_t(p.nb), 0.0);
+    std::vector<float> hb(lx.size());
+    for (int b = 0; b < p.nb; ++b) {
+      evaluate_biotope((*params.biotopes)[std::size_t(b)], lx.data(), ly.data(), lx.size(), hb.data());
+      for (float v : hb) mean[std::size_t(b)] += v;
+      mean[std::size_t(b)] /= double(hb.size());
+    }
+    const double base = p.width;
+    p.pair_width.assign(std::size_t(p.nb) * std::size_t(p.nb), base);
+    for (int a = 0; a < p.nb; ++a)
+      for (int b = 0; b < p.nb; ++b) {
+        const double w =
+            std::max(base, std::abs(mean[std::size_t(a)] - mean[std::size_t(b)]) / *params.blend->max_border_slope);
+        p.pair_width[std::size_t(a) * std::size_t(p.nb) + std::size_t(b)] = w;
+        p.width = std::max(p.width, w);
+      }
+  }
 }
 
 TerrainGenerator::~TerrainGenerator() = default;
@@ -538,7 +572,7 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
     case LayoutKind::random_voronoi:
     case LayoutKind::manual_voronoi:
     case LayoutKind::tile_grid:
-      voronoi_weights(p.sites, p.width, p.hard, l.border_warp, s, w);
+      voronoi_weights(p.sites, p.width, p.pair_width, p.hard, l.border_warp, s, w);
       break;
     case LayoutKind::mask:
       mask_weights(p.mask, p.hard, s, w);

@@ -11,6 +11,7 @@
 
 #include "mesh/heightfield.h"
 #include "mesh/image.h"
+#include "terrain/erosion.h"
 #include "terrain/noise.h"
 
 namespace worldsmith::terrain {
@@ -60,6 +61,7 @@ struct Biotope {
   std::vector<NoiseLayer> noise;
   BaseMode base_mode = BaseMode::add;  // with a base heightmap: add to it or replace it
   std::optional<ClimatePoint> climate;
+  Material material;  // how its ground erodes
 };
 
 struct Site {
@@ -96,9 +98,12 @@ enum class BlendMode { smooth, gaussian };
 struct Blend {
   BlendMode mode = BlendMode::smooth;
   double width = 120.0;  // metres, smooth mode
-  int kernel = 3;        // gaussian: kernel size (odd)
-  double sigma = 1.0;    // gaussian: in samples
-  int range = 30;        // gaussian: samples either side of a border that get filtered
+  // Smooth mode with a Voronoi layout: a border between biotopes whose mean
+  // heights differ by d is at least d / max_border_slope wide (rise over run).
+  std::optional<double> max_border_slope;
+  int kernel = 3;      // gaussian: kernel size (odd)
+  double sigma = 1.0;  // gaussian: in samples
+  int range = 30;      // gaussian: samples either side of a border that get filtered
   int passes = 20;
 };
 

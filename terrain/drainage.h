@@ -1,0 +1,36 @@
+// Drainage of a height grid: where every cell's water goes (D8 receivers over
+// a priority-flooded surface, so that every cell reaches the grid's edge), the
+// order that visits each cell after its receiver, and the drainage area.
+//
+// Grids are row-major, `width * height` cells of `cell` metres; row 0 south,
+// like mesh::Heightfield. The edge cells are the outlets. Every function is
+// sequential and deterministic: ties go to the lower cell index.
+#pragma once
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace worldsmith::terrain {
+
+struct Drainage {
+  int width = 0, height = 0;
+  double cell = 1.0;               // metres
+  std::vector<std::uint32_t> receiver;  // an outlet is its own receiver
+  std::vector<float> length;       // metres to the receiver (0 at an outlet)
+  std::vector<std::uint32_t> stack;     // every cell after its receiver (Braun & Willett 2013)
+  std::vector<double> area;        // m² draining through each cell, its own included
+};
+
+// The surface with every depression filled to its spill height, each filled
+// cell a hair (the next float) above the one it drains to, so that flow
+// directions exist everywhere (Barnes, Lehman & Mulla 2014, Priority-Flood+ε).
+// O(n log n); heights below the edges' lowest drain to the nearest outlet.
+template <typename Real>
+std::vector<Real> priority_flood(std::span<const Real> heights, int width, int height);
+
+// Receivers by steepest descent over the filled surface, the stack order and
+// the drainage area (each cell contributing `cell²`). O(n) after the fill.
+template <typename Real>
+Drainage drain(std::span<const Real> filled, int width, int height, double cell);
+
+}  // namespace worldsmith::terrain

@@ -1,0 +1,229 @@
+#include "terrain/erosion.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "terrain/drainage.h"
+
+namespace worldsmith::terrain {
+
+namespace {
+
+constexpr double kDegree = M_PI / 180.0;
+
+// The coarse grid's nodes sit on full-grid samples: node I at sample min(I * factor, n - 1).
+struct CoarseAxis {
+  int factor = 1, nodes = 1, samples = 1;
+  int sample_of(int node) const { return std::min(node * factor, samples - 1); }
+};
+
+CoarseAxis coarse_axis(int samples, int factor) {
+  return {factor, (samples - 1 + factor - 1) / factor + 1, samples};
+}
+
+// Full-grid values onto the coarse nodes with tent weights (the transpose of
+// the bilinear interpolation that brings changes back), x then y.
+std::vector<double> restrict_to(const mesh::Heightfield& h, const CoarseAxis& ax, const CoarseAxis& ay) {
+  const int w = h.width(), ht = h.height();
+  auto tent = [](const CoarseAxis& a, int node, auto&& value) {
+    const int c = a.sample_of(node), f = a.factor;
+    double sum = 0.0, weight = 0.0;
+    for (int s = std::max(0, c - f + 1); s <= std::min(a.samples - 1, c + f - 1); ++s) {
+      const double t = 1.0 - std::abs(s - c) / double(f);
+      sum += t * value(s), weight += t;
+    }
+    return sum / weight;
+  };
+  std::vector<double> rows(std::size_t(ax.nodes) * std::size_t(ht));
+  tbb::parallel_for(0, ht, [&](int j) {
+    for (int I = 0; I < ax.nodes; ++I)
+      rows[std::size_t(j) * std::size_t(ax.nodes) + std::size_t(I)] =
+          tent(ax, I, [&](int s) { return double(h.at(s, j)); });
+  });
+  std::vector<double> out(std::size_t(ax.nodes) * std::size_t(ay.nodes));
+  tbb::parallel_for(0, ay.nodes, [&](int J) {
+    for (int I = 0; I < ax.nodes; ++I)
+      out[std::size_t(J) * std::size_t(ax.nodes) + std::size_t(I)] =
+          tent(ay, J, [&](int s) { return rows[std::size_t(s) * std::size_t(ax.nodes) + std::size_t(I)]; });
+  });
+  (void)w;
+  return out;
+}
+
+// One material property blended with the biotope weights at sample k.
+double blend(const std::vector<std::vector<std::uint8_t>>& layers, const std::vector<Material>& materials,
+             std::size_t k, double Material::* field) {
+  if (layers.empty()) return Material{}.*field;
+  double v = 0.0;
+  for (std::size_t b = 0; b < layers.size(); ++b)
+    v += double(layers[b][k]) / 255.0 * (b < materials.size() ? materials[b] : Material{}).*field;
+  return v;
+}
+
+// Material moves down every slope steeper than the talus angle, from each cell
+// to each of its 8 neighbours in proportion to the excess (Jacobi: every cell
+// from the previous iterate, so the order of rows cannot matter). The exchange
+// between two cells is antisymmetric: no material is made or lost.
+template <typename Real>
+void talus(std::vector<Real>& h, const std::vector<float>& tan_talus, int w, int ht, double cell, int iterations) {
+  constexpr double rate = 0.12;  // below 1/8: stable with 8 neighbours
+  static constexpr int dx[8] = {1, -1, 0, 0, 1, -1, 1, -1}, dy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+  const double diag = cell * std::sqrt(2.0);
+  std::vector<Real> next(h.size());
+  for (int it = 0; it < iterations; ++it) {
+    tbb::parallel_for(0, ht, [&](int j) {
+      for (int i = 0; i < w; ++i) {
+        const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
+        const double hk = h[k];
+        double change = 0.0;
+        for (int n = 0; n < 8; ++n) {
+          const int x = i + dx[n], y = j + dy[n];
+          if (x < 0 || y < 0 || x >= w || y >= ht) continue;
+          const std::size_t m = std::size_t(y) * std::size_t(w) + std::size_t(x);
+          const double limit = 0.5 * (double(tan_talus[k]) + double(tan_talus[m])) * (n < 4 ? cell : diag);
+          const double d = hk - double(h[m]);
+          if (d > limit)
+            change -= rate * (d - limit);
+          else if (-d > limit)
+            change += rate * (-d - limit);
+        }
+        next[k] = Real(hk + change);
+      }
+    });
+    h.swap(next);
+  }
+}
+
+// Hillslope creep: explicit diffusion with zero flux through the edges, in as
+// many substeps as stability asks.
+void diffuse(std::vector<double>& h, int w, int ht, double cell, double kappa_dt) {
+  if (kappa_dt <= 0) return;
+  const double r_total = kappa_dt / (cell * cell);
+  const int substeps = std::max(1, int(std::ceil(r_total / 0.2)));
+  const double r = r_total / substeps;
+  std::vector<double> next(h.size());
+  for (int s = 0; s < substeps; ++s) {
+    tbb::parallel_for(0, ht, [&](int j) {
+      for (int i = 0; i < w; ++i) {
+        const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
+        const double c = h[k];
+        const double e = i + 1 < w ? h[k + 1] : c, west = i > 0 ? h[k - 1] : c;
+        const double n = j + 1 < ht ? h[k + std::size_t(w)] : c, south = j > 0 ? h[k - std::size_t(w)] : c;
+        next[k] = c + r * ((e - c) + (west - c) + (n - c) + (south - c));
+      }
+    });
+    h.swap(next);
+  }
+}
+
+// One implicit stream-power step with deposition (Yuan et al. 2019, their
+// Gauss-Seidel form): the sediment a cell receives is the net erosion of the
+// cells upstream in the previous iterate.
+void stream_power_step(std::vector<double>& h, const std::vector<double>& filled, const Drainage& d,
+                       const std::vector<double>& k_dt, const std::vector<double>& g, double m) {
+  const std::size_t n = h.size();
+  const std::vector<double> before = h;
+  std::vector<double> f(n, 0.0), sediment(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (d.receiver[i] != i) f[i] = k_dt[i] * std::pow(d.area[i], m) / d.length[i];
+  const double cell_area = d.cell * d.cell;
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    std::fill(sediment.begin(), sediment.end(), 0.0);
+    for (std::size_t s = n; s-- > 0;) {  // upstream first
+      const std::uint32_t i = d.stack[s];
+      if (d.receiver[i] != i) sediment[d.receiver[i]] += sediment[i] + (before[i] - h[i]) * cell_area;
+    }
+    for (std::size_t s = 0; s < n; ++s) {  // downstream first: each receiver already has its new height
+      const std::uint32_t i = d.stack[s];
+      const std::uint32_t r = d.receiver[i];
+      if (r == i) continue;
+      const double base = before[i] + g[i] * std::max(0.0, sediment[i]) / d.area[i];
+      if (base > h[r])
+        h[i] = (base + f[i] * h[r]) / (1.0 + f[i]);
+      else  // a pit: sediment settles, up to the level where the pit spills
+        h[i] = std::min(base, std::max(before[i], filled[i]));
+    }
+  }
+}
+
+}  // namespace
+
+ErosionResult erode(mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
+                    const ErosionParams& p, const std::function<void(double)>& progress) {
+  ErosionResult out;
+  const int w = heights.width(), ht = heights.height();
+  const std::size_t n = heights.size();
+  if (w < 3 || ht < 3) return out;
+  const double spacing = heights.spacing();
+  const int factor = p.cell > 0 ? std::max(1, int(std::lround(p.cell / spacing)))
+                                : std::max(2, int(std::ceil(std::max(w, ht) / 512.0)));
+  const CoarseAxis ax = coarse_axis(w, factor), ay = coarse_axis(ht, factor);
+  const int cw = ax.nodes, ch = ay.nodes;
+  const std::size_t cn = std::size_t(cw) * std::size_t(ch);
+  const double cell = factor * spacing;
+  out.coarse_width = cw, out.coarse_height = ch, out.coarse_cell = cell;
+
+  const std::vector<float> raw(heights.data().begin(), heights.data().end());
+  const std::vector<double> coarse_raw = restrict_to(heights, ax, ay);
+  std::vector<double> hc = coarse_raw;
+  std::vector<double> k_dt(cn), g(cn);
+  std::vector<float> coarse_talus(cn);
+  for (int J = 0; J < ch; ++J)
+    for (int I = 0; I < cw; ++I) {
+      const std::size_t c = std::size_t(J) * std::size_t(cw) + std::size_t(I);
+      const std::size_t k = std::size_t(ay.sample_of(J)) * std::size_t(w) + std::size_t(ax.sample_of(I));
+      k_dt[c] = p.stream_power * blend(layers, p.materials, k, &Material::erodibility);
+      g[c] = p.deposition * blend(layers, p.materials, k, &Material::deposition);
+      coarse_talus[c] = float(std::tan(blend(layers, p.materials, k, &Material::talus_deg) * kDegree));
+    }
+
+  for (int step = 0; step < p.steps; ++step) {
+    const std::vector<double> filled = priority_flood<double>(hc, cw, ch);
+    const Drainage d = drain<double>(filled, cw, ch, cell);
+    stream_power_step(hc, filled, d, k_dt, g, p.area_exponent);
+    diffuse(hc, cw, ch, cell, p.diffusion);
+    talus(hc, coarse_talus, cw, ch, cell, p.talus_iterations);
+    if (progress) progress(0.8 * (step + 1) / double(p.steps));
+  }
+
+  // The coarse change, bilinear between the nodes, onto every sample.
+  std::vector<double> change(cn);
+  for (std::size_t c = 0; c < cn; ++c) change[c] = hc[c] - coarse_raw[c];
+  tbb::parallel_for(0, ht, [&](int j) {
+    const int J = std::min(j / factor, ch - 2);
+    const double b = double(j - ay.sample_of(J)) / double(ay.sample_of(J + 1) - ay.sample_of(J));
+    for (int i = 0; i < w; ++i) {
+      const int I = std::min(i / factor, cw - 2);
+      const double a = double(i - ax.sample_of(I)) / double(ax.sample_of(I + 1) - ax.sample_of(I));
+      auto at = [&](int x, int y) { return change[std::size_t(y) * std::size_t(cw) + std::size_t(x)]; };
+      const double v00 = at(I, J), v10 = at(I + 1, J), v01 = at(I, J + 1), v11 = at(I + 1, J + 1);
+      heights.at(i, j) += float((1 - b) * ((1 - a) * v00 + a * v10) + b * ((1 - a) * v01 + a * v11));
+    }
+  });
+  if (progress) progress(0.85);
+
+  std::vector<float> fine_talus(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
+    fine_talus[k] = float(std::tan(blend(layers, p.materials, k, &Material::talus_deg) * kDegree));
+  });
+  std::vector<float> fine(heights.data().begin(), heights.data().end());
+  talus(fine, fine_talus, w, ht, spacing, p.fine_talus_iterations);
+  std::copy(fine.begin(), fine.end(), heights.data().begin());
+  if (progress) progress(0.95);
+
+  out.eroded.resize(n), out.deposited.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double dz = double(fine[k]) - double(raw[k]);
+    out.eroded[k] = float(std::max(0.0, -dz));
+    out.deposited[k] = float(std::max(0.0, dz));
+  }
+  const std::vector<float> filled = priority_flood<float>(heights.data(), w, ht);
+  Drainage d = drain<float>(filled, w, ht, spacing);
+  out.drainage_area.assign(d.area.begin(), d.area.end());
+  if (progress) progress(1.0);
+  return out;
+}
+
+}  // namespace worldsmith::terrain

@@ -1,0 +1,56 @@
+// Erosion of the blended heightfield into a landscape: rivers cut valleys and
+// fill plains, hillslopes creep, cliffs fall to scree.
+//
+// On a coarse grid (a few metres per cell) the whole world is eroded as one:
+// fluvial incision by the stream-power law, solved implicitly along the
+// drainage stack (Braun & Willett 2013, n = 1), with sediment deposited as
+// Yuan et al. 2019 add it (G), over priority-flood drainage so that every cell
+// drains; hillslope diffusion; thermal collapse to a talus angle. The coarse
+// change is interpolated onto the full grid and a talus pass at full
+// resolution takes what the coarse grid cannot see.
+//
+// Deterministic: the coarse passes are sequential or Jacobi (each cell from
+// the previous iterate), the fine pass Jacobi, so any thread count gives the
+// same bits. The coarse grid depends on the world's size and spacing only.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "mesh/heightfield.h"
+
+namespace worldsmith::terrain {
+
+// How one biotope's ground erodes; blended per sample with the biotope weights.
+struct Material {
+  double erodibility = 1.0;  // multiplies the stream power
+  double talus_deg = 35.0;   // the steepest slope loose rock holds
+  double deposition = 1.0;   // multiplies G
+};
+
+struct ErosionParams {
+  int steps = 40;               // coarse time steps
+  double cell = 0.0;            // metres per coarse cell; 0: the longer side / 512, at least 2 samples
+  double stream_power = 0.01;   // K dt per step with m = 0.5 (dimensionless)
+  double area_exponent = 0.5;   // m; the slope exponent n is 1
+  double deposition = 1.0;      // G (0: detachment-limited, every grain leaves)
+  double diffusion = 2.0;       // hillslope diffusivity times dt per step, m²
+  int talus_iterations = 3;     // per coarse step
+  int fine_talus_iterations = 24;
+  std::vector<Material> materials;  // per biotope, in spec order
+};
+
+struct ErosionResult {
+  int coarse_width = 0, coarse_height = 0;
+  double coarse_cell = 0.0;           // metres
+  std::vector<float> eroded;          // per sample: metres of ground removed (>= 0)
+  std::vector<float> deposited;       // per sample: metres of ground added (>= 0)
+  std::vector<float> drainage_area;   // per sample: m² draining through it, after erosion
+};
+
+// Erodes `heights` in place. layers: per biotope one weight per sample summing
+// to 255 (terrain::Terrain's). Runs on the current TBB arena.
+ErosionResult erode(mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
+                    const ErosionParams& params, const std::function<void(double)>& progress = {});
+
+}  // namespace worldsmith::terrain

@@ -1,0 +1,33 @@
+// Measures of how a heightfield reads as a landscape, the figures the manifest
+// reports and the tests hold the default world to: slopes, closed pits, the
+// slope-area law of its drainage, and how biotope borders compare with the
+// biotopes' insides.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "mesh/heightfield.h"
+
+namespace worldsmith::terrain {
+
+struct Landform {
+  double steeper_than_45 = 0.0, steeper_than_60 = 0.0;  // fractions of the samples
+  double slope_p50 = 0.0, slope_p99 = 0.0;              // rise over run
+  double pit_area = 0.0;  // fraction of the samples more than 0.5 m below their spill height
+  // Slope S = k A^-theta fitted to the medians of 0.1-decade bins of drainage
+  // area A from 1e4 m² (least squares in log-log); r2 of that fit.
+  double concavity = 0.0, concavity_r2 = 0.0;
+  // Biotope borders: samples where no biotope has the whole weight, against those
+  // where one has (the p99 of the steepest biotope's inside, the largest step of any).
+  double band_slope_p99 = 0.0, inside_slope_p99 = 0.0;
+  double band_max_step = 0.0, inside_max_step = 0.0;  // metres between 4-neighbours
+};
+
+// layers: per biotope one weight per sample summing to 255 (terrain::Terrain's);
+// empty: no border figures. O(n log n), sequential.
+Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vector<std::uint8_t>>& layers);
+
+// Rise over run at every sample by central differences (one-sided at the edges).
+std::vector<float> slope_grid(const mesh::Heightfield& h);
+
+}  // namespace worldsmith::terrain
