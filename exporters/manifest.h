@@ -57,8 +57,9 @@ struct ManifestInfo {
   std::optional<std::string> instances_mesh;  // scatter/instances.glb when anything was scattered
   int mesh_tile_quads = 0;
   double mesh_skirt_depth_m = 0.0;
-  nlohmann::json scatter;   // the scatter stage's summary; null without species
-  nlohmann::json landform;  // the terrain's measures (terrain/landform.h)
+  nlohmann::json scatter;                          // the scatter stage's summary; null without species
+  nlohmann::json landform;                         // the terrain's measures (terrain/landform.h)
+  nlohmann::json masks = nlohmann::json::array();  // landscape/masks/*.png: path, meaning, encoding
   std::vector<StageTime> stages;
   std::vector<std::string> notes;
 };

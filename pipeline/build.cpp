@@ -18,6 +18,7 @@
 #include "pipeline/scatter_stage.h"
 #include "pipeline/terrain_meshes.h"
 #include "terrain/landform.h"
+#include "terrain/masks.h"
 #include "terrain/terrain.h"
 #include "worldsmith_version.h"
 
@@ -75,20 +76,49 @@ struct Build {
 
 namespace {
 
+// How the finished terrain reads as a landscape (terrain/landform.h), for the manifest.
+nlohmann::json landform_json(const terrain::Landform& f) {
+  return {{"steeper_than_45_deg", f.steeper_than_45},
+          {"steeper_than_60_deg", f.steeper_than_60},
+          {"slope_p50", f.slope_p50},
+          {"slope_p99", f.slope_p99},
+          {"pit_area", f.pit_area},
+          {"concavity", f.concavity},
+          {"concavity_r2", f.concavity_r2},
+          {"border_slope_p99", f.band_slope_p99},
+          {"inside_slope_p99", f.inside_slope_p99},
+          {"border_max_step_m", f.band_max_step},
+          {"inside_max_step_m", f.inside_max_step}};
+}
+
 void terrain_stage(Build& b) {
   b.terrain = terrain::generate_terrain(terrain_params(b.spec), b.options.tile_size, b.progress());
   b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
   b.manifest.landscape = exporters::landscape_import(b.terrain.heights, b.landscape.layout, b.landscape.encoding);
+  if (!b.spec.erosion)
+    b.manifest.landform = landform_json(terrain::measure_landform(b.terrain.heights, b.terrain.layers));
 }
 
 void erosion_stage(Build& b) {
   b.erosion = terrain::erode(b.terrain.heights, b.terrain.layers, erosion_params(b.spec), b.progress());
+  b.manifest.landform =
+      landform_json(terrain::measure_landform(b.terrain.heights, b.terrain.layers, &b.erosion.surface));
   b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
   b.manifest.landscape = exporters::landscape_import(b.terrain.heights, b.landscape.layout, b.landscape.encoding);
 }
 
 void roads_stage(Build& b) {
   b.roads = build_road_network(b.spec, b.terrain, b.meshes.options.tile_quads, b.progress());
+}
+
+// Grid rows (south first) as an image's (north first).
+template <class T>
+std::vector<T> north_first(const std::vector<T>& grid, int w, int h) {
+  std::vector<T> image(grid.size());
+  for (int r = 0; r < h; ++r)
+    std::copy_n(grid.data() + std::size_t(mesh::grid_row(r, h)) * std::size_t(w), w,
+                image.data() + std::size_t(r) * std::size_t(w));
+  return image;
 }
 
 void landscape_stage(Build& b) {
@@ -105,13 +135,14 @@ void landscape_stage(Build& b) {
   }
   exporters::write_landscape(b.out, b.terrain.heights, b.landscape.encoding, b.manifest.biotopes, b.terrain.layers,
                              b.landscape.tiling, b.progress());
-  if (!b.roads.empty()) {  // a mask of its own, outside the biotope weights (north row first, like them)
-    const int w = spec.width, h = spec.height;
-    std::vector<std::uint8_t> image(b.roads.mask.size());
-    for (int r = 0; r < h; ++r)
-      std::copy_n(b.roads.mask.data() + std::size_t(mesh::grid_row(r, h)) * std::size_t(w), w,
-                  image.data() + std::size_t(r) * std::size_t(w));
-    b.out.write("landscape/layers/road_mask.png", exporters::encode_png_gray8(w, h, image));
+  const int w = spec.width, h = spec.height;
+  if (!b.roads.empty())  // a mask of its own, outside the biotope weights
+    b.out.write("landscape/layers/road_mask.png", exporters::encode_png_gray8(w, h, north_first(b.roads.mask, w, h)));
+  if (!spec.erosion) return;
+  for (auto& m : terrain::terrain_masks(b.terrain.heights, b.erosion)) {
+    const std::string path = "landscape/masks/" + m.name + ".png";
+    b.out.write(path, exporters::encode_png_gray16(w, h, north_first(m.values, w, h)));
+    b.manifest.masks.push_back({{"path", path}, {"meaning", m.meaning}, {"encoding", m.encoding}});
   }
 }
 
@@ -206,21 +237,6 @@ void qa_stage(Build& b) {
   }
 }
 
-// How the finished terrain reads as a landscape (terrain/landform.h), for the manifest.
-nlohmann::json landform_json(const terrain::Landform& f) {
-  return {{"steeper_than_45_deg", f.steeper_than_45},
-          {"steeper_than_60_deg", f.steeper_than_60},
-          {"slope_p50", f.slope_p50},
-          {"slope_p99", f.slope_p99},
-          {"pit_area", f.pit_area},
-          {"concavity", f.concavity},
-          {"concavity_r2", f.concavity_r2},
-          {"border_slope_p99", f.band_slope_p99},
-          {"inside_slope_p99", f.inside_slope_p99},
-          {"border_max_step_m", f.band_max_step},
-          {"inside_max_step_m", f.inside_max_step}};
-}
-
 // The manifest's world part: what was asked for and how heights are stored.
 void describe_world(Build& b) {
   const WorldSpec& spec = b.spec;
@@ -232,7 +248,6 @@ void describe_world(Build& b) {
   info.height = spec.height;
   info.spacing = spec.spacing;
   info.encoding = b.landscape.encoding;
-  info.landform = landform_json(terrain::measure_landform(b.terrain.heights, b.terrain.layers));
 }
 
 bool always(const WorldSpec&) { return true; }

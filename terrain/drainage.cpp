@@ -112,6 +112,13 @@ Drainage drain(std::span<const Real> z, int width, int height, double cell) {
   return d;
 }
 
+SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell) {
+  SurfaceDrainage s;
+  s.filled = priority_flood<float>(heights, width, height);
+  s.drainage = drain<float>(s.filled, width, height, cell);
+  return s;
+}
+
 template std::vector<float> priority_flood<float>(std::span<const float>, int, int);
 template std::vector<double> priority_flood<double>(std::span<const double>, int, int);
 template Drainage drain<float>(std::span<const float>, int, int, double);

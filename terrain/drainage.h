@@ -14,11 +14,11 @@ namespace worldsmith::terrain {
 
 struct Drainage {
   int width = 0, height = 0;
-  double cell = 1.0;               // metres
+  double cell = 1.0;                    // metres
   std::vector<std::uint32_t> receiver;  // an outlet is its own receiver
-  std::vector<float> length;       // metres to the receiver (0 at an outlet)
+  std::vector<float> length;            // metres to the receiver (0 at an outlet)
   std::vector<std::uint32_t> stack;     // every cell after its receiver (Braun & Willett 2013)
-  std::vector<double> area;        // m² draining through each cell, its own included
+  std::vector<double> area;             // m² draining through each cell, its own included
 };
 
 // The surface with every depression filled to its spill height, each filled
@@ -32,5 +32,13 @@ std::vector<Real> priority_flood(std::span<const Real> heights, int width, int h
 // the drainage area (each cell contributing `cell²`). O(n) after the fill.
 template <typename Real>
 Drainage drain(std::span<const Real> filled, int width, int height, double cell);
+
+// A heightfield's filled surface and its drainage, as the masks and the
+// landform measures read them.
+struct SurfaceDrainage {
+  std::vector<float> filled;
+  Drainage drainage;
+};
+SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell);
 
 }  // namespace worldsmith::terrain

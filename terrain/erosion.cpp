@@ -19,9 +19,7 @@ struct CoarseAxis {
   int sample_of(int node) const { return std::min(node * factor, samples - 1); }
 };
 
-CoarseAxis coarse_axis(int samples, int factor) {
-  return {factor, (samples - 1 + factor - 1) / factor + 1, samples};
-}
+CoarseAxis coarse_axis(int samples, int factor) { return {factor, (samples - 1 + factor - 1) / factor + 1, samples}; }
 
 // Full-grid values onto the coarse nodes with tent weights (the transpose of
 // the bilinear interpolation that brings changes back), x then y.
@@ -54,7 +52,7 @@ std::vector<double> restrict_to(const mesh::Heightfield& h, const CoarseAxis& ax
 
 // One material property blended with the biotope weights at sample k.
 double blend(const std::vector<std::vector<std::uint8_t>>& layers, const std::vector<Material>& materials,
-             std::size_t k, double Material::* field) {
+             std::size_t k, double Material::*field) {
   if (layers.empty()) return Material{}.*field;
   double v = 0.0;
   for (std::size_t b = 0; b < layers.size(); ++b)
@@ -219,9 +217,7 @@ ErosionResult erode(mesh::Heightfield& heights, const std::vector<std::vector<st
     out.eroded[k] = float(std::max(0.0, -dz));
     out.deposited[k] = float(std::max(0.0, dz));
   }
-  const std::vector<float> filled = priority_flood<float>(heights.data(), w, ht);
-  Drainage d = drain<float>(filled, w, ht, spacing);
-  out.drainage_area.assign(d.area.begin(), d.area.end());
+  out.surface = drain_surface(heights.data(), w, ht, spacing);
   if (progress) progress(1.0);
   return out;
 }

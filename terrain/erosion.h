@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "mesh/heightfield.h"
+#include "terrain/drainage.h"
 
 namespace worldsmith::terrain {
 
@@ -29,23 +30,23 @@ struct Material {
 };
 
 struct ErosionParams {
-  int steps = 40;               // coarse time steps
-  double cell = 0.0;            // metres per coarse cell; 0: the longer side / 512, at least 2 samples
-  double stream_power = 0.01;   // K dt per step with m = 0.5 (dimensionless)
-  double area_exponent = 0.5;   // m; the slope exponent n is 1
-  double deposition = 1.0;      // G (0: detachment-limited, every grain leaves)
-  double diffusion = 2.0;       // hillslope diffusivity times dt per step, m²
-  int talus_iterations = 3;     // per coarse step
+  int steps = 40;              // coarse time steps
+  double cell = 0.0;           // metres per coarse cell; 0: the longer side / 512, at least 2 samples
+  double stream_power = 0.01;  // K dt per step with m = 0.5 (dimensionless)
+  double area_exponent = 0.5;  // m; the slope exponent n is 1
+  double deposition = 1.0;     // G (0: detachment-limited, every grain leaves)
+  double diffusion = 2.0;      // hillslope diffusivity times dt per step, m²
+  int talus_iterations = 3;    // per coarse step
   int fine_talus_iterations = 24;
   std::vector<Material> materials;  // per biotope, in spec order
 };
 
 struct ErosionResult {
   int coarse_width = 0, coarse_height = 0;
-  double coarse_cell = 0.0;           // metres
-  std::vector<float> eroded;          // per sample: metres of ground removed (>= 0)
-  std::vector<float> deposited;       // per sample: metres of ground added (>= 0)
-  std::vector<float> drainage_area;   // per sample: m² draining through it, after erosion
+  double coarse_cell = 0.0;      // metres
+  std::vector<float> eroded;     // per sample: metres of ground removed (>= 0)
+  std::vector<float> deposited;  // per sample: metres of ground added (>= 0)
+  SurfaceDrainage surface;       // of the eroded heights
 };
 
 // Erodes `heights` in place. layers: per biotope one weight per sample summing

@@ -34,7 +34,8 @@ std::vector<float> slope_grid(const mesh::Heightfield& h) {
   return s;
 }
 
-Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vector<std::uint8_t>>& layers) {
+Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vector<std::uint8_t>>& layers,
+                          const SurfaceDrainage* surface) {
   Landform f;
   const int w = h.width(), ht = h.height();
   const std::size_t n = h.size();
@@ -48,13 +49,15 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   f.slope_p50 = quantile(slope, 0.5);
   f.slope_p99 = quantile(slope, 0.99);
 
-  const auto filled = priority_flood<float>(h.data(), w, ht);
+  SurfaceDrainage own;
+  if (!surface) own = drain_surface(h.data(), w, ht, h.spacing()), surface = &own;
+  const std::vector<float>& filled = surface->filled;
   std::size_t pits = 0;
   for (std::size_t i = 0; i < n; ++i) pits += double(filled[i]) - double(h.data()[i]) > 0.5;
   f.pit_area = double(pits) / double(n);
 
   // Slope-area: channel slope to the receiver on the real surface, where it descends.
-  const Drainage d = drain<float>(filled, w, ht, h.spacing());
+  const Drainage& d = surface->drainage;
   std::map<int, std::vector<float>> bins;  // by tenths of a decade of area
   for (std::size_t i = 0; i < n; ++i) {
     if (d.receiver[i] == i || d.area[i] < 1e4) continue;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mesh/heightfield.h"
+#include "terrain/drainage.h"
 
 namespace worldsmith::terrain {
 
@@ -24,8 +25,10 @@ struct Landform {
 };
 
 // layers: per biotope one weight per sample summing to 255 (terrain::Terrain's);
-// empty: no border figures. O(n log n), sequential.
-Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vector<std::uint8_t>>& layers);
+// empty: no border figures. surface: h's drainage if already made (else made
+// here, O(n log n)). Sequential.
+Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vector<std::uint8_t>>& layers,
+                          const SurfaceDrainage* surface = nullptr);
 
 // Rise over run at every sample by central differences (one-sided at the edges).
 std::vector<float> slope_grid(const mesh::Heightfield& h);
