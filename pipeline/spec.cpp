@@ -770,126 +770,231 @@ void parse_roads(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w)
   }
 }
 
-void parse_layout(Ctx& ctx, const json* j, const std::string& path, WorldSpec& w) {
-  terrain::Layout& l = w.layout;
-  Obj o(ctx, j, path);
-  l.kind = o.choice(
-      "type",
-      std::vector<std::pair<std::string, terrain::LayoutKind>>{{"random_voronoi", terrain::LayoutKind::random_voronoi},
-                                                               {"manual_voronoi", terrain::LayoutKind::manual_voronoi},
-                                                               {"tile_grid", terrain::LayoutKind::tile_grid},
-                                                               {"mask", terrain::LayoutKind::mask},
-                                                               {"climate", terrain::LayoutKind::climate}},
-      terrain::LayoutKind::random_voronoi);
-  if (j && o.ok() && !o.has("type")) ctx.expected(o.at("type"), "a layout type", nullptr);
-  if (const json* bw = o.get("border_warp")) {
-    if (l.kind == terrain::LayoutKind::mask || l.kind == terrain::LayoutKind::climate)
-      ctx.error(o.at("border_warp"), "applies to random_voronoi, manual_voronoi and tile_grid layouts only");
-    else
-      l.border_warp = parse_warp(ctx, bw, o.at("border_warp"), w);
-  }
-  const double x1 = w.origin[0] + (w.width - 1) * w.spacing, y1 = w.origin[1] + (w.height - 1) * w.spacing;
-  switch (l.kind) {
-    case terrain::LayoutKind::random_voronoi:
-      l.count = int(o.integer("count", 16, 1, 4096));
-      l.seed = o.integer("seed", 0, INT64_MIN, INT64_MAX);
-      break;
-    case terrain::LayoutKind::manual_voronoi: {
-      const json* s = o.get("sites");
-      if (!s || !s->is_array() || s->empty()) {
-        ctx.expected(o.at("sites"), "a non-empty array of {x, y, biotope}", s);
-        break;
-      }
-      for (std::size_t i = 0; i < s->size(); ++i) {
-        Obj e(ctx, &(*s)[i], o.at("sites") + "/" + std::to_string(i));
-        terrain::Site site;
-        site.x = e.number("x", 0.0, w.origin[0], x1, true);
-        site.y = e.number("y", 0.0, w.origin[1], y1, true);
-        site.biotope = biotope_index(ctx, w.biotopes, e.get("biotope"), e.at("biotope"));
-        l.sites.push_back(site);
-      }
-      break;
-    }
-    case terrain::LayoutKind::tile_grid: {
-      const json* t = o.get("tiles");
-      if (!t || !t->is_array() || t->empty() || !(*t)[0].is_array() || (*t)[0].empty()) {
-        ctx.expected(o.at("tiles"), "a non-empty array of rows of biotope names (north row first)", t);
-        break;
-      }
-      const std::size_t rows = t->size(), cols = (*t)[0].size();
-      for (std::size_t r = 0; r < rows; ++r) {
-        const std::string rp = o.at("tiles") + "/" + std::to_string(r);
-        if (!(*t)[r].is_array() || (*t)[r].size() != cols) {
-          ctx.expected(rp, "a row of " + std::to_string(cols) + " biotope names", &(*t)[r]);
-          continue;
-        }
-        for (std::size_t c = 0; c < cols; ++c) {
-          terrain::Site site;
-          // Tile centres: the Voronoi cells of a regular lattice are exactly its tiles.
-          site.x = w.origin[0] + (x1 - w.origin[0]) * (double(c) + 0.5) / double(cols);
-          site.y = y1 - (y1 - w.origin[1]) * (double(r) + 0.5) / double(rows);
-          site.biotope = biotope_index(ctx, w.biotopes, &(*t)[r][c], rp + "/" + std::to_string(c));
-          l.sites.push_back(site);
-        }
-      }
-      break;
-    }
-    case terrain::LayoutKind::mask: {
-      l.mask_path = o.string("image", "", true);
-      l.mask_biotope_of_value.assign(256, -1);
-      const json* vals = o.get("values");
-      if (!vals || !vals->is_object() || vals->empty()) {
-        ctx.expected(o.at("values"), "an object mapping pixel values \"0\"..\"255\" to biotope names", vals);
-      } else {
-        for (auto& [k, v] : vals->items()) {
-          const std::string vp = o.at("values") + "/" + exporters::pointer_token(k);
-          const bool digits = !k.empty() && k.size() <= 3 &&
-                              std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; });
-          const long value = digits ? std::stol(k) : -1;
-          if (!digits || value > 255 || std::to_string(value) != k) {
-            ctx.error(vp, "expected a pixel value key \"0\"..\"255\", got \"" + k + "\"");
-            continue;
-          }
-          l.mask_biotope_of_value[std::size_t(value)] = biotope_index(ctx, w.biotopes, &v, vp);
-        }
-      }
-      if (!l.mask_path.empty()) {
-        std::string sha;
-        l.mask = read_raster(ctx, o.at("image"), l.mask_path, RasterFormat::mask8, &sha);
-        if (!sha.empty()) w.inputs.push_back({l.mask_path, sha});
-        std::set<int> missing;
-        for (std::uint16_t v : l.mask.values)
-          if (l.mask_biotope_of_value[v] < 0) missing.insert(v);
-        if (!missing.empty())
-          ctx.error(o.at("values"), "the mask uses pixel value " + std::to_string(*missing.begin()) +
-                                        " that is not mapped to a biotope (" + std::to_string(missing.size()) +
-                                        " unmapped value(s))");
-      }
-      break;
-    }
-    case terrain::LayoutKind::climate: {
-      terrain::ClimateModel& c = l.climate;
-      c.sea_level_temperature_c = o.number("sea_level_temperature_c", 15.0, -100.0, 100.0);
-      c.lapse_rate_c_per_km = o.number("lapse_rate_c_per_km", 6.5, 0.0, 50.0);
-      c.latitude_gradient_c_per_km = o.number("latitude_gradient_c_per_km", 0.0, -1000.0, 1000.0);
-      c.temperature_span_c = o.number("temperature_span_c", 40.0, 0.1, 200.0);
-      c.blend_width = o.number("blend_width", 0.08, 0.0, 10.0);
-      if (const json* a = o.get("altitude"))
-        c.altitude = parse_noise(ctx, a, o.at("altitude"), w);
-      else
-        c.altitude = default_noise(11, 4, 400.0, 0.0008);
-      if (const json* m = o.get("moisture"))
-        c.moisture = parse_noise(ctx, m, o.at("moisture"), w);
-      else
-        c.moisture = default_noise(12, 3, 1.0, 0.0012);
-      for (std::size_t i = 0; i < w.biotopes.size(); ++i)
-        if (!w.biotopes[i].climate)
-          ctx.expected("/biotopes/" + std::to_string(i) + "/climate", "{temperature_c, moisture} with a climate layout",
-                       nullptr);
-      break;
-    }
-  }
+}  // namespace
+
+const Section<terrain::Site>& site_section() {
+  using namespace fields;
+  using S = terrain::Site;
+  // A coordinate inside the world: east (x, axis 0) or north (y, axis 1).
+  const auto coordinate = [](std::string key, int axis, std::string allowed, std::string meaning) {
+    return custom<S>(key, true, {"number", "metres", "required", std::move(allowed), std::move(meaning)},
+                     R"({"type": "number"})", [key, axis](Obj& e, S& site, WorldSpec& w) {
+                       const double lo = w.origin[axis], n = axis == 0 ? w.width : w.height;
+                       (axis == 0 ? site.x : site.y) = e.number(key, 0.0, lo, lo + (n - 1) * w.spacing, true);
+                     });
+  };
+  static const Section<S> section{
+      "site",
+      {
+          coordinate("x", 0, "`origin[0] .. origin[0] + (width - 1) * spacing`", "Site position, east."),
+          coordinate("y", 1, "`origin[1] .. origin[1] + (height - 1) * spacing`", "Site position, north."),
+          custom<S>("biotope", true, {"string", "—", "required", "a biotope `name`", "The site's biotope."},
+                    R"({"type": "string", "pattern": "^[A-Za-z0-9_-]+$"})",
+                    [](Obj& e, S& site, WorldSpec& w) {
+                      site.biotope = biotope_index(e.ctx(), w.biotopes, e.get("biotope"), e.at("biotope"));
+                    }),
+      }};
+  return section;
 }
+
+const Section<terrain::Layout>& layout_section() {
+  using namespace fields;
+  using L = terrain::Layout;
+  using K = terrain::LayoutKind;
+  static const std::vector<std::pair<std::string, K>> kinds = {{"random_voronoi", K::random_voronoi},
+                                                               {"manual_voronoi", K::manual_voronoi},
+                                                               {"tile_grid", K::tile_grid},
+                                                               {"mask", K::mask},
+                                                               {"climate", K::climate}};
+  const auto climate = [](auto member) {
+    return [member](L & l) -> auto& { return l.climate.*member; };
+  };
+  using C = terrain::ClimateModel;
+  // A climate field: altitude or moisture, `fallback` when the spec gives none.
+  const auto field_noise = [](std::string key, std::string unit, std::string fallback_doc, std::string meaning,
+                              terrain::NoiseLayer C::*member, terrain::NoiseLayer fallback) {
+    return for_kinds(custom<L>(key, false,
+                               {"[noise](#noise-layers) object (one, not an array)", std::move(unit),
+                                std::move(fallback_doc), "—", std::move(meaning)},
+                               R"({"$ref": "#/$defs/noise"})",
+                               [key, member, fallback](Obj& o, L& l, WorldSpec& w) {
+                                 const json* n = o.get(key);
+                                 l.climate.*member = n ? parse_noise(o.ctx(), n, o.at(key), w) : fallback;
+                               }),
+                     {"climate"});
+  };
+  std::vector<std::string> names;
+  for (const auto& [n, k] : kinds) names.push_back(n);
+  static const Section<L> section{
+      "layout",
+      {
+          custom<L>("type", true,
+                    {"string", "—", "required",
+                     "`\"random_voronoi\"`, `\"manual_voronoi\"`, `\"tile_grid\"`, `\"mask\"`, `\"climate\"`",
+                     "The layout kind (below)."},
+                    R"({"enum": ["random_voronoi", "manual_voronoi", "tile_grid", "mask", "climate"]})",
+                    [](Obj& o, L& l, WorldSpec& w) {
+                      l.kind = o.choice("type", kinds, K::random_voronoi);
+                      if (o.ok() && !o.has("type")) o.ctx().expected(o.at("type"), "a layout type", nullptr);
+                      if (l.kind != K::climate) return;
+                      for (std::size_t i = 0; i < w.biotopes.size(); ++i)
+                        if (!w.biotopes[i].climate)
+                          o.ctx().expected("/biotopes/" + std::to_string(i) + "/climate",
+                                           "{temperature_c, moisture} with a climate layout", nullptr);
+                    }),
+          for_kinds(custom<L>("border_warp", false,
+                              {"[warp](#warps-domain_warp-and-border_warp) object", "—", "—", "—",
+                               "Warps the position used to find the Voronoi cell, so borders wander instead of being "
+                               "straight. Only for `random_voronoi`, `manual_voronoi` and `tile_grid`."},
+                              R"({"$ref": "#/$defs/warp"})",
+                              [](Obj& o, L& l, WorldSpec& w) {
+                                if (const json* bw = o.get("border_warp"))
+                                  l.border_warp = parse_warp(o.ctx(), bw, o.at("border_warp"), w);
+                              }),
+                    {"random_voronoi", "manual_voronoi", "tile_grid"}),
+          for_kinds(integer<L>("count", &L::count, 16, 1, 4096, "—", "Number of sites."), {"random_voronoi"}),
+          for_kinds(integer<L>("seed", &L::seed, 0, INT64_MIN, INT64_MAX, "—",
+                               "Seed of the site positions and of their biotope order."),
+                    {"random_voronoi"}),
+          for_kinds(custom<L>("sites", true,
+                              {"array of [site](#manual_voronoi) objects", "—", "required", "non-empty",
+                               "The sites; several may share a biotope."},
+                              R"({"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/site"}})",
+                              [](Obj& o, L& l, WorldSpec& w) {
+                                const json* s = o.get("sites");
+                                if (!s || !s->is_array() || s->empty())
+                                  return o.ctx().expected(o.at("sites"), "a non-empty array of {x, y, biotope}", s);
+                                for (std::size_t i = 0; i < s->size(); ++i) {
+                                  Obj e(o.ctx(), &(*s)[i], o.at("sites") + "/" + std::to_string(i));
+                                  terrain::Site site;
+                                  site_section().read(e, site, w);
+                                  l.sites.push_back(site);
+                                }
+                              }),
+                    {"manual_voronoi"}),
+          for_kinds(custom<L>("tiles", true,
+                              {"array of arrays of strings", "—", "required",
+                               "non-empty; every row non-empty and as long as the first; each entry a biotope `name`",
+                               "Rows of biotope names, **north row first**, west to east."},
+                              R"({"type": "array", "minItems": 1, "items": {"type": "array", "minItems": 1,
+                        "items": {"type": "string", "pattern": "^[A-Za-z0-9_-]+$"}}})",
+                              [](Obj& o, L& l, WorldSpec& w) {
+                                const json* t = o.get("tiles");
+                                if (!t || !t->is_array() || t->empty() || !(*t)[0].is_array() || (*t)[0].empty())
+                                  return o.ctx().expected(
+                                      o.at("tiles"), "a non-empty array of rows of biotope names (north row first)", t);
+                                const double x1 = w.origin[0] + (w.width - 1) * w.spacing;
+                                const double y1 = w.origin[1] + (w.height - 1) * w.spacing;
+                                const std::size_t rows = t->size(), cols = (*t)[0].size();
+                                for (std::size_t r = 0; r < rows; ++r) {
+                                  const std::string rp = o.at("tiles") + "/" + std::to_string(r);
+                                  if (!(*t)[r].is_array() || (*t)[r].size() != cols) {
+                                    o.ctx().expected(rp, "a row of " + std::to_string(cols) + " biotope names",
+                                                     &(*t)[r]);
+                                    continue;
+                                  }
+                                  for (std::size_t c = 0; c < cols; ++c) {
+                                    terrain::Site site;
+                                    // Tile centres: the Voronoi cells of a regular lattice are exactly its tiles.
+                                    site.x = w.origin[0] + (x1 - w.origin[0]) * (double(c) + 0.5) / double(cols);
+                                    site.y = y1 - (y1 - w.origin[1]) * (double(r) + 0.5) / double(rows);
+                                    site.biotope =
+                                        biotope_index(o.ctx(), w.biotopes, &(*t)[r][c], rp + "/" + std::to_string(c));
+                                    l.sites.push_back(site);
+                                  }
+                                }
+                              }),
+                    {"tile_grid"}),
+          for_kinds(custom<L>("image", true,
+                              {"string (path)", "—", "required",
+                               "non-empty; an 8-bit grayscale or indexed (palette) PNG, relative to the spec file",
+                               "The mask. It is stretched over the whole world, first row north. For an indexed PNG "
+                               "the palette index is the value."},
+                              R"({"type": "string", "minLength": 1})",
+                              [](Obj& o, L& l, WorldSpec& w) {
+                                l.mask_path = o.string("image", "", true);
+                                if (l.mask_path.empty()) return;
+                                std::string sha;
+                                l.mask = read_raster(o.ctx(), o.at("image"), l.mask_path, RasterFormat::mask8, &sha);
+                                if (!sha.empty()) w.inputs.push_back({l.mask_path, sha});
+                              }),
+                    {"mask"}),
+          for_kinds(custom<L>("values", true,
+                              {"object", "—", "required",
+                               "non-empty; keys are pixel values `\"0\"`..`\"255\"`, values biotope names",
+                               "Which biotope each pixel value means. Every value the image uses must be mapped."},
+                              R"({"type": "object", "minProperties": 1,
+                        "propertyNames": {"pattern": "^0*(25[0-5]|2[0-4][0-9]|1[0-9][0-9]|[1-9]?[0-9])$"},
+                        "additionalProperties": {"type": "string", "pattern": "^[A-Za-z0-9_-]+$"}})",
+                              [](Obj& o, L& l, WorldSpec& w) {
+                                Ctx& ctx = o.ctx();
+                                l.mask_biotope_of_value.assign(256, -1);
+                                const json* vals = o.get("values");
+                                if (!vals || !vals->is_object() || vals->empty()) {
+                                  ctx.expected(o.at("values"),
+                                               "an object mapping pixel values \"0\"..\"255\" to biotope names", vals);
+                                } else {
+                                  for (auto& [k, v] : vals->items()) {
+                                    const std::string vp = o.at("values") + "/" + exporters::pointer_token(k);
+                                    const bool digits =
+                                        !k.empty() && k.size() <= 3 &&
+                                        std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; });
+                                    const long value = digits ? std::stol(k) : -1;
+                                    if (!digits || value > 255 || std::to_string(value) != k) {
+                                      ctx.error(vp, "expected a pixel value key \"0\"..\"255\", got \"" + k + "\"");
+                                      continue;
+                                    }
+                                    l.mask_biotope_of_value[std::size_t(value)] =
+                                        biotope_index(ctx, w.biotopes, &v, vp);
+                                  }
+                                }
+                                std::set<int> missing;
+                                for (std::uint16_t v : l.mask.values)
+                                  if (l.mask_biotope_of_value[v] < 0) missing.insert(v);
+                                if (!missing.empty())
+                                  ctx.error(o.at("values"), "the mask uses pixel value " +
+                                                                std::to_string(*missing.begin()) +
+                                                                " that is not mapped to a biotope (" +
+                                                                std::to_string(missing.size()) + " unmapped value(s))");
+                              }),
+                    {"mask"}),
+          for_kinds(number<L>("sea_level_temperature_c", climate(&C::sea_level_temperature_c), 15.0, -100.0, 100.0,
+                              "°C", "Temperature at altitude 0 and y = `origin[1]`."),
+                    {"climate"}),
+          for_kinds(number<L>("lapse_rate_c_per_km", climate(&C::lapse_rate_c_per_km), 6.5, 0.0, 50.0, "°C per km",
+                              "Cooling per kilometre of altitude (altitudes below 0 count as 0)."),
+                    {"climate"}),
+          for_kinds(number<L>("latitude_gradient_c_per_km", climate(&C::latitude_gradient_c_per_km), 0.0, -1000.0,
+                              1000.0, "°C per km", "Cooling per kilometre northwards (+y) from `origin[1]`."),
+                    {"climate"}),
+          for_kinds(number<L>("temperature_span_c", climate(&C::temperature_span_c), 40.0, 0.1, 200.0, "°C",
+                              "The temperature difference that counts as one unit of climate distance (moisture "
+                              "0..1 is one unit)."),
+                    {"climate"}),
+          for_kinds(number<L>("blend_width", climate(&C::blend_width), 0.08, 0.0, 10.0, "climate units",
+                              "Width of the transitions in climate space; used instead of `blend.width`. 0 gives "
+                              "hard borders."),
+                    {"climate"}),
+          field_noise("altitude", "metres", "perlin, seed 11, 4 octaves, amplitude 400, frequency 0.0008",
+                      "Altitude field used for the temperature. Ignored when there is a `base_heightmap`: then the "
+                      "base heightmap is the altitude. It is not the terrain height of the biotopes.",
+                      &C::altitude, default_noise(11, 4, 400.0, 0.0008)),
+          field_noise("moisture", "—", "perlin, seed 12, 3 octaves, amplitude 1, frequency 0.0012",
+                      "Moisture field; its value n is mapped to clamp(0.5 + 0.5 n, 0, 1).", &C::moisture,
+                      default_noise(12, 3, 1.0, 0.0012)),
+      },
+      {{"description", "How biotopes are placed. Omitted: random_voronoi with count 16, seed 0."}},
+      Section<L>::Kinds{"type", names,
+                        [](const L& l) {
+                          for (const auto& [n, k] : kinds)
+                            if (k == l.kind) return n;
+                          return std::string();
+                        },
+                        "layouts"}};
+  return section;
+}
+
+namespace {
 
 // One file named twice (two species sharing an asset) is one input.
 void add_input(WorldSpec& w, const std::string& path, const std::string& sha) {
@@ -1270,7 +1375,234 @@ void check_world_extent(Ctx& ctx, const WorldSpec& w) {
                   fmt(relief) + " m (" + fmt(widest_reach) + " m either way from this biotope)");
 }
 
+// A size must be a UE landscape size and fit in memory: refused before anything is allocated.
+void check_size(Obj& o, const WorldSpec& w) {
+  Ctx& ctx = o.ctx();
+  if (!exporters::landscape_layout(w.width, w.height)) {
+    std::string hint;
+    for (int side : std::set<int>{w.width, w.height}) {
+      if (exporters::landscape_layout(side, side)) continue;
+      std::string near;
+      for (int n : exporters::nearest_landscape_sizes(side)) near += (near.empty() ? "" : " or ") + std::to_string(n);
+      hint += "; nearest valid to " + std::to_string(side) + ": " + near;
+    }
+    if (hint.empty()) hint = "; each side is valid alone, but not with the same quads per section and sections";
+    const std::string got =
+        w.width == w.height ? std::to_string(w.width) : std::to_string(w.width) + " x " + std::to_string(w.height);
+    ctx.error(o.at("size"),
+              "expected a valid UE landscape size ((N - 1) divisible by quads per section x sections per "
+              "component, the same for both sides), got " +
+                  got + hint);
+  }
+  const double samples = double(w.width) * double(w.height);
+  const double phys = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
+  const json* biotopes = o.get("biotopes");
+  const double per_sample = 4.0 /*heights*/ + 2.0 /*16-bit export*/ + 8.0 /*preview, worst case*/ +
+                            double(biotopes && biotopes->is_array() ? biotopes->size() : 1) /*8-bit layers*/;
+  if (samples * per_sample > 0.8 * phys) {
+    std::ostringstream m;
+    m.precision(3);
+    m << "expected a size that fits in memory, got " << w.width << " x " << w.height << " samples, which need about "
+      << samples * per_sample / 1e9 << " GB; this machine has " << phys / 1e9 << " GB";
+    ctx.error(o.at("size"), m.str());
+  }
+}
+
+// A mesh budget the tiling cannot meet, an error Draco's grid cannot hold, tiles narrower than the roads:
+// said now, not halfway through the build. `e` is the export object.
+void check_meshes(Obj& e, const WorldSpec& w) {
+  Ctx& ctx = e.ctx();
+  // A budget below two triangles per tile cannot be met.
+  const auto layout = exporters::landscape_layout(w.width, w.height);
+  const int quads = w.exports.meshes.tile_quads.value_or(
+      layout ? default_tile_quads(layout->quads_per_section * layout->sections_per_component) : 512);
+  const auto tiling = mesh::mesh_tiling(w.width, w.height, quads);
+  const std::int64_t tiles = std::int64_t(tiling.nx) * tiling.ny;
+  // More than the full-resolution mesh asks for an error of 0, which no position grid meets.
+  const std::int64_t full = 2 * std::int64_t(w.width - 1) * (w.height - 1);
+  // Draco's position grid is max_error / 64 (rounded down to a power of 2); coarser than the smallest tile,
+  // that tile's vertices collapse onto one another.
+  const int last_x = (w.width - 1) - (tiling.nx - 1) * quads, last_y = (w.height - 1) - (tiling.ny - 1) * quads;
+  const double smallest_tile_m = std::min({quads, last_x, last_y}) * w.spacing;
+  for (std::size_t k = 0; k < w.exports.meshes.lods.size(); ++k) {
+    const std::string lp = e.at("meshes") + "/lods/" + std::to_string(k);
+    const auto& lod = w.exports.meshes.lods[k];
+    if (const auto n = lod.max_triangles; n && *n < 2 * tiles)
+      ctx.error(lp + "/max_triangles", "expected at least " + std::to_string(2 * tiles) + " (2 per tile, " +
+                                           std::to_string(tiles) + " tiles), got " + std::to_string(*n));
+    else if (n && *n > full)
+      ctx.error(lp + "/max_triangles", "expected at most " + std::to_string(full) +
+                                           " (the full-resolution mesh, 2 per quad), got " + std::to_string(*n));
+    if (const auto m = lod.max_error; m && *m > 64.0 * smallest_tile_m)
+      ctx.error(lp + (e.get("meshes")->at("lods")[k].is_object() ? "/max_error" : ""),
+                "expected at most " + fmt(64.0 * smallest_tile_m) + " m (64 x the smallest mesh tile, " +
+                    fmt(smallest_tile_m) + " m: Draco's position grid is 1/64 of the error), got " + fmt(*m));
+  }
+  // A tile no wider than a deck can lie wholly under it and have no surface to write
+  // (measured: width 4 m, 4 quads fail, 5 build); twice the widest deck keeps junctions clear.
+  double widest = 0.0;
+  for (const auto& r : w.roads) widest = std::max(widest, 2.0 * r.params.outer());
+  if (const auto q = w.exports.meshes.tile_quads; q && !w.roads.empty() && double(*q) * w.spacing < 2.0 * widest)
+    ctx.error(e.at("meshes") + "/tile_quads",
+              "expected tiles at least " + fmt(2.0 * widest) + " m across (twice the widest road deck, " + fmt(widest) +
+                  " m) in a world with roads, got " + std::to_string(*q) + " quads of " + fmt(w.spacing) + " m");
+}
+
+// An object-valued key read through its section's table; an absent key keeps the defaults.
+template <class T>
+void read_object(Obj& o, const std::string& key, const Section<T>& section, T& x, WorldSpec& w) {
+  if (const json* j = o.get(key))
+    if (Obj sub(o.ctx(), j, o.at(key)); sub.ok()) section.read(sub, x, w);
+}
+
 }  // namespace
+
+const Section<ExportSpec>& export_section() {
+  using namespace fields;
+  using E = ExportSpec;
+  static const Section<E> section{
+      "export",
+      {
+          custom<E>("landscape", false,
+                    {"[landscape](#exportlandscape) object", "—", "—", "keys below", "UE landscape export options."},
+                    R"({"$ref": "#/$defs/landscape"})",
+                    [](Obj& o, E& x, WorldSpec& w) { read_object(o, "landscape", landscape_section(), x, w); }),
+          custom<E>("preview", false,
+                    {"[preview](#exportpreview) object", "—", "—", "keys below", "Preview image options."},
+                    R"({"$ref": "#/$defs/preview"})",
+                    [](Obj& o, E& x, WorldSpec& w) { read_object(o, "preview", preview_section(), x, w); }),
+          custom<E>("meshes", false,
+                    {"[meshes](#exportmeshes) object", "—", "—", "keys below",
+                     "Terrain LOD meshes `meshes/terrain_lod<K>.glb`."},
+                    R"({"$ref": "#/$defs/meshes"})",
+                    [](Obj& o, E& x, WorldSpec& w) {
+                      if (!o.has("meshes")) return;
+                      read_object(o, "meshes", meshes_section(), x.meshes, w);
+                      check_meshes(o, w);
+                    }),
+      }};
+  return section;
+}
+
+const Section<WorldSpec>& world_section() {
+  using namespace fields;
+  using W = WorldSpec;
+  static const Section<W> section{
+      "world",
+      {
+          custom<W>("name", false,
+                    {"string", "—", "`\"world\"`", "non-empty", "World name, written to the build manifest."},
+                    R"({"type": "string", "minLength": 1, "default": "world"})",
+                    [](Obj& o, W& x, W&) { x.name = o.string("name", "world"); }),
+          custom<W>("version", false, {"integer", "—", "`1`", "`1`", "Format version; only 1 exists."},
+                    R"({"const": 1, "default": 1})", [](Obj& o, W&, W&) { o.integer("version", 1, 1, 1); }),
+          custom<W>(
+              "size", false,
+              {"integer or `[width, height]`", "samples", "`2017`",
+               "each side an integer `2..1048576` that is a valid UE landscape size, and the whole world must fit in "
+               "memory (below)",
+               "Number of samples per side; an integer N means N x N. A valid UE landscape size has (N - 1) divisible "
+               "by quads per section (7, 15, 31, 63, 127, 255) x sections per component (1 or 2)."},
+              R"({"default": 2017, "oneOf": [{"type": "integer", "minimum": 2, "maximum": 1048576},
+                    {"type": "array", "prefixItems": [{"type": "integer", "minimum": 2, "maximum": 1048576},
+                      {"type": "integer", "minimum": 2, "maximum": 1048576}], "minItems": 2, "maxItems": 2, "items": false}]})",
+              [](Obj& o, W& x, W&) {
+                if (const json* s = o.get("size")) {
+                  if (s->is_array() && s->size() == 2) {
+                    x.width = int(o.as_integer((*s)[0], o.at("size") + "/0", 2017, 2, 1 << 20));
+                    x.height = int(o.as_integer((*s)[1], o.at("size") + "/1", 2017, 2, 1 << 20));
+                  } else {
+                    x.width = x.height = int(o.as_integer(*s, o.at("size"), 2017, 2, 1 << 20));
+                  }
+                }
+                check_size(o, x);
+              }),
+          number<W>("spacing", &W::spacing, 1.0, 0.01, 1000.0, "metres",
+                    "Distance between neighbouring samples (UE's landscape quad size)."),
+          custom<W>("origin", false,
+                    {"`[x, y]` numbers", "metres", "`[0, 0]`", "each `-1e7..1e7`",
+                     "World position of the south-west sample."},
+                    R"({"type": "array", "prefixItems": [{"type": "number", "minimum": -10000000, "maximum": 10000000},
+                          {"type": "number", "minimum": -10000000, "maximum": 10000000}],
+                        "minItems": 2, "maxItems": 2, "items": false, "default": [0, 0]})",
+                    [](Obj& o, W& x, W&) {
+                      x.origin = o.pair("origin", {0.0, 0.0}, -1e7, 1e7);
+                    }),
+          custom<W>("biotopes", true,
+                    {"array of [biotope](#biotopes) objects", "—", "required", "`1..64` entries", "The terrain types."},
+                    R"({"type": "array", "minItems": 1, "maxItems": 64, "items": {"$ref": "#/$defs/biotope"}})",
+                    [](Obj& o, W& x, W&) {
+                      const json* biotopes = o.get("biotopes");
+                      if (!biotopes || !biotopes->is_array() || biotopes->empty())
+                        return o.ctx().expected(o.at("biotopes"), "a non-empty array of biotopes", biotopes);
+                      if (biotopes->size() > 64)
+                        return o.ctx().expected(o.at("biotopes"), "at most 64 biotopes", biotopes);
+                      for (std::size_t i = 0; i < biotopes->size(); ++i) {
+                        Obj b(o.ctx(), &(*biotopes)[i], o.at("biotopes") + "/" + std::to_string(i));
+                        terrain::Biotope bt;
+                        biotope_section().read(b, bt, x);
+                        x.biotopes.push_back(std::move(bt));
+                      }
+                    }),
+          custom<W>("base_heightmap", false,
+                    {"[base_heightmap](#base_heightmap) object", "—", "—", "see below",
+                     "A 16-bit heightmap the biotopes are added to or replace."},
+                    R"({"$ref": "#/$defs/base_heightmap"})",
+                    [](Obj& o, W& x, W&) {
+                      const json* base = o.get("base_heightmap");
+                      if (!base) return;
+                      Obj bo(o.ctx(), base, o.at("base_heightmap"));
+                      terrain::BaseHeightmap b;
+                      base_heightmap_section().read(bo, b, x);
+                      x.base_heightmap = std::move(b);
+                    }),
+          custom<W>("layout", false,
+                    {"[layout](#layout) object", "—", "random_voronoi, `count` 16, `seed` 0", "see below",
+                     "Where each biotope is."},
+                    R"({"$ref": "#/$defs/layout"})",
+                    [](Obj& o, W& x, W&) {
+                      const json* j = o.get("layout");
+                      if (x.biotopes.empty()) return;  // /biotopes is reported, and every name would be too
+                      Obj l(o.ctx(), j, o.at("layout"));
+                      layout_section().read(l, x.layout, x);
+                    }),
+          custom<W>("blend", false,
+                    {"[blend](#blend) object", "—", "smooth, width 120 m", "see below", "How biotopes meet."},
+                    R"({"$ref": "#/$defs/blend"})",
+                    [](Obj& o, W& x, W&) { read_object(o, "blend", blend_section(), x.blend, x); }),
+          custom<W>("roads", false,
+                    {"array of [road](#roads) objects", "—", "none", "`0..256` entries",
+                     "Roads, planned and carved in order."},
+                    R"({"type": "array", "maxItems": 256, "items": {"$ref": "#/$defs/road"}})",
+                    [](Obj& o, W& x, W&) {
+                      if (const json* rd = o.get("roads")) parse_roads(o.ctx(), rd, o.at("roads"), x);
+                    }),
+          custom<W>("scatter", false,
+                    {"[scatter](#scatter) object", "—", "no species", "see below",
+                     "Trees, rocks and other assets placed over the terrain."},
+                    R"({"$ref": "#/$defs/scatter"})",
+                    [](Obj& o, W& x, W&) {
+                      if (const json* sc = o.get("scatter")) parse_scatter(o.ctx(), sc, o.at("scatter"), x);
+                    }),
+          custom<W>(
+              "export", false,
+              {"[export](#export) object", "—", "—", "see below", "Landscape tiles, preview size, terrain meshes."},
+              R"({"$ref": "#/$defs/export"})",
+              [](Obj& o, W& x, W&) {
+                if (const json* ex = o.get("export")) {
+                  Obj e(o.ctx(), ex, o.at("export"));
+                  export_section().read(e, x.exports, x);
+                }
+              }),
+      },
+      // A climate layout needs every biotope's climate point.
+      nlohmann::ordered_json::parse(
+          R"({"if": {"properties": {"layout": {"type": "object", "properties": {"type": {"const": "climate"}},
+                                      "required": ["type"]}}, "required": ["layout"], "type": "object"},
+                              "then": {"properties": {"biotopes": {"type": "array", "items": {"type": "object",
+                                        "properties": {"climate": {"type": "object"}}, "required": ["climate"]}}}}})")};
+  return section;
+}
 
 WorldSpec parse_world_spec(const std::string& text, const std::string& source, const std::string& base_dir) {
   json root;
@@ -1288,126 +1620,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
   {
     Obj o(ctx, &root, "");
     if (!o.ok()) throw InputError(ctx.errors.front());
-    w.name = o.string("name", "world");
-    o.integer("version", 1, 1, 1);
-    if (const json* s = o.get("size")) {
-      if (s->is_array() && s->size() == 2) {
-        w.width = int(o.as_integer((*s)[0], o.at("size") + "/0", 2017, 2, 1 << 20));
-        w.height = int(o.as_integer((*s)[1], o.at("size") + "/1", 2017, 2, 1 << 20));
-      } else {
-        w.width = w.height = int(o.as_integer(*s, o.at("size"), 2017, 2, 1 << 20));
-      }
-    }
-    w.spacing = o.number("spacing", 1.0, 0.01, 1000.0);
-    w.origin = o.pair("origin", {0.0, 0.0}, -1e7, 1e7);
-    if (!exporters::landscape_layout(w.width, w.height)) {
-      std::string hint;
-      for (int side : std::set<int>{w.width, w.height}) {
-        if (exporters::landscape_layout(side, side)) continue;
-        std::string near;
-        for (int n : exporters::nearest_landscape_sizes(side)) near += (near.empty() ? "" : " or ") + std::to_string(n);
-        hint += "; nearest valid to " + std::to_string(side) + ": " + near;
-      }
-      if (hint.empty()) hint = "; each side is valid alone, but not with the same quads per section and sections";
-      const std::string got =
-          w.width == w.height ? std::to_string(w.width) : std::to_string(w.width) + " x " + std::to_string(w.height);
-      ctx.error(o.at("size"),
-                "expected a valid UE landscape size ((N - 1) divisible by quads per section x sections per "
-                "component, the same for both sides), got " +
-                    got + hint);
-    }
-    // Refuse sizes that cannot fit in memory before anything is allocated.
-    const double samples = double(w.width) * double(w.height);
-    const double phys = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
-    const json* biotopes = o.get("biotopes");
-    const double per_sample = 4.0 /*heights*/ + 2.0 /*16-bit export*/ + 8.0 /*preview, worst case*/ +
-                              double(biotopes && biotopes->is_array() ? biotopes->size() : 1) /*8-bit layers*/;
-    if (samples * per_sample > 0.8 * phys) {
-      std::ostringstream m;
-      m.precision(3);
-      m << "expected a size that fits in memory, got " << w.width << " x " << w.height << " samples, which need about "
-        << samples * per_sample / 1e9 << " GB; this machine has " << phys / 1e9 << " GB";
-      ctx.error(o.at("size"), m.str());
-    }
-
-    if (!biotopes || !biotopes->is_array() || biotopes->empty()) {
-      ctx.expected(o.at("biotopes"), "a non-empty array of biotopes", biotopes);
-    } else if (biotopes->size() > 64) {
-      ctx.expected(o.at("biotopes"), "at most 64 biotopes", biotopes);
-    } else {
-      for (std::size_t i = 0; i < biotopes->size(); ++i) {
-        const std::string bp = o.at("biotopes") + "/" + std::to_string(i);
-        Obj b(ctx, &(*biotopes)[i], bp);
-        terrain::Biotope bt;
-        biotope_section().read(b, bt, w);
-        w.biotopes.push_back(std::move(bt));
-      }
-    }
-
-    if (const json* base = o.get("base_heightmap")) {
-      Obj bo(ctx, base, o.at("base_heightmap"));
-      terrain::BaseHeightmap b;
-      base_heightmap_section().read(bo, b, w);
-      w.base_heightmap = std::move(b);
-    }
-
-    if (!w.biotopes.empty())
-      parse_layout(ctx, o.get("layout"), o.at("layout"), w);
-    else
-      o.get("layout");
-
-    if (const json* bl = o.get("blend"))
-      if (Obj b(ctx, bl, o.at("blend")); b.ok()) blend_section().read(b, w.blend, w);
-
-    if (const json* rd = o.get("roads")) parse_roads(ctx, rd, o.at("roads"), w);
-
-    if (const json* sc = o.get("scatter")) parse_scatter(ctx, sc, o.at("scatter"), w);
-
-    if (const json* ex = o.get("export")) {
-      Obj e(ctx, ex, o.at("export"));
-      if (const json* land = e.get("landscape"))
-        if (Obj l(ctx, land, e.at("landscape")); l.ok()) landscape_section().read(l, w.exports, w);
-      if (const json* pv = e.get("preview"))
-        if (Obj p(ctx, pv, e.at("preview")); p.ok()) preview_section().read(p, w.exports, w);
-      if (const json* me = e.get("meshes")) {
-        if (Obj o(ctx, me, e.at("meshes")); o.ok()) meshes_section().read(o, w.exports.meshes, w);
-        // A budget below two triangles per tile cannot be met: say so now, not halfway through the build.
-        const auto layout = exporters::landscape_layout(w.width, w.height);
-        const int quads = w.exports.meshes.tile_quads.value_or(
-            layout ? default_tile_quads(layout->quads_per_section * layout->sections_per_component) : 512);
-        const auto tiling = mesh::mesh_tiling(w.width, w.height, quads);
-        const std::int64_t tiles = std::int64_t(tiling.nx) * tiling.ny;
-        // More than the full-resolution mesh asks for an error of 0, which no position grid meets.
-        const std::int64_t full = 2 * std::int64_t(w.width - 1) * (w.height - 1);
-        // Draco's position grid is max_error / 64 (rounded down to a power of 2); coarser than the smallest tile,
-        // that tile's vertices collapse onto one another.
-        const int last_x = (w.width - 1) - (tiling.nx - 1) * quads, last_y = (w.height - 1) - (tiling.ny - 1) * quads;
-        const double smallest_tile_m = std::min({quads, last_x, last_y}) * w.spacing;
-        for (std::size_t k = 0; k < w.exports.meshes.lods.size(); ++k) {
-          const std::string lp = e.at("meshes") + "/lods/" + std::to_string(k);
-          const auto& lod = w.exports.meshes.lods[k];
-          if (const auto n = lod.max_triangles; n && *n < 2 * tiles)
-            ctx.error(lp + "/max_triangles", "expected at least " + std::to_string(2 * tiles) + " (2 per tile, " +
-                                                 std::to_string(tiles) + " tiles), got " + std::to_string(*n));
-          else if (n && *n > full)
-            ctx.error(lp + "/max_triangles", "expected at most " + std::to_string(full) +
-                                                 " (the full-resolution mesh, 2 per quad), got " + std::to_string(*n));
-          if (const auto m = lod.max_error; m && *m > 64.0 * smallest_tile_m)
-            ctx.error(lp + (e.get("meshes")->at("lods")[k].is_object() ? "/max_error" : ""),
-                      "expected at most " + fmt(64.0 * smallest_tile_m) + " m (64 x the smallest mesh tile, " +
-                          fmt(smallest_tile_m) + " m: Draco's position grid is 1/64 of the error), got " + fmt(*m));
-        }
-        // A tile no wider than a deck can lie wholly under it and have no surface to write
-        // (measured: width 4 m, 4 quads fail, 5 build); twice the widest deck keeps junctions clear.
-        double widest = 0.0;
-        for (const auto& r : w.roads) widest = std::max(widest, 2.0 * r.params.outer());
-        if (const auto q = w.exports.meshes.tile_quads; q && !w.roads.empty() && double(*q) * w.spacing < 2.0 * widest)
-          ctx.error(e.at("meshes") + "/tile_quads", "expected tiles at least " + fmt(2.0 * widest) +
-                                                        " m across (twice the widest road deck, " + fmt(widest) +
-                                                        " m) in a world with roads, got " + std::to_string(*q) +
-                                                        " quads of " + fmt(w.spacing) + " m");
-      }
-    }
+    world_section().read(o, w, w);
   }
   check_world_extent(ctx, w);
   if (!ctx.errors.empty()) {

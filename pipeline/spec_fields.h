@@ -3,8 +3,10 @@
 // table; `worldsmith_spec_docs` writes the schema's $defs entry and the docs'
 // table from the same one (and a test fails when the committed files differ).
 #pragma once
+#include <algorithm>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +31,9 @@ struct Field {
   // Read only when this holds of what was read before it (e.g. a planner's own
   // keys); otherwise the key is unknown there. Empty: always.
   std::function<bool(const T&)> when = {};
+  // In a section of kinds (Section::kinds): the kinds this key belongs to, in
+  // the schema's branch of each and in the docs. Empty: every kind.
+  std::vector<std::string> kinds = {};
 };
 
 // A section: its keys in the order the docs list them (and the parser reads
@@ -38,9 +43,35 @@ struct Section {
   std::string name;  // its $defs entry in schema/world.schema.json and its marker in the docs
   std::vector<Field<T>> fields;
   nlohmann::ordered_json extra = nlohmann::ordered_json::object();  // e.g. "oneOf", after "required"
+  // A section whose keys depend on a kind key read first (a layout's "type"):
+  // its name, every kind in order, the kind of what was read so far, and what
+  // a kind is in messages ("layouts"). The schema has a branch per kind, the
+  // docs a table per kind of the keys of that kind only.
+  struct Kinds {
+    std::string key;
+    std::vector<std::string> names;
+    std::function<std::string(const T&)> of;
+    std::string noun;
+  };
+  std::optional<Kinds> kinds = std::nullopt;
+
+  // A key of another kind is refused with the kinds it applies to.
   void read(spec_reader::Obj& o, T& x, WorldSpec& w) const {
-    for (const auto& f : fields)
+    for (const auto& f : fields) {
+      if (kinds && !f.kinds.empty() && std::find(f.kinds.begin(), f.kinds.end(), kinds->of(x)) == f.kinds.end()) {
+        if (o.has(f.key)) o.ctx().error(o.at(f.key), "applies to " + word_list(f.kinds) + " " + kinds->noun + " only");
+        continue;
+      }
       if (!f.when || f.when(x)) f.read(o, x, w);
+    }
+  }
+
+ private:
+  static std::string word_list(const std::vector<std::string>& words) {
+    std::string s;
+    for (std::size_t k = 0; k < words.size(); ++k)
+      s += (k == 0 ? "" : k + 1 == words.size() ? " and " : ", ") + words[k];
+    return s;
   }
 };
 
@@ -63,6 +94,11 @@ const Section<terrain::Blend>& blend_section();
 const Section<terrain::Warp>& warp_section();
 const Section<terrain::NoiseLayer>& noise_section();
 const Section<OctaveOverrideRead>& octave_override_section();
+const Section<terrain::Layout>& layout_section();
+const Section<terrain::Site>& site_section();
+const Section<ExportSpec>& export_section();
+// The top level: the schema's root rather than a $defs entry.
+const Section<WorldSpec>& world_section();
 
 // The committed files with every generated part replaced by what the tables
 // say now. A part is a $defs entry, or the lines between
@@ -186,6 +222,13 @@ Field<T> interval(std::string key, At at, scatter::Interval def, double lo, doub
 template <class T>
 Field<T> only(Field<T> f, std::function<bool(const T&)> when) {
   f.when = std::move(when);
+  return f;
+}
+
+// A key of some of a section's kinds only (Section::kinds).
+template <class T>
+Field<T> for_kinds(Field<T> f, std::vector<std::string> kinds) {
+  f.kinds = std::move(kinds);
   return f;
 }
 

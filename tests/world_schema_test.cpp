@@ -61,6 +61,10 @@ TEST(WorldSchema, SpecsTheParserRefusesTheSchemaRefusesToo) {
       {"/biotopes/0/noise/0/type", [](json& j) { j["biotopes"][0]["noise"][0]["type"] = "perlinn"; }},
       {"/layout/type", [](json& j) { j["layout"]["type"] = "hexagons"; }},
       {"/blend/mode", [](json& j) { j["blend"]["mode"] = "sharp"; }},
+      {"/layout/count",
+       [](json& j) {
+         j["layout"] = {{"type", "tile_grid"}, {"tiles", {{"plains"}}}, {"count", 4}};
+       }},  // a key of another layout kind
       {"/roads/0/planner", [](json& j) { j["roads"][0]["planner"] = "dijkstra"; }},
       {"/roads/0/width", [](json& j) { j["roads"][0]["width"] = 0; }},
       {"/roads/0/max_grade", [](json& j) { j["roads"][0]["max_grade"] = 3; }},
