@@ -43,6 +43,7 @@ add_subdirectory(terrain)
 add_subdirectory(roads)
 add_subdirectory(scatter)
 add_subdirectory(exporters)
+add_subdirectory(tables)
 add_subdirectory(qa)
 add_subdirectory(pipeline)
 

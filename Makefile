@@ -31,7 +31,7 @@ tools: tools/node_modules/.package-lock.json
 test: build tools
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
-# The schema's and the spec reference's generated tables, from the parser's section tables.
+# The generated tables of the world schema and spec reference (from the parser's section tables) and of the QA rules schema and docs (from the rules tables).
 spec-docs: build
 	./$(BUILD)/pipeline/worldsmith_spec_docs .
 

@@ -1,5 +1,7 @@
 // Writes the generated parts of schema/world.schema.json and docs/world-spec.md
-// from the spec's section tables: `worldsmith_spec_docs SOURCE_DIR` (`make spec-docs`).
+// from the spec's section tables, and of schema/qa-rules.schema.json and
+// docs/qa.md from the QA rules tables: `worldsmith_spec_docs SOURCE_DIR`
+// (`make spec-docs`).
 #include <cstdio>
 #include <exception>
 #include <fstream>
@@ -7,6 +9,7 @@
 #include <string>
 
 #include "pipeline/spec_fields.h"
+#include "qa/rules.h"
 
 namespace {
 
@@ -36,6 +39,9 @@ int main(int argc, char** argv) {
     const std::string schema = dir + "/schema/world.schema.json", doc = dir + "/docs/world-spec.md";
     write_if_changed(schema, worldsmith::pipeline::generated_world_schema(read(schema)));
     write_if_changed(doc, worldsmith::pipeline::generated_world_spec_doc(read(doc)));
+    const std::string rules = dir + "/schema/qa-rules.schema.json", qa_doc = dir + "/docs/qa.md";
+    write_if_changed(rules, worldsmith::qa::generated_rules_schema(read(rules)));
+    write_if_changed(qa_doc, worldsmith::qa::generated_qa_doc(read(qa_doc)));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "worldsmith_spec_docs: %s\n", e.what());
     return 1;

@@ -1,79 +1,27 @@
-// One table per spec section: each key's reader, its JSON Schema and its row
-// in docs/world-spec.md, stated once. The parser reads a section through its
-// table; `worldsmith_spec_docs` writes the schema's $defs entry and the docs'
-// table from the same one (and a test fails when the committed files differ).
+// One table per spec section (tables/fields.h): each key's reader, its JSON
+// Schema and its row in docs/world-spec.md, stated once. The parser reads a
+// section through its table; `worldsmith_spec_docs` writes the schema's $defs
+// entry and the docs' table from the same one (and a test fails when the
+// committed files differ).
 #pragma once
-#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
-#include <vector>
+#include <utility>
 
 #include "pipeline/spec.h"
 #include "pipeline/spec_reader.h"
+#include "tables/fields.h"
 
 namespace worldsmith::pipeline {
 
-// The columns of a key's row in docs/world-spec.md (Markdown).
-struct FieldDoc {
-  std::string type, unit, default_value, allowed, meaning;
-};
-
-// One key of a section read into T. `read` reports its own problems through the Obj.
+using tables::FieldDoc;
+// A spec section's key and table (tables/fields.h): read into T, with the whole spec at hand.
 template <class T>
-struct Field {
-  std::string key;
-  bool required = false;
-  FieldDoc doc;
-  nlohmann::ordered_json schema;  // the property's schema; "description" is added from doc.meaning
-  std::function<void(spec_reader::Obj&, T&, WorldSpec&)> read;
-  // Read only when this holds of what was read before it (e.g. a planner's own
-  // keys); otherwise the key is unknown there. Empty: always.
-  std::function<bool(const T&)> when = {};
-  // In a section of kinds (Section::kinds): the kinds this key belongs to, in
-  // the schema's branch of each and in the docs. Empty: every kind.
-  std::vector<std::string> kinds = {};
-};
-
-// A section: its keys in the order the docs list them (and the parser reads
-// them), and what the schema says of the object beyond its properties.
+using Field = tables::Field<T, WorldSpec>;
 template <class T>
-struct Section {
-  std::string name;  // its $defs entry in schema/world.schema.json and its marker in the docs
-  std::vector<Field<T>> fields;
-  nlohmann::ordered_json extra = nlohmann::ordered_json::object();  // e.g. "oneOf", after "required"
-  // A section whose keys depend on a kind key read first (a layout's "type"):
-  // its name, every kind in order, the kind of what was read so far, and what
-  // a kind is in messages ("layouts"). The schema has a branch per kind, the
-  // docs a table per kind of the keys of that kind only.
-  struct Kinds {
-    std::string key;
-    std::vector<std::string> names;
-    std::function<std::string(const T&)> of;
-    std::string noun;
-  };
-  std::optional<Kinds> kinds = std::nullopt;
-
-  // A key of another kind is refused with the kinds it applies to.
-  void read(spec_reader::Obj& o, T& x, WorldSpec& w) const {
-    for (const auto& f : fields) {
-      if (kinds && !f.kinds.empty() && std::find(f.kinds.begin(), f.kinds.end(), kinds->of(x)) == f.kinds.end()) {
-        if (o.has(f.key)) o.ctx().error(o.at(f.key), "applies to " + word_list(f.kinds) + " " + kinds->noun + " only");
-        continue;
-      }
-      if (!f.when || f.when(x)) f.read(o, x, w);
-    }
-  }
-
- private:
-  static std::string word_list(const std::vector<std::string>& words) {
-    std::string s;
-    for (std::size_t k = 0; k < words.size(); ++k)
-      s += (k == 0 ? "" : k + 1 == words.size() ? " and " : ", ") + words[k];
-    return s;
-  }
-};
+using Section = tables::Section<T, WorldSpec>;
 
 // An octave override as it is read: its range depends on the enclosing layer's octaves.
 struct OctaveOverrideRead {
@@ -111,82 +59,35 @@ std::string generated_world_spec_doc(const std::string& committed);
 // Numbers in the docs are written as the spec would write them.
 namespace fields {
 
-std::string doc_number(double v);
-nlohmann::ordered_json json_number(double v);
+using tables::doc_number;
+using tables::for_kinds;
+using tables::json_number;
+using tables::only;
 
-template <class T, class At>
-Field<T> number(std::string key, At at, double def, double lo, double hi, std::string unit, std::string meaning,
-                bool required = false) {
-  nlohmann::ordered_json s = {{"type", "number"}, {"minimum", json_number(lo)}, {"maximum", json_number(hi)}};
-  if (!required) s["default"] = json_number(def);
-  return {key,
-          required,
-          {"number", unit, required ? "required" : "`" + doc_number(def) + "`",
-           "`" + doc_number(lo) + ".." + doc_number(hi) + "`", meaning},
-          s,
-          [key, at, def, lo, hi, required](spec_reader::Obj& o, T& x, WorldSpec&) {
-            std::invoke(at, x) = o.number(key, def, lo, hi, required);
-          }};
+template <class T, class... A>
+Field<T> number(A&&... a) {
+  return tables::number<T, WorldSpec>(std::forward<A>(a)...);
 }
-
-// One of `names` (a string), stored as its value.
-template <class T, class At, class E>
-Field<T> choice(std::string key, At at, const std::vector<std::pair<std::string, E>>& names, E def,
-                std::string meaning) {
-  nlohmann::ordered_json values = nlohmann::ordered_json::array();
-  std::string allowed, def_name;
-  for (const auto& [n, e] : names) {
-    values.push_back(n);
-    allowed += (allowed.empty() ? "`\"" : ", `\"") + n + "\"`";
-    if (e == def && def_name.empty()) def_name = n;
-  }
-  return {
-      key,
-      false,
-      {"string", "—", "`\"" + def_name + "\"`", allowed, meaning},
-      {{"enum", values}, {"default", def_name}},
-      [key, at, names, def](spec_reader::Obj& o, T& x, WorldSpec&) { std::invoke(at, x) = o.choice(key, names, def); }};
+template <class T, class... A>
+Field<T> choice(A&&... a) {
+  return tables::choice<T, WorldSpec>(std::forward<A>(a)...);
 }
-
-// A number > 0 and at most hi.
-template <class T, class At>
-Field<T> above_zero(std::string key, At at, double def, double hi, std::string unit, std::string meaning) {
-  nlohmann::ordered_json s = {
-      {"type", "number"}, {"exclusiveMinimum", 0}, {"maximum", json_number(hi)}, {"default", json_number(def)}};
-  return {key,
-          false,
-          {"number", unit, "`" + doc_number(def) + "`", "`> 0` .. `" + doc_number(hi) + "`", meaning},
-          s,
-          [key, at, def, hi](spec_reader::Obj& o, T& x, WorldSpec&) {
-            std::invoke(at, x) = spec_reader::positive(o, key, def, hi);
-          }};
+template <class T, class... A>
+Field<T> above_zero(A&&... a) {
+  return tables::above_zero<T, WorldSpec>(std::forward<A>(a)...);
 }
-
-template <class T, class At>
-Field<T> integer(std::string key, At at, std::int64_t def, std::int64_t lo, std::int64_t hi, std::string unit,
-                 std::string meaning) {
-  const bool full = lo == INT64_MIN && hi == INT64_MAX;
-  nlohmann::ordered_json s = {{"type", "integer"}};
-  if (!full) s["minimum"] = lo, s["maximum"] = hi;
-  s["default"] = def;
-  return {key,
-          false,
-          {"integer", unit, "`" + doc_number(double(def)) + "`",
-           full ? "int64" : "`" + doc_number(double(lo)) + ".." + doc_number(double(hi)) + "`", meaning},
-          s,
-          [key, at, def, lo, hi](spec_reader::Obj& o, T& x, WorldSpec&) {
-            std::invoke(at, x) =
-                static_cast<std::remove_reference_t<decltype(std::invoke(at, x))>>(o.integer(key, def, lo, hi));
-          }};
+template <class T, class... A>
+Field<T> integer(A&&... a) {
+  return tables::integer<T, WorldSpec>(std::forward<A>(a)...);
 }
-
-template <class T, class At>
-Field<T> boolean(std::string key, At at, bool def, std::string meaning) {
-  return {key,
-          false,
-          {"boolean", "—", def ? "`true`" : "`false`", "", meaning},
-          {{"type", "boolean"}, {"default", def}},
-          [key, at, def](spec_reader::Obj& o, T& x, WorldSpec&) { std::invoke(at, x) = o.boolean(key, def); }};
+template <class T, class... A>
+Field<T> boolean(A&&... a) {
+  return tables::boolean<T, WorldSpec>(std::forward<A>(a)...);
+}
+template <class T>
+Field<T> custom(std::string key, bool required, FieldDoc doc, const char* schema_json,
+                std::function<void(spec_reader::Obj&, T&, WorldSpec&)> read) {
+  return tables::custom<T, WorldSpec>(std::move(key), required, std::move(doc), schema_json, std::move(read));
 }
 
 // [min, max], each end in lo..hi (above lo when lo_open); with `nulls` an end
@@ -216,27 +117,6 @@ Field<T> interval(std::string key, At at, scatter::Interval def, double lo, doub
           [key, at, def, lo, hi, lo_open, nulls](spec_reader::Obj& o, T& x, WorldSpec&) {
             std::invoke(at, x) = spec_reader::parse_interval(o, key, def, lo, hi, lo_open, nulls);
           }};
-}
-
-// A field read only when `when` holds of what was read before it.
-template <class T>
-Field<T> only(Field<T> f, std::function<bool(const T&)> when) {
-  f.when = std::move(when);
-  return f;
-}
-
-// A key of some of a section's kinds only (Section::kinds).
-template <class T>
-Field<T> for_kinds(Field<T> f, std::vector<std::string> kinds) {
-  f.kinds = std::move(kinds);
-  return f;
-}
-
-// Anything else: its schema and docs written out, its reader given.
-template <class T>
-Field<T> custom(std::string key, bool required, FieldDoc doc, const char* schema_json,
-                std::function<void(spec_reader::Obj&, T&, WorldSpec&)> read) {
-  return {std::move(key), required, std::move(doc), nlohmann::ordered_json::parse(schema_json), std::move(read)};
 }
 
 }  // namespace fields

@@ -53,6 +53,13 @@ RuleSet profile(std::string_view name);
 RuleSet read_rules(const std::string& path);
 RuleSet parse_rules(const nlohmann::json& j, const std::string& source);
 
+// The committed schema/qa-rules.schema.json and docs/qa.md with their
+// generated parts (the root's and $defs/override's properties; the tables
+// between "<!-- fields: rules -->" or "override" and "<!-- end fields -->")
+// replaced by what the rules tables say now.
+std::string generated_rules_schema(const std::string& committed);
+std::string generated_qa_doc(const std::string& committed);
+
 // Path globs: `*` and `?` within a segment, `**` any number of segments.
 bool glob_match(std::string_view pattern, std::string_view path);
 

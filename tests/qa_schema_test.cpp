@@ -448,3 +448,54 @@ TEST(QaSchema, ReportOfNonFinitePositionsValidates) {
   EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
 }
+
+// The rules schema's properties and the rules tables in docs/qa.md are
+// generated from the reader's own tables (qa/rules.cpp): `make spec-docs`
+// writes them.
+TEST(QaSchema, CommittedRulesSchemaAndDocsAreWhatTheRulesTablesSay) {
+  const std::string schema = wstest::read_file(kRulesSchema), doc = wstest::read_file(kSource + "/docs/qa.md");
+  EXPECT_EQ(qa::generated_rules_schema(schema), schema) << "run `make spec-docs`";
+  EXPECT_EQ(qa::generated_qa_doc(doc), doc) << "run `make spec-docs`";
+  // And the check can fail: a row that says something else is seen.
+  std::string changed = doc;
+  const std::string row = "| `normal_length_tolerance` | number | — | `0.01` |";
+  ASSERT_NE(changed.find(row), std::string::npos);
+  changed.replace(changed.find(row), row.size(), "| `normal_length_tolerance` | number | — | `0.02` |");
+  EXPECT_NE(qa::generated_qa_doc(changed), changed);
+}
+
+// Every default the schema states is one the command takes, at the top and in an override.
+TEST(QaSchema, TheRulesTablesAreWhatTheCommandReads) {
+  const json schema = read_json(kRulesSchema);
+  json rules = json::object(), override = {{"match", "a/**"}};
+  for (const auto& [key, p] : schema["properties"].items())
+    if (p.contains("default")) rules[key] = p["default"];
+  for (const auto& [key, p] : schema["$defs"]["override"]["properties"].items())
+    if (p.contains("default")) override[key] = p["default"];
+  EXPECT_GE(rules.size(), 7u);
+  rules["overrides"] = json::array({override});
+  EXPECT_NO_THROW(qa::parse_rules(rules, "rules.json")) << rules.dump();
+  rules["not_a_rule"] = 1;
+  EXPECT_THROW(qa::parse_rules(rules, "rules.json"), InputError);
+}
+
+// Each problem of a rules file is named by its JSON path, all at once.
+TEST(QaSchema, RulesProblemsAreNamedByTheirPath) {
+  const json rules = json::parse(
+      R"({"match": "x", "max_file_triangles": 2.5, "overrides": [{"match": "a", "profile": "strict", "weld_tolerance": 0.5}, 3]})");
+  std::string message;
+  try {
+    qa::parse_rules(rules, "rules.json");
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  for (const char* want :
+       {"rules.json: 6 problems in the rules file:", "\n  rules.json: /match: only inside an override",
+        "\n  rules.json: /max_file_triangles: expected a whole number >= 1.0, got 2.5",
+        "\n  rules.json: /overrides/0/profile: only at the top level",
+        "\n  rules.json: /overrides/0/weld_tolerance: expected at most 0.01 (a hundredth of the "
+        "bounding box), got 0.5",
+        "\n  rules.json: /overrides/1: expected an object of rules, got 3",
+        "\n  rules.json: /overrides/1: no \"match\" glob"})
+    EXPECT_NE(message.find(want), std::string::npos) << want << "\n" << message;
+}
