@@ -13,8 +13,8 @@ namespace {
 
 std::uint16_t to16(double v) { return std::uint16_t(std::lround(std::clamp(v, 0.0, 65535.0))); }
 
-constexpr double kDepthStep = 0.01;       // metres per unit of the erosion and deposition masks
-constexpr double kCurvatureStep = 1e-4;   // 1/m per unit of the curvature mask, around 32768
+constexpr double kDepthStep = 0.01;      // metres per unit of the erosion and deposition masks
+constexpr double kCurvatureStep = 1e-4;  // 1/m per unit of the curvature mask, around 32768
 
 }  // namespace
 
@@ -25,7 +25,8 @@ std::vector<Mask> terrain_masks(const mesh::Heightfield& h, const ErosionResult&
   for (auto& m : masks) m.values.resize(n);
   const double a0 = h.spacing() * h.spacing(), world = a0 * double(n);
   const double decades = std::max(1e-9, std::log10(world / a0));
-  masks[0] = {"flow", "drainage area: the ground whose water passes each sample (steepest descent over the "
+  masks[0] = {"flow",
+              "drainage area: the ground whose water passes each sample (steepest descent over the "
               "depression-filled surface)",
               "log scale: area = spacing² * 10^(value / 65535 * " + std::to_string(decades) +
                   "), from one sample's area to the whole world's",
