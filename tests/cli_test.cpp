@@ -54,6 +54,19 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
     EXPECT_EQ(e["tiles"], 16);  // 2017 samples: 4 x 4 tiles of 504 quads (4 UE components)
   }
   EXPECT_EQ(m["meshes"]["tile_quads"], 504);
+  // Eroded: no walls of rock towers (19 % of the area was steeper than 60 degrees, 14 % in closed pits,
+  // before the world eroded), and the texturing masks at the heightmap's resolution.
+  const json& f = m["landform"];
+  EXPECT_LT(f["steeper_than_60_deg"].get<double>(), 0.02) << f;
+  EXPECT_LT(f["pit_area"].get<double>(), 0.08) << f;
+  ASSERT_EQ(m["masks"].size(), 5u);
+  for (const auto& mask : m["masks"]) {
+    const auto png = worldsmith::exporters::read_png((out / mask["path"].get<std::string>()).string());
+    EXPECT_EQ(png.width, 2017);
+    EXPECT_EQ(png.height, 2017);
+    EXPECT_EQ(png.bit_depth, 16) << mask["path"];
+    EXPECT_FALSE(mask["encoding"].get<std::string>().empty());
+  }
   std::string glbs;
   for (int k = 0; k < 4; ++k) glbs += " " + (out / ("meshes/terrain_lod" + std::to_string(k) + ".glb")).string();
   const auto v = wstest::node_tool("validate.mjs", glbs);
@@ -66,7 +79,9 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
 
 TEST(Cli, SameSpecGivesSameBytesAtAnyThreadCountAndTileSize) {
   const auto dir = wstest::scratch("determinism");
-  wstest::write_file(dir / "w.json", wstest::plains_beside_mountains(R"({"width": 100})", 253));
+  json spec = json::parse(wstest::plains_beside_mountains(R"({"width": 100})", 253));
+  spec["erosion"] = {{"steps", 8}};  // the coarse grid and every pass over it too
+  wstest::write_file(dir / "w.json", spec.dump());
   const auto a = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "a").string() +
                              " --threads 1 --tile-size 64 -q");
   const auto b = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "b").string() +

@@ -1,0 +1,140 @@
+// Drainage, erosion and the landform measures: every cell drains, rivers cut
+// and fill while talus keeps mass, the same bits at any thread count; and the
+// measures read a real DEM as the literature does.
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+
+#include "exporters/landscape.h"
+#include "terrain/drainage.h"
+#include "terrain/erosion.h"
+#include "terrain/landform.h"
+#include "terrain/masks.h"
+
+using namespace worldsmith;
+
+namespace {
+
+// Hills with closed pits: a sum of sines, no trend to an edge.
+mesh::Heightfield bumpy(int n, double spacing = 4.0) {
+  mesh::Heightfield h(n, n, spacing, 0.0, 0.0);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      h.at(i, j) = float(40.0 * std::sin(i * 0.11) * std::cos(j * 0.07) + 25.0 * std::sin((i + 2 * j) * 0.031) +
+                         60.0 * std::exp(-((i - n / 2.0) * (i - n / 2.0) + (j - n / 3.0) * (j - n / 3.0)) / 400.0));
+  return h;
+}
+
+}  // namespace
+
+TEST(Drainage, EveryCellDrainsToTheEdgeAfterItsReceiver) {
+  const mesh::Heightfield h = bumpy(97);
+  const auto s = terrain::drain_surface(h.data(), h.width(), h.height(), h.spacing());
+  const auto& d = s.drainage;
+  const std::size_t n = h.size();
+  ASSERT_EQ(d.stack.size(), n);
+  std::vector<std::size_t> position(n, n);
+  for (std::size_t k = 0; k < n; ++k) position[d.stack[k]] = k;
+  double outlet_area = 0.0;
+  std::size_t raised = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    ASSERT_LT(position[i], n) << "cell " << i << " is not in the stack";
+    EXPECT_GE(s.filled[i], h.data()[i]);
+    raised += s.filled[i] > h.data()[i] + 0.5f;
+    const int x = int(i % 97), y = int(i / 97);
+    const bool edge = x == 0 || y == 0 || x == 96 || y == 96;
+    if (d.receiver[i] == i) {
+      EXPECT_TRUE(edge) << "an inner cell " << i << " has no receiver";
+      outlet_area += d.area[i];
+    } else {
+      EXPECT_LT(position[d.receiver[i]], position[i]);
+      EXPECT_LT(s.filled[d.receiver[i]], s.filled[i]);  // strictly down the filled surface
+    }
+  }
+  EXPECT_GT(raised, 0u) << "the test surface should have pits";
+  EXPECT_NEAR(outlet_area, double(n) * 16.0, 1e-6 * double(n) * 16.0);  // every cell's water leaves once
+}
+
+TEST(Drainage, APitFillsToItsSpillPoint) {
+  // A bowl of 9 x 9 cells, rim 10 m, a notch at 5 m on the east side, bottom 0 m.
+  std::vector<double> z(81, 10.0);
+  for (int y = 1; y < 8; ++y)
+    for (int x = 1; x < 8; ++x) z[std::size_t(y * 9 + x)] = 0.0;
+  z[4 * 9 + 8] = 5.0;
+  const auto f = terrain::priority_flood<double>(z, 9, 9);
+  for (int y = 1; y < 8; ++y)
+    for (int x = 1; x < 8; ++x) {
+      EXPECT_GT(f[std::size_t(y * 9 + x)], 5.0);
+      EXPECT_LT(f[std::size_t(y * 9 + x)], 5.0 + 1e-9);
+    }
+  EXPECT_EQ(f[0], 10.0);
+}
+
+TEST(Erosion, CutsAndFillsIdenticallyOnOneAndTwoThreads) {
+  const mesh::Heightfield raw = bumpy(129, 2.0);
+  terrain::ErosionParams p;
+  p.steps = 12;
+  p.cell = 4.0;
+  auto run = [&](int threads) {
+    mesh::Heightfield h = raw;
+    terrain::ErosionResult e;
+    tbb::task_arena(threads).execute([&] { e = terrain::erode(h, {}, p); });
+    return std::pair(h, e);
+  };
+  const auto [h1, e1] = run(1);
+  const auto [h2, e2] = run(2);
+  ASSERT_EQ(h1.size(), h2.size());
+  EXPECT_EQ(std::memcmp(h1.data().data(), h2.data().data(), h1.size() * sizeof(float)), 0);
+  EXPECT_EQ(e1.eroded, e2.eroded);
+  EXPECT_EQ(e1.coarse_width, 65);
+  const double cut = std::accumulate(e1.eroded.begin(), e1.eroded.end(), 0.0);
+  const double fill = std::accumulate(e1.deposited.begin(), e1.deposited.end(), 0.0);
+  EXPECT_GT(cut, 0.0);
+  EXPECT_GT(fill, 0.0);  // the pits and valley floors receive sediment
+  // The masks have one value per sample; the flow mask grows down the drainage.
+  const auto masks = terrain::terrain_masks(h1, e1);
+  ASSERT_EQ(masks.size(), 5u);
+  for (const auto& m : masks) EXPECT_EQ(m.values.size(), h1.size()) << m.name;
+  const auto& d = e1.surface.drainage;
+  for (std::size_t i = 0; i < d.receiver.size(); ++i) {
+    if (d.receiver[i] != i) EXPECT_LE(masks[0].values[i], masks[0].values[d.receiver[i]]);
+  }
+}
+
+TEST(Erosion, TalusBringsAWallDownKeepingItsMass) {
+  // A 60 m wall, far steeper than 35 degrees, and no rivers or creep.
+  mesh::Heightfield h(65, 65, 1.0, 0.0, 0.0);
+  for (int j = 0; j < 65; ++j)
+    for (int i = 0; i < 65; ++i) h.at(i, j) = i < 32 ? 60.0f : 0.0f;
+  const double before = std::accumulate(h.data().begin(), h.data().end(), 0.0);
+  terrain::ErosionParams p;
+  p.stream_power = 0.0, p.diffusion = 0.0, p.steps = 150, p.cell = 2.0;
+  terrain::erode(h, {}, p);
+  const double after = std::accumulate(h.data().begin(), h.data().end(), 0.0);
+  // Talus moves ground exactly; the coarse change is interpolated back, which is near mass-exact only.
+  EXPECT_NEAR(after, before, 1e-3 * before);
+  const auto s = terrain::slope_grid(h);
+  const double steepest = *std::max_element(s.begin(), s.end());
+  std::printf("wall: steepest %.3f, >45 deg %.4f, >60 deg %.4f\n", steepest,
+              terrain::measure_landform(h, {}).steeper_than_45, terrain::measure_landform(h, {}).steeper_than_60);
+  EXPECT_LT(steepest, 1.3);  // from 30 (60 m over 2 m); the talus angle's 0.70 is not reached (50 degrees left)
+}
+
+TEST(Landform, ARealDemHasNoCliffsAndConcaveRivers) {
+  const auto img =
+      exporters::read_heightmap16(std::string(WORLDSMITH_SOURCE_DIR) + "/tests/data/dem/jacksboro_fault_dem.png");
+  mesh::Heightfield h(img.width, img.height, 80.0, 0.0, 0.0);
+  for (int r = 0; r < img.height; ++r)
+    for (int x = 0; x < img.width; ++x) h.at(x, mesh::grid_row(r, img.height)) = 236.0f + float(img.at(x, r));
+  const auto f = terrain::measure_landform(h, {});
+  std::printf("DEM: >45 deg %.4f, >60 deg %.4f, pits %.4f, theta %.3f r2 %.3f\n", f.steeper_than_45,
+              f.steeper_than_60, f.pit_area, f.concavity, f.concavity_r2);
+  EXPECT_EQ(f.steeper_than_60, 0.0);
+  EXPECT_GT(f.concavity, 0.1);
+  EXPECT_LT(f.concavity, 0.8);
+  EXPECT_GT(f.concavity_r2, 0.8);
+}
