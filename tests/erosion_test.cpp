@@ -131,8 +131,8 @@ TEST(Landform, ARealDemHasNoCliffsAndConcaveRivers) {
   for (int r = 0; r < img.height; ++r)
     for (int x = 0; x < img.width; ++x) h.at(x, mesh::grid_row(r, img.height)) = 236.0f + float(img.at(x, r));
   const auto f = terrain::measure_landform(h, {});
-  std::printf("DEM: >45 deg %.4f, >60 deg %.4f, pits %.4f, theta %.3f r2 %.3f\n", f.steeper_than_45,
-              f.steeper_than_60, f.pit_area, f.concavity, f.concavity_r2);
+  std::printf("DEM: >45 deg %.4f, >60 deg %.4f, pits %.4f, theta %.3f r2 %.3f\n", f.steeper_than_45, f.steeper_than_60,
+              f.pit_area, f.concavity, f.concavity_r2);
   EXPECT_EQ(f.steeper_than_60, 0.0);
   EXPECT_GT(f.concavity, 0.1);
   EXPECT_LT(f.concavity, 0.8);
