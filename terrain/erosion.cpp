@@ -24,7 +24,7 @@ CoarseAxis coarse_axis(int samples, int factor) { return {factor, (samples - 1 +
 // Full-grid values onto the coarse nodes with tent weights (the transpose of
 // the bilinear interpolation that brings changes back), x then y.
 std::vector<double> restrict_to(const mesh::Heightfield& h, const CoarseAxis& ax, const CoarseAxis& ay) {
-  const int w = h.width(), ht = h.height();
+  const int ht = h.height();
   auto tent = [](const CoarseAxis& a, int node, auto&& value) {
     const int c = a.sample_of(node), f = a.factor;
     double sum = 0.0, weight = 0.0;
@@ -46,7 +46,6 @@ std::vector<double> restrict_to(const mesh::Heightfield& h, const CoarseAxis& ax
       out[std::size_t(J) * std::size_t(ax.nodes) + std::size_t(I)] =
           tent(ay, J, [&](int s) { return rows[std::size_t(s) * std::size_t(ax.nodes) + std::size_t(I)]; });
   });
-  (void)w;
   return out;
 }
 
