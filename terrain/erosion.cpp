@@ -147,22 +147,20 @@ void stream_power_step(std::vector<double>& h, const std::vector<double>& filled
 
 }  // namespace
 
-ErosionResult erode(mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
-                    const ErosionParams& p, const std::function<void(double)>& progress) {
-  ErosionResult out;
+CoarseErosion erode_coarse(const mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
+                           const ErosionParams& p, const std::function<void(double)>& progress) {
+  CoarseErosion out;
   const int w = heights.width(), ht = heights.height();
-  const std::size_t n = heights.size();
   if (w < 3 || ht < 3) return out;
   const double spacing = heights.spacing();
-  const int factor = p.cell > 0 ? std::max(1, int(std::lround(p.cell / spacing)))
-                                : std::max(2, int(std::ceil(std::max(w, ht) / 512.0)));
-  const CoarseAxis ax = coarse_axis(w, factor), ay = coarse_axis(ht, factor);
+  out.factor = p.cell > 0 ? std::max(1, int(std::lround(p.cell / spacing)))
+                          : std::max(2, int(std::ceil(std::max(w, ht) / 512.0)));
+  const CoarseAxis ax = coarse_axis(w, out.factor), ay = coarse_axis(ht, out.factor);
   const int cw = ax.nodes, ch = ay.nodes;
   const std::size_t cn = std::size_t(cw) * std::size_t(ch);
-  const double cell = factor * spacing;
-  out.coarse_width = cw, out.coarse_height = ch, out.coarse_cell = cell;
+  const double cell = out.factor * spacing;
+  out.width = cw, out.height = ch, out.cell = cell;
 
-  const std::vector<float> raw(heights.data().begin(), heights.data().end());
   const std::vector<double> coarse_raw = restrict_to(heights, ax, ay);
   std::vector<double> hc = coarse_raw;
   std::vector<double> k_dt(cn), g(cn);
@@ -175,48 +173,80 @@ ErosionResult erode(mesh::Heightfield& heights, const std::vector<std::vector<st
       g[c] = p.deposition * blend(layers, p.materials, k, &Material::deposition);
       coarse_talus[c] = float(std::tan(blend(layers, p.materials, k, &Material::talus_deg) * kDegree));
     }
-
   for (int step = 0; step < p.steps; ++step) {
     const std::vector<double> filled = priority_flood<double>(hc, cw, ch);
     const Drainage d = drain<double>(filled, cw, ch, cell);
     stream_power_step(hc, filled, d, k_dt, g, p.area_exponent);
     diffuse(hc, cw, ch, cell, p.diffusion);
     talus(hc, coarse_talus, cw, ch, cell, p.talus_iterations);
-    if (progress) progress(0.8 * (step + 1) / double(p.steps));
+    if (progress) progress((step + 1) / double(p.steps));
   }
+  out.change.resize(cn);
+  for (std::size_t c = 0; c < cn; ++c) out.change[c] = hc[c] - coarse_raw[c];
+  return out;
+}
 
+int fine_halo(const ErosionParams& p) { return p.fine_talus_iterations; }
+
+void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
+                const std::vector<std::vector<std::uint8_t>>& layers, const ErosionParams& p,
+                const CoarseErosion& coarse, mesh::Heightfield& out) {
+  const int w = blended.width(), ht = blended.height();
+  if (coarse.change.empty()) {
+    for (int j = rect.y0; j < rect.y1; ++j)
+      for (int i = rect.x0; i < rect.x1; ++i) out.at(i, j) = blended.at(i, j);
+    return;
+  }
+  // Jacobi talus is exact a pass further in per pass: the rectangle grown by
+  // fine_halo, clipped to the world (whose edges are real), is enough.
+  const int halo = fine_halo(p);
+  const mesh::Rect r{std::max(0, rect.x0 - halo), std::max(0, rect.y0 - halo), std::min(w, rect.x1 + halo),
+                     std::min(ht, rect.y1 + halo)};
+  const int rw = r.width(), rh = r.height();
+  const CoarseAxis ax = coarse_axis(w, coarse.factor), ay = coarse_axis(ht, coarse.factor);
+  const int cw = ax.nodes, ch = ay.nodes;
+  std::vector<float> z(std::size_t(rw) * std::size_t(rh)), tan_talus(z.size());
   // The coarse change, bilinear between the nodes, onto every sample.
-  std::vector<double> change(cn);
-  for (std::size_t c = 0; c < cn; ++c) change[c] = hc[c] - coarse_raw[c];
-  tbb::parallel_for(0, ht, [&](int j) {
-    const int J = std::min(j / factor, ch - 2);
+  tbb::parallel_for(r.y0, r.y1, [&](int j) {
+    const int J = std::min(j / coarse.factor, ch - 2);
     const double b = double(j - ay.sample_of(J)) / double(ay.sample_of(J + 1) - ay.sample_of(J));
-    for (int i = 0; i < w; ++i) {
-      const int I = std::min(i / factor, cw - 2);
+    for (int i = r.x0; i < r.x1; ++i) {
+      const int I = std::min(i / coarse.factor, cw - 2);
       const double a = double(i - ax.sample_of(I)) / double(ax.sample_of(I + 1) - ax.sample_of(I));
-      auto at = [&](int x, int y) { return change[std::size_t(y) * std::size_t(cw) + std::size_t(x)]; };
+      auto at = [&](int x, int y) { return coarse.change[std::size_t(y) * std::size_t(cw) + std::size_t(x)]; };
       const double v00 = at(I, J), v10 = at(I + 1, J), v01 = at(I, J + 1), v11 = at(I + 1, J + 1);
-      heights.at(i, j) += float((1 - b) * ((1 - a) * v00 + a * v10) + b * ((1 - a) * v01 + a * v11));
+      const std::size_t k = std::size_t(j - r.y0) * std::size_t(rw) + std::size_t(i - r.x0);
+      z[k] = blended.at(i, j) + float((1 - b) * ((1 - a) * v00 + a * v10) + b * ((1 - a) * v01 + a * v11));
+      const std::size_t g = std::size_t(j) * std::size_t(w) + std::size_t(i);
+      tan_talus[k] = float(std::tan(blend(layers, p.materials, g, &Material::talus_deg) * kDegree));
     }
   });
-  if (progress) progress(0.85);
+  talus(z, tan_talus, rw, rh, blended.spacing(), p.fine_talus_iterations);
+  for (int j = rect.y0; j < rect.y1; ++j)
+    for (int i = rect.x0; i < rect.x1; ++i)
+      out.at(i, j) = z[std::size_t(j - r.y0) * std::size_t(rw) + std::size_t(i - r.x0)];
+}
 
-  std::vector<float> fine_talus(n);
-  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
-    fine_talus[k] = float(std::tan(blend(layers, p.materials, k, &Material::talus_deg) * kDegree));
+ErosionResult erode(mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
+                    const ErosionParams& p, const std::function<void(double)>& progress) {
+  ErosionResult out;
+  const int w = heights.width(), ht = heights.height();
+  const std::size_t n = heights.size();
+  if (w < 3 || ht < 3) return out;
+  const CoarseErosion coarse = erode_coarse(heights, layers, p, [&](double f) {
+    if (progress) progress(0.8 * f);
   });
-  std::vector<float> fine(heights.data().begin(), heights.data().end());
-  talus(fine, fine_talus, w, ht, spacing, p.fine_talus_iterations);
-  std::copy(fine.begin(), fine.end(), heights.data().begin());
+  out.coarse_width = coarse.width, out.coarse_height = coarse.height, out.coarse_cell = coarse.cell;
+  const mesh::Heightfield raw = heights;
+  erode_fine(raw, {0, 0, w, ht}, layers, p, coarse, heights);
   if (progress) progress(0.95);
-
   out.eroded.resize(n), out.deposited.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    const double dz = double(fine[k]) - double(raw[k]);
+    const double dz = double(heights.data()[k]) - double(raw.data()[k]);
     out.eroded[k] = float(std::max(0.0, -dz));
     out.deposited[k] = float(std::max(0.0, dz));
   }
-  out.surface = drain_surface(heights.data(), w, ht, spacing);
+  out.surface = drain_surface(heights.data(), w, ht, heights.spacing());
   if (progress) progress(1.0);
   return out;
 }

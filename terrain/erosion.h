@@ -49,7 +49,30 @@ struct ErosionResult {
   SurfaceDrainage surface;       // of the eroded heights
 };
 
-// Erodes `heights` in place. layers: per biotope one weight per sample summing
+// The world-wide part: the coarse grid's steps. Its size is the world's over
+// the factor squared (505² for 2017², 2,040² for a 32k² world at factor 16).
+struct CoarseErosion {
+  int factor = 1;              // samples per coarse cell
+  int width = 0, height = 0;   // nodes; node I sits on sample min(I * factor, width - 1)
+  double cell = 0.0;           // metres
+  std::vector<double> change;  // metres per node, eroded minus blended
+};
+CoarseErosion erode_coarse(const mesh::Heightfield& blended, const std::vector<std::vector<std::uint8_t>>& layers,
+                           const ErosionParams& params, const std::function<void(double)>& progress = {});
+
+// Samples either side of a rectangle that its fine pass reads: the fine talus
+// passes (each Jacobi pass is exact one sample further in).
+int fine_halo(const ErosionParams& params);
+
+// The full-resolution part for one rectangle: writes out's samples inside
+// rect from `blended` within rect grown by fine_halo (clipped to the world)
+// and the coarse change. A rectangle alone gives the bits the whole world gives.
+void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
+                const std::vector<std::vector<std::uint8_t>>& layers, const ErosionParams& params,
+                const CoarseErosion& coarse, mesh::Heightfield& out);
+
+// Both parts over the whole world, in place, then the erosion and deposition
+// depths and the drainage of the result. layers: per biotope one weight per sample summing
 // to 255 (terrain::Terrain's). Runs on the current TBB arena.
 ErosionResult erode(mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
                     const ErosionParams& params, const std::function<void(double)>& progress = {});

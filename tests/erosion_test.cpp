@@ -138,3 +138,44 @@ TEST(Landform, ARealDemHasNoCliffsAndConcaveRivers) {
   EXPECT_LT(f.concavity, 0.8);
   EXPECT_GT(f.concavity_r2, 0.8);
 }
+
+TEST(Erosion, ATileErodedAloneEqualsTheSameTileOfTheWholeWorld) {
+  // What a tile job does: the coarse pass once, then the fine pass of its own
+  // rectangle from the blended heights of that rectangle and its halo only.
+  const mesh::Heightfield blended = bumpy(161, 1.0);
+  terrain::ErosionParams p;
+  p.steps = 6;
+  mesh::Heightfield whole = blended;
+  terrain::erode(whole, {}, p);
+  const auto coarse = terrain::erode_coarse(blended, {}, p);
+  const int halo = terrain::fine_halo(p);
+  for (const mesh::Rect rect :
+       {mesh::Rect{40, 50, 90, 110}, mesh::Rect{0, 0, 33, 161}, mesh::Rect{120, 130, 161, 161}}) {
+    // Only the halo's samples are known to the tile; everything else is poisoned.
+    mesh::Heightfield known(161, 161, 1.0, 0.0, 0.0), out(161, 161, 1.0, 0.0, 0.0);
+    for (int j = 0; j < 161; ++j)
+      for (int i = 0; i < 161; ++i) {
+        const bool near = i >= rect.x0 - halo && i < rect.x1 + halo && j >= rect.y0 - halo && j < rect.y1 + halo;
+        known.at(i, j) = near ? blended.at(i, j) : std::nanf("");
+      }
+    terrain::erode_fine(known, rect, {}, p, coarse, out);
+    for (int j = rect.y0; j < rect.y1; ++j)
+      for (int i = rect.x0; i < rect.x1; ++i)
+        ASSERT_EQ(std::memcmp(&out.at(i, j), &whole.at(i, j), sizeof(float)), 0)
+            << "sample " << i << ", " << j << " of tile " << rect.x0 << "," << rect.y0;
+  }
+  // With half the halo the tile comes out wrong: the comparison above can fail. (Talus carries a
+  // change one sample per pass only where the slope exceeds the limit, so the last samples of the
+  // halo rarely matter; the halo is the bound, not the measured reach.)
+  const mesh::Rect rect{40, 50, 90, 110};
+  mesh::Heightfield known = blended, out(161, 161, 1.0, 0.0, 0.0);
+  for (int j = 0; j < 161; ++j)
+    for (int i = 0; i < 161; ++i)
+      if (i < rect.x0 - halo / 2 || i >= rect.x1 + halo / 2 || j < rect.y0 - halo / 2 || j >= rect.y1 + halo / 2)
+        known.at(i, j) = 0.0f;
+  terrain::erode_fine(known, rect, {}, p, coarse, out);
+  bool differs = false;
+  for (int j = rect.y0; j < rect.y1; ++j)
+    for (int i = rect.x0; i < rect.x1; ++i) differs |= out.at(i, j) != whole.at(i, j);
+  EXPECT_TRUE(differs);
+}
