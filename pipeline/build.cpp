@@ -5,6 +5,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <atomic>
 #include <chrono>
 #include <limits>
 
@@ -63,6 +64,7 @@ struct Build {
   std::vector<scatter::Asset> assets;                       // loaded (and refused) before the first file
   std::vector<std::array<std::uint8_t, 3>> biotope_colors;  // in spec order, as manifest.biotopes has the names
   terrain::Terrain terrain;
+  terrain::CoarseErosion coarse_erosion;
   terrain::ErosionResult erosion;
   RoadNetwork roads;
   LandscapeResult landscape;
@@ -83,6 +85,9 @@ nlohmann::json landform_json(const terrain::Landform& f) {
           {"slope_p50", f.slope_p50},
           {"slope_p99", f.slope_p99},
           {"pit_area", f.pit_area},
+          {"pit_area_outside_lakes", f.pit_area_outside_lakes},
+          {"lake_candidates", f.lake_candidates},
+          {"lake_candidate_area", f.lake_candidate_area},
           {"concavity", f.concavity},
           {"concavity_r2", f.concavity_r2},
           {"border_slope_p99", f.band_slope_p99},
@@ -99,8 +104,23 @@ void terrain_stage(Build& b) {
     b.manifest.landform = landform_json(terrain::measure_landform(b.terrain.heights, b.terrain.layers));
 }
 
-void erosion_stage(Build& b) {
-  b.erosion = terrain::erode(b.terrain.heights, b.terrain.layers, erosion_params(b.spec), b.progress());
+// The world-wide coarse grid (a tile job's global part).
+void erosion_coarse_stage(Build& b) {
+  b.coarse_erosion = terrain::erode_coarse(b.terrain.heights, b.terrain.layers, erosion_params(b.spec), b.progress());
+}
+
+// Full resolution, tile by tile, each from its blended heights and halo: the
+// bits do not depend on the tile size.
+void erosion_fine_stage(Build& b) {
+  const terrain::ErosionParams params = erosion_params(b.spec);
+  const mesh::Heightfield blended = b.terrain.heights;
+  const auto tiles = mesh::tile_grid(blended.width(), blended.height(), b.options.tile_size);
+  std::atomic<int> done{0};
+  tbb::parallel_for(std::size_t(0), tiles.size(), [&](std::size_t k) {
+    terrain::erode_fine(blended, tiles[k].core, b.terrain.layers, params, b.coarse_erosion, b.terrain.heights);
+    b.log.progress(0.9 * ++done / double(tiles.size()));
+  });
+  b.erosion = terrain::erosion_result(blended, b.terrain.heights, b.coarse_erosion);
   b.manifest.landform =
       landform_json(terrain::measure_landform(b.terrain.heights, b.terrain.layers, &b.erosion.surface));
   b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
@@ -260,7 +280,8 @@ bool with_species(const WorldSpec& s) { return !s.scatter.species.empty(); }
 const std::vector<BuildStage>& build_stages() {
   static const std::vector<BuildStage> stages = {
       {"terrain", always, terrain_stage},
-      {"erosion", with_erosion, erosion_stage},
+      {"erosion: coarse grid", with_erosion, erosion_coarse_stage},
+      {"erosion: full resolution", with_erosion, erosion_fine_stage},
       {"roads", with_roads, roads_stage},
       {"export landscape", always, landscape_stage},
       {"meshes", always, meshes_stage},

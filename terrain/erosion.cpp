@@ -227,26 +227,32 @@ void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
       out.at(i, j) = z[std::size_t(j - r.y0) * std::size_t(rw) + std::size_t(i - r.x0)];
 }
 
-ErosionResult erode(mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
-                    const ErosionParams& p, const std::function<void(double)>& progress) {
+ErosionResult erosion_result(const mesh::Heightfield& blended, const mesh::Heightfield& eroded,
+                             const CoarseErosion& coarse) {
   ErosionResult out;
-  const int w = heights.width(), ht = heights.height();
-  const std::size_t n = heights.size();
-  if (w < 3 || ht < 3) return out;
-  const CoarseErosion coarse = erode_coarse(heights, layers, p, [&](double f) {
-    if (progress) progress(0.8 * f);
-  });
   out.coarse_width = coarse.width, out.coarse_height = coarse.height, out.coarse_cell = coarse.cell;
-  const mesh::Heightfield raw = heights;
-  erode_fine(raw, {0, 0, w, ht}, layers, p, coarse, heights);
-  if (progress) progress(0.95);
+  const std::size_t n = eroded.size();
   out.eroded.resize(n), out.deposited.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    const double dz = double(heights.data()[k]) - double(raw.data()[k]);
+    const double dz = double(eroded.data()[k]) - double(blended.data()[k]);
     out.eroded[k] = float(std::max(0.0, -dz));
     out.deposited[k] = float(std::max(0.0, dz));
   }
-  out.surface = drain_surface(heights.data(), w, ht, heights.spacing());
+  out.surface = drain_surface(eroded.data(), eroded.width(), eroded.height(), eroded.spacing());
+  return out;
+}
+
+ErosionResult erode(mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
+                    const ErosionParams& p, const std::function<void(double)>& progress) {
+  const int w = heights.width(), ht = heights.height();
+  if (w < 3 || ht < 3) return {};
+  const CoarseErosion coarse = erode_coarse(heights, layers, p, [&](double f) {
+    if (progress) progress(0.8 * f);
+  });
+  const mesh::Heightfield blended = heights;
+  erode_fine(blended, {0, 0, w, ht}, layers, p, coarse, heights);
+  if (progress) progress(0.95);
+  ErosionResult out = erosion_result(blended, heights, coarse);
   if (progress) progress(1.0);
   return out;
 }

@@ -71,6 +71,10 @@ void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
                 const std::vector<std::vector<std::uint8_t>>& layers, const ErosionParams& params,
                 const CoarseErosion& coarse, mesh::Heightfield& out);
 
+// The erosion and deposition depths of every sample and the drainage of the eroded heights.
+ErosionResult erosion_result(const mesh::Heightfield& blended, const mesh::Heightfield& eroded,
+                             const CoarseErosion& coarse);
+
 // Both parts over the whole world, in place, then the erosion and deposition
 // depths and the drainage of the result. layers: per biotope one weight per sample summing
 // to 255 (terrain::Terrain's). Runs on the current TBB arena.

@@ -55,6 +55,42 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   std::size_t pits = 0;
   for (std::size_t i = 0; i < n; ++i) pits += double(filled[i]) - double(h.data()[i]) > 0.5;
   f.pit_area = double(pits) / double(n);
+  {
+    // Depressions as 8-connected sets of samples below their spill height.
+    std::vector<std::uint8_t> seen(n, 0);
+    std::vector<std::size_t> todo, members;
+    std::size_t outside = 0, lake = 0;
+    const double cell_area = h.spacing() * h.spacing();
+    for (std::size_t s0 = 0; s0 < n; ++s0) {
+      if (seen[s0] || !(filled[s0] > h.data()[s0])) continue;
+      members.clear();
+      todo.push_back(s0), seen[s0] = 1;
+      double depth = 0.0;
+      while (!todo.empty()) {
+        const std::size_t c = todo.back();
+        todo.pop_back();
+        members.push_back(c);
+        depth = std::max(depth, double(filled[c]) - double(h.data()[c]));
+        const int cx = int(c % std::size_t(w)), cy = int(c / std::size_t(w));
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int x = cx + dx, y = cy + dy;
+            if (x < 0 || y < 0 || x >= w || y >= ht) continue;
+            const std::size_t m = std::size_t(y) * std::size_t(w) + std::size_t(x);
+            if (!seen[m] && filled[m] > h.data()[m]) seen[m] = 1, todo.push_back(m);
+          }
+      }
+      const bool is_lake = double(members.size()) * cell_area >= 1e4 && depth >= 1.0;
+      std::size_t deep = 0;
+      for (std::size_t c : members) deep += double(filled[c]) - double(h.data()[c]) > 0.5;
+      if (is_lake)
+        ++f.lake_candidates, lake += members.size();
+      else
+        outside += deep;
+    }
+    f.lake_candidate_area = double(lake) / double(n);
+    f.pit_area_outside_lakes = double(outside) / double(n);
+  }
 
   // Slope-area: channel slope to the receiver on the real surface, where it descends.
   const Drainage& d = surface->drainage;

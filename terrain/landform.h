@@ -15,6 +15,11 @@ struct Landform {
   double steeper_than_45 = 0.0, steeper_than_60 = 0.0;  // fractions of the samples
   double slope_p50 = 0.0, slope_p99 = 0.0;              // rise over run
   double pit_area = 0.0;  // fraction of the samples more than 0.5 m below their spill height
+  // Closed depressions (connected samples below their spill height) of at
+  // least 1 ha and 1 m deep are lake candidates; the pits are the rest.
+  int lake_candidates = 0;
+  double lake_candidate_area = 0.0;     // fraction of the samples
+  double pit_area_outside_lakes = 0.0;  // as pit_area, outside the lake candidates
   // Slope S = k A^-theta fitted to the medians of 0.1-decade bins of drainage
   // area A from 1e4 m² (least squares in log-log); r2 of that fit.
   double concavity = 0.0, concavity_r2 = 0.0;

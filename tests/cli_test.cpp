@@ -38,6 +38,9 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   EXPECT_EQ(l["quads_per_section"], 63);
   EXPECT_EQ(l["components"], json({16, 16}));
   EXPECT_EQ(l["scale"][0], 100.0);
+  int erosion_stages = 0;
+  for (const auto& s : m["stages"]) erosion_stages += s["name"].get<std::string>().find("erosion") != std::string::npos;
+  EXPECT_EQ(erosion_stages, 2);
   bool terrain_stage = false;
   for (const auto& s : m["stages"]) terrain_stage |= s["name"].get<std::string>().find("terrain") != std::string::npos;
   EXPECT_TRUE(terrain_stage);
@@ -58,7 +61,7 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   // before the world eroded), and the texturing masks at the heightmap's resolution.
   const json& f = m["landform"];
   EXPECT_LT(f["steeper_than_60_deg"].get<double>(), 0.02) << f;
-  EXPECT_LT(f["pit_area"].get<double>(), 0.08) << f;
+  EXPECT_LT(f["pit_area_outside_lakes"].get<double>(), 0.03) << f;  // the bound
   ASSERT_EQ(m["masks"].size(), 5u);
   for (const auto& mask : m["masks"]) {
     const auto png = worldsmith::exporters::read_png((out / mask["path"].get<std::string>()).string());
