@@ -100,8 +100,6 @@ void terrain_stage(Build& b) {
   b.terrain = terrain::generate_terrain(terrain_params(b.spec), b.options.tile_size, b.progress());
   b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
   b.manifest.landscape = exporters::landscape_import(b.terrain.heights, b.landscape.layout, b.landscape.encoding);
-  if (!b.spec.erosion)
-    b.manifest.landform = landform_json(terrain::measure_landform(b.terrain.heights, b.terrain.layers));
 }
 
 // The world-wide coarse grid (a tile job's global part).
@@ -121,10 +119,14 @@ void erosion_fine_stage(Build& b) {
     b.log.progress(0.9 * ++done / double(tiles.size()));
   });
   b.erosion = terrain::erosion_result(blended, b.terrain.heights, b.coarse_erosion);
-  b.manifest.landform =
-      landform_json(terrain::measure_landform(b.terrain.heights, b.terrain.layers, &b.erosion.surface));
   b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
   b.manifest.landscape = exporters::landscape_import(b.terrain.heights, b.landscape.layout, b.landscape.encoding);
+}
+
+// How the terrain reads as a landscape, before roads cut it.
+void landform_stage(Build& b) {
+  b.manifest.landform = landform_json(
+      terrain::measure_landform(b.terrain.heights, b.terrain.layers, b.spec.erosion ? &b.erosion.surface : nullptr));
 }
 
 void roads_stage(Build& b) {
@@ -282,6 +284,7 @@ const std::vector<BuildStage>& build_stages() {
       {"terrain", always, terrain_stage},
       {"erosion: coarse grid", with_erosion, erosion_coarse_stage},
       {"erosion: full resolution", with_erosion, erosion_fine_stage},
+      {"landform", always, landform_stage},
       {"roads", with_roads, roads_stage},
       {"export landscape", always, landscape_stage},
       {"meshes", always, meshes_stage},

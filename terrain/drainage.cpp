@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <limits>
+#include <bit>
+#include <cstring>
 #include <queue>
 
 namespace worldsmith::terrain {
@@ -12,6 +14,57 @@ namespace {
 constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
 
+// Heights as unsigned integers in the same order (the IEEE bits, sign folded).
+inline std::uint32_t ordered_key(float v) {
+  std::uint32_t u;
+  std::memcpy(&u, &v, 4);
+  return (u & 0x80000000u) ? ~u : u | 0x80000000u;
+}
+inline std::uint64_t ordered_key(double v) {
+  std::uint64_t u;
+  std::memcpy(&u, &v, 8);
+  return (u & 0x8000000000000000ull) ? ~u : u | 0x8000000000000000ull;
+}
+
+// A radix heap (Ahuja, Mehlhorn, Orlin & Tarjan 1990): a priority queue for
+// keys that never fall below the last one taken, as the flood's spill levels
+// never do. Bucket b holds keys whose highest bit differing from the last is
+// b - 1; equal keys come out last in, first out. Amortised O(bits) per key.
+template <typename Key>
+class RadixHeap {
+ public:
+  bool empty() const { return size_ == 0; }
+  void push(Key key, std::uint32_t cell) {
+    buckets_[bucket(key)].push_back({key, cell});
+    ++size_;
+  }
+  std::uint32_t pop() {
+    if (buckets_[0].empty()) {
+      std::size_t b = 1;
+      while (buckets_[b].empty()) ++b;
+      Key least = buckets_[b][0].key;
+      for (const auto& e : buckets_[b]) least = std::min(least, e.key);
+      last_ = least;
+      for (const auto& e : buckets_[b]) buckets_[bucket(e.key)].push_back(e);
+      buckets_[b].clear();
+    }
+    const std::uint32_t cell = buckets_[0].back().cell;
+    buckets_[0].pop_back();
+    --size_;
+    return cell;
+  }
+
+ private:
+  struct Entry {
+    Key key;
+    std::uint32_t cell;
+  };
+  std::size_t bucket(Key key) const { return key == last_ ? 0 : std::size_t(std::bit_width(Key(key ^ last_))); }
+  std::vector<Entry> buckets_[sizeof(Key) * 8 + 1];
+  Key last_ = 0;
+  std::size_t size_ = 0;
+};
+
 }  // namespace
 
 template <typename Real>
@@ -19,19 +72,14 @@ std::vector<Real> priority_flood(std::span<const Real> heights, int width, int h
   const std::size_t n = std::size_t(width) * std::size_t(height);
   std::vector<Real> z(heights.begin(), heights.end());
   std::vector<std::uint8_t> closed(n, 0);
-  struct Open {
-    Real z;
-    std::uint32_t i;
-    bool operator>(const Open& o) const { return z != o.z ? z > o.z : i > o.i; }
-  };
-  std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
+  RadixHeap<decltype(ordered_key(Real()))> open;
   std::queue<std::uint32_t> pit;  // cells raised to a spill level, taken before the open ones
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x)
       if (x == 0 || y == 0 || x == width - 1 || y == height - 1) {
         const std::uint32_t i = std::uint32_t(std::size_t(y) * std::size_t(width) + std::size_t(x));
         closed[i] = 1;
-        open.push({z[i], i});
+        open.push(ordered_key(z[i]), i);
       }
   while (!open.empty() || !pit.empty()) {
     std::uint32_t c;
@@ -39,8 +87,7 @@ std::vector<Real> priority_flood(std::span<const Real> heights, int width, int h
       c = pit.front();
       pit.pop();
     } else {
-      c = open.top().i;
-      open.pop();
+      c = open.pop();
     }
     const int cx = int(c % std::uint32_t(width)), cy = int(c / std::uint32_t(width));
     const Real spill = std::nextafter(z[c], std::numeric_limits<Real>::infinity());
@@ -54,7 +101,7 @@ std::vector<Real> priority_flood(std::span<const Real> heights, int width, int h
         z[i] = spill;
         pit.push(i);
       } else {
-        open.push({z[i], i});
+        open.push(ordered_key(z[i]), i);
       }
     }
   }

@@ -65,29 +65,49 @@ double blend(const std::vector<std::vector<std::uint8_t>>& layers, const std::ve
 // between two cells is antisymmetric: no material is made or lost.
 template <typename Real>
 void talus(std::vector<Real>& h, const std::vector<float>& tan_talus, int w, int ht, double cell, int iterations) {
-  constexpr double rate = 0.12;  // below 1/8: stable with 8 neighbours
+  const Real rate = Real(0.12);  // below 1/8: stable with 8 neighbours
   static constexpr int dx[8] = {1, -1, 0, 0, 1, -1, 1, -1}, dy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
-  const double diag = cell * std::sqrt(2.0);
+  const Real half_len[8] = {Real(0.5 * cell),
+                            Real(0.5 * cell),
+                            Real(0.5 * cell),
+                            Real(0.5 * cell),
+                            Real(0.5 * cell * std::sqrt(2.0)),
+                            Real(0.5 * cell * std::sqrt(2.0)),
+                            Real(0.5 * cell * std::sqrt(2.0)),
+                            Real(0.5 * cell * std::sqrt(2.0))};
+  std::ptrdiff_t offset[8];
+  for (int n = 0; n < 8; ++n) offset[n] = std::ptrdiff_t(dy[n]) * w + dx[n];
+  // The exchange with neighbour m: the excess over the pair's limit, either way.
+  auto exchange = [&](std::size_t k, std::size_t m, int n) {
+    const Real limit = (Real(tan_talus[k]) + Real(tan_talus[m])) * half_len[n];
+    const Real d = h[k] - h[m];
+    return rate * (std::max(Real(0), -d - limit) - std::max(Real(0), d - limit));
+  };
   std::vector<Real> next(h.size());
   for (int it = 0; it < iterations; ++it) {
     tbb::parallel_for(0, ht, [&](int j) {
-      for (int i = 0; i < w; ++i) {
+      auto edge = [&](int i) {  // a sample on the grid's edge: only the neighbours that exist
         const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
-        const double hk = h[k];
-        double change = 0.0;
+        Real change = 0;
         for (int n = 0; n < 8; ++n) {
           const int x = i + dx[n], y = j + dy[n];
-          if (x < 0 || y < 0 || x >= w || y >= ht) continue;
-          const std::size_t m = std::size_t(y) * std::size_t(w) + std::size_t(x);
-          const double limit = 0.5 * (double(tan_talus[k]) + double(tan_talus[m])) * (n < 4 ? cell : diag);
-          const double d = hk - double(h[m]);
-          if (d > limit)
-            change -= rate * (d - limit);
-          else if (-d > limit)
-            change += rate * (-d - limit);
+          if (x >= 0 && y >= 0 && x < w && y < ht)
+            change += exchange(k, std::size_t(y) * std::size_t(w) + std::size_t(x), n);
         }
-        next[k] = Real(hk + change);
+        next[k] = h[k] + change;
+      };
+      if (j == 0 || j == ht - 1 || w < 3) {
+        for (int i = 0; i < w; ++i) edge(i);
+        return;
       }
+      edge(0);
+      for (int i = 1; i < w - 1; ++i) {
+        const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
+        Real change = 0;
+        for (int n = 0; n < 8; ++n) change += exchange(k, std::size_t(std::ptrdiff_t(k) + offset[n]), n);
+        next[k] = h[k] + change;
+      }
+      edge(w - 1);
     });
     h.swap(next);
   }
