@@ -1,0 +1,119 @@
+// The erosion passes, cells per second, beside a straightforward reference:
+// the textbook priority-flood on a binary heap (std::priority_queue), as
+// Barnes et al. 2014 write it, against ours on a radix heap.
+#include <benchmark/benchmark.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <span>
+#include <queue>
+
+#include "bench/fbm.h"
+#include "terrain/drainage.h"
+#include "terrain/erosion.h"
+
+using namespace worldsmith;
+
+namespace {
+
+const mesh::Heightfield& field(int size) {
+  static std::map<int, mesh::Heightfield> fields;
+  auto it = fields.find(size);
+  if (it == fields.end()) it = fields.emplace(size, bench::fbm_field(size, 400.0)).first;
+  return it->second;
+}
+
+// Priority-Flood+epsilon on a binary heap: the reference.
+std::vector<float> flood_binary_heap(std::span<const float> heights, int w, int h) {
+  std::vector<float> z(heights.begin(), heights.end());
+  std::vector<std::uint8_t> closed(z.size(), 0);
+  using Open = std::pair<float, std::uint32_t>;
+  std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
+  std::queue<std::uint32_t> pit;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (x == 0 || y == 0 || x == w - 1 || y == h - 1) {
+        const std::uint32_t i = std::uint32_t(y * w + x);
+        closed[i] = 1, open.push({z[i], i});
+      }
+  while (!open.empty() || !pit.empty()) {
+    std::uint32_t c;
+    if (!pit.empty())
+      c = pit.front(), pit.pop();
+    else
+      c = open.top().second, open.pop();
+    const float spill = std::nextafter(z[c], std::numeric_limits<float>::infinity());
+    const int cx = int(c % std::uint32_t(w)), cy = int(c / std::uint32_t(w));
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int x = cx + dx, y = cy + dy;
+        if (x < 0 || y < 0 || x >= w || y >= h) continue;
+        const std::uint32_t i = std::uint32_t(y * w + x);
+        if (closed[i]) continue;
+        closed[i] = 1;
+        if (z[i] <= spill)
+          z[i] = spill, pit.push(i);
+        else
+          open.push({z[i], i});
+      }
+  }
+  return z;
+}
+
+void set_cells(benchmark::State& state, double cells_per_iteration) {
+  state.counters["cells/s"] =
+      benchmark::Counter(cells_per_iteration, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void flood_radix_heap(benchmark::State& state) {
+  const auto& f = field(int(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(terrain::priority_flood<float>(f.data(), f.width(), f.height()));
+  set_cells(state, double(f.size()));
+}
+
+void flood_reference(benchmark::State& state) {
+  const auto& f = field(int(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(flood_binary_heap(f.data(), f.width(), f.height()));
+  set_cells(state, double(f.size()));
+}
+
+void drain_stack_area(benchmark::State& state) {
+  const auto& f = field(int(state.range(0)));
+  const auto filled = terrain::priority_flood<float>(f.data(), f.width(), f.height());
+  for (auto _ : state) benchmark::DoNotOptimize(terrain::drain<float>(filled, f.width(), f.height(), 1.0));
+  set_cells(state, double(f.size()));
+}
+
+// The coarse grid's steps (flood, stack, stream power with deposition, creep, talus) for
+// a world of the given size; cells x steps per second.
+void coarse_steps(benchmark::State& state) {
+  const auto& f = field(int(state.range(0)));
+  terrain::ErosionParams p;
+  p.steps = 10;
+  terrain::CoarseErosion c;
+  for (auto _ : state) c = terrain::erode_coarse(f, {}, p);
+  set_cells(state, double(c.width) * double(c.height) * p.steps);
+}
+
+// The full-resolution pass of the whole field: interpolation and the talus passes.
+void fine_pass(benchmark::State& state) {
+  const auto& f = field(int(state.range(0)));
+  terrain::ErosionParams p;
+  p.steps = 1;
+  const auto coarse = terrain::erode_coarse(f, {}, p);
+  mesh::Heightfield out = f;
+  tbb::task_arena arena(int(state.range(1)));
+  for (auto _ : state)
+    arena.execute([&] { terrain::erode_fine(f, {0, 0, f.width(), f.height()}, {}, p, coarse, out); });
+  set_cells(state, double(f.size()) * p.fine_talus_iterations);
+}
+
+}  // namespace
+
+BENCHMARK(flood_radix_heap)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(flood_reference)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(drain_stack_area)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(coarse_steps)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(fine_pass)->Args({2017, 1})->Args({2017, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
