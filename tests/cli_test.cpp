@@ -212,3 +212,27 @@ TEST(Cli, ValidateVersionHelpAndJsonLog) {
     }
   fs::remove_all(dir);
 }
+
+// A real DEM as the base heightmap, eroded: the world builds, the rivers cut and fill it,
+// and it stays free of cliffs (the DEM has none; erosion must not make them).
+TEST(Cli, ARealDemAsBaseHeightmapErodes) {
+  const auto dir = wstest::scratch("dem-erosion");
+  const std::string dem = WORLDSMITH_SOURCE_DIR "/tests/data/dem/jacksboro_fault_dem.png";
+  wstest::write_file(dir / "w.json", R"({"size": 253, "spacing": 10,
+    "base_heightmap": {"path": ")" + dem +
+                                         R"(", "range_m": [236, 65771]},
+    "biotopes": [{"name": "ground", "noise": {"octaves": 3, "amplitude": 2, "frequency": 0.01}}],
+    "erosion": {"steps": 20}})");
+  const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json m = json::parse(wstest::read_file(dir / "out/manifest.json"));
+  const json& f = m["landform"];
+  EXPECT_EQ(f["steeper_than_60_deg"].get<double>(), 0.0) << f;
+  EXPECT_LT(f["pit_area_outside_lakes"].get<double>(), 0.03) << f;
+  for (const char* name : {"erosion", "deposition"}) {
+    const auto png =
+        worldsmith::exporters::read_png((dir / "out/landscape/masks" / (std::string(name) + ".png")).string());
+    EXPECT_GT(*std::max_element(png.values.begin(), png.values.end()), 10) << name << ": less than 0.1 m anywhere";
+  }
+  fs::remove_all(dir);
+}
