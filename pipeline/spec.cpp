@@ -208,7 +208,7 @@ const Section<terrain::ErosionParams>& erosion_section() {
           number<E>("deposition", &E::deposition, 1.0, 0.0, 10.0, "—",
                     "G of Yuan et al. 2019: 0 carries every grain away, about 1 fills valleys into plains and fans."),
           number<E>("diffusion", &E::diffusion, 2.0, 0.0, 1e4, "m² per step", "Hillslope creep (kappa dt)."),
-          integer<E>("talus_iterations", &E::talus_iterations, 3, 0, 100, "—",
+          integer<E>("talus_iterations", &E::talus_iterations, 10, 0, 100, "—",
                      "Talus passes per coarse step: ground steeper than its material's `talus_angle` slides down."),
           integer<E>(
               "fine_talus_iterations", &E::fine_talus_iterations, 24, 0, 1000, "—",

@@ -36,7 +36,7 @@ struct ErosionParams {
   double area_exponent = 0.5;  // m; the slope exponent n is 1
   double deposition = 1.0;     // G (0: detachment-limited, every grain leaves)
   double diffusion = 2.0;      // hillslope diffusivity times dt per step, m²
-  int talus_iterations = 3;    // per coarse step
+  int talus_iterations = 10;   // per coarse step
   int fine_talus_iterations = 24;
   std::vector<Material> materials;  // per biotope, in spec order
 };

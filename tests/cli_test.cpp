@@ -62,6 +62,9 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   const json& f = m["landform"];
   EXPECT_LT(f["steeper_than_60_deg"].get<double>(), 0.02) << f;
   EXPECT_LT(f["pit_area_outside_lakes"].get<double>(), 0.03) << f;  // the bound
+  // The blend test: no border steeper than the steepest biotope's inside, no larger step.
+  EXPECT_LE(f["border_slope_p99"].get<double>(), f["inside_slope_p99"].get<double>()) << f;
+  EXPECT_LE(f["border_max_step_m"].get<double>(), f["inside_max_step_m"].get<double>()) << f;
   ASSERT_EQ(m["masks"].size(), 5u);
   for (const auto& mask : m["masks"]) {
     const auto png = worldsmith::exporters::read_png((out / mask["path"].get<std::string>()).string());
