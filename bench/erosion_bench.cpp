@@ -63,8 +63,7 @@ std::vector<float> flood_binary_heap(std::span<const float> heights, int w, int 
 }
 
 void set_cells(benchmark::State& state, double cells_per_iteration) {
-  state.counters["cells/s"] =
-      benchmark::Counter(cells_per_iteration, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["cells/s"] = benchmark::Counter(cells_per_iteration, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void flood_radix_heap(benchmark::State& state) {

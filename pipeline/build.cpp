@@ -161,10 +161,15 @@ void landscape_stage(Build& b) {
   if (!b.roads.empty())  // a mask of its own, outside the biotope weights
     b.out.write("landscape/layers/road_mask.png", exporters::encode_png_gray8(w, h, north_first(b.roads.mask, w, h)));
   if (!spec.erosion) return;
-  for (auto& m : terrain::terrain_masks(b.terrain.heights, b.erosion)) {
-    const std::string path = "landscape/masks/" + m.name + ".png";
-    b.out.write(path, exporters::encode_png_gray16(w, h, north_first(m.values, w, h)));
-    b.manifest.masks.push_back({{"path", path}, {"meaning", m.meaning}, {"encoding", m.encoding}});
+  const auto masks = terrain::terrain_masks(b.terrain.heights, b.erosion);
+  std::vector<std::vector<std::uint8_t>> png(masks.size());  // encoded concurrently, written in order
+  tbb::parallel_for(std::size_t(0), masks.size(), [&](std::size_t k) {
+    png[k] = exporters::encode_png_gray16(w, h, north_first(masks[k].values, w, h));
+  });
+  for (std::size_t k = 0; k < masks.size(); ++k) {
+    const std::string path = "landscape/masks/" + masks[k].name + ".png";
+    b.out.write(path, png[k]);
+    b.manifest.masks.push_back({{"path", path}, {"meaning", masks[k].meaning}, {"encoding", masks[k].encoding}});
   }
 }
 
