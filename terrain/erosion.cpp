@@ -101,12 +101,26 @@ void talus(std::vector<Real>& h, const std::vector<float>& tan_talus, int w, int
         return;
       }
       edge(0);
-      for (int i = 1; i < w - 1; ++i) {
-        const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
-        Real change = 0;
-        for (int n = 0; n < 8; ++n) change += exchange(k, std::size_t(std::ptrdiff_t(k) + offset[n]), n);
-        next[k] = h[k] + change;
+      // Inside the grid: each direction in turn along the row, so the loop
+      // vectorises; every cell still sums its 8 exchanges in the same order.
+      const std::size_t row = std::size_t(j) * std::size_t(w);
+      Real* out = next.data() + row;
+      const Real* z = h.data() + row;
+      const float* t = tan_talus.data() + row;
+      for (int i = 1; i < w - 1; ++i) out[i] = 0;
+      for (int n = 0; n < 8; ++n) {
+        const Real* zn = z + offset[n];
+        const float* tn = t + offset[n];
+        const Real hl = half_len[n];
+        for (int i = 1; i < w - 1; ++i) {
+          const Real limit = (Real(t[i]) + Real(tn[i])) * hl;
+          const Real d = z[i] - zn[i];
+          // max(0, x) as (x + |x|) / 2, exact in floating point and free of branches
+          const Real up = -d - limit, down = d - limit;
+          out[i] += rate * ((up + std::abs(up)) * Real(0.5) - (down + std::abs(down)) * Real(0.5));
+        }
       }
+      for (int i = 1; i < w - 1; ++i) out[i] = z[i] + out[i];
       edge(w - 1);
     });
     h.swap(next);
