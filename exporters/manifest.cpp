@@ -60,6 +60,7 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
                           {"triangles", r.triangles}});
   j["scatter"] = m.scatter;
   j["landform"] = m.landform;
+  j["erosion"] = m.erosion;
   j["masks"] = m.masks;
   bool all = true;
   j["qa"]["files"] = json::array();

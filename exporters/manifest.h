@@ -59,6 +59,7 @@ struct ManifestInfo {
   double mesh_skirt_depth_m = 0.0;
   nlohmann::json scatter;                          // the scatter stage's summary; null without species
   nlohmann::json landform;                         // the terrain's measures (terrain/landform.h)
+  nlohmann::json erosion;                          // the erosion parameters that ran; null without erosion
   nlohmann::json masks = nlohmann::json::array();  // landscape/masks/*.png: path, meaning, encoding
   std::vector<StageTime> stages;
   std::vector<std::string> notes;

@@ -104,7 +104,25 @@ void terrain_stage(Build& b) {
 
 // The world-wide coarse grid (a tile job's global part).
 void erosion_coarse_stage(Build& b) {
-  b.coarse_erosion = terrain::erode_coarse(b.terrain.heights, b.terrain.layers, erosion_params(b.spec), b.progress());
+  const terrain::ErosionParams p = erosion_params(b.spec);
+  b.coarse_erosion = terrain::erode_coarse(b.terrain.heights, b.terrain.layers, p, b.progress());
+  const auto& c = b.coarse_erosion;
+  nlohmann::json materials;
+  for (std::size_t k = 0; k < p.materials.size(); ++k)
+    materials[b.spec.biotopes[k].name] = {{"erodibility", p.materials[k].erodibility},
+                                          {"talus_angle_deg", p.materials[k].talus_deg},
+                                          {"deposition", p.materials[k].deposition}};
+  b.manifest.erosion = {{"steps", p.steps},
+                        {"coarse_grid", {c.width, c.height}},
+                        {"coarse_cell_m", c.cell},
+                        {"stream_power", p.stream_power},
+                        {"area_exponent", p.area_exponent},
+                        {"deposition", p.deposition},
+                        {"diffusion_m2", p.diffusion},
+                        {"talus_iterations", p.talus_iterations},
+                        {"fine_talus_iterations", p.fine_talus_iterations},
+                        {"fine_halo_samples", terrain::fine_halo(p)},
+                        {"materials", materials}};
 }
 
 // Full resolution, tile by tile, each from its blended heights and halo: the

@@ -65,6 +65,10 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   // The blend test: no border steeper than the steepest biotope's inside, no larger step.
   EXPECT_LE(f["border_slope_p99"].get<double>(), f["inside_slope_p99"].get<double>()) << f;
   EXPECT_LE(f["border_max_step_m"].get<double>(), f["inside_max_step_m"].get<double>()) << f;
+  // The parameters that ran, materials by biotope, the coarse grid as made.
+  EXPECT_EQ(m["erosion"]["steps"], 40);
+  EXPECT_EQ(m["erosion"]["coarse_grid"], json({505, 505}));
+  EXPECT_EQ(m["erosion"]["materials"]["mountains"]["talus_angle_deg"], 55.0);
   ASSERT_EQ(m["masks"].size(), 5u);
   for (const auto& mask : m["masks"]) {
     const auto png = worldsmith::exporters::read_png((out / mask["path"].get<std::string>()).string());
