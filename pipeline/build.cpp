@@ -90,6 +90,8 @@ nlohmann::json landform_json(const terrain::Landform& f) {
           {"lake_candidate_area", f.lake_candidate_area},
           {"concavity", f.concavity},
           {"concavity_r2", f.concavity_r2},
+          {"concavity_from_1e3_m2", f.concavity_from_1e3},
+          {"concavity_r2_from_1e3_m2", f.concavity_r2_from_1e3},
           {"border_slope_p99", f.band_slope_p99},
           {"inside_slope_p99", f.inside_slope_p99},
           {"border_max_step_m", f.band_max_step},

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 
 #include "terrain/drainage.h"
 
@@ -92,28 +93,32 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
     f.pit_area_outside_lakes = double(outside) / double(n);
   }
 
-  // Slope-area: channel slope to the receiver on the real surface, where it descends.
+  // Slope-area: channel slope to the receiver on the real surface, where it descends,
+  // from `lo` m² of drainage to 5 % of the world.
   const Drainage& d = surface->drainage;
-  std::map<int, std::vector<float>> bins;  // by tenths of a decade of area
-  for (std::size_t i = 0; i < n; ++i) {
-    if (d.receiver[i] == i || d.area[i] < 1e4) continue;
-    const double s = (double(h.data()[i]) - double(h.data()[d.receiver[i]])) / d.length[i];
-    if (s <= 0) continue;
-    bins[int(std::floor(10.0 * std::log10(d.area[i])))].push_back(float(s));
-  }
-  std::vector<std::pair<double, double>> pts;
-  for (auto& [b, v] : bins)
-    if (v.size() >= 5) pts.push_back({(b + 0.5) / 10.0, std::log10(quantile(v, 0.5))});
-  if (pts.size() >= 3) {
+  const double world = double(n) * h.spacing() * h.spacing();
+  auto fit = [&](double lo) {
+    std::map<int, std::vector<float>> bins;  // by tenths of a decade of area
+    for (std::size_t i = 0; i < n; ++i) {
+      if (d.receiver[i] == i || d.area[i] < lo || d.area[i] > 0.05 * world) continue;
+      const double s = (double(h.data()[i]) - double(h.data()[d.receiver[i]])) / d.length[i];
+      if (s <= 0) continue;
+      bins[int(std::floor(10.0 * std::log10(d.area[i])))].push_back(float(s));
+    }
+    std::vector<std::pair<double, double>> pts;
+    for (auto& [b, v] : bins)
+      if (v.size() >= 5) pts.push_back({(b + 0.5) / 10.0, std::log10(quantile(v, 0.5))});
+    std::pair<double, double> theta_r2{0.0, 0.0};
+    if (pts.size() < 3) return theta_r2;
     double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
     for (auto [x, y] : pts) sx += x, sy += y, sxx += x * x, sxy += x * y, syy += y * y;
     const double m = double(pts.size());
     const double cov = sxy - sx * sy / m, vx = sxx - sx * sx / m, vy = syy - sy * sy / m;
-    if (vx > 0 && vy > 0) {
-      f.concavity = -cov / vx;
-      f.concavity_r2 = cov * cov / (vx * vy);
-    }
-  }
+    if (vx > 0 && vy > 0) theta_r2 = {-cov / vx, cov * cov / (vx * vy)};
+    return theta_r2;
+  };
+  std::tie(f.concavity, f.concavity_r2) = fit(1e4);
+  std::tie(f.concavity_from_1e3, f.concavity_r2_from_1e3) = fit(1e3);
 
   if (layers.empty()) return f;
   // Inside: one biotope has the whole weight; the figure to beat is the steepest biotope's.

@@ -21,8 +21,10 @@ struct Landform {
   double lake_candidate_area = 0.0;     // fraction of the samples
   double pit_area_outside_lakes = 0.0;  // as pit_area, outside the lake candidates
   // Slope S = k A^-theta fitted to the medians of 0.1-decade bins of drainage
-  // area A from 1e4 m² (least squares in log-log); r2 of that fit.
+  // area A from 1e4 m² (and from 1e3 m²) to 5 % of the world (least squares in
+  // log-log); r2 of that fit.
   double concavity = 0.0, concavity_r2 = 0.0;
+  double concavity_from_1e3 = 0.0, concavity_r2_from_1e3 = 0.0;
   // Biotope borders: samples where no biotope has the whole weight, against those
   // where one has (the p99 of the steepest biotope's inside, the largest step of any).
   double band_slope_p99 = 0.0, inside_slope_p99 = 0.0;
