@@ -61,6 +61,11 @@ TEST(WorldSchema, SpecsTheParserRefusesTheSchemaRefusesToo) {
       {"/biotopes/0/noise/0/type", [](json& j) { j["biotopes"][0]["noise"][0]["type"] = "perlinn"; }},
       {"/layout/type", [](json& j) { j["layout"]["type"] = "hexagons"; }},
       {"/blend/mode", [](json& j) { j["blend"]["mode"] = "sharp"; }},
+      {"/blend/max_border_slope", [](json& j) { j["blend"]["max_border_slope"] = 0; }},
+      {"/erosion/steps", [](json& j) { j["erosion"]["steps"] = -1; }},
+      {"/erosion/stream_power", [](json& j) { j["erosion"]["stream_power"] = "fast"; }},
+      {"/erosion/rain", [](json& j) { j["erosion"]["rain"] = 1; }},
+      {"/biotopes/2/material/talus_angle", [](json& j) { j["biotopes"][2]["material"]["talus_angle"] = 95; }},
       {"/layout/count",
        [](json& j) {
          j["layout"] = {{"type", "tile_grid"}, {"tiles", {{"plains"}}}, {"count", 4}};
