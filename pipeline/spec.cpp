@@ -189,12 +189,38 @@ const Section<terrain::Material>& material_section() {
   return section;
 }
 
+// Named starting points; the section's own keys override theirs.
+const std::vector<std::pair<std::string, json>>& erosion_presets() {
+  static const std::vector<std::pair<std::string, json>> presets = {
+      {"light_touch", {{"steps", 15}, {"stream_power", 0.005}}},
+      {"carved_valleys", {{"steps", 60}, {"stream_power", 0.02}, {"deposition", 0.5}}},
+      {"worn_hills", {{"steps", 40}, {"diffusion", 12.0}, {"talus_iterations", 20}}},
+  };
+  return presets;
+}
+
 const Section<terrain::ErosionParams>& erosion_section() {
   using namespace fields;
   using E = terrain::ErosionParams;
   static const Section<E> section{
       "erosion",
       {
+          custom<E>(
+              "preset", false,
+              {"string", "—", "—", "`\"light_touch\"`, `\"carved_valleys\"`, `\"worn_hills\"`",
+               "Starting values named for what they do (see below); keys given beside it override them."},
+              R"({"enum": ["light_touch", "carved_valleys", "worn_hills"]})",
+              [](Obj& o, E&, WorldSpec&) {
+                const json* v = o.get("preset");
+                if (!v) return;
+                std::vector<std::string> names;
+                for (const auto& [name, values] : erosion_presets()) names.push_back(name);
+                if (!v->is_string() || std::find(names.begin(), names.end(), v->get<std::string>()) == names.end())
+                  o.ctx().expected(o.at("preset"),
+                                   "one of \"light_touch\", \"carved_valleys\", \"worn_hills\"" +
+                                       (v->is_string() ? did_you_mean(v->get<std::string>(), names) : std::string()),
+                                   v);
+              }),
           integer<E>("steps", &E::steps, 40, 0, 1000, "—",
                      "Time steps of the coarse erosion (fluvial, hillslope, talus)."),
           number<E>("cell", &E::cell, 0.0, 0.0, 1e4, "metres",
@@ -1636,7 +1662,16 @@ const Section<WorldSpec>& world_section() {
                      "Rivers, hillslopes and scree shape the blended heights."},
                     R"({"$ref": "#/$defs/erosion"})",
                     [](Obj& o, W& x, W&) {
-                      if (o.get("erosion")) read_object(o, "erosion", erosion_section(), x.erosion.emplace(), x);
+                      const json* j = o.get("erosion");
+                      if (!j) return;
+                      json with_preset = *j;  // the preset's values where the section gives none
+                      if (j->is_object() && j->contains("preset") && (*j)["preset"].is_string())
+                        for (const auto& [name, values] : erosion_presets())
+                          if (name == (*j)["preset"].get<std::string>())
+                            for (const auto& [k, v] : values.items())
+                              if (!j->contains(k)) with_preset[k] = v;
+                      if (Obj e(o.ctx(), &with_preset, o.at("erosion")); e.ok())
+                        erosion_section().read(e, x.erosion.emplace(), x);
                     }),
           custom<W>("roads", false,
                     {"array of [road](#roads) objects", "—", "none", "`0..256` entries",

@@ -554,3 +554,19 @@ TEST(SpecScatter, EveryScatterProblemIsReportedAtOnce) {
   EXPECT_NE(msg.find("/scatter/species/0/slope: "), std::string::npos) << msg;
   EXPECT_NE(msg.find("/scatter/species/0/colide: unknown key (did you mean \"collide\"?)"), std::string::npos) << msg;
 }
+
+TEST(Spec, ErosionPresetsGiveTheirValuesAndYieldToKeysBesideThem) {
+  const std::string world = R"({"size": 127, "biotopes": [{"name": "a", "noise": {}}], "erosion": )";
+  const auto carved = wstest::spec_from(world + R"({"preset": "carved_valleys"}})");
+  ASSERT_TRUE(carved.erosion);
+  EXPECT_EQ(carved.erosion->steps, 60);
+  EXPECT_EQ(carved.erosion->stream_power, 0.02);
+  const auto mine = wstest::spec_from(world + R"({"preset": "carved_valleys", "steps": 5}})");
+  EXPECT_EQ(mine.erosion->steps, 5);
+  EXPECT_EQ(mine.erosion->stream_power, 0.02);
+  const auto plain = wstest::spec_from(world + "{}}");
+  EXPECT_EQ(plain.erosion->steps, 40);
+  EXPECT_EQ(plain.erosion->stream_power, 0.01);
+  EXPECT_NE(wstest::spec_error(world + R"({"preset": "carved"}})").find("/erosion/preset: expected one of"),
+            std::string::npos);
+}
