@@ -12,6 +12,11 @@
 // Deterministic: the coarse passes are sequential or Jacobi (each cell from
 // the previous iterate), the fine pass Jacobi, so any thread count gives the
 // same bits. The coarse grid depends on the world's size and spacing only.
+//
+// Cost (measured in docs/PERFORMANCE.md): the coarse steps are
+// O(steps * n / factor²), their floods sequential; the fine pass is
+// O(fine_talus_iterations * n) and parallel, with two floats per sample of a
+// tile and its halo as scratch.
 #pragma once
 #include <cstdint>
 #include <functional>
