@@ -149,12 +149,7 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
   const std::vector<std::uint16_t> values = encode_heightmap(heights, enc);
   // Layers in image order (north row first), like the heightmap.
   std::vector<std::vector<std::uint8_t>> images(layers.size());
-  for (std::size_t b = 0; b < layers.size(); ++b) {
-    images[b].resize(layers[b].size());
-    for (int r = 0; r < h; ++r)
-      std::copy_n(layers[b].data() + std::size_t(mesh::grid_row(r, h)) * std::size_t(w), w,
-                  images[b].data() + std::size_t(r) * std::size_t(w));
-  }
+  for (std::size_t b = 0; b < layers.size(); ++b) images[b] = mesh::north_first(layers[b], w, h);
   // Every file is independent: encode them concurrently (the bytes never depend on it).
   const std::size_t per_tile = 1 + images.size();
   const std::size_t total = 2 + images.size() + (tiling ? std::size_t(tiling->nx * tiling->ny) * per_tile : 0);

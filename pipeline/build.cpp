@@ -98,10 +98,15 @@ nlohmann::json landform_json(const terrain::Landform& f) {
           {"inside_max_step_m", f.inside_max_step}};
 }
 
-void terrain_stage(Build& b) {
-  b.terrain = terrain::generate_terrain(terrain_params(b.spec), b.options.tile_size, b.progress());
+// The Landscape's height encoding and import settings, for the heights as they now are.
+void encode_landscape(Build& b) {
   b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
   b.manifest.landscape = exporters::landscape_import(b.terrain.heights, b.landscape.layout, b.landscape.encoding);
+}
+
+void terrain_stage(Build& b) {
+  b.terrain = terrain::generate_terrain(terrain_params(b.spec), b.options.tile_size, b.progress());
+  encode_landscape(b);
 }
 
 // The world-wide coarse grid (a tile job's global part).
@@ -139,8 +144,7 @@ void erosion_fine_stage(Build& b) {
     b.log.progress(0.9 * ++done / double(tiles.size()));
   });
   b.erosion = terrain::erosion_result(blended, b.terrain.heights, b.coarse_erosion);
-  b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
-  b.manifest.landscape = exporters::landscape_import(b.terrain.heights, b.landscape.layout, b.landscape.encoding);
+  encode_landscape(b);
 }
 
 // How the terrain reads as a landscape, before roads cut it.
@@ -151,16 +155,6 @@ void landform_stage(Build& b) {
 
 void roads_stage(Build& b) {
   b.roads = build_road_network(b.spec, b.terrain, b.meshes.options.tile_quads, b.progress());
-}
-
-// Grid rows (south first) as an image's (north first).
-template <class T>
-std::vector<T> north_first(const std::vector<T>& grid, int w, int h) {
-  std::vector<T> image(grid.size());
-  for (int r = 0; r < h; ++r)
-    std::copy_n(grid.data() + std::size_t(mesh::grid_row(r, h)) * std::size_t(w), w,
-                image.data() + std::size_t(r) * std::size_t(w));
-  return image;
 }
 
 void landscape_stage(Build& b) {
@@ -179,12 +173,13 @@ void landscape_stage(Build& b) {
                              b.landscape.tiling, b.progress());
   const int w = spec.width, h = spec.height;
   if (!b.roads.empty())  // a mask of its own, outside the biotope weights
-    b.out.write("landscape/layers/road_mask.png", exporters::encode_png_gray8(w, h, north_first(b.roads.mask, w, h)));
+    b.out.write("landscape/layers/road_mask.png",
+                exporters::encode_png_gray8(w, h, mesh::north_first(b.roads.mask, w, h)));
   if (!spec.erosion) return;
   const auto masks = terrain::terrain_masks(b.terrain.heights, b.erosion);
   std::vector<std::vector<std::uint8_t>> png(masks.size());  // encoded concurrently, written in order
   tbb::parallel_for(std::size_t(0), masks.size(), [&](std::size_t k) {
-    png[k] = exporters::encode_png_gray16(w, h, north_first(masks[k].values, w, h));
+    png[k] = exporters::encode_png_gray16(w, h, mesh::north_first(masks[k].values, w, h));
   });
   for (std::size_t k = 0; k < masks.size(); ++k) {
     const std::string path = "landscape/masks/" + masks[k].name + ".png";

@@ -10,10 +10,6 @@ namespace worldsmith::terrain {
 
 namespace {
 
-// D8 neighbours: the four sides first, then the diagonals (the tie order).
-constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
-constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
-
 // Heights as unsigned integers in the same order (the IEEE bits, sign folded).
 inline std::uint32_t ordered_key(float v) {
   std::uint32_t u;
@@ -92,7 +88,7 @@ std::vector<Real> priority_flood(std::span<const Real> heights, int width, int h
     const int cx = int(c % std::uint32_t(width)), cy = int(c / std::uint32_t(width));
     const Real spill = std::nextafter(z[c], std::numeric_limits<Real>::infinity());
     for (int k = 0; k < 8; ++k) {
-      const int x = cx + kDx[k], y = cy + kDy[k];
+      const int x = cx + kD8x[k], y = cy + kD8y[k];
       if (x < 0 || y < 0 || x >= width || y >= height) continue;
       const std::uint32_t i = std::uint32_t(std::size_t(y) * std::size_t(width) + std::size_t(x));
       if (closed[i]) continue;
@@ -123,7 +119,7 @@ Drainage drain(std::span<const Real> z, int width, int height, double cell) {
       if (x == 0 || y == 0 || x == width - 1 || y == height - 1) continue;
       double best = 0.0;
       for (int k = 0; k < 8; ++k) {
-        const std::size_t j = std::size_t(y + kDy[k]) * std::size_t(width) + std::size_t(x + kDx[k]);
+        const std::size_t j = std::size_t(y + kD8y[k]) * std::size_t(width) + std::size_t(x + kD8x[k]);
         const double l = k < 4 ? cell : diag;
         const double s = (double(z[i]) - double(z[j])) / l;
         if (s > best) best = s, d.receiver[i] = std::uint32_t(j), d.length[i] = float(l);

@@ -12,6 +12,10 @@
 
 namespace worldsmith::terrain {
 
+// The 8 neighbours: the four sides first, then the diagonals (the tie order).
+inline constexpr int kD8x[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+inline constexpr int kD8y[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+
 struct Drainage {
   int width = 0, height = 0;
   double cell = 1.0;                    // metres

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "mesh/bilinear.h"
 #include "terrain/drainage.h"
 
 namespace worldsmith::terrain {
@@ -66,7 +67,6 @@ double blend(const std::vector<std::vector<std::uint8_t>>& layers, const std::ve
 template <typename Real>
 void talus(std::vector<Real>& h, const std::vector<float>& tan_talus, int w, int ht, double cell, int iterations) {
   const Real rate = Real(0.12);  // below 1/8: stable with 8 neighbours
-  static constexpr int dx[8] = {1, -1, 0, 0, 1, -1, 1, -1}, dy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
   const Real half_len[8] = {Real(0.5 * cell),
                             Real(0.5 * cell),
                             Real(0.5 * cell),
@@ -76,7 +76,7 @@ void talus(std::vector<Real>& h, const std::vector<float>& tan_talus, int w, int
                             Real(0.5 * cell * std::sqrt(2.0)),
                             Real(0.5 * cell * std::sqrt(2.0))};
   std::ptrdiff_t offset[8];
-  for (int n = 0; n < 8; ++n) offset[n] = std::ptrdiff_t(dy[n]) * w + dx[n];
+  for (int n = 0; n < 8; ++n) offset[n] = std::ptrdiff_t(kD8y[n]) * w + kD8x[n];
   // The exchange with neighbour m: the excess over the pair's limit, either way.
   auto exchange = [&](std::size_t k, std::size_t m, int n) {
     const Real limit = (Real(tan_talus[k]) + Real(tan_talus[m])) * half_len[n];
@@ -90,7 +90,7 @@ void talus(std::vector<Real>& h, const std::vector<float>& tan_talus, int w, int
         const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
         Real change = 0;
         for (int n = 0; n < 8; ++n) {
-          const int x = i + dx[n], y = j + dy[n];
+          const int x = i + kD8x[n], y = j + kD8y[n];
           if (x >= 0 && y >= 0 && x < w && y < ht)
             change += exchange(k, std::size_t(y) * std::size_t(w) + std::size_t(x), n);
         }
@@ -248,9 +248,8 @@ void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
       const int I = std::min(i / coarse.factor, cw - 2);
       const double a = double(i - ax.sample_of(I)) / double(ax.sample_of(I + 1) - ax.sample_of(I));
       auto at = [&](int x, int y) { return coarse.change[std::size_t(y) * std::size_t(cw) + std::size_t(x)]; };
-      const double v00 = at(I, J), v10 = at(I + 1, J), v01 = at(I, J + 1), v11 = at(I + 1, J + 1);
       const std::size_t k = std::size_t(j - r.y0) * std::size_t(rw) + std::size_t(i - r.x0);
-      z[k] = blended.at(i, j) + float((1 - b) * ((1 - a) * v00 + a * v10) + b * ((1 - a) * v01 + a * v11));
+      z[k] = blended.at(i, j) + float(mesh::bilinear_cell(at, I, J, I + 1, J + 1, a, b));
       const std::size_t g = std::size_t(j) * std::size_t(w) + std::size_t(i);
       tan_talus[k] = float(std::tan(blend(layers, p.materials, g, &Material::talus_deg) * kDegree));
     }
