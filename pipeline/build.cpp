@@ -80,6 +80,8 @@ namespace {
 
 // How the finished terrain reads as a landscape (terrain/landform.h), for the manifest.
 nlohmann::json landform_json(const terrain::Landform& f) {
+  nlohmann::json bins = nlohmann::json::array();
+  for (const auto& b : f.slope_area) bins.push_back({b.log10_area, b.median_slope, b.samples});
   return {{"steeper_than_45_deg", f.steeper_than_45},
           {"steeper_than_60_deg", f.steeper_than_60},
           {"slope_p50", f.slope_p50},
@@ -92,6 +94,7 @@ nlohmann::json landform_json(const terrain::Landform& f) {
           {"concavity_r2", f.concavity_r2},
           {"concavity_from_1e3_m2", f.concavity_from_1e3},
           {"concavity_r2_from_1e3_m2", f.concavity_r2_from_1e3},
+          {"slope_area_bins", bins},
           {"border_slope_p99", f.band_slope_p99},
           {"inside_slope_p99", f.inside_slope_p99},
           {"border_max_step_m", f.band_max_step},

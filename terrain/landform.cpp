@@ -97,7 +97,7 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   // from `lo` m² of drainage to 5 % of the world.
   const Drainage& d = surface->drainage;
   const double world = double(n) * h.spacing() * h.spacing();
-  auto fit = [&](double lo) {
+  auto fit = [&](double lo, std::vector<Landform::SlopeAreaBin>* used) {
     std::map<int, std::vector<float>> bins;  // by tenths of a decade of area
     for (std::size_t i = 0; i < n; ++i) {
       if (d.receiver[i] == i || d.area[i] < lo || d.area[i] > 0.05 * world) continue;
@@ -107,7 +107,11 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
     }
     std::vector<std::pair<double, double>> pts;
     for (auto& [b, v] : bins)
-      if (v.size() >= 5) pts.push_back({(b + 0.5) / 10.0, std::log10(quantile(v, 0.5))});
+      if (v.size() >= 5) {
+        const double median = quantile(v, 0.5);
+        pts.push_back({(b + 0.5) / 10.0, std::log10(median)});
+        if (used) used->push_back({pts.back().first, median, v.size()});
+      }
     std::pair<double, double> theta_r2{0.0, 0.0};
     if (pts.size() < 3) return theta_r2;
     double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
@@ -117,8 +121,8 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
     if (vx > 0 && vy > 0) theta_r2 = {-cov / vx, cov * cov / (vx * vy)};
     return theta_r2;
   };
-  std::tie(f.concavity, f.concavity_r2) = fit(1e4);
-  std::tie(f.concavity_from_1e3, f.concavity_r2_from_1e3) = fit(1e3);
+  std::tie(f.concavity, f.concavity_r2) = fit(1e4, nullptr);
+  std::tie(f.concavity_from_1e3, f.concavity_r2_from_1e3) = fit(1e3, &f.slope_area);
 
   if (layers.empty()) return f;
   // Inside: one biotope has the whole weight; the figure to beat is the steepest biotope's.

@@ -25,6 +25,13 @@ struct Landform {
   // log-log); r2 of that fit.
   double concavity = 0.0, concavity_r2 = 0.0;
   double concavity_from_1e3 = 0.0, concavity_r2_from_1e3 = 0.0;
+  // The bins the fit from 1e3 m² used, for plotting: bin centre log10(A / m²),
+  // median slope, samples.
+  struct SlopeAreaBin {
+    double log10_area, median_slope;
+    std::size_t samples;
+  };
+  std::vector<SlopeAreaBin> slope_area;
   // Biotope borders: samples where no biotope has the whole weight, against those
   // where one has (the p99 of the steepest biotope's inside, the largest step of any).
   double band_slope_p99 = 0.0, inside_slope_p99 = 0.0;
