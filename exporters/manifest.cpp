@@ -61,6 +61,7 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
   j["scatter"] = m.scatter;
   j["landform"] = m.landform;
   j["erosion"] = m.erosion;
+  j["water"] = m.water;
   j["masks"] = m.masks;
   bool all = true;
   j["qa"]["files"] = json::array();

@@ -60,6 +60,7 @@ struct ManifestInfo {
   nlohmann::json scatter;                          // the scatter stage's summary; null without species
   nlohmann::json landform;                         // the terrain's measures (terrain/landform.h)
   nlohmann::json erosion;                          // the erosion parameters that ran; null without erosion
+  nlohmann::json water;                            // lakes, rivers, what was filled; null without water
   nlohmann::json masks = nlohmann::json::array();  // landscape/masks/*.png: path, meaning, encoding
   std::vector<StageTime> stages;
   std::vector<std::string> notes;

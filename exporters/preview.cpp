@@ -13,7 +13,7 @@ namespace worldsmith::exporters {
 void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vector<std::array<std::uint8_t, 3>>& colors,
                     const std::vector<std::vector<std::uint8_t>>& layers, int max_size,
                     const std::vector<std::uint8_t>& road_mask, std::span<const PreviewDot> dots,
-                    std::span<const PreviewDot> rejected) {
+                    std::span<const PreviewDot> rejected, const std::vector<std::uint8_t>& water_mask) {
   const int w = hf.width(), h = hf.height();
   const int f = std::max(1, (std::max(w, h) + max_size - 1) / max_size);
   const int pw = (w + f - 1) / f, ph = (h + f - 1) / f;
@@ -33,22 +33,27 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
       const double lit = std::max(0.0, (-dzdx * lx - dzdy * ly + lz) / len);
       const double shade = 0.3 + 0.7 * lit;
       // Biotope colour: the box average of the weight-blended colours.
-      double rgb[3] = {0, 0, 0}, n = 0, road = 0;
+      double rgb[3] = {0, 0, 0}, n = 0, road = 0, wet = 0;
       for (int sj = py * f; sj < std::min(h, py * f + f); ++sj)
         for (int si = px * f; si < std::min(w, px * f + f); ++si, ++n) {
           const std::size_t k = std::size_t(mesh::grid_row(sj, h)) * std::size_t(w) + std::size_t(si);
           for (std::size_t b = 0; b < layers.size(); ++b)
             for (int c = 0; c < 3; ++c) rgb[c] += layers[b][k] * double(colors[b][std::size_t(c)]) / 255.0;
           if (!road_mask.empty()) road += road_mask[k] / 255.0;
+          if (!water_mask.empty()) wet += water_mask[k] / 255.0;
         }
       // Roads in asphalt grey over the hillshade; thin ones stay visible when downsampled.
       const double cover = std::min(1.0, 2.0 * road / n);
       constexpr double asphalt[3] = {58, 58, 64};
+      // Water in its own blue, a little lit so the lake beds and channels still read.
+      const double water = std::min(1.0, 2.0 * wet / n);
+      constexpr double blue[3] = {46, 96, 150};
       const std::size_t o = (std::size_t(py) * std::size_t(pw) + std::size_t(px)) * 3;
       for (int c = 0; c < 3; ++c) {
         const double base = rgb[c] / n;
         map_rgb[o + std::size_t(c)] = std::uint8_t(std::clamp(std::lround(base), 0L, 255L));
-        const double lit_base = base * shade * (1 - cover) + asphalt[c] * (0.6 + 0.4 * shade) * cover;
+        const double ground = base * shade * (1 - water) + blue[c] * (0.85 + 0.15 * shade) * water;
+        const double lit_base = ground * (1 - cover) + asphalt[c] * (0.6 + 0.4 * shade) * cover;
         shade_rgb[o + std::size_t(c)] = std::uint8_t(std::clamp(std::lround(lit_base), 0L, 255L));
       }
     }

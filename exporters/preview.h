@@ -26,7 +26,7 @@ void write_previews(OutputDir& out, const mesh::Heightfield& heights,
                     const std::vector<std::array<std::uint8_t, 3>>& colors,
                     const std::vector<std::vector<std::uint8_t>>& layers, int max_size,
                     const std::vector<std::uint8_t>& road_mask = {}, std::span<const PreviewDot> dots = {},
-                    std::span<const PreviewDot> rejected = {});
+                    std::span<const PreviewDot> rejected = {}, const std::vector<std::uint8_t>& water_mask = {});
 
 // The terrain meshes' base colour: the biotope colours (sRGB) blended by the
 // layer weights, side x side texels (RGB8, row 0 = north), each sampled

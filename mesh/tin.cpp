@@ -270,3 +270,70 @@ TileMesh triangulate_tile(const Heightfield& field, Rect samples, const TileBord
 }
 
 }  // namespace worldsmith::mesh
+
+namespace worldsmith::mesh {
+
+namespace {
+struct PolygonFace {
+  int nesting = -1;  // rings crossed from outside the hull; odd is inside
+};
+using PolygonVertexBase = CGAL::Triangulation_vertex_base_with_info_2<std::uint32_t, Kernel>;
+using PolygonFaceBase =
+    CGAL::Constrained_triangulation_face_base_2<Kernel, CGAL::Triangulation_face_base_with_info_2<PolygonFace, Kernel>>;
+using PolygonCdt =
+    CGAL::Constrained_Delaunay_triangulation_2<Kernel,
+                                               CGAL::Triangulation_data_structure_2<PolygonVertexBase, PolygonFaceBase>,
+                                               CGAL::No_constraint_intersection_tag>;
+}  // namespace
+
+PolygonMesh triangulate_polygon(std::span<const std::vector<std::array<double, 2>>> rings) {
+  PolygonCdt cdt;
+  std::size_t points = 0;
+  try {
+    for (const auto& ring : rings) {
+      if (ring.size() < 3) continue;
+      std::vector<PolygonCdt::Vertex_handle> v;
+      for (const auto& p : ring) v.push_back(cdt.insert(Kernel::Point_2(p[0], p[1])));
+      for (std::size_t k = 0; k < v.size(); ++k)
+        if (v[k] != v[(k + 1) % v.size()]) cdt.insert_constraint(v[k], v[(k + 1) % v.size()]);
+      points += ring.size();
+    }
+  } catch (const std::exception&) {
+    throw std::invalid_argument("triangulate_polygon: rings cross");
+  }
+  if (cdt.number_of_vertices() != points) throw std::invalid_argument("triangulate_polygon: rings share points");
+  // Nesting by flood fill from the infinite face, one more across each constrained edge.
+  std::vector<PolygonCdt::Face_handle> todo{cdt.infinite_face()}, next;
+  cdt.infinite_face()->info().nesting = 0;
+  for (int level = 0; !todo.empty(); ++level) {
+    while (!todo.empty()) {
+      const auto f = todo.back();
+      todo.pop_back();
+      for (int e = 0; e < 3; ++e) {
+        const auto g = f->neighbor(e);
+        if (g->info().nesting != -1) continue;
+        if (cdt.is_constrained({f, e})) {
+          next.push_back(g);
+        } else {
+          g->info().nesting = level;
+          todo.push_back(g);
+        }
+      }
+    }
+    for (const auto& g : next)
+      if (g->info().nesting == -1) g->info().nesting = level + 1, todo.push_back(g);
+    next.clear();
+  }
+  PolygonMesh out;
+  std::uint32_t index = 0;
+  for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v) {
+    v->info() = index++;
+    out.points.push_back({v->point().x(), v->point().y()});
+  }
+  for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
+    if (f->info().nesting % 2 == 1)
+      out.triangles.push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
+  return out;
+}
+
+}  // namespace worldsmith::mesh

@@ -22,6 +22,16 @@ struct TinVertex {
   bool operator==(const TinVertex&) const = default;
 };
 
+// A polygon with holes as triangles: closed rings (first point not repeated)
+// in any orientation, a point inside where it is inside an odd number of rings.
+// CGAL's constrained Delaunay triangulation of the ring edges; the triangles
+// are counter-clockwise seen from +z. Rings must not cross (else std::invalid_argument).
+struct PolygonMesh {
+  std::vector<std::array<double, 2>> points;
+  std::vector<std::array<std::uint32_t, 3>> triangles;
+};
+PolygonMesh triangulate_polygon(std::span<const std::vector<std::array<double, 2>>> rings);
+
 // Whether (x, y) lies inside a closed loop (non-zero winding number).
 bool inside_loop(std::span<const std::array<double, 3>> loop, double x, double y);
 

@@ -8,12 +8,14 @@
 #include <atomic>
 #include <chrono>
 #include <limits>
+#include <map>
 
 #include "exporters/landscape.h"
 #include "exporters/manifest.h"
 #include "exporters/preview.h"
 #include "exporters/png.h"
 #include "exporters/road_files.h"
+#include "exporters/water_files.h"
 #include "qa/qa.h"
 #include "pipeline/road_network.h"
 #include "pipeline/scatter_stage.h"
@@ -66,6 +68,7 @@ struct Build {
   terrain::Terrain terrain;
   terrain::CoarseErosion coarse_erosion;
   terrain::ErosionResult erosion;
+  water::Water water;
   RoadNetwork roads;
   LandscapeResult landscape;
   MeshesResult meshes;
@@ -156,8 +159,91 @@ void landform_stage(Build& b) {
       terrain::measure_landform(b.terrain.heights, b.terrain.layers, b.spec.erosion ? &b.erosion.surface : nullptr));
 }
 
+// Lakes, rivers and the sea from the drainage (the erosion's, when it ran),
+// pits filled and beds carved; their meshes and UE5 water splines.
+void water_stage(Build& b) {
+  b.water = water::build_water(b.terrain.heights, *b.spec.water, b.spec.erosion ? &b.erosion.surface : nullptr);
+  encode_landscape(b);
+  const water::Water& w = b.water;
+  const bool draco = b.spec.exports.meshes.draco && !b.options.no_draco;
+  const auto glb = exporters::water_glb(w, draco, kGenerator);
+  b.out.write("meshes/water.glb", bytes_of(glb.bytes));
+  b.out.write("water/water.json", exporters::water_json(w));
+  double lake_area = 0, river_length = 0;
+  nlohmann::json lakes = nlohmann::json::array(), rivers = nlohmann::json::array();
+  for (std::size_t k = 0; k < w.lakes.size(); ++k) {
+    const auto& l = w.lakes[k];
+    lake_area += l.area;
+    lakes.push_back({{"name", (l.sea ? "Sea_" : "Lake_") + std::to_string(k)},
+                     {"level_m", l.level},
+                     {"area_m2", l.area},
+                     {"max_depth_m", l.max_depth}});
+  }
+  std::map<std::string, int> ends;
+  for (const auto& r : w.rivers) river_length += r.length, ++ends[water::end_name(r.end)];
+  const auto& p = *b.spec.water;
+  b.manifest.water = {{"mesh", "meshes/water.glb"},
+                      {"splines", "water/water.json"},
+                      {"lakes", lakes},
+                      {"lake_area_m2", lake_area},
+                      {"rivers", w.rivers.size()},
+                      {"river_length_m", river_length},
+                      {"river_ends", ends},
+                      {"water_mesh_triangles", glb.triangles},
+                      {"filled_pits", w.filled_pits},
+                      {"filled_volume_m3", w.filled_volume},
+                      {"pit_area_outside_water", w.pit_area_outside_water},
+                      {"params",
+                       {{"lake_min_area_m2", p.lake_min_area},
+                        {"lake_min_depth_m", p.lake_min_depth},
+                        {"sea_level_m", p.sea_level ? nlohmann::json(*p.sea_level) : nlohmann::json()},
+                        {"river_min_area_m2", p.river_min_area},
+                        {"runoff_m3_s_per_km2", p.runoff},
+                        {"width", {p.width_coefficient, p.width_exponent}},
+                        {"depth", {p.depth_coefficient, p.depth_exponent}},
+                        {"min_width_m", p.min_width}}}};
+}
+
 void roads_stage(Build& b) {
-  b.roads = build_road_network(b.spec, b.terrain, b.meshes.options.tile_quads, b.progress());
+  b.roads = build_road_network(b.spec, b.terrain, b.meshes.options.tile_quads, b.spec.water ? &b.water : nullptr,
+                               b.progress());
+  if (!b.spec.water) return;
+  // Where a road's crown runs over water: bridges are not built yet, so each
+  // crossing is recorded with the deck's height over the water, and noted.
+  const auto& f = b.terrain.heights;
+  nlohmann::json crossings = nlohmann::json::array();
+  for (const auto& r : b.roads.roads) {
+    std::size_t start = 0;
+    bool wet = false;
+    double clearance = 0;
+    for (std::size_t k = 0; k <= r.centerline.size(); ++k) {
+      bool here = false;
+      double c = 0;
+      if (k < r.centerline.size()) {
+        const auto& q = r.centerline[k];
+        const int i = std::clamp(int(std::lround((q[0] - f.origin_x()) / f.spacing())), 0, f.width() - 1);
+        const int j = std::clamp(int(std::lround((q[1] - f.origin_y()) / f.spacing())), 0, f.height() - 1);
+        const std::size_t s = std::size_t(j) * std::size_t(f.width()) + std::size_t(i);
+        here = b.water.mask[s] != 0, c = q[2] - b.water.surface[s];
+      }
+      if (here && !wet) start = k, clearance = c;
+      if (here) clearance = std::min(clearance, c);
+      if (!here && wet) {
+        const auto& m = r.centerline[(start + k - 1) / 2];
+        crossings.push_back({{"road", r.params.name},
+                             {"at", {m[0], m[1]}},
+                             {"length_m", double(k - start) * r.spacing},
+                             {"clearance_m", clearance},
+                             {"bridge", false}});
+        b.manifest.notes.push_back("road " + r.params.name + " crosses water at (" + std::to_string(int(m[0])) + ", " +
+                                   std::to_string(int(m[1])) + ") without a bridge (deck " +
+                                   std::to_string(clearance).substr(0, 5) +
+                                   " m over the water): bridges are not built yet");
+      }
+      wet = here;
+    }
+  }
+  b.manifest.water["road_crossings"] = crossings;
 }
 
 void landscape_stage(Build& b) {
@@ -178,6 +264,28 @@ void landscape_stage(Build& b) {
   if (!b.roads.empty())  // a mask of its own, outside the biotope weights
     b.out.write("landscape/layers/road_mask.png",
                 exporters::encode_png_gray8(w, h, mesh::north_first(b.roads.mask, w, h)));
+  if (spec.water) {
+    const auto& wm = b.water;
+    b.out.write("landscape/masks/water.png", exporters::encode_png_gray8(w, h, mesh::north_first(wm.mask, w, h)));
+    b.manifest.masks.push_back({{"path", "landscape/masks/water.png"},
+                                {"meaning", "lakes, the sea and rivers"},
+                                {"encoding", "8-bit: 255 water, 0 dry"}});
+    // Flow direction for river materials: east in red, north in green, 128 still.
+    std::vector<std::uint8_t> rgb(std::size_t(w) * std::size_t(h) * 3, 0);
+    for (std::size_t k = 0; k < wm.flow.size(); ++k) {
+      rgb[3 * k] = std::uint8_t(std::lround(127.5 + 127.0 * wm.flow[k][0]));
+      rgb[3 * k + 1] = std::uint8_t(std::lround(127.5 + 127.0 * wm.flow[k][1]));
+    }
+    std::vector<std::uint8_t> north(rgb.size());
+    for (int j = 0; j < h; ++j)
+      std::copy_n(rgb.data() + std::size_t(mesh::grid_row(j, h)) * std::size_t(w) * 3, std::size_t(w) * 3,
+                  north.data() + std::size_t(j) * std::size_t(w) * 3);
+    b.out.write("landscape/masks/water_flow.png", exporters::encode_png_rgb8(w, h, north));
+    b.manifest.masks.push_back(
+        {{"path", "landscape/masks/water_flow.png"},
+         {"meaning", "rivers' downstream direction (world X east, Y north)"},
+         {"encoding", "8-bit RGB: R = 127.5 + 127 dx, G = 127.5 + 127 dy (128, 128 where still), B 0"}});
+  }
   if (!spec.erosion) return;
   const auto masks = terrain::terrain_masks(b.terrain.heights, b.erosion);
   std::vector<std::vector<std::uint8_t>> png(masks.size());  // encoded concurrently, written in order
@@ -234,15 +342,16 @@ void meshes_stage(Build& b) {
 
 void scatter_stage(Build& b) {
   const exporters::LandscapeSurface ground(b.terrain.heights, b.landscape.encoding, b.manifest.landscape);
-  const auto sc =
-      run_scatter(b.spec, std::move(b.assets), b.terrain, ground, b.meshes.lod0_glb, b.meshes.roads_glb, b.progress());
+  const auto sc = run_scatter(b.spec, std::move(b.assets), b.terrain, ground, b.meshes.lod0_glb, b.meshes.roads_glb,
+                              b.water.mask, b.progress());
   write_scatter_files(b.out, b.spec, sc, b.meshes.options.draco, b.manifest);
   b.scatter = {preview_dots(sc), rejected_dots(sc)};
 }
 
 void previews_stage(Build& b) {
   exporters::write_previews(b.out, b.terrain.heights, b.biotope_colors, b.terrain.layers,
-                            b.spec.exports.preview_max_size, b.roads.mask, b.scatter.placed, b.scatter.rejected);
+                            b.spec.exports.preview_max_size, b.roads.mask, b.scatter.placed, b.scatter.rejected,
+                            b.water.mask);
 }
 
 // The same checks `worldsmith qa` runs, on the files as written, with every finding an error.
@@ -252,6 +361,7 @@ void qa_stage(Build& b) {
   for (const auto& m : info.meshes) paths.push_back(m.path);
   if (info.roads_mesh) paths.push_back(*info.roads_mesh);
   if (info.instances_mesh) paths.push_back(*info.instances_mesh);
+  if (b.spec.water) paths.push_back("meshes/water.glb");
   auto& qa = b.qa;
   qa.resize(paths.size());
   std::vector<std::string> bytes(paths.size());  // each file read once, for its checks and the road seams
@@ -266,6 +376,8 @@ void qa_stage(Build& b) {
       rules.mesh.require_texcoords = false;                                // the assets carry no textures
       rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();  // grass blades are open cards
     }
+    if (paths[k] == "meshes/water.glb")  // open surfaces: lakes with islands, river ribbons
+      rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();
     qa[k] = qa::check_file(bytes[k], paths[k], b.out.root(), rules, tile ? &b.terrain.heights : nullptr);
   });
   if (info.roads_mesh) {
@@ -298,6 +410,7 @@ void describe_world(Build& b) {
 bool always(const WorldSpec&) { return true; }
 bool with_erosion(const WorldSpec& s) { return s.erosion.has_value(); }
 bool with_roads(const WorldSpec& s) { return !s.roads.empty(); }
+bool with_water(const WorldSpec& s) { return s.water.has_value(); }
 bool with_species(const WorldSpec& s) { return !s.scatter.species.empty(); }
 
 }  // namespace
@@ -308,6 +421,7 @@ const std::vector<BuildStage>& build_stages() {
       {"erosion: coarse grid", with_erosion, erosion_coarse_stage},
       {"erosion: full resolution", with_erosion, erosion_fine_stage},
       {"landform", always, landform_stage},
+      {"water", with_water, water_stage},
       {"roads", with_roads, roads_stage},
       {"export landscape", always, landscape_stage},
       {"meshes", always, meshes_stage},

@@ -7,6 +7,7 @@
 #include "mesh/error.h"
 #include "terrain/noise.h"
 #include "roads/plan.h"
+#include "tables/fields.h"
 
 namespace worldsmith::pipeline {
 
@@ -23,16 +24,62 @@ const char* planner_name(RoadPlanner p) {
   }
 }
 
-// Cost multipliers per sample for the biotopes a road avoids, by their blend weights.
-std::vector<float> avoid_penalty(const RoadSpec& r, const terrain::Terrain& t) {
-  if (r.avoid.empty()) return {};
+// Cost multipliers per sample for the biotopes a road avoids, by their blend
+// weights, and for water (lakes, rivers, the sea) at the road's water_penalty.
+std::vector<float> avoid_penalty(const RoadSpec& r, const terrain::Terrain& t, const water::Water* water) {
+  const bool wet = water && !water->mask.empty();
+  if (r.avoid.empty() && !wet) return {};
+  const int w = t.heights.width(), h = t.heights.height();
+  std::vector<std::uint8_t> near;  // water within the road's half-width (a square of that radius)
+  if (wet) {
+    const int reach = int(std::ceil(r.params.outer() / t.heights.spacing()));
+    std::vector<std::uint8_t> rows(water->mask.size(), 0);
+    near.assign(water->mask.size(), 0);
+    for (int j = 0; j < h; ++j)
+      for (int i = 0; i < w; ++i)
+        if (water->mask[std::size_t(j) * std::size_t(w) + std::size_t(i)])
+          for (int x = std::max(0, i - reach); x <= std::min(w - 1, i + reach); ++x)
+            rows[std::size_t(j) * std::size_t(w) + std::size_t(x)] = 1;
+    for (int j = 0; j < h; ++j)
+      for (int i = 0; i < w; ++i)
+        if (rows[std::size_t(j) * std::size_t(w) + std::size_t(i)])
+          for (int y = std::max(0, j - reach); y <= std::min(h - 1, j + reach); ++y)
+            near[std::size_t(y) * std::size_t(w) + std::size_t(i)] = 1;
+  }
   std::vector<float> p(t.heights.size(), 1.0f);
   for (std::size_t s = 0; s < p.size(); ++s) {
     double m = 1.0;
     for (const auto& [b, mult] : r.avoid) m += (mult - 1.0) * t.layers[std::size_t(b)][s] / 255.0;
+    if (wet && near[s]) m *= r.water_penalty;
     p[s] = float(m);
   }
   return p;
+}
+
+// Refuses a road point that lies in a lake or the sea, naming both.
+void check_dry(const RoadSpec& r, std::size_t index, const std::string& source, const mesh::Heightfield& f,
+               const water::Water& water) {
+  for (std::size_t k = 0; k < r.points.size(); ++k) {
+    const auto& q = r.points[k];
+    const int i = std::clamp(int(std::lround((q[0] - f.origin_x()) / f.spacing())), 0, f.width() - 1);
+    const int j = std::clamp(int(std::lround((q[1] - f.origin_y()) / f.spacing())), 0, f.height() - 1);
+    const double z = f.at(i, j);
+    for (std::size_t l = 0; l < water.lakes.size(); ++l) {
+      const auto& lake = water.lakes[l];
+      bool inside = false;
+      for (const auto& ring : lake.outline)  // even-odd over the rings: islands are dry
+        for (std::size_t a = 0, b = ring.size() - 1; a < ring.size(); b = a++)
+          if ((ring[a][1] > q[1]) != (ring[b][1] > q[1]) &&
+              q[0] < ring[b][0] + (q[1] - ring[b][1]) * (ring[a][0] - ring[b][0]) / (ring[a][1] - ring[b][1]))
+            inside = !inside;
+      if (inside && z < lake.level)
+        throw InputError(source + ": /roads/" + std::to_string(index) + "/points/" + std::to_string(k) + ": (" +
+                         tables::doc_number(q[0]) + ", " + tables::doc_number(q[1]) + ") lies in " +
+                         (lake.sea ? "the sea" : "Lake_") + (lake.sea ? "" : std::to_string(l)) + " (water level " +
+                         tables::doc_number(std::round(lake.level * 100) / 100) + " m, ground " +
+                         tables::doc_number(std::round(z * 100) / 100) + " m); move it to dry ground");
+    }
+  }
 }
 
 // The manual planner: the user's points, with the thesis's randomised end
@@ -116,7 +163,7 @@ std::vector<std::vector<roads::Vec2>> split_at_crossings(const std::vector<roads
 }  // namespace
 
 RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain, int tile_quads,
-                               const std::function<void(double)>& progress) {
+                               const water::Water* water, const std::function<void(double)>& progress) {
   RoadNetwork net;
   if (spec.roads.empty()) return net;
   mesh::Heightfield& f = terrain.heights;
@@ -130,6 +177,7 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
     std::vector<roads::Vec2> points;
     roads::SplineOptions spline;
     const std::string name = spec.source + ": /roads/" + std::to_string(k) + " (\"" + rs.name + "\")";
+    if (water) check_dry(rs, k, spec.source, f, *water);
     try {
       if (rs.planner == RoadPlanner::manual) {
         points = manual_points(rs, k);
@@ -144,7 +192,7 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
         if (rs.water_level) c.water_level = *rs.water_level;
         c.smoothing_m = rs.params.smoothing;
         c.edge_margin = rs.params.width / 2 + rs.params.verge + rs.params.shoulder;
-        const auto penalty = avoid_penalty(rs, terrain);
+        const auto penalty = avoid_penalty(rs, terrain, water);
         roads::PlanInputs in{&f, penalty, existing};
         const std::vector<roads::Vec2> through(rs.points.begin(), rs.points.end());
         // 16 headings first; a steep world may need the finer masks to find its switchbacks.

@@ -25,7 +25,9 @@ struct RoadNetwork {
 // as existing roads), builds their decks split at the mesh tile lines of
 // `tile_quads`, and carves terrain.heights. InputError (naming the road) when
 // a road cannot be planned within its grade limit or its deck cannot be built.
+// water (may be null): a road point in a lake or the sea is refused; the A*
+// planner prices water samples at the road's water_penalty.
 RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain, int tile_quads,
-                               const std::function<void(double)>& progress = {});
+                               const water::Water* water = nullptr, const std::function<void(double)>& progress = {});
 
 }  // namespace worldsmith::pipeline

@@ -192,8 +192,21 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
 
 ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const terrain::Terrain& terrain,
                           const exporters::LandscapeSurface& landscape, std::string_view lod0_glb,
-                          std::string_view roads_glb, const std::function<void(double)>& progress) {
+                          std::string_view roads_glb, const std::vector<std::uint8_t>& water_mask,
+                          const std::function<void(double)>& progress) {
   ScatterOutput out;
+  // Dry ground: no sample of water within one sample (the density is bilinear between samples).
+  const int w = terrain.heights.width(), ht = terrain.heights.height();
+  std::vector<std::uint8_t> wet;
+  if (!water_mask.empty()) {
+    wet.assign(water_mask.size(), 0);
+    for (int j = 0; j < ht; ++j)
+      for (int i = 0; i < w; ++i)
+        if (water_mask[std::size_t(j) * std::size_t(w) + std::size_t(i)])
+          for (int y = std::max(0, j - 1); y <= std::min(ht - 1, j + 1); ++y)
+            for (int x = std::max(0, i - 1); x <= std::min(w - 1, i + 1); ++x)
+              wet[std::size_t(y) * std::size_t(w) + std::size_t(x)] = 1;
+  }
   out.assets = std::move(assets);
   scatter::ScatterInput in;
   in.assets = out.assets;
@@ -211,6 +224,8 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     r.seed = std::uint64_t(s.seed) ^ mesh::fnv1a64(s.name);
     in.species.push_back(r);
     in.density.push_back(density_map(spec, s, terrain));
+    for (std::size_t i = 0; i < wet.size(); ++i)
+      if (wet[i]) in.density.back()[i] = 0.0f;
   }
   const auto t0 = std::chrono::steady_clock::now();
   const scatter::GroundScene ground(ground_triangles(lod0_glb, "terrain LOD0"),

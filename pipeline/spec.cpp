@@ -243,6 +243,40 @@ const Section<terrain::ErosionParams>& erosion_section() {
   return section;
 }
 
+const Section<water::WaterParams>& water_section() {
+  using namespace fields;
+  using P = water::WaterParams;
+  static const Section<P> section{
+      "water",
+      {
+          number<P>("lake_min_area", &P::lake_min_area, 1e4, 0.0, 1e12, "m²",
+                    "A closed depression at least this large holds a lake (if deep enough); smaller ones are filled."),
+          number<P>("lake_min_depth", &P::lake_min_depth, 1.0, 0.0, 1e4, "metres",
+                    "A lake's depression is at least this deep below its spill level; shallower ones are filled."),
+          custom<P>("sea_level", false,
+                    {"number", "metres", "no sea", "`-1e5..1e5`",
+                     "Ground below this height that is open to the world's edge is sea."},
+                    R"({"type": "number", "minimum": -100000, "maximum": 100000})",
+                    [](Obj& o, P& x, WorldSpec&) {
+                      if (o.has("sea_level")) x.sea_level = o.number("sea_level", 0.0, -1e5, 1e5);
+                    }),
+          number<P>("river_min_area", &P::river_min_area, 1e5, 1.0, 1e12, "m²",
+                    "A river starts where this much ground drains through one sample."),
+          above_zero<P>("runoff", &P::runoff, 1.0, 1e3, "m³/s per km²",
+                        "Bankfull discharge per km² drained, the Q of the rivers' hydraulic geometry."),
+          above_zero<P>("width_coefficient", &P::width_coefficient, 4.0, 1e3, "m",
+                        "a in width = a Q^b (Leopold & Maddock 1953)."),
+          number<P>("width_exponent", &P::width_exponent, 0.5, 0.0, 1.0, "—", "b in width = a Q^b."),
+          above_zero<P>("depth_coefficient", &P::depth_coefficient, 0.35, 1e3, "m", "c in depth = c Q^f."),
+          number<P>("depth_exponent", &P::depth_exponent, 0.4, 0.0, 1.0, "—", "f in depth = c Q^f."),
+          above_zero<P>("min_width", &P::min_width, 1.0, 1e3, "metres", "The narrowest a river is drawn and carved."),
+          number<P>("shore_overlap", &P::shore_overlap, 0.25, 0.0, 10.0, "metres",
+                    "A lake's mesh reaches this high up its shore, under the ground, so no gap shows at the water's "
+                    "edge."),
+      }};
+  return section;
+}
+
 const Section<terrain::Blend>& blend_section() {
   using namespace fields;
   using B = terrain::Blend;
@@ -1672,6 +1706,13 @@ const Section<WorldSpec>& world_section() {
                               if (!j->contains(k)) with_preset[k] = v;
                       if (Obj e(o.ctx(), &with_preset, o.at("erosion")); e.ok())
                         erosion_section().read(e, x.erosion.emplace(), x);
+                    }),
+          custom<W>("water", false,
+                    {"[water](#water) object", "—", "no water", "see below",
+                     "Lakes in the depressions, rivers along the drainage, an optional sea."},
+                    R"({"$ref": "#/$defs/water"})",
+                    [](Obj& o, W& x, W&) {
+                      if (o.has("water")) read_object(o, "water", water_section(), x.water.emplace(), x);
                     }),
           custom<W>("roads", false,
                     {"array of [road](#roads) objects", "—", "none", "`0..256` entries",

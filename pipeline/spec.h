@@ -10,6 +10,7 @@
 #include "roads/road.h"
 #include "scatter/scatter.h"
 #include "terrain/terrain.h"
+#include "water/water.h"
 
 namespace worldsmith::pipeline {
 
@@ -93,6 +94,7 @@ struct WorldSpec {
   terrain::Layout layout;
   terrain::Blend blend;
   std::optional<terrain::ErosionParams> erosion;  // none: the blended heights as they are
+  std::optional<water::WaterParams> water;        // none: no lakes, rivers or sea
   std::optional<terrain::BaseHeightmap> base_heightmap;
   std::vector<RoadSpec> roads;
   ScatterSpec scatter;

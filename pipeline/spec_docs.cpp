@@ -21,6 +21,7 @@ void each_section(Visit&& visit) {
   visit(site_section());
   visit(blend_section());
   visit(erosion_section());
+  visit(water_section());
   visit(material_section());
   visit(road_section());
   visit(scatter_section());

@@ -41,6 +41,7 @@ const Section<terrain::BaseHeightmap>& base_heightmap_section();
 const Section<terrain::Blend>& blend_section();
 const Section<terrain::Material>& material_section();
 const Section<terrain::ErosionParams>& erosion_section();
+const Section<water::WaterParams>& water_section();
 const Section<terrain::Warp>& warp_section();
 const Section<terrain::NoiseLayer>& noise_section();
 const Section<OctaveOverrideRead>& octave_override_section();

@@ -69,15 +69,40 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   EXPECT_EQ(m["erosion"]["steps"], 40);
   EXPECT_EQ(m["erosion"]["coarse_grid"], json({505, 505}));
   EXPECT_EQ(m["erosion"]["materials"]["mountains"]["talus_angle_deg"], 55.0);
-  ASSERT_EQ(m["masks"].size(), 5u);
+  ASSERT_EQ(m["masks"].size(), 7u);  // flow, erosion, deposition, slope, curvature; water and its flow
   for (const auto& mask : m["masks"]) {
-    const auto png = worldsmith::exporters::read_png((out / mask["path"].get<std::string>()).string());
+    const std::string path = mask["path"].get<std::string>();
+    const auto png = worldsmith::exporters::read_png((out / path).string());
     EXPECT_EQ(png.width, 2017);
     EXPECT_EQ(png.height, 2017);
-    EXPECT_EQ(png.bit_depth, 16) << mask["path"];
+    EXPECT_EQ(png.bit_depth, path.find("water") != std::string::npos ? 8 : 16) << path;
     EXPECT_FALSE(mask["encoding"].get<std::string>().empty());
   }
-  std::string glbs;
+  // Water: lakes in the depressions, rivers that never rise and end in a lake, a river or at the edge,
+  // no closed depression deeper than 0.5 m left outside water, UE splines in centimetres.
+  const json& wm = m["water"];
+  EXPECT_GE(wm["lakes"].size(), 3u) << wm;
+  EXPECT_GE(wm["rivers"].get<int>(), 5) << wm;
+  EXPECT_EQ(wm["pit_area_outside_water"].get<double>(), 0.0) << wm;
+  const json ws = json::parse(wstest::read_file(out / "water/water.json"));
+  ASSERT_EQ(ws["rivers"].size(), wm["rivers"].get<std::size_t>());
+  for (const auto& r : ws["rivers"]) {
+    const std::string end = r["end"];
+    EXPECT_TRUE(end == "lake" || end == "river" || end == "edge" || end == "sea") << end;
+    ASSERT_GE(r["points"].size(), 2u);
+    for (std::size_t k = 1; k < r["points"].size(); ++k)
+      EXPECT_LE(r["points"][k]["location"][2].get<double>(), r["points"][k - 1]["location"][2].get<double>());
+    const auto& last = r["points"].back()["location"];
+    if (end == "edge")  // UE: X east, Y south, in cm
+      EXPECT_TRUE(last[0].get<double>() < 300 || last[0].get<double>() > 201300 || last[1].get<double>() > -300 ||
+                  last[1].get<double>() < -201300)
+          << last;
+  }
+  for (const auto& l : ws["lakes"]) {
+    ASSERT_GE(l["outline"].size(), 3u);
+    for (const auto& q : l["outline"]) EXPECT_EQ(q[2], l["level_cm"]);  // flat
+  }
+  std::string glbs = " " + (out / "meshes/water.glb").string();
   for (int k = 0; k < 4; ++k) glbs += " " + (out / ("meshes/terrain_lod" + std::to_string(k) + ".glb")).string();
   const auto v = wstest::node_tool("validate.mjs", glbs);
   EXPECT_EQ(v.status, 0) << v.output;
@@ -91,6 +116,7 @@ TEST(Cli, SameSpecGivesSameBytesAtAnyThreadCountAndTileSize) {
   const auto dir = wstest::scratch("determinism");
   json spec = json::parse(wstest::plains_beside_mountains(R"({"width": 100})", 253));
   spec["erosion"] = {{"steps", 8}};  // the coarse grid and every pass over it too
+  spec["water"] = {{"river_min_area", 2000}, {"lake_min_area", 100}};
   wstest::write_file(dir / "w.json", spec.dump());
   const auto a = wstest::run("build " + (dir / "w.json").string() + " -o " + (dir / "a").string() +
                              " --threads 1 --tile-size 64 -q");

@@ -1,0 +1,136 @@
+// Water from the drainage: a valley with a basin on its floor holds one lake
+// at its spill level, whose outline is where the ground meets that level; the
+// valley's river enters and leaves it, never rises, and sits above its carved
+// bed; small pits are filled; the same input gives the same bits.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "mesh/bilinear.h"
+#include "water/water.h"
+
+using namespace worldsmith;
+
+namespace {
+
+// A V-shaped valley falling south to the world's edge, a round basin 3 m deep
+// on its floor, and a 1 m pit on a flank.
+mesh::Heightfield valley(int n = 161) {
+  mesh::Heightfield h(n, n, 1.0, 0.0, 0.0);
+  const double c = (n - 1) / 2.0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double r = std::hypot(i - c, j - 100.0);
+      double z = 0.05 * j + 0.1 * std::abs(i - c) - (r < 20 ? 3.0 * (1 - (r / 20) * (r / 20)) : 0.0);
+      if (std::hypot(i - 30.0, j - 40.0) < 2.0) z -= 1.0;
+      h.at(i, j) = float(z);
+    }
+  return h;
+}
+
+water::WaterParams params() {
+  water::WaterParams p;
+  p.lake_min_area = 300;
+  p.river_min_area = 1000;
+  return p;
+}
+
+double ground(const mesh::Heightfield& h, double x, double y) {
+  return mesh::bilinear([&](int i, int j) { return double(h.at(i, j)); }, x, y, h.width(), h.height());
+}
+
+}  // namespace
+
+TEST(Water, AValleyBasinHoldsAFlatLakeWhoseOutlineIsWhereTheGroundMeetsIt) {
+  mesh::Heightfield h = valley();
+  const mesh::Heightfield before = h;
+  const water::Water w = water::build_water(h, params());
+  ASSERT_EQ(w.lakes.size(), 1u);
+  const water::Lake& lake = w.lakes[0];
+  EXPECT_FALSE(lake.sea);
+  // The spill level: where the valley floor leaves the basin (j = 80, 0.05 * 80 = 4 m).
+  EXPECT_NEAR(lake.level, 4.0, 0.06);
+  EXPECT_GT(lake.max_depth, 2.0);
+  ASSERT_FALSE(lake.outline.empty());
+  double worst = 0;
+  auto river_sample = [&](int i, int j) {
+    const std::size_t k = std::size_t(j) * std::size_t(h.width()) + std::size_t(i);
+    return w.mask[k] && w.surface[k] != float(lake.level);
+  };
+  for (const auto& ring : lake.outline)
+    for (const auto& q : ring) {
+      const int i = int(q[0]), j = int(q[1]);
+      if (river_sample(i, j) || river_sample(i + 1, j) || river_sample(i, j + 1) || river_sample(i + 1, j + 1))
+        continue;  // where a river's carved bed leaves the lake
+      worst = std::max(worst, std::abs(ground(h, q[0], q[1]) - lake.level));
+    }
+  EXPECT_LT(worst, 0.05);  // within the 1/32-sample corner margin and the 1/256 m grid
+  // Every sample under the lake's surface is water at that one level.
+  std::size_t wet = 0;
+  for (std::size_t k = 0; k < h.size(); ++k)
+    if (w.mask[k] && w.surface[k] == float(lake.level)) {
+      ++wet;
+      EXPECT_LE(h.data()[k], lake.level);
+    }
+  EXPECT_GT(double(wet), 0.8 * lake.area);
+  // The pit on the flank is filled, and no closed depression deeper than 0.5 m is left outside water.
+  EXPECT_GE(w.filled_pits, 1u);
+  EXPECT_GT(h.at(30, 40), before.at(30, 40) + 0.5f);
+  EXPECT_EQ(w.pit_area_outside_water, 0.0);
+}
+
+TEST(Water, RiversDescendSitAboveTheirBedsAndEndInTheLakeOrAtTheEdge) {
+  mesh::Heightfield h = valley();
+  const water::Water w = water::build_water(h, params());
+  ASSERT_FALSE(w.rivers.empty());
+  bool into_lake = false, from_lake_to_edge = false;
+  for (const auto& r : w.rivers) {
+    ASSERT_GE(r.points.size(), 2u);
+    for (std::size_t k = 1; k < r.points.size(); ++k) {
+      EXPECT_LE(r.points[k].position[2], r.points[k - 1].position[2]);
+      EXPECT_GE(r.points[k].width, r.points[k - 1].width - 1e-9);  // wider downstream
+    }
+    for (const auto& q : r.points) EXPECT_GE(q.position[2], ground(h, q.position[0], q.position[1]) - 1e-3);
+    if (r.end == water::River::End::lake) {
+      into_lake = true;
+      EXPECT_DOUBLE_EQ(r.points.back().position[2], w.lakes[std::size_t(r.into)].level);
+    }
+    if (r.end == water::River::End::edge) {
+      from_lake_to_edge |= r.points.front().position[1] < 100 && r.points.front().position[1] > 70;
+      EXPECT_LT(r.points.back().position[1], 1.5);  // the valley's mouth is the south edge
+    }
+  }
+  EXPECT_TRUE(into_lake);
+  EXPECT_TRUE(from_lake_to_edge);
+}
+
+TEST(Water, MeshesFaceUpAndTheSameInputGivesTheSameBits) {
+  mesh::Heightfield a = valley(), b = valley();
+  const water::Water wa = water::build_water(a, params()), wb = water::build_water(b, params());
+  EXPECT_EQ(a.data().size(), b.data().size());
+  EXPECT_TRUE(std::equal(a.data().begin(), a.data().end(), b.data().begin()));
+  EXPECT_EQ(wa.mask, wb.mask);
+  const auto meshes = water::water_meshes(wa);
+  ASSERT_EQ(meshes.size(), wa.lakes.size() + wa.rivers.size());
+  for (const auto& m : meshes) {
+    ASSERT_FALSE(m.triangles.empty()) << m.name;
+    for (const auto& t : m.triangles) {
+      const auto &p = m.positions[t[0]], &q = m.positions[t[1]], &r = m.positions[t[2]];
+      EXPECT_GT((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]), 0.0) << m.name;
+    }
+  }
+}
+
+TEST(Water, GroundBelowSeaLevelOpenToTheEdgeIsSeaAndRiversEndInIt) {
+  mesh::Heightfield h = valley();
+  water::WaterParams p = params();
+  p.sea_level = 1.0;  // the valley's mouth, 20 m inland
+  const water::Water w = water::build_water(h, p);
+  ASSERT_FALSE(w.lakes.empty());
+  EXPECT_TRUE(w.lakes[0].sea);
+  EXPECT_GT(w.lakes[0].area, 0.0);
+  bool to_sea = false;
+  for (const auto& r : w.rivers) to_sea |= r.end == water::River::End::sea;
+  EXPECT_TRUE(to_sea);
+  for (const auto& m : water::water_meshes(w)) EXPECT_FALSE(m.triangles.empty()) << m.name;
+}
