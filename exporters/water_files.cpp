@@ -116,7 +116,8 @@ std::string water_json(const water::Water& water, double tolerance) {
                                 {"length_m", round_to(river.length, 0.01)},
                                 {"end", water::end_name(river.end)}};
     if (river.into >= 0)
-      e["into"] = (river.end == water::River::End::river ? "River_" : (river.end == water::River::End::sea ? "Sea_" : "Lake_")) +
+      e["into"] = (river.end == water::River::End::river ? "River_"
+                                                         : (river.end == water::River::End::sea ? "Sea_" : "Lake_")) +
                   std::to_string(river.into);
     e["points"] = pts;
     j["rivers"].push_back(e);

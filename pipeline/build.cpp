@@ -224,7 +224,8 @@ void roads_stage(Build& b) {
         const int i = std::clamp(int(std::lround((q[0] - f.origin_x()) / f.spacing())), 0, f.width() - 1);
         const int j = std::clamp(int(std::lround((q[1] - f.origin_y()) / f.spacing())), 0, f.height() - 1);
         const std::size_t s = std::size_t(j) * std::size_t(f.width()) + std::size_t(i);
-        here = b.water.mask[s] != 0, c = q[2] - b.water.surface[s];
+        const water::Water::Wet* wet = b.water.at(s);
+        here = wet != nullptr, c = here ? q[2] - wet->surface : 0.0;
       }
       if (here && !wet) start = k, clearance = c;
       if (here) clearance = std::min(clearance, c);
@@ -272,9 +273,10 @@ void landscape_stage(Build& b) {
                                 {"encoding", "8-bit: 255 water, 0 dry"}});
     // Flow direction for river materials: east in red, north in green, 128 still.
     std::vector<std::uint8_t> rgb(std::size_t(w) * std::size_t(h) * 3, 0);
-    for (std::size_t k = 0; k < wm.flow.size(); ++k) {
-      rgb[3 * k] = std::uint8_t(std::lround(127.5 + 127.0 * wm.flow[k][0]));
-      rgb[3 * k + 1] = std::uint8_t(std::lround(127.5 + 127.0 * wm.flow[k][1]));
+    for (std::size_t k = 0; k < rgb.size(); k += 3) rgb[k] = rgb[k + 1] = 128;
+    for (const auto& e : wm.wet) {
+      rgb[3 * std::size_t(e.sample)] = std::uint8_t(std::lround(127.5 + 127.0 * e.flow[0]));
+      rgb[3 * std::size_t(e.sample) + 1] = std::uint8_t(std::lround(127.5 + 127.0 * e.flow[1]));
     }
     std::vector<std::uint8_t> north(rgb.size());
     for (int j = 0; j < h; ++j)

@@ -10,6 +10,7 @@
 #include "exporters/instance_files.h"
 #include "worldsmith_version.h"
 #include "mesh/bilinear.h"
+#include "mesh/distance.h"
 #include "mesh/error.h"
 #include "mesh/seed.h"
 
@@ -198,6 +199,7 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
   // Dry ground: no sample of water within one sample (the density is bilinear between samples).
   const int w = terrain.heights.width(), ht = terrain.heights.height();
   std::vector<std::uint8_t> wet;
+  std::vector<float> water_distance;  // made when a species asks
   if (!water_mask.empty()) {
     wet.assign(water_mask.size(), 0);
     for (int j = 0; j < ht; ++j)
@@ -226,6 +228,12 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     in.density.push_back(density_map(spec, s, terrain));
     for (std::size_t i = 0; i < wet.size(); ++i)
       if (wet[i]) in.density.back()[i] = 0.0f;
+    const scatter::Interval& near = s.water_distance;
+    if (!water_mask.empty() && (near.min > 0 || near.max < 1e300)) {
+      if (water_distance.empty()) water_distance = mesh::distance_to_mask(water_mask, w, ht, terrain.heights.spacing());
+      for (std::size_t i = 0; i < water_distance.size(); ++i)
+        if (!near.contains(water_distance[i])) in.density.back()[i] = 0.0f;
+    }
   }
   const auto t0 = std::chrono::steady_clock::now();
   const scatter::GroundScene ground(ground_triangles(lod0_glb, "terrain LOD0"),

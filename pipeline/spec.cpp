@@ -1375,6 +1375,10 @@ const Section<SpeciesSpec>& species_section() {
               "Distance from the nearest edge of a road mesh as shipped (the deck, or its verges when it has them), "
               "negative on a road. The default keeps instances off the roads; each instance's collision mesh is also "
               "tested against the road meshes. No effect in a world without roads."),
+          interval<S>("water_distance", &S::water_distance, {}, 0.0, 1e6, false, true, "m",
+                      "Distance from the nearest water sample (lake, river or sea), to within a sample: e.g. `[0, 15]` "
+                      "for riparian species. No instance ever stands in water or within a sample of it. No effect in a "
+                      "world without `water`."),
           integer<S>("priority", rule(&scatter::SpeciesRules::priority), 0, -1000000, 1000000, "—",
                      "Species with a higher priority are placed first; equal priorities in `species` order."),
           number<S>(

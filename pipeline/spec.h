@@ -72,6 +72,7 @@ struct SpeciesSpec {
   // spacing, spacing_others, slope, altitude, relative_height and _radius,
   // road_distance, priority and its radius, yaw, align, scale, collide.
   scatter::SpeciesRules rules;
+  scatter::Interval water_distance;  // metres from the nearest water sample (through the density map)
 };
 
 struct ScatterSpec {

@@ -2,6 +2,9 @@
 // threads and tile sizes, exit codes, and no output on bad input.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <sstream>
+
 #include <nlohmann/json.hpp>
 
 #include "exporters/files.h"
@@ -101,6 +104,36 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   for (const auto& l : ws["lakes"]) {
     ASSERT_GE(l["outline"].size(), 3u);
     for (const auto& q : l["outline"]) EXPECT_EQ(q[2], l["level_cm"]);  // flat
+  }
+  // No instance stands in water or on a sample beside it; the reeds keep within 5 m of it (a sample more for
+  // the bilinear density).
+  {
+    const auto water = worldsmith::exporters::read_png((out / "landscape/masks/water.png").string());
+    auto wet = [&](int i, int j) {  // sample (i, j), row 0 south; the PNG's rows run north first
+      return i >= 0 && j >= 0 && i < 2017 && j < 2017 &&
+             water.values[std::size_t(2016 - j) * 2017 + std::size_t(i)] > 0;
+    };
+    std::istringstream csv(wstest::read_file(out / "scatter/instances.csv"));
+    std::string line;
+    std::getline(csv, line);
+    std::size_t reeds = 0;
+    while (std::getline(csv, line)) {
+      std::vector<std::string> c;
+      std::stringstream cells(line);
+      for (std::string cell; std::getline(cells, cell, ',');) c.push_back(cell);
+      ASSERT_GE(c.size(), 5u) << line;
+      const double x = std::stod(c[2]) / 100, y = -std::stod(c[3]) / 100;  // UE cm, Y south
+      const int i = int(std::lround(x)), j = int(std::lround(y));
+      ASSERT_FALSE(wet(i, j)) << line;
+      if (c[0] != "reed") continue;
+      ++reeds;
+      bool near = false;
+      for (int dj = -7; dj <= 7 && !near; ++dj)
+        for (int di = -7; di <= 7 && !near; ++di)
+          near = wet(i + di, j + dj) && std::hypot(i + di - x, j + dj - y) <= 6.5;
+      EXPECT_TRUE(near) << line;
+    }
+    EXPECT_GT(reeds, 100u);
   }
   std::string glbs = " " + (out / "meshes/water.glb").string();
   for (int k = 0; k < 4; ++k) glbs += " " + (out / ("meshes/terrain_lod" + std::to_string(k) + ".glb")).string();

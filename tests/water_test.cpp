@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "mesh/bilinear.h"
+#include "mesh/distance.h"
 #include "water/water.h"
 
 using namespace worldsmith;
@@ -55,7 +57,7 @@ TEST(Water, AValleyBasinHoldsAFlatLakeWhoseOutlineIsWhereTheGroundMeetsIt) {
   double worst = 0;
   auto river_sample = [&](int i, int j) {
     const std::size_t k = std::size_t(j) * std::size_t(h.width()) + std::size_t(i);
-    return w.mask[k] && w.surface[k] != float(lake.level);
+    return w.at(k) && w.at(k)->surface != float(lake.level);
   };
   for (const auto& ring : lake.outline)
     for (const auto& q : ring) {
@@ -68,7 +70,7 @@ TEST(Water, AValleyBasinHoldsAFlatLakeWhoseOutlineIsWhereTheGroundMeetsIt) {
   // Every sample under the lake's surface is water at that one level.
   std::size_t wet = 0;
   for (std::size_t k = 0; k < h.size(); ++k)
-    if (w.mask[k] && w.surface[k] == float(lake.level)) {
+    if (w.at(k) && w.at(k)->surface == float(lake.level)) {
       ++wet;
       EXPECT_LE(h.data()[k], lake.level);
     }
@@ -133,4 +135,21 @@ TEST(Water, GroundBelowSeaLevelOpenToTheEdgeIsSeaAndRiversEndInIt) {
   for (const auto& r : w.rivers) to_sea |= r.end == water::River::End::sea;
   EXPECT_TRUE(to_sea);
   for (const auto& m : water::water_meshes(w)) EXPECT_FALSE(m.triangles.empty()) << m.name;
+}
+
+TEST(Water, DistanceTransformIsExactAgainstBruteForce) {
+  const int w = 37, h = 23;
+  std::vector<std::uint8_t> mask(std::size_t(w) * h, 0);
+  std::uint32_t x = 12345;
+  for (auto& m : mask) x = x * 1664525u + 1013904223u, m = (x >> 24) < 6;  // about 2 % set
+  const auto d = mesh::distance_to_mask(mask, w, h, 2.0);
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      double best = std::numeric_limits<double>::infinity();
+      for (int b = 0; b < h; ++b)
+        for (int a = 0; a < w; ++a)
+          if (mask[std::size_t(b) * w + std::size_t(a)]) best = std::min(best, 2.0 * std::hypot(a - i, b - j));
+      EXPECT_FLOAT_EQ(d[std::size_t(j) * w + std::size_t(i)], float(best)) << i << " " << j;
+    }
+  EXPECT_TRUE(std::isinf(mesh::distance_to_mask(std::vector<std::uint8_t>(6, 0), 3, 2, 1.0)[0]));
 }

@@ -139,12 +139,22 @@ double hydraulic(double coefficient, double exponent, double q) { return coeffic
 
 }  // namespace
 
+const Water::Wet* Water::at(std::size_t sample) const {
+  const auto it =
+      std::lower_bound(wet.begin(), wet.end(), sample, [](const Wet& e, std::size_t s) { return e.sample < s; });
+  return it != wet.end() && it->sample == sample ? &*it : nullptr;
+}
+
 const char* end_name(River::End end) {
   switch (end) {
-    case River::End::edge: return "edge";
-    case River::End::lake: return "lake";
-    case River::End::sea: return "sea";
-    case River::End::river: return "river";
+    case River::End::edge:
+      return "edge";
+    case River::End::lake:
+      return "lake";
+    case River::End::sea:
+      return "sea";
+    case River::End::river:
+      return "river";
   }
   return "edge";
 }
@@ -329,15 +339,18 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
   // its nearest centerline segment: the bed a parabola `depth` deep below the
   // water, the bank rising at most `bank` from the water's edge.
   out.mask.assign(n, 0);
-  out.flow.assign(n, {0.0f, 0.0f});
-  out.surface.assign(n, std::numeric_limits<float>::quiet_NaN());
-  std::vector<float> nearest(n, std::numeric_limits<float>::max());
-  std::vector<float> target(n, std::numeric_limits<float>::max());
+  struct Carve {
+    float nearest = std::numeric_limits<float>::max(), target = std::numeric_limits<float>::max();
+    float surface = 0.0f;
+    std::array<float, 2> flow{};
+    bool water = false;
+  };
+  std::unordered_map<std::uint32_t, Carve> carved;  // a river's few samples, not a world-sized array
   for (const River& river : out.rivers) {
     for (std::size_t s = 0; s + 1 < river.points.size(); ++s) {
       const RiverPoint& a = river.points[s];
       const RiverPoint& b = river.points[s + 1];
-      const double reach = 0.5 * std::max(a.width, b.width) + spacing;
+      const double reach = std::max(0.5 * std::max(a.width, b.width), spacing) + spacing;
       const double ax = a.position[0], ay = a.position[1], bx = b.position[0], by = b.position[1];
       const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
       const int i0 = std::max(0, int(std::floor((std::min(ax, bx) - reach - heights.origin_x()) / spacing)));
@@ -352,26 +365,26 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
           // Narrow rivers still carve and cover the samples either side of them.
           const double half = std::max(0.5 * ((1 - t) * a.width + t * b.width), spacing);
           if (r > half + spacing) continue;
-          const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
+          Carve& c = carved[std::uint32_t(std::size_t(j) * std::size_t(w) + std::size_t(i))];
           const double z = (1 - t) * a.position[2] + t * b.position[2];
           const double depth = (1 - t) * a.depth + t * b.depth;
           const double u = r / half;
           const double bed = r <= half ? z - depth * (1 - u * u) : z + bank * (r - half);
-          target[k] = float(std::min(double(target[k]), bed));
-          if (r < nearest[k]) {
-            nearest[k] = float(r);
+          c.target = std::min(c.target, float(bed));
+          if (r < c.nearest) {
+            c.nearest = float(r);
             if (r <= half) {
-              out.mask[k] = 255;
-              out.surface[k] = float(z);
               const double l = std::sqrt(len2);
-              out.flow[k] = {float(dx / l), float(dy / l)};
+              c.water = true, c.surface = float(z), c.flow = {float(dx / l), float(dy / l)};
             }
           }
         }
     }
   }
-  for (std::size_t k = 0; k < n; ++k)
-    if (target[k] < h[k]) h[k] = target[k];
+  for (const auto& [k, c] : carved) {
+    if (c.target < h[k]) h[k] = c.target;
+    if (c.water) out.mask[k] = 255, out.wet.push_back({k, c.surface, c.flow});
+  }
 
   // Lake outlines, on the ground as carved.
   for (std::size_t l = 0; l < out.lakes.size(); ++l) {
@@ -386,7 +399,8 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
       box = {0, 0, w - 1, ht - 1};
     } else {
       for (std::uint32_t c : lake_cells[l]) grow(int(c % std::uint32_t(w)), int(c / std::uint32_t(w)));
-      box = {std::max(0, box.x0 - 2), std::max(0, box.y0 - 2), std::min(w - 1, box.x1 + 2), std::min(ht - 1, box.y1 + 2)};
+      box = {std::max(0, box.x0 - 2), std::max(0, box.y0 - 2), std::min(w - 1, box.x1 + 2),
+             std::min(ht - 1, box.y1 + 2)};
     }
     const int bw = box.x1 - box.x0 + 1;
     near.assign(std::size_t(bw) * std::size_t(box.y1 - box.y0 + 1), lake.sea ? 1 : 0);
@@ -400,8 +414,9 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
     auto rings_at = [&](double level) {
       auto f = [&](int i, int j) {
         if (!near[std::size_t(j - box.y0) * std::size_t(bw) + std::size_t(i - box.x0)]) return 1.0;
-        return lake.sea && lake_of[std::size_t(j) * std::size_t(w) + std::size_t(i)] != int(l) ? 1.0
-                                                                                              : h[std::size_t(j) * std::size_t(w) + std::size_t(i)] - level;
+        return lake.sea && lake_of[std::size_t(j) * std::size_t(w) + std::size_t(i)] != int(l)
+                   ? 1.0
+                   : h[std::size_t(j) * std::size_t(w) + std::size_t(i)] - level;
       };
       auto rings = contour(f, box, lake.sea ? std::nullopt : std::optional<double>(1.0));
       std::vector<std::vector<Vec2>> kept;
@@ -429,9 +444,25 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
         area += cr, cx += (a[0] + b[0]) * cr, cy += (a[1] + b[1]) * cr;
       }
     if (area != 0) lake.centroid = {cx / (3 * area), cy / (3 * area)};
-    for (std::size_t k = 0; k < n; ++k)
-      if (lake_of[k] == int(l) && double(h[k]) < lake.level) out.mask[k] = 255, out.surface[k] = float(lake.level);
+    auto flood = [&](std::uint32_t k) {
+      if (double(h[k]) < lake.level) out.mask[k] = 255, out.wet.push_back({k, float(lake.level), {0.0f, 0.0f}});
+    };
+    for (std::size_t k = 0; k < n && lake.sea; ++k)
+      if (lake_of[k] == int(l)) flood(std::uint32_t(k));
+    for (std::uint32_t k : lake_cells[l]) flood(k);
   }
+
+  // By sample; where a river runs into a lake, the lake's level (pushed last).
+  std::stable_sort(out.wet.begin(), out.wet.end(),
+                   [](const Water::Wet& a, const Water::Wet& b) { return a.sample < b.sample; });
+  std::vector<Water::Wet> unique;
+  for (const auto& e : out.wet) {
+    if (!unique.empty() && unique.back().sample == e.sample)
+      unique.back() = e;
+    else
+      unique.push_back(e);
+  }
+  out.wet = std::move(unique);
 
   // What is left: closed depressions deeper than 0.5 m outside the water.
   {

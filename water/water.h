@@ -21,10 +21,10 @@ using Vec2 = roads::Vec2;
 using Vec3 = std::array<double, 3>;
 
 struct WaterParams {
-  double lake_min_area = 1e4;  // m² of a depression to hold a lake
-  double lake_min_depth = 1.0;  // m below its spill level
+  double lake_min_area = 1e4;       // m² of a depression to hold a lake
+  double lake_min_depth = 1.0;      // m below its spill level
   std::optional<double> sea_level;  // m; ground below it and open to the world's edge is sea
-  double river_min_area = 1e5;  // m² drained where a river starts
+  double river_min_area = 1e5;      // m² drained where a river starts
   // Hydraulic geometry (Leopold & Maddock 1953) of the bankfull discharge
   // Q = runoff * A: width = a Q^b, depth = c Q^f, velocity = Q / (width depth).
   double runoff = 1.0;  // m³/s per km² drained
@@ -47,10 +47,10 @@ struct Lake {
 };
 
 struct RiverPoint {
-  Vec3 position;  // world metres; z is the water surface
-  Vec2 tangent;   // unit, downstream
-  double distance = 0.0;  // m from the source
-  double area = 0.0;      // m² drained
+  Vec3 position;                                    // world metres; z is the water surface
+  Vec2 tangent;                                     // unit, downstream
+  double distance = 0.0;                            // m from the source
+  double area = 0.0;                                // m² drained
   double width = 0.0, depth = 0.0, velocity = 0.0;  // m, m, m/s
 };
 
@@ -68,11 +68,19 @@ struct Water {
   std::vector<Lake> lakes;  // the sea, if any, among them
   std::vector<River> rivers;
   std::vector<std::uint8_t> mask;  // per sample (row 0 south): 255 in a lake, the sea or a river
-  std::vector<std::array<float, 2>> flow;  // per sample: the river's downstream direction (0, 0 elsewhere)
-  std::vector<float> surface;  // per sample: the water's height where the mask is set (NaN elsewhere)
-  std::size_t filled_pits = 0;   // depressions too small for a lake, filled to their spill level
-  double filled_volume = 0.0;    // m³ of ground added doing so
-  double pit_area_outside_water = 0.0;  // afterwards: fraction of samples > 0.5 m deep in a closed depression, not water
+  // The water samples alone, by sample index: the water's height there and,
+  // in a river, its downstream direction (unit; 0, 0 in a lake).
+  struct Wet {
+    std::uint32_t sample;
+    float surface;
+    std::array<float, 2> flow;
+  };
+  std::vector<Wet> wet;
+  const Wet* at(std::size_t sample) const;  // null where dry
+  std::size_t filled_pits = 0;              // depressions too small for a lake, filled to their spill level
+  double filled_volume = 0.0;               // m³ of ground added doing so
+  double pit_area_outside_water =
+      0.0;  // afterwards: fraction of samples > 0.5 m deep in a closed depression, not water
 };
 
 // Fills the small pits, finds the lakes and the sea, traces and carves the

@@ -1,0 +1,71 @@
+#include "mesh/distance.h"
+
+#include <cmath>
+#include <limits>
+
+namespace worldsmith::mesh {
+
+namespace {
+
+// The lower envelope of parabolas (x - q)² + f[q]: d[x] = min over q.
+void squared_distance_1d(const std::vector<double>& f, std::vector<double>& d, std::vector<int>& v,
+                         std::vector<double>& z) {
+  const int n = int(f.size());
+  const double inf = std::numeric_limits<double>::infinity();
+  int k = -1;
+  for (int q = 0; q < n; ++q) {
+    if (f[std::size_t(q)] == inf) continue;
+    while (k >= 0) {
+      const int p = v[std::size_t(k)];
+      const double s = ((f[std::size_t(q)] + double(q) * q) - (f[std::size_t(p)] + double(p) * p)) / (2.0 * (q - p));
+      if (s > z[std::size_t(k)]) break;
+      --k;
+    }
+    ++k;
+    v[std::size_t(k)] = q;
+    z[std::size_t(k)] = k == 0 ? -inf
+                               : ((f[std::size_t(q)] + double(q) * q) -
+                                  (f[std::size_t(v[std::size_t(k - 1)])] + double(v[std::size_t(k - 1)]) * v[std::size_t(k - 1)])) /
+                                     (2.0 * (q - v[std::size_t(k - 1)]));
+  }
+  if (k < 0) {
+    std::fill(d.begin(), d.end(), inf);
+    return;
+  }
+  int j = 0;
+  for (int x = 0; x < n; ++x) {
+    while (j < k && z[std::size_t(j + 1)] < x) ++j;
+    const int p = v[std::size_t(j)];
+    d[std::size_t(x)] = double(x - p) * (x - p) + f[std::size_t(p)];
+  }
+}
+
+}  // namespace
+
+std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, int h, double spacing) {
+  const std::size_t n = std::size_t(w) * std::size_t(h);
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> g(n);
+  const int longest = std::max(w, h);
+  std::vector<double> f, d;
+  std::vector<int> v(static_cast<std::size_t>(longest));
+  std::vector<double> z(static_cast<std::size_t>(longest) + 1);
+  for (int j = 0; j < h; ++j) {  // along each row
+    f.assign(std::size_t(w), inf), d.assign(std::size_t(w), inf);
+    for (int i = 0; i < w; ++i)
+      if (mask[std::size_t(j) * std::size_t(w) + std::size_t(i)]) f[std::size_t(i)] = 0.0;
+    squared_distance_1d(f, d, v, z);
+    for (int i = 0; i < w; ++i) g[std::size_t(j) * std::size_t(w) + std::size_t(i)] = d[std::size_t(i)];
+  }
+  std::vector<float> out(n);
+  for (int i = 0; i < w; ++i) {  // then along each column
+    f.assign(std::size_t(h), inf), d.assign(std::size_t(h), inf);
+    for (int j = 0; j < h; ++j) f[std::size_t(j)] = g[std::size_t(j) * std::size_t(w) + std::size_t(i)];
+    squared_distance_1d(f, d, v, z);
+    for (int j = 0; j < h; ++j)
+      out[std::size_t(j) * std::size_t(w) + std::size_t(i)] = float(std::sqrt(d[std::size_t(j)]) * spacing);
+  }
+  return out;
+}
+
+}  // namespace worldsmith::mesh
