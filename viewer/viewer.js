@@ -68,6 +68,7 @@
   const MODULES = ['three.core.js', 'three.module.js', 'BufferGeometryUtils.js', 'SkeletonUtils.js',
     'GLTFLoader.js', 'DRACOLoader.js', 'OrbitControls.js'];
   async function loadThree() {
+    const decoder = { 'lib/draco_wasm_wrapper.js': wrapped('lib/draco_wasm_wrapper.js'), 'lib/draco_decoder.wasm': wrapped('lib/draco_decoder.wasm') };
     const sources = await Promise.all(MODULES.map(n => wrapped('lib/' + n)));
     const urls = {}, text = new TextDecoder();
     MODULES.forEach((name, i) => {
@@ -80,11 +81,11 @@
     });
     const [THREE, G, D, O] = await Promise.all(
       ['three.module.js', 'GLTFLoader.js', 'DRACOLoader.js', 'OrbitControls.js'].map(n => import(urls[n])));
-    const [wrapperJs, wasm] = await Promise.all([wrapped('lib/draco_wasm_wrapper.js'), wrapped('lib/draco_decoder.wasm')]);
     const draco = new D.DRACOLoader();
-    draco.setDecoderConfig({ type: 'wasm' });
     // The decoder comes from the wrappers, not from a URL (no fetch on file://).
-    draco._loadLibrary = (url, type) => Promise.resolve(type === 'arraybuffer' ? exact(wasm) : text.decode(wrapperJs));
+    draco.setDecoderPath({ js: 'lib/draco_wasm_wrapper.js', wasm: 'lib/draco_decoder.wasm' });
+    draco._loadLibrary = (key, type) => decoder[key].then(b => type === 'arraybuffer' ? exact(b) : text.decode(b));
+    draco.preload();
     const gltf = new G.GLTFLoader();
     gltf.setDRACOLoader(draco);
     return { THREE, gltf, OrbitControls: O.OrbitControls };
@@ -107,6 +108,15 @@
     const hash = parseHash();
     if (hash.ui === '0') document.body.classList.add('noui');
 
+    // Read the coarsest LOD while three.js loads; it is drawn first, alone.
+    const terrain = (M.meshes && M.meshes.terrain || []).slice().sort((a, b) => b.lod - a.lod);
+    lods = terrain.map(t => t.lod).sort();
+    const reads = new Map();
+    const read = path => {
+      if (!reads.has(path)) reads.set(path, packFile(path).then(b => { stats.timings[path + ' read'] = ms(); return b; }));
+      return reads.get(path);
+    };
+    if (terrain.length) read(terrain[0].path).catch(() => {});
     status('loading three.js…');
     const lib = await loadThree();
     T = lib.THREE;
@@ -114,8 +124,6 @@
     setupScene(lib);
     applyHash(hash);
 
-    const terrain = (M.meshes && M.meshes.terrain || []).slice().sort((a, b) => b.lod - a.lod);
-    lods = terrain.map(t => t.lod).sort();
     for (const t of terrain) $('lod').add(new Option(`LOD ${t.lod} only (±${t.error_bound_m} m)`, t.lod));
     if (hash.lod !== undefined) { frozenLod = +hash.lod; $('lod').value = hash.lod; }
     const errorOf = {};
@@ -125,7 +133,7 @@
     // Coarsest LOD first and drawn at once; then everything else.
     const jobs = [];
     const load = (path, what, add) => {
-      const p = packFile(path).then(parse).then(g => { add(g, path); requestRender(); })
+      const p = read(path).then(parse).then(g => { stats.timings[path + ' parsed'] = ms(); add(g, path); requestRender(); })
         .catch(e => report(`${path} (${what}): ${e.message || e}`));
       jobs.push(p);
       return p;
@@ -143,6 +151,7 @@
     setupOverlays(hash.overlay);
     setupMarkers();
     await Promise.all(jobs);
+
     if (hash.x !== undefined && hash.camera !== 'top') applyHash(hash); // now with the terrain's height
     await nextFrame();
     stats.timings.ready = ms();
@@ -195,22 +204,67 @@
     group.add(g.scene);
   }
 
+  // Each species' InstancedMesh is split into square chunks of the world, so
+  // that chunks too far to see (their instance's bounding radius under a
+  // pixel) are not drawn; "all instances" in the panel draws every one.
+  const chunks = [];
+  let cullAll = true;
   function addInstances(g, path) {
+    g.scene.updateMatrixWorld(true);
+    const meshes = [];
+    g.scene.traverse(o => { if (o.isMesh) meshes.push(o); });
     let base = 0;
-    g.scene.traverse(o => {
-      if (!o.isMesh) return;
+    for (const o of meshes) {
       const idx = o.geometry.index;
       base += (idx ? idx.count : o.geometry.attributes.position.count) / 3;
-      const count = o.isInstancedMesh ? o.count : 1;
       let n = o;
       while (n.parent && n.parent !== g.scene && !n.name) n = n.parent;
       const name = (n.userData && n.userData.species) || n.name || o.name;
+      const count = o.isInstancedMesh ? o.count : 1;
       stats.species[name] = (stats.species[name] || 0) + count;
       stats.instances += count;
-      if (o.isInstancedMesh) o.computeBoundingSphere();
-    });
+      if (o.isInstancedMesh) chunk(o, name); else instGroup.add(o);
+    }
     stats.triangles[path] = base;
-    instGroup.add(g.scene);
+  }
+  function chunk(mesh, name) {
+    const cell = 256, nx = Math.max(1, Math.ceil(W / cell));
+    const m = new T.Matrix4(), p = new T.Vector3(), buckets = new Map();
+    let scale = 0;
+    for (let i = 0; i < mesh.count; i++) {
+      mesh.getMatrixAt(i, m);
+      scale = Math.max(scale, m.getMaxScaleOnAxis());
+      p.setFromMatrixPosition(m).applyMatrix4(mesh.matrixWorld);
+      const key = Math.min(nx - 1, Math.max(0, Math.floor(p.x / cell))) + nx * Math.max(0, Math.floor(-p.z / cell));
+      if (!buckets.has(key)) buckets.set(key, []);
+      buckets.get(key).push(i);
+    }
+    mesh.geometry.computeBoundingSphere();
+    const radius = mesh.geometry.boundingSphere.radius * scale * mesh.matrixWorld.getMaxScaleOnAxis();
+    for (const ids of buckets.values()) {
+      const im = new T.InstancedMesh(mesh.geometry, mesh.material, ids.length);
+      ids.forEach((id, k) => { mesh.getMatrixAt(id, m); im.setMatrixAt(k, m); });
+      im.name = name;
+      im.matrixAutoUpdate = false;
+      im.matrix.copy(mesh.matrixWorld);
+      im.updateMatrixWorld(true);
+      im.computeBoundingSphere();
+      im.computeBoundingBox();
+      im.userData = { radius, box: im.boundingBox.clone().applyMatrix4(im.matrixWorld) };
+      chunks.push(im);
+      instGroup.add(im);
+    }
+  }
+  function cullInstances(cam) {
+    const px = renderer.domElement.clientHeight || innerHeight;
+    let drawn = 0;
+    for (const c of chunks) {
+      const mpp = cam.isOrthographicCamera ? (cam.top - cam.bottom) / cam.zoom / px
+        : Math.max(1e-3, c.userData.box.distanceToPoint(cam.position)) * 2 * Math.tan(T.MathUtils.degToRad(cam.fov / 2)) / px;
+      c.visible = !cullAll || c.userData.radius >= mpp;
+      if (c.visible) drawn += c.count;
+    }
+    stats.instancesDrawn = drawn;
   }
 
   // ---- scene, cameras, controls -------------------------------------------
@@ -342,6 +396,7 @@
   }
 
   // ---- frame ---------------------------------------------------------------
+  const pixel = new Uint8Array(4);
   function frame(now) {
     rafPending = false;
     let again = false;
@@ -349,10 +404,13 @@
     const cam = camera();
     cam.updateMatrixWorld();
     selectLods(cam);
+    cullInstances(cam);
     const t = performance.now();
     renderer.render(scene, cam);
-    renderer.getContext().finish();
+    const gl = renderer.getContext();
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel); // waits until the frame is really drawn
     stats.frameMs = +(performance.now() - t).toFixed(1);
+
     stats.drawCalls = renderer.info.render.calls;
     stats.renderedTriangles = renderer.info.render.triangles;
     updateHud(cam);
@@ -431,6 +489,7 @@
     sec('Instances');
     for (const [k, v] of Object.entries(stats.species)) row(k, v.toLocaleString('en'));
     row('total', stats.instances.toLocaleString('en'));
+    row('drawn now', (stats.instancesDrawn || 0).toLocaleString('en'));
     sec('Frame');
     row('draw calls', stats.drawCalls);
     row('triangles drawn', (stats.renderedTriangles || 0).toLocaleString('en'));
@@ -451,6 +510,7 @@
     toggle('show-water', () => waterGroup);
     toggle('show-instances', () => instGroup);
     toggle('show-qa', () => markerGroup);
+    $('all-instances').addEventListener('change', e => { cullAll = !e.target.checked; requestRender(); });
     $('opacity').addEventListener('input', e => { ov.ovOpacity.value = +e.target.value; requestRender(); });
     const mm = $('minimap');
     mm.style.height = (200 * H / W).toFixed(0) + 'px';
