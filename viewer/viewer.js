@@ -586,6 +586,7 @@
   async function selectOverlay(name) {
     $('overlay').value = name;
     const o = overlays.find(x => x.name === name);
+    api.view.overlay = null;
     if (!o) { ov.ovOn.value = 0; $('legend').textContent = ''; requestRender(); return; }
     $('legend').textContent = 'loading…';
     try {
@@ -596,6 +597,7 @@
       ov.ovRamp.value = o.mask ? 1 : 0;
       ov.ovRange.value.set(o.mask ? tex.userData.min : 0, o.mask ? tex.userData.max : 1);
       ov.ovOn.value = 1;
+      api.view.overlay = name;
       const info = (M.masks || []).find(m => m.path === o.path);
       $('legend').textContent = o.mask
         ? `${info ? info.meaning + '; ' + info.encoding : ''} (colours span the file's values ${tex.userData.min.toFixed(3)}…${tex.userData.max.toFixed(3)} of 1, dark blue → red → yellow)`
