@@ -161,7 +161,7 @@ try {
 
   // 3. A low camera over the middle of the world, looking north: LOD 0 near, instances.
   const [W, H] = [(manifest.size[0] - 1) * manifest.spacing_m, (manifest.size[1] - 1) * manifest.spacing_m];
-  const low = await open(`#x=${W / 2}&y=${H / 3}&dist=150&el=12&az=0`, 1000, 700);
+  const low = await open(`#x=${W / 2}&y=${H / 3}&dist=250&el=14&az=0`, 1000, 700);
   check(low.stats.lod.includes(0), `low camera draws LOD 0 near it (LODs in view: ${JSON.stringify(low.stats.lod)})`);
   if (sc.instances) check(low.stats.instancesDrawn > 0, `low camera draws instances (${low.stats.instancesDrawn})`);
   if (shots) await low.page.screenshot({ path: path.join(shots, 'low.png') });

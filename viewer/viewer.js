@@ -281,6 +281,8 @@
     renderer = new T.WebGLRenderer({ canvas, antialias: true });
     renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     renderer.setSize(innerWidth, innerHeight, false);
+    Object.assign(ov, { ovMap: { value: null }, ovOn: { value: 0 }, ovRamp: { value: 0 },
+      ovOpacity: { value: +$('opacity').value }, ovRange: { value: new T.Vector2(0, 1) } });
     scene = new T.Scene();
     scene.background = new T.Color(0x9bb8d3);
     scene.add(new T.HemisphereLight(0xe8eeff, 0x5a5040, 1.3));
@@ -558,6 +560,7 @@
     // Looking towards azimuth az (0 = north = -Z, 90 = east = +X).
     const look = new T.Vector3(Math.sin(az) * Math.cos(el), -Math.sin(el), -Math.cos(az) * Math.cos(el));
     persp.position.copy(orbit.target).addScaledVector(look, -dist);
+    if (tiles.size) persp.position.y = Math.max(persp.position.y, groundHeight(persp.position.x, persp.position.z) + 2);
     persp.lookAt(orbit.target);
     orbit.update();
     if (h.camera === 'top') {
@@ -573,8 +576,6 @@
   // ---- overlays draped on the terrain ----------------------------------------
   let overlays = [];
   function setupOverlays(initial) {
-    Object.assign(ov, { ovMap: { value: null }, ovOn: { value: 0 }, ovRamp: { value: 0 },
-      ovOpacity: { value: +$('opacity').value }, ovRange: { value: new T.Vector2(0, 1) } });
     overlays = (M.files || []).map(f => f.path)
       .filter(p => /^landscape\/(layers|masks)\/[^/]+\.png$/.test(p) && !/_x\d+_y\d+\.png$/.test(p))
       .map(p => ({ path: p, name: p.split('/').pop().replace(/\.png$/, ''), mask: p.includes('/masks/') }));
@@ -597,13 +598,13 @@
       ov.ovRamp.value = o.mask ? 1 : 0;
       ov.ovRange.value.set(o.mask ? tex.userData.min : 0, o.mask ? tex.userData.max : 1);
       ov.ovOn.value = 1;
-      api.view.overlay = name;
       const info = (M.masks || []).find(m => m.path === o.path);
       $('legend').textContent = o.mask
         ? `${info ? info.meaning + '; ' + info.encoding : ''} (colours span the file's values ${tex.userData.min.toFixed(3)}…${tex.userData.max.toFixed(3)} of 1, dark blue → red → yellow)`
         : 'paint-layer weight 0…1 as pink';
-    } catch (e) { report(`${o.path} (overlay): ${e.message || e}`); $('legend').textContent = 'failed'; }
-    requestRender();
+    } catch (e) { report(`${o.path} (overlay): ${e.message || e}`); $('legend').textContent = 'failed'; return; }
+    await nextFrame();
+    if ($('overlay').value === name) api.view.overlay = name; // drawn
   }
   async function loadOverlay(o) {
     const bytes = await packFile(o.path);
