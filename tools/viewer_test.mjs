@@ -1,7 +1,9 @@
 // Opens a pack's offline viewer (PACKDIR/viewer/index.html, from file://, no
 // server, no extra browser permissions) in headless Chromium with software GL
 // and checks it:
-//   node tools/viewer_test.mjs PACKDIR [--shots DIR]
+//   node tools/viewer_test.mjs PACKDIR [--shots DIR] [--http]
+// (--http: the same checks with the pack served on localhost, as by
+// `worldsmith view`; then the viewer fetches the pack's files directly).
 // - `worldsmith.ready` is reached with no page error, console error or
 //   failed request, and how long it took is printed;
 // - its stats equal the manifest: instances (total and per species, also
@@ -15,14 +17,17 @@
 // (default 30; the target is 10).
 import fs from 'node:fs';
 import path from 'node:path';
+import http from 'node:http';
 import { pathToFileURL } from 'node:url';
 import puppeteer from 'puppeteer-core';
 
 const args = process.argv.slice(2);
 const shotsAt = args.indexOf('--shots');
 const shots = shotsAt >= 0 ? args.splice(shotsAt, 2)[1] : null;
+const httpAt = args.indexOf('--http');
+const overHttp = httpAt >= 0 && args.splice(httpAt, 1).length > 0;
 const pack = args[0];
-if (!pack) { console.error('usage: node tools/viewer_test.mjs PACKDIR [--shots DIR]'); process.exit(2); }
+if (!pack) { console.error('usage: node tools/viewer_test.mjs PACKDIR [--shots DIR] [--http]'); process.exit(2); }
 const maxSeconds = +(process.env.VIEWER_MAX_SECONDS || 30);
 const GRID = 16;
 
@@ -32,7 +37,22 @@ const check = (ok, what) => { console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`); if
 const index = path.resolve(pack, 'viewer', 'index.html');
 if (!fs.existsSync(index)) { console.error(`FAIL no ${index} (node tools/pack_viewer.mjs PACKDIR writes one)`); process.exit(1); }
 const manifest = JSON.parse(fs.readFileSync(path.join(pack, 'manifest.json'), 'utf8'));
-const url = pathToFileURL(index).href;
+let url = pathToFileURL(index).href, server = null;
+if (overHttp) {
+  // A static server of the pack directory, like `worldsmith view`.
+  const types = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.json': 'application/json',
+    '.png': 'image/png', '.glb': 'model/gltf-binary', '.wasm': 'application/wasm' };
+  const root = path.resolve(pack);
+  server = http.createServer((req, res) => {
+    const file = path.join(root, decodeURIComponent(new URL(req.url, 'http://x').pathname));
+    if (!file.startsWith(root + path.sep) || !fs.existsSync(file) || !fs.statSync(file).isFile()) { res.writeHead(404); res.end(); return; }
+    res.writeHead(200, { 'Content-Type': types[path.extname(file)] || 'application/octet-stream' });
+    fs.createReadStream(file).pipe(res);
+  });
+  await new Promise(r => server.listen(0, '127.0.0.1', r));
+  url = `http://127.0.0.1:${server.address().port}/viewer/index.html`;
+}
+console.log(`     ${url}`);
 
 const browser = await puppeteer.launch({
   executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
@@ -186,6 +206,7 @@ try {
   check(false, `test crashed: ${e.stack || e}`);
 } finally {
   await browser.close();
+  if (server) server.close();
 }
 console.log(failures.length ? `\n${failures.length} check(s) failed` : '\nall viewer checks passed');
 process.exit(failures.length ? 1 : 0);

@@ -164,7 +164,7 @@
   let loader = null;
   function parse(bytes) {
     return new Promise((resolve, reject) => loader.parse(exact(bytes), '', resolve,
-      e => reject(new Error(e && e.message || String(e)))));
+      e => reject(new Error(e && (e.message || e.error && (e.error.message || e.error)) || String(e)))));
   }
 
   function waterPaths() {
