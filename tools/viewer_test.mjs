@@ -133,7 +133,7 @@ try {
   const first = await open('', 1000, 700);
   const s = first.stats;
   console.log(`     time to ready: ${first.seconds.toFixed(2)} s from navigation (target 10 s);` +
-    ` first frame at ${s.timings && s.timings.firstFrame} ms, ready at ${s.timings && s.timings.ready} ms of page time`);
+    ` page times since navigation: preview shown ${s.timings.preview} ms, first 3D frame (LOD ${Math.max(...manifest.meshes.terrain.map(t => t.lod))}) ${s.timings.firstFrame} ms, ready ${s.timings.ready} ms`);
   const sc = manifest.scatter || {};
   if (sc.files && sc.files.glb) {
     check(s.instances === sc.instances, `instances ${s.instances} = manifest scatter.instances ${sc.instances}`);
@@ -156,6 +156,15 @@ try {
     for (const f of qa.files || []) for (const c of [...(f.file_checks || []), ...(f.primitives || []).flatMap(p => p.checks || [])])
       located += (c.findings || []).filter(x => x.position).length;
     check(s.markers === located, `QA markers ${s.markers} = located findings in qa/report.json ${located}`);
+    const f = (qa.files || []).flatMap(f => [...(f.file_checks || []), ...(f.primitives || []).flatMap(p => p.checks || [])]
+      .flatMap(c => (c.findings || []).filter(x => x.position).map(x => ({ check: c.name, ...x }))))[0];
+    if (f) {
+      // Clicking the first finding's marker shows its check and numbers.
+      const at = await first.page.evaluate(p => worldsmith.screenOf(p), f.position);
+      await first.page.mouse.click(at.x, at.y);
+      const text = await first.page.$eval('#finding', e => e.classList.contains('hidden') ? '' : e.textContent);
+      check(text.includes(f.check) && text.includes(String(f.value)), `clicking a QA marker shows "${f.check}" and its value (${JSON.stringify(text.split('\n')[0])})`);
+    }
   }
   if (shots) { fs.mkdirSync(shots, { recursive: true }); await first.page.screenshot({ path: path.join(shots, 'default.png') }); }
   check(first.seconds <= maxSeconds, `time to ready ${first.seconds.toFixed(2)} s <= ${maxSeconds} s`);

@@ -10,7 +10,6 @@
   const stats = { instances: 0, species: {}, triangles: {}, lod: [], lodTiles: {}, drawCalls: 0,
     frameMs: 0, markers: 0, errors: [], timings: {} };
   const api = window.worldsmith = { ready: false, stats, view: {} };
-  const t0 = performance.now();
   const $ = id => document.getElementById(id);
   const status = text => { $('status').textContent = text; };
 
@@ -70,6 +69,7 @@
   async function loadThree() {
     const decoder = { 'lib/draco_wasm_wrapper.js': wrapped('lib/draco_wasm_wrapper.js'), 'lib/draco_decoder.wasm': wrapped('lib/draco_decoder.wasm') };
     const sources = await Promise.all(MODULES.map(n => wrapped('lib/' + n)));
+    stats.timings.libsRead = ms();
     const urls = {}, text = new TextDecoder();
     MODULES.forEach((name, i) => {
       const src = text.decode(sources[i]).replace(/(\bfrom\s*|\bimport\s*)(['"])([^'"\n]+)\2/g, (m, kw, q, spec) => {
@@ -142,6 +142,7 @@
       await load(terrain[0].path, 'terrain LOD ' + terrain[0].lod, (g, p) => addTerrain(g, p, terrain[0].lod));
       await nextFrame();
       stats.timings.firstFrame = ms();
+      $('splash').remove(); // the preview stood in until the first 3D frame
     }
     if (M.meshes && M.meshes.roads) load(M.meshes.roads, 'roads', (g, p) => addPlain(g, p, roadsGroup));
     for (const p of waterPaths()) load(p, 'water', (g, p) => addPlain(g, p, waterGroup));
@@ -151,6 +152,7 @@
     setupOverlays(hash.overlay);
     setupMarkers();
     await Promise.all(jobs);
+    if ($('splash')) $('splash').remove();
 
     if (hash.x !== undefined && hash.camera !== 'top') applyHash(hash); // now with the terrain's height
     await nextFrame();
@@ -159,7 +161,12 @@
     status(stats.errors.length ? `${stats.errors.length} error(s): ${stats.errors[0]}`
       : `ready in ${(stats.timings.ready / 1000).toFixed(2)} s`);
   }
-  const ms = () => Math.round(performance.now() - t0);
+  const ms = () => Math.round(performance.now()); // since navigation started
+  const splash = document.querySelector('#splash img');
+  if (splash) {
+    if (splash.complete) stats.timings.preview = ms();
+    else splash.addEventListener('load', () => { stats.timings.preview = ms(); });
+  }
 
   let loader = null;
   function parse(bytes) {
@@ -450,6 +457,8 @@
   function target() { return mode === 'top' ? topControls.target : mode === 'orbit' ? orbit.target
     : persp.position.clone().addScaledVector(persp.getWorldDirection(new T.Vector3()), 100); }
 
+  // Where a glTF-axes point is drawn now, in CSS pixels (for scripts and tests).
+  api.screenOf = p => toScreen(new T.Vector3().fromArray(p), camera());
   function toScreen(v, cam) {
     const p = v.clone().project(cam);
     return { x: (p.x + 1) / 2 * innerWidth, y: (1 - p.y) / 2 * innerHeight };
@@ -703,6 +712,7 @@ vec3 ovColor(float t) {
 
   document.addEventListener('DOMContentLoaded', () => main().catch(e => {
     report(e);
+    if ($('splash')) $('splash').remove();
     api.ready = true; // finished, with errors
   }));
 })();
