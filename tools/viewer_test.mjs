@@ -194,6 +194,17 @@ try {
   check(low.stats.lod.includes(0), `low camera draws LOD 0 near it (LODs in view: ${JSON.stringify(low.stats.lod)})`);
   if (sc.instances) check(low.stats.instancesDrawn > 0, `low camera draws instances (${low.stats.instancesDrawn})`);
   if (shots) await low.page.screenshot({ path: path.join(shots, 'low.png') });
+  // The fly camera: W moves it forwards (north here).
+  await low.page.evaluate(() => { location.hash = location.hash.replace('az=0', 'az=0&camera=fly'); });
+  await low.page.waitForFunction(() => worldsmith.view.mode === 'fly', { timeout: 10000, polling: 50 }).catch(() => {});
+  const before = await low.page.evaluate(() => worldsmith.view.target);
+  await low.page.keyboard.down('KeyW');
+  await new Promise(r => setTimeout(r, 1500));
+  await low.page.keyboard.up('KeyW');
+  await low.page.evaluate(() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r))));
+  const after = await low.page.evaluate(() => worldsmith.view.target);
+  check(after.y - before.y > 0.5 && Math.abs(after.x - before.x) < (after.y - before.y) / 2,
+    `fly camera: W moves north (${(after.y - before.y).toFixed(1)} m north, ${(after.x - before.x).toFixed(1)} m east)`);
   await low.page.close();
 
   // 4. Every overlay loads and drapes.

@@ -387,7 +387,7 @@
   function flyStep(now) {
     persp.quaternion.setFromEuler(new T.Euler(fly.pitch, fly.yaw, 0, 'YXZ'));
     if (!fly.keys.size) return false;
-    const dt = fly.last ? Math.min(0.1, (now - fly.last) / 1000) : 1 / 60;
+    const dt = fly.last ? Math.min(0.25, (now - fly.last) / 1000) : 1 / 60;
     fly.last = now;
     const above = Math.max(5, persp.position.y - groundHeight(persp.position.x, persp.position.z));
     const v = Math.min(2000, above * 1.5 + 10) * (fly.shift ? 4 : 1) * dt;
