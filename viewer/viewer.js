@@ -212,8 +212,8 @@
   }
 
   // Each species' InstancedMesh is split into square chunks of the world, so
-  // that chunks too far to see (their instance's bounding radius under a
-  // pixel) are not drawn; "all instances" in the panel draws every one.
+  // that chunks too far to see (their instance's bounding radius under 1.5
+  // pixels) are not drawn; "all instances" in the panel draws every one.
   const chunks = [];
   let cullAll = true;
   function addInstances(g, path) {
@@ -268,7 +268,7 @@
     for (const c of chunks) {
       const mpp = cam.isOrthographicCamera ? (cam.top - cam.bottom) / cam.zoom / px
         : Math.max(1e-3, c.userData.box.distanceToPoint(cam.position)) * 2 * Math.tan(T.MathUtils.degToRad(cam.fov / 2)) / px;
-      c.visible = !cullAll || c.userData.radius >= mpp;
+      c.visible = !cullAll || c.userData.radius >= 1.5 * mpp;
       if (c.visible) drawn += c.count;
     }
     stats.instancesDrawn = drawn;
@@ -285,8 +285,12 @@
   function setupScene(l) {
     loader = l.gltf;
     const canvas = $('view');
-    renderer = new T.WebGLRenderer({ canvas, antialias: true });
-    renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+    // Software GL (SwiftShader, llvmpipe) draws without multisampling at one
+    // pixel per CSS pixel: a frame costs a fraction of the time.
+    const gpu = glRenderer(), soft = /swiftshader|llvmpipe|software/i.test(gpu);
+    renderer = new T.WebGLRenderer({ canvas, antialias: !soft });
+    renderer.setPixelRatio(soft ? 1 : Math.min(window.devicePixelRatio || 1, 2));
+    api.view.gl = { renderer: gpu, software: soft };
     renderer.setSize(innerWidth, innerHeight, false);
     Object.assign(ov, { ovMap: { value: null }, ovOn: { value: 0 }, ovRamp: { value: 0 },
       ovOpacity: { value: +$('opacity').value }, ovRange: { value: new T.Vector2(0, 1) } });
@@ -320,6 +324,16 @@
     });
     setupFly(canvas);
     setupUi();
+  }
+
+  function glRenderer() {
+    const gl = document.createElement('canvas').getContext('webgl2');
+    if (!gl) return '';
+    const info = gl.getExtension('WEBGL_debug_renderer_info');
+    const name = String(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER));
+    const lose = gl.getExtension('WEBGL_lose_context');
+    if (lose) lose.loseContext();
+    return name;
   }
 
   function frameTop(keepView) {
@@ -356,7 +370,9 @@
   function groundHeight(x, z) {
     downRay = downRay || new T.Raycaster();
     downRay.set(new T.Vector3(x, hmax + 100, z), new T.Vector3(0, -1, 0));
-    const hit = downRay.intersectObject(terrainGroup, true).find(h => h.object.visible);
+    const drawn = [];
+    terrainGroup.traverseVisible(o => { if (o.isMesh) drawn.push(o); });
+    const hit = downRay.intersectObjects(drawn, false)[0];
     return hit ? hit.point.y : (hmin + hmax) / 2;
   }
 
@@ -405,7 +421,6 @@
   }
 
   // ---- frame ---------------------------------------------------------------
-  const pixel = new Uint8Array(4);
   function frame(now) {
     rafPending = false;
     let again = false;
@@ -416,14 +431,16 @@
     cullInstances(cam);
     const t = performance.now();
     renderer.render(scene, cam);
-    const gl = renderer.getContext();
-    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel); // waits until the frame is really drawn
-    stats.frameMs = +(performance.now() - t).toFixed(1);
-
     stats.drawCalls = renderer.info.render.calls;
     stats.renderedTriangles = renderer.info.render.triangles;
     updateHud(cam);
-    for (const r of frameWaiters.splice(0)) r();
+    // The next animation frame starts once this one is through: frame time,
+    // and "drawn" for whoever waits on it.
+    const waiters = frameWaiters.splice(0);
+    requestAnimationFrame(() => {
+      stats.frameMs = +(performance.now() - t).toFixed(1);
+      for (const r of waiters) r();
+    });
     if (again) requestRender();
   }
 
