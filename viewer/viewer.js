@@ -94,6 +94,7 @@
   // ---- main --------------------------------------------------------------
   let T, scene, renderer, persp, ortho, orbit, topControls, terrainGroup, roadsGroup, waterGroup, instGroup, markerGroup;
   let M, W, H, hmin, hmax, lods = [], frozenLod = null, mode = 'orbit';
+  const lodError = {};           // lod -> error_bound_m
   const tiles = new Map();       // "i,j" -> { levels: [Object3D per LOD], box }
   const terrainMaterials = [];
   const ov = {};                 // overlay uniforms, shared by every terrain material
@@ -110,7 +111,7 @@
 
     // Read the coarsest LOD while three.js loads; it is drawn first, alone.
     const terrain = (M.meshes && M.meshes.terrain || []).slice().sort((a, b) => b.lod - a.lod);
-    lods = terrain.map(t => t.lod).sort();
+    lods = terrain.map(t => t.lod).sort((a, b) => a - b);
     const reads = new Map();
     const read = path => {
       if (!reads.has(path)) reads.set(path, packFile(path).then(b => { stats.timings[path + ' read'] = ms(); return b; }));
@@ -126,9 +127,7 @@
 
     for (const t of terrain) $('lod').add(new Option(`LOD ${t.lod} only (±${t.error_bound_m} m)`, t.lod));
     if (hash.lod !== undefined) { frozenLod = +hash.lod; $('lod').value = hash.lod; }
-    const errorOf = {};
-    for (const t of terrain) errorOf[t.lod] = t.error_bound_m;
-    api.view.lodErrors = errorOf;
+    for (const t of terrain) lodError[t.lod] = t.error_bound_m;
 
     // Coarsest LOD first and drawn at once; then everything else.
     const jobs = [];
@@ -142,7 +141,7 @@
       await load(terrain[0].path, 'terrain LOD ' + terrain[0].lod, (g, p) => addTerrain(g, p, terrain[0].lod));
       await nextFrame();
       stats.timings.firstFrame = ms();
-      $('splash').remove(); // the preview stood in until the first 3D frame
+      hideSplash(); // the preview stood in until the first 3D frame
     }
     if (M.meshes && M.meshes.roads) load(M.meshes.roads, 'roads', (g, p) => addPlain(g, p, roadsGroup));
     for (const p of waterPaths()) load(p, 'water', (g, p) => addPlain(g, p, waterGroup));
@@ -152,7 +151,7 @@
     setupOverlays(hash.overlay);
     setupMarkers();
     await Promise.all(jobs);
-    if ($('splash')) $('splash').remove();
+    hideSplash();
 
     if (hash.x !== undefined && hash.camera !== 'top') applyHash(hash); // now with the terrain's height
     await nextFrame();
@@ -162,6 +161,7 @@
       : `ready in ${(stats.timings.ready / 1000).toFixed(2)} s`);
   }
   const ms = () => Math.round(performance.now()); // since navigation started
+  const hideSplash = () => { if ($('splash')) $('splash').remove(); };
   const splash = document.querySelector('#splash img');
   if (splash) {
     if (splash.complete) stats.timings.preview = ms();
@@ -451,14 +451,13 @@
       new T.Matrix4().multiplyMatrices(cam.projectionMatrix, cam.matrixWorldInverse));
     const px = renderer.domElement.clientHeight || innerHeight;
     const counts = {};
-    const errors = api.view.lodErrors || {};
     for (const tile of tiles.values()) {
       let want = frozenLod;
       if (want === null) {
         const mpp = cam.isOrthographicCamera ? (cam.top - cam.bottom) / cam.zoom / px
           : Math.max(1e-3, tile.box.distanceToPoint(cam.position)) * 2 * Math.tan(T.MathUtils.degToRad(cam.fov / 2)) / px;
         want = lods[0];
-        for (const l of lods) if (errors[l] <= 2 * mpp) want = l;
+        for (const l of lods) if (lodError[l] <= 2 * mpp) want = l;
       }
       let best = null;
       for (let l = 0; l < tile.levels.length; l++)
@@ -467,7 +466,7 @@
       if (best !== null && frustum.intersectsBox(tile.box)) counts[best] = (counts[best] || 0) + 1;
     }
     stats.lodTiles = counts;
-    stats.lod = Object.keys(counts).map(Number).sort();
+    stats.lod = Object.keys(counts).map(Number).sort((a, b) => a - b);
   }
 
   // ---- HUD: compass, scale bar, minimap, stats ------------------------------
@@ -729,7 +728,7 @@ vec3 ovColor(float t) {
 
   document.addEventListener('DOMContentLoaded', () => main().catch(e => {
     report(e);
-    if ($('splash')) $('splash').remove();
+    hideSplash();
     api.ready = true; // finished, with errors
   }));
 })();
