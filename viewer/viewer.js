@@ -85,6 +85,9 @@
     // The decoder comes from the wrappers, not from a URL (no fetch on file://).
     draco.setDecoderPath({ js: 'lib/draco_wasm_wrapper.js', wasm: 'lib/draco_decoder.wasm' });
     draco._loadLibrary = (key, type) => decoder[key].then(b => type === 'arraybuffer' ? exact(b) : text.decode(b));
+    // One decoder worker per spare core (each compiles its own wasm): on two
+    // cores one worker reaches the first frame ~1 s sooner than four.
+    draco.setWorkerLimit(Math.max(1, Math.min(4, (navigator.hardwareConcurrency || 2) - 1)));
     draco.preload();
     const gltf = new G.GLTFLoader();
     gltf.setDRACOLoader(draco);
