@@ -175,6 +175,10 @@ try {
   check(JSON.stringify(top.stats.lod) === '[3]', `top view draws LOD 3 only (${JSON.stringify(top.stats.lod)})`);
   const shot = await top.page.screenshot();
   if (shots) fs.writeFileSync(path.join(shots, 'top.png'), shot);
+  const r = top.view.worldRect, W0 = (manifest.size[0] - 1) * manifest.spacing_m;
+  const mppSeen = W0 / (r.x1 - r.x0);
+  check(Math.abs(top.view.metresPerPixel / mppSeen - 1) < 0.02 && Math.abs(top.view.northAngleDeg) < 1,
+    `top view: north up (${top.view.northAngleDeg.toFixed(1)}°), scale bar's ${top.view.metresPerPixel.toFixed(3)} m/px = the world's width on screen ${mppSeen.toFixed(3)}`);
   const seen = await grid(top.page, shot, top.view.worldRect);
   const preview = await grid(top.page, fs.readFileSync(path.join(pack, 'preview', 'preview.png')), null);
   const score = correlation(seen, preview);
@@ -194,8 +198,13 @@ try {
   check(low.stats.lod.includes(0), `low camera draws LOD 0 near it (LODs in view: ${JSON.stringify(low.stats.lod)})`);
   if (sc.instances) check(low.stats.instancesDrawn > 0, `low camera draws instances (${low.stats.instancesDrawn})`);
   if (shots) await low.page.screenshot({ path: path.join(shots, 'low.png') });
+  // Looking east, north is to the left.
+  await low.page.evaluate(() => { location.hash = location.hash.replace('az=0', 'az=90'); });
+  await low.page.waitForFunction(() => Math.abs(worldsmith.view.northAngleDeg + 90) < 10, { timeout: 10000, polling: 50 }).catch(() => {});
+  const east = await low.page.evaluate(() => worldsmith.view.northAngleDeg);
+  check(Math.abs(east + 90) < 10, `looking east, the north arrow points left (${east.toFixed(1)}°, want -90°)`);
   // The fly camera: W moves it forwards (north here).
-  await low.page.evaluate(() => { location.hash = location.hash.replace('az=0', 'az=0&camera=fly'); });
+  await low.page.evaluate(() => { location.hash = location.hash.replace('az=90', 'az=0&camera=fly'); });
   await low.page.waitForFunction(() => worldsmith.view.mode === 'fly', { timeout: 10000, polling: 50 }).catch(() => {});
   const before = await low.page.evaluate(() => worldsmith.view.target);
   await low.page.keyboard.down('KeyW');
