@@ -149,6 +149,8 @@ try {
     const roads = manifest.roads.reduce((n, r) => n + r.triangles, 0);
     check(s.triangles[manifest.meshes.roads] === roads, `road triangles ${s.triangles[manifest.meshes.roads]} = manifest ${roads}`);
   }
+  const water = manifest.meshes.water ? [].concat(manifest.meshes.water).map(w => w.path || w) : [];
+  for (const w of water) check(s.triangles[w] > 0, `water ${w} drawn (${s.triangles[w]} triangles)`);
   const qaFile = path.join(pack, 'qa', 'report.json');
   if (fs.existsSync(qaFile)) {
     const qa = JSON.parse(fs.readFileSync(qaFile, 'utf8'));
