@@ -303,11 +303,8 @@
     const sun = new T.DirectionalLight(0xfff4e0, 2.2);
     sun.position.set(-1, 1.6, -1); // from the north-west, like the preview's hillshade
     scene.add(sun);
-    for (const name of ['terrain', 'roads', 'water', 'instances', 'markers']) {
-      const grp = new T.Group(); grp.name = name; scene.add(grp);
-    }
     [terrainGroup, roadsGroup, waterGroup, instGroup, markerGroup] =
-      ['terrain', 'roads', 'water', 'instances', 'markers'].map(n => scene.getObjectByName(n));
+      ['terrain', 'roads', 'water', 'instances', 'markers'].map(name => scene.add(Object.assign(new T.Group(), { name })).getObjectByName(name));
     const diag = Math.hypot(W, H, hmax - hmin);
     persp = new T.PerspectiveCamera(50, innerWidth / innerHeight, 0.5, diag * 6);
     ortho = new T.OrthographicCamera(-1, 1, 1, -1, 1, (hmax - hmin) + 4000);
