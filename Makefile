@@ -11,7 +11,7 @@ all: build
 deps:
 	@bash deps/install.sh
 
-$(BUILD)/build.ninja: | deps
+$(BUILD)/build.ninja: | deps tools
 	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(LAUNCHER)
 
 configure: deps $(BUILD)/build.ninja

@@ -23,10 +23,11 @@ void squared_distance_1d(const std::vector<double>& f, std::vector<double>& d, s
     }
     ++k;
     v[std::size_t(k)] = q;
-    z[std::size_t(k)] = k == 0 ? -inf
-                               : ((f[std::size_t(q)] + double(q) * q) -
-                                  (f[std::size_t(v[std::size_t(k - 1)])] + double(v[std::size_t(k - 1)]) * v[std::size_t(k - 1)])) /
-                                     (2.0 * (q - v[std::size_t(k - 1)]));
+    z[std::size_t(k)] =
+        k == 0 ? -inf
+               : ((f[std::size_t(q)] + double(q) * q) -
+                  (f[std::size_t(v[std::size_t(k - 1)])] + double(v[std::size_t(k - 1)]) * v[std::size_t(k - 1)])) /
+                     (2.0 * (q - v[std::size_t(k - 1)]));
   }
   if (k < 0) {
     std::fill(d.begin(), d.end(), inf);

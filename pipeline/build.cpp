@@ -15,6 +15,7 @@
 #include "exporters/preview.h"
 #include "exporters/png.h"
 #include "exporters/road_files.h"
+#include "exporters/viewer_files.h"
 #include "exporters/water_files.h"
 #include "qa/qa.h"
 #include "pipeline/road_network.h"
@@ -389,12 +390,15 @@ void qa_stage(Build& b) {
     });
   }
   b.out.write("qa/report.json", qa::qa_json(qa));
-  b.out.write("qa/report.html", qa::qa_html(qa));
+  b.out.write("qa/report.html", qa::qa_html(qa, "../viewer/index.html"));
   for (const auto& r : qa) {
     b.manifest.qa.push_back({r.path, r.passed(), {}});
     for (const auto* c : r.failed()) b.manifest.qa.back().failed_checks.push_back(c->name);
   }
 }
+
+// The offline viewer and the files it reads (viewer/pack.js follows the manifest).
+void viewer_stage(Build& b) { exporters::write_viewer(b.out, b.out.files()); }
 
 // The manifest's world part: what was asked for and how heights are stored.
 void describe_world(Build& b) {
@@ -430,6 +434,7 @@ const std::vector<BuildStage>& build_stages() {
       {"scatter", with_species, scatter_stage},
       {"export previews", always, previews_stage},
       {"qa", always, qa_stage},
+      {"viewer", always, viewer_stage},
   };
   return stages;
 }
@@ -457,7 +462,10 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
     b.manifest.stages.push_back({stage.name, seconds});
   }
   describe_world(b);
-  out.write("manifest.json", exporters::manifest_json(b.manifest, out.files()));
+  const std::string manifest = exporters::manifest_json(b.manifest, out.files());
+  out.write("manifest.json", manifest);
+  out.write("viewer/pack.js",
+            exporters::viewer_pack_js(manifest, exporters::read_file_bytes(out.root() + "/qa/report.json")));
   for (const auto& stale : out.remove_stale()) log.info("removed " + stale + ", left by an earlier build");
   for (const auto& r : b.qa)
     if (!r.passed()) throw std::runtime_error("QA of " + r.path + " failed; see qa/report.html");

@@ -12,6 +12,7 @@
 #include "pipeline/build.h"
 #include "pipeline/mesh_command.h"
 #include "pipeline/qa_command.h"
+#include "pipeline/view_command.h"
 #include "worldsmith_version.h"
 
 using namespace worldsmith;
@@ -87,6 +88,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"text", "json"}));
   qa_cmd->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
 
+  pipeline::ViewCommand view;
+  CLI::App* view_cmd = app.add_subcommand("view", "Serve a pack on 127.0.0.1 for its viewer; prints the URL.");
+  view_cmd->add_option("DIR", view.dir, "A pack (a build's output directory)")->required();
+  view_cmd->add_option("--port", view.port, "Port (0 = a free one)")->check(CLI::Range(0, 65535));
+
   CLI::App* validate = app.add_subcommand("validate", "Check a world spec completely without building it.");
   validate->add_option("SPEC", spec_path, "World spec (JSON)")->required();
 
@@ -118,6 +124,7 @@ int main(int argc, char** argv) {
       pipeline::Log log(log_format == "json" ? pipeline::LogFormat::json : pipeline::LogFormat::text, quiet);
       return pipeline::run_qa_command(qa, log);
     }
+    if (*view_cmd) return pipeline::run_view_command(view);
     if (*mesh_cmd) {
       mesh.z_min = z_range.at(0), mesh.z_max = z_range.at(1);
       if (error_opt->count()) mesh.max_error = max_error;

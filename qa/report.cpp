@@ -256,7 +256,7 @@ std::string views(const FileReport& f) {
 
 }  // namespace
 
-std::string qa_html(const std::vector<FileReport>& files) {
+std::string qa_html(const std::vector<FileReport>& files, const std::string& viewer) {
   std::string h =
       "<!doctype html><html><head><meta charset='utf-8'><title>worldsmith QA</title><style>"
       "body{font:14px sans-serif;margin:2em;max-width:70em}td,th{padding:2px 8px;text-align:left;vertical-align:top}"
@@ -335,8 +335,16 @@ std::string qa_html(const std::vector<FileReport>& files) {
       if (c.passed || c.severity == Severity::info) return;
       h += std::string("<li><b class='") + severity_name(c.severity) + "'>" + severity_name(c.severity) + " " +
            escape(c.name) + "</b> in " + escape(p ? where(*p) : "the file") + ": " + escape(c.summary) + "<br><code>";
-      for (std::size_t k = 0; k < c.findings.size() && k < kHtmlFindings; ++k)
-        h += escape(finding_text(c.findings[k])) + "<br>";
+      for (std::size_t k = 0; k < c.findings.size() && k < kHtmlFindings; ++k) {
+        const QaFinding& fk = c.findings[k];
+        h += escape(finding_text(fk));
+        if (!viewer.empty() && fk.position) {  // glTF axes: world X, Y north = -z, height = y
+          const auto& q = *fk.position;
+          h += " <a href='" + escape(viewer) + "#x=" + number(q[0]) + "&amp;y=" + number(-q[2]) +
+               "&amp;z=" + number(q[1]) + "&amp;dist=80&amp;el=45'>view</a>";
+        }
+        h += "<br>";
+      }
       if (c.count > std::min(c.findings.size(), kHtmlFindings))
         h += "and " + std::to_string(c.count - std::min(c.findings.size(), kHtmlFindings)) + " more";
       h += "</code></li>";

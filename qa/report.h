@@ -34,7 +34,9 @@ struct FileReport {
 
 std::string qa_table(const std::vector<FileReport>& files);
 std::string qa_json(const std::vector<FileReport>& files);
-std::string qa_html(const std::vector<FileReport>& files);
+// viewer: when not empty, the URL of a pack's viewer (viewer/index.html,
+// relative to the report): each located finding links to its spot there.
+std::string qa_html(const std::vector<FileReport>& files, const std::string& viewer = "");
 std::string qa_junit(const std::vector<FileReport>& files);
 
 }  // namespace worldsmith::qa

@@ -14,3 +14,11 @@ if(WORLDSMITH_FUZZ)
   target_link_libraries(worldsmith_gltf_fuzzer PRIVATE worldsmith_exporters)
   target_link_options(worldsmith_gltf_fuzzer PRIVATE -fsanitize=fuzzer)
 endif()
+
+# The viewer is JavaScript in a real browser: not run again under the sanitizers
+# (the C++ that writes it runs there in the default world's test).
+if(NOT WORLDSMITH_SANITIZE)
+  add_test(NAME Viewer.DefaultPackInChromiumFromFileAndFromWorldsmithView
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh $<TARGET_FILE:worldsmith> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Viewer.DefaultPackInChromiumFromFileAndFromWorldsmithView PROPERTIES TIMEOUT 600)
+endif()

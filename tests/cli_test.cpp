@@ -135,6 +135,13 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
     }
     EXPECT_GT(reeds, 100u);
   }
+  // The offline viewer: its page, three.js as wrappers, every mesh it reads, and pack.js with the manifest.
+  for (const char* f : {"viewer/index.html", "viewer/viewer.js", "viewer/data/lib/three.module.js.js",
+                        "viewer/data/meshes/terrain_lod3.glb.js", "viewer/data/landscape/masks/water.png.js"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  const std::string pack_js = wstest::read_file(out / "viewer/pack.js");
+  EXPECT_EQ(pack_js.rfind("worldsmith_pack(" + wstest::read_file(out / "manifest.json") + ",\n", 0), 0u);
+  for (const auto& f : m["files"]) EXPECT_NE(f["path"], "viewer/pack.js");
   std::string glbs = " " + (out / "meshes/water.glb").string();
   for (int k = 0; k < 4; ++k) glbs += " " + (out / ("meshes/terrain_lod" + std::to_string(k) + ".glb")).string();
   const auto v = wstest::node_tool("validate.mjs", glbs);

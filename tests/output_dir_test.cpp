@@ -56,9 +56,10 @@ std::set<std::string> files_under(const fs::path& root) {
   return files;
 }
 
-// Every file the manifest lists, as listed; returns the listed paths.
+// Every file the manifest lists, as listed; returns the listed paths and
+// viewer/pack.js, the one file it cannot list (it holds the manifest).
 std::set<std::string> expect_manifest_holds(const fs::path& out) {
-  std::set<std::string> listed;
+  std::set<std::string> listed{"viewer/pack.js"};
   const json m = json::parse(wstest::read_file(out / "manifest.json"));
   for (const auto& f : m["files"]) {
     const std::string path = f["path"];

@@ -1,9 +1,10 @@
 // Opens a pack's offline viewer (PACKDIR/viewer/index.html, from file://, no
 // server, no extra browser permissions) in headless Chromium with software GL
 // and checks it:
-//   node tools/viewer_test.mjs PACKDIR [--shots DIR] [--http]
-// (--http: the same checks with the pack served on localhost, as by
-// `worldsmith view`; then the viewer fetches the pack's files directly).
+//   node tools/viewer_test.mjs PACKDIR [--shots DIR] [--http | --view WORLDSMITH]
+// (--http: the same checks with the pack served on localhost by a server in
+// this script; --view: served by `WORLDSMITH view PACKDIR`, the URL it prints;
+// over http the viewer fetches the pack's files directly).
 // - `worldsmith.ready` is reached with no page error, console error or
 //   failed request, and how long it took is printed;
 // - its stats equal the manifest: instances (total and per species, also
@@ -19,6 +20,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import http from 'node:http';
 import { pathToFileURL } from 'node:url';
+import { spawn } from 'node:child_process';
 import puppeteer from 'puppeteer-core';
 
 const args = process.argv.slice(2);
@@ -26,8 +28,10 @@ const shotsAt = args.indexOf('--shots');
 const shots = shotsAt >= 0 ? args.splice(shotsAt, 2)[1] : null;
 const httpAt = args.indexOf('--http');
 const overHttp = httpAt >= 0 && args.splice(httpAt, 1).length > 0;
+const viewAt = args.indexOf('--view');
+const viewBinary = viewAt >= 0 ? args.splice(viewAt, 2)[1] : null;
 const pack = args[0];
-if (!pack) { console.error('usage: node tools/viewer_test.mjs PACKDIR [--shots DIR] [--http]'); process.exit(2); }
+if (!pack) { console.error('usage: node tools/viewer_test.mjs PACKDIR [--shots DIR] [--http | --view WORLDSMITH]'); process.exit(2); }
 const maxSeconds = +(process.env.VIEWER_MAX_SECONDS || 30);
 const GRID = 16;
 
@@ -37,8 +41,16 @@ const check = (ok, what) => { console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`); if
 const index = path.resolve(pack, 'viewer', 'index.html');
 if (!fs.existsSync(index)) { console.error(`FAIL no ${index} (node tools/pack_viewer.mjs PACKDIR writes one)`); process.exit(1); }
 const manifest = JSON.parse(fs.readFileSync(path.join(pack, 'manifest.json'), 'utf8'));
-let url = pathToFileURL(index).href, server = null;
-if (overHttp) {
+let url = pathToFileURL(index).href, server = null, viewer = null;
+if (viewBinary) {
+  viewer = spawn(viewBinary, ['view', pack], { stdio: ['ignore', 'pipe', 'inherit'] });
+  url = await new Promise((resolve, reject) => {
+    let out = '';
+    viewer.stdout.on('data', d => { out += d; if (out.includes('\n')) resolve(out.split('\n')[0].trim()); });
+    viewer.on('exit', code => reject(new Error(`${viewBinary} view exited with ${code} before printing its URL`)));
+  });
+  if (!check(/^http:\/\/127\.0\.0\.1:\d+\/viewer\/index\.html$/.test(url), `worldsmith view prints its URL (${url})`)) process.exit(1);
+} else if (overHttp) {
   // A static server of the pack directory, like `worldsmith view`.
   const types = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.json': 'application/json',
     '.png': 'image/png', '.glb': 'model/gltf-binary', '.wasm': 'application/wasm' };
@@ -238,6 +250,7 @@ try {
 } finally {
   await browser.close();
   if (server) server.close();
+  if (viewer) viewer.kill();
 }
 console.log(failures.length ? `\n${failures.length} check(s) failed` : '\nall viewer checks passed');
 process.exit(failures.length ? 1 : 0);
