@@ -26,9 +26,9 @@ namespace fs = std::filesystem;
 
 std::string content_type(const std::string& path) {
   static const std::map<std::string, std::string> types = {
-      {".html", "text/html; charset=utf-8"}, {".js", "text/javascript"},  {".css", "text/css"},
-      {".json", "application/json"},         {".png", "image/png"},       {".glb", "model/gltf-binary"},
-      {".wasm", "application/wasm"},         {".csv", "text/csv"},        {".txt", "text/plain"}};
+      {".html", "text/html; charset=utf-8"}, {".js", "text/javascript"}, {".css", "text/css"},
+      {".json", "application/json"},         {".png", "image/png"},      {".glb", "model/gltf-binary"},
+      {".wasm", "application/wasm"},         {".csv", "text/csv"},       {".txt", "text/plain"}};
   const auto it = types.find(fs::path(path).extension().string());
   return it != types.end() ? it->second : "application/octet-stream";
 }
@@ -100,10 +100,13 @@ void serve(int client, const fs::path& root, bool own_viewer) {
     request.append(buf, std::size_t(n));
   }
   const std::size_t a = request.find(' '), b = a == std::string::npos ? a : request.find(' ', a + 1);
-  if (b == std::string::npos) return send_all(client, "HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
+  if (b == std::string::npos)
+    return send_all(client, "HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
   const std::string method = request.substr(0, a), target = request.substr(a + 1, b - a - 1);
   if (method != "GET" && method != "HEAD")
-    return send_all(client, "HTTP/1.1 405 Method Not Allowed\r\nAllow: GET, HEAD\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
+    return send_all(
+        client,
+        "HTTP/1.1 405 Method Not Allowed\r\nAllow: GET, HEAD\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
   const auto body = lookup(root, target, own_viewer);
   if (!body) return send_all(client, "HTTP/1.1 404 Not Found\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
   send_all(client, "HTTP/1.1 200 OK\r\nContent-Type: " + content_type(target.substr(0, target.find_first_of("?#"))) +
@@ -128,7 +131,8 @@ int run_view_command(const ViewCommand& c) {
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   addr.sin_port = htons(std::uint16_t(c.port));
   if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(fd, 64) != 0)
-    throw InputError("--port " + std::to_string(c.port) + ": cannot listen on 127.0.0.1 (" + std::strerror(errno) + ")");
+    throw InputError("--port " + std::to_string(c.port) + ": cannot listen on 127.0.0.1 (" + std::strerror(errno) +
+                     ")");
   socklen_t len = sizeof addr;
   ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
   std::printf("http://127.0.0.1:%d/viewer/index.html\n", int(ntohs(addr.sin_port)));

@@ -1,2 +1,2 @@
 add_library(worldsmith_water water.cpp)
-target_link_libraries(worldsmith_water PUBLIC worldsmith_mesh worldsmith_terrain worldsmith_roads)
+target_link_libraries(worldsmith_water PUBLIC worldsmith_mesh worldsmith_terrain worldsmith_roads PRIVATE TBB::tbb)
