@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <limits>
 #include <map>
 
@@ -171,7 +172,7 @@ void water_stage(Build& b) {
   b.out.write("meshes/water.glb", bytes_of(glb.bytes));
   b.out.write("water/water.json", exporters::water_json(w));
   double lake_area = 0, river_length = 0;
-  nlohmann::json lakes = nlohmann::json::array(), rivers = nlohmann::json::array();
+  nlohmann::json lakes = nlohmann::json::array();
   for (std::size_t k = 0; k < w.lakes.size(); ++k) {
     const auto& l = w.lakes[k];
     lake_area += l.area;
@@ -181,13 +182,15 @@ void water_stage(Build& b) {
                      {"max_depth_m", l.max_depth}});
   }
   std::map<std::string, int> ends;
-  for (const auto& r : w.rivers) river_length += r.length, ++ends[water::end_name(r.end)];
+  std::size_t rivers = 0;
+  for (const auto& r : w.rivers)
+    if (r.points.size() >= 2) ++rivers, river_length += r.length, ++ends[water::end_name(r.end)];
   const auto& p = *b.spec.water;
   b.manifest.water = {{"mesh", "meshes/water.glb"},
                       {"splines", "water/water.json"},
                       {"lakes", lakes},
                       {"lake_area_m2", lake_area},
-                      {"rivers", w.rivers.size()},
+                      {"rivers", rivers},
                       {"river_length_m", river_length},
                       {"river_ends", ends},
                       {"water_mesh_triangles", glb.triangles},
@@ -205,12 +208,9 @@ void water_stage(Build& b) {
                         {"min_width_m", p.min_width}}}};
 }
 
-void roads_stage(Build& b) {
-  b.roads = build_road_network(b.spec, b.terrain, b.meshes.options.tile_quads, b.spec.water ? &b.water : nullptr,
-                               b.progress());
-  if (!b.spec.water) return;
-  // Where a road's crown runs over water: bridges are not built yet, so each
-  // crossing is recorded with the deck's height over the water, and noted.
+// Where a road's crown runs over water: bridges are not built yet, so each
+// crossing is recorded with the deck's height over the water, and noted.
+void record_road_crossings(Build& b) {
   const auto& f = b.terrain.heights;
   nlohmann::json crossings = nlohmann::json::array();
   for (const auto& r : b.roads.roads) {
@@ -218,18 +218,15 @@ void roads_stage(Build& b) {
     bool wet = false;
     double clearance = 0;
     for (std::size_t k = 0; k <= r.centerline.size(); ++k) {
-      bool here = false;
-      double c = 0;
+      const water::Water::Wet* here = nullptr;
       if (k < r.centerline.size()) {
         const auto& q = r.centerline[k];
         const int i = std::clamp(int(std::lround((q[0] - f.origin_x()) / f.spacing())), 0, f.width() - 1);
         const int j = std::clamp(int(std::lround((q[1] - f.origin_y()) / f.spacing())), 0, f.height() - 1);
-        const std::size_t s = std::size_t(j) * std::size_t(f.width()) + std::size_t(i);
-        const water::Water::Wet* wet = b.water.at(s);
-        here = wet != nullptr, c = here ? q[2] - wet->surface : 0.0;
+        here = b.water.at(std::size_t(j) * std::size_t(f.width()) + std::size_t(i));
+        if (here) clearance = wet ? std::min(clearance, q[2] - here->surface) : q[2] - here->surface;
       }
-      if (here && !wet) start = k, clearance = c;
-      if (here) clearance = std::min(clearance, c);
+      if (here && !wet) start = k;
       if (!here && wet) {
         const auto& m = r.centerline[(start + k - 1) / 2];
         crossings.push_back({{"road", r.params.name},
@@ -237,15 +234,23 @@ void roads_stage(Build& b) {
                              {"length_m", double(k - start) * r.spacing},
                              {"clearance_m", clearance},
                              {"bridge", false}});
-        b.manifest.notes.push_back("road " + r.params.name + " crosses water at (" + std::to_string(int(m[0])) + ", " +
-                                   std::to_string(int(m[1])) + ") without a bridge (deck " +
-                                   std::to_string(clearance).substr(0, 5) +
-                                   " m over the water): bridges are not built yet");
+        char note[200];
+        std::snprintf(note, sizeof note,
+                      "road %s crosses water at (%.0f, %.0f) without a bridge (deck %.2f m over the water): bridges "
+                      "are not built yet",
+                      r.params.name.c_str(), m[0], m[1], clearance);
+        b.manifest.notes.push_back(note);
       }
-      wet = here;
+      wet = here != nullptr;
     }
   }
   b.manifest.water["road_crossings"] = crossings;
+}
+
+void roads_stage(Build& b) {
+  b.roads = build_road_network(b.spec, b.terrain, b.meshes.options.tile_quads, b.spec.water ? &b.water : nullptr,
+                               b.progress());
+  if (b.spec.water) record_road_crossings(b);
 }
 
 void landscape_stage(Build& b) {
