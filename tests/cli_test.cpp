@@ -309,3 +309,23 @@ TEST(Cli, ARealDemAsBaseHeightmapErodes) {
   }
   fs::remove_all(dir);
 }
+
+// A road point in a lake is refused with its path and the lake's level, and nothing is written.
+TEST(Cli, ARoadPointInALakeIsRefused) {
+  const auto dir = wstest::scratch("road-in-lake");
+  wstest::write_file(dir / "w.json", R"({"size": 253, "spacing": 1,
+    "biotopes": [{"name": "ground", "base_height": 10, "noise": {"octaves": 2, "amplitude": 1, "frequency": 0.01}},
+                 {"name": "pond", "base_height": 0, "noise": {"octaves": 2, "amplitude": 0.5, "frequency": 0.01}}],
+    "layout": {"type": "manual_voronoi", "sites": [{"x": 20, "y": 20, "biotope": "ground"},
+      {"x": 232, "y": 20, "biotope": "ground"}, {"x": 20, "y": 232, "biotope": "ground"},
+      {"x": 232, "y": 232, "biotope": "ground"}, {"x": 126, "y": 126, "biotope": "pond"}]},
+    "blend": {"width": 30},
+    "water": {},
+    "roads": [{"name": "jetty", "planner": "manual", "points": [[10, 126], [126, 126]]}]})");
+  const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("/roads/0/points/1: (126, 126) lies in Lake_0 (water level "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("move it to dry ground"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out/manifest.json"));
+  fs::remove_all(dir);
+}

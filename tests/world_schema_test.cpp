@@ -65,6 +65,14 @@ TEST(WorldSchema, SpecsTheParserRefusesTheSchemaRefusesToo) {
       {"/erosion/steps", [](json& j) { j["erosion"]["steps"] = -1; }},
       {"/erosion/stream_power", [](json& j) { j["erosion"]["stream_power"] = "fast"; }},
       {"/erosion/rain", [](json& j) { j["erosion"]["rain"] = 1; }},
+      {"/water/runoff", [](json& j) { j["water"]["runoff"] = 0; }},
+      {"/water/width_exponent", [](json& j) { j["water"]["width_exponent"] = 2; }},
+      {"/water/sea_level", [](json& j) { j["water"]["sea_level"] = "high"; }},
+      {"/water/rivers", [](json& j) { j["water"]["rivers"] = true; }},
+      {"/scatter/species/0/water_distance",
+       [](json& j) {
+         j["scatter"]["species"][0]["water_distance"] = {-1, 5};
+       }},
       {"/biotopes/2/material/talus_angle", [](json& j) { j["biotopes"][2]["material"]["talus_angle"] = 95; }},
       {"/layout/count",
        [](json& j) {
