@@ -265,12 +265,17 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
   // Centerlines: centripetal Catmull-Rom through every few cells of the path;
   // the water surface follows the filled ground, never rising, never above the banks.
   out.rivers.resize(paths.size());
-  std::vector<std::size_t> order(paths.size());
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  // Downstream rivers first, so a tributary can end at its river's surface.
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return d.area[paths[a].cells.back()] > d.area[paths[b].cells.back()];
-  });
+  // Each river after the one it flows into, so a tributary can end at its river's surface.
+  std::vector<std::size_t> order;
+  std::vector<char> placed(paths.size(), 0);
+  for (std::size_t k = 0; k < paths.size(); ++k) {
+    std::vector<std::size_t> chain;  // k, the river it joins, that one's, ... (the drainage has no cycles)
+    for (std::size_t r = k; !placed[r]; r = owner[paths[r].mouth]) {
+      chain.push_back(r), placed[r] = 1;
+      if (paths[r].end != River::End::river) break;
+    }
+    order.insert(order.end(), chain.rbegin(), chain.rend());
+  }
   const double bank = 1.0;  // the ground rises at most this steeply from the water's edge (rise over run)
   for (std::size_t k : order) {
     const Path& path = paths[k];
