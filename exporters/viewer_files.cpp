@@ -24,7 +24,7 @@ std::string viewer_wrapper(const std::string& key, std::string_view bytes) {
   return "worldsmith_file(\"" + quoted + "\",\"" + b64 + "\");\n";
 }
 
-void write_viewer(OutputDir& out, const std::vector<WrittenFile>& files) {
+void write_viewer(OutputDir& out, const std::vector<WrittenFile>& files, bool masks) {
   for (const auto& [key, bytes] : viewer_assets()) {
     const std::string k(key);
     if (k.rfind("lib/", 0) != 0)
@@ -35,7 +35,7 @@ void write_viewer(OutputDir& out, const std::vector<WrittenFile>& files) {
       out.write("viewer/data/" + k + ".js", viewer_wrapper(k, bytes));
   }
   for (const auto& f : files)
-    if (viewer_reads(f.path))
+    if (viewer_reads(f.path) && (masks || f.path.rfind("landscape/masks/", 0) != 0))
       out.write("viewer/data/" + f.path + ".js", viewer_wrapper(f.path, read_file_bytes(out.root() + "/" + f.path)));
 }
 

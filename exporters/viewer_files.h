@@ -24,8 +24,9 @@ bool viewer_reads(const std::string& path);
 std::string viewer_wrapper(const std::string& key, std::string_view bytes);
 
 // Writes viewer/: the page and its scripts, the library wrappers and a wrapper
-// of every file of `files` the viewer reads (their bytes from out's root).
-void write_viewer(OutputDir& out, const std::vector<WrittenFile>& files);
+// of every file of `files` the viewer reads (their bytes from out's root),
+// those of landscape/masks/ only with `masks`.
+void write_viewer(OutputDir& out, const std::vector<WrittenFile>& files, bool masks = true);
 
 // viewer/pack.js: `worldsmith_pack(` manifest `,\n` QA report (or null) `);\n`.
 std::string viewer_pack_js(std::string_view manifest_json, std::string_view qa_report_json);

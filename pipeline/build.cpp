@@ -403,7 +403,9 @@ void qa_stage(Build& b) {
 }
 
 // The offline viewer and the files it reads (viewer/pack.js follows the manifest).
-void viewer_stage(Build& b) { exporters::write_viewer(b.out, b.out.files()); }
+void viewer_stage(Build& b) {
+  exporters::write_viewer(b.out, b.out.files(), b.spec.exports.viewer == ViewerExport::full);
+}
 
 // The manifest's world part: what was asked for and how heights are stored.
 void describe_world(Build& b) {
@@ -422,6 +424,7 @@ bool always(const WorldSpec&) { return true; }
 bool with_erosion(const WorldSpec& s) { return s.erosion.has_value(); }
 bool with_roads(const WorldSpec& s) { return !s.roads.empty(); }
 bool with_water(const WorldSpec& s) { return s.water.has_value(); }
+bool with_viewer(const WorldSpec& s) { return s.exports.viewer != ViewerExport::none; }
 bool with_species(const WorldSpec& s) { return !s.scatter.species.empty(); }
 
 }  // namespace
@@ -439,7 +442,7 @@ const std::vector<BuildStage>& build_stages() {
       {"scatter", with_species, scatter_stage},
       {"export previews", always, previews_stage},
       {"qa", always, qa_stage},
-      {"viewer", always, viewer_stage},
+      {"viewer", with_viewer, viewer_stage},
   };
   return stages;
 }
@@ -469,8 +472,9 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   describe_world(b);
   const std::string manifest = exporters::manifest_json(b.manifest, out.files());
   out.write("manifest.json", manifest);
-  out.write("viewer/pack.js",
-            exporters::viewer_pack_js(manifest, exporters::read_file_bytes(out.root() + "/qa/report.json")));
+  if (spec.exports.viewer != ViewerExport::none)
+    out.write("viewer/pack.js",
+              exporters::viewer_pack_js(manifest, exporters::read_file_bytes(out.root() + "/qa/report.json")));
   for (const auto& stale : out.remove_stale()) log.info("removed " + stale + ", left by an earlier build");
   for (const auto& r : b.qa)
     if (!r.passed()) throw std::runtime_error("QA of " + r.path + " failed; see qa/report.html");

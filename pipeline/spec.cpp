@@ -1605,6 +1605,14 @@ const Section<ExportSpec>& export_section() {
                       read_object(o, "meshes", meshes_section(), x.meshes, w);
                       check_meshes(o, w);
                     }),
+          choice<E>("viewer", &E::viewer,
+                    std::vector<std::pair<std::string, ViewerExport>>{{"full", ViewerExport::full},
+                                                                      {"without_masks", ViewerExport::without_masks},
+                                                                      {"none", ViewerExport::none}},
+                    ViewerExport::full,
+                    "The offline viewer `viewer/index.html`: `full` opens everything from file://; "
+                    "`without_masks` leaves out the texturing masks' copies (most of its size; their overlays then "
+                    "need `worldsmith view`); `none` writes no viewer."),
       }};
   return section;
 }

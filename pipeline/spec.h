@@ -27,10 +27,14 @@ struct MeshesSpec {
   bool draco = true;
 };
 
+// What of the offline viewer a pack carries (docs/viewer.md).
+enum class ViewerExport { full, without_masks, none };
+
 struct ExportSpec {
   std::optional<std::array<int, 2>> landscape_tiles;  // World Partition tiles [nx, ny]
   int preview_max_size = 2048;
   MeshesSpec meshes;
+  ViewerExport viewer = ViewerExport::full;
 };
 
 enum class RoadPlanner { manual, astar, thesis };

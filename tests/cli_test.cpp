@@ -329,3 +329,26 @@ TEST(Cli, ARoadPointInALakeIsRefused) {
   EXPECT_FALSE(fs::exists(dir / "out/manifest.json"));
   fs::remove_all(dir);
 }
+
+// export.viewer: without the masks' copies the viewer still opens; with none there is no viewer/.
+TEST(Cli, TheViewerCanLeaveOutItsMaskCopiesOrBeLeftOut) {
+  const auto dir = wstest::scratch("viewer-export");
+  for (const char* kind : {"without_masks", "none"}) {
+    json spec = json::parse(wstest::plains_beside_mountains(R"({"width": 100})", 253));
+    spec["erosion"] = {{"steps", 2}};
+    spec["export"] = {{"viewer", kind}};
+    wstest::write_file(dir / "w.json", spec.dump());
+    const fs::path out = dir / kind;
+    const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + out.string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    ASSERT_TRUE(fs::exists(out / "landscape/masks/flow.png"));
+    if (std::string(kind) == "none") {
+      EXPECT_FALSE(fs::exists(out / "viewer"));
+      continue;
+    }
+    EXPECT_TRUE(fs::exists(out / "viewer/pack.js"));
+    EXPECT_TRUE(fs::exists(out / "viewer/data/meshes/terrain_lod0.glb.js"));
+    EXPECT_FALSE(fs::exists(out / "viewer/data/landscape/masks"));
+  }
+  fs::remove_all(dir);
+}
