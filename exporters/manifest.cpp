@@ -47,6 +47,7 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
     j["meshes"]["terrain"].push_back(x);
   }
   j["meshes"]["roads"] = m.roads_mesh ? json(*m.roads_mesh) : json(nullptr);
+  j["meshes"]["water"] = m.water_mesh ? json(*m.water_mesh) : json(nullptr);
   j["roads"] = json::array();
   for (const auto& r : m.roads)
     j["roads"].push_back({{"name", r.name},

@@ -170,6 +170,7 @@ void water_stage(Build& b) {
   const bool draco = b.spec.exports.meshes.draco && !b.options.no_draco;
   const auto glb = exporters::water_glb(w, draco, kGenerator);
   b.out.write("meshes/water.glb", bytes_of(glb.bytes));
+  b.manifest.water_mesh = "meshes/water.glb";
   b.out.write("water/water.json", exporters::water_json(w));
   double lake_area = 0, river_length = 0;
   nlohmann::json lakes = nlohmann::json::array();
@@ -369,7 +370,7 @@ void qa_stage(Build& b) {
   for (const auto& m : info.meshes) paths.push_back(m.path);
   if (info.roads_mesh) paths.push_back(*info.roads_mesh);
   if (info.instances_mesh) paths.push_back(*info.instances_mesh);
-  if (b.spec.water) paths.push_back("meshes/water.glb");
+  if (info.water_mesh) paths.push_back(*info.water_mesh);
   auto& qa = b.qa;
   qa.resize(paths.size());
   std::vector<std::string> bytes(paths.size());  // each file read once, for its checks and the road seams
@@ -384,7 +385,7 @@ void qa_stage(Build& b) {
       rules.mesh.require_texcoords = false;                                // the assets carry no textures
       rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();  // grass blades are open cards
     }
-    if (paths[k] == "meshes/water.glb")  // open surfaces: lakes with islands, river ribbons
+    if (info.water_mesh && paths[k] == *info.water_mesh)  // open surfaces: lakes with islands, river ribbons
       rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();
     qa[k] = qa::check_file(bytes[k], paths[k], b.out.root(), rules, tile ? &b.terrain.heights : nullptr);
   });
