@@ -27,9 +27,7 @@ std::string viewer_wrapper(const std::string& key, std::string_view bytes) {
 void write_viewer(OutputDir& out, const std::vector<WrittenFile>& files, bool masks) {
   for (const auto& [key, bytes] : viewer_assets()) {
     const std::string k(key);
-    if (k.rfind("lib/", 0) != 0)
-      out.write("viewer/" + k, std::string(bytes));
-    else if (k == "lib/LICENSE-three.txt")
+    if (k.rfind("lib/", 0) != 0 || k == "lib/LICENSE-three.txt")  // the page, its scripts, the licence
       out.write("viewer/" + k, std::string(bytes));
     else
       out.write("viewer/data/" + k + ".js", viewer_wrapper(k, bytes));

@@ -11,32 +11,6 @@ namespace worldsmith::exporters {
 
 namespace {
 
-// Douglas-Peucker on an open polyline: the indices kept, ends included.
-std::vector<std::size_t> thin(const std::vector<water::Vec2>& p, double tolerance) {
-  std::vector<std::size_t> keep{0};
-  if (p.size() < 2) return keep;
-  std::vector<char> kept(p.size(), 0);
-  kept.front() = kept.back() = 1;
-  std::vector<std::pair<std::size_t, std::size_t>> todo{{0, p.size() - 1}};
-  while (!todo.empty()) {
-    const auto [a, b] = todo.back();
-    todo.pop_back();
-    const double dx = p[b][0] - p[a][0], dy = p[b][1] - p[a][1], len = std::hypot(dx, dy);
-    double worst = -1;
-    std::size_t at = a;
-    for (std::size_t k = a + 1; k < b; ++k) {
-      const double ex = p[k][0] - p[a][0], ey = p[k][1] - p[a][1];
-      const double dist = len > 0 ? std::abs(ex * dy - ey * dx) / len : std::hypot(ex, ey);
-      if (dist > worst) worst = dist, at = k;
-    }
-    if (worst > tolerance) kept[at] = 1, todo.push_back({a, at}), todo.push_back({at, b});
-  }
-  keep.clear();
-  for (std::size_t k = 0; k < p.size(); ++k)
-    if (kept[k]) keep.push_back(k);
-  return keep;
-}
-
 std::array<double, 3> ue_cm(double x, double y, double z) { return {100 * x, -100 * y, 100 * z}; }
 
 double round_to(double v, double step) { return std::round(v / step) * step; }
@@ -44,16 +18,6 @@ double round_to(double v, double step) { return std::round(v / step) * step; }
 nlohmann::ordered_json cm_point(double x, double y, double z) {
   const auto p = ue_cm(x, y, z);
   return {round_to(p[0], 0.01), round_to(p[1], 0.01), round_to(p[2], 0.01)};
-}
-
-double ring_area(const std::vector<water::Vec2>& r) {
-  double a = 0;
-  for (std::size_t k = 0; k < r.size(); ++k) {
-    const auto& p = r[k];
-    const auto& q = r[(k + 1) % r.size()];
-    a += p[0] * q[1] - q[0] * p[1];
-  }
-  return a / 2;
 }
 
 }  // namespace
@@ -105,8 +69,8 @@ std::string water_json(const water::Water& water, double tolerance) {
     std::vector<water::Vec2> xy;
     for (const auto& p : river.points) xy.push_back({p.position[0], p.position[1]});
     nlohmann::ordered_json pts = nlohmann::ordered_json::array();
-    for (std::size_t k : thin(xy, tolerance)) {
-      const auto& p = river.points[k];
+    for (std::size_t k : roads::simplify_polyline(xy, tolerance)) {
+      const auto& p = river.points[std::size_t(k)];
       pts.push_back({{"location", cm_point(p.position[0], p.position[1], p.position[2])},
                      {"width", round_to(100 * p.width, 0.1)},
                      {"depth", round_to(100 * p.depth, 0.1)},
@@ -130,14 +94,15 @@ std::string water_json(const water::Water& water, double tolerance) {
     // ring (islands stand above the level and show through).
     const std::vector<water::Vec2>* outer = nullptr;
     for (const auto& ring : lake.outline)
-      if (ring_area(ring) > 0 && (!outer || ring_area(ring) > ring_area(*outer))) outer = &ring;
+      if (water::signed_area(ring) > 0 && (!outer || water::signed_area(ring) > water::signed_area(*outer)))
+        outer = &ring;
     nlohmann::ordered_json outline = nlohmann::ordered_json::array();
     if (outer) {
       std::vector<water::Vec2> open = *outer;
       open.push_back(open.front());
-      const auto keep = thin(open, tolerance);
+      const auto keep = roads::simplify_polyline(open, tolerance);
       for (std::size_t k = 0; k + 1 < keep.size(); ++k)
-        outline.push_back(cm_point(open[keep[k]][0], open[keep[k]][1], lake.level));
+        outline.push_back(cm_point(open[std::size_t(keep[k])][0], open[std::size_t(keep[k])][1], lake.level));
     }
     nlohmann::ordered_json e = {{"name", (lake.sea ? "Sea_" : "Lake_") + std::to_string(l)},
                                 {"level_cm", round_to(100 * lake.level, 0.01)},

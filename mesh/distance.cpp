@@ -1,5 +1,6 @@
 #include "mesh/distance.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -66,6 +67,21 @@ std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, i
     for (int j = 0; j < h; ++j)
       out[std::size_t(j) * std::size_t(w) + std::size_t(i)] = float(std::sqrt(d[std::size_t(j)]) * spacing);
   }
+  return out;
+}
+
+std::vector<std::uint8_t> grow_mask(std::span<const std::uint8_t> mask, int w, int h, int radius) {
+  std::vector<std::uint8_t> rows(mask.size(), 0), out(mask.size(), 0);
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i)
+      if (mask[std::size_t(j) * std::size_t(w) + std::size_t(i)])
+        for (int x = std::max(0, i - radius); x <= std::min(w - 1, i + radius); ++x)
+          rows[std::size_t(j) * std::size_t(w) + std::size_t(x)] = 1;
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i)
+      if (rows[std::size_t(j) * std::size_t(w) + std::size_t(i)])
+        for (int y = std::max(0, j - radius); y <= std::min(h - 1, j + radius); ++y)
+          out[std::size_t(y) * std::size_t(w) + std::size_t(i)] = 1;
   return out;
 }
 

@@ -11,4 +11,8 @@ namespace worldsmith::mesh {
 // +infinity everywhere if none is set. Row-major, w x h samples `spacing` apart.
 std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, int h, double spacing);
 
+// The mask grown by `radius` samples in a square (1 wherever a set sample lies
+// within radius along both axes); a pass along the rows, then the columns.
+std::vector<std::uint8_t> grow_mask(std::span<const std::uint8_t> mask, int w, int h, int radius);
+
 }  // namespace worldsmith::mesh

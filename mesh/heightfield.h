@@ -1,5 +1,7 @@
 // Heightfield: the regular grid of terrain heights every stage reads, and tiles over it.
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <span>
 #include <utility>
@@ -41,6 +43,12 @@ class Heightfield {
 
   double x_of(int i) const { return origin_x_ + double(i) * spacing_; }
   double y_of(int j) const { return origin_y_ + double(j) * spacing_; }
+  // The index (row-major) of the sample nearest world (x, y), clamped to the field.
+  std::size_t nearest(double x, double y) const {
+    const long i = std::clamp(std::lround((x - origin_x_) / spacing_), 0L, long(width_) - 1);
+    const long j = std::clamp(std::lround((y - origin_y_) / spacing_), 0L, long(height_) - 1);
+    return index(int(i), int(j));
+  }
 
   // Smallest and largest height; (0, 0) when empty.
   std::pair<float, float> range() const;

@@ -222,9 +222,7 @@ void record_road_crossings(Build& b) {
       const water::Water::Wet* here = nullptr;
       if (k < r.centerline.size()) {
         const auto& q = r.centerline[k];
-        const int i = std::clamp(int(std::lround((q[0] - f.origin_x()) / f.spacing())), 0, f.width() - 1);
-        const int j = std::clamp(int(std::lround((q[1] - f.origin_y()) / f.spacing())), 0, f.height() - 1);
-        here = b.water.at(std::size_t(j) * std::size_t(f.width()) + std::size_t(i));
+        here = b.water.at(f.nearest(q[0], q[1]));
         if (here) clearance = wet ? std::min(clearance, q[2] - here->surface) : q[2] - here->surface;
       }
       if (here && !wet) start = k;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "mesh/distance.h"
 #include "mesh/error.h"
 #include "terrain/noise.h"
 #include "roads/plan.h"
@@ -29,23 +30,10 @@ const char* planner_name(RoadPlanner p) {
 std::vector<float> avoid_penalty(const RoadSpec& r, const terrain::Terrain& t, const water::Water* water) {
   const bool wet = water && !water->mask.empty();
   if (r.avoid.empty() && !wet) return {};
-  const int w = t.heights.width(), h = t.heights.height();
-  std::vector<std::uint8_t> near;  // water within the road's half-width (a square of that radius)
-  if (wet) {
-    const int reach = int(std::ceil(r.params.outer() / t.heights.spacing()));
-    std::vector<std::uint8_t> rows(water->mask.size(), 0);
-    near.assign(water->mask.size(), 0);
-    for (int j = 0; j < h; ++j)
-      for (int i = 0; i < w; ++i)
-        if (water->mask[std::size_t(j) * std::size_t(w) + std::size_t(i)])
-          for (int x = std::max(0, i - reach); x <= std::min(w - 1, i + reach); ++x)
-            rows[std::size_t(j) * std::size_t(w) + std::size_t(x)] = 1;
-    for (int j = 0; j < h; ++j)
-      for (int i = 0; i < w; ++i)
-        if (rows[std::size_t(j) * std::size_t(w) + std::size_t(i)])
-          for (int y = std::max(0, j - reach); y <= std::min(h - 1, j + reach); ++y)
-            near[std::size_t(y) * std::size_t(w) + std::size_t(i)] = 1;
-  }
+  // Water within the road's half-width (a square of that radius).
+  const std::vector<std::uint8_t> near = wet ? mesh::grow_mask(water->mask, t.heights.width(), t.heights.height(),
+                                                               int(std::ceil(r.params.outer() / t.heights.spacing())))
+                                             : std::vector<std::uint8_t>{};
   std::vector<float> p(t.heights.size(), 1.0f);
   for (std::size_t s = 0; s < p.size(); ++s) {
     double m = 1.0;
@@ -61,9 +49,7 @@ void check_dry(const RoadSpec& r, std::size_t index, const std::string& source, 
                const water::Water& water) {
   for (std::size_t k = 0; k < r.points.size(); ++k) {
     const auto& q = r.points[k];
-    const int i = std::clamp(int(std::lround((q[0] - f.origin_x()) / f.spacing())), 0, f.width() - 1);
-    const int j = std::clamp(int(std::lround((q[1] - f.origin_y()) / f.spacing())), 0, f.height() - 1);
-    const double z = f.at(i, j);
+    const double z = f.data()[f.nearest(q[0], q[1])];
     for (std::size_t l = 0; l < water.lakes.size(); ++l) {
       const auto& lake = water.lakes[l];
       bool inside = false;

@@ -198,17 +198,9 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
   ScatterOutput out;
   // Dry ground: no sample of water within one sample (the density is bilinear between samples).
   const int w = terrain.heights.width(), ht = terrain.heights.height();
-  std::vector<std::uint8_t> wet;
+  const std::vector<std::uint8_t> wet =
+      water_mask.empty() ? std::vector<std::uint8_t>{} : mesh::grow_mask(water_mask, w, ht, 1);
   std::vector<float> water_distance;  // made when a species asks
-  if (!water_mask.empty()) {
-    wet.assign(water_mask.size(), 0);
-    for (int j = 0; j < ht; ++j)
-      for (int i = 0; i < w; ++i)
-        if (water_mask[std::size_t(j) * std::size_t(w) + std::size_t(i)])
-          for (int y = std::max(0, j - 1); y <= std::min(ht - 1, j + 1); ++y)
-            for (int x = std::max(0, i - 1); x <= std::min(w - 1, i + 1); ++x)
-              wet[std::size_t(y) * std::size_t(w) + std::size_t(x)] = 1;
-  }
   out.assets = std::move(assets);
   scatter::ScatterInput in;
   in.assets = out.assets;

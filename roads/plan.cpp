@@ -406,30 +406,6 @@ double to_segment(Vec2 p, Vec2 a, Vec2 b) {
   return std::hypot(p[0] - a[0] - t * lx, p[1] - a[1] - t * ly);
 }
 
-// Douglas-Peucker keep flags, tolerance tol.
-std::vector<int> simplify(const std::vector<Vec2>& p, double tol) {
-  std::vector<std::uint8_t> keep(p.size(), 0);
-  keep.front() = keep.back() = 1;
-  std::vector<std::pair<std::size_t, std::size_t>> stack{{0, p.size() - 1}};
-  while (!stack.empty()) {
-    const auto [a, b] = stack.back();
-    stack.pop_back();
-    const double lx = p[b][0] - p[a][0], ly = p[b][1] - p[a][1], l = std::hypot(lx, ly);
-    double worst = -1;
-    std::size_t w = a;
-    for (std::size_t k = a + 1; k < b; ++k) {
-      const double x = p[k][0] - p[a][0], y = p[k][1] - p[a][1];
-      const double d = l > 0 ? std::fabs(x * ly - y * lx) / l : std::hypot(x, y);
-      if (d > worst) worst = d, w = k;
-    }
-    if (worst > tol) keep[w] = 1, stack.push_back({a, w}), stack.push_back({w, b});
-  }
-  std::vector<int> idx;
-  for (std::size_t k = 0; k < p.size(); ++k)
-    if (keep[k]) idx.push_back(int(k));
-  return idx;
-}
-
 // Control points for the grid path `path` (start and end exact): simplified, then refined
 // where the spline asks clearly more of the ground than the path did (see plan.h).
 std::vector<Vec2> fit_controls(const mesh::Heightfield& f, const std::vector<Vec2>& path, double cell,
@@ -442,7 +418,7 @@ std::vector<Vec2> fit_controls(const mesh::Heightfield& f, const std::vector<Vec
   std::vector<double> pg, pc, sg, sc;
   grade_and_cut(pt, step, cell, costs.max_grade, costs.smoothing_m, pg, pc);
 
-  std::vector<int> kept = simplify(path, cell);
+  std::vector<int> kept = simplify_polyline(path, cell);
   std::vector<Vec2> ctrl, pts;
   std::vector<int> owner;
   for (int iter = 0; iter < 64; ++iter) {

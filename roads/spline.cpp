@@ -151,4 +151,27 @@ std::vector<SplineSample> CatmullRom::sample(double spacing) const {
   return out;
 }
 
+std::vector<int> simplify_polyline(const std::vector<Vec2>& p, double tol) {
+  std::vector<std::uint8_t> keep(p.size(), 0);
+  keep.front() = keep.back() = 1;
+  std::vector<std::pair<std::size_t, std::size_t>> stack{{0, p.size() - 1}};
+  while (!stack.empty()) {
+    const auto [a, b] = stack.back();
+    stack.pop_back();
+    const double lx = p[b][0] - p[a][0], ly = p[b][1] - p[a][1], l = std::hypot(lx, ly);
+    double worst = -1;
+    std::size_t w = a;
+    for (std::size_t k = a + 1; k < b; ++k) {
+      const double x = p[k][0] - p[a][0], y = p[k][1] - p[a][1];
+      const double d = l > 0 ? std::fabs(x * ly - y * lx) / l : std::hypot(x, y);
+      if (d > worst) worst = d, w = k;
+    }
+    if (worst > tol) keep[w] = 1, stack.push_back({a, w}), stack.push_back({w, b});
+  }
+  std::vector<int> idx;
+  for (std::size_t k = 0; k < p.size(); ++k)
+    if (keep[k]) idx.push_back(int(k));
+  return idx;
+}
+
 }  // namespace worldsmith::roads

@@ -28,6 +28,10 @@ struct SplineSample {
   double curvature = 0.0;  // signed, 1/m, positive turning left
 };
 
+// Douglas-Peucker: the indices of the points an open polyline keeps within
+// `tolerance` metres, both ends included (at least two points).
+std::vector<int> simplify_polyline(const std::vector<Vec2>& points, double tolerance);
+
 class CatmullRom {
  public:
   // At least two points (three with Ends::guides); consecutive points must differ.

@@ -127,6 +127,10 @@ std::vector<std::vector<Vec2>> contour(const std::function<double(int, int)>& f,
   return rings;
 }
 
+double hydraulic(double coefficient, double exponent, double q) { return coefficient * std::pow(q, exponent); }
+
+}  // namespace
+
 double signed_area(const std::vector<Vec2>& ring) {
   double a = 0.0;
   for (std::size_t k = 0; k < ring.size(); ++k) {
@@ -136,10 +140,6 @@ double signed_area(const std::vector<Vec2>& ring) {
   }
   return a / 2;
 }
-
-double hydraulic(double coefficient, double exponent, double q) { return coefficient * std::pow(q, exponent); }
-
-}  // namespace
 
 const Water::Wet* Water::at(std::size_t sample) const {
   const auto it =

@@ -64,6 +64,9 @@ struct River {
 
 const char* end_name(River::End end);
 
+// The area a closed ring encloses (m²), positive when counter-clockwise.
+double signed_area(const std::vector<Vec2>& ring);
+
 struct Water {
   std::vector<Lake> lakes;  // the sea, if any, among them
   std::vector<River> rivers;
