@@ -147,7 +147,12 @@ std::vector<SplineSample> CatmullRom::sample(double spacing) const {
   const double total = length();
   const auto n = std::size_t(std::floor(total / spacing));
   for (std::size_t k = 0; k <= n; ++k) out.push_back(at_distance(double(k) * spacing));
-  if (total - double(n) * spacing > 1e-9) out.push_back(at_distance(total));
+  // The end: a sample of its own, or the last one moved onto it when that is a
+  // hair short of it (two samples a rounding error apart make a zero-length step).
+  if (total - double(n) * spacing > 1e-6 * spacing)
+    out.push_back(at_distance(total));
+  else if (n > 0)
+    out.back() = at_distance(total);
   return out;
 }
 

@@ -288,14 +288,20 @@ TEST(Cli, ValidateVersionHelpAndJsonLog) {
 
 // A real DEM as the base heightmap, eroded: the world builds, the rivers cut and fill it,
 // and it stays free of cliffs (the DEM has none; erosion must not make them).
+// The USGS DEM of tests/data/dem as a base heightmap, eroded; `extra` adds top-level keys.
+std::string dem_world(const std::string& extra = "") {
+  const std::string dem = WORLDSMITH_SOURCE_DIR "/tests/data/dem/jacksboro_fault_dem.png";
+  return R"({"size": 253, "spacing": 10,
+    "base_heightmap": {"path": ")" +
+         dem + R"(", "range_m": [236, 65771]},
+    "biotopes": [{"name": "ground", "noise": {"octaves": 3, "amplitude": 2, "frequency": 0.01}}],
+    "erosion": {"steps": 20})" +
+         extra + "}";
+}
+
 TEST(Cli, ARealDemAsBaseHeightmapErodes) {
   const auto dir = wstest::scratch("dem-erosion");
-  const std::string dem = WORLDSMITH_SOURCE_DIR "/tests/data/dem/jacksboro_fault_dem.png";
-  wstest::write_file(dir / "w.json", R"({"size": 253, "spacing": 10,
-    "base_heightmap": {"path": ")" + dem +
-                                         R"(", "range_m": [236, 65771]},
-    "biotopes": [{"name": "ground", "noise": {"octaves": 3, "amplitude": 2, "frequency": 0.01}}],
-    "erosion": {"steps": 20}})");
+  wstest::write_file(dir / "w.json", dem_world());
   const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const json m = json::parse(wstest::read_file(dir / "out/manifest.json"));
@@ -350,5 +356,21 @@ TEST(Cli, TheViewerCanLeaveOutItsMaskCopiesOrBeLeftOut) {
     EXPECT_TRUE(fs::exists(out / "viewer/data/meshes/terrain_lod0.glb.js"));
     EXPECT_FALSE(fs::exists(out / "viewer/data/landscape/masks"));
   }
+  fs::remove_all(dir);
+}
+
+// Water on the real DEM: lakes and rivers whose meshes pass the build's QA and the Khronos validator,
+// no closed depression left outside water.
+TEST(Cli, ARealDemHoldsLakesAndRiversThatPassQa) {
+  const auto dir = wstest::scratch("dem-water");
+  wstest::write_file(dir / "w.json", dem_world(R"(, "water": {})"));
+  const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;  // the build's QA of water.glb is part of it
+  const json w = json::parse(wstest::read_file(dir / "out/manifest.json"))["water"];
+  EXPECT_GE(w["lakes"].size(), 1u) << w;
+  EXPECT_GE(w["rivers"].get<int>(), 10) << w;
+  EXPECT_EQ(w["pit_area_outside_water"].get<double>(), 0.0) << w;
+  const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/water.glb").string());
+  EXPECT_EQ(v.status, 0) << v.output;
   fs::remove_all(dir);
 }

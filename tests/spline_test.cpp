@@ -136,3 +136,14 @@ TEST(RoadProfile, NeverSteeperThanTheGradeAndCloseToGentleGround) {
   EXPECT_EQ(road_profile(flat, 1.0, 0.0, 5.0), flat);
   EXPECT_THROW(road_profile(flat, 0.0, 0.1, 5.0), std::invalid_argument);
 }
+
+// A curve a rounding error longer than a whole number of steps ends on its last
+// sample, not on one more a hair beyond it (a river ribbon on a real DEM got a
+// zero-area quad from that).
+TEST(Spline, NoTwoSamplesARoundingErrorApart) {
+  const CatmullRom c({{0, 0}, {20 + 5e-9, 0}});
+  const auto s = c.sample(10.0);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_DOUBLE_EQ(s.back().distance, c.length());
+  for (std::size_t k = 1; k < s.size(); ++k) EXPECT_GT(s[k].distance - s[k - 1].distance, 5.0);
+}
