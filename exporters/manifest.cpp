@@ -48,6 +48,8 @@ std::string manifest_json(const ManifestInfo& m, const std::vector<WrittenFile>&
   }
   j["meshes"]["roads"] = m.roads_mesh ? json(*m.roads_mesh) : json(nullptr);
   j["meshes"]["water"] = m.water_mesh ? json(*m.water_mesh) : json(nullptr);
+  j["meshes"]["bridges"] = m.bridges_mesh ? json(*m.bridges_mesh) : json(nullptr);
+  j["bridges"] = m.bridges;
   j["roads"] = json::array();
   for (const auto& r : m.roads)
     j["roads"].push_back({{"name", r.name},

@@ -53,9 +53,11 @@ struct ManifestInfo {
   std::vector<MeshLodEntry> meshes;
   std::vector<QaSummary> qa;
   std::vector<RoadEntry> roads;
-  std::optional<std::string> roads_mesh;      // meshes/roads.glb when there are roads
-  std::optional<std::string> water_mesh;      // meshes/water.glb when there is water
-  std::optional<std::string> instances_mesh;  // scatter/instances.glb when anything was scattered
+  std::optional<std::string> roads_mesh;             // meshes/roads.glb when there are roads
+  std::optional<std::string> water_mesh;             // meshes/water.glb when there is water
+  std::optional<std::string> bridges_mesh;           // meshes/bridges.glb when a road crosses water
+  nlohmann::json bridges = nlohmann::json::array();  // per bridge: name, road, length, clearance, ...
+  std::optional<std::string> instances_mesh;         // scatter/instances.glb when anything was scattered
   int mesh_tile_quads = 0;
   double mesh_skirt_depth_m = 0.0;
   nlohmann::json scatter;                          // the scatter stage's summary; null without species

@@ -10,38 +10,44 @@
 
 namespace worldsmith::exporters {
 
-RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco,
-                   const std::string& generator) {
+namespace {
+
+struct Deck {
+  std::string name;
+  nlohmann::json extras;
+  const roads::RoadMesh* mesh;
+};
+
+RoadsGlb decks_glb(const std::vector<Deck>& decks, const mesh::Heightfield& field, bool draco,
+                   const SharedMaterial& material, const std::string& generator) {
   const double g = mesh::kOutlineGrid;
   RoadsGlb out;
   std::vector<Node> nodes;
-  for (const auto& r : roads) {
+  for (const auto& deck : decks) {
+    const roads::RoadMesh& m = *deck.mesh;
     // The node sits at the deck's north-west corner and below its lowest point, on the outline grid:
     // local positions are >= 0, small enough for floats to hold the grid exactly, and Draco's origin is 0.
     double x_min = 1e300, y_max = -1e300, lowest = 1e300;
-    for (const auto& p : r.mesh.positions)
+    for (const auto& p : m.positions)
       x_min = std::min(x_min, p[0]), y_max = std::max(y_max, p[1]), lowest = std::min(lowest, p[2]);
     const double x0 = field.origin_x() + std::floor((x_min - field.origin_x()) / g) * g;
     const double y1 = field.origin_y() + std::ceil((y_max - field.origin_y()) / g) * g;
     const double z0 = std::floor(lowest / g) * g;
     Node n;
-    n.name = "Road_" + r.params.name;
+    n.name = deck.name;
     n.translation = to_gltf({x0, y1, z0});
-    n.extras = {{"road", r.params.name},
-                {"width_m", r.params.width},
-                {"length_m", r.length},
-                {"max_grade", r.params.max_grade}};
-    for (std::size_t k = 0; k < r.mesh.positions.size(); ++k) {
-      const auto& p = r.mesh.positions[k];
+    n.extras = deck.extras;
+    for (std::size_t k = 0; k < m.positions.size(); ++k) {
+      const auto& p = m.positions[k];
       const auto q = to_gltf({p[0] - x0, p[1] - y1, p[2] - z0});
-      const auto nn = to_gltf({r.mesh.normals[k][0], r.mesh.normals[k][1], r.mesh.normals[k][2]});
+      const auto nn = to_gltf({m.normals[k][0], m.normals[k][1], m.normals[k][2]});
       for (int c = 0; c < 3; ++c)
         n.mesh.positions.push_back(float(q[std::size_t(c)])), n.mesh.normals.push_back(float(nn[std::size_t(c)]));
-      n.mesh.texcoords.push_back(r.mesh.uvs[k][0]);
-      n.mesh.texcoords.push_back(r.mesh.uvs[k][1]);
+      n.mesh.texcoords.push_back(m.uvs[k][0]);
+      n.mesh.texcoords.push_back(m.uvs[k][1]);
     }
-    for (const auto& t : r.mesh.triangles) n.mesh.indices.insert(n.mesh.indices.end(), t.begin(), t.end());
-    out.triangles += r.mesh.triangles.size();
+    for (const auto& t : m.triangles) n.mesh.indices.insert(n.mesh.indices.end(), t.begin(), t.end());
+    out.triangles += m.triangles.size();
     DracoSettings s;
     s.position_step = g;
     s.texcoord_bits = 20;  // v runs in metres along the whole road
@@ -75,14 +81,47 @@ RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& 
   // Without Draco: plain accessors of what Draco decodes, so both files hold the same decks.
   if (!draco)
     for (auto& n : nodes) n.draco.reset();
-  // Asphalt: dark, rough, untextured; the UVs (u across, v metres along) take a tiling texture.
-  out.bytes = assemble_glb(nodes, encoded,
-                           SharedMaterial{"Asphalt", std::array<float, 3>{0.045f, 0.045f, 0.05f}, {}, 0.9}, generator);
+  out.bytes = assemble_glb(nodes, encoded, material, generator);
   out.position_step = g;
   return out;
 }
 
-std::string roads_json(std::span<const roads::Road> roads) {
+}  // namespace
+
+RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco,
+                   const std::string& generator) {
+  std::vector<Deck> decks;
+  for (const auto& r : roads)
+    decks.push_back({"Road_" + r.params.name,
+                     {{"road", r.params.name},
+                      {"width_m", r.params.width},
+                      {"length_m", r.length},
+                      {"max_grade", r.params.max_grade}},
+                     &r.mesh});
+  // Asphalt: dark, rough, untextured; the UVs (u across, v metres along) take a tiling texture.
+  return decks_glb(decks, field, draco, SharedMaterial{"Asphalt", std::array<float, 3>{0.045f, 0.045f, 0.05f}, {}, 0.9},
+                   generator);
+}
+
+RoadsGlb bridges_glb(std::span<const roads::Bridge> bridges, const mesh::Heightfield& field, bool draco,
+                     const std::string& generator) {
+  std::vector<Deck> decks;
+  for (const auto& b : bridges)
+    decks.push_back({bridge_name(b),
+                     {{"road", b.road},
+                      {"length_m", b.length},
+                      {"clearance_m", b.clearance},
+                      {"water_level_m", b.span.water_level},
+                      {"piers", b.piers}},
+                     &b.mesh});
+  // Concrete, light and rough; the deck's top has the roads' UVs.
+  return decks_glb(decks, field, draco, SharedMaterial{"Concrete", std::array<float, 3>{0.42f, 0.41f, 0.39f}, {}, 0.85},
+                   generator);
+}
+
+std::string bridge_name(const roads::Bridge& b) { return "Bridge_" + b.road + "_" + std::to_string(b.number); }
+
+std::string roads_json(std::span<const roads::Road> roads, std::span<const roads::Bridge> bridges) {
   // Millimetres are plenty for rebuilding splines, and keep the file small.
   auto mm = [](double v) { return std::round(v * 1000.0) / 1000.0; };
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
@@ -105,6 +144,7 @@ std::string roads_json(std::span<const roads::Road> roads) {
     j["deck_error_m"] = mm(r.deck_error);
     j["control_points"] = nlohmann::ordered_json::array();
     for (const auto& p : r.control_points) j["control_points"].push_back({mm(p[0]), mm(p[1])});
+    if (r.from > 0.0) j["spline_from_m"] = mm(r.from);  // a stretch after a bridge starts there on the spline
     j["centerline_spacing_m"] = r.spacing;
     j["centerline"] = nlohmann::ordered_json::array();
     for (const auto& p : r.centerline) j["centerline"].push_back({mm(p[0]), mm(p[1]), mm(p[2])});
@@ -115,9 +155,23 @@ std::string roads_json(std::span<const roads::Road> roads) {
     }
     list.push_back(std::move(j));
   }
+  nlohmann::ordered_json spans = nlohmann::ordered_json::array();
+  for (const auto& b : bridges) {
+    nlohmann::ordered_json j;
+    j["name"] = bridge_name(b);
+    j["road"] = b.road;
+    j["start"] = {mm(b.start[0]), mm(b.start[1]), mm(b.start[2])};
+    j["end"] = {mm(b.end[0]), mm(b.end[1]), mm(b.end[2])};
+    j["length_m"] = mm(b.length);
+    j["water_level_m"] = mm(b.span.water_level);
+    j["clearance_m"] = mm(b.clearance);
+    j["piers"] = b.piers;
+    spans.push_back(std::move(j));
+  }
   nlohmann::ordered_json doc;
   doc["axes"] = "world metres: X east, Y north, Z up (the manifest's ue5.landscape places them in UE)";
   doc["roads"] = std::move(list);
+  doc["bridges"] = std::move(spans);
   return doc.dump(1) + "\n";
 }
 

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "mesh/heightfield.h"
+#include "roads/bridge.h"
 #include "roads/road.h"
 
 namespace worldsmith::exporters {
@@ -27,8 +28,16 @@ struct RoadsGlb {
 RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& field, bool draco,
                    const std::string& generator);
 
+// meshes/bridges.glb: one node `Bridge_<road>_<n>` per bridge, placed as the
+// roads' nodes are; closed solids (deck with parapets, piers), concrete.
+RoadsGlb bridges_glb(std::span<const roads::Bridge> bridges, const mesh::Heightfield& field, bool draco,
+                     const std::string& generator);
+std::string bridge_name(const roads::Bridge& b);
+
 // roads/roads.json: per road its name, planner, limits, control points and
-// centerline ([x, y, z] world metres, about every metre), and what was measured.
-std::string roads_json(std::span<const roads::Road> roads);
+// centerline ([x, y, z] world metres, about every metre), and what was
+// measured; per bridge its road, start and end crown, length, water level and
+// clearance (the underside over the water).
+std::string roads_json(std::span<const roads::Road> roads, std::span<const roads::Bridge> bridges);
 
 }  // namespace worldsmith::exporters

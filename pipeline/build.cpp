@@ -18,6 +18,8 @@
 #include "exporters/road_files.h"
 #include "exporters/viewer_files.h"
 #include "exporters/water_files.h"
+#include "mesh/distance.h"
+#include "mesh/raster.h"
 #include "qa/qa.h"
 #include "pipeline/road_network.h"
 #include "pipeline/scatter_stage.h"
@@ -209,47 +211,31 @@ void water_stage(Build& b) {
                         {"min_width_m", p.min_width}}}};
 }
 
-// Where a road's crown runs over water: bridges are not built yet, so each
-// crossing is recorded with the deck's height over the water, and noted.
-void record_road_crossings(Build& b) {
-  const auto& f = b.terrain.heights;
-  nlohmann::json crossings = nlohmann::json::array();
-  for (const auto& r : b.roads.roads) {
-    std::size_t start = 0;
-    bool wet = false;
-    double clearance = 0;
-    for (std::size_t k = 0; k <= r.centerline.size(); ++k) {
-      const water::Water::Wet* here = nullptr;
-      if (k < r.centerline.size()) {
-        const auto& q = r.centerline[k];
-        here = b.water.at(f.nearest(q[0], q[1]));
-        if (here) clearance = wet ? std::min(clearance, q[2] - here->surface) : q[2] - here->surface;
-      }
-      if (here && !wet) start = k;
-      if (!here && wet) {
-        const auto& m = r.centerline[(start + k - 1) / 2];
-        crossings.push_back({{"road", r.params.name},
-                             {"at", {m[0], m[1]}},
-                             {"length_m", double(k - start) * r.spacing},
-                             {"clearance_m", clearance},
-                             {"bridge", false}});
-        char note[200];
-        std::snprintf(note, sizeof note,
-                      "road %s crosses water at (%.0f, %.0f) without a bridge (deck %.2f m over the water): bridges "
-                      "are not built yet",
-                      r.params.name.c_str(), m[0], m[1], clearance);
-        b.manifest.notes.push_back(note);
-      }
-      wet = here != nullptr;
-    }
-  }
-  b.manifest.water["road_crossings"] = crossings;
+// Bridges where the roads cross water; and the check that no road deck on
+// the ground lies over water (bridges begin before that).
+void record_bridges(Build& b) {
+  std::size_t wet = 0;
+  for (const auto& r : b.roads.roads)
+    roads::for_each_deck_sample(r, b.terrain.heights, 0.0, [&](int i, int j) {
+      if (b.water.at(std::size_t(j) * std::size_t(b.terrain.heights.width()) + std::size_t(i))) ++wet;
+    });
+  b.manifest.water["road_deck_samples_over_water"] = wet;
+  if (wet > 0) b.manifest.notes.push_back(std::to_string(wet) + " samples of road deck lie over water");
+  for (const auto& br : b.roads.bridges)
+    b.manifest.bridges.push_back({{"name", exporters::bridge_name(br)},
+                                  {"road", br.road},
+                                  {"at", {(br.start[0] + br.end[0]) / 2, (br.start[1] + br.end[1]) / 2}},
+                                  {"length_m", br.length},
+                                  {"water_level_m", br.span.water_level},
+                                  {"clearance_m", br.clearance},
+                                  {"piers", br.piers},
+                                  {"triangles", br.mesh.triangles.size()}});
 }
 
 void roads_stage(Build& b) {
   b.roads = build_road_network(b.spec, b.terrain, b.meshes.options.tile_quads, b.spec.water ? &b.water : nullptr,
                                b.progress());
-  if (b.spec.water) record_road_crossings(b);
+  if (b.spec.water) record_bridges(b);
 }
 
 void landscape_stage(Build& b) {
@@ -340,25 +326,52 @@ void meshes_stage(Build& b) {
   const auto glb = exporters::roads_glb(b.roads.roads, b.terrain.heights, o.draco, kGenerator);
   b.out.write("meshes/roads.glb", bytes_of(glb.bytes));
   b.meshes.roads_glb = glb.bytes;
-  b.out.write("roads/roads.json", exporters::roads_json(b.roads.roads));
+  b.out.write("roads/roads.json", exporters::roads_json(b.roads.roads, b.roads.bridges));
   b.manifest.roads_mesh = "meshes/roads.glb";
+  if (!b.roads.bridges.empty()) {
+    const auto bridges = exporters::bridges_glb(b.roads.bridges, b.terrain.heights, o.draco, kGenerator);
+    b.out.write("meshes/bridges.glb", bytes_of(bridges.bytes));
+    b.manifest.bridges_mesh = "meshes/bridges.glb";
+  }
   for (const auto& r : b.roads.roads)
     b.manifest.roads.push_back({r.params.name, r.params.planner, r.length, r.params.width, r.params.max_grade,
                                 r.profile_max_grade, r.max_cut, r.max_fill, r.mesh.triangles.size()});
 }
 
+// The samples under the bridges, and one sample around (the density is bilinear between samples).
+std::vector<std::uint8_t> bridges_footprint(const Build& b) {
+  const mesh::Heightfield& f = b.terrain.heights;
+  if (b.roads.bridges.empty()) return {};
+  std::vector<std::uint8_t> under(f.size(), 0);
+  const mesh::Rect all{0, 0, f.width(), f.height()};
+  for (const auto& br : b.roads.bridges)
+    for (const auto& t : br.mesh.triangles) {
+      std::array<std::array<double, 2>, 3> p;
+      for (std::size_t k = 0; k < 3; ++k)
+        p[k] = {(br.mesh.positions[t[k]][0] - f.origin_x()) / f.spacing(),
+                (br.mesh.positions[t[k]][1] - f.origin_y()) / f.spacing()};
+      mesh::for_each_row_span(p, all, [&](int y, int x0, int x1) {
+        for (int x = x0; x <= x1; ++x) under[std::size_t(y) * std::size_t(f.width()) + std::size_t(x)] = 1;
+      });
+    }
+  return mesh::grow_mask(under, f.width(), f.height(), 1);
+}
+
 void scatter_stage(Build& b) {
   const exporters::LandscapeSurface ground(b.terrain.heights, b.landscape.encoding, b.manifest.landscape);
   const auto sc = run_scatter(b.spec, std::move(b.assets), b.terrain, ground, b.meshes.lod0_glb, b.meshes.roads_glb,
-                              b.water.mask, b.progress());
+                              b.water.mask, bridges_footprint(b), b.progress());
   write_scatter_files(b.out, b.spec, sc, b.meshes.options.draco, b.manifest);
   b.scatter = {preview_dots(sc), rejected_dots(sc)};
 }
 
 void previews_stage(Build& b) {
+  std::vector<std::uint8_t> roads = b.roads.mask;  // with the bridges drawn as road
+  const auto bridges = bridges_footprint(b);
+  for (std::size_t i = 0; i < bridges.size(); ++i)
+    if (bridges[i]) roads[i] = 255;
   exporters::write_previews(b.out, b.terrain.heights, b.biotope_colors, b.terrain.layers,
-                            b.spec.exports.preview_max_size, b.roads.mask, b.scatter.placed, b.scatter.rejected,
-                            b.water.mask);
+                            b.spec.exports.preview_max_size, roads, b.scatter.placed, b.scatter.rejected, b.water.mask);
 }
 
 // The same checks `worldsmith qa` runs, on the files as written, with every finding an error.
@@ -369,6 +382,7 @@ void qa_stage(Build& b) {
   if (info.roads_mesh) paths.push_back(*info.roads_mesh);
   if (info.instances_mesh) paths.push_back(*info.instances_mesh);
   if (info.water_mesh) paths.push_back(*info.water_mesh);
+  if (info.bridges_mesh) paths.push_back(*info.bridges_mesh);
   auto& qa = b.qa;
   qa.resize(paths.size());
   std::vector<std::string> bytes(paths.size());  // each file read once, for its checks and the road seams
@@ -385,6 +399,10 @@ void qa_stage(Build& b) {
     }
     if (info.water_mesh && paths[k] == *info.water_mesh)  // open surfaces: lakes with islands, river ribbons
       rules.max_boundary_loops = std::numeric_limits<std::size_t>::max();
+    if (info.bridges_mesh && paths[k] == *info.bridges_mesh) {
+      rules.max_boundary_loops = 0;                           // closed solids
+      rules.severity["attribute_seams"] = qa::Severity::off;  // hard edges by design, not worth a marker each
+    }
     qa[k] = qa::check_file(bytes[k], paths[k], b.out.root(), rules, tile ? &b.terrain.heights : nullptr);
   });
   if (info.roads_mesh) {

@@ -7,6 +7,7 @@
 #include "mesh/distance.h"
 #include "mesh/error.h"
 #include "terrain/noise.h"
+#include "roads/bridge.h"
 #include "roads/plan.h"
 #include "tables/fields.h"
 
@@ -25,23 +26,40 @@ const char* planner_name(RoadPlanner p) {
   }
 }
 
-// Cost multipliers per sample for the biotopes a road avoids, by their blend
-// weights, and for water (lakes, rivers, the sea) at the road's water_penalty.
-std::vector<float> avoid_penalty(const RoadSpec& r, const terrain::Terrain& t, const water::Water* water) {
-  const bool wet = water && !water->mask.empty();
-  if (r.avoid.empty() && !wet) return {};
-  // Water within the road's half-width (a square of that radius).
-  const std::vector<std::uint8_t> near = wet ? mesh::grow_mask(water->mask, t.heights.width(), t.heights.height(),
-                                                               int(std::ceil(r.params.outer() / t.heights.spacing())))
-                                             : std::vector<std::uint8_t>{};
+// Cost multipliers per sample for the biotopes a road avoids, by their blend weights.
+std::vector<float> avoid_penalty(const RoadSpec& r, const terrain::Terrain& t) {
+  if (r.avoid.empty()) return {};
   std::vector<float> p(t.heights.size(), 1.0f);
   for (std::size_t s = 0; s < p.size(); ++s) {
     double m = 1.0;
     for (const auto& [b, mult] : r.avoid) m += (mult - 1.0) * t.layers[std::size_t(b)][s] / 255.0;
-    if (wet && near[s]) m *= r.water_penalty;
     p[s] = float(m);
   }
   return p;
+}
+
+// The samples where a road's deck would lie over water (water within its
+// outer half-width and a sample, as plan_bridges sees it): the planner bridges them.
+std::vector<std::uint8_t> deck_over_water(const RoadSpec& r, const mesh::Heightfield& f, const water::Water* water) {
+  if (!water || water->mask.empty()) return {};
+  return mesh::grow_mask(water->mask, f.width(), f.height(), int(std::ceil(r.params.outer() / f.spacing())) + 1);
+}
+
+// The highest water surface within a radius of a point (a disc of samples).
+roads::WaterProbe water_probe(const mesh::Heightfield& f, const water::Water& water) {
+  return [&f, &water](double x, double y, double radius) -> std::optional<double> {
+    const double h = f.spacing(), r = radius / h;
+    const double ci = (x - f.origin_x()) / h, cj = (y - f.origin_y()) / h;
+    std::optional<double> best;
+    for (int j = std::max(0, int(std::ceil(cj - r))); j <= std::min(f.height() - 1, int(std::floor(cj + r))); ++j)
+      for (int i = std::max(0, int(std::ceil(ci - r))); i <= std::min(f.width() - 1, int(std::floor(ci + r))); ++i) {
+        if ((i - ci) * (i - ci) + (j - cj) * (j - cj) > r * r) continue;
+        const std::size_t s = std::size_t(j) * std::size_t(f.width()) + std::size_t(i);
+        if (!water.mask[s]) continue;
+        if (const auto* w = water.at(s); w && (!best || w->surface > *best)) best = w->surface;
+      }
+    return best;
+  };
 }
 
 // Refuses a road point that lies in a lake or the sea, naming both.
@@ -178,8 +196,10 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
         if (rs.water_level) c.water_level = *rs.water_level;
         c.smoothing_m = rs.params.smoothing;
         c.edge_margin = rs.params.width / 2 + rs.params.verge + rs.params.shoulder;
-        const auto penalty = avoid_penalty(rs, terrain, water);
-        roads::PlanInputs in{&f, penalty, existing};
+        c.bridge_cost = rs.bridge_cost;
+        const auto penalty = avoid_penalty(rs, terrain);
+        const auto wet = deck_over_water(rs, f, water);
+        roads::PlanInputs in{&f, penalty, existing, wet};
         const std::vector<roads::Vec2> through(rs.points.begin(), rs.points.end());
         // 16 headings first; a steep world may need the finer masks to find its switchbacks.
         const std::vector<int> masks = rs.headings ? std::vector<int>{*rs.headings == 16   ? 2
@@ -216,35 +236,54 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
     // A road whose end (or start: it is then built from its far end) lies on
     // an earlier road's deck meets that road in a T junction; one that runs
     // across an earlier deck is cut there into two roads, each ending on it.
-    auto on_road = [&](const roads::Vec2& q) -> roads::Road* {
-      for (auto& other : net.roads)
-        if (roads::deck_contains(other, q[0], q[1])) return &other;
-      return nullptr;
+    auto on_road = [&](const roads::Vec2& q) -> std::optional<std::size_t> {
+      for (std::size_t o = 0; o < net.roads.size(); ++o)
+        if (roads::deck_contains(net.roads[o], q[0], q[1])) return o;
+      return std::nullopt;
     };
     const auto pieces = split_at_crossings(points, spline, net.roads, rs.params.width);
+    int part = 0, bridges = 0;  // the spec road's stretches and bridges so far
     for (std::size_t piece = 0; piece < pieces.size(); ++piece) {
       std::vector<roads::Vec2> pts = pieces[piece];
-      roads::RoadParams pp = p;
-      if (piece > 0) pp.name = rs.name + "#" + std::to_string(piece + 1);
       roads::SplineOptions so = pieces.size() > 1 ? roads::SplineOptions{} : spline;
       // (With end guides, the road runs between the second and the second-to-last point.)
       const bool guides = so.ends == roads::SplineOptions::Ends::guides;
-      roads::Road* end_on = on_road(pts[guides ? pts.size() - 2 : pts.size() - 1]);
-      if (roads::Road* start_on = on_road(pts[guides ? 1 : 0])) {
+      std::optional<std::size_t> end_on = on_road(pts[guides ? pts.size() - 2 : pts.size() - 1]);
+      if (const auto start_on = on_road(pts[guides ? 1 : 0])) {
         if (end_on)
           throw InputError(name + ": " + (pieces.size() > 1 ? "has a stretch between roads \"" : "starts on road \"") +
-                           start_on->params.name + "\" and \"" + end_on->params.name +
+                           net.roads[*start_on].params.name + "\" and \"" + net.roads[*end_on].params.name +
                            "\"; a stretch of road may meet another road at one end only (it may cross one road, or end "
                            "on one, but not both: split it in two)");
         std::reverse(pts.begin(), pts.end());
         end_on = start_on;
       }
       try {
-        net.roads.push_back(roads::build_road(f, pp, pts, lines, 0.02, so, end_on));
+        // Over water the road is bridged: stretches on the ground between, each pinned to its bridges' heights.
+        const roads::BridgePlan plan =
+            water ? roads::plan_bridges(f, p, pts, so, water_probe(f, *water)) : roads::BridgePlan{};
+        const std::size_t first = net.roads.size();
+        for (std::size_t b = 0; b <= plan.spans.size(); ++b) {
+          roads::Stretch st;
+          if (b > 0) st.from = plan.spans[b - 1].to, st.from_z = plan.spans[b - 1].to_z;
+          if (b < plan.spans.size()) st.to = plan.spans[b].from, st.to_z = plan.spans[b].from_z;
+          roads::RoadParams pp = p;
+          if (part++ > 0) pp.name = rs.name + "#" + std::to_string(part);
+          const bool last = b == plan.spans.size();
+          roads::Road* junction = last && end_on ? &net.roads[*end_on] : nullptr;
+          net.roads.push_back(roads::build_road(f, pp, pts, lines, 0.02, so, junction, st));
+          mark_existing(net.roads.back(), f, existing);
+        }
+        for (std::size_t b = 0; b < plan.spans.size(); ++b) {
+          roads::Bridge br =
+              roads::build_bridge(f, p, pts, so, plan, b, net.roads[first + b], net.roads[first + b + 1]);
+          br.road = rs.name;
+          br.number = ++bridges;
+          net.bridges.push_back(std::move(br));
+        }
       } catch (const InputError& e) {
         throw InputError(spec.source + ": /roads/" + std::to_string(k) + ": " + e.what());
       }
-      mark_existing(net.roads.back(), f, existing);
     }
     if (progress) progress(0.8 * double(k + 1) / double(spec.roads.size()));
   }

@@ -194,7 +194,7 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
 ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const terrain::Terrain& terrain,
                           const exporters::LandscapeSurface& landscape, std::string_view lod0_glb,
                           std::string_view roads_glb, const std::vector<std::uint8_t>& water_mask,
-                          const std::function<void(double)>& progress) {
+                          const std::vector<std::uint8_t>& bridges_mask, const std::function<void(double)>& progress) {
   ScatterOutput out;
   // Dry ground: no sample of water within one sample (the density is bilinear between samples).
   const int w = terrain.heights.width(), ht = terrain.heights.height();
@@ -220,6 +220,8 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     in.density.push_back(density_map(spec, s, terrain));
     for (std::size_t i = 0; i < wet.size(); ++i)
       if (wet[i]) in.density.back()[i] = 0.0f;
+    for (std::size_t i = 0; i < bridges_mask.size(); ++i)  // nothing grows under a bridge
+      if (bridges_mask[i]) in.density.back()[i] = 0.0f;
     const scatter::Interval& near = s.water_distance;
     if (!water_mask.empty() && (near.min > 0 || near.max < 1e300)) {
       if (water_distance.empty()) water_distance = mesh::distance_to_mask(water_mask, w, ht, terrain.heights.spacing());

@@ -793,6 +793,18 @@ const Section<RoadSpec>& road_section() {
                     "centerline point (`superelevation`, positive: the deck falls to the left)."),
           number<R>("bank_radius", param(&roads::RoadParams::bank_radius), 60.0, 1.0, 1e5, "m",
                     "The curve radius from which the full `bank` applies."),
+          number<R>("bridge_clearance", param(&roads::RoadParams::bridge_clearance), 2.0, 0.0, 100.0, "m",
+                    "Where the deck would lie over water (a lake, the sea or a river within its outer half-width) "
+                    "the road crosses on a bridge, its underside at least this high over the water. The bridge "
+                    "reaches on until the shoulders are clear of water, the profile ramps up to it within "
+                    "`max_grade`, and the terrain under it is left as it is."),
+          number<R>("bridge_max_length", param(&roads::RoadParams::bridge_max_length), 300.0, 1.0, 1e4, "m",
+                    "A road that would need a longer bridge is refused, naming where."),
+          number<R>("bridge_thickness", param(&roads::RoadParams::bridge_thickness), 1.2, 0.2, 10.0, "m",
+                    "From the bridge deck's crown to its underside."),
+          number<R>("bridge_pier_spacing", param(&roads::RoadParams::bridge_pier_spacing), 30.0, 5.0, 1e4, "m",
+                    "Piers stand at most this far apart (where the ground is over half a metre below the "
+                    "underside); a shorter bridge is one span."),
           integer<R>("seed", &R::seed, 0, INT64_MIN, INT64_MAX, "—",
                      "`manual` tangent jitter and `thesis` random choices."),
           only(number<R>("tangent_jitter", &R::tangent_jitter, 0.0, 0.0, 1e3, "m",
@@ -810,8 +822,13 @@ const Section<RoadSpec>& road_section() {
           only(number<R>("curvature_weight", &R::curvature_weight, 1.0, 0.0, 1e4, "—",
                          "`astar`: cost per radian of turn, per metre of planning cell."),
                astar),
-          only(number<R>("water_penalty", &R::water_penalty, 50.0, 1.0, 1e6, "—",
-                         "`astar`: cost multiplier on the wet part of an edge."),
+          only(number<R>("water_penalty", &R::water_penalty, 10.0, 1.0, 1e6, "—",
+                         "`astar`: cost multiplier on the metres of a bridge (where the deck would lie over water); "
+                         "a bridge goes straight across."),
+               astar),
+          only(number<R>("bridge_cost", &R::bridge_cost, 100.0, 0.0, 1e7, "m",
+                         "`astar`: metres of cost for each bridge, on top of its length's, so the road crosses water "
+                         "rarely and where the crossing is short (square to a river)."),
                astar),
           only(number<R>("reuse_factor", &R::reuse_factor, 1.0, 0.01, 1.0, "—",
                          "`astar`: cost multiplier along the decks of roads planned before this one (Galin's network "

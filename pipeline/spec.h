@@ -50,7 +50,7 @@ struct RoadSpec {
   double tangent_jitter = 0.0;  // manual: metres of seeded displacement of the interior control points' tangents
   std::int64_t seed = 0;
   // astar
-  double grade_weight = 10.0, curvature_weight = 1.0, water_penalty = 50.0, reuse_factor = 1.0;
+  double grade_weight = 10.0, curvature_weight = 1.0, water_penalty = 10.0, reuse_factor = 1.0, bridge_cost = 100.0;
   std::optional<int> headings;  // 16, 32, 48 or 80; none: 16, more only if the road cannot be found
   std::optional<double> water_level;
   std::vector<std::pair<int, double>> avoid;  // biotope index, cost multiplier

@@ -1,4 +1,4 @@
-add_library(worldsmith_roads spline.cpp profile.cpp plan.cpp road.cpp carve.cpp)
+add_library(worldsmith_roads spline.cpp profile.cpp plan.cpp road.cpp bridge.cpp carve.cpp)
 target_link_libraries(worldsmith_roads PUBLIC worldsmith_mesh)
 list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)

@@ -37,7 +37,8 @@ struct Level {
   int k = 1, nx = 0, ny = 0;
   double c = 1, ox = 0, oy = 0;
   std::vector<float> z;
-  std::vector<float> mult;  // cost multiplier per node; empty = 1 everywhere
+  std::vector<float> mult;            // cost multiplier per node; empty = 1 everywhere
+  std::vector<std::uint8_t> bridged;  // per node: water in its box (a bridge crosses it); empty = none
   Vec2 pos(int cell) const { return {ox + (cell % nx) * c, oy + (cell / nx) * c}; }
   int nearest(Vec2 p) const {
     const int i = std::clamp(int(std::lround((p[0] - ox) / c)), 0, nx - 1);
@@ -84,6 +85,11 @@ Level make_level(const PlanInputs& in, const PlanCosts& costs, int k) {
   const std::size_t W = std::size_t(f.width());
   const auto h = f.data();
   L.z = box_mean(f, L, [&](int i, int j) { return h[j * W + i]; });
+  if (!in.water.empty()) {
+    const auto w = box_mean(f, L, [&](int i, int j) { return in.water[j * W + i] ? 1.0f : 0.0f; });
+    L.bridged.resize(w.size());
+    for (std::size_t n = 0; n < w.size(); ++n) L.bridged[n] = w[n] > 0;
+  }
   const bool wet = std::isfinite(costs.water_level), pen = !in.penalty.empty(), road = !in.existing.empty();
   if (!wet && !pen && !road) return L;
   L.mult.assign(L.z.size(), 1.0f);
@@ -189,20 +195,27 @@ Search astar(const Level& L, const Mask& M, const std::vector<std::uint8_t>& act
     const int n = int(std::ceil(2 * M.length[std::size_t(d)]));  // sub-steps of at most half a cell
     const double step = len / n;
     double prev = L.z[std::size_t(cell)], cost = 0;
+    auto bridged = [&](double t) {
+      return !L.bridged.empty() &&
+             L.bridged[std::size_t(std::lround(J + t * dy)) * L.nx + std::size_t(std::lround(I + t * dx))];
+    };
+    bool wet = false;
     for (int s = 1; s <= n; ++s) {
       const double t = double(s) / n;
       const double zs = s == n ? L.z[std::size_t(J + dy) * L.nx + (I + dx)] : L.z_at(I + t * dx, J + t * dy);
       const double grade = std::fabs(zs - prev) / step;
-      if (grade > gmax) return kInf;
+      const bool over_water = bridged(t - 1.0 / n) || bridged(t);
+      if (grade > gmax && !over_water) return kInf;
       prev = zs;
       double m = 1;
       if (!L.mult.empty()) {
         const double tm = t - 0.5 / n;
         m = L.mult[std::size_t(std::lround(J + tm * dy)) * L.nx + std::size_t(std::lround(I + tm * dx))];
       }
-      cost += step * penalty(grade) * m;
+      cost += over_water ? step * costs.water_penalty * m : step * penalty(grade) * m;
+      wet = wet || over_water;
     }
-    return cost;
+    return wet && !bridged(0.0) ? cost + costs.bridge_cost : cost;
   };
   // The grid nodes an exact point joins, with the price of joining.
   auto around = [&](Vec2 p) {
@@ -273,10 +286,11 @@ Search astar(const Level& L, const Mask& M, const std::vector<std::uint8_t>& act
     const double dg = dist(L.pos(cell), b);
     if (dg < res.closest_d) res.closest_d = dg, res.closest = cell;
     const int I = cell % L.nx, J = cell / L.nx;
-    const bool first = parent[s] < 0;
+    // A start state, and a bridge (a node over water), go straight on.
+    const bool straight = parent[s] < 0 || (!L.bridged.empty() && L.bridged[std::size_t(cell)]);
     for (int n = M.first[std::size_t(h)]; n < M.first[std::size_t(h) + 1]; ++n) {
       const int d = M.succ[std::size_t(n)];
-      if (first && d != h) continue;
+      if (straight && d != h) continue;
       const int I2 = I + M.move[std::size_t(d)][0], J2 = J + M.move[std::size_t(d)][1];
       if (I2 < 0 || J2 < 0 || I2 >= L.nx || J2 >= L.ny) continue;
       const int cell2 = J2 * L.nx + I2;
@@ -486,12 +500,12 @@ std::vector<Vec2> plan_astar(const PlanInputs& in, std::span<const Vec2> through
     throw std::invalid_argument("plan_astar: needs a heightfield of at least 2 x 2 samples");
   const mesh::Heightfield& f = *in.field;
   if ((!in.penalty.empty() && in.penalty.size() != f.size()) ||
-      (!in.existing.empty() && in.existing.size() != f.size()))
-    throw std::invalid_argument("plan_astar: penalty and existing-road masks must match the heightfield's size");
+      (!in.existing.empty() && in.existing.size() != f.size()) || (!in.water.empty() && in.water.size() != f.size()))
+    throw std::invalid_argument("plan_astar: penalty, existing-road and water masks must match the heightfield's size");
   if (!(costs.max_grade > 0) || !(costs.reuse_factor > 0) || !(costs.water_penalty > 0) || costs.grade_weight < 0 ||
-      costs.curvature_weight < 0)
+      costs.curvature_weight < 0 || !(costs.bridge_cost >= 0))
     throw std::invalid_argument(
-        "plan_astar: max_grade, reuse_factor and water_penalty must be positive, weights not negative");
+        "plan_astar: max_grade, reuse_factor and water_penalty must be positive, weights and bridge_cost not negative");
   if (costs.mask < 1 || costs.mask > 5) throw std::invalid_argument("plan_astar: mask must be 1..5");
   for (float p : in.penalty)
     if (!(p > 0) || !std::isfinite(p))

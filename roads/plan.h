@@ -29,12 +29,13 @@ struct PlanCosts {
   double grade_weight = 10.0;     // at the limit a metre costs 1 + grade_weight metres
   double curvature_weight = 1.0;  // metres of cost per radian of turn per metre of cell
   double water_level = -std::numeric_limits<double>::infinity();  // ground below this is water
-  double water_penalty = 50.0;                                    // cost multiplier on the wet part of an edge
+  double water_penalty = 10.0;                                    // cost multiplier on the wet part of an edge
   double reuse_factor = 0.5;                                      // cost multiplier along existing roads
-  double cell_m = 0;        // fine planning cell, rounded to whole samples; 0 = automatic
-  int mask = 2;             // Galin's neighbourhood mask size: 2 = 16 headings, 3 = 32, 4 = 48, 5 = 80
-  int coarse_factor = 0;    // coarse cell = coarse_factor * fine cell; 0 automatic, 1 single level
-  double smoothing_m = 16;  // road_profile smoothing used by the final spline check
+  double bridge_cost = 100.0;  // metres of cost for each crossing of `water` (a bridge)
+  double cell_m = 0;           // fine planning cell, rounded to whole samples; 0 = automatic
+  int mask = 2;                // Galin's neighbourhood mask size: 2 = 16 headings, 3 = 32, 4 = 48, 5 = 80
+  int coarse_factor = 0;       // coarse cell = coarse_factor * fine cell; 0 automatic, 1 single level
+  double smoothing_m = 16;     // road_profile smoothing used by the final spline check
   // Metres the road keeps from the world's edge (half its deck and verges, and
   // its shoulders): grid nodes nearer than that plus one fine cell (how far the
   // spline may stray from the grid path) are not used. 0 = the whole grid.
@@ -43,10 +44,16 @@ struct PlanCosts {
 
 // penalty: per-sample cost multipliers (1 neutral), row-major like the field, or empty.
 // existing: per-sample mask of existing roads (nonzero = road), or empty.
+// water: per-sample mask (nonzero) of where the deck would lie over water, or
+// empty. The road crosses it on a bridge: a node whose box holds water is
+// left straight on (no turn), a sub-step touching such a node is exempt from
+// the grade limit and costs water_penalty per metre, and each entry into
+// water from a dry node costs bridge_cost.
 struct PlanInputs {
   const mesh::Heightfield* field = nullptr;
   std::span<const float> penalty;
   std::span<const std::uint8_t> existing;
+  std::span<const std::uint8_t> water;
 };
 
 // No path within the grade limit. what() names the grade limit in percent and the

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "mesh/error.h"
 #include "mesh/raster.h"
@@ -180,7 +181,7 @@ void build_mesh(Road& r, double ox, double oy) {
     const std::size_t k = std::min(std::size_t(f), r.sections.size() - 1);
     const std::size_t k1 = std::min(k + 1, r.sections.size() - 1);
     const double t = section - f;
-    return (r.sections[k] + (r.sections[k1] - r.sections[k]) * t) * r.spacing;
+    return r.from + (r.sections[k] + (r.sections[k1] - r.sections[k]) * t) * r.spacing;  // v runs on across bridges
   };
   // Vertices: the outline, then the crown at the interior sections.
   for (std::size_t k = 0; k < o.points.size(); ++k) {
@@ -200,15 +201,15 @@ void build_mesh(Road& r, double ox, double oy) {
     const std::size_t c = std::size_t(r.sections[std::size_t(s)]);
     crown[std::size_t(s)] = std::uint32_t(m.positions.size());
     m.positions.push_back(snapped(r.centerline[c], ox, oy));
-    m.uvs.push_back({0.5f, float(double(c) * r.spacing)});
+    m.uvs.push_back({0.5f, float(r.from + double(c) * r.spacing)});
     if (!verges) continue;
     const Section q = section_at(r, c);
     left_in[std::size_t(s)] = std::uint32_t(m.positions.size());
     m.positions.push_back(snapped(q.left_in, ox, oy));
-    m.uvs.push_back({0.5f + u_in, float(double(c) * r.spacing)});
+    m.uvs.push_back({0.5f + u_in, float(r.from + double(c) * r.spacing)});
     right_in[std::size_t(s)] = std::uint32_t(m.positions.size());
     m.positions.push_back(snapped(q.right_in, ox, oy));
-    m.uvs.push_back({0.5f - u_in, float(double(c) * r.spacing)});
+    m.uvs.push_back({0.5f - u_in, float(r.from + double(c) * r.spacing)});
   }
   // Points on the caps between the corner and the crown, which the triangle at
   // the cap must include (a tile line crossing the cap).
@@ -451,8 +452,9 @@ struct End {
   Vec3 edge{};          // with `on`: the crossing, on that deck's edge
 };
 
-End find_end(const CatmullRom& spline, const mesh::Heightfield& ground, Road* end_on, const std::string& name) {
-  End end{end_on, spline.length(), {}};
+End find_end(const CatmullRom& spline, const mesh::Heightfield& ground, Road* end_on, double to,
+             const std::string& name) {
+  End end{end_on, std::min(spline.length(), to), {}};
   if (!end_on) return end;
   const auto& loop = end_on->outline.points;
   const auto samples = spline.sample(ground.spacing());
@@ -480,7 +482,7 @@ Under sample_centerline(Road& r, const mesh::Heightfield& ground, const CatmullR
   r.spacing = r.length / steps;
   Under under;
   for (int k = 0; k <= steps; ++k) {
-    const SplineSample s = spline.at_distance(k * r.spacing);
+    const SplineSample s = spline.at_distance(k == steps ? r.from + r.length : r.from + k * r.spacing);
     r.centerline.push_back({s.position[0], s.position[1], 0.0});
     r.tangents.push_back(s.tangent);
     // Superelevation grows with curvature up to `bank` at bank_radius; the inside of the curve is lower.
@@ -526,13 +528,27 @@ void pull_to_edge(Road& r, std::vector<double>& z, const End& end) {
   z[n] = c[2];
 }
 
+// A stretch between bridges meets their decks' heights at its ends, within the grade limit.
+void pin_ends(const Road& r, std::vector<double>& z, const Stretch& stretch) {
+  const double step = r.params.max_grade * r.spacing * (1.0 - 1e-12);
+  const std::size_t n = z.size() - 1;
+  for (std::size_t k = 0; k <= n; ++k) {
+    if (stretch.from_z) z[k] = std::clamp(z[k], *stretch.from_z - double(k) * step, *stretch.from_z + double(k) * step);
+    if (stretch.to_z)
+      z[k] = std::clamp(z[k], *stretch.to_z - double(n - k) * step, *stretch.to_z + double(n - k) * step);
+  }
+  if (stretch.from_z) z[0] = *stretch.from_z;
+  if (stretch.to_z) z[n] = *stretch.to_z;
+}
+
 // The grade-limited profile and the bank onto the centerline, and how far the
 // profile leaves the ground.
-void lay_profile(Road& r, const Under& under, const End& end) {
+void lay_profile(Road& r, const Under& under, const End& end, const Stretch& stretch) {
   const std::vector<double>& z0 = under.ground;
   auto z = road_profile(z0, r.spacing, r.params.max_grade, r.params.smoothing);
   r.superelevation = eased_bank(under.bank, r.spacing, r.params.bank);
   pull_to_edge(r, z, end);
+  pin_ends(r, z, stretch);
   for (std::size_t k = 0; k < z.size(); ++k) {
     r.centerline[k][2] = z[k];
     r.max_cut = std::max(r.max_cut, z0[k] - z[k]);
@@ -735,15 +751,20 @@ void rebuild_end_deck(const End& end, const mesh::Heightfield& ground, const std
 }  // namespace
 
 Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
-                const TileLines& lines, double tolerance, SplineOptions spline_options, Road* end_on) {
+                const TileLines& lines, double tolerance, SplineOptions spline_options, Road* end_on,
+                const Stretch& stretch) {
   Road r;
   r.params = params;
   r.control_points = control_points;
   const std::string name = "road \"" + params.name + "\"";
   const CatmullRom spline(control_points, spline_options);
-  const End end = find_end(spline, ground, end_on, name);
-  r.length = end.length;
-  lay_profile(r, sample_centerline(r, ground, spline, name), end);
+  if (end_on && stretch.to < spline.length())
+    throw std::invalid_argument("build_road: a stretch that ends before the spline cannot end on a road");
+  const End end = find_end(spline, ground, end_on, stretch.to, name);
+  r.from = stretch.from;
+  r.length = end.length - stretch.from;
+  if (!(r.length > 0)) throw std::invalid_argument("build_road: an empty stretch");
+  lay_profile(r, sample_centerline(r, ground, spline, name), end, stretch);
   r.sections = place_sections(r, tolerance, 25.0);
   clear_of_end_deck(r, end, name);
   trace_outline(r, end, ground, name);

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -30,6 +32,11 @@ struct RoadParams {
   double bank_radius = 60.0;  // the full bank is reached at this curve radius (metres) and tighter
   double verge = 0.0;         // a shoulder strip of the road mesh either side of the deck, metres
   double verge_fall = 0.04;   // its slope down and away from the deck edge
+  // Where water lies under the deck the road crosses on a bridge (roads/bridge.h).
+  double bridge_clearance = 2.0;                      // water level to the bridge's underside, metres at least
+  double bridge_max_length = 300.0;                   // a longer crossing is refused
+  double bridge_thickness = 1.2;                      // deck crown to underside
+  double bridge_pier_spacing = 30.0;                  // piers at most this far apart
   double outer() const { return width / 2 + verge; }  // half the road mesh's width
 };
 
@@ -68,6 +75,7 @@ struct Road {
       superelevation;  // per centerline point: the deck falls this much per metre to the left (negative: right)
   double spacing = 1.0;
   double length = 0.0;                   // metres of arc
+  double from = 0.0;                     // where it starts on its spline (a stretch after a bridge), metres
   double ground_max_grade = 0.0;         // the steepest 1-spacing step of the raw ground under the centerline
   double profile_max_grade = 0.0;        // the steepest step of the finished profile (<= max_grade)
   double max_cut = 0.0, max_fill = 0.0;  // metres of terrain removed / added under the crown
@@ -93,6 +101,14 @@ struct TileLines {
   std::vector<double> x, y;
 };
 
+// The part of the spline a road takes (bridges take the rest): arc lengths,
+// and the crown heights its ends are pinned to (a bridge's), which the
+// profile meets within the grade limit.
+struct Stretch {
+  double from = 0.0, to = std::numeric_limits<double>::infinity();
+  std::optional<double> from_z, to_z;
+};
+
 // Builds a road through `control_points` (world metres) over the terrain:
 // centripetal Catmull-Rom sampled every `spacing` metres, ground heights
 // (bilinear), the grade-limited profile, cross-sections placed where a chord
@@ -106,8 +122,10 @@ struct TileLines {
 // limit, its end cap is that road's outline between the corners, and that
 // road gets the shared corner and crown points and a rebuilt mesh (a T
 // junction: no overlap, no gap).
+// With a stretch, only that part of the spline (end_on applies when it runs to the end).
 Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::vector<Vec2> control_points,
-                const TileLines& lines, double tolerance = 0.02, SplineOptions spline = {}, Road* end_on = nullptr);
+                const TileLines& lines, double tolerance = 0.02, SplineOptions spline = {}, Road* end_on = nullptr,
+                const Stretch& stretch = {});
 
 // Calls fn(i, j) for every field sample under the road's deck triangles, each
 // triangle shrunk towards its centre by the fraction `shrink` (so decks that

@@ -142,7 +142,18 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   const std::string pack_js = wstest::read_file(out / "viewer/pack.js");
   EXPECT_EQ(pack_js.rfind("worldsmith_pack(" + wstest::read_file(out / "manifest.json") + ",\n", 0), 0u);
   for (const auto& f : m["files"]) EXPECT_NE(f["path"], "viewer/pack.js");
-  std::string glbs = " " + (out / "meshes/water.glb").string();
+  // The hill road crosses a river on a bridge: closed, over the water by the clearance, no deck on the ground over
+  // water.
+  ASSERT_FALSE(m["bridges"].empty());
+  EXPECT_EQ(m["meshes"]["bridges"], "meshes/bridges.glb");
+  EXPECT_EQ(m["water"]["road_deck_samples_over_water"], 0);
+  const json roads_json = json::parse(wstest::read_file(out / "roads/roads.json"));
+  ASSERT_EQ(roads_json["bridges"].size(), m["bridges"].size());
+  for (const auto& b : roads_json["bridges"]) {
+    EXPECT_GE(b["clearance_m"].get<double>(), 2.0 - 1e-3) << b.dump();
+    EXPECT_GT(b["start"][2].get<double>(), b["water_level_m"].get<double>() + 3.2 - 1e-3) << b.dump();
+  }
+  std::string glbs = " " + (out / "meshes/water.glb").string() + " " + (out / "meshes/bridges.glb").string();
   for (int k = 0; k < 4; ++k) glbs += " " + (out / ("meshes/terrain_lod" + std::to_string(k) + ".glb")).string();
   const auto v = wstest::node_tool("validate.mjs", glbs);
   EXPECT_EQ(v.status, 0) << v.output;

@@ -161,6 +161,10 @@ try {
     const roads = manifest.roads.reduce((n, r) => n + r.triangles, 0);
     check(s.triangles[manifest.meshes.roads] === roads, `road triangles ${s.triangles[manifest.meshes.roads]} = manifest ${roads}`);
   }
+  if (manifest.meshes.bridges) {
+    const bridges = manifest.bridges.reduce((n, b) => n + b.triangles, 0);
+    check(s.triangles[manifest.meshes.bridges] === bridges, `bridge triangles ${s.triangles[manifest.meshes.bridges]} = manifest ${bridges}`);
+  }
   const water = manifest.meshes.water ? [].concat(manifest.meshes.water).map(w => w.path || w) : [];
   for (const w of water) check(s.triangles[w] > 0, `water ${w} drawn (${s.triangles[w]} triangles)`);
   const qaFile = path.join(pack, 'qa', 'report.json');
@@ -212,6 +216,12 @@ try {
   check(low.stats.lod.includes(0), `low camera draws LOD 0 near it (LODs in view: ${JSON.stringify(low.stats.lod)})`);
   if (sc.instances) check(low.stats.instancesDrawn > 0, `low camera draws instances (${low.stats.instancesDrawn})`);
   if (shots) await low.page.screenshot({ path: path.join(shots, 'low.png') });
+  // Each bridge seen from beside it, low over the water.
+  for (const [k, b] of (manifest.bridges || []).entries()) {
+    const near = await open(`#x=${b.at[0]}&y=${b.at[1]}&dist=${Math.max(40, 1.5 * b.length_m)}&el=12&az=${k * 90 + 45}`, 1000, 700);
+    if (shots) await near.page.screenshot({ path: path.join(shots, `bridge_${k}.png`) });
+    await near.page.close();
+  }
   // Looking east, north is to the left.
   await low.page.evaluate(() => { location.hash = location.hash.replace('az=0', 'az=90'); });
   await low.page.waitForFunction(() => Math.abs(worldsmith.view.northAngleDeg + 90) < 10, { timeout: 10000, polling: 50 }).catch(() => {});

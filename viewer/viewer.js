@@ -147,6 +147,7 @@
       hideSplash(); // the preview stood in until the first 3D frame
     }
     if (M.meshes && M.meshes.roads) load(M.meshes.roads, 'roads', (g, p) => addPlain(g, p, roadsGroup));
+    if (M.meshes && M.meshes.bridges) load(M.meshes.bridges, 'bridges', (g, p) => addPlain(g, p, roadsGroup));
     for (const p of waterPaths()) load(p, 'water', (g, p) => addPlain(g, p, waterGroup));
     const inst = M.scatter && M.scatter.files && M.scatter.files.glb;
     if (inst) load(inst, 'instances', addInstances);
