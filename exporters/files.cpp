@@ -318,6 +318,25 @@ std::vector<std::string> OutputDir::remove_stale() {
   return removed;
 }
 
+void OutputDir::discard() {
+  std::lock_guard lock(mutex_);
+  const fs::path root(root_);
+  std::set<std::string> folders;
+  std::error_code ec;
+  for (const auto& f : files_)
+    if (fs::remove(root / f.path, ec)) folders.insert(fs::path(f.path).parent_path().string());
+  files_.clear();
+  for (auto it = folders.rbegin(); it != folders.rend(); ++it)
+    for (fs::path f = *it; !f.empty(); f = f.parent_path())
+      if (::rmdir((root / f).c_str()) != 0) break;
+  // With no earlier build's files left to clean up, the journal goes too, and the folders this build made.
+  if (earlier_.empty()) {
+    if (journal_fd_ >= 0) ::close(journal_fd_), journal_fd_ = -1;
+    ::unlink((root_ + "/" + kJournal).c_str());
+    writing_ = false;
+  }
+}
+
 std::string read_file_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open for reading");

@@ -53,6 +53,10 @@ class OutputDir {
   // written), temporaries they left behind and the folders of ours left
   // empty; then the journal. Never anything else. Returns the paths removed.
   std::vector<std::string> remove_stale();
+  // A build refused part way (bad input found by a stage): removes every file
+  // it wrote and the folders of those left empty; in a directory no earlier
+  // build wrote to, also the journal and the folders it made, so nothing is left.
+  void discard();
 
  private:
   void begin_writing();  // with mutex_ held

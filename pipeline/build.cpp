@@ -18,6 +18,7 @@
 #include "exporters/road_files.h"
 #include "exporters/viewer_files.h"
 #include "exporters/water_files.h"
+#include "mesh/error.h"
 #include "mesh/distance.h"
 #include "mesh/raster.h"
 #include "qa/qa.h"
@@ -166,7 +167,17 @@ void landform_stage(Build& b) {
 // Lakes, rivers and the sea from the drainage (the erosion's, when it ran),
 // pits filled and beds carved; their meshes and UE5 water splines.
 void water_stage(Build& b) {
-  b.water = water::build_water(b.terrain.heights, *b.spec.water, b.spec.erosion ? &b.erosion.surface : nullptr);
+  water::WaterParams params = *b.spec.water;
+  for (std::size_t k = 0; k < b.spec.biotopes.size(); ++k)  // declared levels, from where each biotope has the majority
+    if (const auto level = b.spec.biotopes[k].water_level) {
+      auto& d = params.declared.emplace_back();
+      d.source = b.spec.source + ": /biotopes/" + std::to_string(k) + "/water_level";
+      d.level = *level;
+      const auto& weight = b.terrain.layers[k];
+      for (std::size_t s = 0; s < weight.size(); ++s)
+        if (weight[s] > 127) d.seeds.push_back(std::uint32_t(s));
+    }
+  b.water = water::build_water(b.terrain.heights, params, b.spec.erosion ? &b.erosion.surface : nullptr);
   encode_landscape(b);
   const water::Water& w = b.water;
   const bool draco = b.spec.exports.meshes.draco && !b.options.no_draco;
@@ -221,15 +232,36 @@ void record_bridges(Build& b) {
     });
   b.manifest.water["road_deck_samples_over_water"] = wet;
   if (wet > 0) b.manifest.notes.push_back(std::to_string(wet) + " samples of road deck lie over water");
-  for (const auto& br : b.roads.bridges)
+  const mesh::Heightfield& f = b.terrain.heights;
+  for (const auto& br : b.roads.bridges) {
+    // Along the chord: how far the deck's crown stays above the ground, and
+    // the mean downstream direction of the river under it.
+    const double dx = br.end[0] - br.start[0], dy = br.end[1] - br.start[1], chord = std::hypot(dx, dy);
+    double above = 1e300, fx = 0, fy = 0;
+    const int n = std::max(2, int(std::ceil(chord / f.spacing())));
+    for (int k = 1; k < n; ++k) {
+      const double t = double(k) / n, x = br.start[0] + t * dx, y = br.start[1] + t * dy;
+      above = std::min(above, br.start[2] + t * (br.end[2] - br.start[2]) - roads::ground_height(f, x, y));
+      if (const auto* w = b.water.at(f.nearest(x, y))) fx += w->flow[0], fy += w->flow[1];
+    }
+    nlohmann::json skew;  // degrees off square to the river; none over a lake
+    if (std::hypot(fx, fy) > 0 && chord > 0)
+      skew = std::asin(std::min(1.0, std::abs(fx * dx + fy * dy) / (std::hypot(fx, fy) * chord))) * 180 /
+             3.14159265358979323846;
     b.manifest.bridges.push_back({{"name", exporters::bridge_name(br)},
                                   {"road", br.road},
                                   {"at", {(br.start[0] + br.end[0]) / 2, (br.start[1] + br.end[1]) / 2}},
                                   {"length_m", br.length},
                                   {"water_level_m", br.span.water_level},
                                   {"clearance_m", br.clearance},
+                                  {"skew_deg", skew},
+                                  {"deck_over_ground_m", above},
                                   {"piers", br.piers},
                                   {"triangles", br.mesh.triangles.size()}});
+    if (above < 0)
+      b.manifest.notes.push_back(exporters::bridge_name(br) + ": the ground rises " + std::to_string(-above) +
+                                 " m through its deck");
+  }
 }
 
 void roads_stage(Build& b) {
@@ -481,7 +513,12 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
     if (!stage.runs(spec)) continue;
     log.stage_begin(stage.name);
     const auto t0 = std::chrono::steady_clock::now();
-    stage.run(b);
+    try {
+      stage.run(b);
+    } catch (const InputError&) {  // found only now (a road that cannot be built): no partial output
+      out.discard();
+      throw;
+    }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     log.stage_end(seconds);
     b.manifest.stages.push_back({stage.name, seconds});

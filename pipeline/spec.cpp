@@ -161,6 +161,15 @@ const Section<terrain::Biotope>& biotope_section() {
                 bt.climate = terrain::ClimatePoint{co.number("temperature_c", 10.0, -100.0, 100.0, true),
                                                    co.number("moisture", 0.5, 0.0, 1.0, true)};
               }),
+          custom<B>("water_level", false,
+                    {"number", "metres", "none", "`-1e5..1e5`",
+                     "A lake at this level: the ground below it, connected to where this biotope holds the majority "
+                     "of the blend weight, is water (before the depressions' own lakes). Needs the world's `water` "
+                     "section; refused if the lake would run off the world's edge."},
+                    R"({"type": "number", "minimum": -100000, "maximum": 100000})",
+                    [](Obj& b, B& bt, WorldSpec&) {
+                      if (b.has("water_level")) bt.water_level = b.number("water_level", 0.0, -1e5, 1e5);
+                    }),
           custom<B>("material", false,
                     {"[material](#erosion) object", "—", "—", "—",
                      "How the biotope's ground erodes; used when the world has an `erosion` section."},
@@ -1795,6 +1804,10 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
     if (!o.ok()) throw InputError(ctx.errors.front());
     world_section().read(o, w, w);
   }
+  for (std::size_t k = 0; k < w.biotopes.size(); ++k)
+    if (w.biotopes[k].water_level && !w.water)
+      ctx.error("/biotopes/" + std::to_string(k) + "/water_level",
+                "a water level needs the world's water section (add \"water\": {})");
   check_world_extent(ctx, w);
   if (!ctx.errors.empty()) {
     std::string all;

@@ -105,8 +105,12 @@ Ring make_ring(const RoadParams& p, Vec2 c, Vec2 t, double v, double crown_z, do
   for (const auto& q : r.top) r.lateral.push_back((q[0] - c[0]) * r.normal[0] + (q[1] - c[1]) * r.normal[1]);
   const Vec3 &L = r.top.front(), &R = r.top.back();
   const double W = H + kParapetWidth, under = crown_z - p.bridge_thickness;
-  r.rest = {Vec3{R[0], R[1], R[2] + kParapetHeight}, at(-W, R[2] + kParapetHeight), at(-W, under), at(W, under),
-            at(W, L[2] + kParapetHeight),           Vec3{L[0], L[1], L[2] + kParapetHeight}};
+  r.rest = {Vec3{R[0], R[1], R[2] + kParapetHeight},
+            at(-W, R[2] + kParapetHeight),
+            at(-W, under),
+            at(W, under),
+            at(W, L[2] + kParapetHeight),
+            Vec3{L[0], L[1], L[2] + kParapetHeight}};
   return r;
 }
 
@@ -177,7 +181,8 @@ void end_face(MeshBuilder& b, const Ring& r, bool forward) {
   std::vector<Vec3> ring = r.top;
   ring.insert(ring.end(), r.rest.begin(), r.rest.end());
   std::vector<std::array<double, 2>> flat;
-  for (const auto& p : ring) flat.push_back({(p[0] - r.centre[0]) * r.normal[0] + (p[1] - r.centre[1]) * r.normal[1], p[2]});
+  for (const auto& p : ring)
+    flat.push_back({(p[0] - r.centre[0]) * r.normal[0] + (p[1] - r.centre[1]) * r.normal[1], p[2]});
   const std::vector<std::vector<std::array<double, 2>>> rings{flat};
   const mesh::PolygonMesh pm = mesh::triangulate_polygon(rings);
   // The polygon's points are the ring's, in the plane (lateral, z).
@@ -292,8 +297,7 @@ BridgePlan plan_bridges(const mesh::Heightfield& ground, const RoadParams& param
   }
   // Ramps to the raised decks within the grade limit (a hair under it, so the stretches' pinned ends agree).
   const double step = params.max_grade * plan.spacing * (1.0 - 1e-9);
-  for (std::size_t k = 1; k < plan.crown.size(); ++k)
-    plan.crown[k] = std::max(plan.crown[k], plan.crown[k - 1] - step);
+  for (std::size_t k = 1; k < plan.crown.size(); ++k) plan.crown[k] = std::max(plan.crown[k], plan.crown[k - 1] - step);
   for (std::size_t k = plan.crown.size() - 1; k-- > 0;)
     plan.crown[k] = std::max(plan.crown[k], plan.crown[k + 1] - step);
   for (std::size_t i = 0; i < plan.spans.size(); ++i) {
@@ -342,7 +346,8 @@ Bridge build_bridge(const mesh::Heightfield& ground, const RoadParams& params, c
     const Vec2 t = q.tangent, nl = q.normal;
     const double along = 0.5, across = std::max(1.0, 0.6 * H);
     std::array<Vec2, 4> base;
-    const std::array<std::array<double, 2>, 4> corners{{{-along, -across}, {along, -across}, {along, across}, {-along, across}}};
+    const std::array<std::array<double, 2>, 4> corners{
+        {{-along, -across}, {along, -across}, {along, across}, {-along, across}}};
     double lowest = 1e300;
     for (std::size_t c = 0; c < 4; ++c) {
       base[c] = {q.position[0] + t[0] * corners[c][0] + nl[0] * corners[c][1],

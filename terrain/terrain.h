@@ -62,6 +62,9 @@ struct Biotope {
   BaseMode base_mode = BaseMode::add;  // with a base heightmap: add to it or replace it
   std::optional<ClimatePoint> climate;
   Material material;  // how its ground erodes
+  // A lake's level where this biotope holds the majority of the blend weight
+  // (the water stage floods the ground below it from there).
+  std::optional<double> water_level;
 };
 
 struct Site {

@@ -69,9 +69,9 @@ void expect_closed_and_outward(const roads::RoadMesh& m) {
   for (const auto& t : m.triangles) {
     for (int e = 0; e < 3; ++e) ++directed[{id[t[std::size_t(e)]], id[t[std::size_t((e + 1) % 3)]]}];
     const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
-    volume += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-               a[2] * (b[0] * c[1] - b[1] * c[0])) /
-              6.0;
+    volume +=
+        (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) /
+        6.0;
   }
   std::size_t open = 0, doubled = 0;
   for (const auto& [e, n] : directed) {

@@ -347,6 +347,77 @@ TEST(Cli, ARoadPointInALakeIsRefused) {
   fs::remove_all(dir);
 }
 
+// A road across a lake crosses on a bridge; one whose bridge would be longer
+// than it allows is refused by name, leaving no output at all.
+TEST(Cli, ARoadAcrossALakeIsBridgedOrRefusedWhenTheBridgeIsTooLong) {
+  const auto dir = wstest::scratch("road-over-lake");
+  const std::string world = R"({"size": 253, "spacing": 1,
+    "biotopes": [{"name": "ground", "base_height": 10, "noise": {"octaves": 2, "amplitude": 1, "frequency": 0.01}},
+                 {"name": "pond", "base_height": 0, "noise": {"octaves": 2, "amplitude": 0.5, "frequency": 0.01}}],
+    "layout": {"type": "manual_voronoi", "sites": [{"x": 20, "y": 20, "biotope": "ground"},
+      {"x": 232, "y": 20, "biotope": "ground"}, {"x": 20, "y": 232, "biotope": "ground"},
+      {"x": 232, "y": 232, "biotope": "ground"}, {"x": 126, "y": 126, "biotope": "pond"}]},
+    "blend": {"width": 30},
+    "water": {},
+    "roads": [{"name": "causeway", "planner": "manual", "points": [[30, 33], [222, 37]],
+               "bridge_pier_spacing": 25 LIMIT}]})";
+  auto spec = [&](const std::string& limit) {
+    std::string w = world;
+    w.replace(w.find("LIMIT"), 5, limit);
+    wstest::write_file(dir / "w.json", w);
+    return (dir / "w.json").string();
+  };
+  const auto refused = wstest::run("build " + spec(", \"bridge_max_length\": 40") + " -q -o " + (dir / "no").string());
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("/roads/0: road \"causeway\": crosses water near ("), std::string::npos)
+      << refused.output;
+  EXPECT_NE(refused.output.find("longer than its bridge_max_length of 40.0 m"), std::string::npos) << refused.output;
+  EXPECT_FALSE(fs::exists(dir / "no")) << "a refused build left output";
+
+  const auto r = wstest::run("build " + spec("") + " -q -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;  // the build's QA of bridges.glb (closed solids) is part of it
+  const json m = json::parse(wstest::read_file(dir / "out/manifest.json"));
+  ASSERT_EQ(m["bridges"].size(), 1u);
+  const auto& b = m["bridges"][0];
+  EXPECT_GT(b["length_m"].get<double>(), 60.0);
+  EXPECT_GE(b["piers"].get<int>(), 2);
+  EXPECT_GE(b["clearance_m"].get<double>(), 2.0 - 1e-9);
+  EXPECT_TRUE(b["skew_deg"].is_null());  // over a lake
+  EXPECT_EQ(m["water"]["road_deck_samples_over_water"], 0);
+  EXPECT_EQ(m["roads"].size(), 2u);  // the stretches either side
+  const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/bridges.glb").string());
+  EXPECT_EQ(v.status, 0) << v.output;
+  fs::remove_all(dir);
+}
+
+// A biotope's water_level holds a lake at that level; without the water section it is refused.
+TEST(Cli, ABiotopeWaterLevelHoldsALakeAtItOrIsRefusedWithoutWater) {
+  const auto dir = wstest::scratch("biotope-water-level");
+  json spec = json::parse(R"({"size": 253, "spacing": 1,
+    "biotopes": [{"name": "ground", "base_height": 10, "noise": {"octaves": 2, "amplitude": 1, "frequency": 0.01}},
+                 {"name": "pond", "base_height": 0, "water_level": 5,
+                  "noise": {"octaves": 2, "amplitude": 0.5, "frequency": 0.01}}],
+    "layout": {"type": "manual_voronoi", "sites": [{"x": 20, "y": 20, "biotope": "ground"},
+      {"x": 232, "y": 20, "biotope": "ground"}, {"x": 20, "y": 232, "biotope": "ground"},
+      {"x": 232, "y": 232, "biotope": "ground"}, {"x": 126, "y": 126, "biotope": "pond"}]},
+    "blend": {"width": 30}})");
+  wstest::write_file(dir / "w.json", spec.dump());
+  const auto refused = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "no").string());
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("/biotopes/1/water_level: a water level needs the world's water section"),
+            std::string::npos)
+      << refused.output;
+  spec["water"] = json::object();
+  wstest::write_file(dir / "w.json", spec.dump());
+  const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json m = json::parse(wstest::read_file(dir / "out/manifest.json"));
+  ASSERT_EQ(m["water"]["lakes"].size(), 1u);
+  EXPECT_EQ(m["water"]["lakes"][0]["level_m"], 5.0);
+  EXPECT_GT(m["water"]["lakes"][0]["area_m2"].get<double>(), 1000.0);
+  fs::remove_all(dir);
+}
+
 // export.viewer: without the masks' copies the viewer still opens; with none there is no viewer/.
 TEST(Cli, TheViewerCanLeaveOutItsMaskCopiesOrBeLeftOut) {
   const auto dir = wstest::scratch("viewer-export");

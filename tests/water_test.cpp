@@ -9,6 +9,7 @@
 
 #include "mesh/bilinear.h"
 #include "mesh/distance.h"
+#include "mesh/error.h"
 #include "water/water.h"
 
 using namespace worldsmith;
@@ -79,6 +80,34 @@ TEST(Water, AValleyBasinHoldsAFlatLakeWhoseOutlineIsWhereTheGroundMeetsIt) {
   EXPECT_GE(w.filled_pits, 1u);
   EXPECT_GT(h.at(30, 40), before.at(30, 40) + 0.5f);
   EXPECT_EQ(w.pit_area_outside_water, 0.0);
+}
+
+// A declared level (a biotope's water_level) holds its own lake at that level,
+// below the basin's spill; one that would spill off the world is refused by name.
+TEST(Water, ADeclaredLevelHoldsALakeThereAndOneRunningOffTheWorldIsRefused) {
+  mesh::Heightfield natural = valley();
+  const water::Water nw = water::build_water(natural, params());
+  ASSERT_EQ(nw.lakes.size(), 1u);
+  mesh::Heightfield h = valley();
+  water::WaterParams p = params();
+  p.declared.push_back({"w.json: /biotopes/1/water_level", 3.0, {std::uint32_t(100 * h.width() + 80)}});
+  const water::Water w = water::build_water(h, p);
+  ASSERT_EQ(w.lakes.size(), 1u);
+  EXPECT_EQ(w.lakes[0].level, 3.0);
+  EXPECT_LT(w.lakes[0].area, nw.lakes[0].area);
+  EXPECT_GT(w.lakes[0].area, 100.0);
+  for (std::size_t k = 0; k < h.size(); ++k)
+    if (w.at(k) && w.at(k)->surface == 3.0f) EXPECT_LE(h.data()[k], 3.0f);
+  mesh::Heightfield high = valley();
+  p.declared[0].level = 8.0;  // above the valley's mouth at the south edge
+  try {
+    water::build_water(high, p);
+    FAIL() << "a lake running off the world was made";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("w.json: /biotopes/1/water_level: a lake at 8.0"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("would run off the world's edge at ("), std::string::npos) << e.what();
+  }
 }
 
 TEST(Water, RiversDescendSitAboveTheirBedsAndEndInTheLakeOrAtTheEdge) {

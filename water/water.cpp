@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <unordered_map>
 
+#include "mesh/error.h"
 #include "roads/road.h"
 
 #include <tbb/parallel_invoke.h>
@@ -202,10 +204,44 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
     if (sea.area > 0) out.lakes.push_back(sea);
   }
 
-  // Lakes in the large, deep depressions; the rest filled to their spill level.
+  // Declared lakes: each region of ground below the level, 4-connected to a seed, one lake.
   std::vector<std::vector<std::uint32_t>> lake_cells(out.lakes.size());
+  for (const auto& decl : p.declared)
+    for (std::uint32_t seed : decl.seeds) {
+      if (seed >= n || lake_of[seed] >= 0 || !(double(h[seed]) < decl.level)) continue;
+      Lake lake;
+      lake.level = decl.level;
+      const int id = int(out.lakes.size());
+      std::vector<std::uint32_t> cells, todo{seed};
+      lake_of[seed] = id;
+      while (!todo.empty()) {
+        const std::uint32_t c = todo.back();
+        todo.pop_back();
+        cells.push_back(c);
+        lake.max_depth = std::max(lake.max_depth, lake.level - double(h[c]));
+        const int cx = int(c % std::uint32_t(w)), cy = int(c / std::uint32_t(w));
+        if (cx == 0 || cy == 0 || cx == w - 1 || cy == ht - 1) {
+          const Vec2 at = world(c);
+          char msg[160];
+          std::snprintf(msg, sizeof msg, ": a lake at %.2f m would run off the world's edge at (%.0f, %.0f)",
+                        decl.level, at[0], at[1]);
+          throw InputError(decl.source + msg + ": the ground is lower all the way there; lower the level");
+        }
+        for (int k = 0; k < 4; ++k) {
+          const std::size_t m =
+              std::size_t(cy + terrain::kD8y[k]) * std::size_t(w) + std::size_t(cx + terrain::kD8x[k]);
+          if (lake_of[m] < 0 && double(h[m]) < lake.level) lake_of[m] = id, todo.push_back(std::uint32_t(m));
+        }
+      }
+      std::sort(cells.begin(), cells.end());
+      lake.area = double(cells.size()) * cell_area;
+      out.lakes.push_back(lake);
+      lake_cells.push_back(std::move(cells));
+    }
+
+  // Lakes in the large, deep depressions outside those; the rest filled to their spill level.
   for (Depression& dep : depressions(h, filled, w, ht)) {
-    if (!out.lakes.empty() && out.lakes[0].sea && lake_of[dep.cells.front()] == 0) continue;
+    if (std::any_of(dep.cells.begin(), dep.cells.end(), [&](std::uint32_t c) { return lake_of[c] >= 0; })) continue;
     const double area = double(dep.cells.size()) * cell_area;
     if (area >= p.lake_min_area && dep.depth >= p.lake_min_depth) {
       Lake lake;

@@ -32,6 +32,14 @@ struct WaterParams {
   double depth_coefficient = 0.35, depth_exponent = 0.4;
   double min_width = 1.0;       // m
   double shore_overlap = 0.25;  // m: a lake's mesh reaches this high up its shore, under the ground
+  // Lakes at a declared level (a biotope's water_level): the ground below the
+  // level connected to any of `seeds` (sample indices) holds water at it.
+  struct Declared {
+    std::string source;  // for messages: where the level was declared
+    double level = 0.0;
+    std::vector<std::uint32_t> seeds;
+  };
+  std::vector<Declared> declared;
 };
 
 struct Lake {
@@ -86,8 +94,10 @@ struct Water {
       0.0;  // afterwards: fraction of samples > 0.5 m deep in a closed depression, not water
 };
 
-// Fills the small pits, finds the lakes and the sea, traces and carves the
-// rivers, all into `heights`. surface: the drainage of `heights` if already
+// Fills the small pits, finds the lakes (declared ones first, then the large
+// deep depressions that lie outside them) and the sea, traces and carves the
+// rivers, all into `heights`. InputError naming the declaration when a
+// declared lake would run off the world's edge. surface: the drainage of `heights` if already
 // made (the erosion's), else made here.
 Water build_water(mesh::Heightfield& heights, const WaterParams& params,
                   const terrain::SurfaceDrainage* surface = nullptr);
