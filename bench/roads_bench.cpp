@@ -3,11 +3,13 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <vector>
 
 #include "bench/fbm.h"
 #include "mesh/terrain_mesh.h"
+#include "roads/bridge.h"
 #include "roads/carve.h"
 #include "roads/plan.h"
 #include "roads/road.h"
@@ -122,6 +124,43 @@ static void BM_RoadCarveAndDeck(benchmark::State& state) {
   state.counters["s_per_km"] =
       benchmark::Counter(double(state.iterations()) * km, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
+// The same road crossing a river (6 m wide, water 1 m under the ground there)
+// every 500 m of x: the bridge plan (two water probes per centerline sample),
+// the stretches between and each bridge; beside BM_RoadCarveAndDeck's deck.
+static void BM_BridgesPlanAndBuild(benchmark::State& state) {
+  const PlannedRoad& p = planned();
+  const mesh::Heightfield& f = field(100);
+  const roads::WaterProbe river = [&f](double x, double y, double radius) -> std::optional<double> {
+    const double d = std::abs(std::fmod(x, 500.0) - 250.0);
+    if (d > 3.0 + radius) return std::nullopt;
+    return roads::ground_height(f, 250.0 + 500.0 * std::floor(x / 500.0), y) - 1.0;
+  };
+  std::size_t bridges = 0;
+  double metres = 0;
+  for (auto _ : state) {
+    const auto plan = roads::plan_bridges(f, p.params, p.points, {}, river);
+    std::vector<roads::Road> stretches;
+    for (std::size_t k = 0; k <= plan.spans.size(); ++k) {
+      roads::Stretch st;
+      if (k > 0) st.from = plan.spans[k - 1].to, st.from_z = plan.spans[k - 1].to_z;
+      if (k < plan.spans.size()) st.to = plan.spans[k].from, st.to_z = plan.spans[k].from_z;
+      stretches.push_back(roads::build_road(f, p.params, p.points, p.lines, 0.02, {}, nullptr, st));
+    }
+    metres = 0;
+    for (std::size_t k = 0; k < plan.spans.size(); ++k)
+      metres += roads::build_bridge(f, p.params, p.points, {}, plan, k, stretches[k], stretches[k + 1]).length;
+    bridges = plan.spans.size();
+  }
+  state.counters["bridges"] = double(bridges);
+  state.counters["bridge_m"] = metres;
+}
+BENCHMARK(BM_BridgesPlanAndBuild)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true)
+    ->UseRealTime();
+
 BENCHMARK(BM_RoadCarveAndDeck)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
