@@ -387,6 +387,13 @@ TEST(Cli, ARoadAcrossALakeIsBridgedOrRefusedWhenTheBridgeIsTooLong) {
   EXPECT_EQ(m["roads"].size(), 2u);  // the stretches either side
   const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/bridges.glb").string());
   EXPECT_EQ(v.status, 0) << v.output;
+  // The same bytes on one thread and other tiles.
+  const auto one = wstest::run("build " + spec("") + " -q --threads 1 --tile-size 64 -o " + (dir / "one").string());
+  ASSERT_EQ(one.status, 0) << one.output;
+  for (const auto& f : m["files"])
+    EXPECT_EQ(wstest::read_file(dir / "out" / f["path"].get<std::string>()),
+              wstest::read_file(dir / "one" / f["path"].get<std::string>()))
+        << f["path"];
   fs::remove_all(dir);
 }
 
