@@ -28,11 +28,6 @@ std::string metres(double v) {
   return s.str();
 }
 
-Vec3 snapped(Vec3 p, double ox, double oy) {
-  const double g = mesh::kOutlineGrid;
-  return {ox + std::round((p[0] - ox) / g) * g, oy + std::round((p[1] - oy) / g) * g, std::round(p[2] / g) * g};
-}
-
 // Builds the mesh face group by face group: each group has vertices of its
 // own, so the edges between groups stay sharp, and smooth normals within.
 struct MeshBuilder {
@@ -40,7 +35,7 @@ struct MeshBuilder {
   double ox, oy;
   std::size_t group_start = 0;
   std::uint32_t add(const Vec3& p, float u, float v) {
-    m.positions.push_back(snapped(p, ox, oy));
+    m.positions.push_back(on_outline_grid(p, ox, oy));
     m.uvs.push_back({u, v});
     return std::uint32_t(m.positions.size() - 1);
   }

@@ -39,6 +39,7 @@ struct Level {
   std::vector<float> z;
   std::vector<float> mult;            // cost multiplier per node; empty = 1 everywhere
   std::vector<std::uint8_t> bridged;  // per node: water in its box (a bridge crosses it); empty = none
+  bool straight_bridges = true;       // no turn on a bridged node (the fine grid; a coarse one only steers)
   Vec2 pos(int cell) const { return {ox + (cell % nx) * c, oy + (cell / nx) * c}; }
   int nearest(Vec2 p) const {
     const int i = std::clamp(int(std::lround((p[0] - ox) / c)), 0, nx - 1);
@@ -287,7 +288,7 @@ Search astar(const Level& L, const Mask& M, const std::vector<std::uint8_t>& act
     if (dg < res.closest_d) res.closest_d = dg, res.closest = cell;
     const int I = cell % L.nx, J = cell / L.nx;
     // A start state, and a bridge (a node over water), go straight on.
-    const bool straight = parent[s] < 0 || (!L.bridged.empty() && L.bridged[std::size_t(cell)]);
+    const bool straight = parent[s] < 0 || (L.straight_bridges && !L.bridged.empty() && L.bridged[std::size_t(cell)]);
     for (int n = M.first[std::size_t(h)]; n < M.first[std::size_t(h) + 1]; ++n) {
       const int d = M.succ[std::size_t(n)];
       if (straight && d != h) continue;
@@ -530,7 +531,7 @@ std::vector<Vec2> plan_astar(const PlanInputs& in, std::span<const Vec2> through
       costs.coarse_factor > 0 ? costs.coarse_factor : (std::size_t(fine.nx) * fine.ny > 300u * 300u ? 4 : 1);
   const bool two = factor > 1 && (fine.nx - 1) / factor >= 2 && (fine.ny - 1) / factor >= 2;
   Level coarse;
-  if (two) coarse = make_level(in, costs, kf * factor);
+  if (two) coarse = make_level(in, costs, kf * factor), coarse.straight_bridges = false;
 
   const Mask mask = make_mask(costs.mask);
   const std::size_t fine_states = std::size_t(fine.nx) * fine.ny * std::size_t(mask.headings());

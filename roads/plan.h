@@ -45,8 +45,8 @@ struct PlanCosts {
 // penalty: per-sample cost multipliers (1 neutral), row-major like the field, or empty.
 // existing: per-sample mask of existing roads (nonzero = road), or empty.
 // water: per-sample mask (nonzero) of where the deck would lie over water, or
-// empty. The road crosses it on a bridge: a node whose box holds water is
-// left straight on (no turn), a sub-step touching such a node is exempt from
+// empty. The road crosses it on a bridge: a fine-grid node whose box holds
+// water is left straight on (no turn), a sub-step touching such a node is exempt from
 // the grade limit and costs water_penalty per metre, and each entry into
 // water from a dry node costs bridge_cost.
 struct PlanInputs {

@@ -26,12 +26,6 @@ Vec3 lerp(const Vec3& a, const Vec3& b, double t) {
   return {a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t};
 }
 
-// Onto the outline grid (from the world origin, and from 0 in height), which Draco keeps exactly.
-Vec3 snapped(Vec3 p, double ox, double oy) {
-  const double g = mesh::kOutlineGrid;
-  return {ox + std::round((p[0] - ox) / g) * g, oy + std::round((p[1] - oy) / g) * g, std::round(p[2] / g) * g};
-}
-
 double dist3(const Vec3& a, const Vec3& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); }
 
 // The road's outer left edge, crown and outer right edge at centerline point
@@ -200,15 +194,15 @@ void build_mesh(Road& r, double ox, double oy) {
   for (int s = 1; s < last; ++s) {
     const std::size_t c = std::size_t(r.sections[std::size_t(s)]);
     crown[std::size_t(s)] = std::uint32_t(m.positions.size());
-    m.positions.push_back(snapped(r.centerline[c], ox, oy));
+    m.positions.push_back(on_outline_grid(r.centerline[c], ox, oy));
     m.uvs.push_back({0.5f, float(r.from + double(c) * r.spacing)});
     if (!verges) continue;
     const Section q = section_at(r, c);
     left_in[std::size_t(s)] = std::uint32_t(m.positions.size());
-    m.positions.push_back(snapped(q.left_in, ox, oy));
+    m.positions.push_back(on_outline_grid(q.left_in, ox, oy));
     m.uvs.push_back({0.5f + u_in, float(r.from + double(c) * r.spacing)});
     right_in[std::size_t(s)] = std::uint32_t(m.positions.size());
-    m.positions.push_back(snapped(q.right_in, ox, oy));
+    m.positions.push_back(on_outline_grid(q.right_in, ox, oy));
     m.uvs.push_back({0.5f - u_in, float(r.from + double(c) * r.spacing)});
   }
   // Points on the caps between the corner and the crown, which the triangle at
@@ -612,9 +606,9 @@ CapPoints meet_outline(const Road& r, Road& end_on, const mesh::Heightfield& gro
     throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" near " + where(b.crown[0], b.crown[1]) +
                      "; let it arrive more squarely");
   CapPoints x;
-  x.left = snapped(on_loop(other.points, hl), ground.origin_x(), ground.origin_y());
-  x.right = snapped(on_loop(other.points, hr), ground.origin_x(), ground.origin_y());
-  x.crown = snapped(on_loop(other.points, hc), ground.origin_x(), ground.origin_y());
+  x.left = on_outline_grid(on_loop(other.points, hl), ground.origin_x(), ground.origin_y());
+  x.right = on_outline_grid(on_loop(other.points, hr), ground.origin_x(), ground.origin_y());
+  x.crown = on_outline_grid(on_loop(other.points, hc), ground.origin_x(), ground.origin_y());
   // Found again on the outline as it is now: each insertion splits a segment.
   auto insert_hit = [&](const Vec3& from, const Vec3& to, const Vec3& p) {
     const Hit h = first_hit(other.points, {from[0], from[1]}, {to[0], to[1]}, 0.0, reach);
@@ -632,8 +626,8 @@ CapPoints meet_outline(const Road& r, Road& end_on, const mesh::Heightfield& gro
     if (hli.t > reach || hri.t > reach)
       throw InputError(name + ": cannot meet road \"" + end_on.params.name + "\" near " +
                        where(b.crown[0], b.crown[1]) + "; let it arrive more squarely");
-    x.left_in = snapped(on_loop(other.points, hli), ground.origin_x(), ground.origin_y());
-    x.right_in = snapped(on_loop(other.points, hri), ground.origin_x(), ground.origin_y());
+    x.left_in = on_outline_grid(on_loop(other.points, hli), ground.origin_x(), ground.origin_y());
+    x.right_in = on_outline_grid(on_loop(other.points, hri), ground.origin_x(), ground.origin_y());
     insert_hit(a.left_in, b.left_in, x.left_in);
     insert_hit(a.right_in, b.right_in, x.right_in);
   }
@@ -724,7 +718,7 @@ void fit_to_tiles(DeckOutline& o, const mesh::Heightfield& ground, const TileLin
                        "; keep its points further from the edge");
   split_at_lines(o, lines);
   for (std::size_t k = 0; k < o.points.size(); ++k)
-    if (!o.fixed[k]) o.points[k] = snapped(o.points[k], ground.origin_x(), ground.origin_y());
+    if (!o.fixed[k]) o.points[k] = on_outline_grid(o.points[k], ground.origin_x(), ground.origin_y());
 }
 
 // Seen from above every deck triangle turns counter-clockwise; one that does
@@ -774,6 +768,11 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
   rebuild_end_deck(end, ground, name);
   measure_deck(r);
   return r;
+}
+
+Vec3 on_outline_grid(const Vec3& p, double ox, double oy) {
+  const double g = mesh::kOutlineGrid;
+  return {ox + std::round((p[0] - ox) / g) * g, oy + std::round((p[1] - oy) / g) * g, std::round(p[2] / g) * g};
 }
 
 bool deck_contains(const Road& road, double x, double y) { return mesh::inside_loop(road.outline.points, x, y); }

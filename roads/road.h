@@ -141,6 +141,10 @@ bool deck_contains(const Road& road, double x, double y);
 // paths have corners that a road cannot take.
 std::vector<Vec2> ease_tight_turns(std::vector<Vec2> points, double min_radius);
 
+// Onto the outline grid (mesh::kOutlineGrid from the world origin, and from 0
+// in height), which Draco keeps exactly.
+Vec3 on_outline_grid(const Vec3& p, double ox, double oy);
+
 // Bilinear ground height at world (x, y), clamped to the field.
 double ground_height(const mesh::Heightfield& field, double x, double y);
 
