@@ -480,18 +480,18 @@ bool with_species(const WorldSpec& s) { return !s.scatter.species.empty(); }
 
 const std::vector<BuildStage>& build_stages() {
   static const std::vector<BuildStage> stages = {
-      {"terrain", always, terrain_stage},
-      {"erosion: coarse grid", with_erosion, erosion_coarse_stage},
-      {"erosion: full resolution", with_erosion, erosion_fine_stage},
-      {"landform", always, landform_stage},
-      {"water", with_water, water_stage},
-      {"roads", with_roads, roads_stage},
-      {"export landscape", always, landscape_stage},
-      {"meshes", always, meshes_stage},
-      {"scatter", with_species, scatter_stage},
-      {"export previews", always, previews_stage},
-      {"qa", always, qa_stage},
-      {"viewer", with_viewer, viewer_stage},
+      {"terrain", always, terrain_stage, StageScope::tile},
+      {"erosion: coarse grid", with_erosion, erosion_coarse_stage, StageScope::global},
+      {"erosion: full resolution", with_erosion, erosion_fine_stage, StageScope::tile},
+      {"landform", always, landform_stage, StageScope::merge},
+      {"water", with_water, water_stage, StageScope::global},
+      {"roads", with_roads, roads_stage, StageScope::global},
+      {"export landscape", always, landscape_stage, StageScope::tile},
+      {"meshes", always, meshes_stage, StageScope::tile},
+      {"scatter", with_species, scatter_stage, StageScope::tile},
+      {"export previews", always, previews_stage, StageScope::merge},
+      {"qa", always, qa_stage, StageScope::tile},
+      {"viewer", with_viewer, viewer_stage, StageScope::merge},
   };
   return stages;
 }

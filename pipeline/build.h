@@ -18,10 +18,16 @@ struct Build;  // what the stages have made so far (build.cpp)
 
 // One stage of the build: whether a spec needs it, and what it adds to the
 // Build (its typed result, its files, its part of the manifest).
+// Where a stage's work goes in a world built as tile jobs (docs/distributed.md):
+// once for the world, per tile (a pure function of the spec, the global
+// results and the tile with its halo), or when the tiles are merged.
+enum class StageScope { global, tile, merge };
+
 struct BuildStage {
   const char* name;  // as the log and the manifest's "stages" say it
   bool (*runs)(const WorldSpec&);
   void (*run)(Build&);
+  StageScope scope;
 };
 
 // The stages in the order they run; each reads only what earlier ones made.

@@ -12,6 +12,7 @@
 #include "pipeline/build.h"
 #include "pipeline/mesh_command.h"
 #include "pipeline/qa_command.h"
+#include "pipeline/plan_command.h"
 #include "pipeline/view_command.h"
 #include "worldsmith_version.h"
 
@@ -93,6 +94,18 @@ int main(int argc, char** argv) {
   view_cmd->add_option("DIR", view.dir, "A pack (a build's output directory)")->required();
   view_cmd->add_option("--port", view.port, "Port (0 = a free one)")->check(CLI::Range(0, 65535));
 
+  pipeline::PlanCommand plan;
+  CLI::App* plan_cmd =
+      app.add_subcommand("plan",
+                         "Cut a world into tile jobs: write DIR/plan.json and DIR/spec.json (first step of a "
+                         "distributed build; docs/distributed.md).");
+  plan_cmd->add_option("SPEC", spec_path, "World spec (JSON); the embedded default world when omitted");
+  plan_cmd->add_option("-o,--out", plan.out_dir, "Plan directory")->required();
+  plan_cmd
+      ->add_option("--tile-size", plan.tile_quads,
+                   "Quads per tile job side, a multiple of the mesh tiles (default: at most 2048)")
+      ->check(CLI::Range(1, 1 << 20));
+
   CLI::App* validate = app.add_subcommand("validate", "Check a world spec completely without building it.");
   validate->add_option("SPEC", spec_path, "World spec (JSON)")->required();
 
@@ -136,6 +149,11 @@ int main(int argc, char** argv) {
     }
     const pipeline::WorldSpec spec =
         spec_path.empty() ? pipeline::default_world_spec() : pipeline::load_world_spec(spec_path);
+    if (*plan_cmd) {
+      pipeline::run_plan_command(spec, plan);
+      if (!quiet) std::printf("wrote %s/plan.json\n", plan.out_dir.c_str());
+      return 0;
+    }
     if (*validate) {
       std::printf("%s: valid (%d x %d samples, %zu biotopes)\n", spec_path.c_str(), spec.width, spec.height,
                   spec.biotopes.size());

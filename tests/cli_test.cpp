@@ -425,6 +425,45 @@ TEST(Cli, ABiotopeWaterLevelHoldsALakeAtItOrIsRefusedWithoutWater) {
   fs::remove_all(dir);
 }
 
+// worldsmith plan: the default world in 504-quad tile jobs: the cores cover
+// every quad once, each read rectangle is its core grown by the fine erosion's
+// halo, and every stage the build runs has its scope; a tile size off the mesh
+// tiles is refused with nothing written.
+TEST(Cli, PlanCutsTheWorldIntoTileJobsOnTheMeshTiles) {
+  const auto dir = wstest::scratch("plan");
+  const auto r = wstest::run("plan -o " + (dir / "p").string() + " --tile-size 504");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json plan = json::parse(wstest::read_file(dir / "p/plan.json"));
+  EXPECT_EQ(wstest::read_file(dir / "p/spec.json"), worldsmith::pipeline::default_world_spec().normalised_json + "\n");
+  EXPECT_EQ(plan["grid"], json({4, 4}));
+  EXPECT_EQ(plan["jobs"]["tile_array"], 16);
+  const int halo = plan["halo_samples"];
+  EXPECT_GT(halo, 0);
+  std::vector<int> covered(2016 * 2016, 0);
+  for (const auto& t : plan["tiles"]) {
+    const auto c = t["core"], rd = t["read"];
+    for (int y = c[1]; y < int(c[3]); ++y)
+      for (int x = c[0]; x < int(c[2]); ++x) ++covered[std::size_t(y) * 2016 + std::size_t(x)];
+    EXPECT_EQ(rd, json({std::max(0, int(c[0]) - halo), std::max(0, int(c[1]) - halo), std::min(2016, int(c[2]) + halo),
+                        std::min(2016, int(c[3]) + halo)}));
+  }
+  EXPECT_EQ(std::count(covered.begin(), covered.end(), 1), std::ptrdiff_t(covered.size()));
+  std::vector<std::string> names;
+  for (const auto& s : plan["stages"]) {
+    names.push_back(s["name"]);
+    EXPECT_TRUE(s["scope"] == "global" || s["scope"] == "tile" || s["scope"] == "merge") << s.dump();
+  }
+  EXPECT_EQ(names.front(), "terrain");
+  EXPECT_EQ(names.size(), 12u);  // every stage of the default world
+  const auto bad = wstest::run("plan -o " + (dir / "bad").string() + " --tile-size 500");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.output.find("--tile-size: expected a positive multiple of the world's mesh tiles (504 quads), got 500"),
+            std::string::npos)
+      << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  fs::remove_all(dir);
+}
+
 // export.viewer: without the masks' copies the viewer still opens; with none there is no viewer/.
 TEST(Cli, TheViewerCanLeaveOutItsMaskCopiesOrBeLeftOut) {
   const auto dir = wstest::scratch("viewer-export");
