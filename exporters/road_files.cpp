@@ -107,7 +107,7 @@ RoadsGlb bridges_glb(std::span<const roads::Bridge> bridges, const mesh::Heightf
                      const std::string& generator) {
   std::vector<Deck> decks;
   for (const auto& b : bridges)
-    decks.push_back({bridge_name(b),
+    decks.push_back({b.name(),
                      {{"road", b.road},
                       {"length_m", b.length},
                       {"clearance_m", b.clearance},
@@ -118,8 +118,6 @@ RoadsGlb bridges_glb(std::span<const roads::Bridge> bridges, const mesh::Heightf
   return decks_glb(decks, field, draco, SharedMaterial{"Concrete", std::array<float, 3>{0.42f, 0.41f, 0.39f}, {}, 0.85},
                    generator);
 }
-
-std::string bridge_name(const roads::Bridge& b) { return "Bridge_" + b.road + "_" + std::to_string(b.number); }
 
 std::string roads_json(std::span<const roads::Road> roads, std::span<const roads::Bridge> bridges) {
   // Millimetres are plenty for rebuilding splines, and keep the file small.
@@ -158,7 +156,7 @@ std::string roads_json(std::span<const roads::Road> roads, std::span<const roads
   nlohmann::ordered_json spans = nlohmann::ordered_json::array();
   for (const auto& b : bridges) {
     nlohmann::ordered_json j;
-    j["name"] = bridge_name(b);
+    j["name"] = b.name();
     j["road"] = b.road;
     j["start"] = {mm(b.start[0]), mm(b.start[1]), mm(b.start[2])};
     j["end"] = {mm(b.end[0]), mm(b.end[1]), mm(b.end[2])};

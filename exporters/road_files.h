@@ -32,7 +32,6 @@ RoadsGlb roads_glb(std::span<const roads::Road> roads, const mesh::Heightfield& 
 // roads' nodes are; closed solids (deck with parapets, piers), concrete.
 RoadsGlb bridges_glb(std::span<const roads::Bridge> bridges, const mesh::Heightfield& field, bool draco,
                      const std::string& generator);
-std::string bridge_name(const roads::Bridge& b);
 
 // roads/roads.json: per road its name, planner, limits, control points and
 // centerline ([x, y, z] world metres, about every metre), and what was

@@ -248,7 +248,7 @@ void record_bridges(Build& b) {
     if (std::hypot(fx, fy) > 0 && chord > 0)
       skew = std::asin(std::min(1.0, std::abs(fx * dx + fy * dy) / (std::hypot(fx, fy) * chord))) * 180 /
              3.14159265358979323846;
-    b.manifest.bridges.push_back({{"name", exporters::bridge_name(br)},
+    b.manifest.bridges.push_back({{"name", br.name()},
                                   {"road", br.road},
                                   {"at", {(br.start[0] + br.end[0]) / 2, (br.start[1] + br.end[1]) / 2}},
                                   {"length_m", br.length},
@@ -259,8 +259,7 @@ void record_bridges(Build& b) {
                                   {"piers", br.piers},
                                   {"triangles", br.mesh.triangles.size()}});
     if (above < 0)
-      b.manifest.notes.push_back(exporters::bridge_name(br) + ": the ground rises " + std::to_string(-above) +
-                                 " m through its deck");
+      b.manifest.notes.push_back(br.name() + ": the ground rises " + std::to_string(-above) + " m through its deck");
   }
 }
 

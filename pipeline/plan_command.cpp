@@ -31,8 +31,8 @@ std::vector<std::uint8_t> bytes_of(const std::string& s) { return {s.begin(), s.
 
 std::string tile_plan_json(const WorldSpec& spec, int tile_quads) {
   const auto layout = *exporters::landscape_layout(spec.width, spec.height);
-  const int mesh_quads =
-      spec.exports.meshes.tile_quads.value_or(default_tile_quads(layout.quads_per_section * layout.sections_per_component));
+  const int mesh_quads = spec.exports.meshes.tile_quads.value_or(
+      default_tile_quads(layout.quads_per_section * layout.sections_per_component));
   if (tile_quads == 0) tile_quads = mesh_quads * std::max(1, 2048 / mesh_quads);
   if (tile_quads <= 0 || tile_quads % mesh_quads != 0)
     throw InputError("--tile-size: expected a positive multiple of the world's mesh tiles (" +
@@ -60,10 +60,11 @@ std::string tile_plan_json(const WorldSpec& spec, int tile_quads) {
     for (int tx = 0; tx < nx; ++tx) {
       const int x0 = tx * tile_quads, y0 = ty * tile_quads;
       const int x1 = std::min(qx, x0 + tile_quads), y1 = std::min(qy, y0 + tile_quads);
-      tiles.push_back({{"index", ty * nx + tx},
-                       {"core", {x0, y0, x1, y1}},
-                       {"read", {std::max(0, x0 - halo), std::max(0, y0 - halo), std::min(qx, x1 + halo),
-                                 std::min(qy, y1 + halo)}}});
+      tiles.push_back(
+          {{"index", ty * nx + tx},
+           {"core", {x0, y0, x1, y1}},
+           {"read",
+            {std::max(0, x0 - halo), std::max(0, y0 - halo), std::min(qx, x1 + halo), std::min(qy, y1 + halo)}}});
     }
   j["tiles"] = tiles;
   // The jobs: the global one, an array of one job per tile (its index from

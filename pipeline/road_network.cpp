@@ -175,6 +175,7 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
   for (int i = tile_quads; i < f.width() - 1; i += tile_quads) lines.x.push_back(f.x_of(i));
   for (int j = tile_quads; j < f.height() - 1; j += tile_quads) lines.y.push_back(f.y_of(j));
   std::vector<std::uint8_t> existing(f.size(), 0);
+  std::vector<std::size_t> road_spec, bridge_spec;  // the spec road each stretch and bridge belongs to
   // Every road is planned and profiled on the uncarved terrain; carving comes once, after all.
   for (std::size_t k = 0; k < spec.roads.size(); ++k) {
     const RoadSpec& rs = spec.roads[k];
@@ -272,6 +273,7 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
           const bool last = b == plan.spans.size();
           roads::Road* junction = last && end_on ? &net.roads[*end_on] : nullptr;
           net.roads.push_back(roads::build_road(f, pp, pts, lines, 0.02, so, junction, st));
+          road_spec.push_back(k);
           mark_existing(net.roads.back(), f, existing);
         }
         for (std::size_t b = 0; b < plan.spans.size(); ++b) {
@@ -280,10 +282,31 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
           br.road = rs.name;
           br.number = ++bridges;
           net.bridges.push_back(std::move(br));
+          bridge_spec.push_back(k);
         }
       } catch (const InputError& e) {
         throw InputError(spec.source + ": /roads/" + std::to_string(k) + ": " + e.what());
       }
+    }
+    // A road may not cross a bridge, nor a bridge another: junctions on bridges and overpasses are not built.
+    auto refuse = [&](const std::string& what, const roads::Vec3& q) {
+      throw InputError(spec.source + ": /roads/" + std::to_string(k) + " (\"" + rs.name + "\"): " + what +
+                       " cross near (" + tables::doc_number(std::round(q[0])) + ", " +
+                       tables::doc_number(std::round(q[1])) +
+                       "); a road may not cross a bridge (no junctions on bridges, no overpasses): move it");
+    };
+    for (std::size_t bi = 0; bi < net.bridges.size(); ++bi) {
+      const roads::Bridge& b = net.bridges[bi];
+      for (std::size_t ri = 0; ri < net.roads.size(); ++ri)
+        if ((bridge_spec[bi] == k || road_spec[ri] == k) && bridge_spec[bi] != road_spec[ri])
+          for (const auto& q : b.mesh.positions)
+            if (roads::deck_contains(net.roads[ri], q[0], q[1]))
+              refuse("road \"" + net.roads[ri].params.name + "\" and " + b.name(), q);
+      for (std::size_t bj = 0; bj < bi; ++bj)
+        if ((bridge_spec[bi] == k || bridge_spec[bj] == k) && bridge_spec[bi] != bridge_spec[bj])
+          for (const auto& q : b.mesh.positions)
+            if (roads::mesh_covers(net.bridges[bj].mesh, q[0], q[1]))
+              refuse(net.bridges[bj].name() + " and " + b.name(), q);
     }
     if (progress) progress(0.8 * double(k + 1) / double(spec.roads.size()));
   }

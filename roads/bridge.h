@@ -45,6 +45,7 @@ BridgePlan plan_bridges(const mesh::Heightfield& ground, const RoadParams& param
 struct Bridge {
   std::string road;  // the road spec's name
   int number = 1;    // of the road's bridges, from its start
+  std::string name() const { return "Bridge_" + road + "_" + std::to_string(number); }  // its glTF node, in messages
   BridgeSpan span;
   Vec3 start{}, end{};   // the crown at the abutments
   double length = 0;     // metres of arc

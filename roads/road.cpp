@@ -777,6 +777,18 @@ Vec3 on_outline_grid(const Vec3& p, double ox, double oy) {
 
 bool deck_contains(const Road& road, double x, double y) { return mesh::inside_loop(road.outline.points, x, y); }
 
+bool mesh_covers(const RoadMesh& m, double x, double y) {
+  for (const auto& t : m.triangles) {
+    const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+    const double d1 = (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]);
+    const double d2 = (c[0] - b[0]) * (y - b[1]) - (c[1] - b[1]) * (x - b[0]);
+    const double d3 = (a[0] - c[0]) * (y - c[1]) - (a[1] - c[1]) * (x - c[0]);
+    const bool neg = d1 < 0 || d2 < 0 || d3<0, pos = d1> 0 || d2 > 0 || d3 > 0;
+    if (!(neg && pos) && (neg || pos)) return true;  // inside or on an edge, not degenerate
+  }
+  return false;
+}
+
 void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink,
                           const std::function<void(int, int)>& fn) {
   const mesh::Rect all{0, 0, field.width(), field.height()};

@@ -136,6 +136,9 @@ void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, doub
 // Whether (x, y) lies on the road's deck (inside its outline).
 bool deck_contains(const Road& road, double x, double y);
 
+// Whether (x, y) lies under any triangle of the mesh, seen from above.
+bool mesh_covers(const RoadMesh& mesh, double x, double y);
+
 // Drops interior control points (never the first or last) where the spline
 // through them turns tighter than min_radius metres, worst first: planned
 // paths have corners that a road cannot take.

@@ -387,6 +387,16 @@ TEST(Cli, ARoadAcrossALakeIsBridgedOrRefusedWhenTheBridgeIsTooLong) {
   EXPECT_EQ(m["roads"].size(), 2u);  // the stretches either side
   const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/bridges.glb").string());
   EXPECT_EQ(v.status, 0) << v.output;
+  // A second road whose bridge would cross this one is refused, naming both.
+  std::string crossing = world;
+  crossing.replace(crossing.find(" LIMIT}"), 7,
+                   "}, {\"name\": \"jetty\", \"planner\": \"manual\", \"points\": [[90, 10], [205, 60]]}");
+  wstest::write_file(dir / "x.json", crossing);
+  const auto x = wstest::run("build " + (dir / "x.json").string() + " -q -o " + (dir / "x").string());
+  EXPECT_EQ(x.status, 2) << x.output;
+  EXPECT_NE(x.output.find("/roads/1 (\"jetty\"): Bridge_causeway_1 and Bridge_jetty_1 cross near ("), std::string::npos)
+      << x.output;
+  EXPECT_FALSE(fs::exists(dir / "x"));
   // The same bytes on one thread and other tiles.
   const auto one = wstest::run("build " + spec("") + " -q --threads 1 --tile-size 64 -o " + (dir / "one").string());
   ASSERT_EQ(one.status, 0) << one.output;
