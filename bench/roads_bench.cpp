@@ -138,18 +138,11 @@ static void BM_BridgesPlanAndBuild(benchmark::State& state) {
   std::size_t bridges = 0;
   double metres = 0;
   for (auto _ : state) {
-    const auto plan = roads::plan_bridges(f, p.params, p.points, {}, river);
-    std::vector<roads::Road> stretches;
-    for (std::size_t k = 0; k <= plan.spans.size(); ++k) {
-      roads::Stretch st;
-      if (k > 0) st.from = plan.spans[k - 1].to, st.from_z = plan.spans[k - 1].to_z;
-      if (k < plan.spans.size()) st.to = plan.spans[k].from, st.to_z = plan.spans[k].from_z;
-      stretches.push_back(roads::build_road(f, p.params, p.points, p.lines, 0.02, {}, nullptr, st));
-    }
+    roads::RoadParts parts;
+    const auto built = roads::build_bridged_road(f, p.params, p.points, p.lines, {}, nullptr, &river, parts);
     metres = 0;
-    for (std::size_t k = 0; k < plan.spans.size(); ++k)
-      metres += roads::build_bridge(f, p.params, p.points, {}, plan, k, stretches[k], stretches[k + 1]).length;
-    bridges = plan.spans.size();
+    for (const auto& b : built.bridges) metres += b.length;
+    bridges = built.bridges.size();
   }
   state.counters["bridges"] = double(bridges);
   state.counters["bridge_m"] = metres;

@@ -19,8 +19,6 @@
 #include "exporters/viewer_files.h"
 #include "exporters/water_files.h"
 #include "mesh/error.h"
-#include "mesh/distance.h"
-#include "mesh/raster.h"
 #include "qa/qa.h"
 #include "pipeline/road_network.h"
 #include "pipeline/scatter_stage.h"
@@ -369,38 +367,18 @@ void meshes_stage(Build& b) {
                                 r.profile_max_grade, r.max_cut, r.max_fill, r.mesh.triangles.size()});
 }
 
-// The samples under the bridges, and one sample around (the density is bilinear between samples).
-std::vector<std::uint8_t> bridges_footprint(const Build& b) {
-  const mesh::Heightfield& f = b.terrain.heights;
-  if (b.roads.bridges.empty()) return {};
-  std::vector<std::uint8_t> under(f.size(), 0);
-  const mesh::Rect all{0, 0, f.width(), f.height()};
-  for (const auto& br : b.roads.bridges)
-    for (const auto& t : br.mesh.triangles) {
-      std::array<std::array<double, 2>, 3> p;
-      for (std::size_t k = 0; k < 3; ++k)
-        p[k] = {(br.mesh.positions[t[k]][0] - f.origin_x()) / f.spacing(),
-                (br.mesh.positions[t[k]][1] - f.origin_y()) / f.spacing()};
-      mesh::for_each_row_span(p, all, [&](int y, int x0, int x1) {
-        for (int x = x0; x <= x1; ++x) under[std::size_t(y) * std::size_t(f.width()) + std::size_t(x)] = 1;
-      });
-    }
-  return mesh::grow_mask(under, f.width(), f.height(), 1);
-}
-
 void scatter_stage(Build& b) {
   const exporters::LandscapeSurface ground(b.terrain.heights, b.landscape.encoding, b.manifest.landscape);
   const auto sc = run_scatter(b.spec, std::move(b.assets), b.terrain, ground, b.meshes.lod0_glb, b.meshes.roads_glb,
-                              b.water.mask, bridges_footprint(b), b.progress());
+                              b.water.mask, b.roads.under_bridges, b.progress());
   write_scatter_files(b.out, b.spec, sc, b.meshes.options.draco, b.manifest);
   b.scatter = {preview_dots(sc), rejected_dots(sc)};
 }
 
 void previews_stage(Build& b) {
   std::vector<std::uint8_t> roads = b.roads.mask;  // with the bridges drawn as road
-  const auto bridges = bridges_footprint(b);
-  for (std::size_t i = 0; i < bridges.size(); ++i)
-    if (bridges[i]) roads[i] = 255;
+  for (std::size_t i = 0; i < b.roads.under_bridges.size(); ++i)
+    if (b.roads.under_bridges[i]) roads[i] = 255;
   exporters::write_previews(b.out, b.terrain.heights, b.biotope_colors, b.terrain.layers,
                             b.spec.exports.preview_max_size, roads, b.scatter.placed, b.scatter.rejected, b.water.mask);
 }

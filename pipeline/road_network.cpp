@@ -243,7 +243,7 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
       return std::nullopt;
     };
     const auto pieces = split_at_crossings(points, spline, net.roads, rs.params.width);
-    int part = 0, bridges = 0;  // the spec road's stretches and bridges so far
+    roads::RoadParts parts;  // the spec road's stretches and bridges so far
     for (std::size_t piece = 0; piece < pieces.size(); ++piece) {
       std::vector<roads::Vec2> pts = pieces[piece];
       roads::SplineOptions so = pieces.size() > 1 ? roads::SplineOptions{} : spline;
@@ -261,29 +261,15 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
       }
       try {
         // Over water the road is bridged: stretches on the ground between, each pinned to its bridges' heights.
-        const roads::BridgePlan plan =
-            water ? roads::plan_bridges(f, p, pts, so, water_probe(f, *water)) : roads::BridgePlan{};
-        const std::size_t first = net.roads.size();
-        for (std::size_t b = 0; b <= plan.spans.size(); ++b) {
-          roads::Stretch st;
-          if (b > 0) st.from = plan.spans[b - 1].to, st.from_z = plan.spans[b - 1].to_z;
-          if (b < plan.spans.size()) st.to = plan.spans[b].from, st.to_z = plan.spans[b].from_z;
-          roads::RoadParams pp = p;
-          if (part++ > 0) pp.name = rs.name + "#" + std::to_string(part);
-          const bool last = b == plan.spans.size();
-          roads::Road* junction = last && end_on ? &net.roads[*end_on] : nullptr;
-          net.roads.push_back(roads::build_road(f, pp, pts, lines, 0.02, so, junction, st));
+        const roads::WaterProbe probe = water ? water_probe(f, *water) : roads::WaterProbe{};
+        roads::BridgedRoad built = roads::build_bridged_road(
+            f, p, pts, lines, so, end_on ? &net.roads[*end_on] : nullptr, water ? &probe : nullptr, parts);
+        for (auto& r : built.stretches) {
+          mark_existing(r, f, existing);
+          net.roads.push_back(std::move(r));
           road_spec.push_back(k);
-          mark_existing(net.roads.back(), f, existing);
         }
-        for (std::size_t b = 0; b < plan.spans.size(); ++b) {
-          roads::Bridge br =
-              roads::build_bridge(f, p, pts, so, plan, b, net.roads[first + b], net.roads[first + b + 1]);
-          br.road = rs.name;
-          br.number = ++bridges;
-          net.bridges.push_back(std::move(br));
-          bridge_spec.push_back(k);
-        }
+        for (auto& br : built.bridges) net.bridges.push_back(std::move(br)), bridge_spec.push_back(k);
       } catch (const InputError& e) {
         throw InputError(spec.source + ": /roads/" + std::to_string(k) + ": " + e.what());
       }
@@ -309,6 +295,13 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
               refuse(net.bridges[bj].name() + " and " + b.name(), q);
     }
     if (progress) progress(0.8 * double(k + 1) / double(spec.roads.size()));
+  }
+  if (!net.bridges.empty()) {  // one sample round too: densities and the preview are bilinear between samples
+    std::vector<std::uint8_t> under(f.size(), 0);
+    for (const auto& b : net.bridges)
+      roads::for_each_sample_under(
+          b.mesh, f, 0.0, [&](int i, int j) { under[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)] = 1; });
+    net.under_bridges = mesh::grow_mask(under, f.width(), f.height(), 1);
   }
   net.distance = roads::carve_roads(f, net.roads);
   net.mask = roads::road_mask(f, net.distance);

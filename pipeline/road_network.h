@@ -17,9 +17,10 @@ namespace worldsmith::pipeline {
 struct RoadNetwork {
   std::vector<roads::Road> roads;  // in spec order; a road bridged over water is a stretch each side
   std::vector<roads::Bridge> bridges;
-  roads::RoadDistance distance;    // signed distance from the nearest deck edge
-  std::vector<std::uint8_t> mask;  // road coverage per sample (row 0 = south)
-  mesh::Holes holes;               // the decks, in sample units, for the terrain meshes
+  std::vector<std::uint8_t> under_bridges;  // per sample: under a bridge or one sample from it; empty without bridges
+  roads::RoadDistance distance;             // signed distance from the nearest deck edge
+  std::vector<std::uint8_t> mask;           // road coverage per sample (row 0 = south)
+  mesh::Holes holes;                        // the decks, in sample units, for the terrain meshes
   bool empty() const { return roads.empty(); }
 };
 

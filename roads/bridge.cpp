@@ -358,4 +358,27 @@ Bridge build_bridge(const mesh::Heightfield& ground, const RoadParams& params, c
   return br;
 }
 
+BridgedRoad build_bridged_road(const mesh::Heightfield& ground, const RoadParams& params,
+                               const std::vector<Vec2>& control_points, const TileLines& lines, SplineOptions spline,
+                               Road* end_on, const WaterProbe* water, RoadParts& parts) {
+  BridgedRoad out;
+  const BridgePlan plan = water ? plan_bridges(ground, params, control_points, spline, *water) : BridgePlan{};
+  for (std::size_t b = 0; b <= plan.spans.size(); ++b) {
+    Stretch st;
+    if (b > 0) st.from = plan.spans[b - 1].to, st.from_z = plan.spans[b - 1].to_z;
+    if (b < plan.spans.size()) st.to = plan.spans[b].from, st.to_z = plan.spans[b].from_z;
+    RoadParams p = params;
+    if (parts.stretches++ > 0) p.name = params.name + "#" + std::to_string(parts.stretches);
+    out.stretches.push_back(
+        build_road(ground, p, control_points, lines, 0.02, spline, b == plan.spans.size() ? end_on : nullptr, st));
+  }
+  for (std::size_t b = 0; b < plan.spans.size(); ++b) {
+    Bridge br = build_bridge(ground, params, control_points, spline, plan, b, out.stretches[b], out.stretches[b + 1]);
+    br.road = params.name;
+    br.number = ++parts.bridges;
+    out.bridges.push_back(std::move(br));
+  }
+  return out;
+}
+
 }  // namespace worldsmith::roads

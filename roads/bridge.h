@@ -70,4 +70,19 @@ Bridge build_bridge(const mesh::Heightfield& ground, const RoadParams& params, c
                     SplineOptions spline, const BridgePlan& plan, std::size_t index, const Road& before,
                     const Road& after);
 
+// A road over the ground and any water: its stretches (each as build_road
+// builds it, stretch k > 0 of the spec road named "<name>#<k + 1>", counted on
+// in `parts` across calls for the same road) and the bridges between them.
+// The last stretch ends on end_on. Without a probe, or water, one stretch.
+struct BridgedRoad {
+  std::vector<Road> stretches;
+  std::vector<Bridge> bridges;
+};
+struct RoadParts {
+  int stretches = 0, bridges = 0;
+};
+BridgedRoad build_bridged_road(const mesh::Heightfield& ground, const RoadParams& params,
+                               const std::vector<Vec2>& control_points, const TileLines& lines, SplineOptions spline,
+                               Road* end_on, const WaterProbe* water, RoadParts& parts);
+
 }  // namespace worldsmith::roads

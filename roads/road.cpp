@@ -791,8 +791,12 @@ bool mesh_covers(const RoadMesh& m, double x, double y) {
 
 void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink,
                           const std::function<void(int, int)>& fn) {
+  for_each_sample_under(road.mesh, field, shrink, fn);
+}
+
+void for_each_sample_under(const RoadMesh& m, const mesh::Heightfield& field, double shrink,
+                           const std::function<void(int, int)>& fn) {
   const mesh::Rect all{0, 0, field.width(), field.height()};
-  const auto& m = road.mesh;
   for (const auto& t : m.triangles) {
     std::array<std::array<double, 2>, 3> p;
     for (int k = 0; k < 3; ++k)

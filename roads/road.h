@@ -132,6 +132,9 @@ Road build_road(const mesh::Heightfield& ground, const RoadParams& params, std::
 // only touch share no sample).
 void for_each_deck_sample(const Road& road, const mesh::Heightfield& field, double shrink,
                           const std::function<void(int, int)>& fn);
+// The same for any mesh of the roads (a bridge's footprint seen from above).
+void for_each_sample_under(const RoadMesh& mesh, const mesh::Heightfield& field, double shrink,
+                           const std::function<void(int, int)>& fn);
 
 // Whether (x, y) lies on the road's deck (inside its outline).
 bool deck_contains(const Road& road, double x, double y);

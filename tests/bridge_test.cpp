@@ -45,17 +45,9 @@ struct Built {
 
 Built build(const mesh::Heightfield& f, const roads::RoadParams& p, const std::vector<Vec2>& pts,
             const roads::WaterProbe& probe) {
-  Built b;
-  b.plan = roads::plan_bridges(f, p, pts, {}, probe);
-  for (std::size_t k = 0; k <= b.plan.spans.size(); ++k) {
-    roads::Stretch st;
-    if (k > 0) st.from = b.plan.spans[k - 1].to, st.from_z = b.plan.spans[k - 1].to_z;
-    if (k < b.plan.spans.size()) st.to = b.plan.spans[k].from, st.to_z = b.plan.spans[k].from_z;
-    b.stretches.push_back(roads::build_road(f, p, pts, {}, 0.02, {}, nullptr, st));
-  }
-  for (std::size_t k = 0; k < b.plan.spans.size(); ++k)
-    b.bridges.push_back(roads::build_bridge(f, p, pts, {}, b.plan, k, b.stretches[k], b.stretches[k + 1]));
-  return b;
+  roads::RoadParts parts;
+  auto [stretches, bridges] = roads::build_bridged_road(f, p, pts, {}, {}, nullptr, &probe, parts);
+  return {roads::plan_bridges(f, p, pts, {}, probe), std::move(stretches), std::move(bridges)};
 }
 
 // Every edge of the welded mesh is used once in each direction (closed and

@@ -327,18 +327,24 @@ TEST(Cli, ARealDemAsBaseHeightmapErodes) {
   fs::remove_all(dir);
 }
 
-// A road point in a lake is refused with its path and the lake's level, and nothing is written.
-TEST(Cli, ARoadPointInALakeIsRefused) {
-  const auto dir = wstest::scratch("road-in-lake");
-  wstest::write_file(dir / "w.json", R"({"size": 253, "spacing": 1,
+// 253 m of ground 10 m high round a pond biotope at 0 m in the middle: a lake once it has `water`.
+static json pond_world() {
+  return json::parse(R"({"size": 253, "spacing": 1,
     "biotopes": [{"name": "ground", "base_height": 10, "noise": {"octaves": 2, "amplitude": 1, "frequency": 0.01}},
                  {"name": "pond", "base_height": 0, "noise": {"octaves": 2, "amplitude": 0.5, "frequency": 0.01}}],
     "layout": {"type": "manual_voronoi", "sites": [{"x": 20, "y": 20, "biotope": "ground"},
       {"x": 232, "y": 20, "biotope": "ground"}, {"x": 20, "y": 232, "biotope": "ground"},
       {"x": 232, "y": 232, "biotope": "ground"}, {"x": 126, "y": 126, "biotope": "pond"}]},
-    "blend": {"width": 30},
-    "water": {},
-    "roads": [{"name": "jetty", "planner": "manual", "points": [[10, 126], [126, 126]]}]})");
+    "blend": {"width": 30}})");
+}
+
+// A road point in a lake is refused with its path and the lake's level, and nothing is written.
+TEST(Cli, ARoadPointInALakeIsRefused) {
+  const auto dir = wstest::scratch("road-in-lake");
+  json spec = pond_world();
+  spec["water"] = json::object();
+  spec["roads"] = json::parse(R"([{"name": "jetty", "planner": "manual", "points": [[10, 126], [126, 126]]}])");
+  wstest::write_file(dir / "w.json", spec.dump());
   const auto r = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "out").string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("/roads/0/points/1: (126, 126) lies in Lake_0 (water level "), std::string::npos) << r.output;
@@ -351,30 +357,24 @@ TEST(Cli, ARoadPointInALakeIsRefused) {
 // than it allows is refused by name, leaving no output at all.
 TEST(Cli, ARoadAcrossALakeIsBridgedOrRefusedWhenTheBridgeIsTooLong) {
   const auto dir = wstest::scratch("road-over-lake");
-  const std::string world = R"({"size": 253, "spacing": 1,
-    "biotopes": [{"name": "ground", "base_height": 10, "noise": {"octaves": 2, "amplitude": 1, "frequency": 0.01}},
-                 {"name": "pond", "base_height": 0, "noise": {"octaves": 2, "amplitude": 0.5, "frequency": 0.01}}],
-    "layout": {"type": "manual_voronoi", "sites": [{"x": 20, "y": 20, "biotope": "ground"},
-      {"x": 232, "y": 20, "biotope": "ground"}, {"x": 20, "y": 232, "biotope": "ground"},
-      {"x": 232, "y": 232, "biotope": "ground"}, {"x": 126, "y": 126, "biotope": "pond"}]},
-    "blend": {"width": 30},
-    "water": {},
-    "roads": [{"name": "causeway", "planner": "manual", "points": [[30, 33], [222, 37]],
-               "bridge_pier_spacing": 25 LIMIT}]})";
-  auto spec = [&](const std::string& limit) {
-    std::string w = world;
-    w.replace(w.find("LIMIT"), 5, limit);
-    wstest::write_file(dir / "w.json", w);
+  json world = pond_world();
+  world["water"] = json::object();
+  world["roads"] = json::parse(
+      R"([{"name": "causeway", "planner": "manual", "points": [[30, 33], [222, 37]], "bridge_pier_spacing": 25}])");
+  auto spec = [&](const json& w) {
+    wstest::write_file(dir / "w.json", w.dump());
     return (dir / "w.json").string();
   };
-  const auto refused = wstest::run("build " + spec(", \"bridge_max_length\": 40") + " -q -o " + (dir / "no").string());
+  json limited = world;
+  limited["roads"][0]["bridge_max_length"] = 40;
+  const auto refused = wstest::run("build " + spec(limited) + " -q -o " + (dir / "no").string());
   EXPECT_EQ(refused.status, 2) << refused.output;
   EXPECT_NE(refused.output.find("/roads/0: road \"causeway\": crosses water near ("), std::string::npos)
       << refused.output;
   EXPECT_NE(refused.output.find("longer than its bridge_max_length of 40.0 m"), std::string::npos) << refused.output;
   EXPECT_FALSE(fs::exists(dir / "no")) << "a refused build left output";
 
-  const auto r = wstest::run("build " + spec("") + " -q -o " + (dir / "out").string());
+  const auto r = wstest::run("build " + spec(world) + " -q -o " + (dir / "out").string());
   ASSERT_EQ(r.status, 0) << r.output;  // the build's QA of bridges.glb (closed solids) is part of it
   const json m = json::parse(wstest::read_file(dir / "out/manifest.json"));
   ASSERT_EQ(m["bridges"].size(), 1u);
@@ -388,17 +388,16 @@ TEST(Cli, ARoadAcrossALakeIsBridgedOrRefusedWhenTheBridgeIsTooLong) {
   const auto v = wstest::node_tool("validate.mjs", (dir / "out/meshes/bridges.glb").string());
   EXPECT_EQ(v.status, 0) << v.output;
   // A second road whose bridge would cross this one is refused, naming both.
-  std::string crossing = world;
-  crossing.replace(crossing.find(" LIMIT}"), 7,
-                   "}, {\"name\": \"jetty\", \"planner\": \"manual\", \"points\": [[90, 10], [205, 60]]}");
-  wstest::write_file(dir / "x.json", crossing);
+  json crossing = world;
+  crossing["roads"].push_back({{"name", "jetty"}, {"planner", "manual"}, {"points", {{90, 10}, {205, 60}}}});
+  wstest::write_file(dir / "x.json", crossing.dump());
   const auto x = wstest::run("build " + (dir / "x.json").string() + " -q -o " + (dir / "x").string());
   EXPECT_EQ(x.status, 2) << x.output;
   EXPECT_NE(x.output.find("/roads/1 (\"jetty\"): Bridge_causeway_1 and Bridge_jetty_1 cross near ("), std::string::npos)
       << x.output;
   EXPECT_FALSE(fs::exists(dir / "x"));
   // The same bytes on one thread and other tiles.
-  const auto one = wstest::run("build " + spec("") + " -q --threads 1 --tile-size 64 -o " + (dir / "one").string());
+  const auto one = wstest::run("build " + spec(world) + " -q --threads 1 --tile-size 64 -o " + (dir / "one").string());
   ASSERT_EQ(one.status, 0) << one.output;
   for (const auto& f : m["files"])
     EXPECT_EQ(wstest::read_file(dir / "out" / f["path"].get<std::string>()),
@@ -410,14 +409,8 @@ TEST(Cli, ARoadAcrossALakeIsBridgedOrRefusedWhenTheBridgeIsTooLong) {
 // A biotope's water_level holds a lake at that level; without the water section it is refused.
 TEST(Cli, ABiotopeWaterLevelHoldsALakeAtItOrIsRefusedWithoutWater) {
   const auto dir = wstest::scratch("biotope-water-level");
-  json spec = json::parse(R"({"size": 253, "spacing": 1,
-    "biotopes": [{"name": "ground", "base_height": 10, "noise": {"octaves": 2, "amplitude": 1, "frequency": 0.01}},
-                 {"name": "pond", "base_height": 0, "water_level": 5,
-                  "noise": {"octaves": 2, "amplitude": 0.5, "frequency": 0.01}}],
-    "layout": {"type": "manual_voronoi", "sites": [{"x": 20, "y": 20, "biotope": "ground"},
-      {"x": 232, "y": 20, "biotope": "ground"}, {"x": 20, "y": 232, "biotope": "ground"},
-      {"x": 232, "y": 232, "biotope": "ground"}, {"x": 126, "y": 126, "biotope": "pond"}]},
-    "blend": {"width": 30}})");
+  json spec = pond_world();
+  spec["biotopes"][1]["water_level"] = 5;
   wstest::write_file(dir / "w.json", spec.dump());
   const auto refused = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "no").string());
   EXPECT_EQ(refused.status, 2) << refused.output;
