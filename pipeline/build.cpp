@@ -118,10 +118,9 @@ void terrain_stage(Build& b) {
   encode_landscape(b);
 }
 
-// The world-wide coarse grid (a tile job's global part).
-void erosion_coarse_stage(Build& b) {
+// The erosion's parameters as they ran, for the manifest.
+void describe_erosion(Build& b) {
   const terrain::ErosionParams p = erosion_params(b.spec);
-  b.coarse_erosion = terrain::erode_coarse(b.terrain.heights, b.terrain.layers, p, b.progress());
   const auto& c = b.coarse_erosion;
   nlohmann::json materials;
   for (std::size_t k = 0; k < p.materials.size(); ++k)
@@ -141,6 +140,18 @@ void erosion_coarse_stage(Build& b) {
                         {"materials", materials}};
 }
 
+// The world-wide coarse grid (the global job's part).
+void erosion_coarse_stage(Build& b) {
+  b.coarse_erosion = terrain::erode_coarse(b.terrain.heights, b.terrain.layers, erosion_params(b.spec), b.progress());
+  describe_erosion(b);
+}
+
+// The erosion and deposition depths and the drainage, once the full-resolution pass has run everywhere.
+void finish_erosion(Build& b, const mesh::Heightfield& blended) {
+  b.erosion = terrain::erosion_result(blended, b.terrain.heights, b.coarse_erosion);
+  encode_landscape(b);
+}
+
 // Full resolution, tile by tile, each from its blended heights and halo: the
 // bits do not depend on the tile size.
 void erosion_fine_stage(Build& b) {
@@ -152,8 +163,7 @@ void erosion_fine_stage(Build& b) {
     terrain::erode_fine(blended, tiles[k].core, b.terrain.layers, params, b.coarse_erosion, b.terrain.heights);
     b.log.progress(0.9 * ++done / double(tiles.size()));
   });
-  b.erosion = terrain::erosion_result(blended, b.terrain.heights, b.coarse_erosion);
-  encode_landscape(b);
+  finish_erosion(b, blended);
 }
 
 // How the terrain reads as a landscape, before roads cut it.
@@ -461,19 +471,19 @@ const std::vector<BuildStage>& build_stages() {
       {"erosion: coarse grid", with_erosion, erosion_coarse_stage, StageScope::global},
       {"erosion: full resolution", with_erosion, erosion_fine_stage, StageScope::tile},
       {"landform", always, landform_stage, StageScope::merge},
-      {"water", with_water, water_stage, StageScope::global},
-      {"roads", with_roads, roads_stage, StageScope::global},
-      {"export landscape", always, landscape_stage, StageScope::tile},
-      {"meshes", always, meshes_stage, StageScope::tile},
-      {"scatter", with_species, scatter_stage, StageScope::tile},
+      {"water", with_water, water_stage, StageScope::merge},
+      {"roads", with_roads, roads_stage, StageScope::merge},
+      {"export landscape", always, landscape_stage, StageScope::merge},
+      {"meshes", always, meshes_stage, StageScope::merge},
+      {"scatter", with_species, scatter_stage, StageScope::merge},
       {"export previews", always, previews_stage, StageScope::merge},
-      {"qa", always, qa_stage, StageScope::tile},
+      {"qa", always, qa_stage, StageScope::merge},
       {"viewer", with_viewer, viewer_stage, StageScope::merge},
   };
   return stages;
 }
 
-void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
+void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log, JobResults* jobs) {
   // Everything that can be refused is refused before the first file is written,
   // the output directory (held from here on) before any work.
   std::vector<scatter::Asset> assets = load_scatter_assets(spec);
@@ -486,8 +496,15 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log) {
   const auto& l = b.landscape.layout;
   b.meshes.options.tile_quads =
       spec.exports.meshes.tile_quads.value_or(default_tile_quads(l.quads_per_section * l.sections_per_component));
+  if (jobs) {  // the merge: the stages before it ran in the jobs
+    b.terrain = std::move(jobs->terrain);
+    b.coarse_erosion = std::move(jobs->coarse_erosion);
+    encode_landscape(b);
+    if (spec.erosion) describe_erosion(b), finish_erosion(b, jobs->blended);
+    b.manifest.stages = jobs->stages;
+  }
   for (const BuildStage& stage : build_stages()) {
-    if (!stage.runs(spec)) continue;
+    if (!stage.runs(spec) || (jobs && stage.scope != StageScope::merge)) continue;
     log.stage_begin(stage.name);
     const auto t0 = std::chrono::steady_clock::now();
     try {

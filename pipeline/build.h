@@ -3,8 +3,10 @@
 #include <string>
 #include <vector>
 
+#include "exporters/manifest.h"
 #include "pipeline/log.h"
 #include "pipeline/spec.h"
+#include "terrain/terrain.h"
 
 namespace worldsmith::pipeline {
 
@@ -18,9 +20,9 @@ struct Build;  // what the stages have made so far (build.cpp)
 
 // One stage of the build: whether a spec needs it, and what it adds to the
 // Build (its typed result, its files, its part of the manifest).
-// Where a stage's work goes in a world built as tile jobs (docs/distributed.md):
-// once for the world, per tile (a pure function of the spec, the global
-// results and the tile with its halo), or when the tiles are merged.
+// Which job runs a stage when a world is built as jobs (docs/distributed.md):
+// the global one (once for the world), the tile jobs (a pure function of the
+// spec, the global results and the tile with its halo), or the merge.
 enum class StageScope { global, tile, merge };
 
 struct BuildStage {
@@ -33,8 +35,18 @@ struct BuildStage {
 // The stages in the order they run; each reads only what earlier ones made.
 const std::vector<BuildStage>& build_stages();
 
-// Builds a validated spec into options.out_dir. Throws std::runtime_error on
-// runtime failures; files already renamed into place are complete.
-void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log);
+// What the global and tile jobs made, for the merge (pipeline/tile_jobs.h):
+// the results of every stage that is not the merge's.
+struct JobResults {
+  terrain::Terrain terrain;                  // eroded heights (when erosion ran) and the biotope weights
+  mesh::Heightfield blended;                 // the heights before erosion; empty without it
+  terrain::CoarseErosion coarse_erosion;     // empty without erosion
+  std::vector<exporters::StageTime> stages;  // the stages they ran, each with the seconds of all its jobs
+};
+
+// Builds a validated spec into options.out_dir: every stage, or with `jobs`
+// only the merge's stages from the jobs' results. Throws std::runtime_error
+// on runtime failures; files already renamed into place are complete.
+void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log, JobResults* jobs = nullptr);
 
 }  // namespace worldsmith::pipeline

@@ -6,13 +6,15 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "mesh/error.h"
 #include "pipeline/build.h"
 #include "pipeline/mesh_command.h"
 #include "pipeline/qa_command.h"
-#include "pipeline/plan_command.h"
+#include "pipeline/slurm_submit.h"
+#include "pipeline/tile_jobs.h"
 #include "pipeline/view_command.h"
 #include "worldsmith_version.h"
 
@@ -94,17 +96,55 @@ int main(int argc, char** argv) {
   view_cmd->add_option("DIR", view.dir, "A pack (a build's output directory)")->required();
   view_cmd->add_option("--port", view.port, "Port (0 = a free one)")->check(CLI::Range(0, 65535));
 
-  pipeline::PlanCommand plan;
-  CLI::App* plan_cmd =
-      app.add_subcommand("plan",
-                         "Cut a world into tile jobs: write DIR/plan.json and DIR/spec.json (first step of a "
-                         "distributed build; docs/distributed.md).");
+  // A world as jobs (docs/distributed.md).
+  std::string jobs_dir, stage;
+  int plan_tile_quads = 0, tile_index = -1;
+  CLI::App* plan_cmd = app.add_subcommand(
+      "plan", "Cut a world into tile jobs: write DIR/jobs/plan.json and DIR/jobs/spec.json (docs/distributed.md).");
   plan_cmd->add_option("SPEC", spec_path, "World spec (JSON); the embedded default world when omitted");
-  plan_cmd->add_option("-o,--out", plan.out_dir, "Plan directory")->required();
+  plan_cmd->add_option("-o,--out", jobs_dir, "The pack's directory")->required();
   plan_cmd
-      ->add_option("--tile-size", plan.tile_quads,
+      ->add_option("--tile-size", plan_tile_quads,
                    "Quads per tile job side, a multiple of the mesh tiles (default: at most 2048)")
       ->check(CLI::Range(1, 1 << 20));
+
+  CLI::App* run_cmd = app.add_subcommand("run", "Run one job of a planned world: the global job or one tile's.");
+  run_cmd->add_option("DIR", jobs_dir, "The planned pack's directory")->required();
+  run_cmd->add_option("--stage", stage, "global, or tile (with --tile N)")->check(CLI::IsMember({"global", "tile"}));
+  run_cmd->add_option("--tile", tile_index, "The tile (default: $SLURM_ARRAY_TASK_ID, else $JOB_COMPLETION_INDEX)")
+      ->check(CLI::NonNegativeNumber);
+
+  CLI::App* merge_cmd =
+      app.add_subcommand("merge", "Merge a planned world's jobs into the pack; refuses missing or stale tiles.");
+  merge_cmd->add_option("DIR", jobs_dir, "The planned pack's directory")->required();
+
+  pipeline::SubmitOptions submit;
+  std::string scheduler;
+  CLI::App* submit_cmd = app.add_subcommand(
+      "submit", "Plan a world and submit its jobs to a batch scheduler; again, only the jobs not done.");
+  submit_cmd->add_option("SPEC", spec_path, "World spec (JSON); the embedded default world when omitted");
+  submit_cmd->add_option("-o,--out", submit.dir, "The pack's directory (shared by the jobs)")->required();
+  submit_cmd->add_option("--scheduler", scheduler, "The batch scheduler")->required()->check(CLI::IsMember({"slurm"}));
+  submit_cmd->add_option("--partition", submit.partition, "Slurm partition (default: the cluster's)");
+  submit_cmd->add_option("--max-parallel", submit.max_parallel, "Tile jobs at once (default: as Slurm schedules)")
+      ->check(CLI::PositiveNumber);
+  submit_cmd->add_option("--cpus-per-job", submit.cpus_per_job, "CPUs per job (default: Slurm's; threads: all)")
+      ->check(CLI::PositiveNumber);
+  submit_cmd->add_option("--mem", submit.mem_mb, "Memory per job in MB (default: the cluster's)")
+      ->check(CLI::PositiveNumber);
+  submit_cmd
+      ->add_option("--tile-size", submit.tile_quads,
+                   "Quads per tile job side, a multiple of the mesh tiles (default: at most 2048)")
+      ->check(CLI::Range(1, 1 << 20));
+  submit_cmd->add_flag("--wait", submit.wait, "Wait for the merge; exit with its status");
+
+  for (CLI::App* c : {run_cmd, merge_cmd, submit_cmd}) {
+    c->add_option("--threads", threads, "Worker threads (0 = all cores); never changes the output")
+        ->check(CLI::Range(0, 1024));
+    c->add_option("--log-format", log_format, "Progress and messages on stderr")
+        ->check(CLI::IsMember({"text", "json"}));
+    c->add_flag("-q,--quiet", quiet, "No progress or messages, only errors");
+  }
 
   CLI::App* validate = app.add_subcommand("validate", "Check a world spec completely without building it.");
   validate->add_option("SPEC", spec_path, "World spec (JSON)")->required();
@@ -147,19 +187,46 @@ int main(int argc, char** argv) {
       pipeline::run_mesh_command(mesh, log);
       return 0;
     }
+    pipeline::Log log(log_format == "json" ? pipeline::LogFormat::json : pipeline::LogFormat::text, quiet);
+    if (*run_cmd) {
+      if (stage == "global" && tile_index >= 0) throw InputError("--tile: not with --stage global");
+      if (stage.empty() && tile_index < 0) throw InputError("run: needs --stage global or --tile N");
+      if (stage == "global") {
+        pipeline::run_global_job(jobs_dir, log);
+        return 0;
+      }
+      if (tile_index < 0)
+        for (const char* var : {"SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"})
+          if (const char* v = std::getenv(var)) {
+            char* end = nullptr;
+            const long n = std::strtol(v, &end, 10);
+            if (*v == '\0' || *end != '\0' || n < 0 || n > (1 << 30))
+              throw InputError(std::string(var) + ": expected a tile index, got \"" + v + "\"");
+            tile_index = int(n);
+            break;
+          }
+      if (tile_index < 0) throw InputError("--tile: needed (or SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX)");
+      pipeline::run_tile_job(jobs_dir, tile_index, log);
+      return 0;
+    }
+    if (*merge_cmd) {
+      pipeline::merge_jobs(jobs_dir, log);
+      log.info("wrote " + jobs_dir + "/manifest.json");
+      return 0;
+    }
     const pipeline::WorldSpec spec =
         spec_path.empty() ? pipeline::default_world_spec() : pipeline::load_world_spec(spec_path);
     if (*plan_cmd) {
-      pipeline::run_plan_command(spec, plan);
-      if (!quiet) std::printf("wrote %s/plan.json\n", plan.out_dir.c_str());
+      pipeline::write_job_plan(spec, jobs_dir, plan_tile_quads);
+      if (!quiet) std::printf("wrote %s/jobs/plan.json\n", jobs_dir.c_str());
       return 0;
     }
+    if (*submit_cmd) return pipeline::submit_jobs(spec, submit, log);
     if (*validate) {
       std::printf("%s: valid (%d x %d samples, %zu biotopes)\n", spec_path.c_str(), spec.width, spec.height,
                   spec.biotopes.size());
       return 0;
     }
-    pipeline::Log log(log_format == "json" ? pipeline::LogFormat::json : pipeline::LogFormat::text, quiet);
     pipeline::BuildOptions options;
     options.out_dir = out_dir;
     options.tile_size = tile_size;

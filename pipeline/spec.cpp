@@ -1799,6 +1799,7 @@ WorldSpec parse_world_spec(const std::string& text, const std::string& source, c
   Ctx ctx{source, base_dir, {}};
   WorldSpec w;
   w.source = source;
+  w.base_dir = base_dir;
   {
     Obj o(ctx, &root, "");
     if (!o.ok()) throw InputError(ctx.errors.front());

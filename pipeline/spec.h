@@ -92,6 +92,7 @@ struct InputFile {
 struct WorldSpec {
   std::string name = "world";
   std::string source;               // file name used in messages
+  std::string base_dir = ".";       // the folder its relative paths are relative to
   int width = 2017, height = 2017;  // samples
   double spacing = 1.0;             // metres
   std::array<double, 2> origin{0.0, 0.0};
