@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstring>
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <stdexcept>
@@ -105,6 +106,30 @@ std::string sbatch(const std::vector<std::string>& flags, const std::string& scr
   return id;
 }
 
+// Waits until a job has ended; its exit status (1 when it was cancelled or
+// killed). Polls scontrol, which answers from the controller's memory:
+// sbatch --wait polls with a back-off of up to half a minute.
+int wait_for(const std::string& id) {
+  for (int k = 0;; ++k) {
+    const Ran r = run_program({"scontrol", "show", "job", "-o", id});
+    const auto field = [&](const std::string& key) {
+      const auto at = r.out.find(" " + key + "=");
+      if (at == std::string::npos) return std::string();
+      const auto from = at + key.size() + 2;
+      return r.out.substr(from, r.out.find_first_of(" \n", from) - from);
+    };
+    const std::string state = field("JobState");
+    if (r.status != 0 || state.empty()) throw std::runtime_error("scontrol show job " + id + ": no such job (any more)");
+    if (state != "PENDING" && state != "RUNNING" && state != "CONFIGURING" && state != "COMPLETING" &&
+        state != "SUSPENDED" && state != "REQUEUED" && state != "RESIZING") {
+      if (state != "COMPLETED" && state != "FAILED") return 1;
+      const std::string code = field("ExitCode");  // "status:signal"
+      return code.empty() ? 1 : std::atoi(code.c_str());
+    }
+    ::usleep(useconds_t(std::min(5000, 250 * (k + 1))) * 1000);
+  }
+}
+
 }  // namespace
 
 int submit_jobs(const WorldSpec& spec, const SubmitOptions& given, Log& log) {
@@ -140,7 +165,8 @@ int submit_jobs(const WorldSpec& spec, const SubmitOptions& given, Log& log) {
                                    (o.max_parallel > 0 ? "%" + std::to_string(o.max_parallel) : "")};
     if (!after.empty()) flags.push_back("--dependency=afterok:" + after.back()), flags.push_back("--kill-on-invalid-dep=yes");
     after.push_back(sbatch(flags, scripts + "tiles.sbatch"));
-    log.info("submitted " + std::to_string(tiles.size()) + " tile jobs as array " + after.back());
+    log.info("submitted " + std::to_string(tiles.size()) + (tiles.size() == 1 ? " tile job" : " tile jobs") +
+             " as array " + after.back());
   }
   std::vector<std::string> flags{"--kill-on-invalid-dep=yes"};
   if (!after.empty()) {
@@ -152,17 +178,15 @@ int submit_jobs(const WorldSpec& spec, const SubmitOptions& given, Log& log) {
     log.info("submitted the merge job " + sbatch(flags, scripts + "merge.sbatch"));
     return 0;
   }
-  flags.insert(flags.begin(), "--wait");
-  std::vector<std::string> args{"sbatch", "--parsable"};
-  args.insert(args.end(), flags.begin(), flags.end());
-  args.push_back(scripts + "merge.sbatch");
-  const Ran merged = run_program(args);
-  if (merged.status == 0) {
+  const std::string merge_id = sbatch(flags, scripts + "merge.sbatch");
+  log.info("submitted the merge job " + merge_id + "; waiting for it");
+  const int merged = wait_for(merge_id);
+  if (merged == 0) {
     log.info("merged " + dir);
     return 0;
   }
   const JobStatus after_run = job_status(read_job_plan(dir));
-  std::string why = "the merge did not finish (exit " + std::to_string(merged.status) + ", see " + dir +
+  std::string why = "the merge did not finish (exit " + std::to_string(merged) + ", see " + dir +
                     "/jobs/slurm/merge-*.out)";
   if (!after_run.global_done) why += "; the global job failed (see jobs/slurm/global-*.out)";
   std::vector<int> failed = after_run.missing;
@@ -173,7 +197,7 @@ int submit_jobs(const WorldSpec& spec, const SubmitOptions& given, Log& log) {
     why += " (see jobs/slurm/tile-<n>.out; submitting again runs only those and the merge)";
   }
   std::fprintf(stderr, "worldsmith: %s\n", why.c_str());
-  return merged.status;
+  return merged;
 }
 
 }  // namespace worldsmith::pipeline

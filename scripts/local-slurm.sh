@@ -44,6 +44,8 @@ TaskPlugin=task/none
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core_Memory
 SchedulerType=sched/backfill
+# Start jobs as soon as their dependencies allow: tests wait for short jobs.
+SchedulerParameters=batch_sched_delay=0,sched_min_interval=100000,bf_interval=1
 ReturnToService=2
 StateSaveLocation=$spool/ctld
 SlurmdSpoolDir=$spool/d

@@ -22,3 +22,8 @@ if(NOT WORLDSMITH_SANITIZE)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh $<TARGET_FILE:worldsmith> ${PROJECT_SOURCE_DIR})
   set_tests_properties(Viewer.DefaultPackInChromiumFromFileAndFromWorldsmithView PROPERTIES TIMEOUT 600)
 endif()
+
+# Distributed builds on a one-node Slurm cluster that the test starts (and stops) when none runs.
+add_test(NAME Slurm.DefaultWorldThroughSubmitIsTheOneMachineBuild
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:worldsmith> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Slurm.DefaultWorldThroughSubmitIsTheOneMachineBuild PROPERTIES TIMEOUT 900)

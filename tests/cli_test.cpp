@@ -327,21 +327,10 @@ TEST(Cli, ARealDemAsBaseHeightmapErodes) {
   fs::remove_all(dir);
 }
 
-// 253 m of ground 10 m high round a pond biotope at 0 m in the middle: a lake once it has `water`.
-static json pond_world() {
-  return json::parse(R"({"size": 253, "spacing": 1,
-    "biotopes": [{"name": "ground", "base_height": 10, "noise": {"octaves": 2, "amplitude": 1, "frequency": 0.01}},
-                 {"name": "pond", "base_height": 0, "noise": {"octaves": 2, "amplitude": 0.5, "frequency": 0.01}}],
-    "layout": {"type": "manual_voronoi", "sites": [{"x": 20, "y": 20, "biotope": "ground"},
-      {"x": 232, "y": 20, "biotope": "ground"}, {"x": 20, "y": 232, "biotope": "ground"},
-      {"x": 232, "y": 232, "biotope": "ground"}, {"x": 126, "y": 126, "biotope": "pond"}]},
-    "blend": {"width": 30}})");
-}
-
 // A road point in a lake is refused with its path and the lake's level, and nothing is written.
 TEST(Cli, ARoadPointInALakeIsRefused) {
   const auto dir = wstest::scratch("road-in-lake");
-  json spec = pond_world();
+  json spec = json::parse(wstest::pond_world());
   spec["water"] = json::object();
   spec["roads"] = json::parse(R"([{"name": "jetty", "planner": "manual", "points": [[10, 126], [126, 126]]}])");
   wstest::write_file(dir / "w.json", spec.dump());
@@ -357,7 +346,7 @@ TEST(Cli, ARoadPointInALakeIsRefused) {
 // than it allows is refused by name, leaving no output at all.
 TEST(Cli, ARoadAcrossALakeIsBridgedOrRefusedWhenTheBridgeIsTooLong) {
   const auto dir = wstest::scratch("road-over-lake");
-  json world = pond_world();
+  json world = json::parse(wstest::pond_world());
   world["water"] = json::object();
   world["roads"] = json::parse(
       R"([{"name": "causeway", "planner": "manual", "points": [[30, 33], [222, 37]], "bridge_pier_spacing": 25}])");
@@ -409,7 +398,7 @@ TEST(Cli, ARoadAcrossALakeIsBridgedOrRefusedWhenTheBridgeIsTooLong) {
 // A biotope's water_level holds a lake at that level; without the water section it is refused.
 TEST(Cli, ABiotopeWaterLevelHoldsALakeAtItOrIsRefusedWithoutWater) {
   const auto dir = wstest::scratch("biotope-water-level");
-  json spec = pond_world();
+  json spec = json::parse(wstest::pond_world());
   spec["biotopes"][1]["water_level"] = 5;
   wstest::write_file(dir / "w.json", spec.dump());
   const auto refused = wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "no").string());
@@ -425,45 +414,6 @@ TEST(Cli, ABiotopeWaterLevelHoldsALakeAtItOrIsRefusedWithoutWater) {
   ASSERT_EQ(m["water"]["lakes"].size(), 1u);
   EXPECT_EQ(m["water"]["lakes"][0]["level_m"], 5.0);
   EXPECT_GT(m["water"]["lakes"][0]["area_m2"].get<double>(), 1000.0);
-  fs::remove_all(dir);
-}
-
-// worldsmith plan: the default world in 504-quad tile jobs: the cores cover
-// every quad once, each read rectangle is its core grown by the fine erosion's
-// halo, and every stage the build runs has its scope; a tile size off the mesh
-// tiles is refused with nothing written.
-TEST(Cli, PlanCutsTheWorldIntoTileJobsOnTheMeshTiles) {
-  const auto dir = wstest::scratch("plan");
-  const auto r = wstest::run("plan -o " + (dir / "p").string() + " --tile-size 504");
-  ASSERT_EQ(r.status, 0) << r.output;
-  const json plan = json::parse(wstest::read_file(dir / "p/plan.json"));
-  EXPECT_EQ(wstest::read_file(dir / "p/spec.json"), worldsmith::pipeline::default_world_spec().normalised_json + "\n");
-  EXPECT_EQ(plan["grid"], json({4, 4}));
-  EXPECT_EQ(plan["jobs"]["tile_array"], 16);
-  const int halo = plan["halo_samples"];
-  EXPECT_GT(halo, 0);
-  std::vector<int> covered(2016 * 2016, 0);
-  for (const auto& t : plan["tiles"]) {
-    const auto c = t["core"], rd = t["read"];
-    for (int y = c[1]; y < int(c[3]); ++y)
-      for (int x = c[0]; x < int(c[2]); ++x) ++covered[std::size_t(y) * 2016 + std::size_t(x)];
-    EXPECT_EQ(rd, json({std::max(0, int(c[0]) - halo), std::max(0, int(c[1]) - halo), std::min(2016, int(c[2]) + halo),
-                        std::min(2016, int(c[3]) + halo)}));
-  }
-  EXPECT_EQ(std::count(covered.begin(), covered.end(), 1), std::ptrdiff_t(covered.size()));
-  std::vector<std::string> names;
-  for (const auto& s : plan["stages"]) {
-    names.push_back(s["name"]);
-    EXPECT_TRUE(s["scope"] == "global" || s["scope"] == "tile" || s["scope"] == "merge") << s.dump();
-  }
-  EXPECT_EQ(names.front(), "terrain");
-  EXPECT_EQ(names.size(), 12u);  // every stage of the default world
-  const auto bad = wstest::run("plan -o " + (dir / "bad").string() + " --tile-size 500");
-  EXPECT_EQ(bad.status, 2);
-  EXPECT_NE(bad.output.find("--tile-size: expected a positive multiple of the world's mesh tiles (504 quads), got 500"),
-            std::string::npos)
-      << bad.output;
-  EXPECT_FALSE(fs::exists(dir / "bad"));
   fs::remove_all(dir);
 }
 

@@ -71,6 +71,17 @@ inline std::string plains_beside_mountains(const std::string& blend, int size = 
          blend + "}";
 }
 
+// 253 m of ground 10 m high round a pond biotope at 0 m in the middle: a lake once it has `water`.
+inline std::string pond_world() {
+  return R"({"size": 253, "spacing": 1,
+    "biotopes": [{"name": "ground", "base_height": 10, "noise": {"octaves": 2, "amplitude": 1, "frequency": 0.01}},
+                 {"name": "pond", "base_height": 0, "noise": {"octaves": 2, "amplitude": 0.5, "frequency": 0.01}}],
+    "layout": {"type": "manual_voronoi", "sites": [{"x": 20, "y": 20, "biotope": "ground"},
+      {"x": 232, "y": 20, "biotope": "ground"}, {"x": 20, "y": 232, "biotope": "ground"},
+      {"x": 232, "y": 232, "biotope": "ground"}, {"x": 126, "y": 126, "biotope": "pond"}]},
+    "blend": {"width": 30}})";
+}
+
 struct RunResult {
   int status = -1;
   std::string output;  // stdout and stderr
