@@ -50,8 +50,10 @@ Ran run_program(const std::vector<std::string>& args) {
   Ran r;
   char buf[4096];
   for (ssize_t n; (n = ::read(pipefd[0], buf, sizeof buf)) != 0;)
-    if (n > 0) r.out.append(buf, std::size_t(n));
-    else if (errno != EINTR) break;
+    if (n > 0)
+      r.out.append(buf, std::size_t(n));
+    else if (errno != EINTR)
+      break;
   ::close(pipefd[0]);
   int ws = 0;
   while (::waitpid(pid, &ws, 0) < 0 && errno == EINTR) {
@@ -102,7 +104,8 @@ std::string sbatch(const std::vector<std::string>& flags, const std::string& scr
   args.push_back(script);
   const Ran r = run_program(args);
   const std::string id = r.out.substr(0, r.out.find_first_of(";\n"));
-  if (r.status != 0 || id.empty()) throw std::runtime_error("sbatch " + script + " failed (exit " + std::to_string(r.status) + ")");
+  if (r.status != 0 || id.empty())
+    throw std::runtime_error("sbatch " + script + " failed (exit " + std::to_string(r.status) + ")");
   return id;
 }
 
@@ -119,7 +122,8 @@ int wait_for(const std::string& id) {
       return r.out.substr(from, r.out.find_first_of(" \n", from) - from);
     };
     const std::string state = field("JobState");
-    if (r.status != 0 || state.empty()) throw std::runtime_error("scontrol show job " + id + ": no such job (any more)");
+    if (r.status != 0 || state.empty())
+      throw std::runtime_error("scontrol show job " + id + ": no such job (any more)");
     if (state != "PENDING" && state != "RUNNING" && state != "CONFIGURING" && state != "COMPLETING" &&
         state != "SUSPENDED" && state != "REQUEUED" && state != "RESIZING") {
       if (state != "COMPLETED" && state != "FAILED") return 1;
@@ -163,7 +167,8 @@ int submit_jobs(const WorldSpec& spec, const SubmitOptions& given, Log& log) {
   if (!tiles.empty()) {
     std::vector<std::string> flags{"--array=" + ranges(tiles) +
                                    (o.max_parallel > 0 ? "%" + std::to_string(o.max_parallel) : "")};
-    if (!after.empty()) flags.push_back("--dependency=afterok:" + after.back()), flags.push_back("--kill-on-invalid-dep=yes");
+    if (!after.empty())
+      flags.push_back("--dependency=afterok:" + after.back()), flags.push_back("--kill-on-invalid-dep=yes");
     after.push_back(sbatch(flags, scripts + "tiles.sbatch"));
     log.info("submitted " + std::to_string(tiles.size()) + (tiles.size() == 1 ? " tile job" : " tile jobs") +
              " as array " + after.back());
@@ -186,8 +191,8 @@ int submit_jobs(const WorldSpec& spec, const SubmitOptions& given, Log& log) {
     return 0;
   }
   const JobStatus after_run = job_status(read_job_plan(dir));
-  std::string why = "the merge did not finish (exit " + std::to_string(merged) + ", see " + dir +
-                    "/jobs/slurm/merge-*.out)";
+  std::string why =
+      "the merge did not finish (exit " + std::to_string(merged) + ", see " + dir + "/jobs/slurm/merge-*.out)";
   if (!after_run.global_done) why += "; the global job failed (see jobs/slurm/global-*.out)";
   std::vector<int> failed = after_run.missing;
   failed.insert(failed.end(), after_run.stale.begin(), after_run.stale.end());
