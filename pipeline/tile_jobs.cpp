@@ -316,17 +316,20 @@ void run_tile_job(const std::string& dir, int tile, Log& log) {
   const terrain::ErosionParams ep = erosion_params(spec);
   ojson stages = ojson::array();
 
-  // The terrain of the tile and the halo its erosion reads (all of it for
-  // the Gaussian blend, a whole-world filter).
+  // The terrain of the tile and the halo its erosion reads, in arrays of
+  // that window alone; all of the world for the Gaussian blend, a
+  // whole-world filter.
   auto t0 = std::chrono::steady_clock::now();
   log.stage_begin("terrain");
   const auto params = terrain_params(spec);
   terrain::TerrainGenerator gen(params);
-  terrain::Terrain t = gen.allocate();
   const bool whole = spec.blend.mode == terrain::BlendMode::gaussian;
-  const auto pieces =
-      pieces_of(whole ? mesh::Rect{0, 0, w, h} : grown(owned, spec.erosion ? terrain::fine_halo(ep) : 0, w, h), w, h);
-  tbb::parallel_for(std::size_t(0), pieces.size(), [&](std::size_t k) { gen.generate_tile(pieces[k], t); });
+  const mesh::Rect window =
+      whole ? mesh::Rect{0, 0, w, h} : grown(owned, spec.erosion ? terrain::fine_halo(ep) : 0, w, h);
+  const std::array<int, 2> at{window.x0, window.y0};
+  terrain::Terrain t = gen.allocate(window);
+  const auto pieces = pieces_of(window, w, h);
+  tbb::parallel_for(std::size_t(0), pieces.size(), [&](std::size_t k) { gen.generate_tile(pieces[k], t, at); });
   gen.finish(t);
   stages.push_back(stage_record("terrain", t0));
   log.stage_end(stages.back()["seconds"]);
@@ -338,8 +341,9 @@ void run_tile_job(const std::string& dir, int tile, Log& log) {
     const terrain::CoarseErosion coarse = read_coarse(plan);
     eroded = t.heights;
     const auto parts = pieces_of(owned, w, h);
-    tbb::parallel_for(std::size_t(0), parts.size(),
-                      [&](std::size_t k) { terrain::erode_fine(t.heights, parts[k], t.layers, ep, coarse, eroded); });
+    tbb::parallel_for(std::size_t(0), parts.size(), [&](std::size_t k) {
+      terrain::erode_fine(t.heights, parts[k], t.layers, ep, coarse, eroded, {at, w, h});
+    });
     stages.push_back(stage_record("erosion: full resolution", t0));
     log.stage_end(stages.back()["seconds"]);
   }
@@ -347,12 +351,13 @@ void run_tile_job(const std::string& dir, int tile, Log& log) {
   // The owned samples, row by row: blended heights, eroded heights, each biotope's weights.
   Writer out(kTileMagic);
   for (int v : {owned.x0, owned.y0, owned.x1, owned.y1, int(t.layers.size()), spec.erosion ? 1 : 0}) out.put_int(v);
-  for (int j = owned.y0; j < owned.y1; ++j) out.put(&t.heights.at(owned.x0, j), std::size_t(owned.width()));
+  const int ow = owned.width(), x0 = owned.x0 - at[0];
+  for (int j = owned.y0; j < owned.y1; ++j) out.put(&t.heights.at(x0, j - at[1]), std::size_t(ow));
   if (spec.erosion)
-    for (int j = owned.y0; j < owned.y1; ++j) out.put(&eroded.at(owned.x0, j), std::size_t(owned.width()));
+    for (int j = owned.y0; j < owned.y1; ++j) out.put(&eroded.at(x0, j - at[1]), std::size_t(ow));
   for (const auto& layer : t.layers)
     for (int j = owned.y0; j < owned.y1; ++j)
-      out.put(layer.data() + std::size_t(j) * std::size_t(w) + std::size_t(owned.x0), std::size_t(owned.width()));
+      out.put(layer.data() + std::size_t(j - at[1]) * std::size_t(window.width()) + std::size_t(x0), std::size_t(ow));
   std::error_code ec;
   fs::create_directories(jobs_path(dir, "tiles"), ec);
   exporters::write_file_atomic(jobs_path(dir, tile_name(tile) + ".bin"), bytes_of(out.bytes()));

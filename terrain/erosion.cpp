@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <stdexcept>
 #include <cmath>
 
 #include "mesh/bilinear.h"
@@ -224,11 +225,14 @@ int fine_halo(const ErosionParams& p) { return p.fine_talus_iterations; }
 
 void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
                 const std::vector<std::vector<std::uint8_t>>& layers, const ErosionParams& p,
-                const CoarseErosion& coarse, mesh::Heightfield& out) {
-  const int w = blended.width(), ht = blended.height();
+                const CoarseErosion& coarse, mesh::Heightfield& out, const WorldWindow& window) {
+  // World sample (i, j) is the fields' (i - ox, j - oy).
+  const int ox = window.at[0], oy = window.at[1], fw = blended.width();
+  const int w = window.world_width ? window.world_width : fw;
+  const int ht = window.world_height ? window.world_height : blended.height();
   if (coarse.change.empty()) {
     for (int j = rect.y0; j < rect.y1; ++j)
-      for (int i = rect.x0; i < rect.x1; ++i) out.at(i, j) = blended.at(i, j);
+      for (int i = rect.x0; i < rect.x1; ++i) out.at(i - ox, j - oy) = blended.at(i - ox, j - oy);
     return;
   }
   // Jacobi talus is exact a pass further in per pass: the rectangle grown by
@@ -236,6 +240,8 @@ void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
   const int halo = fine_halo(p);
   const mesh::Rect r{std::max(0, rect.x0 - halo), std::max(0, rect.y0 - halo), std::min(w, rect.x1 + halo),
                      std::min(ht, rect.y1 + halo)};
+  if (r.x0 < ox || r.y0 < oy || r.x1 > ox + fw || r.y1 > oy + blended.height())
+    throw std::logic_error("erode_fine: the window does not hold the rectangle and its halo");
   const int rw = r.width(), rh = r.height();
   const CoarseAxis ax = coarse_axis(w, coarse.factor), ay = coarse_axis(ht, coarse.factor);
   const int cw = ax.nodes, ch = ay.nodes;
@@ -249,15 +255,15 @@ void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
       const double a = double(i - ax.sample_of(I)) / double(ax.sample_of(I + 1) - ax.sample_of(I));
       auto at = [&](int x, int y) { return coarse.change[std::size_t(y) * std::size_t(cw) + std::size_t(x)]; };
       const std::size_t k = std::size_t(j - r.y0) * std::size_t(rw) + std::size_t(i - r.x0);
-      z[k] = blended.at(i, j) + float(mesh::bilinear_cell(at, I, J, I + 1, J + 1, a, b));
-      const std::size_t g = std::size_t(j) * std::size_t(w) + std::size_t(i);
+      z[k] = blended.at(i - ox, j - oy) + float(mesh::bilinear_cell(at, I, J, I + 1, J + 1, a, b));
+      const std::size_t g = std::size_t(j - oy) * std::size_t(fw) + std::size_t(i - ox);
       tan_talus[k] = float(std::tan(blend(layers, p.materials, g, &Material::talus_deg) * kDegree));
     }
   });
   talus(z, tan_talus, rw, rh, blended.spacing(), p.fine_talus_iterations);
   for (int j = rect.y0; j < rect.y1; ++j)
     for (int i = rect.x0; i < rect.x1; ++i)
-      out.at(i, j) = z[std::size_t(j - r.y0) * std::size_t(rw) + std::size_t(i - r.x0)];
+      out.at(i - ox, j - oy) = z[std::size_t(j - r.y0) * std::size_t(rw) + std::size_t(i - r.x0)];
 }
 
 ErosionResult erosion_result(const mesh::Heightfield& blended, const mesh::Heightfield& eroded,

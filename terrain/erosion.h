@@ -18,6 +18,7 @@
 // O(fine_talus_iterations * n) and parallel, with two floats per sample of a
 // tile and its halo as scratch.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -69,12 +70,21 @@ CoarseErosion erode_coarse(const mesh::Heightfield& blended, const std::vector<s
 // passes (each Jacobi pass is exact one sample further in).
 int fine_halo(const ErosionParams& params);
 
-// The full-resolution part for one rectangle: writes out's samples inside
-// rect from `blended` within rect grown by fine_halo (clipped to the world)
-// and the coarse change. A rectangle alone gives the bits the whole world gives.
+// Where the fields erode_fine works on lie in the world: by default they are
+// the whole world; a tile job's hold only the samples from world sample `at`
+// on, of a world world_width x world_height.
+struct WorldWindow {
+  std::array<int, 2> at{0, 0};
+  int world_width = 0, world_height = 0;  // 0: the fields' own
+};
+
+// The full-resolution part for one rectangle (world samples): writes out's
+// samples inside rect from `blended` within rect grown by fine_halo (clipped
+// to the world) and the coarse change. A rectangle alone gives the bits the
+// whole world gives, in a window of the world too (which must hold that halo).
 void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
                 const std::vector<std::vector<std::uint8_t>>& layers, const ErosionParams& params,
-                const CoarseErosion& coarse, mesh::Heightfield& out);
+                const CoarseErosion& coarse, mesh::Heightfield& out, const WorldWindow& window = {});
 
 // The erosion and deposition depths of every sample and the drainage of the eroded heights.
 ErosionResult erosion_result(const mesh::Heightfield& blended, const mesh::Heightfield& eroded,

@@ -217,9 +217,23 @@ void quantise(const float* w, int n, std::uint8_t* q) {
   }
 }
 
+// The world's sample grid, as a Heightfield of it places samples, without
+// the heights: tiles of a window of the world take positions from it.
+struct WorldGrid {
+  int w = 0, h = 0;
+  double step = 1.0, ox = 0.0, oy = 0.0;
+  int width() const { return w; }
+  int height() const { return h; }
+  double spacing() const { return step; }
+  double origin_x() const { return ox; }
+  double origin_y() const { return oy; }
+  double x_of(int i) const { return ox + double(i) * step; }  // as mesh::Heightfield::x_of
+  double y_of(int j) const { return oy + double(j) * step; }
+};
+
 // Nested lerps, not mesh::bilinear's weighted sum: the two round differently,
 // and the heights keep their bits.
-float sample_base(const BaseHeightmap& b, const mesh::Heightfield& hf, int i, int j) {
+float sample_base(const BaseHeightmap& b, const WorldGrid& hf, int i, int j) {
   const mesh::Image16& r = b.raster;
   const double u = hf.width() > 1 ? double(i) * (r.width - 1) / (hf.width() - 1) : 0.0;
   const double v = hf.height() > 1 ? double(mesh::grid_row(j, hf.height())) * (r.height - 1) / (hf.height() - 1) : 0.0;
@@ -235,14 +249,14 @@ float sample_base(const BaseHeightmap& b, const mesh::Heightfield& hf, int i, in
 
 // One tile's samples, row-major: the rect and each sample's world position.
 struct TileSamples {
-  const mesh::Heightfield& field;
+  WorldGrid field;
   mesh::Rect rect;
   int tw = 0, th = 0;
   std::size_t n = 0;
   std::vector<float> x, y;
 };
 
-TileSamples tile_samples(const mesh::Heightfield& hf, const mesh::Rect& rect) {
+TileSamples tile_samples(const WorldGrid& hf, const mesh::Rect& rect) {
   TileSamples s{hf, rect, rect.width(), rect.height(), std::size_t(rect.width()) * std::size_t(rect.height()), {}, {}};
   s.x.resize(s.n);
   s.y.resize(s.n);
@@ -290,7 +304,7 @@ std::vector<double> bisector_factors(const SiteSet& s, const std::vector<int>& c
 // pixel in gaussian mode), normalised. Nested lerps, not mesh::bilinear: the two
 // round differently, and the weights keep their bits.
 void mask_weights(const MaskWeights& m, bool hard, const TileSamples& s, TileWeights& w) {
-  const mesh::Heightfield& hf = s.field;
+  const WorldGrid& hf = s.field;
   const std::size_t nb = w.present.size();
   const double ex = (hf.width() - 1) * hf.spacing(), ey = (hf.height() - 1) * hf.spacing();
   std::vector<double> per(nb);
@@ -366,7 +380,7 @@ int block_candidates(const SiteSet& sites, double width, double x0, double x1, d
 // have one biotope only.
 void voronoi_weights(const SiteSet& sites, double blend_width, const std::vector<double>& pair_width, bool hard,
                      const std::optional<Warp>& border_warp, const TileSamples& s, TileWeights& w) {
-  const mesh::Heightfield& hf = s.field;
+  const WorldGrid& hf = s.field;
   const std::size_t nb = w.present.size();
   const double R = warp_bound(border_warp), width = hard ? 0.0 : blend_width;
   constexpr int kBlock = 32;
@@ -438,20 +452,24 @@ std::vector<float> blend_heights(const std::vector<Biotope>& biotopes, const std
   return acc;
 }
 
-void write_heights(const std::vector<float>& heights, const TileSamples& s, mesh::Heightfield& out) {
+// `out` holds the samples from world sample `at` on.
+void write_heights(const std::vector<float>& heights, const TileSamples& s, std::array<int, 2> at,
+                   mesh::Heightfield& out) {
   for (int j = 0; j < s.th; ++j)
-    std::copy_n(heights.data() + std::size_t(j) * std::size_t(s.tw), s.tw, &out.at(s.rect.x0, s.rect.y0 + j));
+    std::copy_n(heights.data() + std::size_t(j) * std::size_t(s.tw), s.tw,
+                &out.at(s.rect.x0 - at[0], s.rect.y0 + j - at[1]));
 }
 
 // The 8-bit layers: each sample's weights rounded to sum to 255.
-void write_layers(const TileWeights& w, const TileSamples& s, std::vector<std::vector<std::uint8_t>>& layers) {
-  const std::size_t nb = w.present.size(), field_w = std::size_t(s.field.width());
+void write_layers(const TileWeights& w, const TileSamples& s, std::array<int, 2> at, int out_width,
+                  std::vector<std::vector<std::uint8_t>>& layers) {
+  const std::size_t nb = w.present.size(), field_w = std::size_t(out_width);
   if (std::count(w.present.begin(), w.present.end(), 1) == 1) {  // one biotope: 255 and zeros
     const std::size_t only = std::size_t(std::find(w.present.begin(), w.present.end(), 1) - w.present.begin());
     for (std::size_t b = 0; b < nb; ++b)
       for (int j = 0; j < s.th; ++j)
-        std::fill_n(layers[b].data() + std::size_t(s.rect.y0 + j) * field_w + std::size_t(s.rect.x0), s.tw,
-                    b == only ? 255 : 0);
+        std::fill_n(layers[b].data() + std::size_t(s.rect.y0 + j - at[1]) * field_w + std::size_t(s.rect.x0 - at[0]),
+                    s.tw, b == only ? 255 : 0);
     return;
   }
   std::vector<float> wk(nb);
@@ -461,7 +479,7 @@ void write_layers(const TileWeights& w, const TileSamples& s, std::vector<std::v
       const std::size_t k = std::size_t(j) * std::size_t(s.tw) + std::size_t(i);
       for (std::size_t b = 0; b < nb; ++b) wk[b] = w.at(b, k);
       quantise(wk.data(), int(nb), q.data());
-      const std::size_t g = std::size_t(s.rect.y0 + j) * field_w + std::size_t(s.rect.x0 + i);
+      const std::size_t g = std::size_t(s.rect.y0 + j - at[1]) * field_w + std::size_t(s.rect.x0 + i - at[0]);
       for (std::size_t b = 0; b < nb; ++b) layers[b][g] = q[b];
     }
 }
@@ -553,17 +571,22 @@ TerrainGenerator::TerrainGenerator(const TerrainParams& params) : params_(params
 
 TerrainGenerator::~TerrainGenerator() = default;
 
-Terrain TerrainGenerator::allocate() const {
+Terrain TerrainGenerator::allocate() const { return allocate({0, 0, params_.width, params_.height}); }
+
+Terrain TerrainGenerator::allocate(const mesh::Rect& window) const {
   Terrain t;
-  t.heights = mesh::Heightfield(params_.width, params_.height, params_.spacing, params_.origin[0], params_.origin[1]);
+  t.heights = mesh::Heightfield(window.width(), window.height(), params_.spacing,
+                                params_.origin[0] + window.x0 * params_.spacing,
+                                params_.origin[1] + window.y0 * params_.spacing);
   t.layers.assign((*params_.biotopes).size(), std::vector<std::uint8_t>(t.heights.size(), 0));
   return t;
 }
 
-void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const {
+void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out, std::array<int, 2> at) const {
   const Prepared& p = *prep_;
   const Layout& l = *params_.layout;
-  const TileSamples s = tile_samples(out.heights, rect);
+  const WorldGrid world{params_.width, params_.height, params_.spacing, params_.origin[0], params_.origin[1]};
+  const TileSamples s = tile_samples(world, rect);
   // The imported base heights, read once: the climate layout and the heights use them.
   const std::vector<float> base =
       params_.base_heightmap ? base_heights(*params_.base_heightmap, s) : std::vector<float>();
@@ -581,8 +604,8 @@ void TerrainGenerator::generate_tile(const mesh::Rect& rect, Terrain& out) const
       climate_weights(p.sites, p.width, p.hard, l.climate, params_.origin[1], base, s, w);
       break;
   }
-  write_heights(blend_heights(*params_.biotopes, base, s, w), s, out.heights);
-  write_layers(w, s, out.layers);
+  write_heights(blend_heights(*params_.biotopes, base, s, w), s, at, out.heights);
+  write_layers(w, s, at, out.heights.width(), out.layers);
 }
 
 void TerrainGenerator::finish(Terrain& t, const std::function<void(double)>& progress) const {

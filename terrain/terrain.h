@@ -149,8 +149,13 @@ class TerrainGenerator {
   explicit TerrainGenerator(const TerrainParams& params);
   ~TerrainGenerator();
   Terrain allocate() const;
-  // Fills heights and layers inside rect. Tiles may run concurrently if disjoint.
-  void generate_tile(const mesh::Rect& rect, Terrain& out) const;
+  // A window of the world alone: its samples' heights (the origin at its
+  // first sample) and weights, for generate_tile with `at` its corner.
+  Terrain allocate(const mesh::Rect& window) const;
+  // Fills heights and layers inside rect (world samples) into `out`, which
+  // holds the samples from world sample `at` on: the same bits whatever the
+  // window. Tiles may run concurrently if disjoint.
+  void generate_tile(const mesh::Rect& rect, Terrain& out, std::array<int, 2> at = {0, 0}) const;
   // Whole-field work after all tiles: the thesis's Gaussian border filter in
   // "gaussian" blend mode; nothing in "smooth" mode.
   void finish(Terrain& terrain, const std::function<void(double)>& progress = {}) const;

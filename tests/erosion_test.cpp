@@ -159,10 +159,20 @@ TEST(Erosion, ATileErodedAloneEqualsTheSameTileOfTheWholeWorld) {
         known.at(i, j) = near ? blended.at(i, j) : std::nanf("");
       }
     terrain::erode_fine(known, rect, {}, p, coarse, out);
+    // And in arrays of the tile and its halo alone, as a tile job holds them.
+    const mesh::Rect win{std::max(0, rect.x0 - halo), std::max(0, rect.y0 - halo), std::min(161, rect.x1 + halo),
+                         std::min(161, rect.y1 + halo)};
+    mesh::Heightfield small(win.width(), win.height(), 1.0, win.x0, win.y0), small_out = small;
+    for (int j = win.y0; j < win.y1; ++j)
+      for (int i = win.x0; i < win.x1; ++i) small.at(i - win.x0, j - win.y0) = blended.at(i, j);
+    terrain::erode_fine(small, rect, {}, p, coarse, small_out, {{win.x0, win.y0}, 161, 161});
     for (int j = rect.y0; j < rect.y1; ++j)
-      for (int i = rect.x0; i < rect.x1; ++i)
+      for (int i = rect.x0; i < rect.x1; ++i) {
         ASSERT_EQ(std::memcmp(&out.at(i, j), &whole.at(i, j), sizeof(float)), 0)
             << "sample " << i << ", " << j << " of tile " << rect.x0 << "," << rect.y0;
+        ASSERT_EQ(std::memcmp(&small_out.at(i - win.x0, j - win.y0), &whole.at(i, j), sizeof(float)), 0)
+            << "sample " << i << ", " << j << " of the window of tile " << rect.x0 << "," << rect.y0;
+      }
   }
   // With half the halo the tile comes out wrong: the comparison above can fail. (Talus carries a
   // change one sample per pass only where the slope exceeds the limit, so the last samples of the

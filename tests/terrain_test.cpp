@@ -1,6 +1,8 @@
 // Terrain: tiled == whole, blending requirement (smooth passes, Gaussian fails),
 // layer sums, layouts, base heightmaps.
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -59,6 +61,36 @@ TEST(Terrain, TiledBuildEqualsWholeBuildBitForBit) {
   auto tiles = mesh::tile_grid(s.width, s.height, 50);
   for (auto it = tiles.rbegin(); it != tiles.rend(); ++it) g.generate_tile(it->core, t);
   EXPECT_TRUE(same_bits(ref, t));
+}
+
+// What a tile job does: a window of the world in arrays of its own, made in
+// pieces, has the whole world's bits there; at a spacing that is not a
+// power of two too (positions come from the world's grid, not the window's).
+TEST(Terrain, AWindowAloneHasTheWholeWorldsBits) {
+  for (const char* spacing : {"1", "0.3"}) {
+    nlohmann::json j = nlohmann::json::parse(kFourBiotopes);
+    j["spacing"] = nlohmann::json::parse(spacing);
+    const WorldSpec s = wstest::spec_from(j.dump());
+    const terrain::Terrain ref = whole(s);
+    terrain::TerrainGenerator g(pipeline::terrain_params(s));
+    for (const mesh::Rect win :
+         {mesh::Rect{37, 50, 140, 201}, mesh::Rect{0, 0, 253, 10}, mesh::Rect{200, 190, 253, 253}}) {
+      terrain::Terrain t = g.allocate(win);
+      ASSERT_EQ(t.heights.width(), win.width());
+      const int mid = (win.x0 + win.x1) / 2;  // two pieces, the second first
+      g.generate_tile({mid, win.y0, win.x1, win.y1}, t, {win.x0, win.y0});
+      g.generate_tile({win.x0, win.y0, mid, win.y1}, t, {win.x0, win.y0});
+      for (int y = win.y0; y < win.y1; ++y)
+        for (int x = win.x0; x < win.x1; ++x) {
+          const float got = t.heights.at(x - win.x0, y - win.y0), want = ref.heights.at(x, y);
+          ASSERT_EQ(std::memcmp(&got, &want, sizeof(float)), 0)
+              << "spacing " << spacing << ", sample " << x << ", " << y;
+          for (std::size_t b = 0; b < ref.layers.size(); ++b)
+            ASSERT_EQ(t.layers[b][std::size_t(y - win.y0) * std::size_t(win.width()) + std::size_t(x - win.x0)],
+                      ref.layers[b][std::size_t(y) * std::size_t(s.width) + std::size_t(x)]);
+        }
+    }
+  }
 }
 
 TEST(Terrain, LayersSumTo255AndEveryBiotopeAppears) {

@@ -179,3 +179,27 @@ TEST(TileJobs, AGaussianBlendWithoutErosionMergesToTheBuildsBytes) {
   expect_same_pack(dir / "one", dir / "pack");
   fs::remove_all(dir);
 }
+
+// A real DEM as the base heightmap, named by a path relative to the spec,
+// with water: the jobs run from another working directory (the plan keeps
+// the spec's folder) and merge to the build's bytes.
+TEST(TileJobs, ARealDemByARelativePathMergesToTheBuildsBytesFromAnyFolder) {
+  const auto dir = wstest::scratch("tile-jobs-dem");
+  fs::copy_file(WORLDSMITH_SOURCE_DIR "/tests/data/dem/jacksboro_fault_dem.png", dir / "dem.png");
+  json world = json::parse(R"({"size": 253, "spacing": 10,
+    "base_heightmap": {"path": "dem.png", "range_m": [236, 65771]},
+    "biotopes": [{"name": "ground", "noise": {"octaves": 3, "amplitude": 2, "frequency": 0.01}}],
+    "erosion": {"steps": 10}, "water": {}, "export": {"meshes": {"tile_quads": 126}}})");
+  wstest::write_file(dir / "w.json", world.dump());
+  const std::string jobs = (dir / "pack").string(), bin = WORLDSMITH_BINARY;
+  ASSERT_EQ(wstest::shell("cd " + dir.string() + " && " + bin + " plan w.json -o pack --tile-size 126").status, 0);
+  const std::string elsewhere = "cd / && " + bin + " ";
+  ASSERT_EQ(wstest::shell(elsewhere + "run " + jobs + " --stage global -q").status, 0);
+  for (int t : {1, 3, 0, 2})
+    ASSERT_EQ(wstest::shell(elsewhere + "run " + jobs + " --tile " + std::to_string(t) + " -q").status, 0);
+  const auto merged = wstest::shell(elsewhere + "merge " + jobs + " -q");
+  ASSERT_EQ(merged.status, 0) << merged.output;
+  ASSERT_EQ(wstest::run("build " + (dir / "w.json").string() + " -q -o " + (dir / "one").string()).status, 0);
+  expect_same_pack(dir / "one", dir / "pack");
+  fs::remove_all(dir);
+}
