@@ -280,25 +280,46 @@ JobStatus job_status(const JobPlan& plan) {
 void run_global_job(const std::string& dir, Log& log) {
   const JobPlan plan = read_job_plan(dir);
   const WorldSpec& spec = plan.spec;
-  ojson stages = ojson::array();
-  auto t0 = std::chrono::steady_clock::now();
-  log.stage_begin("terrain");
-  terrain::Terrain t = terrain::generate_terrain(terrain_params(spec), 256, [&](double f) { log.progress(f); });
-  stages.push_back(stage_record("terrain", t0));
-  log.stage_end(stages.back()["seconds"]);
   ojson record{{"format", "worldsmith global result 1"}, {"plan_sha256", plan.sha256}};
+  ojson stages = ojson::array();
   if (spec.erosion) {
-    t0 = std::chrono::steady_clock::now();
+    // The terrain in bands of rows, each restricted onto the coarse grid and
+    // dropped; all at once for the Gaussian blend (a whole-world filter).
+    const int w = spec.width, h = spec.height;
+    const auto params = terrain_params(spec);
+    const terrain::ErosionParams ep = erosion_params(spec);
+    terrain::TerrainGenerator gen(params);
+    terrain::CoarseGrid grid(w, h, spec.spacing, ep);
+    const int band = spec.blend.mode == terrain::BlendMode::gaussian ? h : 256;
+    double terrain_s = 0;
+    auto t0 = std::chrono::steady_clock::now();
+    log.stage_begin("terrain");
+    for (int j0 = 0; j0 < h; j0 += band) {
+      const auto b0 = std::chrono::steady_clock::now();
+      const mesh::Rect window{0, j0, w, std::min(h, j0 + band)};
+      terrain::Terrain t = gen.allocate(window);
+      const auto pieces = pieces_of(window, w, h);
+      tbb::parallel_for(std::size_t(0), pieces.size(), [&](std::size_t k) {
+        gen.generate_tile(pieces[k], t, {0, j0});
+      });
+      gen.finish(t);
+      terrain_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
+      grid.add_rows(t.heights, t.layers, j0);
+      log.progress(double(window.y1) / h);
+    }
+    stages.push_back({{"name", "terrain"}, {"seconds", terrain_s}});
+    log.stage_end(terrain_s);
     log.stage_begin("erosion: coarse grid");
-    const auto c = terrain::erode_coarse(t.heights, t.layers, erosion_params(spec), [&](double f) { log.progress(f); });
-    Writer w(kCoarseMagic);
-    w.put_int(c.factor), w.put_int(c.width), w.put_int(c.height);
-    w.put(&c.cell, 1);
-    w.put(c.change.data(), c.change.size());
-    exporters::write_file_atomic(jobs_path(dir, "coarse_erosion.bin"), bytes_of(w.bytes()));
-    record["coarse_erosion_sha256"] = exporters::sha256_hex(bytes_of(w.bytes()));
-    stages.push_back(stage_record("erosion: coarse grid", t0));
-    log.stage_end(stages.back()["seconds"]);
+    const auto c = grid.erode([&](double f) { log.progress(f); });
+    Writer out(kCoarseMagic);
+    out.put_int(c.factor), out.put_int(c.width), out.put_int(c.height);
+    out.put(&c.cell, 1);
+    out.put(c.change.data(), c.change.size());
+    exporters::write_file_atomic(jobs_path(dir, "coarse_erosion.bin"), bytes_of(out.bytes()));
+    record["coarse_erosion_sha256"] = exporters::sha256_hex(bytes_of(out.bytes()));
+    const double all = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stages.push_back({{"name", "erosion: coarse grid"}, {"seconds", all - terrain_s}});
+    log.stage_end(all - terrain_s);
   }
   record["stages"] = stages;
   exporters::write_file_atomic(jobs_path(dir, "global.json"), bytes_of(record.dump(1) + "\n"));

@@ -1,5 +1,6 @@
 #include "terrain/erosion.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -22,34 +23,6 @@ struct CoarseAxis {
 };
 
 CoarseAxis coarse_axis(int samples, int factor) { return {factor, (samples - 1 + factor - 1) / factor + 1, samples}; }
-
-// Full-grid values onto the coarse nodes with tent weights (the transpose of
-// the bilinear interpolation that brings changes back), x then y.
-std::vector<double> restrict_to(const mesh::Heightfield& h, const CoarseAxis& ax, const CoarseAxis& ay) {
-  const int ht = h.height();
-  auto tent = [](const CoarseAxis& a, int node, auto&& value) {
-    const int c = a.sample_of(node), f = a.factor;
-    double sum = 0.0, weight = 0.0;
-    for (int s = std::max(0, c - f + 1); s <= std::min(a.samples - 1, c + f - 1); ++s) {
-      const double t = 1.0 - std::abs(s - c) / double(f);
-      sum += t * value(s), weight += t;
-    }
-    return sum / weight;
-  };
-  std::vector<double> rows(std::size_t(ax.nodes) * std::size_t(ht));
-  tbb::parallel_for(0, ht, [&](int j) {
-    for (int I = 0; I < ax.nodes; ++I)
-      rows[std::size_t(j) * std::size_t(ax.nodes) + std::size_t(I)] =
-          tent(ax, I, [&](int s) { return double(h.at(s, j)); });
-  });
-  std::vector<double> out(std::size_t(ax.nodes) * std::size_t(ay.nodes));
-  tbb::parallel_for(0, ay.nodes, [&](int J) {
-    for (int I = 0; I < ax.nodes; ++I)
-      out[std::size_t(J) * std::size_t(ax.nodes) + std::size_t(I)] =
-          tent(ay, J, [&](int s) { return rows[std::size_t(s) * std::size_t(ax.nodes) + std::size_t(I)]; });
-  });
-  return out;
-}
 
 // One material property blended with the biotope weights at sample k.
 double blend(const std::vector<std::vector<std::uint8_t>>& layers, const std::vector<Material>& materials,
@@ -182,43 +155,116 @@ void stream_power_step(std::vector<double>& h, const std::vector<double>& filled
 
 }  // namespace
 
-CoarseErosion erode_coarse(const mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
-                           const ErosionParams& p, const std::function<void(double)>& progress) {
-  CoarseErosion out;
-  const int w = heights.width(), ht = heights.height();
-  if (w < 3 || ht < 3) return out;
-  const double spacing = heights.spacing();
-  out.factor = p.cell > 0 ? std::max(1, int(std::lround(p.cell / spacing)))
-                          : std::max(2, int(std::ceil(std::max(w, ht) / 512.0)));
-  const CoarseAxis ax = coarse_axis(w, out.factor), ay = coarse_axis(ht, out.factor);
-  const int cw = ax.nodes, ch = ay.nodes;
-  const std::size_t cn = std::size_t(cw) * std::size_t(ch);
-  const double cell = out.factor * spacing;
-  out.width = cw, out.height = ch, out.cell = cell;
+struct CoarseGrid::Nodes {
+  CoarseAxis ax, ay;
+  std::vector<double> sum;     // tent-weighted sums of the rows' restrictions, per node
+  std::vector<double> weight;  // per node row: the sum of its tent weights
+  std::vector<double> k_dt, g;
+  std::vector<float> tan_talus;
+};
 
-  const std::vector<double> coarse_raw = restrict_to(heights, ax, ay);
-  std::vector<double> hc = coarse_raw;
-  std::vector<double> k_dt(cn), g(cn);
-  std::vector<float> coarse_talus(cn);
-  for (int J = 0; J < ch; ++J)
+CoarseGrid::CoarseGrid(int width, int height, double spacing, const ErosionParams& p)
+    : params_(p), width_(width), height_(height), spacing_(spacing), nodes_(std::make_unique<Nodes>()) {
+  if (width < 3 || height < 3) return;
+  factor_ = p.cell > 0 ? std::max(1, int(std::lround(p.cell / spacing)))
+                       : std::max(2, int(std::ceil(std::max(width, height) / 512.0)));
+  Nodes& n = *nodes_;
+  n.ax = coarse_axis(width, factor_), n.ay = coarse_axis(height, factor_);
+  const std::size_t cn = std::size_t(n.ax.nodes) * std::size_t(n.ay.nodes);
+  n.sum.assign(cn, 0.0), n.weight.assign(std::size_t(n.ay.nodes), 0.0);
+  n.k_dt.resize(cn), n.g.resize(cn), n.tan_talus.resize(cn);
+}
+
+CoarseGrid::~CoarseGrid() = default;
+
+// Tent weights (the transpose of the bilinear interpolation that brings the
+// change back), x then y: each row onto the node columns, then the rows onto
+// the node rows in ascending order, so that rows given in any blocks sum alike.
+void CoarseGrid::add_rows(const mesh::Heightfield& rows, const std::vector<std::vector<std::uint8_t>>& layers, int j0) {
+  if (rows.width() != width_ || j0 != next_row_ || j0 + rows.height() > height_)
+    throw std::logic_error("CoarseGrid::add_rows: rows out of order");
+  next_row_ += rows.height();
+  if (factor_ == 0) return;
+  Nodes& n = *nodes_;
+  const int cw = n.ax.nodes, f = factor_, rh = rows.height();
+  auto tent = [](const CoarseAxis& a, int node, auto&& value) {
+    const int c = a.sample_of(node);
+    double sum = 0.0, weight = 0.0;
+    for (int s = std::max(0, c - a.factor + 1); s <= std::min(a.samples - 1, c + a.factor - 1); ++s) {
+      const double t = 1.0 - std::abs(s - c) / double(a.factor);
+      sum += t * value(s), weight += t;
+    }
+    return sum / weight;
+  };
+  std::vector<double> across(std::size_t(rh) * std::size_t(cw));
+  tbb::parallel_for(0, rh, [&](int r) {
+    for (int I = 0; I < cw; ++I)
+      across[std::size_t(r) * std::size_t(cw) + std::size_t(I)] =
+          tent(n.ax, I, [&](int s) { return double(rows.at(s, r)); });
+  });
+  // The node rows each row weighs into, with its weight: at most two.
+  auto weighs_into = [&](int j, auto&& use) {
+    for (int J = std::max(0, j / f - 1); J <= std::min(n.ay.nodes - 1, j / f + 2); ++J) {
+      const int c = n.ay.sample_of(J);
+      if (std::abs(j - c) <= f - 1) use(J, 1.0 - std::abs(j - c) / double(f));
+    }
+  };
+  tbb::parallel_for(tbb::blocked_range<int>(0, cw, 256), [&](const tbb::blocked_range<int>& cols) {
+    for (int r = 0; r < rh; ++r)
+      weighs_into(j0 + r, [&](int J, double t) {
+        for (int I = cols.begin(); I < cols.end(); ++I)
+          n.sum[std::size_t(J) * std::size_t(cw) + std::size_t(I)] +=
+              t * across[std::size_t(r) * std::size_t(cw) + std::size_t(I)];
+      });
+  });
+  for (int r = 0; r < rh; ++r) weighs_into(j0 + r, [&](int J, double t) { n.weight[std::size_t(J)] += t; });
+  // Each node's material: the blend weights at its own sample.
+  const ErosionParams& p = params_;
+  for (int J = std::max(0, j0 / f - 1); J < n.ay.nodes; ++J) {
+    const int row = n.ay.sample_of(J) - j0;
+    if (row >= rh) break;
+    if (row < 0) continue;
     for (int I = 0; I < cw; ++I) {
       const std::size_t c = std::size_t(J) * std::size_t(cw) + std::size_t(I);
-      const std::size_t k = std::size_t(ay.sample_of(J)) * std::size_t(w) + std::size_t(ax.sample_of(I));
-      k_dt[c] = p.stream_power * blend(layers, p.materials, k, &Material::erodibility);
-      g[c] = p.deposition * blend(layers, p.materials, k, &Material::deposition);
-      coarse_talus[c] = float(std::tan(blend(layers, p.materials, k, &Material::talus_deg) * kDegree));
+      const std::size_t k = std::size_t(row) * std::size_t(width_) + std::size_t(n.ax.sample_of(I));
+      n.k_dt[c] = p.stream_power * blend(layers, p.materials, k, &Material::erodibility);
+      n.g[c] = p.deposition * blend(layers, p.materials, k, &Material::deposition);
+      n.tan_talus[c] = float(std::tan(blend(layers, p.materials, k, &Material::talus_deg) * kDegree));
     }
+  }
+}
+
+CoarseErosion CoarseGrid::erode(const std::function<void(double)>& progress) {
+  CoarseErosion out;
+  if (factor_ == 0) return out;
+  if (next_row_ != height_) throw std::logic_error("CoarseGrid::erode: not every row was added");
+  Nodes& n = *nodes_;
+  const ErosionParams& p = params_;
+  const int cw = n.ax.nodes, ch = n.ay.nodes;
+  const std::size_t cn = std::size_t(cw) * std::size_t(ch);
+  const double cell = factor_ * spacing_;
+  out.factor = factor_, out.width = cw, out.height = ch, out.cell = cell;
+  std::vector<double> coarse_raw(cn);
+  for (std::size_t c = 0; c < cn; ++c) coarse_raw[c] = n.sum[c] / n.weight[c / std::size_t(cw)];
+  std::vector<double> hc = coarse_raw;
   for (int step = 0; step < p.steps; ++step) {
     const std::vector<double> filled = priority_flood<double>(hc, cw, ch);
     const Drainage d = drain<double>(filled, cw, ch, cell);
-    stream_power_step(hc, filled, d, k_dt, g, p.area_exponent);
+    stream_power_step(hc, filled, d, n.k_dt, n.g, p.area_exponent);
     diffuse(hc, cw, ch, cell, p.diffusion);
-    talus(hc, coarse_talus, cw, ch, cell, p.talus_iterations);
+    talus(hc, n.tan_talus, cw, ch, cell, p.talus_iterations);
     if (progress) progress((step + 1) / double(p.steps));
   }
   out.change.resize(cn);
   for (std::size_t c = 0; c < cn; ++c) out.change[c] = hc[c] - coarse_raw[c];
   return out;
+}
+
+CoarseErosion erode_coarse(const mesh::Heightfield& heights, const std::vector<std::vector<std::uint8_t>>& layers,
+                           const ErosionParams& p, const std::function<void(double)>& progress) {
+  CoarseGrid grid(heights.width(), heights.height(), heights.spacing(), p);
+  grid.add_rows(heights, layers, 0);
+  return grid.erode(progress);
 }
 
 int fine_halo(const ErosionParams& p) { return p.fine_talus_iterations; }

@@ -19,6 +19,7 @@
 // tile and its halo as scratch.
 #pragma once
 #include <array>
+#include <memory>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -65,6 +66,26 @@ struct CoarseErosion {
 };
 CoarseErosion erode_coarse(const mesh::Heightfield& blended, const std::vector<std::vector<std::uint8_t>>& layers,
                            const ErosionParams& params, const std::function<void(double)>& progress = {});
+
+// The same from the world's rows in blocks, top to bottom from row 0 (a
+// global job streams the terrain so): memory on the coarse grid and one
+// block, the bits erode_coarse gives.
+class CoarseGrid {
+ public:
+  CoarseGrid(int width, int height, double spacing, const ErosionParams& params);
+  ~CoarseGrid();
+  // World rows [j0, j0 + rows.height()): the blended heights, full width, and
+  // the biotope weights of those samples alone (row-major, as Terrain's).
+  void add_rows(const mesh::Heightfield& rows, const std::vector<std::vector<std::uint8_t>>& layers, int j0);
+  CoarseErosion erode(const std::function<void(double)>& progress = {});
+
+ private:
+  struct Nodes;
+  ErosionParams params_;
+  int width_, height_, factor_ = 0, next_row_ = 0;
+  double spacing_;
+  std::unique_ptr<Nodes> nodes_;
+};
 
 // Samples either side of a rectangle that its fine pass reads: the fine talus
 // passes (each Jacobi pass is exact one sample further in).
