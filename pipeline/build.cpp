@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <utility>
 
 #include "exporters/landscape.h"
 #include "exporters/manifest.h"
@@ -500,8 +501,17 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log, J
     b.terrain = std::move(jobs->terrain);
     b.coarse_erosion = std::move(jobs->coarse_erosion);
     encode_landscape(b);
-    if (spec.erosion) describe_erosion(b), finish_erosion(b, jobs->blended);
     b.manifest.stages = jobs->stages;
+    if (spec.erosion) {  // the fine stage's world-wide end: depths and drainage, counted in with it
+      log.stage_begin("erosion: depths and drainage");
+      const auto t0 = std::chrono::steady_clock::now();
+      describe_erosion(b);
+      finish_erosion(b, std::exchange(jobs->blended, {}));  // not held for the stages after it
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      log.stage_end(seconds);
+      for (auto& s : b.manifest.stages)
+        if (s.name == "erosion: full resolution") s.seconds += seconds;
+    }
   }
   for (const BuildStage& stage : build_stages()) {
     if (!stage.runs(spec) || (jobs && stage.scope != StageScope::merge)) continue;
