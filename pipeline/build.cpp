@@ -108,6 +108,19 @@ nlohmann::json landform_json(const terrain::Landform& f) {
           {"inside_max_step_m", f.inside_max_step}};
 }
 
+// Frees a vector's memory (clear() keeps it): big worlds hold gigabytes in each.
+template <class V>
+void release(V& v) {
+  V().swap(v);
+}
+
+// After the water (or the landform without it) only the drainage area is
+// read, by the flow mask: the routes go, 16 bytes a sample.
+void keep_drainage_area_only(Build& b) {
+  auto& s = b.erosion.surface;
+  release(s.filled), release(s.drainage.receiver), release(s.drainage.length), release(s.drainage.stack);
+}
+
 // The Landscape's height encoding and import settings, for the heights as they now are.
 void encode_landscape(Build& b) {
   b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
@@ -171,6 +184,7 @@ void erosion_fine_stage(Build& b) {
 void landform_stage(Build& b) {
   b.manifest.landform = landform_json(
       terrain::measure_landform(b.terrain.heights, b.terrain.layers, b.spec.erosion ? &b.erosion.surface : nullptr));
+  if (!b.spec.water) keep_drainage_area_only(b);
 }
 
 // Lakes, rivers and the sea from the drainage (the erosion's, when it ran),
@@ -187,6 +201,7 @@ void water_stage(Build& b) {
         if (weight[s] > 127) d.seeds.push_back(std::uint32_t(s));
     }
   b.water = water::build_water(b.terrain.heights, params, b.spec.erosion ? &b.erosion.surface : nullptr);
+  keep_drainage_area_only(b);
   encode_landscape(b);
   const water::Water& w = b.water;
   const bool draco = b.spec.exports.meshes.draco && !b.options.no_draco;
@@ -302,33 +317,40 @@ void landscape_stage(Build& b) {
     b.manifest.masks.push_back({{"path", "landscape/masks/water.png"},
                                 {"meaning", "lakes, the sea and rivers"},
                                 {"encoding", "8-bit: 255 water, 0 dry"}});
-    // Flow direction for river materials: east in red, north in green, 128 still.
-    std::vector<std::uint8_t> rgb(std::size_t(w) * std::size_t(h) * 3, 0);
-    for (std::size_t k = 0; k < rgb.size(); k += 3) rgb[k] = rgb[k + 1] = 128;
+    // Flow direction for river materials: east in red, north in green, 128
+    // still; in image order (north row first).
+    std::vector<std::uint8_t> north(std::size_t(w) * std::size_t(h) * 3, 0);
+    for (std::size_t k = 0; k < north.size(); k += 3) north[k] = north[k + 1] = 128;
     for (const auto& e : wm.wet) {
-      rgb[3 * std::size_t(e.sample)] = std::uint8_t(std::lround(127.5 + 127.0 * e.flow[0]));
-      rgb[3 * std::size_t(e.sample) + 1] = std::uint8_t(std::lround(127.5 + 127.0 * e.flow[1]));
+      const std::size_t i = e.sample % std::size_t(w), j = e.sample / std::size_t(w);
+      const std::size_t at = 3 * (std::size_t(mesh::grid_row(int(j), h)) * std::size_t(w) + i);
+      north[at] = std::uint8_t(std::lround(127.5 + 127.0 * e.flow[0]));
+      north[at + 1] = std::uint8_t(std::lround(127.5 + 127.0 * e.flow[1]));
     }
-    std::vector<std::uint8_t> north(rgb.size());
-    for (int j = 0; j < h; ++j)
-      std::copy_n(rgb.data() + std::size_t(mesh::grid_row(j, h)) * std::size_t(w) * 3, std::size_t(w) * 3,
-                  north.data() + std::size_t(j) * std::size_t(w) * 3);
     b.out.write("landscape/masks/water_flow.png", exporters::encode_png_rgb8(w, h, north));
+    release(north);
     b.manifest.masks.push_back(
         {{"path", "landscape/masks/water_flow.png"},
          {"meaning", "rivers' downstream direction (world X east, Y north)"},
          {"encoding", "8-bit RGB: R = 127.5 + 127 dx, G = 127.5 + 127 dy (128, 128 where still), B 0"}});
   }
   if (!spec.erosion) return;
-  const auto masks = terrain::terrain_masks(b.terrain.heights, b.erosion);
-  std::vector<std::vector<std::uint8_t>> png(masks.size());  // encoded concurrently, written in order
-  tbb::parallel_for(std::size_t(0), masks.size(), [&](std::size_t k) {
-    png[k] = exporters::encode_png_gray16(w, h, mesh::north_first(masks[k].values, w, h));
-  });
-  for (std::size_t k = 0; k < masks.size(); ++k) {
-    const std::string path = "landscape/masks/" + masks[k].name + ".png";
-    b.out.write(path, png[k]);
-    b.manifest.masks.push_back({{"path", path}, {"meaning", masks[k].meaning}, {"encoding", masks[k].encoding}});
+  auto masks = terrain::terrain_masks(b.terrain.heights, b.erosion);
+  b.erosion = {};  // the depths and the drainage area are in the masks now; nothing later reads them
+  // Encoded two at a time (the bytes never depend on it), each mask freed
+  // once written: a big world's masks are half a gigabyte each.
+  for (std::size_t k0 = 0; k0 < masks.size(); k0 += 2) {
+    const std::size_t k1 = std::min(masks.size(), k0 + 2);
+    std::vector<std::vector<std::uint8_t>> png(k1 - k0);
+    tbb::parallel_for(k0, k1, [&](std::size_t k) {
+      png[k - k0] = exporters::encode_png_gray16(w, h, mesh::north_first(masks[k].values, w, h));
+      release(masks[k].values);
+    });
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::string path = "landscape/masks/" + masks[k].name + ".png";
+      b.out.write(path, png[k - k0]);
+      b.manifest.masks.push_back({{"path", path}, {"meaning", masks[k].meaning}, {"encoding", masks[k].encoding}});
+    }
   }
 }
 
