@@ -152,7 +152,7 @@ terrain::CoarseErosion read_coarse(const JobPlan& plan) {
   return c;
 }
 
-const GlobalResult require_global(const JobPlan& plan) {
+GlobalResult require_global(const JobPlan& plan) {
   if (auto g = current_global(plan)) return *g;
   throw InputError(plan.dir + "/jobs/global.json: missing, or made for another plan; run the global job first (" +
                    "worldsmith run " + plan.dir + " --stage global)");
@@ -217,13 +217,12 @@ std::string tile_plan_json(const WorldSpec& spec, int tile_quads) {
   return j.dump(1) + "\n";
 }
 
-std::string write_job_plan(const WorldSpec& spec, const std::string& dir, int tile_quads) {
+void write_job_plan(const WorldSpec& spec, const std::string& dir, int tile_quads) {
   const std::string plan = tile_plan_json(spec, tile_quads);  // refused before anything is written
   exporters::OutputDir out(dir + "/jobs", exporters::OutputDir::Build{});
   out.write("spec.json", spec.normalised_json + "\n");
   out.write("plan.json", plan);
   out.remove_stale();
-  return plan;
 }
 
 JobPlan read_job_plan(const std::string& dir) {
@@ -241,6 +240,7 @@ JobPlan read_job_plan(const std::string& dir) {
     if (exporters::sha256_hex(bytes_of(plan.spec.normalised_json)) != j.at("spec_sha256").get<std::string>())
       throw InputError(spec_path + ": changed since the plan was written");
     const int w = plan.spec.width, h = plan.spec.height;
+    std::int64_t owned_samples = 0;
     for (const auto& t : j.at("tiles")) {
       auto& tile = plan.tiles.emplace_back();
       tile.index = t.at("index").get<int>();
@@ -248,8 +248,12 @@ JobPlan read_job_plan(const std::string& dir) {
       if (tile.index != int(plan.tiles.size()) - 1 || tile.core.size() != 4)
         throw InputError(path + ": /tiles/" + std::to_string(plan.tiles.size() - 1) + ": malformed");
       const auto& c = tile.core;  // a border sample belongs to the tile east or north of it
+      if (c[0] < 0 || c[1] < 0 || c[0] >= c[2] || c[1] >= c[3] || c[2] > w - 1 || c[3] > h - 1)
+        throw InputError(path + ": /tiles/" + std::to_string(tile.index) + "/core: outside the world");
       tile.owned = {c[0], c[1], c[2] == w - 1 ? w : c[2], c[3] == h - 1 ? h : c[3]};
+      owned_samples += std::int64_t(tile.owned.width()) * tile.owned.height();
     }
+    if (owned_samples != std::int64_t(w) * h) throw InputError(path + ": its tiles do not cover the world once");
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": malformed (" + e.what() + ")");
   }

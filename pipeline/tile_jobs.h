@@ -24,8 +24,7 @@ namespace worldsmith::pipeline {
 std::string tile_plan_json(const WorldSpec& spec, int tile_quads);
 
 // `worldsmith plan`: writes DIR/jobs/spec.json and DIR/jobs/plan.json.
-// Returns the plan's text.
-std::string write_job_plan(const WorldSpec& spec, const std::string& dir, int tile_quads);
+void write_job_plan(const WorldSpec& spec, const std::string& dir, int tile_quads);
 
 // A plan as read back by a job: its spec, tiles and SHA-256.
 struct JobPlan {

@@ -157,6 +157,14 @@ TEST(TileJobs, RunAndMergeGiveTheBuildsBytesAndRefuseWhatIsMissing) {
   EXPECT_EQ(stale_tile.status, 2);
   EXPECT_NE(stale_tile.output.find("damaged: " + tile_core(0, 0, 0, 252, 252) + ";"), std::string::npos)
       << stale_tile.output;
+  // A plan edited by hand to reach outside the world is refused, not followed.
+  json plan = json::parse(wstest::read_file(dir / "pack/jobs/plan.json"));
+  plan["tiles"][0]["core"] = {0, 0, 400, 252};
+  wstest::write_file(dir / "pack/jobs/plan.json", plan.dump());
+  const auto edited = wstest::run("run " + jobs + " --tile 0 -q");
+  EXPECT_EQ(edited.status, 2);
+  EXPECT_NE(edited.output.find("/jobs/plan.json: /tiles/0/core: outside the world"), std::string::npos)
+      << edited.output;
   fs::remove_all(dir);
 }
 
