@@ -98,8 +98,14 @@ class Reader {
 constexpr char kCoarseMagic[9] = "WSCOARS1";
 constexpr char kTileMagic[9] = "WSTILE01";
 
-ojson stage_record(const char* name, std::chrono::steady_clock::time_point t0) {
-  return {{"name", name}, {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// A job's stage has ended: its seconds go to the log and to its record.
+void end_stage(Log& log, ojson& stages, const char* name, double seconds) {
+  stages.push_back({{"name", name}, {"seconds", seconds}});
+  log.stage_end(seconds);
 }
 
 // A rectangle grown by `by` samples, clipped to the world.
@@ -307,12 +313,11 @@ void run_global_job(const std::string& dir, Log& log) {
         gen.generate_tile(pieces[k], t, {0, j0});
       });
       gen.finish(t);
-      terrain_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
+      terrain_s += seconds_since(b0);
       grid.add_rows(t.heights, t.layers, j0);
       log.progress(double(window.y1) / h);
     }
-    stages.push_back({{"name", "terrain"}, {"seconds", terrain_s}});
-    log.stage_end(terrain_s);
+    end_stage(log, stages, "terrain", terrain_s);
     log.stage_begin("erosion: coarse grid");
     const auto c = grid.erode([&](double f) { log.progress(f); });
     Writer out(kCoarseMagic);
@@ -321,9 +326,7 @@ void run_global_job(const std::string& dir, Log& log) {
     out.put(c.change.data(), c.change.size());
     exporters::write_file_atomic(jobs_path(dir, "coarse_erosion.bin"), bytes_of(out.bytes()));
     record["coarse_erosion_sha256"] = exporters::sha256_hex(bytes_of(out.bytes()));
-    const double all = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stages.push_back({{"name", "erosion: coarse grid"}, {"seconds", all - terrain_s}});
-    log.stage_end(all - terrain_s);
+    end_stage(log, stages, "erosion: coarse grid", seconds_since(t0) - terrain_s);
   }
   record["stages"] = stages;
   exporters::write_file_atomic(jobs_path(dir, "global.json"), bytes_of(record.dump(1) + "\n"));
@@ -356,8 +359,7 @@ void run_tile_job(const std::string& dir, int tile, Log& log) {
   const auto pieces = pieces_of(window, w, h);
   tbb::parallel_for(std::size_t(0), pieces.size(), [&](std::size_t k) { gen.generate_tile(pieces[k], t, at); });
   gen.finish(t);
-  stages.push_back(stage_record("terrain", t0));
-  log.stage_end(stages.back()["seconds"]);
+  end_stage(log, stages, "terrain", seconds_since(t0));
 
   mesh::Heightfield eroded;
   if (spec.erosion) {
@@ -369,8 +371,7 @@ void run_tile_job(const std::string& dir, int tile, Log& log) {
     tbb::parallel_for(std::size_t(0), parts.size(), [&](std::size_t k) {
       terrain::erode_fine(t.heights, parts[k], t.layers, ep, coarse, eroded, {at, w, h});
     });
-    stages.push_back(stage_record("erosion: full resolution", t0));
-    log.stage_end(stages.back()["seconds"]);
+    end_stage(log, stages, "erosion: full resolution", seconds_since(t0));
   }
 
   // The owned samples, row by row: blended heights, eroded heights, each biotope's weights.
