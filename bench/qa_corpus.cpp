@@ -498,8 +498,7 @@ Made make_file(const fs::path& out, std::size_t index, const FileSpec& f, std::u
   const std::string bytes = exporters::assemble_glb(nodes, encoded, "asset", "worldsmith_qa_corpus");
   m.bytes = bytes.size();
   fs::create_directories(out / f.category);
-  exporters::write_file_atomic((out / m.path).string(),
-                               std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+  exporters::write_file_atomic((out / m.path).string(), bytes);
   return m;
 }
 
@@ -638,8 +637,7 @@ int main(int argc, char** argv) {
   summary["categories"] = categories;
   summary["defects"] = defect_list;
   const std::string text = summary.dump(1) + "\n";
-  exporters::write_file_atomic((out / "corpus.json").string(),
-                               std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+  exporters::write_file_atomic((out / "corpus.json").string(), text);
   std::fwrite(text.data(), 1, text.size(), stdout);
   return 0;
 }

@@ -129,7 +129,16 @@ int claim_lock(const std::string& root) {
     ::close(fd);
   }
 }
+
+std::span<const std::uint8_t> bytes_of(const std::string& s) {
+  return std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
+}
+
 }  // namespace
+
+std::string sha256_hex(const std::string& bytes) { return sha256_hex(bytes_of(bytes)); }
+
+void write_file_atomic(const std::string& path, const std::string& bytes) { write_file_atomic(path, bytes_of(bytes)); }
 
 std::string sha256_hex(std::span<const std::uint8_t> bytes) {
   unsigned char md[EVP_MAX_MD_SIZE];
@@ -220,7 +229,7 @@ void OutputDir::begin_writing() {
   for (const auto& [path, hashes] : earlier_)
     for (const auto& sha : hashes) text += sha + " " + path + "\n";
   const std::string journal = root_ + "/" + kJournal;
-  write_file_atomic(journal, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+  write_file_atomic(journal, text);
   journal_fd_ = ::open(journal.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (journal_fd_ < 0) throw std::runtime_error(journal + ": cannot open (" + std::strerror(errno) + ")");
   const std::string manifest = root_ + "/manifest.json";
@@ -251,9 +260,7 @@ void OutputDir::write(const std::string& relative, std::span<const std::uint8_t>
     files_.push_back(w);
 }
 
-void OutputDir::write(const std::string& relative, const std::string& text) {
-  write(relative, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
-}
+void OutputDir::write(const std::string& relative, const std::string& text) { write(relative, bytes_of(text)); }
 
 std::vector<WrittenFile> OutputDir::files() const {
   std::lock_guard lock(mutex_);

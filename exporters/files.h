@@ -17,12 +17,14 @@ struct WrittenFile {
 };
 
 std::string sha256_hex(std::span<const std::uint8_t> bytes);
+std::string sha256_hex(const std::string& bytes);
 std::string file_sha256_hex(const std::string& path);  // throws InputError if unreadable
 std::string read_file_bytes(const std::string& path);  // throws InputError if unreadable
 
 // Writes bytes to a temporary name in the same directory, then renames it into
 // place: a reader never sees a half-written file under its final name.
 void write_file_atomic(const std::string& path, std::span<const std::uint8_t> bytes);
+void write_file_atomic(const std::string& path, const std::string& bytes);
 
 class OutputDir {
  public:

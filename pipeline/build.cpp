@@ -33,10 +33,6 @@ namespace worldsmith::pipeline {
 
 namespace {
 
-std::span<const std::uint8_t> bytes_of(const std::string& s) {
-  return std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
-}
-
 const std::string kGenerator = std::string("worldsmith ") + WORLDSMITH_VERSION;
 
 // The Landscape as UE will import it: sizes, encoding, optional World Partition tiles.
@@ -206,7 +202,7 @@ void water_stage(Build& b) {
   const water::Water& w = b.water;
   const bool draco = b.spec.exports.meshes.draco && !b.options.no_draco;
   const auto glb = exporters::water_glb(w, draco, kGenerator);
-  b.out.write("meshes/water.glb", bytes_of(glb.bytes));
+  b.out.write("meshes/water.glb", glb.bytes);
   b.manifest.water_mesh = "meshes/water.glb";
   b.out.write("water/water.json", exporters::water_json(w));
   double lake_area = 0, river_length = 0;
@@ -377,7 +373,7 @@ void meshes_stage(Build& b) {
   for (std::size_t k = 0; k < lods.size(); ++k) {
     const auto& g = lods[k].glb;
     const std::string path = "meshes/terrain_lod" + std::to_string(k) + ".glb";
-    b.out.write(path, bytes_of(g.bytes));
+    b.out.write(path, g.bytes);
     if (k == 0) b.meshes.lod0_glb = g.bytes;
     b.manifest.meshes.push_back({path, int(k), g.error_bound, g.max_error, g.triangles, g.tiles.size(), g.position_step,
                                  lods[k].request.max_triangles});
@@ -386,13 +382,13 @@ void meshes_stage(Build& b) {
   b.manifest.mesh_skirt_depth_m = ms.skirt_depth;
   if (b.roads.empty()) return;
   const auto glb = exporters::roads_glb(b.roads.roads, b.terrain.heights, o.draco, kGenerator);
-  b.out.write("meshes/roads.glb", bytes_of(glb.bytes));
+  b.out.write("meshes/roads.glb", glb.bytes);
   b.meshes.roads_glb = glb.bytes;
   b.out.write("roads/roads.json", exporters::roads_json(b.roads.roads, b.roads.bridges));
   b.manifest.roads_mesh = "meshes/roads.glb";
   if (!b.roads.bridges.empty()) {
     const auto bridges = exporters::bridges_glb(b.roads.bridges, b.terrain.heights, o.draco, kGenerator);
-    b.out.write("meshes/bridges.glb", bytes_of(bridges.bytes));
+    b.out.write("meshes/bridges.glb", bridges.bytes);
     b.manifest.bridges_mesh = "meshes/bridges.glb";
   }
   for (const auto& r : b.roads.roads)
@@ -471,7 +467,7 @@ void describe_world(Build& b) {
   const WorldSpec& spec = b.spec;
   auto& info = b.manifest;
   info.world_name = spec.name;
-  info.spec_sha256 = exporters::sha256_hex(bytes_of(spec.normalised_json));
+  info.spec_sha256 = exporters::sha256_hex(spec.normalised_json);
   for (const auto& f : spec.inputs) info.inputs.push_back({f.path, 0, f.sha256});
   info.width = spec.width;
   info.height = spec.height;

@@ -126,8 +126,7 @@ void run_mesh_command(const MeshCommand& c, Log& log) {
     const fs::path file =
         k == 0 ? out : out.parent_path() / (out.stem().string() + "_lod" + std::to_string(k) + ".glb");
     const std::string& bytes = lods[k].glb.bytes;
-    exporters::write_file_atomic(file.string(),
-                                 std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+    exporters::write_file_atomic(file.string(), bytes);
     std::printf("%s: LOD%zu, %zu triangles, max error %.4f m (bound %.4f m), %zu bytes\n", file.string().c_str(), k,
                 lods[k].glb.triangles, lods[k].glb.max_error, lods[k].glb.error_bound, lods[k].glb.bytes.size());
   }

@@ -78,7 +78,7 @@ int run_qa_command(const QaCommand& c, Log& log) {
   }
   if (c.junit) {
     const std::string xml = qa::qa_junit(reports);
-    exporters::write_file_atomic(*c.junit, std::span(reinterpret_cast<const std::uint8_t*>(xml.data()), xml.size()));
+    exporters::write_file_atomic(*c.junit, xml);
   }
   std::size_t unreadable = 0;
   bool all = true;

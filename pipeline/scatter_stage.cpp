@@ -269,8 +269,7 @@ void write_scatter_files(exporters::OutputDir& out, const WorldSpec& spec, const
   if (!r.instances.empty()) {
     const auto glb = exporters::instances_glb(r.instances, sc.names, sc.assets, draco,
                                               std::string("worldsmith ") + WORLDSMITH_VERSION);
-    out.write("scatter/instances.glb",
-              std::span(reinterpret_cast<const std::uint8_t*>(glb.bytes.data()), glb.bytes.size()));
+    out.write("scatter/instances.glb", glb.bytes);
     info.instances_mesh = "scatter/instances.glb";
     files["glb"] = "scatter/instances.glb";
   }

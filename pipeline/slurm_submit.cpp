@@ -69,10 +69,6 @@ std::string quoted(const std::string& s) {
   return q + "'";
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  exporters::write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
-}
-
 // "1-3,7,9-10" for Slurm's --array.
 std::string ranges(const std::vector<int>& sorted) {
   std::string s;
@@ -154,10 +150,11 @@ int submit_jobs(const WorldSpec& spec, const SubmitOptions& given, Log& log) {
   fs::create_directories(dir + "/jobs/slurm", ec);
   const std::string scripts = dir + "/jobs/slurm/";
   const std::string q = quoted(dir);
-  write_text(scripts + "global.sbatch",
-             sbatch_script(o, dir, "global", "global-%j.out", "run " + q + " --stage global"));
-  write_text(scripts + "tiles.sbatch", sbatch_script(o, dir, "tiles", "tile-%a.out", "run " + q + " --stage tile"));
-  write_text(scripts + "merge.sbatch", sbatch_script(o, dir, "merge", "merge-%j.out", "merge " + q));
+  exporters::write_file_atomic(scripts + "global.sbatch",
+                               sbatch_script(o, dir, "global", "global-%j.out", "run " + q + " --stage global"));
+  exporters::write_file_atomic(scripts + "tiles.sbatch",
+                               sbatch_script(o, dir, "tiles", "tile-%a.out", "run " + q + " --stage tile"));
+  exporters::write_file_atomic(scripts + "merge.sbatch", sbatch_script(o, dir, "merge", "merge-%j.out", "merge " + q));
 
   std::vector<std::string> after;  // job ids the next job waits for
   if (!status.global_done) {

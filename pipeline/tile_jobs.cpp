@@ -32,10 +32,6 @@ const char* scope_name(StageScope s) {
   }
 }
 
-std::span<const std::uint8_t> bytes_of(const std::string& s) {
-  return std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
-}
-
 std::string jobs_path(const std::string& dir, const std::string& relative) { return dir + "/jobs/" + relative; }
 std::string tile_name(int n) { return "tiles/tile_" + std::to_string(n); }
 
@@ -139,7 +135,7 @@ std::optional<GlobalResult> current_global(const JobPlan& plan) {
   GlobalResult g{j.value("coarse_erosion_sha256", ""), j.value("stages", ojson::array())};
   if (plan.spec.erosion) {
     const auto coarse = read_if_there(jobs_path(plan.dir, "coarse_erosion.bin"));
-    if (!coarse || exporters::sha256_hex(bytes_of(*coarse)) != g.coarse_sha256) return std::nullopt;
+    if (!coarse || exporters::sha256_hex(*coarse) != g.coarse_sha256) return std::nullopt;
   }
   return g;
 }
@@ -175,6 +171,45 @@ std::string describe_tiles(const JobPlan& plan, const std::vector<int>& tiles) {
   return s;
 }
 
+// The tiles' records (their .json): each is kept when it names this plan and
+// this global result; the rest are missing or stale. The .bin files are not read.
+struct TileRecords {
+  std::vector<int> missing, stale;
+  std::vector<ojson> current;  // per tile; null unless kept
+};
+
+TileRecords tile_records(const JobPlan& plan, const std::optional<GlobalResult>& global) {
+  TileRecords r;
+  r.current.resize(plan.tiles.size());
+  for (const auto& t : plan.tiles) {
+    const auto text = read_if_there(jobs_path(plan.dir, tile_name(t.index) + ".json"));
+    if (!text) {
+      r.missing.push_back(t.index);
+      continue;
+    }
+    ojson j = ojson::parse(*text, nullptr, false);
+    if (!j.is_discarded() && j.is_object() && j.value("plan_sha256", "") == plan.sha256 && global &&
+        j.value("coarse_erosion_sha256", "") == global->coarse_sha256)
+      r.current[std::size_t(t.index)] = std::move(j);
+    else
+      r.stale.push_back(t.index);
+  }
+  return r;
+}
+
+// Whether a tile's .bin is still the one its record names.
+bool bin_matches(const ojson& record, const std::string& bin) {
+  return exporters::sha256_hex(bin) == record.value("bin_sha256", "");
+}
+
+[[noreturn]] void refuse_merge(const JobPlan& plan, const std::vector<int>& missing, const std::vector<int>& stale) {
+  std::string why = plan.dir + "/jobs: cannot merge:";
+  if (!missing.empty()) why += " tiles not done: " + describe_tiles(plan, missing) + ";";
+  if (!stale.empty())
+    why += " tiles made from another plan, spec or global result, or damaged: " + describe_tiles(plan, stale) + ";";
+  throw InputError(why + " run those tile jobs again (worldsmith run " + plan.dir + " --tile N)");
+}
+
 }  // namespace
 
 std::string tile_plan_json(const WorldSpec& spec, int tile_quads) {
@@ -194,7 +229,7 @@ std::string tile_plan_json(const WorldSpec& spec, int tile_quads) {
   j["source"] = spec.source;  // for messages
   // Its relative paths (assets, heightmaps) are relative to this folder.
   j["base_dir"] = fs::absolute(spec.base_dir).lexically_normal().string();
-  j["spec_sha256"] = exporters::sha256_hex(bytes_of(spec.normalised_json));
+  j["spec_sha256"] = exporters::sha256_hex(spec.normalised_json);
   j["world"] = {{"samples", {spec.width, spec.height}}, {"spacing_m", spec.spacing}};
   j["tile_quads"] = tile_quads;
   j["mesh_tile_quads"] = mesh_quads;
@@ -238,12 +273,12 @@ JobPlan read_job_plan(const std::string& dir) {
   const ojson j = parse_record(path, *text, "worldsmith tile plan 1");
   JobPlan plan;
   plan.dir = dir;
-  plan.sha256 = exporters::sha256_hex(bytes_of(*text));
+  plan.sha256 = exporters::sha256_hex(*text);
   try {
     const std::string spec_path = jobs_path(dir, j.at("spec").get<std::string>());
     plan.spec = parse_world_spec(exporters::read_file_bytes(spec_path), j.at("source").get<std::string>(),
                                  j.at("base_dir").get<std::string>());
-    if (exporters::sha256_hex(bytes_of(plan.spec.normalised_json)) != j.at("spec_sha256").get<std::string>())
+    if (exporters::sha256_hex(plan.spec.normalised_json) != j.at("spec_sha256").get<std::string>())
       throw InputError(spec_path + ": changed since the plan was written");
     const int w = plan.spec.width, h = plan.spec.height;
     std::int64_t owned_samples = 0;
@@ -270,20 +305,14 @@ JobStatus job_status(const JobPlan& plan) {
   JobStatus s;
   const auto global = current_global(plan);
   s.global_done = global.has_value();
-  for (const auto& t : plan.tiles) {
-    const std::string path = jobs_path(plan.dir, tile_name(t.index) + ".json");
-    const auto text = read_if_there(path);
-    if (!text) {
-      s.missing.push_back(t.index);
-      continue;
+  TileRecords r = tile_records(plan, global);
+  s.missing = std::move(r.missing), s.stale = std::move(r.stale);
+  for (const auto& t : plan.tiles)
+    if (const ojson& record = r.current[std::size_t(t.index)]; !record.is_null()) {
+      const auto bin = read_if_there(jobs_path(plan.dir, tile_name(t.index) + ".bin"));
+      if (!bin || !bin_matches(record, *bin)) s.stale.push_back(t.index);
     }
-    const ojson j = ojson::parse(*text, nullptr, false);
-    const auto bin = read_if_there(jobs_path(plan.dir, tile_name(t.index) + ".bin"));
-    const bool current = !j.is_discarded() && j.is_object() && j.value("plan_sha256", "") == plan.sha256 && global &&
-                         j.value("coarse_erosion_sha256", "") == global->coarse_sha256 && bin &&
-                         exporters::sha256_hex(bytes_of(*bin)) == j.value("bin_sha256", "");
-    if (!current) s.stale.push_back(t.index);
-  }
+  std::sort(s.stale.begin(), s.stale.end());
   return s;
 }
 
@@ -324,12 +353,12 @@ void run_global_job(const std::string& dir, Log& log) {
     out.put_int(c.factor), out.put_int(c.width), out.put_int(c.height);
     out.put(&c.cell, 1);
     out.put(c.change.data(), c.change.size());
-    exporters::write_file_atomic(jobs_path(dir, "coarse_erosion.bin"), bytes_of(out.bytes()));
-    record["coarse_erosion_sha256"] = exporters::sha256_hex(bytes_of(out.bytes()));
+    exporters::write_file_atomic(jobs_path(dir, "coarse_erosion.bin"), out.bytes());
+    record["coarse_erosion_sha256"] = exporters::sha256_hex(out.bytes());
     end_stage(log, stages, "erosion: coarse grid", seconds_since(t0) - terrain_s);
   }
   record["stages"] = stages;
-  exporters::write_file_atomic(jobs_path(dir, "global.json"), bytes_of(record.dump(1) + "\n"));
+  exporters::write_file_atomic(jobs_path(dir, "global.json"), record.dump(1) + "\n");
 }
 
 void run_tile_job(const std::string& dir, int tile, Log& log) {
@@ -386,28 +415,25 @@ void run_tile_job(const std::string& dir, int tile, Log& log) {
       out.put(layer.data() + std::size_t(j - at[1]) * std::size_t(window.width()) + std::size_t(x0), std::size_t(ow));
   std::error_code ec;
   fs::create_directories(jobs_path(dir, "tiles"), ec);
-  exporters::write_file_atomic(jobs_path(dir, tile_name(tile) + ".bin"), bytes_of(out.bytes()));
+  exporters::write_file_atomic(jobs_path(dir, tile_name(tile) + ".bin"), out.bytes());
   const ojson record{{"format", "worldsmith tile result 1"},
                      {"tile", tile},
                      {"plan_sha256", plan.sha256},
                      {"coarse_erosion_sha256", global.coarse_sha256},
-                     {"bin_sha256", exporters::sha256_hex(bytes_of(out.bytes()))},
+                     {"bin_sha256", exporters::sha256_hex(out.bytes())},
                      {"stages", stages}};
-  exporters::write_file_atomic(jobs_path(dir, tile_name(tile) + ".json"), bytes_of(record.dump(1) + "\n"));
+  exporters::write_file_atomic(jobs_path(dir, tile_name(tile) + ".json"), record.dump(1) + "\n");
 }
 
 void merge_jobs(const std::string& dir, Log& log) {
   const JobPlan plan = read_job_plan(dir);
-  const JobStatus status = job_status(plan);
-  if (!status.global_done) require_global(plan);
-  if (!status.missing.empty() || !status.stale.empty()) {
-    std::string why = dir + "/jobs: cannot merge:";
-    if (!status.missing.empty()) why += " tiles not done: " + describe_tiles(plan, status.missing) + ";";
-    if (!status.stale.empty())
-      why += " tiles made from another plan, spec or global result, or damaged: " + describe_tiles(plan, status.stale) +
-             ";";
-    throw InputError(why + " run those tile jobs again (worldsmith run " + dir + " --tile N)");
+  const GlobalResult global = require_global(plan);
+  const TileRecords records = tile_records(plan, global);
+  if (!records.missing.empty() || !records.stale.empty()) {  // name the damaged ones too
+    const JobStatus status = job_status(plan);
+    refuse_merge(plan, status.missing, status.stale);
   }
+  // Each tile's .bin read once: checked against its record, then into the world's arrays.
   const WorldSpec& spec = plan.spec;
   const int w = spec.width, h = spec.height;
   const std::size_t nb = spec.biotopes.size();
@@ -418,13 +444,16 @@ void merge_jobs(const std::string& dir, Log& log) {
     r.blended = r.terrain.heights;
     r.coarse_erosion = read_coarse(plan);
   }
-  std::map<std::string, double> seconds;  // per stage, over all jobs
-  for (const auto& s : require_global(plan).stages) seconds[s["name"]] += s["seconds"].get<double>();
+  std::vector<char> damaged(plan.tiles.size(), 0);
   tbb::parallel_for(std::size_t(0), plan.tiles.size(), [&](std::size_t k) {
     const auto& t = plan.tiles[k];
     const std::string path = jobs_path(dir, tile_name(t.index) + ".bin");
-    const std::string bytes = exporters::read_file_bytes(path);
-    Reader in(path, bytes, kTileMagic);
+    const auto bytes = read_if_there(path);
+    if (!bytes || !bin_matches(records.current[k], *bytes)) {
+      damaged[k] = 1;
+      return;
+    }
+    Reader in(path, *bytes, kTileMagic);
     const mesh::Rect o = t.owned;
     for (int v : {o.x0, o.y0, o.x1, o.y1, int(nb), spec.erosion ? 1 : 0})
       if (in.get_int() != v) throw InputError(path + ": not the tile its plan names");
@@ -437,10 +466,15 @@ void merge_jobs(const std::string& dir, Log& log) {
         in.get(layer.data() + std::size_t(j) * std::size_t(w) + std::size_t(o.x0), std::size_t(o.width()));
     in.expect_end();
   });
-  for (const auto& t : plan.tiles) {
-    const ojson j = ojson::parse(exporters::read_file_bytes(jobs_path(dir, tile_name(t.index) + ".json")));
-    for (const auto& s : j["stages"]) seconds[s["name"]] += s["seconds"].get<double>();
-  }
+  std::vector<int> stale;
+  for (std::size_t k = 0; k < damaged.size(); ++k)
+    if (damaged[k]) stale.push_back(int(k));
+  if (!stale.empty()) refuse_merge(plan, {}, stale);
+
+  std::map<std::string, double> seconds;  // per stage, over all jobs
+  for (const auto& s : global.stages) seconds[s["name"]] += s["seconds"].get<double>();
+  for (const auto& record : records.current)
+    for (const auto& s : record.value("stages", ojson::array())) seconds[s["name"]] += s["seconds"].get<double>();
   for (const BuildStage& s : build_stages())
     if (s.runs(spec) && s.scope != StageScope::merge) r.stages.push_back({s.name, seconds[s.name]});
   BuildOptions options;

@@ -49,7 +49,6 @@ JobPlan read_job_plan(const std::string& dir);
 struct JobStatus {
   bool global_done = false;
   std::vector<int> missing, stale;
-  bool complete() const { return global_done && missing.empty() && stale.empty(); }
 };
 JobStatus job_status(const JobPlan& plan);
 
