@@ -10,6 +10,7 @@
 #include "mesh/bilinear.h"
 #include "mesh/distance.h"
 #include "mesh/error.h"
+#include "qa/mesh_checks.h"
 #include "water/water.h"
 
 using namespace worldsmith;
@@ -181,4 +182,52 @@ TEST(Water, DistanceTransformIsExactAgainstBruteForce) {
       EXPECT_FLOAT_EQ(d[std::size_t(j) * w + std::size_t(i)], float(best)) << i << " " << j;
     }
   EXPECT_TRUE(std::isinf(mesh::distance_to_mask(std::vector<std::uint8_t>(6, 0), 3, 2, 1.0)[0]));
+}
+
+// A river ribbon round a hairpin and a corner tighter than its half-width,
+// and through a zigzag, neither folds over itself (the QA's exact self-intersection test)
+// nor turns a triangle over; away from the bends it is the full width.
+TEST(Water, RiverRibbonsDoNotFoldInBendsTighterThanTheirWidth) {
+  water::Water w;
+  auto add = [&](const std::vector<water::Vec2>& line, double width) {
+    water::River& r = w.rivers.emplace_back();
+    double distance = 0.0;
+    for (std::size_t k = 0; k < line.size(); ++k) {
+      const auto& a = line[k == 0 ? 0 : k - 1];
+      const auto& b = line[k + 1 < line.size() ? k + 1 : k];
+      const double len = std::hypot(b[0] - a[0], b[1] - a[1]);
+      if (k > 0) distance += std::hypot(line[k][0] - line[k - 1][0], line[k][1] - line[k - 1][1]);
+      water::RiverPoint p;
+      p.position = {line[k][0], line[k][1], 5.0};
+      p.tangent = {(b[0] - a[0]) / len, (b[1] - a[1]) / len};
+      p.distance = distance, p.width = width;
+      r.points.push_back(p);
+    }
+  };
+  std::vector<water::Vec2> hairpin, corner, zigzag;
+  for (int k = 0; k <= 20; ++k) hairpin.push_back({double(k), 0.0}), corner.push_back({double(k), 0.0});
+  for (int k = 1; k < 16; ++k) hairpin.push_back({20 + 3 * std::sin(k * M_PI / 16), 3 - 3 * std::cos(k * M_PI / 16)});
+  for (int k = 20; k >= 0; --k) hairpin.push_back({double(k), 6.0});
+  for (int k = 1; k < 8; ++k) corner.push_back({20 + 3 * std::sin(k * M_PI / 16), 3 - 3 * std::cos(k * M_PI / 16)});
+  for (int k = 0; k <= 20; ++k) corner.push_back({23.0, 3.0 + k});
+  for (int k = 0; k < 40; ++k) zigzag.push_back({2.0 * k, k % 2 ? 1.5 : 0.0});
+  // A turn of 127 degrees within one 2 m step, as a river's spline made one
+  // (build_water now cuts the corners of its control points that make them).
+  const std::vector<water::Vec2> cusp = {{1452.055, 1821.662}, {1450.475, 1820.441}, {1449.001, 1819.089},
+                                         {1447.358, 1817.979}, {1446.291, 1819.411}, {1446.109, 1821.401},
+                                         {1446.038, 1823.400}};
+  add(hairpin, 10.0), add(corner, 10.0), add(zigzag, 8.0), add(cusp, 1.63);
+  for (const auto& m : water::water_meshes(w)) {
+    std::vector<qa::Vec> positions;
+    for (const auto& p : m.positions) positions.push_back({p[0], p[1], p[2]});
+    std::vector<mesh::Triangle> triangles;
+    for (const auto& t : m.triangles) {
+      triangles.push_back({t[0], t[1], t[2]});
+      const auto &p = m.positions[t[0]], &q = m.positions[t[1]], &r = m.positions[t[2]];
+      EXPECT_GT((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]), 0.0) << m.name;
+    }
+    EXPECT_TRUE(qa::self_intersections(positions, triangles).empty()) << m.name;
+  }
+  const auto corner_mesh = water::water_meshes(w)[1];
+  EXPECT_NEAR(corner_mesh.positions[1][1] - corner_mesh.positions[0][1], 10.0, 1e-9);  // the straight start: full width
 }

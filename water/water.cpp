@@ -332,6 +332,20 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
       if (c % std::size_t(stride) == 0 || c + 1 == path.cells.size()) control.push_back(world(path.cells[c]));
     }
     if (control.size() < 2) control.insert(control.begin(), world(path.cells.front()));
+    // A D8 path may double back within a few cells; a centerline through such
+    // a corner turns more than a ribbon of any width can follow. Corners
+    // sharper than a right angle are cut.
+    for (bool cut = true; cut && control.size() > 2;) {
+      cut = false;
+      for (std::size_t c = 1; c + 1 < control.size(); ++c) {
+        const Vec2 u{control[c][0] - control[c - 1][0], control[c][1] - control[c - 1][1]};
+        const Vec2 v{control[c + 1][0] - control[c][0], control[c + 1][1] - control[c][1]};
+        if (u[0] * v[0] + u[1] * v[1] < 0) {
+          control.erase(control.begin() + std::ptrdiff_t(c)), cut = true;
+          break;
+        }
+      }
+    }
     if (control.size() < 2 || control.front() == control.back()) continue;
     const roads::CatmullRom spline(control);
     const auto samples = spline.sample(2.0 * spacing);
@@ -523,6 +537,83 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
   return out;
 }
 
+namespace {
+
+// How far the ribbon reaches to the right and left bank at each point: half
+// the width, less where the bank would come nearer to another point of the
+// centerline than to its own (the inside of a bend tighter than the
+// half-width, or a loop back), so that the ribbon never covers ground twice.
+// Points are the river's, 2 samples apart: a grid of the widest half-width
+// finds the ones near a bank.
+std::vector<std::array<double, 2>> ribbon_reach(const std::vector<RiverPoint>& points) {
+  double widest = 0.0;
+  for (const auto& q : points) widest = std::max(widest, 0.5 * q.width);
+  const double cell = std::max(1.05 * widest, 1e-3);  // the farthest a bank looks
+  auto key = [&](double x, double y) {
+    return std::uint64_t(std::int64_t(std::floor(x / cell))) << 32 ^ std::uint32_t(std::int64_t(std::floor(y / cell)));
+  };
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
+  for (std::uint32_t k = 0; k < points.size(); ++k)
+    grid[key(points[k].position[0], points[k].position[1])].push_back(k);
+  // Is the bank h from point k (side -1 right, +1 left) nearest to its own point?
+  auto clear = [&](std::size_t k, double side, double h) {
+    const RiverPoint& q = points[k];
+    const double bx = q.position[0] - side * h * q.tangent[1], by = q.position[1] + side * h * q.tangent[0];
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const auto it = grid.find(key(bx + dx * cell, by + dy * cell));
+        if (it == grid.end()) continue;
+        for (std::uint32_t j : it->second) {
+          // Points further along the river than the bank is wide keep a clear
+          // gap, so that two stretches of ribbon do not touch either.
+          const bool near = std::abs(points[j].distance - q.distance) <= h;
+          if (j != k &&
+              std::hypot(points[j].position[0] - bx, points[j].position[1] - by) < h * (near ? 1.0 - 1e-9 : 1.05))
+            return false;
+        }
+      }
+    return true;
+  };
+  std::vector<std::array<double, 2>> reach(points.size());
+  for (std::size_t k = 0; k < points.size(); ++k)
+    for (int s = 0; s < 2; ++s) {
+      const double side = s ? 1.0 : -1.0, full = 0.5 * points[k].width;
+      double lo = 0.0, hi = full;
+      if (clear(k, side, full))
+        lo = full;
+      else
+        for (int it = 0; it < 16; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (clear(k, side, mid) ? lo : hi) = mid;
+        }
+      reach[k][std::size_t(s)] = lo;
+    }
+  // Between points 2 samples apart a sharp turn can still fold a bank edge
+  // back: each edge must step downstream along its segment, or both its ends
+  // come in by half; at worst a bank edge follows the centerline.
+  auto forward = [&](std::size_t k, int s) {
+    const RiverPoint &a = points[k], &b = points[k + 1];
+    const double side = s ? 1.0 : -1.0, ha = reach[k][std::size_t(s)], hb = reach[k + 1][std::size_t(s)];
+    const double sx = b.position[0] - a.position[0], sy = b.position[1] - a.position[1];
+    const double ex = sx - side * (hb * b.tangent[1] - ha * a.tangent[1]);
+    const double ey = sy + side * (hb * b.tangent[0] - ha * a.tangent[0]);
+    return ex * sx + ey * sy > 0.1 * (sx * sx + sy * sy);
+  };
+  for (int s = 0; s < 2; ++s)
+    for (int pass = 0; pass < 20; ++pass) {
+      bool folded = false;
+      for (std::size_t k = 0; k + 1 < points.size(); ++k)
+        if (!forward(k, s)) reach[k][std::size_t(s)] *= 0.5, reach[k + 1][std::size_t(s)] *= 0.5, folded = true;
+      if (!folded) break;
+    }
+  for (std::size_t k = 0; k + 1 < points.size(); ++k)
+    for (int s = 0; s < 2; ++s)
+      if (!forward(k, s)) reach[k][std::size_t(s)] = reach[k + 1][std::size_t(s)] = 0.0;
+  return reach;
+}
+
+}  // namespace
+
 std::vector<WaterMesh> water_meshes(const Water& water) {
   std::vector<WaterMesh> out;
   for (std::size_t l = 0; l < water.lakes.size(); ++l) {
@@ -543,12 +634,14 @@ std::vector<WaterMesh> water_meshes(const Water& water) {
     if (river.points.size() < 2) continue;
     WaterMesh m;
     m.name = "River_" + std::to_string(r);
-    for (const RiverPoint& q : river.points) {
+    const auto reach = ribbon_reach(river.points);
+    for (std::size_t k = 0; k < river.points.size(); ++k) {
+      const RiverPoint& q = river.points[k];
       const Vec2 normal{-q.tangent[1], q.tangent[0]};  // to the left bank
-      for (double side : {-0.5, 0.5}) {
-        m.positions.push_back(
-            {q.position[0] + side * q.width * normal[0], q.position[1] + side * q.width * normal[1], q.position[2]});
-        m.uvs.push_back({float(side + 0.5), float(q.distance)});
+      for (int side = 0; side < 2; ++side) {
+        const double offset = side ? reach[k][1] : -reach[k][0];
+        m.positions.push_back({q.position[0] + offset * normal[0], q.position[1] + offset * normal[1], q.position[2]});
+        m.uvs.push_back({float(side), float(q.distance)});
       }
     }
     for (std::uint32_t k = 0; k + 1 < river.points.size(); ++k) {
