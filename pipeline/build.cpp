@@ -136,7 +136,8 @@ void describe_erosion(Build& b) {
   for (std::size_t k = 0; k < p.materials.size(); ++k)
     materials[b.spec.biotopes[k].name] = {{"erodibility", p.materials[k].erodibility},
                                           {"talus_angle_deg", p.materials[k].talus_deg},
-                                          {"deposition", p.materials[k].deposition}};
+                                          {"deposition", p.materials[k].deposition},
+                                          {"uplift", p.materials[k].uplift}};
   b.manifest.erosion = {{"steps", p.steps},
                         {"coarse_grid", {c.width, c.height}},
                         {"coarse_cell_m", c.cell},
@@ -146,6 +147,9 @@ void describe_erosion(Build& b) {
                         {"diffusion_m2", p.diffusion},
                         {"talus_iterations", p.talus_iterations},
                         {"fine_talus_iterations", p.fine_talus_iterations},
+                        {"uplift_m", p.uplift},
+                        {"base_uplift_m", p.base_uplift},
+                        {"channel_area_m2", p.channel_area},
                         {"fine_halo_samples", terrain::fine_halo(p)},
                         {"materials", materials}};
 }

@@ -194,6 +194,9 @@ const Section<terrain::Material>& material_section() {
                     "The steepest slope the ground holds; steeper ground falls until it is this steep (scree)."),
           number<M>("deposition", &M::deposition, 1.0, 0.0, 10.0, "—",
                     "Multiplies the erosion section's `deposition` here: how readily rivers drop their sediment."),
+          number<M>("uplift", &M::uplift, 1.0, 0.0, 10.0, "—",
+                    "Multiplies the erosion section's `uplift` and `base_uplift` here: 0 keeps a basin down, so "
+                    "that it holds a lake."),
       }};
   return section;
 }
@@ -236,7 +239,7 @@ const Section<terrain::ErosionParams>& erosion_section() {
                     "Cell size of the coarse erosion grid, rounded to whole samples; 0: the world's longer side / 512, "
                     "at least 2 samples."),
           number<E>(
-              "stream_power", &E::stream_power, 0.01, 0.0, 1.0, "—",
+              "stream_power", &E::stream_power, 0.01, 0.0, 10.0, "—",
               "K dt of the stream-power law E = K A^m S per step (A in m², S rise over run): how fast rivers cut."),
           number<E>("area_exponent", &E::area_exponent, 0.5, 0.1, 1.0, "—",
                     "m of the stream-power law; with n = 1, m is the concavity of the river profiles."),
@@ -248,6 +251,14 @@ const Section<terrain::ErosionParams>& erosion_section() {
           integer<E>(
               "fine_talus_iterations", &E::fine_talus_iterations, 24, 0, 1000, "—",
               "Talus passes at full resolution after the coarse steps, for the slopes the coarse grid cannot see."),
+          number<E>("uplift", &E::uplift, 0.0, 0.0, 100.0, "m per step",
+                    "How fast the ground rises while it erodes, at the highest blended ground and in proportion to "
+                    "the height above the lowest: mountains rise, rivers grade them into ranges of valleys."),
+          number<E>("base_uplift", &E::base_uplift, 0.0, 0.0, 100.0, "m per step",
+                    "Uplift everywhere but the world's edge, so that low ground drains in graded valleys too."),
+          number<E>("channel_area", &E::channel_area, 1e3, 0.0, 1e12, "m²",
+                    "Drainage area that wears half of the detail finer than the coarse grid off a river's bed; more "
+                    "drainage wears more. 0: beds keep the noise's detail."),
       }};
   return section;
 }

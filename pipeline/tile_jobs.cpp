@@ -91,7 +91,7 @@ class Reader {
   std::size_t at_ = 0;
 };
 
-constexpr char kCoarseMagic[9] = "WSCOARS1";
+constexpr char kCoarseMagic[9] = "WSCOARS2";  // 2: with the restricted heights and drainage
 constexpr char kTileMagic[9] = "WSTILE01";
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -148,8 +148,11 @@ terrain::CoarseErosion read_coarse(const JobPlan& plan) {
   c.factor = r.get_int(), c.width = r.get_int(), c.height = r.get_int();
   r.get(&c.cell, 1);
   if (c.factor < 1 || c.width < 1 || c.height < 1) throw InputError(path + ": a bad header");
-  c.change.resize(std::size_t(c.width) * std::size_t(c.height));
-  r.get(c.change.data(), c.change.size());
+  const std::size_t nodes = std::size_t(c.width) * std::size_t(c.height);
+  const int with_area = r.get_int();
+  if (with_area != 0 && with_area != 1) throw InputError(path + ": a bad header");
+  for (auto* v : {&c.change, &c.blended, &c.log_area})
+    if (v != &c.log_area || with_area) v->resize(nodes), r.get(v->data(), v->size());
   r.expect_end();
   return c;
 }
@@ -352,7 +355,8 @@ void run_global_job(const std::string& dir, Log& log) {
     Writer out(kCoarseMagic);
     out.put_int(c.factor), out.put_int(c.width), out.put_int(c.height);
     out.put(&c.cell, 1);
-    out.put(c.change.data(), c.change.size());
+    out.put_int(c.log_area.empty() ? 0 : 1);
+    for (const auto* v : {&c.change, &c.blended, &c.log_area}) out.put(v->data(), v->size());
     exporters::write_file_atomic(jobs_path(dir, "coarse_erosion.bin"), out.bytes());
     record["coarse_erosion_sha256"] = exporters::sha256_hex(out.bytes());
     end_stage(log, stages, "erosion: coarse grid", seconds_since(t0) - terrain_s);

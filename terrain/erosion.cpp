@@ -161,6 +161,7 @@ struct CoarseGrid::Nodes {
   std::vector<double> weight;  // per node row: the sum of its tent weights
   std::vector<double> k_dt, g;
   std::vector<float> tan_talus;
+  std::vector<double> uplift;  // the materials' factor per node
 };
 
 CoarseGrid::CoarseGrid(int width, int height, double spacing, const ErosionParams& p)
@@ -172,7 +173,7 @@ CoarseGrid::CoarseGrid(int width, int height, double spacing, const ErosionParam
   n.ax = coarse_axis(width, factor_), n.ay = coarse_axis(height, factor_);
   const std::size_t cn = std::size_t(n.ax.nodes) * std::size_t(n.ay.nodes);
   n.sum.assign(cn, 0.0), n.weight.assign(std::size_t(n.ay.nodes), 0.0);
-  n.k_dt.resize(cn), n.g.resize(cn), n.tan_talus.resize(cn);
+  n.k_dt.resize(cn), n.g.resize(cn), n.tan_talus.resize(cn), n.uplift.resize(cn);
 }
 
 CoarseGrid::~CoarseGrid() = default;
@@ -230,6 +231,7 @@ void CoarseGrid::add_rows(const mesh::Heightfield& rows, const std::vector<std::
       n.k_dt[c] = p.stream_power * blend(layers, p.materials, k, &Material::erodibility);
       n.g[c] = p.deposition * blend(layers, p.materials, k, &Material::deposition);
       n.tan_talus[c] = float(std::tan(blend(layers, p.materials, k, &Material::talus_deg) * kDegree));
+      n.uplift[c] = blend(layers, p.materials, k, &Material::uplift);
     }
   }
 }
@@ -246,8 +248,21 @@ CoarseErosion CoarseGrid::erode(const std::function<void(double)>& progress) {
   out.factor = factor_, out.width = cw, out.height = ch, out.cell = cell;
   std::vector<double> coarse_raw(cn);
   for (std::size_t c = 0; c < cn; ++c) coarse_raw[c] = n.sum[c] / n.weight[c / std::size_t(cw)];
+  // Uplift per step: inside the grid only, its edges are the base level.
+  std::vector<double> uplift;
+  if (p.uplift > 0 || p.base_uplift > 0) {
+    const auto [lo, hi] = std::minmax_element(coarse_raw.begin(), coarse_raw.end());
+    const double range = *hi > *lo ? *hi - *lo : 1.0;
+    uplift.assign(cn, 0.0);
+    for (int J = 1; J + 1 < ch; ++J)
+      for (int I = 1; I + 1 < cw; ++I) {
+        const std::size_t c = std::size_t(J) * std::size_t(cw) + std::size_t(I);
+        uplift[c] = n.uplift[c] * (p.base_uplift + p.uplift * (coarse_raw[c] - *lo) / range);
+      }
+  }
   std::vector<double> hc = coarse_raw;
   for (int step = 0; step < p.steps; ++step) {
+    for (std::size_t c = 0; c < uplift.size(); ++c) hc[c] += uplift[c];
     const std::vector<double> filled = priority_flood<double>(hc, cw, ch);
     const Drainage d = drain<double>(filled, cw, ch, cell);
     stream_power_step(hc, filled, d, n.k_dt, n.g, p.area_exponent);
@@ -257,6 +272,11 @@ CoarseErosion CoarseGrid::erode(const std::function<void(double)>& progress) {
   }
   out.change.resize(cn);
   for (std::size_t c = 0; c < cn; ++c) out.change[c] = hc[c] - coarse_raw[c];
+  if (p.channel_area > 0) {
+    out.log_area = drain<double>(priority_flood<double>(hc, cw, ch), cw, ch, cell).area;
+    for (double& a : out.log_area) a = std::log(a);
+  }
+  out.blended = std::move(coarse_raw);
   return out;
 }
 
@@ -299,9 +319,20 @@ void erode_fine(const mesh::Heightfield& blended, const mesh::Rect& rect,
     for (int i = r.x0; i < r.x1; ++i) {
       const int I = std::min(i / coarse.factor, cw - 2);
       const double a = double(i - ax.sample_of(I)) / double(ax.sample_of(I + 1) - ax.sample_of(I));
-      auto at = [&](int x, int y) { return coarse.change[std::size_t(y) * std::size_t(cw) + std::size_t(x)]; };
+      auto node = [&](const std::vector<double>& v) {
+        return [&](int x, int y) { return v[std::size_t(y) * std::size_t(cw) + std::size_t(x)]; };
+      };
       const std::size_t k = std::size_t(j - r.y0) * std::size_t(rw) + std::size_t(i - r.x0);
-      z[k] = blended.at(i - ox, j - oy) + float(mesh::bilinear_cell(at, I, J, I + 1, J + 1, a, b));
+      const double here = blended.at(i - ox, j - oy);
+      double dz = mesh::bilinear_cell(node(coarse.change), I, J, I + 1, J + 1, a, b);
+      if (!coarse.log_area.empty()) {
+        // The bed keeps of the blended detail finer than the coarse grid
+        // A0 / (A + A0), A between the nodes geometric (rivers' areas span decades).
+        const double area = std::exp(mesh::bilinear_cell(node(coarse.log_area), I, J, I + 1, J + 1, a, b));
+        const double detail = here - mesh::bilinear_cell(node(coarse.blended), I, J, I + 1, J + 1, a, b);
+        dz -= detail * area / (area + p.channel_area);
+      }
+      z[k] = float(here + dz);
       const std::size_t g = std::size_t(j - oy) * std::size_t(fw) + std::size_t(i - ox);
       tan_talus[k] = float(std::tan(blend(layers, p.materials, g, &Material::talus_deg) * kDegree));
     }

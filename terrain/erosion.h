@@ -6,8 +6,14 @@
 // drainage stack (Braun & Willett 2013, n = 1), with sediment deposited as
 // Yuan et al. 2019 add it (G), over priority-flood drainage so that every cell
 // drains; hillslope diffusion; thermal collapse to a talus angle. The coarse
-// change is interpolated onto the full grid and a talus pass at full
+// change is interpolated onto the full grid; where water gathers, the detail
+// finer than the coarse grid is worn off the beds; a talus pass at full
 // resolution takes what the coarse grid cannot see.
+//
+// Optionally the ground rises as it erodes (uplift in proportion to the
+// blended height, Cordonnier et al. 2016's authoring idea): rivers then
+// grade towards the balance of uplift and incision, S = k A^-m, where
+// erosion of the initial noise alone leaves slopes the noise set.
 //
 // Deterministic: the coarse passes are sequential or Jacobi (each cell from
 // the previous iterate), the fine pass Jacobi, so any thread count gives the
@@ -34,6 +40,7 @@ struct Material {
   double erodibility = 1.0;  // multiplies the stream power
   double talus_deg = 35.0;   // the steepest slope loose rock holds
   double deposition = 1.0;   // multiplies G
+  double uplift = 1.0;       // multiplies the uplift (0: a basin that does not rise)
 };
 
 struct ErosionParams {
@@ -45,6 +52,9 @@ struct ErosionParams {
   double diffusion = 2.0;      // hillslope diffusivity times dt per step, m²
   int talus_iterations = 10;   // per coarse step
   int fine_talus_iterations = 24;
+  double uplift = 0.0;        // m per step at the highest blended ground, in proportion to the height above the lowest
+  double base_uplift = 0.0;   // m per step everywhere
+  double channel_area = 1e3;  // m² of drainage that wears half the sub-coarse detail off a bed (0: none)
   std::vector<Material> materials;  // per biotope, in spec order
 };
 
@@ -59,10 +69,13 @@ struct ErosionResult {
 // The world-wide part: the coarse grid's steps. Its size is the world's over
 // the factor squared (505² for 2017², 2,040² for a 32k² world at factor 16).
 struct CoarseErosion {
-  int factor = 1;              // samples per coarse cell
-  int width = 0, height = 0;   // nodes; node I sits on sample min(I * factor, width - 1)
-  double cell = 0.0;           // metres
-  std::vector<double> change;  // metres per node, eroded minus blended
+  int factor = 1;               // samples per coarse cell
+  int width = 0, height = 0;    // nodes; node I sits on sample min(I * factor, width - 1)
+  double cell = 0.0;            // metres
+  std::vector<double> change;   // metres per node, eroded minus blended
+  std::vector<double> blended;  // metres per node: the blended heights restricted to the coarse grid
+  std::vector<double>
+      log_area;  // per node: ln of the eroded coarse grid's drainage area in m² (none: beds keep their detail)
 };
 CoarseErosion erode_coarse(const mesh::Heightfield& blended, const std::vector<std::vector<std::uint8_t>>& layers,
                            const ErosionParams& params, const std::function<void(double)>& progress = {});

@@ -94,16 +94,19 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   }
 
   // Slope-area: channel slope to the receiver on the real surface, where it descends,
-  // from `lo` m² of drainage to 5 % of the world.
+  // from `lo` m² of drainage to 5 % of the world, outside lakes and pits.
   const Drainage& d = surface->drainage;
   const double world = double(n) * h.spacing() * h.spacing();
+  const int top_bin = int(std::floor(10.0 * std::log10(0.05 * world)));  // the first bin reaching past 5 %
   auto fit = [&](double lo, std::vector<Landform::SlopeAreaBin>* used) {
     std::map<int, std::vector<float>> bins;  // by tenths of a decade of area
     for (std::size_t i = 0; i < n; ++i) {
-      if (d.receiver[i] == i || d.area[i] < lo || d.area[i] > 0.05 * world) continue;
+      if (d.receiver[i] == i || d.area[i] < lo || double(filled[i]) - double(h.data()[i]) > 0.01) continue;
+      const int bin = int(std::floor(10.0 * std::log10(d.area[i])));
+      if (bin >= top_bin) continue;
       const double s = (double(h.data()[i]) - double(h.data()[d.receiver[i]])) / d.length[i];
       if (s <= 0) continue;
-      bins[int(std::floor(10.0 * std::log10(d.area[i])))].push_back(float(s));
+      bins[bin].push_back(float(s));
     }
     std::vector<std::pair<double, double>> pts;
     for (auto& [b, v] : bins)

@@ -21,8 +21,10 @@ struct Landform {
   double lake_candidate_area = 0.0;     // fraction of the samples
   double pit_area_outside_lakes = 0.0;  // as pit_area, outside the lake candidates
   // Slope S = k A^-theta fitted to the medians of 0.1-decade bins of drainage
-  // area A from 1e4 m² (and from 1e3 m²) to 5 % of the world (least squares in
-  // log-log); r2 of that fit.
+  // area A from 1e4 m² (and from 1e3 m²) to 5 % of the world, bins wholly
+  // inside that range (least squares in log-log); r2 of that fit. Channels
+  // only: samples more than 1 cm below their spill height lie under a lake
+  // or in a pit, whose floor is no river's.
   double concavity = 0.0, concavity_r2 = 0.0;
   double concavity_from_1e3 = 0.0, concavity_r2_from_1e3 = 0.0;
   // The bins the fit from 1e3 m² used, for plotting: bin centre log10(A / m²),

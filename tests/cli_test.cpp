@@ -65,6 +65,13 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   const json& f = m["landform"];
   EXPECT_LT(f["steeper_than_60_deg"].get<double>(), 0.02) << f;
   EXPECT_LT(f["pit_area_outside_lakes"].get<double>(), 0.03) << f;  // the bound
+  // Rivers graded to a slope-area law, S = k A^-theta, from 1e3 and from 1e4 m² to 5 % of the world.
+  for (const char* k : {"concavity", "concavity_from_1e3_m2"}) {
+    EXPECT_GE(f[k].get<double>(), 0.2) << k << f;
+    EXPECT_LE(f[k].get<double>(), 0.8) << k << f;
+  }
+  EXPECT_GE(f["concavity_r2"].get<double>(), 0.8) << f;
+  EXPECT_GE(f["concavity_r2_from_1e3_m2"].get<double>(), 0.8) << f;
   // The blend test: no border steeper than the steepest biotope's inside, no larger step.
   EXPECT_LE(f["border_slope_p99"].get<double>(), f["inside_slope_p99"].get<double>()) << f;
   EXPECT_LE(f["border_max_step_m"].get<double>(), f["inside_max_step_m"].get<double>()) << f;
@@ -84,7 +91,9 @@ TEST(Cli, DefaultWorldBuildsEveryPromisedFile) {
   // Water: lakes in the depressions, rivers that never rise and end in a lake, a river or at the edge,
   // no closed depression deeper than 0.5 m left outside water, UE splines in centimetres.
   const json& wm = m["water"];
-  EXPECT_GE(wm["lakes"].size(), 3u) << wm;
+  // One lake: the uplifted ground fills the noise's small pits; the lake biotope's basin does not rise.
+  EXPECT_GE(wm["lakes"].size(), 1u) << wm;
+  EXPECT_GT(wm["lake_area_m2"].get<double>(), 1e5) << wm;
   EXPECT_GE(wm["rivers"].get<int>(), 5) << wm;
   EXPECT_EQ(wm["pit_area_outside_water"].get<double>(), 0.0) << wm;
   const json ws = json::parse(wstest::read_file(out / "water/water.json"));

@@ -139,12 +139,37 @@ TEST(Landform, ARealDemHasNoCliffsAndConcaveRivers) {
   EXPECT_GT(f.concavity_r2, 0.8);
 }
 
+TEST(Erosion, UpliftRaisesAllButTheEdgesAsTheMaterialsSay) {
+  // No rivers, creep or talus: the coarse grid's change is the uplift alone.
+  // West of x = 80 the ground rises, east of it the material keeps it down.
+  const mesh::Heightfield blended = bumpy(161, 1.0);
+  std::vector<std::vector<std::uint8_t>> layers(2, std::vector<std::uint8_t>(blended.size()));
+  for (std::size_t k = 0; k < blended.size(); ++k)
+    layers[0][k] = k % 161 < 80 ? 255 : 0, layers[1][k] = 255 - layers[0][k];
+  terrain::ErosionParams p;
+  p.steps = 5, p.stream_power = 0.0, p.diffusion = 0.0, p.talus_iterations = 0, p.cell = 4.0;
+  p.base_uplift = 0.5, p.uplift = 2.0;
+  p.materials = {terrain::Material{}, terrain::Material{}};
+  p.materials[1].uplift = 0.0;
+  const auto c = terrain::erode_coarse(blended, layers, p);
+  ASSERT_EQ(c.width, 41);
+  double lo = 1e30, hi = -1e30;
+  for (double v : c.blended) lo = std::min(lo, v), hi = std::max(hi, v);
+  for (int J = 0; J < c.height; ++J)
+    for (int I = 0; I < c.width; ++I) {
+      const std::size_t k = std::size_t(J) * std::size_t(c.width) + std::size_t(I);
+      const bool edge = I == 0 || J == 0 || I == c.width - 1 || J == c.height - 1;
+      const double expected = edge || I * 4 >= 80 ? 0.0 : 5 * (0.5 + 2.0 * (c.blended[k] - lo) / (hi - lo));
+      ASSERT_NEAR(c.change[k], expected, 1e-9) << I << ", " << J;
+    }
+}
+
 TEST(Erosion, ATileErodedAloneEqualsTheSameTileOfTheWholeWorld) {
   // What a tile job does: the coarse pass once, then the fine pass of its own
   // rectangle from the blended heights of that rectangle and its halo only.
   const mesh::Heightfield blended = bumpy(161, 1.0);
   terrain::ErosionParams p;
-  p.steps = 6;
+  p.steps = 6, p.uplift = 1.0, p.base_uplift = 0.1;  // beds worn to the coarse grid's drainage as well
   mesh::Heightfield whole = blended;
   terrain::erode(whole, {}, p);
   const auto coarse = terrain::erode_coarse(blended, {}, p);
