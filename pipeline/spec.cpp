@@ -207,6 +207,8 @@ const std::vector<std::pair<std::string, json>>& erosion_presets() {
       {"light_touch", {{"steps", 15}, {"stream_power", 0.005}}},
       {"carved_valleys", {{"steps", 60}, {"stream_power", 0.02}, {"deposition", 0.5}}},
       {"worn_hills", {{"steps", 40}, {"diffusion", 12.0}, {"talus_iterations", 20}}},
+      {"graded_ranges",
+       {{"steps", 40}, {"stream_power", 1.0}, {"diffusion", 20.0}, {"uplift", 2.0}, {"base_uplift", 0.3}}},
   };
   return presets;
 }
@@ -219,9 +221,9 @@ const Section<terrain::ErosionParams>& erosion_section() {
       {
           custom<E>(
               "preset", false,
-              {"string", "—", "—", "`\"light_touch\"`, `\"carved_valleys\"`, `\"worn_hills\"`",
+              {"string", "—", "—", "`\"light_touch\"`, `\"carved_valleys\"`, `\"worn_hills\"`, `\"graded_ranges\"`",
                "Starting values named for what they do (see below); keys given beside it override them."},
-              R"({"enum": ["light_touch", "carved_valleys", "worn_hills"]})",
+              R"({"enum": ["light_touch", "carved_valleys", "worn_hills", "graded_ranges"]})",
               [](Obj& o, E&, WorldSpec&) {
                 const json* v = o.get("preset");
                 if (!v) return;
@@ -229,7 +231,7 @@ const Section<terrain::ErosionParams>& erosion_section() {
                 for (const auto& [name, values] : erosion_presets()) names.push_back(name);
                 if (!v->is_string() || std::find(names.begin(), names.end(), v->get<std::string>()) == names.end())
                   o.ctx().expected(o.at("preset"),
-                                   "one of \"light_touch\", \"carved_valleys\", \"worn_hills\"" +
+                                   "one of \"light_touch\", \"carved_valleys\", \"worn_hills\", \"graded_ranges\"" +
                                        (v->is_string() ? did_you_mean(v->get<std::string>(), names) : std::string()),
                                    v);
               }),

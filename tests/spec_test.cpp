@@ -564,6 +564,10 @@ TEST(Spec, ErosionPresetsGiveTheirValuesAndYieldToKeysBesideThem) {
   const auto mine = wstest::spec_from(world + R"({"preset": "carved_valleys", "steps": 5}})");
   EXPECT_EQ(mine.erosion->steps, 5);
   EXPECT_EQ(mine.erosion->stream_power, 0.02);
+  const auto graded = wstest::spec_from(world + R"({"preset": "graded_ranges"}})");
+  EXPECT_EQ(graded.erosion->uplift, 2.0);
+  EXPECT_EQ(graded.erosion->base_uplift, 0.3);
+  EXPECT_EQ(graded.erosion->stream_power, 1.0);
   const auto plain = wstest::spec_from(world + "{}}");
   EXPECT_EQ(plain.erosion->steps, 40);
   EXPECT_EQ(plain.erosion->stream_power, 0.01);
