@@ -213,17 +213,25 @@ const std::vector<std::pair<std::string, json>>& erosion_presets() {
   return presets;
 }
 
+// The presets' names, each between `open` and `close`, joined by ", ".
+std::string erosion_preset_names(const std::string& open, const std::string& close) {
+  std::string out;
+  for (const auto& [name, values] : erosion_presets()) out += (out.empty() ? "" : ", ") + open + name + close;
+  return out;
+}
+
 const Section<terrain::ErosionParams>& erosion_section() {
   using namespace fields;
   using E = terrain::ErosionParams;
+  static const std::string preset_schema = R"({"enum": [)" + erosion_preset_names("\"", "\"") + "]}";
   static const Section<E> section{
       "erosion",
       {
           custom<E>(
               "preset", false,
-              {"string", "—", "—", "`\"light_touch\"`, `\"carved_valleys\"`, `\"worn_hills\"`, `\"graded_ranges\"`",
+              {"string", "—", "—", erosion_preset_names("`\"", "\"`"),
                "Starting values named for what they do (see below); keys given beside it override them."},
-              R"({"enum": ["light_touch", "carved_valleys", "worn_hills", "graded_ranges"]})",
+              preset_schema.c_str(),
               [](Obj& o, E&, WorldSpec&) {
                 const json* v = o.get("preset");
                 if (!v) return;
@@ -231,7 +239,7 @@ const Section<terrain::ErosionParams>& erosion_section() {
                 for (const auto& [name, values] : erosion_presets()) names.push_back(name);
                 if (!v->is_string() || std::find(names.begin(), names.end(), v->get<std::string>()) == names.end())
                   o.ctx().expected(o.at("preset"),
-                                   "one of \"light_touch\", \"carved_valleys\", \"worn_hills\", \"graded_ranges\"" +
+                                   "one of " + erosion_preset_names("\"", "\"") +
                                        (v->is_string() ? did_you_mean(v->get<std::string>(), names) : std::string()),
                                    v);
               }),
