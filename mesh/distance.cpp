@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 namespace worldsmith::mesh {
@@ -47,7 +48,10 @@ void squared_distance_1d(const std::vector<double>& f, std::vector<double>& d, s
 std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, int h, double spacing) {
   const std::size_t n = std::size_t(w) * std::size_t(h);
   const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> g(n);
+  // After the rows: the distance in samples to the row's nearest set sample (or
+  // none), a whole number, held as such (4 bytes a sample, not a double's 8).
+  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> g(n);
   const int longest = std::max(w, h);
   std::vector<double> f, d;
   std::vector<int> v(static_cast<std::size_t>(longest));
@@ -57,12 +61,16 @@ std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, i
     for (int i = 0; i < w; ++i)
       if (mask[std::size_t(j) * std::size_t(w) + std::size_t(i)]) f[std::size_t(i)] = 0.0;
     squared_distance_1d(f, d, v, z);
-    for (int i = 0; i < w; ++i) g[std::size_t(j) * std::size_t(w) + std::size_t(i)] = d[std::size_t(i)];
+    for (int i = 0; i < w; ++i)
+      g[std::size_t(j) * std::size_t(w) + std::size_t(i)] =
+          d[std::size_t(i)] == inf ? kNone : std::uint32_t(std::lround(std::sqrt(d[std::size_t(i)])));
   }
   std::vector<float> out(n);
   for (int i = 0; i < w; ++i) {  // then along each column
     f.assign(std::size_t(h), inf), d.assign(std::size_t(h), inf);
-    for (int j = 0; j < h; ++j) f[std::size_t(j)] = g[std::size_t(j) * std::size_t(w) + std::size_t(i)];
+    for (int j = 0; j < h; ++j)
+      if (const std::uint32_t q = g[std::size_t(j) * std::size_t(w) + std::size_t(i)]; q != kNone)
+        f[std::size_t(j)] = double(q) * q;
     squared_distance_1d(f, d, v, z);
     for (int j = 0; j < h; ++j)
       out[std::size_t(j) * std::size_t(w) + std::size_t(i)] = float(std::sqrt(d[std::size_t(j)]) * spacing);

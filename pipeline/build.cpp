@@ -5,6 +5,10 @@
 
 #include <tbb/parallel_for.h>
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -67,7 +71,8 @@ struct Build {
   std::vector<std::array<std::uint8_t, 3>> biotope_colors;  // in spec order, as manifest.biotopes has the names
   terrain::Terrain terrain;
   terrain::CoarseErosion coarse_erosion;
-  terrain::ErosionResult erosion;
+  terrain::SurfaceDrainage drainage;         // of the eroded heights, until the water has read it
+  std::vector<terrain::Mask> erosion_masks;  // flow, erosion, deposition: made as soon as each is final
   water::Water water;
   RoadNetwork roads;
   LandscapeResult landscape;
@@ -110,11 +115,13 @@ void release(V& v) {
   V().swap(v);
 }
 
-// After the water (or the landform without it) only the drainage area is
-// read, by the flow mask: the routes go, 16 bytes a sample.
-void keep_drainage_area_only(Build& b) {
-  auto& s = b.erosion.surface;
-  release(s.filled), release(s.drainage.receiver), release(s.drainage.length), release(s.drainage.stack);
+// After the water (or the landform without it) nothing reads the drainage
+// but the flow mask: it is made now, and the drainage goes (20 bytes a sample).
+void drainage_done(Build& b) {
+  if (!b.spec.erosion) return;
+  const auto& f = b.terrain.heights;
+  b.erosion_masks.insert(b.erosion_masks.begin(), terrain::flow_mask(b.drainage.drainage, f.spacing(), f.size()));
+  b.drainage = {};
 }
 
 // The Landscape's height encoding and import settings, for the heights as they now are.
@@ -160,9 +167,14 @@ void erosion_coarse_stage(Build& b) {
   describe_erosion(b);
 }
 
-// The erosion and deposition depths and the drainage, once the full-resolution pass has run everywhere.
-void finish_erosion(Build& b, const mesh::Heightfield& blended) {
-  b.erosion = terrain::erosion_result(blended, b.terrain.heights, b.coarse_erosion);
+// The erosion and deposition masks and the drainage, once the full-resolution
+// pass has run everywhere; the blended heights are dropped before the drainage.
+void finish_erosion(Build& b, mesh::Heightfield blended) {
+  const mesh::Heightfield& f = b.terrain.heights;
+  b.erosion_masks = terrain::depth_masks(blended, f);
+  blended = {};
+  b.drainage = terrain::drain_surface(f.data(), f.width(), f.height(), f.spacing());
+  release(b.drainage.drainage.stack);  // made for the area; nothing after reads it
   encode_landscape(b);
 }
 
@@ -170,21 +182,21 @@ void finish_erosion(Build& b, const mesh::Heightfield& blended) {
 // bits do not depend on the tile size.
 void erosion_fine_stage(Build& b) {
   const terrain::ErosionParams params = erosion_params(b.spec);
-  const mesh::Heightfield blended = b.terrain.heights;
+  mesh::Heightfield blended = b.terrain.heights;
   const auto tiles = mesh::tile_grid(blended.width(), blended.height(), b.options.tile_size);
   std::atomic<int> done{0};
   tbb::parallel_for(std::size_t(0), tiles.size(), [&](std::size_t k) {
     terrain::erode_fine(blended, tiles[k].core, b.terrain.layers, params, b.coarse_erosion, b.terrain.heights);
     b.log.progress(0.9 * ++done / double(tiles.size()));
   });
-  finish_erosion(b, blended);
+  finish_erosion(b, std::move(blended));
 }
 
 // How the terrain reads as a landscape, before roads cut it.
 void landform_stage(Build& b) {
   b.manifest.landform = landform_json(
-      terrain::measure_landform(b.terrain.heights, b.terrain.layers, b.spec.erosion ? &b.erosion.surface : nullptr));
-  if (!b.spec.water) keep_drainage_area_only(b);
+      terrain::measure_landform(b.terrain.heights, b.terrain.layers, b.spec.erosion ? &b.drainage : nullptr));
+  if (!b.spec.water) drainage_done(b);
 }
 
 // Lakes, rivers and the sea from the drainage (the erosion's, when it ran),
@@ -200,8 +212,8 @@ void water_stage(Build& b) {
       for (std::size_t s = 0; s < weight.size(); ++s)
         if (weight[s] > 127) d.seeds.push_back(std::uint32_t(s));
     }
-  b.water = water::build_water(b.terrain.heights, params, b.spec.erosion ? &b.erosion.surface : nullptr);
-  keep_drainage_area_only(b);
+  b.water = water::build_water(b.terrain.heights, params, b.spec.erosion ? &b.drainage : nullptr);
+  drainage_done(b);
   encode_landscape(b);
   const water::Water& w = b.water;
   const bool draco = b.spec.exports.meshes.draco && !b.options.no_draco;
@@ -335,8 +347,8 @@ void landscape_stage(Build& b) {
          {"encoding", "8-bit RGB: R = 127.5 + 127 dx, G = 127.5 + 127 dy (128, 128 where still), B 0"}});
   }
   if (!spec.erosion) return;
-  auto masks = terrain::terrain_masks(b.terrain.heights, b.erosion);
-  b.erosion = {};  // the depths and the drainage area are in the masks now; nothing later reads them
+  auto masks = std::move(b.erosion_masks);
+  for (auto& m : terrain::shape_masks(b.terrain.heights)) masks.push_back(std::move(m));
   // Encoded two at a time (the bytes never depend on it), each mask freed
   // once written: a big world's masks are half a gigabyte each.
   for (std::size_t k0 = 0; k0 < masks.size(); k0 += 2) {
@@ -548,6 +560,11 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log, J
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     log.stage_end(seconds);
     b.manifest.stages.push_back({stage.name, seconds});
+#ifdef __GLIBC__
+    // What the stage freed goes back to the system: glibc keeps the smaller
+    // blocks (under 32 MB) of every thread's heap, a gigabyte of a big world.
+    malloc_trim(0);
+#endif
   }
   describe_world(b);
   const std::string manifest = exporters::manifest_json(b.manifest, out.files());

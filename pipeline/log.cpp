@@ -4,9 +4,25 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
 
 namespace worldsmith::pipeline {
+
+namespace {
+
+// The process's peak resident memory so far in MiB (not reset per stage: that
+// would hide the peak from getrusage and time -v); nullopt where /proc does not tell it.
+std::optional<double> peak_memory_mib() {
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // kB
+  return std::nullopt;
+}
+
+}  // namespace
 
 Log::Log(LogFormat format, bool quiet) : format_(format), quiet_(quiet), tty_(::isatty(2) == 1) {}
 
@@ -59,14 +75,16 @@ void Log::emit_progress(double fraction, bool final) {
 void Log::stage_end(double seconds) {
   std::lock_guard lock(mutex_);
   if (quiet_) return;
-  if (format_ == LogFormat::json)
-    std::fprintf(stderr, "%s\n",
-                 nlohmann::json{{"event", "stage_end"}, {"stage", stage_}, {"seconds", seconds}}.dump().c_str());
-  else if (tty_) {
-    emit_progress(1.0, true);
-    std::fprintf(stderr, "%s: done in %.2f s\n", stage_.c_str(), seconds);
-  } else
-    std::fprintf(stderr, "%s: done in %.2f s\n", stage_.c_str(), seconds);
+  const auto peak = peak_memory_mib();
+  if (format_ == LogFormat::json) {
+    nlohmann::json e{{"event", "stage_end"}, {"stage", stage_}, {"seconds", seconds}};
+    if (peak) e["peak_memory_mib"] = std::round(*peak * 10) / 10;
+    std::fprintf(stderr, "%s\n", e.dump().c_str());
+    return;
+  }
+  if (tty_) emit_progress(1.0, true);
+  const std::string memory = peak ? ", peak memory " + std::to_string(std::lround(*peak)) + " MiB" : "";
+  std::fprintf(stderr, "%s: done in %.2f s%s\n", stage_.c_str(), seconds, memory.c_str());
 }
 
 void Log::info(const std::string& message) {

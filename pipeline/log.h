@@ -14,6 +14,8 @@ class Log {
   Log(LogFormat format, bool quiet);
   void stage_begin(const std::string& stage);
   void progress(double fraction);  // of the current stage; thread-safe, throttled
+  // With the process's peak resident memory so far where the system tells it
+  // (Linux), in the log only: the stage that raises it holds the peak.
   void stage_end(double seconds);
   void info(const std::string& message);
 

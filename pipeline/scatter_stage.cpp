@@ -200,7 +200,7 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
   const int w = terrain.heights.width(), ht = terrain.heights.height();
   const std::vector<std::uint8_t> wet =
       water_mask.empty() ? std::vector<std::uint8_t>{} : mesh::grow_mask(water_mask, w, ht, 1);
-  std::vector<float> water_distance;  // made when a species asks
+  std::vector<float> water_distance;  // made when the first species asks
   out.assets = std::move(assets);
   scatter::ScatterInput in;
   in.assets = out.assets;
@@ -217,18 +217,22 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     // The name joins the seed, so species that share a seed (the default 0) do not share positions.
     r.seed = std::uint64_t(s.seed) ^ mesh::fnv1a64(s.name);
     in.species.push_back(r);
-    in.density.push_back(density_map(spec, s, terrain));
+  }
+  in.density = [&](std::size_t k) {
+    const SpeciesSpec& s = spec.scatter.species[k];
+    std::vector<float> map = density_map(spec, s, terrain);
     for (std::size_t i = 0; i < wet.size(); ++i)
-      if (wet[i]) in.density.back()[i] = 0.0f;
+      if (wet[i]) map[i] = 0.0f;
     for (std::size_t i = 0; i < bridges_mask.size(); ++i)  // nothing grows under a bridge
-      if (bridges_mask[i]) in.density.back()[i] = 0.0f;
+      if (bridges_mask[i]) map[i] = 0.0f;
     const scatter::Interval& near = s.water_distance;
     if (!water_mask.empty() && (near.min > 0 || near.max < 1e300)) {
       if (water_distance.empty()) water_distance = mesh::distance_to_mask(water_mask, w, ht, terrain.heights.spacing());
       for (std::size_t i = 0; i < water_distance.size(); ++i)
-        if (!near.contains(water_distance[i])) in.density.back()[i] = 0.0f;
+        if (!near.contains(water_distance[i])) map[i] = 0.0f;
     }
-  }
+    return map;
+  };
   const auto t0 = std::chrono::steady_clock::now();
   const scatter::GroundScene ground(ground_triangles(lod0_glb, "terrain LOD0"),
                                     roads_glb.empty() ? scatter::TriangleSoup{} : ground_triangles(roads_glb, "roads"),

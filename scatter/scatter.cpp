@@ -516,9 +516,8 @@ class PhaseClock {
   clock_type::time_point start_, last_;
 };
 
-const std::vector<float>& density_map(const ScatterInput& in, std::size_t si) {
-  static const std::vector<float> none;  // everywhere 1
-  return si < in.density.size() ? in.density[si] : none;
+std::vector<float> density_map(const ScatterInput& in, std::size_t si) {
+  return in.density ? in.density(si) : std::vector<float>{};  // empty: everywhere 1
 }
 
 // The density to draw candidates at: the species' own, or with a count, twice
@@ -811,8 +810,11 @@ void keep(const World& w, std::size_t si, const BigVector<Candidate>& cand, cons
 SpeciesOut place_species(const World& w, std::size_t si, Placed& placed, SpeciesStats& st, double& ground_seconds) {
   PhaseClock clock(st);
   const SpeciesRules& s = w.in.species[si];
-  const std::vector<float>& map = density_map(w.in, si);
-  BigVector<Candidate> cand = candidates(s, map, w.f, candidates_per_m2(s, map, w.f));
+  BigVector<Candidate> cand;
+  {
+    const std::vector<float> map = density_map(w.in, si);
+    cand = candidates(s, map, w.f, candidates_per_m2(s, map, w.f));
+  }
   st.candidates = cand.size();
   clock.lap(0);
   ground_seconds += cast_to_ground(w.ground, cand);

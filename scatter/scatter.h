@@ -78,9 +78,12 @@ struct ScatterInput {
   const GroundScene* ground = nullptr;
   std::vector<Asset> assets;
   std::vector<SpeciesRules> species;
-  // Per species, a density factor per heightfield sample (row 0 = south), 0..1,
+  // A species' density factor per heightfield sample (row 0 = south), 0..1,
   // interpolated bilinearly: the blended biotope weights times noise and masks.
-  std::vector<std::vector<float>> density;
+  // Asked for once per species, when it is placed, and dropped after its
+  // candidates: one map held at a time, 4 bytes a sample. Not set, or empty
+  // for a species: 1 everywhere.
+  std::function<std::vector<float>(std::size_t species)> density;
   bool keep_rejected = false;
 };
 

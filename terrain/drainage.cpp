@@ -110,7 +110,6 @@ Drainage drain(std::span<const Real> z, int width, int height, double cell) {
   d.width = width, d.height = height, d.cell = cell;
   const std::size_t n = std::size_t(width) * std::size_t(height);
   d.receiver.resize(n);
-  d.length.assign(n, 0.0f);
   const double diag = cell * std::sqrt(2.0);
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
@@ -122,29 +121,32 @@ Drainage drain(std::span<const Real> z, int width, int height, double cell) {
         const std::size_t j = std::size_t(y + kD8y[k]) * std::size_t(width) + std::size_t(x + kD8x[k]);
         const double l = k < 4 ? cell : diag;
         const double s = (double(z[i]) - double(z[j])) / l;
-        if (s > best) best = s, d.receiver[i] = std::uint32_t(j), d.length[i] = float(l);
+        if (s > best) best = s, d.receiver[i] = std::uint32_t(j);
       }
     }
-  // Donors as compressed rows, then a depth-first walk up from every outlet.
-  std::vector<std::uint32_t> first(n + 1, 0), donors(n);
-  for (std::size_t i = 0; i < n; ++i)
-    if (d.receiver[i] != i) ++first[d.receiver[i] + 1];
-  for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
+  // Donors as compressed rows, then a depth-first walk up from every outlet;
+  // both freed before the area is made (the peak of a big world's drainage).
   {
-    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    std::vector<std::uint32_t> first(n + 1, 0), donors(n);
     for (std::size_t i = 0; i < n; ++i)
-      if (d.receiver[i] != i) donors[fill[d.receiver[i]]++] = std::uint32_t(i);
-  }
-  d.stack.reserve(n);
-  std::vector<std::uint32_t> todo;
-  for (std::size_t o = 0; o < n; ++o) {
-    if (d.receiver[o] != o) continue;
-    todo.push_back(std::uint32_t(o));
-    while (!todo.empty()) {
-      const std::uint32_t c = todo.back();
-      todo.pop_back();
-      d.stack.push_back(c);
-      for (std::uint32_t k = first[c + 1]; k-- > first[c];) todo.push_back(donors[k]);
+      if (d.receiver[i] != i) ++first[d.receiver[i] + 1];
+    for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
+    {
+      std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+      for (std::size_t i = 0; i < n; ++i)
+        if (d.receiver[i] != i) donors[fill[d.receiver[i]]++] = std::uint32_t(i);
+    }
+    d.stack.reserve(n);
+    std::vector<std::uint32_t> todo;
+    for (std::size_t o = 0; o < n; ++o) {
+      if (d.receiver[o] != o) continue;
+      todo.push_back(std::uint32_t(o));
+      while (!todo.empty()) {
+        const std::uint32_t c = todo.back();
+        todo.pop_back();
+        d.stack.push_back(c);
+        for (std::uint32_t k = first[c + 1]; k-- > first[c];) todo.push_back(donors[k]);
+      }
     }
   }
   d.area.assign(n, cell * cell);

@@ -6,6 +6,7 @@
 // like mesh::Heightfield. The edge cells are the outlets. Every function is
 // sequential and deterministic: ties go to the lower cell index.
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -20,9 +21,17 @@ struct Drainage {
   int width = 0, height = 0;
   double cell = 1.0;                    // metres
   std::vector<std::uint32_t> receiver;  // an outlet is its own receiver
-  std::vector<float> length;            // metres to the receiver (0 at an outlet)
   std::vector<std::uint32_t> stack;     // every cell after its receiver (Braun & Willett 2013)
   std::vector<double> area;             // m² draining through each cell, its own included
+  // Metres to the receiver (0 at an outlet), from the receiver's place: not
+  // stored, since a big world's drainage is held world-wide.
+  float length(std::size_t i) const {
+    const std::uint32_t r = receiver[i];
+    if (r == i) return 0.0f;
+    const bool diagonal =
+        i % std::size_t(width) != r % std::size_t(width) && i / std::size_t(width) != r / std::size_t(width);
+    return float(diagonal ? cell * std::sqrt(2.0) : cell);
+  }
 };
 
 // The surface with every depression filled to its spill height, each filled

@@ -132,7 +132,7 @@ void stream_power_step(std::vector<double>& h, const std::vector<double>& filled
   const std::vector<double> before = h;
   std::vector<double> f(n, 0.0), sediment(n);
   for (std::size_t i = 0; i < n; ++i)
-    if (d.receiver[i] != i) f[i] = k_dt[i] * std::pow(d.area[i], m) / d.length[i];
+    if (d.receiver[i] != i) f[i] = k_dt[i] * std::pow(d.area[i], m) / d.length(i);
   const double cell_area = d.cell * d.cell;
   for (int iteration = 0; iteration < 3; ++iteration) {
     std::fill(sediment.begin(), sediment.end(), 0.0);

@@ -1,6 +1,8 @@
 #include "terrain/landform.h"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <map>
 #include <tuple>
@@ -11,27 +13,56 @@ namespace worldsmith::terrain {
 
 namespace {
 
-double quantile(std::vector<float> v, double q) {
-  if (v.empty()) return 0.0;
-  const std::size_t k = std::min(v.size() - 1, std::size_t(q * double(v.size())));
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-  return v[k];
+// The q-quantile of each group of non-negative floats: its k-th smallest,
+// k = min(m - 1, q m) of its m (0 for none). Exact, without a copy of a big
+// world's values: a histogram of their high 16 bits (in the order of the
+// values, for floats >= 0), then the values of the one bucket holding the
+// k-th. visit(f) calls f(group, value) for every value, the same each time.
+template <class Visit>
+std::vector<double> quantiles(std::size_t groups, double q, Visit visit) {
+  auto bits = [](float v) { return std::bit_cast<std::uint32_t>(v); };
+  std::vector<std::vector<std::uint64_t>> count(groups, std::vector<std::uint64_t>(65536, 0));
+  visit([&](std::size_t g, float v) { ++count[g][bits(v) >> 16]; });
+  std::vector<std::uint32_t> bucket(groups, 0);
+  std::vector<std::uint64_t> rank(groups, 0);
+  std::vector<double> out(groups, 0.0);
+  for (std::size_t g = 0; g < groups; ++g) {
+    std::uint64_t m = 0;
+    for (auto c : count[g]) m += c;
+    if (m == 0) continue;
+    std::uint64_t k = std::min<std::uint64_t>(m - 1, std::uint64_t(q * double(m)));
+    while (k >= count[g][bucket[g]]) k -= count[g][bucket[g]++];
+    rank[g] = k;
+  }
+  std::vector<std::vector<float>> in(groups);
+  visit([&](std::size_t g, float v) {
+    if (bits(v) >> 16 == bucket[g]) in[g].push_back(v);
+  });
+  for (std::size_t g = 0; g < groups; ++g)
+    if (!in[g].empty()) {
+      std::nth_element(in[g].begin(), in[g].begin() + std::ptrdiff_t(rank[g]), in[g].end());
+      out[g] = in[g][rank[g]];
+    }
+  return out;
 }
 
 }  // namespace
 
+float slope_at(const mesh::Heightfield& h, int i, int j) {
+  const int w = h.width(), ht = h.height();
+  if (w < 2 || ht < 2) return 0.0f;
+  const int i0 = std::max(i - 1, 0), i1 = std::min(i + 1, w - 1);
+  const int j0 = std::max(j - 1, 0), j1 = std::min(j + 1, ht - 1);
+  const double gx = (double(h.at(i1, j)) - h.at(i0, j)) / ((i1 - i0) * h.spacing());
+  const double gy = (double(h.at(i, j1)) - h.at(i, j0)) / ((j1 - j0) * h.spacing());
+  return float(std::hypot(gx, gy));
+}
+
 std::vector<float> slope_grid(const mesh::Heightfield& h) {
   const int w = h.width(), ht = h.height();
   std::vector<float> s(h.size(), 0.0f);
-  if (w < 2 || ht < 2) return s;
   for (int j = 0; j < ht; ++j)
-    for (int i = 0; i < w; ++i) {
-      const int i0 = std::max(i - 1, 0), i1 = std::min(i + 1, w - 1);
-      const int j0 = std::max(j - 1, 0), j1 = std::min(j + 1, ht - 1);
-      const double gx = (double(h.at(i1, j)) - h.at(i0, j)) / ((i1 - i0) * h.spacing());
-      const double gy = (double(h.at(i, j1)) - h.at(i, j0)) / ((j1 - j0) * h.spacing());
-      s[std::size_t(j) * std::size_t(w) + std::size_t(i)] = float(std::hypot(gx, gy));
-    }
+    for (int i = 0; i < w; ++i) s[std::size_t(j) * std::size_t(w) + std::size_t(i)] = slope_at(h, i, j);
   return s;
 }
 
@@ -47,8 +78,11 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   for (float s : slope) n45 += s > t45, n60 += s > t60;
   f.steeper_than_45 = double(n45) / double(n);
   f.steeper_than_60 = double(n60) / double(n);
-  f.slope_p50 = quantile(slope, 0.5);
-  f.slope_p99 = quantile(slope, 0.99);
+  auto all = [&](auto&& f) {
+    for (float v : slope) f(0, v);
+  };
+  f.slope_p50 = quantiles(1, 0.5, all)[0];
+  f.slope_p99 = quantiles(1, 0.99, all)[0];
 
   SurfaceDrainage own;
   if (!surface) own = drain_surface(h.data(), w, ht, h.spacing()), surface = &own;
@@ -104,14 +138,16 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
       if (d.receiver[i] == i || d.area[i] < lo || double(filled[i]) - double(h.data()[i]) > 0.01) continue;
       const int bin = int(std::floor(10.0 * std::log10(d.area[i])));
       if (bin >= top_bin) continue;
-      const double s = (double(h.data()[i]) - double(h.data()[d.receiver[i]])) / d.length[i];
+      const double s = (double(h.data()[i]) - double(h.data()[d.receiver[i]])) / d.length(i);
       if (s <= 0) continue;
       bins[bin].push_back(float(s));
     }
     std::vector<std::pair<double, double>> pts;
     for (auto& [b, v] : bins)
       if (v.size() >= 5) {
-        const double median = quantile(v, 0.5);
+        const std::size_t k = std::min(v.size() - 1, std::size_t(0.5 * double(v.size())));
+        std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+        const double median = v[k];
         pts.push_back({(b + 0.5) / 10.0, std::log10(median)});
         if (used) used->push_back({pts.back().first, median, v.size()});
       }
@@ -129,26 +165,30 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
 
   if (layers.empty()) return f;
   // Inside: one biotope has the whole weight; the figure to beat is the steepest biotope's.
-  std::vector<std::vector<float>> inside(layers.size());
-  std::vector<float> band;
-  std::vector<int> whole(n, -1);
-  for (std::size_t k = 0; k < n; ++k)
-    for (std::size_t b = 0; b < layers.size(); ++b)
-      if (layers[b][k] == 255) whole[k] = int(b);
+  // Group b < layers: inside biotope b; group layers.size(): the blend band.
+  const std::size_t nb = layers.size();
+  auto group = [&](std::size_t k) {
+    std::size_t g = nb;
+    for (std::size_t b = 0; b < nb; ++b)
+      if (layers[b][k] == 255) g = b;
+    return g;
+  };
   for (int j = 0; j < ht; ++j)
     for (int i = 0; i < w; ++i) {
       const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
-      const int in = whole[k];
-      (in >= 0 ? inside[std::size_t(in)] : band).push_back(slope[k]);
+      const std::size_t in = group(k);
       double step = 0.0;  // to the east and north neighbours on the same side
-      if (i + 1 < w && whole[k + 1] == in) step = std::abs(double(h.at(i + 1, j)) - h.at(i, j));
-      if (j + 1 < ht && whole[k + std::size_t(w)] == in)
+      if (i + 1 < w && group(k + 1) == in) step = std::abs(double(h.at(i + 1, j)) - h.at(i, j));
+      if (j + 1 < ht && group(k + std::size_t(w)) == in)
         step = std::max(step, std::abs(double(h.at(i, j + 1)) - h.at(i, j)));
-      double& m = in >= 0 ? f.inside_max_step : f.band_max_step;
+      double& m = in < nb ? f.inside_max_step : f.band_max_step;
       m = std::max(m, step);
     }
-  f.band_slope_p99 = quantile(band, 0.99);
-  for (auto& v : inside) f.inside_slope_p99 = std::max(f.inside_slope_p99, quantile(std::move(v), 0.99));
+  const auto p99 = quantiles(nb + 1, 0.99, [&](auto&& f) {
+    for (std::size_t k = 0; k < n; ++k) f(group(k), slope[k]);
+  });
+  f.band_slope_p99 = p99[nb];
+  for (std::size_t b = 0; b < nb; ++b) f.inside_slope_p99 = std::max(f.inside_slope_p99, p99[b]);
   return f;
 }
 

@@ -22,4 +22,15 @@ struct Mask {
 // flow, erosion, deposition, slope and curvature, in that order.
 std::vector<Mask> terrain_masks(const mesh::Heightfield& heights, const ErosionResult& erosion);
 
+// The same masks made apart, each as soon as what it reads is final, so that
+// a big world need not hold the erosion's floats and drainage until the
+// heights are (2 bytes a sample each, in place of 4 and 8):
+// flow from the drainage area of `spacing`-metre cells (0s when it is empty),
+Mask flow_mask(const Drainage& drainage, double spacing, std::size_t samples);
+// erosion and deposition from the heights before and after it (the same
+// values as from erosion_result's depths, without their 8 bytes a sample),
+std::vector<Mask> depth_masks(const mesh::Heightfield& blended, const mesh::Heightfield& eroded);
+// slope and curvature from the heights as written.
+std::vector<Mask> shape_masks(const mesh::Heightfield& heights);
+
 }  // namespace worldsmith::terrain

@@ -291,13 +291,19 @@ TEST(Cli, ValidateVersionHelpAndJsonLog) {
   ASSERT_EQ(r.status, 0) << r.output;
   std::istringstream lines(r.output);
   std::string line;
-  int events = 0;
+  int events = 0, ends = 0;
   while (std::getline(lines, line)) {
     const json e = json::parse(line);  // every line is JSON
     EXPECT_TRUE(e.contains("event"));
     ++events;
+    if (e["event"] == "stage_end") {  // each stage's own peak memory, from the system (Linux)
+      ++ends;
+      EXPECT_GT(e.value("peak_memory_mib", 0.0), 1.0) << line;
+      EXPECT_LT(e.value("peak_memory_mib", 0.0), 4096.0) << line;
+    }
   }
   EXPECT_GE(events, 6);
+  EXPECT_GE(ends, 5);
   for (const auto& ex : fs::recursive_directory_iterator(fs::path(WORLDSMITH_SOURCE_DIR) / "examples"))
     if (ex.path().extension() == ".json" &&
         ex.path().parent_path().filename() != "qa") {  // examples/qa/ holds QA rules, not worlds

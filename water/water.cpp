@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <map>
 #include <unordered_map>
 
 #include "mesh/error.h"
@@ -257,15 +258,21 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
 
   // Rivers: the channels (enough drainage, not in a lake), each from a source
   // down to where it meets a larger one, a lake, the sea or the edge.
-  std::vector<std::uint8_t> channel(n, 0);
-  for (std::size_t k = 0; k < n; ++k) channel[k] = d.area[k] >= p.river_min_area && lake_of[k] < 0;
-  std::vector<std::uint32_t> main_donor(n, kNone), lake_donor(n, kNone);
+  auto channel = [&](std::size_t k) { return d.area[k] >= p.river_min_area && lake_of[k] < 0; };
+  // Each cell's largest donor (ties: the lower index, seen first): among the
+  // channels, and among the lake cells for the few channels a lake drains into.
+  std::vector<std::uint32_t> main_donor(n, kNone);
+  std::map<std::uint32_t, std::uint32_t> lake_donor;
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t r = d.receiver[k];
     if (r == k) continue;
-    std::uint32_t& best = channel[k] ? main_donor[r] : lake_donor[r];
-    if (!channel[k] && lake_of[k] < 0) continue;
-    if (best == kNone || d.area[k] > d.area[best]) best = std::uint32_t(k);  // ties: the lower index, seen first
+    if (channel(k)) {
+      std::uint32_t& best = main_donor[r];
+      if (best == kNone || d.area[k] > d.area[best]) best = std::uint32_t(k);
+    } else if (lake_of[k] >= 0 && channel(r)) {
+      const auto [at, first] = lake_donor.try_emplace(r, std::uint32_t(k));
+      if (!first && d.area[k] > d.area[at->second]) at->second = std::uint32_t(k);
+    }
   }
   struct Path {
     std::vector<std::uint32_t> cells;
@@ -275,9 +282,10 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
   std::vector<Path> paths;
   std::vector<std::uint32_t> owner(n, kNone);
   for (std::size_t s = 0; s < n; ++s) {
-    if (!channel[s] || main_donor[s] != kNone) continue;
+    if (!channel(s) || main_donor[s] != kNone) continue;
     Path path;
-    if (lake_donor[s] != kNone) path.cells.push_back(lake_donor[s]);  // leaving a lake: start in it
+    if (const auto l = lake_donor.find(std::uint32_t(s)); l != lake_donor.end())
+      path.cells.push_back(l->second);  // leaving a lake: start in it
     for (std::uint32_t c = std::uint32_t(s);;) {
       path.cells.push_back(c);
       owner[c] = std::uint32_t(paths.size());
@@ -297,6 +305,8 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
     }
     paths.push_back(std::move(path));
   }
+  // Freed before the world-sized work below: a big world's water is its build's peak.
+  std::vector<std::uint32_t>().swap(main_donor);
 
   // Centerlines: centripetal Catmull-Rom through every few cells of the path;
   // the water surface follows the filled ground, never rising, never above the banks.
@@ -391,6 +401,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
       river.points.back().position[2] = z;
     }
   }
+  std::vector<std::uint32_t>().swap(owner);
 
   // Carving: each sample within a river's half-width plus one sample follows
   // its nearest centerline segment: the bed a parabola `depth` deep below the
