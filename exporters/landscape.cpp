@@ -1,6 +1,7 @@
 #include "exporters/landscape.h"
 
 #include <algorithm>
+#include <bit>
 #include <atomic>
 #include <cmath>
 
@@ -19,13 +20,16 @@ namespace {
 
 constexpr int kQuadsPreferred[] = {63, 127, 31, 255, 15, 7};
 
-// The cw x ch window at (x0, y0) of a row-major image of width w.
+// The cw x ch window at (x0, y0) of a row-major image of width w; with
+// `height`, of the grid (row 0 south) of that many rows, as an image.
 template <typename T>
-std::vector<T> crop(const std::vector<T>& image, int w, int x0, int y0, int cw, int ch) {
+std::vector<T> crop(const std::vector<T>& image, int w, int x0, int y0, int cw, int ch, int height = 0) {
   std::vector<T> out(std::size_t(cw) * std::size_t(ch));
-  for (int r = 0; r < ch; ++r)
-    std::copy_n(image.data() + std::size_t(y0 + r) * std::size_t(w) + std::size_t(x0), cw,
+  for (int r = 0; r < ch; ++r) {
+    const int row = height ? mesh::grid_row(y0 + r, height) : y0 + r;
+    std::copy_n(image.data() + std::size_t(row) * std::size_t(w) + std::size_t(x0), cw,
                 out.data() + std::size_t(r) * std::size_t(cw));
+  }
   return out;
 }
 
@@ -147,12 +151,11 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
                      const std::optional<LandscapeTiling>& tiling, const std::function<void(double)>& progress) {
   const int w = heights.width(), h = heights.height();
   const std::vector<std::uint16_t> values = encode_heightmap(heights, enc);
-  // Layers in image order (north row first), like the heightmap.
-  std::vector<std::vector<std::uint8_t>> images(layers.size());
-  for (std::size_t b = 0; b < layers.size(); ++b) images[b] = mesh::north_first(layers[b], w, h);
-  // Every file is independent: encode them concurrently (the bytes never depend on it).
-  const std::size_t per_tile = 1 + images.size();
-  const std::size_t total = 2 + images.size() + (tiling ? std::size_t(tiling->nx * tiling->ny) * per_tile : 0);
+  // Every file is independent: encode them concurrently (the bytes never depend
+  // on it). Each layer is turned to image order (north row first) in its own
+  // task, so that a big world holds no copy of all of them at once.
+  const std::size_t per_tile = 1 + layers.size();
+  const std::size_t total = 2 + layers.size() + (tiling ? std::size_t(tiling->nx * tiling->ny) * per_tile : 0);
   std::atomic<std::size_t> done{0};
   auto finished = [&] {
     const std::size_t d = ++done;
@@ -163,16 +166,22 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
     out.write("landscape/heightmap.png", encode_png_gray16(w, h, values));
     finished();
   });
-  files.run([&] {
-    std::vector<std::uint8_t> r16(values.size() * 2);
-    for (std::size_t i = 0; i < values.size(); ++i)
-      r16[2 * i] = std::uint8_t(values[i]), r16[2 * i + 1] = std::uint8_t(values[i] >> 8);
-    out.write("landscape/heightmap.r16", r16);
+  files.run([&] {  // little-endian 16-bit: the values' own bytes on a little-endian machine
+    if constexpr (std::endian::native == std::endian::little) {
+      out.write("landscape/heightmap.r16",
+                std::span(reinterpret_cast<const std::uint8_t*>(values.data()), values.size() * 2));
+    } else {
+      std::vector<std::uint8_t> r16(values.size() * 2);
+      for (std::size_t i = 0; i < values.size(); ++i)
+        r16[2 * i] = std::uint8_t(values[i]), r16[2 * i + 1] = std::uint8_t(values[i] >> 8);
+      out.write("landscape/heightmap.r16", r16);
+    }
     finished();
   });
-  for (std::size_t b = 0; b < images.size(); ++b)
+  for (std::size_t b = 0; b < layers.size(); ++b)
     files.run([&, b] {
-      out.write("landscape/layers/" + layer_names[b] + ".png", encode_png_gray8(w, h, images[b]));
+      out.write("landscape/layers/" + layer_names[b] + ".png",
+                encode_png_gray8(w, h, mesh::north_first(layers[b], w, h)));
       finished();
     });
 
@@ -185,9 +194,9 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
           out.write("landscape/tiles/heightmap" + suffix,
                     encode_png_gray16(tw, th, crop(values, w, tx * tw, ty * th, tw, th)));
           finished();
-          for (std::size_t b = 0; b < images.size(); ++b) {
+          for (std::size_t b = 0; b < layers.size(); ++b) {
             out.write("landscape/tiles/" + layer_names[b] + suffix,
-                      encode_png_gray8(tw, th, crop(images[b], w, tx * tw, ty * th, tw, th)));
+                      encode_png_gray8(tw, th, crop(layers[b], w, tx * tw, ty * th, tw, th, h)));
             finished();
           }
         });

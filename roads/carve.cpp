@@ -2,13 +2,12 @@
 #include "roads/carve.h"
 
 #include <openvdb/openvdb.h>
-#include <openvdb/tools/ChangeBackground.h>
-#include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <mutex>
 #include <sstream>
 
@@ -147,6 +146,82 @@ std::vector<std::uint16_t> deck_owners(const mesh::Heightfield& field, std::span
   return owner;
 }
 
+// The corridors' narrow band, in the plane of the samples: every sample
+// nearer than band_voxels (in samples) to a centerline segment becomes an
+// active voxel (i, j, 0) of `distance` (metres, unsigned) and of `index` (the
+// nearest segment, ties to the earlier; returned as road and segment). Made
+// in 256² blocks in parallel, each from the segments that reach it, then
+// written in block order: the same grids at any thread count. (A VDB mesh to
+// volume of the segments as vertical quads would grow its band in height too,
+// a band's width times over: 7.5 GB and five minutes at 16k² for this plane.)
+std::vector<std::pair<int, int>> corridor_band(const mesh::Heightfield& field, std::span<const Road> roads,
+                                               float band_voxels, openvdb::FloatGrid& distance,
+                                               openvdb::Int32Grid& index) {
+  struct Segment {
+    double ax, ay, bx, by;  // in samples
+  };
+  std::vector<Segment> segs;
+  std::vector<std::pair<int, int>> owner;  // segment -> (road, its segment)
+  const double h = field.spacing();
+  for (std::size_t r = 0; r < roads.size(); ++r) {
+    const auto& c = roads[r].centerline;
+    for (std::size_t k = 0; k + 1 < c.size(); ++k) {
+      segs.push_back({(c[k][0] - field.origin_x()) / h, (c[k][1] - field.origin_y()) / h,
+                      (c[k + 1][0] - field.origin_x()) / h, (c[k + 1][1] - field.origin_y()) / h});
+      owner.emplace_back(int(r), int(k));
+    }
+  }
+  constexpr int kBlock = 256;
+  const int w = field.width(), ht = field.height(), bx = (w + kBlock - 1) / kBlock, by = (ht + kBlock - 1) / kBlock;
+  const double band = band_voxels;
+  std::vector<std::vector<std::uint32_t>> reaching(std::size_t(bx) * std::size_t(by));  // segments per block
+  for (std::uint32_t s = 0; s < segs.size(); ++s) {
+    const Segment& g = segs[s];
+    auto block = [&](double v, int n) { return std::clamp(int(std::floor(v / kBlock)), 0, n - 1); };
+    for (int j = block(std::min(g.ay, g.by) - band, by); j <= block(std::max(g.ay, g.by) + band, by); ++j)
+      for (int i = block(std::min(g.ax, g.bx) - band, bx); i <= block(std::max(g.ax, g.bx) + band, bx); ++i)
+        reaching[std::size_t(j) * std::size_t(bx) + std::size_t(i)].push_back(s);
+  }
+  struct Voxel {
+    openvdb::Coord at;
+    float distance;
+    std::int32_t segment;
+  };
+  std::vector<std::vector<Voxel>> found(reaching.size());
+  tbb::parallel_for(std::size_t(0), reaching.size(), [&](std::size_t b) {
+    if (reaching[b].empty()) return;
+    const int x0 = int(b % std::size_t(bx)) * kBlock, y0 = int(b / std::size_t(bx)) * kBlock;
+    const int x1 = std::min(w, x0 + kBlock), y1 = std::min(ht, y0 + kBlock), bw = x1 - x0;
+    std::vector<double> best(std::size_t(bw) * std::size_t(y1 - y0), band);
+    std::vector<std::int32_t> nearest(best.size(), -1);
+    for (std::uint32_t s : reaching[b]) {
+      const Segment& g = segs[s];
+      const double dx = g.bx - g.ax, dy = g.by - g.ay, len2 = dx * dx + dy * dy;
+      const int i0 = std::max(x0, int(std::ceil(std::min(g.ax, g.bx) - band)));
+      const int i1 = std::min(x1 - 1, int(std::floor(std::max(g.ax, g.bx) + band)));
+      const int j0 = std::max(y0, int(std::ceil(std::min(g.ay, g.by) - band)));
+      const int j1 = std::min(y1 - 1, int(std::floor(std::max(g.ay, g.by) + band)));
+      for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) {
+          const double t = len2 > 0 ? std::clamp(((i - g.ax) * dx + (j - g.ay) * dy) / len2, 0.0, 1.0) : 0.0;
+          const double d = std::hypot(i - g.ax - t * dx, j - g.ay - t * dy);
+          const std::size_t k = std::size_t(j - y0) * std::size_t(bw) + std::size_t(i - x0);
+          if (d < best[k]) best[k] = d, nearest[k] = std::int32_t(s);
+        }
+    }
+    for (int j = y0; j < y1; ++j)
+      for (int i = x0; i < x1; ++i) {
+        const std::size_t k = std::size_t(j - y0) * std::size_t(bw) + std::size_t(i - x0);
+        if (nearest[k] >= 0) found[b].push_back({openvdb::Coord(i, j, 0), float(best[k] * h), nearest[k]});
+      }
+  });
+  auto d = distance.getAccessor();
+  auto n = index.getAccessor();
+  for (const auto& block : found)
+    for (const Voxel& v : block) d.setValue(v.at, v.distance), n.setValue(v.at, v.segment);
+  return owner;
+}
+
 }  // namespace
 
 RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) {
@@ -164,29 +239,12 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
   out.band_ = reach + 2 * h;
   const float band_voxels = float(std::ceil(out.band_ / h));
 
-  // Each centerline segment as a one-voxel-tall vertical quad: at z = 0 its
-  // distance is the horizontal distance to the segment.
-  std::vector<openvdb::Vec3s> points;
-  std::vector<openvdb::Vec4I> quads;
-  std::vector<std::pair<int, int>> owner;  // polygon -> (road, segment)
-  for (std::size_t r = 0; r < roads.size(); ++r) {
-    const auto& c = roads[r].centerline;
-    for (std::size_t k = 0; k + 1 < c.size(); ++k) {
-      const auto base = openvdb::Index32(points.size());
-      for (const auto* q : {&c[k], &c[k + 1]})
-        for (float z : {-0.5f, 0.5f})
-          points.emplace_back(float(((*q)[0] - field.origin_x()) / h), float(((*q)[1] - field.origin_y()) / h), z);
-      quads.emplace_back(base, base + 2, base + 3, base + 1);
-      owner.emplace_back(int(r), int(k));
-    }
-  }
   auto xform = openvdb::math::Transform::createLinearTransform(h);
   xform->postTranslate(openvdb::Vec3d(field.origin_x(), field.origin_y(), 0.0));
-  openvdb::Int32Grid index;
-  openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec4I> adapter(points, quads);
-  openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
-      adapter, *xform, band_voxels, band_voxels, openvdb::tools::UNSIGNED_DISTANCE_FIELD, &index);
-  openvdb::tools::changeBackground(grid->tree(), float(out.band_));
+  openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(float(out.band_));
+  grid->setTransform(xform);
+  openvdb::Int32Grid index(-1);
+  const std::vector<std::pair<int, int>> owner = corridor_band(field, roads, band_voxels, *grid, index);
 
   // Every sample of the band: the exact signed distance replaces VDB's
   // unsigned one, and the heightfield is carved. Each voxel writes only its
