@@ -116,7 +116,7 @@ void release(V& v) {
 }
 
 // After the water (or the landform without it) nothing reads the drainage
-// but the flow mask: it is made now, and the drainage goes (20 bytes a sample).
+// but the flow mask: it is made now, and the drainage goes (16 bytes a sample).
 void drainage_done(Build& b) {
   if (!b.spec.erosion) return;
   const auto& f = b.terrain.heights;
@@ -562,7 +562,8 @@ void build_world(const WorldSpec& spec, const BuildOptions& options, Log& log, J
     b.manifest.stages.push_back({stage.name, seconds});
 #ifdef __GLIBC__
     // What the stage freed goes back to the system: glibc keeps the smaller
-    // blocks (under 32 MB) of every thread's heap, a gigabyte of a big world.
+    // blocks (under 32 MB) of every thread's heap (the default world's peak:
+    // 304 MiB with this, 356 without).
     malloc_trim(0);
 #endif
   }
