@@ -107,6 +107,7 @@ int main(int argc, char** argv) {
       ->add_option("--tile-size", plan_tile_quads,
                    "Quads per tile job side, a multiple of the mesh tiles (default: at most 2048)")
       ->check(CLI::Range(1, 1 << 20));
+  plan_cmd->add_flag("-q,--quiet", quiet, "No messages, only errors");
 
   CLI::App* run_cmd = app.add_subcommand("run", "Run one job of a planned world: the global job or one tile's.");
   run_cmd->add_option("DIR", jobs_dir, "The planned pack's directory")->required();

@@ -40,6 +40,10 @@ TEST(TileJobs, PlanCutsTheWorldIntoTileJobsOnTheMeshTiles) {
   const auto dir = wstest::scratch("plan");
   const auto r = wstest::run("plan -o " + (dir / "p").string() + " --tile-size 504");
   ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("wrote "), std::string::npos) << r.output;
+  const auto quiet = wstest::run("plan -o " + (dir / "q").string() + " --tile-size 504 -q");  // as the other commands
+  EXPECT_EQ(quiet.status, 0) << quiet.output;
+  EXPECT_EQ(quiet.output, "");
   const json plan = json::parse(wstest::read_file(dir / "p/jobs/plan.json"));
   EXPECT_EQ(wstest::read_file(dir / "p/jobs/spec.json"),
             worldsmith::pipeline::default_world_spec().normalised_json + "\n");
