@@ -1,8 +1,8 @@
 #include "exporters/landscape.h"
 
 #include <algorithm>
-#include <bit>
 #include <atomic>
+#include <bit>
 #include <cmath>
 
 #include <tbb/task_group.h>

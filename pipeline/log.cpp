@@ -1,10 +1,10 @@
 #include "pipeline/log.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -13,13 +13,12 @@ namespace worldsmith::pipeline {
 
 namespace {
 
-// The process's peak resident memory so far in MiB (not reset per stage: that
-// would hide the peak from getrusage and time -v); nullopt where /proc does not tell it.
+// The process's peak resident memory so far in MiB (Linux gives kB), as
+// time -v reports it at the end; nullopt where the system does not tell it.
 std::optional<double> peak_memory_mib() {
-  std::ifstream status("/proc/self/status");
-  for (std::string line; std::getline(status, line);)
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // kB
-  return std::nullopt;
+  rusage u{};
+  if (::getrusage(RUSAGE_SELF, &u) != 0 || u.ru_maxrss <= 0) return std::nullopt;
+  return double(u.ru_maxrss) / 1024.0;
 }
 
 }  // namespace

@@ -246,22 +246,16 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
   openvdb::Int32Grid index(-1);
   const std::vector<std::pair<int, int>> owner = corridor_band(field, roads, band_voxels, *grid, index);
 
-  // Every sample of the band: the exact signed distance replaces VDB's
+  // Every sample of the band: the exact signed distance replaces the band's
   // unsigned one, and the heightfield is carved. Each voxel writes only its
   // own sample, so the leaves run in parallel.
   openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
-  const int w = field.width(), hgt = field.height();
+  const int w = field.width();
   leaves.foreach ([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
     auto idx = index.getConstAccessor();
     for (auto v = leaf.beginValueOn(); v; ++v) {
       const openvdb::Coord c = v.getCoord();
-      const int poly = idx.getValue(c);
-      if (c.z() != 0 || c.x() < 0 || c.y() < 0 || c.x() >= w || c.y() >= hgt || poly < 0 ||
-          std::size_t(poly) >= owner.size()) {
-        v.setValueOff();
-        continue;
-      }
-      auto [ri, seg] = owner[std::size_t(poly)];
+      auto [ri, seg] = owner[std::size_t(idx.getValue(c))];  // the band holds samples of the field only
       const double x = field.x_of(c.x()), y = field.y_of(c.y());
       // On a deck the sample follows that road, even where another centerline is nearer (a junction).
       const int deck = int(on_deck[std::size_t(c.y()) * std::size_t(w) + std::size_t(c.x())]) - 1;
@@ -286,7 +280,6 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
       }
     }
   });
-  grid->pruneGrid();
   out.grid_ = std::make_unique<RoadDistance::Grid>();
   out.grid_->sdf = grid;
   return out;
