@@ -115,15 +115,6 @@ void release(V& v) {
   V().swap(v);
 }
 
-// After the water (or the landform without it) nothing reads the drainage
-// but the flow mask: it is made now, and the drainage goes (16 bytes a sample).
-void drainage_done(Build& b) {
-  if (!b.spec.erosion) return;
-  const auto& f = b.terrain.heights;
-  b.erosion_masks.insert(b.erosion_masks.begin(), terrain::flow_mask(b.drainage.drainage, f.spacing(), f.size()));
-  b.drainage = {};
-}
-
 // The Landscape's height encoding and import settings, for the heights as they now are.
 void encode_landscape(Build& b) {
   b.landscape.encoding = exporters::height_encoding_for(b.terrain.heights);
@@ -174,7 +165,7 @@ void finish_erosion(Build& b, mesh::Heightfield blended) {
   b.erosion_masks = terrain::depth_masks(blended, f);
   blended = {};
   b.drainage = terrain::drain_surface(f.data(), f.width(), f.height(), f.spacing());
-  release(b.drainage.drainage.stack);  // made for the area; nothing after reads it
+  b.erosion_masks.insert(b.erosion_masks.begin(), terrain::flow_mask(b.drainage.drainage, f.spacing(), f.size()));
   encode_landscape(b);
 }
 
@@ -196,7 +187,7 @@ void erosion_fine_stage(Build& b) {
 void landform_stage(Build& b) {
   b.manifest.landform = landform_json(
       terrain::measure_landform(b.terrain.heights, b.terrain.layers, b.spec.erosion ? &b.drainage : nullptr));
-  if (!b.spec.water) drainage_done(b);
+  if (!b.spec.water) b.drainage = {};  // the water reads it last
 }
 
 // Lakes, rivers and the sea from the drainage (the erosion's, when it ran),
@@ -212,8 +203,7 @@ void water_stage(Build& b) {
       for (std::size_t s = 0; s < weight.size(); ++s)
         if (weight[s] > 127) d.seeds.push_back(std::uint32_t(s));
     }
-  b.water = water::build_water(b.terrain.heights, params, b.spec.erosion ? &b.drainage : nullptr);
-  drainage_done(b);
+  b.water = water::build_water(b.terrain.heights, params, std::exchange(b.drainage, {}));
   encode_landscape(b);
   const water::Water& w = b.water;
   const bool draco = b.spec.exports.meshes.draco && !b.options.no_draco;

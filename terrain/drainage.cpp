@@ -124,37 +124,51 @@ Drainage drain(std::span<const Real> z, int width, int height, double cell) {
         if (s > best) best = s, d.receiver[i] = std::uint32_t(j);
       }
     }
-  // Donors as compressed rows, then a depth-first walk up from every outlet;
-  // both freed before the area is made (the peak of a big world's drainage).
-  {
-    std::vector<std::uint32_t> first(n + 1, 0), donors(n);
-    for (std::size_t i = 0; i < n; ++i)
-      if (d.receiver[i] != i) ++first[d.receiver[i] + 1];
-    for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
-    {
-      std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
-      for (std::size_t i = 0; i < n; ++i)
-        if (d.receiver[i] != i) donors[fill[d.receiver[i]]++] = std::uint32_t(i);
+  // The counts by chains down from every source: a cell goes on down once its
+  // last donor has reached it. Only the donors still to come are kept.
+  std::vector<std::uint8_t> waiting(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (d.receiver[i] != i) ++waiting[d.receiver[i]];
+  constexpr std::uint8_t kDone = 0xff;  // above any count of the 8 neighbours
+  d.drained.assign(n, 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (waiting[i] != 0) continue;
+    for (std::uint32_t c = std::uint32_t(i);;) {
+      waiting[c] = kDone;
+      const std::uint32_t r = d.receiver[c];
+      if (r == c) break;
+      d.drained[r] += d.drained[c];
+      if (--waiting[r] != 0) break;
+      c = r;
     }
-    d.stack.reserve(n);
-    std::vector<std::uint32_t> todo;
-    for (std::size_t o = 0; o < n; ++o) {
-      if (d.receiver[o] != o) continue;
-      todo.push_back(std::uint32_t(o));
-      while (!todo.empty()) {
-        const std::uint32_t c = todo.back();
-        todo.pop_back();
-        d.stack.push_back(c);
-        for (std::uint32_t k = first[c + 1]; k-- > first[c];) todo.push_back(donors[k]);
-      }
-    }
-  }
-  d.area.assign(n, cell * cell);
-  for (std::size_t k = n; k-- > 0;) {
-    const std::uint32_t i = d.stack[k];
-    if (d.receiver[i] != i) d.area[d.receiver[i]] += d.area[i];
   }
   return d;
+}
+
+std::vector<std::uint32_t> stack_order(const Drainage& d) {
+  const std::size_t n = d.receiver.size();
+  std::vector<std::uint32_t> first(n + 1, 0), donors(n), stack;
+  for (std::size_t i = 0; i < n; ++i)
+    if (d.receiver[i] != i) ++first[d.receiver[i] + 1];
+  for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
+  {
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    for (std::size_t i = 0; i < n; ++i)
+      if (d.receiver[i] != i) donors[fill[d.receiver[i]]++] = std::uint32_t(i);
+  }
+  stack.reserve(n);
+  std::vector<std::uint32_t> todo;
+  for (std::size_t o = 0; o < n; ++o) {
+    if (d.receiver[o] != o) continue;
+    todo.push_back(std::uint32_t(o));
+    while (!todo.empty()) {
+      const std::uint32_t c = todo.back();
+      todo.pop_back();
+      stack.push_back(c);
+      for (std::uint32_t k = first[c + 1]; k-- > first[c];) todo.push_back(donors[k]);
+    }
+  }
+  return stack;
 }
 
 SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell) {

@@ -1,6 +1,6 @@
 // Drainage of a height grid: where every cell's water goes (D8 receivers over
 // a priority-flooded surface, so that every cell reaches the grid's edge), the
-// order that visits each cell after its receiver, and the drainage area.
+// drainage area, and the order that visits each cell after its receiver.
 //
 // Grids are row-major, `width * height` cells of `cell` metres; row 0 south,
 // like mesh::Heightfield. The edge cells are the outlets. Every function is
@@ -21,8 +21,10 @@ struct Drainage {
   int width = 0, height = 0;
   double cell = 1.0;                    // metres
   std::vector<std::uint32_t> receiver;  // an outlet is its own receiver
-  std::vector<std::uint32_t> stack;     // every cell after its receiver (Braun & Willett 2013)
-  std::vector<double> area;             // m² draining through each cell, its own included
+  // The cells draining through each cell, its own included: a count, so the
+  // area is exact whatever the order of the sums, in 4 bytes a cell.
+  std::vector<std::uint32_t> drained;
+  double area(std::size_t i) const { return double(drained[i]) * (cell * cell); }  // m²
   // Metres to the receiver (0 at an outlet), from the receiver's place: not
   // stored, since a big world's drainage is held world-wide.
   float length(std::size_t i) const {
@@ -41,10 +43,14 @@ struct Drainage {
 template <typename Real>
 std::vector<Real> priority_flood(std::span<const Real> heights, int width, int height);
 
-// Receivers by steepest descent over the filled surface, the stack order and
-// the drainage area (each cell contributing `cell²`). O(n) after the fill.
+// Receivers by steepest descent over the filled surface and the cells each
+// drains. O(n) after the fill; 9 bytes a cell at its peak.
 template <typename Real>
 Drainage drain(std::span<const Real> filled, int width, int height, double cell);
+
+// Every cell after its receiver (Braun & Willett 2013): outlets in index
+// order, each followed depth-first by its donors.
+std::vector<std::uint32_t> stack_order(const Drainage& d);
 
 // A heightfield's filled surface and its drainage, as the masks and the
 // landform measures read them.

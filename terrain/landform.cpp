@@ -13,13 +13,14 @@ namespace worldsmith::terrain {
 
 namespace {
 
-// The q-quantile of each group of non-negative floats: its k-th smallest,
-// k = min(m - 1, q m) of its m (0 for none). Exact, without a copy of a big
+// The q[g]-quantile of each group g of non-negative floats: its k-th smallest,
+// k = min(m - 1, q[g] m) of its m (0 for none). Exact, without a copy of a big
 // world's values: a histogram of their high 16 bits (in the order of the
 // values, for floats >= 0), then the values of the one bucket holding the
 // k-th. visit(f) calls f(group, value) for every value, the same each time.
 template <class Visit>
-std::vector<double> quantiles(std::size_t groups, double q, Visit visit) {
+std::vector<double> quantiles(const std::vector<double>& q, Visit visit) {
+  const std::size_t groups = q.size();
   auto bits = [](float v) { return std::bit_cast<std::uint32_t>(v); };
   std::vector<std::vector<std::uint64_t>> count(groups, std::vector<std::uint64_t>(65536, 0));
   visit([&](std::size_t g, float v) { ++count[g][bits(v) >> 16]; });
@@ -30,7 +31,7 @@ std::vector<double> quantiles(std::size_t groups, double q, Visit visit) {
     std::uint64_t m = 0;
     for (auto c : count[g]) m += c;
     if (m == 0) continue;
-    std::uint64_t k = std::min<std::uint64_t>(m - 1, std::uint64_t(q * double(m)));
+    std::uint64_t k = std::min<std::uint64_t>(m - 1, std::uint64_t(q[g] * double(m)));
     while (k >= count[g][bucket[g]]) k -= count[g][bucket[g]++];
     rank[g] = k;
   }
@@ -58,31 +59,43 @@ float slope_at(const mesh::Heightfield& h, int i, int j) {
   return float(std::hypot(gx, gy));
 }
 
-std::vector<float> slope_grid(const mesh::Heightfield& h) {
-  const int w = h.width(), ht = h.height();
-  std::vector<float> s(h.size(), 0.0f);
-  for (int j = 0; j < ht; ++j)
-    for (int i = 0; i < w; ++i) s[std::size_t(j) * std::size_t(w) + std::size_t(i)] = slope_at(h, i, j);
-  return s;
-}
-
 Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vector<std::uint8_t>>& layers,
                           const SurfaceDrainage* surface) {
   Landform f;
   const int w = h.width(), ht = h.height();
   const std::size_t n = h.size();
   if (n == 0) return f;
-  const std::vector<float> slope = slope_grid(h);
+  // Slopes are worked out where they are read: a grid of them would be 4 bytes a sample.
+  auto slope = [&](std::size_t k) { return slope_at(h, int(k % std::size_t(w)), int(k / std::size_t(w))); };
+  // Inside: one biotope has the whole weight; the figure to beat is the steepest biotope's.
+  // Group b < layers: inside biotope b; group layers.size(): the blend band.
+  const std::size_t nb = layers.size();
+  auto group = [&](std::size_t k) {
+    std::size_t g = nb;
+    for (std::size_t b = 0; b < nb; ++b)
+      if (layers[b][k] == 255) g = b;
+    return g;
+  };
   const double t45 = 1.0, t60 = std::tan(60.0 * M_PI / 180.0);
   std::size_t n45 = 0, n60 = 0;
-  for (float s : slope) n45 += s > t45, n60 += s > t60;
+  for (std::size_t k = 0; k < n; ++k) {
+    const float s = slope(k);
+    n45 += s > t45, n60 += s > t60;
+  }
   f.steeper_than_45 = double(n45) / double(n);
   f.steeper_than_60 = double(n60) / double(n);
-  auto all = [&](auto&& f) {
-    for (float v : slope) f(0, v);
-  };
-  f.slope_p50 = quantiles(1, 0.5, all)[0];
-  f.slope_p99 = quantiles(1, 0.99, all)[0];
+  // One pair of passes for all: every slope's median (0) and p99 (1), and each group's p99 (2 + group).
+  std::vector<double> q(nb > 0 ? nb + 3 : 2, 0.99);
+  q[0] = 0.5;
+  const std::vector<double> quantile = quantiles(q, [&](auto&& f) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const float s = slope(k);
+      f(0, s), f(1, s);
+      if (nb > 0) f(2 + group(k), s);
+    }
+  });
+  f.slope_p50 = quantile[0];
+  f.slope_p99 = quantile[1];
 
   SurfaceDrainage own;
   if (!surface) own = drain_surface(h.data(), w, ht, h.spacing()), surface = &own;
@@ -93,18 +106,18 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   {
     // Depressions as 8-connected sets of samples below their spill height.
     std::vector<std::uint8_t> seen(n, 0);
-    std::vector<std::size_t> todo, members;
+    std::vector<std::uint32_t> todo, members;
     std::size_t outside = 0, lake = 0;
     const double cell_area = h.spacing() * h.spacing();
     for (std::size_t s0 = 0; s0 < n; ++s0) {
       if (seen[s0] || !(filled[s0] > h.data()[s0])) continue;
       members.clear();
-      todo.push_back(s0), seen[s0] = 1;
+      todo.push_back(std::uint32_t(s0)), seen[s0] = 1;
       double depth = 0.0;
       while (!todo.empty()) {
         const std::size_t c = todo.back();
         todo.pop_back();
-        members.push_back(c);
+        members.push_back(std::uint32_t(c));
         depth = std::max(depth, double(filled[c]) - double(h.data()[c]));
         const int cx = int(c % std::size_t(w)), cy = int(c / std::size_t(w));
         for (int dy = -1; dy <= 1; ++dy)
@@ -112,7 +125,7 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
             const int x = cx + dx, y = cy + dy;
             if (x < 0 || y < 0 || x >= w || y >= ht) continue;
             const std::size_t m = std::size_t(y) * std::size_t(w) + std::size_t(x);
-            if (!seen[m] && filled[m] > h.data()[m]) seen[m] = 1, todo.push_back(m);
+            if (!seen[m] && filled[m] > h.data()[m]) seen[m] = 1, todo.push_back(std::uint32_t(m));
           }
       }
       const bool is_lake = double(members.size()) * cell_area >= 1e4 && depth >= 1.0;
@@ -135,8 +148,8 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   auto fit = [&](double lo, std::vector<Landform::SlopeAreaBin>* used) {
     std::map<int, std::vector<float>> bins;  // by tenths of a decade of area
     for (std::size_t i = 0; i < n; ++i) {
-      if (d.receiver[i] == i || d.area[i] < lo || double(filled[i]) - double(h.data()[i]) > 0.01) continue;
-      const int bin = int(std::floor(10.0 * std::log10(d.area[i])));
+      if (d.receiver[i] == i || d.area(i) < lo || double(filled[i]) - double(h.data()[i]) > 0.01) continue;
+      const int bin = int(std::floor(10.0 * std::log10(d.area(i))));
       if (bin >= top_bin) continue;
       const double s = (double(h.data()[i]) - double(h.data()[d.receiver[i]])) / d.length(i);
       if (s <= 0) continue;
@@ -164,15 +177,6 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   std::tie(f.concavity_from_1e3, f.concavity_r2_from_1e3) = fit(1e3, &f.slope_area);
 
   if (layers.empty()) return f;
-  // Inside: one biotope has the whole weight; the figure to beat is the steepest biotope's.
-  // Group b < layers: inside biotope b; group layers.size(): the blend band.
-  const std::size_t nb = layers.size();
-  auto group = [&](std::size_t k) {
-    std::size_t g = nb;
-    for (std::size_t b = 0; b < nb; ++b)
-      if (layers[b][k] == 255) g = b;
-    return g;
-  };
   for (int j = 0; j < ht; ++j)
     for (int i = 0; i < w; ++i) {
       const std::size_t k = std::size_t(j) * std::size_t(w) + std::size_t(i);
@@ -184,11 +188,8 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
       double& m = in < nb ? f.inside_max_step : f.band_max_step;
       m = std::max(m, step);
     }
-  const auto p99 = quantiles(nb + 1, 0.99, [&](auto&& f) {
-    for (std::size_t k = 0; k < n; ++k) f(group(k), slope[k]);
-  });
-  f.band_slope_p99 = p99[nb];
-  for (std::size_t b = 0; b < nb; ++b) f.inside_slope_p99 = std::max(f.inside_slope_p99, p99[b]);
+  f.band_slope_p99 = quantile[2 + nb];
+  for (std::size_t b = 0; b < nb; ++b) f.inside_slope_p99 = std::max(f.inside_slope_p99, quantile[2 + b]);
   return f;
 }
 

@@ -47,8 +47,7 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
                           const SurfaceDrainage* surface = nullptr);
 
 // Rise over run at sample (i, j) by central differences (one-sided at the
-// edges; 0 on a grid narrower than 2), and at every sample.
+// edges; 0 on a grid narrower than 2).
 float slope_at(const mesh::Heightfield& h, int i, int j);
-std::vector<float> slope_grid(const mesh::Heightfield& h);
 
 }  // namespace worldsmith::terrain

@@ -27,9 +27,9 @@ Mask flow_mask(const Drainage& d, double spacing, std::size_t n) {
          "log scale: area = spacing² * 10^(value / 65535 * " + std::to_string(decades) +
              "), from one sample's area to the whole world's",
          std::vector<std::uint16_t>(n, 0)};
-  if (!d.area.empty())
+  if (!d.drained.empty())
     tbb::parallel_for(std::size_t(0), n,
-                      [&](std::size_t k) { m.values[k] = to16(65535.0 * std::log10(d.area[k] / a0) / decades); });
+                      [&](std::size_t k) { m.values[k] = to16(65535.0 * std::log10(d.area(k) / a0) / decades); });
   return m;
 }
 

@@ -36,9 +36,10 @@ TEST(Drainage, EveryCellDrainsToTheEdgeAfterItsReceiver) {
   const auto s = terrain::drain_surface(h.data(), h.width(), h.height(), h.spacing());
   const auto& d = s.drainage;
   const std::size_t n = h.size();
-  ASSERT_EQ(d.stack.size(), n);
+  const auto stack = terrain::stack_order(d);
+  ASSERT_EQ(stack.size(), n);
   std::vector<std::size_t> position(n, n);
-  for (std::size_t k = 0; k < n; ++k) position[d.stack[k]] = k;
+  for (std::size_t k = 0; k < n; ++k) position[stack[k]] = k;
   double outlet_area = 0.0;
   std::size_t raised = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -49,14 +50,19 @@ TEST(Drainage, EveryCellDrainsToTheEdgeAfterItsReceiver) {
     const bool edge = x == 0 || y == 0 || x == 96 || y == 96;
     if (d.receiver[i] == i) {
       EXPECT_TRUE(edge) << "an inner cell " << i << " has no receiver";
-      outlet_area += d.area[i];
+      outlet_area += d.area(i);
     } else {
       EXPECT_LT(position[d.receiver[i]], position[i]);
       EXPECT_LT(s.filled[d.receiver[i]], s.filled[i]);  // strictly down the filled surface
     }
   }
   EXPECT_GT(raised, 0u) << "the test surface should have pits";
-  EXPECT_NEAR(outlet_area, double(n) * 16.0, 1e-6 * double(n) * 16.0);  // every cell's water leaves once
+  EXPECT_EQ(outlet_area, double(n) * 16.0);  // every cell's water leaves once, counted exactly
+  // Each cell drains itself and all its donors: summed up the stack, the counts agree.
+  std::vector<std::uint32_t> up(n, 1);
+  for (std::size_t k = n; k-- > 0;)
+    if (d.receiver[stack[k]] != stack[k]) up[d.receiver[stack[k]]] += up[stack[k]];
+  EXPECT_EQ(up, d.drained);
 }
 
 TEST(Drainage, APitFillsToItsSpillPoint) {
@@ -117,8 +123,9 @@ TEST(Erosion, TalusBringsAWallDownKeepingItsMass) {
   const double after = std::accumulate(h.data().begin(), h.data().end(), 0.0);
   // Talus moves ground exactly; the coarse change is interpolated back, which is near mass-exact only.
   EXPECT_NEAR(after, before, 1e-3 * before);
-  const auto s = terrain::slope_grid(h);
-  const double steepest = *std::max_element(s.begin(), s.end());
+  double steepest = 0.0;
+  for (int j = 0; j < 65; ++j)
+    for (int i = 0; i < 65; ++i) steepest = std::max<double>(steepest, terrain::slope_at(h, i, j));
   std::printf("wall: steepest %.3f, >45 deg %.4f, >60 deg %.4f\n", steepest,
               terrain::measure_landform(h, {}).steeper_than_45, terrain::measure_landform(h, {}).steeper_than_60);
   EXPECT_LT(steepest, 1.3);  // from 30 (60 m over 2 m); the talus angle's 0.70 is not reached (50 degrees left)

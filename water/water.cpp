@@ -164,16 +164,15 @@ const char* end_name(River::End end) {
   return "edge";
 }
 
-Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrain::SurfaceDrainage* given) {
+Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::SurfaceDrainage surface) {
   Water out;
   const int w = heights.width(), ht = heights.height();
   const std::size_t n = heights.size();
   if (w < 3 || ht < 3) return out;
   const double spacing = heights.spacing(), cell_area = spacing * spacing;
-  terrain::SurfaceDrainage own;
-  if (!given) own = terrain::drain_surface(heights.data(), w, ht, spacing), given = &own;
-  const std::vector<float>& filled = given->filled;
-  const terrain::Drainage& d = given->drainage;
+  if (surface.filled.empty()) surface = terrain::drain_surface(heights.data(), w, ht, spacing);
+  const std::vector<float>& filled = surface.filled;
+  const terrain::Drainage& d = surface.drainage;
   std::span<float> h = heights.data();
   auto world = [&](std::size_t k) {
     return Vec2{heights.origin_x() + double(k % std::size_t(w)) * spacing,
@@ -258,20 +257,30 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
 
   // Rivers: the channels (enough drainage, not in a lake), each from a source
   // down to where it meets a larger one, a lake, the sea or the edge.
-  auto channel = [&](std::size_t k) { return d.area[k] >= p.river_min_area && lake_of[k] < 0; };
-  // Each cell's largest donor (ties: the lower index, seen first): among the
+  auto channel = [&](std::size_t k) { return d.area(k) >= p.river_min_area && lake_of[k] < 0; };
+  // The tables below are the channels' alone, in index order, not world-sized:
+  // a big world's water is its build's peak.
+  std::vector<std::uint32_t> channels;
+  for (std::size_t k = 0; k < n; ++k)
+    if (channel(k)) channels.push_back(std::uint32_t(k));
+  auto slot = [&](std::uint32_t c) {
+    return std::size_t(std::lower_bound(channels.begin(), channels.end(), c) - channels.begin());
+  };
+  // Each channel's largest donor (ties: the lower index, seen first): among the
   // channels, and among the lake cells for the few channels a lake drains into.
-  std::vector<std::uint32_t> main_donor(n, kNone);
+  // A channel's receiver outside a lake drains more, so it is a channel too.
+  std::vector<std::uint32_t> main_donor(channels.size(), kNone);
   std::map<std::uint32_t, std::uint32_t> lake_donor;
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t r = d.receiver[k];
     if (r == k) continue;
     if (channel(k)) {
-      std::uint32_t& best = main_donor[r];
-      if (best == kNone || d.area[k] > d.area[best]) best = std::uint32_t(k);
+      if (lake_of[r] >= 0) continue;
+      std::uint32_t& best = main_donor[slot(r)];
+      if (best == kNone || d.area(k) > d.area(best)) best = std::uint32_t(k);
     } else if (lake_of[k] >= 0 && channel(r)) {
       const auto [at, first] = lake_donor.try_emplace(r, std::uint32_t(k));
-      if (!first && d.area[k] > d.area[at->second]) at->second = std::uint32_t(k);
+      if (!first && d.area(k) > d.area(at->second)) at->second = std::uint32_t(k);
     }
   }
   struct Path {
@@ -280,15 +289,16 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
     std::uint32_t mouth = kNone;  // the cell of the lake or river it ends in
   };
   std::vector<Path> paths;
-  std::vector<std::uint32_t> owner(n, kNone);
-  for (std::size_t s = 0; s < n; ++s) {
-    if (!channel(s) || main_donor[s] != kNone) continue;
+  std::vector<std::uint32_t> owner(channels.size(), kNone);
+  for (std::size_t at = 0; at < channels.size(); ++at) {
+    const std::uint32_t s = channels[at];
+    if (main_donor[at] != kNone) continue;
     Path path;
-    if (const auto l = lake_donor.find(std::uint32_t(s)); l != lake_donor.end())
+    if (const auto l = lake_donor.find(s); l != lake_donor.end())
       path.cells.push_back(l->second);  // leaving a lake: start in it
-    for (std::uint32_t c = std::uint32_t(s);;) {
+    for (std::uint32_t c = s;;) {
       path.cells.push_back(c);
-      owner[c] = std::uint32_t(paths.size());
+      owner[slot(c)] = std::uint32_t(paths.size());
       const std::uint32_t r = d.receiver[c];
       if (r == c) break;
       if (lake_of[r] >= 0) {
@@ -296,7 +306,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
         path.cells.push_back(r), path.mouth = r;
         break;
       }
-      if (main_donor[r] != c) {
+      if (main_donor[slot(r)] != c) {
         path.end = River::End::river;
         path.cells.push_back(r), path.mouth = r;
         break;
@@ -305,8 +315,6 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
     }
     paths.push_back(std::move(path));
   }
-  // Freed before the world-sized work below: a big world's water is its build's peak.
-  std::vector<std::uint32_t>().swap(main_donor);
 
   // Centerlines: centripetal Catmull-Rom through every few cells of the path;
   // the water surface follows the filled ground, never rising, never above the banks.
@@ -316,7 +324,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
   std::vector<char> placed(paths.size(), 0);
   for (std::size_t k = 0; k < paths.size(); ++k) {
     std::vector<std::size_t> chain;  // k, the river it joins, that one's, ... (the drainage has no cycles)
-    for (std::size_t r = k; !placed[r]; r = owner[paths[r].mouth]) {
+    for (std::size_t r = k; !placed[r]; r = owner[slot(paths[r].mouth)]) {
       chain.push_back(r), placed[r] = 1;
       if (paths[r].end != River::End::river) break;
     }
@@ -330,7 +338,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
     if (path.end == River::End::lake || path.end == River::End::sea)
       river.into = lake_of[path.mouth];
     else if (path.end == River::End::river)
-      river.into = int(owner[path.mouth]);
+      river.into = int(owner[slot(path.mouth)]);
     const int stride = std::max(1, int(std::lround(6.0 / spacing)));
     std::vector<Vec2> control;
     std::vector<double> along{0.0};  // path length at each cell
@@ -370,7 +378,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
           std::size_t(std::upper_bound(along.begin(), along.end(), t) - along.begin()) - 1, path.cells.size() - 1);
       const std::size_t c1 = std::min(c + 1, path.cells.size() - 1);
       const double f = c1 > c ? (t - along[c]) / (along[c1] - along[c]) : 0.0;
-      const double area = d.area[path.cells[c]];
+      const double area = d.area(path.cells[c]);
       RiverPoint pt;
       pt.area = area;
       const double q = p.runoff * area / 1e6;
@@ -401,7 +409,6 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
       river.points.back().position[2] = z;
     }
   }
-  std::vector<std::uint32_t>().swap(owner);
 
   // Carving: each sample within a river's half-width plus one sample follows
   // its nearest centerline segment: the bed a parabola `depth` deep below the
@@ -453,6 +460,9 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, const terrai
     if (c.target < h[k]) h[k] = c.target;
     if (c.water) out.mask[k] = 255, out.wet.push_back({k, c.surface, c.flow});
   }
+  // Nothing below reads the drainage (12 bytes a sample): it goes before the flood.
+  surface = {};
+  carved = {};
 
   // The carved ground flooded once more for the last measure, on one core,
   // while the other traces the lake outlines (both only read the heights now).

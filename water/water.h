@@ -97,10 +97,10 @@ struct Water {
 // Fills the small pits, finds the lakes (declared ones first, then the large
 // deep depressions that lie outside them) and the sea, traces and carves the
 // rivers, all into `heights`. InputError naming the declaration when a
-// declared lake would run off the world's edge. surface: the drainage of `heights` if already
-// made (the erosion's), else made here.
-Water build_water(mesh::Heightfield& heights, const WaterParams& params,
-                  const terrain::SurfaceDrainage* surface = nullptr);
+// declared lake would run off the world's edge. surface: the drainage of
+// `heights` if already made (the erosion's), else made here; it is dropped
+// once the rivers are carved, before the last flood.
+Water build_water(mesh::Heightfield& heights, const WaterParams& params, terrain::SurfaceDrainage surface = {});
 
 // The lakes' surfaces (flat at their levels, constrained Delaunay of `surface`)
 // and the rivers' ribbons (u across 0..1 from the right bank, v downstream in metres).
