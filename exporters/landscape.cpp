@@ -152,8 +152,7 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
   const int w = heights.width(), h = heights.height();
   const std::vector<std::uint16_t> values = encode_heightmap(heights, enc);
   // Every file is independent: encode them concurrently (the bytes never depend
-  // on it). Each layer is turned to image order (north row first) in its own
-  // task, so that a big world holds no copy of all of them at once.
+  // on it). The layers are read north row first where they lie, not copied.
   const std::size_t per_tile = 1 + layers.size();
   const std::size_t total = 2 + layers.size() + (tiling ? std::size_t(tiling->nx * tiling->ny) * per_tile : 0);
   std::atomic<std::size_t> done{0};
@@ -180,8 +179,7 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
   });
   for (std::size_t b = 0; b < layers.size(); ++b)
     files.run([&, b] {
-      out.write("landscape/layers/" + layer_names[b] + ".png",
-                encode_png_gray8(w, h, mesh::north_first(layers[b], w, h)));
+      out.write("landscape/layers/" + layer_names[b] + ".png", encode_png_gray8_grid(w, h, layers[b]));
       finished();
     });
 

@@ -33,8 +33,9 @@ void append(png_structp png, png_bytep data, png_size_t n) {
 }
 void flush(png_structp) {}
 
-std::vector<std::uint8_t> encode(int width, int height, int color_type, int depth, const std::uint8_t* rows,
-                                 std::size_t row_bytes) {
+// row(y): the bytes of image row y (top first), valid until the next call.
+template <class Row>
+std::vector<std::uint8_t> encode(int width, int height, int color_type, int depth, Row row) {
   std::vector<std::uint8_t> out;
   ErrorState st;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &st, on_error, on_warning);
@@ -44,29 +45,52 @@ std::vector<std::uint8_t> encode(int width, int height, int color_type, int dept
     png_destroy_write_struct(&png, &info);
     throw std::runtime_error(std::string("libpng: ") + st.message);
   }
+  // Room for the stored size (deflate and the chunks add well under 1 %), so
+  // the bytes are never copied to a larger buffer: the pages never written to
+  // are never resident.
+  const std::size_t channels = color_type == PNG_COLOR_TYPE_RGB ? 3 : 1;
+  const std::size_t raw = (std::size_t(width) * channels * std::size_t(depth / 8) + 1) * std::size_t(height);
+  out.reserve(raw + raw / 64 + 4096);
   png_set_write_fn(png, &out, append, flush);
   png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), depth, color_type, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_set_compression_level(png, 4);  // files a little larger than level 6, written twice as fast
   png_write_info(png, info);
   if (depth == 16) png_set_swap(png);  // our samples are little-endian, PNG's are big-endian
-  for (int y = 0; y < height; ++y) png_write_row(png, rows + std::size_t(y) * row_bytes);
+  for (int y = 0; y < height; ++y) png_write_row(png, row(y));
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
   return out;
 }
 
+// Rows of an array in image order, or turned north row first from grid order.
+auto rows_of(const void* data, std::size_t row_bytes) {
+  return [=](int y) { return static_cast<const std::uint8_t*>(data) + std::size_t(y) * row_bytes; };
+}
+auto grid_rows_of(const void* data, std::size_t row_bytes, int height) {
+  return [=](int y) { return static_cast<const std::uint8_t*>(data) + std::size_t(height - 1 - y) * row_bytes; };
+}
+
 }  // namespace
 
 std::vector<std::uint8_t> encode_png_gray16(int width, int height, std::span<const std::uint16_t> values) {
-  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16, reinterpret_cast<const std::uint8_t*>(values.data()),
-                std::size_t(width) * 2);
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16, rows_of(values.data(), std::size_t(width) * 2));
 }
 std::vector<std::uint8_t> encode_png_gray8(int width, int height, std::span<const std::uint8_t> values) {
-  return encode(width, height, PNG_COLOR_TYPE_GRAY, 8, values.data(), std::size_t(width));
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 8, rows_of(values.data(), std::size_t(width)));
 }
 std::vector<std::uint8_t> encode_png_rgb8(int width, int height, std::span<const std::uint8_t> rgb) {
-  return encode(width, height, PNG_COLOR_TYPE_RGB, 8, rgb.data(), std::size_t(width) * 3);
+  return encode(width, height, PNG_COLOR_TYPE_RGB, 8, rows_of(rgb.data(), std::size_t(width) * 3));
+}
+std::vector<std::uint8_t> encode_png_gray16_grid(int width, int height, std::span<const std::uint16_t> grid) {
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16, grid_rows_of(grid.data(), std::size_t(width) * 2, height));
+}
+std::vector<std::uint8_t> encode_png_gray8_grid(int width, int height, std::span<const std::uint8_t> grid) {
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 8, grid_rows_of(grid.data(), std::size_t(width), height));
+}
+std::vector<std::uint8_t> encode_png_rgb8_rows(int width, int height,
+                                               const std::function<const std::uint8_t*(int y)>& row) {
+  return encode(width, height, PNG_COLOR_TYPE_RGB, 8, row);
 }
 
 struct PngRowReader::State {

@@ -1,6 +1,7 @@
 // PNG encoding and decoding (libpng), in memory, deterministic bytes.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -46,5 +47,12 @@ class PngRowReader {
 std::vector<std::uint8_t> encode_png_gray16(int width, int height, std::span<const std::uint16_t> values);
 std::vector<std::uint8_t> encode_png_gray8(int width, int height, std::span<const std::uint8_t> values);
 std::vector<std::uint8_t> encode_png_rgb8(int width, int height, std::span<const std::uint8_t> rgb);
+// The same from a grid-order array (row 0 south), written north row first as
+// images are, with no turned copy: a big world's is gigabytes.
+std::vector<std::uint8_t> encode_png_gray16_grid(int width, int height, std::span<const std::uint16_t> grid);
+std::vector<std::uint8_t> encode_png_gray8_grid(int width, int height, std::span<const std::uint8_t> grid);
+// RGB rows made as they are written: row(y), top first, valid until the next call.
+std::vector<std::uint8_t> encode_png_rgb8_rows(int width, int height,
+                                               const std::function<const std::uint8_t*(int y)>& row);
 
 }  // namespace worldsmith::exporters

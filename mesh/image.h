@@ -22,14 +22,4 @@ struct Image16 {
 // rows tall, and back: the flip is its own inverse.
 inline int grid_row(int image_row, int height) { return height - 1 - image_row; }
 
-// A w x h grid of values (grid order, row 0 south) in image order (row 0 north).
-template <class T>
-std::vector<T> north_first(const std::vector<T>& grid, int w, int h) {
-  std::vector<T> image(grid.size());
-  for (int r = 0; r < h; ++r)
-    std::copy_n(grid.data() + std::size_t(grid_row(r, h)) * std::size_t(w), w,
-                image.data() + std::size_t(r) * std::size_t(w));
-  return image;
-}
-
 }  // namespace worldsmith::mesh

@@ -4,6 +4,7 @@
 #include "pipeline/build.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #ifdef __GLIBC__
 #include <malloc.h>
@@ -158,14 +159,30 @@ void erosion_coarse_stage(Build& b) {
   describe_erosion(b);
 }
 
+// A mask's PNG, written as soon as it is made: what it reads never changes
+// after, and a big world's masks are half a gigabyte each. Its name and
+// meaning stay for the manifest.
+void write_mask(Build& b, terrain::Mask& m) {
+  const auto& f = b.terrain.heights;
+  b.out.write("landscape/masks/" + m.name + ".png", exporters::encode_png_gray16_grid(f.width(), f.height(), m.values));
+  release(m.values);
+}
+
 // The erosion and deposition masks and the drainage, once the full-resolution
 // pass has run everywhere; the blended heights are dropped before the drainage.
+// The masks are written on one core while the drainage floods on the other.
 void finish_erosion(Build& b, mesh::Heightfield blended) {
   const mesh::Heightfield& f = b.terrain.heights;
   b.erosion_masks = terrain::depth_masks(blended, f);
   blended = {};
-  b.drainage = terrain::drain_surface(f.data(), f.width(), f.height(), f.spacing());
-  b.erosion_masks.insert(b.erosion_masks.begin(), terrain::flow_mask(b.drainage.drainage, f.spacing(), f.size()));
+  tbb::parallel_invoke(
+      [&] {
+        for (auto& m : b.erosion_masks) write_mask(b, m);
+      },
+      [&] { b.drainage = terrain::drain_surface(f.data(), f.width(), f.height(), f.spacing()); });
+  auto flow = terrain::flow_mask(b.drainage.drainage, f.spacing(), f.size());
+  write_mask(b, flow);
+  b.erosion_masks.insert(b.erosion_masks.begin(), std::move(flow));
   encode_landscape(b);
 }
 
@@ -311,49 +328,42 @@ void landscape_stage(Build& b) {
                              b.landscape.tiling, b.progress());
   const int w = spec.width, h = spec.height;
   if (!b.roads.empty())  // a mask of its own, outside the biotope weights
-    b.out.write("landscape/layers/road_mask.png",
-                exporters::encode_png_gray8(w, h, mesh::north_first(b.roads.mask, w, h)));
+    b.out.write("landscape/layers/road_mask.png", exporters::encode_png_gray8_grid(w, h, b.roads.mask));
   if (spec.water) {
     const auto& wm = b.water;
-    b.out.write("landscape/masks/water.png", exporters::encode_png_gray8(w, h, mesh::north_first(wm.mask, w, h)));
+    b.out.write("landscape/masks/water.png", exporters::encode_png_gray8_grid(w, h, wm.mask));
     b.manifest.masks.push_back({{"path", "landscape/masks/water.png"},
                                 {"meaning", "lakes, the sea and rivers"},
                                 {"encoding", "8-bit: 255 water, 0 dry"}});
     // Flow direction for river materials: east in red, north in green, 128
-    // still; in image order (north row first).
-    std::vector<std::uint8_t> north(std::size_t(w) * std::size_t(h) * 3, 0);
-    for (std::size_t k = 0; k < north.size(); k += 3) north[k] = north[k + 1] = 128;
-    for (const auto& e : wm.wet) {
-      const std::size_t i = e.sample % std::size_t(w), j = e.sample / std::size_t(w);
-      const std::size_t at = 3 * (std::size_t(mesh::grid_row(int(j), h)) * std::size_t(w) + i);
-      north[at] = std::uint8_t(std::lround(127.5 + 127.0 * e.flow[0]));
-      north[at + 1] = std::uint8_t(std::lround(127.5 + 127.0 * e.flow[1]));
-    }
-    b.out.write("landscape/masks/water_flow.png", exporters::encode_png_rgb8(w, h, north));
-    release(north);
+    // still; each image row (north first) made from the wet samples of its grid row.
+    std::vector<std::uint8_t> row(std::size_t(w) * 3);
+    auto flow_row = [&](int y) -> const std::uint8_t* {
+      for (std::size_t k = 0; k < row.size(); k += 3) row[k] = row[k + 1] = 128, row[k + 2] = 0;
+      const std::size_t j = std::size_t(mesh::grid_row(y, h)), first = j * std::size_t(w);
+      auto e = std::lower_bound(wm.wet.begin(), wm.wet.end(), first,
+                                [](const water::Water::Wet& a, std::size_t s) { return a.sample < s; });
+      for (; e != wm.wet.end() && e->sample < first + std::size_t(w); ++e) {
+        const std::size_t at = 3 * (e->sample - first);
+        row[at] = std::uint8_t(std::lround(127.5 + 127.0 * e->flow[0]));
+        row[at + 1] = std::uint8_t(std::lround(127.5 + 127.0 * e->flow[1]));
+      }
+      return row.data();
+    };
+    b.out.write("landscape/masks/water_flow.png", exporters::encode_png_rgb8_rows(w, h, flow_row));
     b.manifest.masks.push_back(
         {{"path", "landscape/masks/water_flow.png"},
          {"meaning", "rivers' downstream direction (world X east, Y north)"},
          {"encoding", "8-bit RGB: R = 127.5 + 127 dx, G = 127.5 + 127 dy (128, 128 where still), B 0"}});
   }
   if (!spec.erosion) return;
-  auto masks = std::move(b.erosion_masks);
-  for (auto& m : terrain::shape_masks(b.terrain.heights)) masks.push_back(std::move(m));
-  // Encoded two at a time (the bytes never depend on it), each mask freed
-  // once written: a big world's masks are half a gigabyte each.
-  for (std::size_t k0 = 0; k0 < masks.size(); k0 += 2) {
-    const std::size_t k1 = std::min(masks.size(), k0 + 2);
-    std::vector<std::vector<std::uint8_t>> png(k1 - k0);
-    tbb::parallel_for(k0, k1, [&](std::size_t k) {
-      png[k - k0] = exporters::encode_png_gray16(w, h, mesh::north_first(masks[k].values, w, h));
-      release(masks[k].values);
-    });
-    for (std::size_t k = k0; k < k1; ++k) {
-      const std::string path = "landscape/masks/" + masks[k].name + ".png";
-      b.out.write(path, png[k - k0]);
-      b.manifest.masks.push_back({{"path", path}, {"meaning", masks[k].meaning}, {"encoding", masks[k].encoding}});
-    }
-  }
+  auto masks = std::move(b.erosion_masks);  // written with the drainage
+  auto shape = terrain::shape_masks(b.terrain.heights);
+  tbb::parallel_for(std::size_t(0), shape.size(), [&](std::size_t k) { write_mask(b, shape[k]); });
+  for (auto& m : shape) masks.push_back(std::move(m));
+  for (const auto& m : masks)
+    b.manifest.masks.push_back(
+        {{"path", "landscape/masks/" + m.name + ".png"}, {"meaning", m.meaning}, {"encoding", m.encoding}});
 }
 
 void meshes_stage(Build& b) {

@@ -220,14 +220,17 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
   }
   in.density = [&](std::size_t k) {
     const SpeciesSpec& s = spec.scatter.species[k];
+    const scatter::Interval& near = s.water_distance;
+    const bool by_water = !water_mask.empty() && (near.min > 0 || near.max < 1e300);
+    // Before the map: the transform's own arrays are not held beside it.
+    if (by_water && water_distance.empty())
+      water_distance = mesh::distance_to_mask(water_mask, w, ht, terrain.heights.spacing());
     std::vector<float> map = density_map(spec, s, terrain);
     for (std::size_t i = 0; i < wet.size(); ++i)
       if (wet[i]) map[i] = 0.0f;
     for (std::size_t i = 0; i < bridges_mask.size(); ++i)  // nothing grows under a bridge
       if (bridges_mask[i]) map[i] = 0.0f;
-    const scatter::Interval& near = s.water_distance;
-    if (!water_mask.empty() && (near.min > 0 || near.max < 1e300)) {
-      if (water_distance.empty()) water_distance = mesh::distance_to_mask(water_mask, w, ht, terrain.heights.spacing());
+    if (by_water) {
       for (std::size_t i = 0; i < water_distance.size(); ++i)
         if (!near.contains(water_distance[i])) map[i] = 0.0f;
     }
