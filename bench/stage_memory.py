@@ -1,0 +1,61 @@
+#!/usr/bin/env python3
+"""Each stage's own peak resident memory and seconds, for a worldsmith command.
+
+    python3 bench/stage_memory.py build/worldsmith build SPEC -o DIR
+
+Runs the command with --log-format json, follows the stages in its log and
+reads the process's VmRSS every 0.1 s. The log's peak_memory_mib is the peak
+so far, which hides a stage that holds less than one before it; this gives
+each stage's own. Time between stages is listed as "after <stage>".
+"""
+import json
+import subprocess
+import sys
+import threading
+import time
+
+
+def main():
+    if len(sys.argv) < 2:
+        sys.exit(__doc__)
+    proc = subprocess.Popen(sys.argv[1:] + ["--log-format", "json"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    stage = ["start"]
+    peak, order, seconds = {}, [], {}
+
+    def sample():
+        while proc.poll() is None:
+            try:
+                with open(f"/proc/{proc.pid}/status") as status:
+                    for line in status:
+                        if line.startswith("VmRSS:"):
+                            kib = int(line.split()[1])
+                            if stage[0] not in peak:
+                                peak[stage[0]] = 0
+                                order.append(stage[0])
+                            peak[stage[0]] = max(peak[stage[0]], kib)
+            except OSError:
+                pass
+            time.sleep(0.1)
+
+    sampler = threading.Thread(target=sample)
+    sampler.start()
+    for line in proc.stderr:
+        try:
+            event = json.loads(line)
+        except ValueError:
+            continue
+        if event.get("event") == "stage_begin":
+            stage[0] = event["stage"]
+        elif event.get("event") == "stage_end":
+            seconds[event["stage"]] = event.get("seconds", 0.0)
+            stage[0] = "after " + event["stage"]
+    proc.wait()
+    sampler.join()
+    for s in order:
+        print(f"{s:32} {peak[s] / 1024:8.0f} MiB {seconds.get(s, 0.0):8.1f} s")
+    sys.exit(proc.returncode)
+
+
+if __name__ == "__main__":
+    main()
