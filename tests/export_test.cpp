@@ -168,3 +168,33 @@ TEST(Layouts, BaseHeightmapIsAddedToOrReplaced) {
   }
   std::filesystem::remove_all(dir);
 }
+
+TEST(Png, GridOrderArraysAreWrittenNorthRowFirstWithTheImageOrderBytes) {
+  const int w = 37, h = 23;  // odd sizes: a row's bytes are not a multiple of 4
+  std::vector<std::uint16_t> grid16(std::size_t(w) * h);
+  std::vector<std::uint8_t> grid8(grid16.size()), rgb(grid16.size() * 3);
+  for (std::size_t k = 0; k < grid16.size(); ++k) grid16[k] = std::uint16_t(k * 977), grid8[k] = std::uint8_t(k * 7);
+  std::vector<std::uint16_t> image16(grid16.size());
+  std::vector<std::uint8_t> image8(grid8.size());
+  for (int r = 0; r < h; ++r)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t from = std::size_t(h - 1 - r) * w + std::size_t(x), to = std::size_t(r) * w + std::size_t(x);
+      image16[to] = grid16[from], image8[to] = grid8[from];
+    }
+  EXPECT_EQ(encode_png_gray16_grid(w, h, grid16), encode_png_gray16(w, h, image16));
+  EXPECT_EQ(encode_png_gray8_grid(w, h, grid8), encode_png_gray8(w, h, image8));
+  for (std::size_t k = 0; k < rgb.size(); ++k) rgb[k] = std::uint8_t(k * 13);
+  EXPECT_EQ(encode_png_rgb8_rows(w, h, [&](int y) { return rgb.data() + std::size_t(y) * w * 3; }),
+            encode_png_rgb8(w, h, rgb));
+  // Decoded, the image's first row is the grid's north row.
+  const auto dir = wstest::scratch("png_grid");
+  write_file_atomic((dir / "g.png").string(), encode_png_gray16_grid(w, h, grid16));
+  const Image img = read_png((dir / "g.png").string());
+  ASSERT_EQ(img.width, w);
+  ASSERT_EQ(img.height, h);
+  for (int x = 0; x < w; ++x) {
+    EXPECT_EQ(img.values[std::size_t(x)], grid16[std::size_t(h - 1) * w + std::size_t(x)]);
+    EXPECT_EQ(img.values[std::size_t(h - 1) * w + std::size_t(x)], grid16[std::size_t(x)]);
+  }
+  std::filesystem::remove_all(dir);
+}
