@@ -73,7 +73,7 @@ struct Build {
   terrain::Terrain terrain;
   terrain::CoarseErosion coarse_erosion;
   terrain::SurfaceDrainage drainage;         // of the eroded heights, until the water has read it
-  std::vector<terrain::Mask> erosion_masks;  // flow, erosion, deposition: made as soon as each is final
+  std::vector<terrain::Mask> erosion_masks;  // flow, erosion, deposition: written when made; kept for the manifest
   water::Water water;
   RoadNetwork roads;
   LandscapeResult landscape;
