@@ -78,10 +78,20 @@ void flood_reference(benchmark::State& state) {
   set_cells(state, double(f.size()));
 }
 
-void drain_stack_area(benchmark::State& state) {
+// Receivers and the cells each drains (what the full-resolution drainage makes).
+void drain_area(benchmark::State& state) {
   const auto& f = field(int(state.range(0)));
   const auto filled = terrain::priority_flood<float>(f.data(), f.width(), f.height());
   for (auto _ : state) benchmark::DoNotOptimize(terrain::drain<float>(filled, f.width(), f.height(), 1.0));
+  set_cells(state, double(f.size()));
+}
+
+// The stack order over those receivers (what the coarse grid's erosion adds).
+void drain_stack(benchmark::State& state) {
+  const auto& f = field(int(state.range(0)));
+  const auto d = terrain::drain<float>(terrain::priority_flood<float>(f.data(), f.width(), f.height()), f.width(),
+                                       f.height(), 1.0);
+  for (auto _ : state) benchmark::DoNotOptimize(terrain::stack_order(d));
   set_cells(state, double(f.size()));
 }
 
@@ -113,6 +123,7 @@ void fine_pass(benchmark::State& state) {
 
 BENCHMARK(flood_radix_heap)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(flood_reference)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(drain_stack_area)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(drain_area)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(drain_stack)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(coarse_steps)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(fine_pass)->Args({2017, 1})->Args({2017, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
