@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "exporters/input_file.h"
+#include "mesh/image.h"
 #include "mesh/error.h"
 
 namespace worldsmith::exporters {
@@ -68,7 +69,9 @@ auto rows_of(const void* data, std::size_t row_bytes) {
   return [=](int y) { return static_cast<const std::uint8_t*>(data) + std::size_t(y) * row_bytes; };
 }
 auto grid_rows_of(const void* data, std::size_t row_bytes, int height) {
-  return [=](int y) { return static_cast<const std::uint8_t*>(data) + std::size_t(height - 1 - y) * row_bytes; };
+  return [=](int y) {
+    return static_cast<const std::uint8_t*>(data) + std::size_t(mesh::grid_row(y, height)) * row_bytes;
+  };
 }
 
 }  // namespace

@@ -162,9 +162,10 @@ void erosion_coarse_stage(Build& b) {
 // A mask's PNG, written as soon as it is made: what it reads never changes
 // after, and a big world's masks are half a gigabyte each. Its name and
 // meaning stay for the manifest.
+std::string mask_path(const terrain::Mask& m) { return "landscape/masks/" + m.name + ".png"; }
 void write_mask(Build& b, terrain::Mask& m) {
   const auto& f = b.terrain.heights;
-  b.out.write("landscape/masks/" + m.name + ".png", exporters::encode_png_gray16_grid(f.width(), f.height(), m.values));
+  b.out.write(mask_path(m), exporters::encode_png_gray16_grid(f.width(), f.height(), m.values));
   release(m.values);
 }
 
@@ -362,8 +363,7 @@ void landscape_stage(Build& b) {
   tbb::parallel_for(std::size_t(0), shape.size(), [&](std::size_t k) { write_mask(b, shape[k]); });
   for (auto& m : shape) masks.push_back(std::move(m));
   for (const auto& m : masks)
-    b.manifest.masks.push_back(
-        {{"path", "landscape/masks/" + m.name + ".png"}, {"meaning", m.meaning}, {"encoding", m.encoding}});
+    b.manifest.masks.push_back({{"path", mask_path(m)}, {"meaning", m.meaning}, {"encoding", m.encoding}});
 }
 
 void meshes_stage(Build& b) {
