@@ -95,6 +95,11 @@ std::vector<std::uint8_t> encode_png_rgb8_rows(int width, int height,
                                                const std::function<const std::uint8_t*(int y)>& row) {
   return encode(width, height, PNG_COLOR_TYPE_RGB, 8, row);
 }
+std::vector<std::uint8_t> encode_png_gray16_rows(int width, int height,
+                                                 const std::function<const std::uint16_t*(int y)>& row) {
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16,
+                [&](int y) { return reinterpret_cast<const std::uint8_t*>(row(y)); });
+}
 
 struct PngRowReader::State {
   std::unique_ptr<FILE, int (*)(FILE*)> file{nullptr, std::fclose};

@@ -51,8 +51,10 @@ std::vector<std::uint8_t> encode_png_rgb8(int width, int height, std::span<const
 // images are, with no turned copy: a big world's is gigabytes.
 std::vector<std::uint8_t> encode_png_gray16_grid(int width, int height, std::span<const std::uint16_t> grid);
 std::vector<std::uint8_t> encode_png_gray8_grid(int width, int height, std::span<const std::uint8_t> grid);
-// RGB rows made as they are written: row(y), top first, valid until the next call.
+// Rows made as they are written: row(y), top first, valid until the next call.
 std::vector<std::uint8_t> encode_png_rgb8_rows(int width, int height,
                                                const std::function<const std::uint8_t*(int y)>& row);
+std::vector<std::uint8_t> encode_png_gray16_rows(int width, int height,
+                                                 const std::function<const std::uint16_t*(int y)>& row);
 
 }  // namespace worldsmith::exporters

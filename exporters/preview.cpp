@@ -10,14 +10,18 @@
 
 namespace worldsmith::exporters {
 
-void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vector<std::array<std::uint8_t, 3>>& colors,
-                    const std::vector<std::vector<std::uint8_t>>& layers, int max_size,
-                    const std::vector<std::uint8_t>& road_mask, std::span<const PreviewDot> dots,
-                    std::span<const PreviewDot> rejected, const std::vector<std::uint8_t>& water_mask) {
+PreviewMaps preview_maps(const mesh::Heightfield& hf, const std::vector<std::array<std::uint8_t, 3>>& colors,
+                         const std::vector<std::vector<std::uint8_t>>& layers, int max_size,
+                         const std::vector<std::uint8_t>& road_mask, const std::vector<std::uint8_t>& water_mask) {
   const int w = hf.width(), h = hf.height();
   const int f = std::max(1, (std::max(w, h) + max_size - 1) / max_size);
   const int pw = (w + f - 1) / f, ph = (h + f - 1) / f;
-  std::vector<std::uint8_t> shade_rgb(std::size_t(pw) * std::size_t(ph) * 3), map_rgb(shade_rgb.size());
+  PreviewMaps maps;
+  maps.width = pw, maps.height = ph;
+  maps.factor = f, maps.pixel_m = hf.spacing() * f, maps.origin_x = hf.origin_x(), maps.north_y = hf.y_of(h - 1);
+  auto& shade_rgb = maps.shaded;
+  auto& map_rgb = maps.biotopes;
+  shade_rgb.resize(std::size_t(pw) * std::size_t(ph) * 3), map_rgb.resize(shade_rgb.size());
   // Light from the north-west, 45 degrees up (the cartographic convention).
   const double lx = -0.5, ly = 0.5, lz = std::sqrt(0.5);
   const double d = 2.0 * hf.spacing() * f;
@@ -58,12 +62,18 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
       }
     }
   });
+  return maps;
+}
+
+void write_previews(OutputDir& out, PreviewMaps maps, std::span<const PreviewDot> dots,
+                    std::span<const PreviewDot> rejected) {
+  const int pw = maps.width, ph = maps.height;
   // Pixel (px, py) covers samples [px f, px f + f) east and rows [py f, py f + f) from the north.
-  const double px_m = hf.spacing() * f;
   auto draw = [&](std::span<const PreviewDot> list, std::vector<std::uint8_t>& rgb) {
     for (const auto& d : list) {
-      const double cx = (d.x - hf.origin_x()) / px_m + 0.5 / f, cy = (hf.y_of(h - 1) - d.y) / px_m + 0.5 / f;
-      const double r = std::max(0.5, d.radius_m / px_m);
+      const double cx = (d.x - maps.origin_x) / maps.pixel_m + 0.5 / maps.factor,
+                   cy = (maps.north_y - d.y) / maps.pixel_m + 0.5 / maps.factor;
+      const double r = std::max(0.5, d.radius_m / maps.pixel_m);
       const int x0 = std::max(0, int(std::floor(cx - r))), x1 = std::min(pw - 1, int(std::floor(cx + r)));
       const int y0 = std::max(0, int(std::floor(cy - r))), y1 = std::min(ph - 1, int(std::floor(cy + r)));
       for (int y = y0; y <= y1; ++y)
@@ -75,13 +85,13 @@ void write_previews(OutputDir& out, const mesh::Heightfield& hf, const std::vect
     }
   };
   if (!rejected.empty()) {
-    std::vector<std::uint8_t> culled = shade_rgb;
+    std::vector<std::uint8_t> culled = maps.shaded;
     draw(rejected, culled);
     out.write("preview/rejected.png", encode_png_rgb8(pw, ph, culled));
   }
-  draw(dots, shade_rgb);
-  out.write("preview/preview.png", encode_png_rgb8(pw, ph, shade_rgb));
-  out.write("preview/biotopes.png", encode_png_rgb8(pw, ph, map_rgb));
+  draw(dots, maps.shaded);
+  out.write("preview/preview.png", encode_png_rgb8(pw, ph, maps.shaded));
+  out.write("preview/biotopes.png", encode_png_rgb8(pw, ph, maps.biotopes));
 }
 
 std::vector<std::uint8_t> biotope_color_texture(const mesh::Heightfield& hf,

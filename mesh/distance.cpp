@@ -43,9 +43,9 @@ void squared_distance_1d(const std::vector<double>& f, std::vector<double>& d, s
   }
 }
 
-}  // namespace
-
-std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, int h, double spacing) {
+// The transform, handing each sample's distance in metres to emit(sample, d).
+template <class Emit>
+void distances(std::span<const std::uint8_t> mask, int w, int h, double spacing, Emit emit) {
   const std::size_t n = std::size_t(w) * std::size_t(h);
   const double inf = std::numeric_limits<double>::infinity();
   // After the rows: the distance in samples to the row's nearest set sample (or
@@ -65,7 +65,6 @@ std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, i
       g[std::size_t(j) * std::size_t(w) + std::size_t(i)] =
           d[std::size_t(i)] == inf ? kNone : std::uint32_t(std::lround(std::sqrt(d[std::size_t(i)])));
   }
-  std::vector<float> out(n);
   for (int i = 0; i < w; ++i) {  // then along each column
     f.assign(std::size_t(h), inf), d.assign(std::size_t(h), inf);
     for (int j = 0; j < h; ++j)
@@ -73,8 +72,22 @@ std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, i
         f[std::size_t(j)] = double(q) * q;
     squared_distance_1d(f, d, v, z);
     for (int j = 0; j < h; ++j)
-      out[std::size_t(j) * std::size_t(w) + std::size_t(i)] = float(std::sqrt(d[std::size_t(j)]) * spacing);
+      emit(std::size_t(j) * std::size_t(w) + std::size_t(i), float(std::sqrt(d[std::size_t(j)]) * spacing));
   }
+}
+
+}  // namespace
+
+std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, int h, double spacing) {
+  std::vector<float> out(std::size_t(w) * std::size_t(h));
+  distances(mask, w, h, spacing, [&](std::size_t k, float d) { out[k] = d; });
+  return out;
+}
+
+std::vector<std::uint8_t> within_distance(std::span<const std::uint8_t> mask, int w, int h, double spacing, double min,
+                                          double max) {
+  std::vector<std::uint8_t> out(std::size_t(w) * std::size_t(h));
+  distances(mask, w, h, spacing, [&](std::size_t k, float d) { out[k] = d >= min && d <= max; });
   return out;
 }
 

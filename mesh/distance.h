@@ -11,6 +11,11 @@ namespace worldsmith::mesh {
 // +infinity everywhere if none is set. Row-major, w x h samples `spacing` apart.
 std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, int h, double spacing);
 
+// 1 where that distance d (the same float) has min <= d <= max, else 0: a
+// byte a sample beside the transform's four, not a float's.
+std::vector<std::uint8_t> within_distance(std::span<const std::uint8_t> mask, int w, int h, double spacing, double min,
+                                          double max);
+
 // The mask grown by `radius` samples in a square (1 wherever a set sample lies
 // within radius along both axes); a pass along the rows, then the columns.
 std::vector<std::uint8_t> grow_mask(std::span<const std::uint8_t> mask, int w, int h, int radius);

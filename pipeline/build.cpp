@@ -72,12 +72,13 @@ struct Build {
   std::vector<std::array<std::uint8_t, 3>> biotope_colors;  // in spec order, as manifest.biotopes has the names
   terrain::Terrain terrain;
   terrain::CoarseErosion coarse_erosion;
-  terrain::SurfaceDrainage drainage;         // of the eroded heights, until the water has read it
-  std::vector<terrain::Mask> erosion_masks;  // flow, erosion, deposition: written when made; kept for the manifest
+  terrain::SurfaceDrainage drainage;  // of the eroded heights, until the water has read it
+  std::vector<terrain::Mask> masks;   // the terrain masks written so far, for the manifest (no values)
   water::Water water;
   RoadNetwork roads;
   LandscapeResult landscape;
   MeshesResult meshes;
+  exporters::PreviewMaps preview;  // from the landscape stage, for the previews after the scatter
   ScatterResult scatter;
   std::vector<qa::FileReport> qa;
   std::function<void(double)> progress() const {
@@ -108,12 +109,6 @@ nlohmann::json landform_json(const terrain::Landform& f) {
           {"inside_slope_p99", f.inside_slope_p99},
           {"border_max_step_m", f.band_max_step},
           {"inside_max_step_m", f.inside_max_step}};
-}
-
-// Frees a vector's memory (clear() keeps it): big worlds hold gigabytes in each.
-template <class V>
-void release(V& v) {
-  V().swap(v);
 }
 
 // The Landscape's height encoding and import settings, for the heights as they now are.
@@ -159,31 +154,33 @@ void erosion_coarse_stage(Build& b) {
   describe_erosion(b);
 }
 
-// A mask's PNG, written as soon as it is made: what it reads never changes
-// after, and a big world's masks are half a gigabyte each. Its name and
-// meaning stay for the manifest.
+// A mask's PNG, written as soon as what it reads is final, a row at a time: a
+// big world's masks are half a gigabyte each. The callers keep its name and
+// meaning (Build::masks) for the manifest.
 std::string mask_path(const terrain::Mask& m) { return "landscape/masks/" + m.name + ".png"; }
-void write_mask(Build& b, terrain::Mask& m) {
-  const auto& f = b.terrain.heights;
-  b.out.write(mask_path(m), exporters::encode_png_gray16_grid(f.width(), f.height(), m.values));
-  release(m.values);
+void write_mask(Build& b, const terrain::MaskRows& m) {
+  const int w = b.terrain.heights.width(), h = b.terrain.heights.height();
+  std::vector<std::uint16_t> row(static_cast<std::size_t>(w));
+  b.out.write(mask_path(m.info), exporters::encode_png_gray16_rows(w, h, [&](int y) {
+                m.row(mesh::grid_row(y, h), row.data());
+                return row.data();
+              }));
 }
 
-// The erosion and deposition masks and the drainage, once the full-resolution
-// pass has run everywhere; the blended heights are dropped before the drainage.
-// The masks are written on one core while the drainage floods on the other.
+// The erosion and deposition masks, then the drainage and its flow mask, once
+// the full-resolution pass has run everywhere. The blended heights go before
+// the drainage, which is flooded alone: nothing of a big world is held twice.
 void finish_erosion(Build& b, mesh::Heightfield blended) {
   const mesh::Heightfield& f = b.terrain.heights;
-  b.erosion_masks = terrain::depth_masks(blended, f);
-  blended = {};
-  tbb::parallel_invoke(
-      [&] {
-        for (auto& m : b.erosion_masks) write_mask(b, m);
-      },
-      [&] { b.drainage = terrain::drain_surface(f.data(), f.width(), f.height(), f.spacing()); });
-  auto flow = terrain::flow_mask(b.drainage.drainage, f.spacing(), f.size());
-  write_mask(b, flow);
-  b.erosion_masks.insert(b.erosion_masks.begin(), std::move(flow));
+  {
+    const auto depth = terrain::depth_mask_rows(blended, f);
+    tbb::parallel_invoke([&] { write_mask(b, depth[0]); }, [&] { write_mask(b, depth[1]); });
+    blended = {};
+    b.drainage = terrain::drain_surface(f.data(), f.width(), f.height(), f.spacing());
+    const auto flow = terrain::flow_mask_rows(b.drainage.drainage, f.spacing(), f.width(), f.size());
+    write_mask(b, flow);
+    b.masks = {flow.info, depth[0].info, depth[1].info};
+  }
   encode_landscape(b);
 }
 
@@ -357,12 +354,19 @@ void landscape_stage(Build& b) {
          {"meaning", "rivers' downstream direction (world X east, Y north)"},
          {"encoding", "8-bit RGB: R = 127.5 + 127 dx, G = 127.5 + 127 dy (128, 128 where still), B 0"}});
   }
+  // The previews' maps while the road mask is here (the instances are drawn
+  // over them after the scatter); nothing after this stage reads the mask.
+  auto& roads = b.roads.mask;  // with the bridges drawn as road
+  for (std::size_t i = 0; i < b.roads.under_bridges.size(); ++i)
+    if (b.roads.under_bridges[i]) roads[i] = 255;
+  b.preview = exporters::preview_maps(b.terrain.heights, b.biotope_colors, b.terrain.layers,
+                                      spec.exports.preview_max_size, roads, b.water.mask);
+  roads = {};
   if (!spec.erosion) return;
-  auto masks = std::move(b.erosion_masks);  // written with the drainage
-  auto shape = terrain::shape_masks(b.terrain.heights);
-  tbb::parallel_for(std::size_t(0), shape.size(), [&](std::size_t k) { write_mask(b, shape[k]); });
-  for (auto& m : shape) masks.push_back(std::move(m));
-  for (const auto& m : masks)
+  const auto shape = terrain::shape_mask_rows(b.terrain.heights);
+  tbb::parallel_invoke([&] { write_mask(b, shape[0]); }, [&] { write_mask(b, shape[1]); });
+  for (const auto& m : shape) b.masks.push_back(m.info);
+  for (const auto& m : b.masks)
     b.manifest.masks.push_back({{"path", mask_path(m)}, {"meaning", m.meaning}, {"encoding", m.encoding}});
 }
 
@@ -413,19 +417,14 @@ void meshes_stage(Build& b) {
 }
 
 void scatter_stage(Build& b) {
-  const exporters::LandscapeSurface ground(b.terrain.heights, b.landscape.encoding, b.manifest.landscape);
-  const auto sc = run_scatter(b.spec, std::move(b.assets), b.terrain, ground, b.meshes.lod0_glb, b.meshes.roads_glb,
-                              b.water.mask, b.roads.under_bridges, b.progress());
+  const auto sc = run_scatter(b.spec, std::move(b.assets), b.terrain, b.landscape.encoding, b.manifest.landscape,
+                              b.meshes.lod0_glb, b.meshes.roads_glb, b.water.mask, b.roads.under_bridges, b.progress());
   write_scatter_files(b.out, b.spec, sc, b.meshes.options.draco, b.manifest);
   b.scatter = {preview_dots(sc), rejected_dots(sc)};
 }
 
 void previews_stage(Build& b) {
-  std::vector<std::uint8_t> roads = b.roads.mask;  // with the bridges drawn as road
-  for (std::size_t i = 0; i < b.roads.under_bridges.size(); ++i)
-    if (b.roads.under_bridges[i]) roads[i] = 255;
-  exporters::write_previews(b.out, b.terrain.heights, b.biotope_colors, b.terrain.layers,
-                            b.spec.exports.preview_max_size, roads, b.scatter.placed, b.scatter.rejected, b.water.mask);
+  exporters::write_previews(b.out, std::move(b.preview), b.scatter.placed, b.scatter.rejected);
 }
 
 // The same checks `worldsmith qa` runs, on the files as written, with every finding an error.

@@ -192,15 +192,12 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec) {
 }
 
 ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const terrain::Terrain& terrain,
-                          const exporters::LandscapeSurface& landscape, std::string_view lod0_glb,
-                          std::string_view roads_glb, const std::vector<std::uint8_t>& water_mask,
-                          const std::vector<std::uint8_t>& bridges_mask, const std::function<void(double)>& progress) {
+                          const exporters::HeightEncoding& encoding, const exporters::LandscapeImport& import,
+                          std::string_view lod0_glb, std::string_view roads_glb,
+                          const std::vector<std::uint8_t>& water_mask, const std::vector<std::uint8_t>& bridges_mask,
+                          const std::function<void(double)>& progress) {
   ScatterOutput out;
-  // Dry ground: no sample of water within one sample (the density is bilinear between samples).
   const int w = terrain.heights.width(), ht = terrain.heights.height();
-  const std::vector<std::uint8_t> wet =
-      water_mask.empty() ? std::vector<std::uint8_t>{} : mesh::grow_mask(water_mask, w, ht, 1);
-  std::vector<float> water_distance;  // made when the first species asks
   out.assets = std::move(assets);
   scatter::ScatterInput in;
   in.assets = out.assets;
@@ -218,22 +215,27 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     r.seed = std::uint64_t(s.seed) ^ mesh::fnv1a64(s.name);
     in.species.push_back(r);
   }
+  // Each species' map, with what the world rules out zeroed. A big world's
+  // scatter is near its build's peak: the per-sample tables beside the map are
+  // a byte each, made for the species that asks.
   in.density = [&](std::size_t k) {
     const SpeciesSpec& s = spec.scatter.species[k];
     const scatter::Interval& near = s.water_distance;
-    const bool by_water = !water_mask.empty() && (near.min > 0 || near.max < 1e300);
-    // Before the map: the transform's own arrays are not held beside it.
-    if (by_water && water_distance.empty())
-      water_distance = mesh::distance_to_mask(water_mask, w, ht, terrain.heights.spacing());
+    std::vector<std::uint8_t> by_water;  // before the map: the transform's own arrays are not held beside it
+    if (!water_mask.empty() && (near.min > 0 || near.max < 1e300))
+      by_water = mesh::within_distance(water_mask, w, ht, terrain.heights.spacing(), near.min, near.max);
     std::vector<float> map = density_map(spec, s, terrain);
-    for (std::size_t i = 0; i < wet.size(); ++i)
-      if (wet[i]) map[i] = 0.0f;
+    // Dry ground: no sample of water within one sample (the density is bilinear between samples).
+    for (int j = 0; j < ht && !water_mask.empty(); ++j)
+      for (int i = 0; i < w; ++i)
+        if (water_mask[std::size_t(j) * std::size_t(w) + std::size_t(i)])
+          for (int y = std::max(0, j - 1); y <= std::min(ht - 1, j + 1); ++y)
+            for (int x = std::max(0, i - 1); x <= std::min(w - 1, i + 1); ++x)
+              map[std::size_t(y) * std::size_t(w) + std::size_t(x)] = 0.0f;
     for (std::size_t i = 0; i < bridges_mask.size(); ++i)  // nothing grows under a bridge
       if (bridges_mask[i]) map[i] = 0.0f;
-    if (by_water) {
-      for (std::size_t i = 0; i < water_distance.size(); ++i)
-        if (!near.contains(water_distance[i])) map[i] = 0.0f;
-    }
+    for (std::size_t i = 0; i < by_water.size(); ++i)
+      if (!by_water[i]) map[i] = 0.0f;
     return map;
   };
   const auto t0 = std::chrono::steady_clock::now();
@@ -245,6 +247,8 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
   in.ground = &ground;
   out.result = scatter::scatter(in, progress);
   const auto& instances = out.result.instances;
+  // The Landscape as UE draws it, made once the species' maps are gone.
+  const exporters::LandscapeSurface landscape(terrain.heights, encoding, import);
   out.ue_z.resize(instances.size());
   tbb::parallel_for(std::size_t(0), instances.size(), [&](std::size_t k) {
     const auto& p = instances[k].position;

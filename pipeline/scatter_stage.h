@@ -43,8 +43,9 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec);
 // water_mask (per sample, may be empty): none stands in water or one sample from it.
 // bridges_mask (per sample, may be empty): none stands there (under a bridge).
 ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const terrain::Terrain& terrain,
-                          const exporters::LandscapeSurface& landscape, std::string_view lod0_glb,
-                          std::string_view roads_glb, const std::vector<std::uint8_t>& water_mask = {},
+                          const exporters::HeightEncoding& encoding, const exporters::LandscapeImport& import,
+                          std::string_view lod0_glb, std::string_view roads_glb,
+                          const std::vector<std::uint8_t>& water_mask = {},
                           const std::vector<std::uint8_t>& bridges_mask = {},
                           const std::function<void(double)>& progress = {});
 

@@ -109,33 +109,32 @@ Drainage drain(std::span<const Real> z, int width, int height, double cell) {
   Drainage d;
   d.width = width, d.height = height, d.cell = cell;
   const std::size_t n = std::size_t(width) * std::size_t(height);
-  d.receiver.resize(n);
+  d.direction.assign(n, Drainage::kOutlet);
   const double diag = cell * std::sqrt(2.0);
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
       const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
-      d.receiver[i] = std::uint32_t(i);
       if (x == 0 || y == 0 || x == width - 1 || y == height - 1) continue;
       double best = 0.0;
       for (int k = 0; k < 8; ++k) {
         const std::size_t j = std::size_t(y + kD8y[k]) * std::size_t(width) + std::size_t(x + kD8x[k]);
         const double l = k < 4 ? cell : diag;
         const double s = (double(z[i]) - double(z[j])) / l;
-        if (s > best) best = s, d.receiver[i] = std::uint32_t(j);
+        if (s > best) best = s, d.direction[i] = std::uint8_t(k);
       }
     }
   // The counts by chains down from every source: a cell goes on down once its
   // last donor has reached it. Only the donors still to come are kept.
   std::vector<std::uint8_t> waiting(n, 0);
   for (std::size_t i = 0; i < n; ++i)
-    if (d.receiver[i] != i) ++waiting[d.receiver[i]];
+    if (d.direction[i] != Drainage::kOutlet) ++waiting[d.receiver(i)];
   constexpr std::uint8_t kDone = 0xff;  // above any count of the 8 neighbours
   d.drained.assign(n, 1);
   for (std::size_t i = 0; i < n; ++i) {
     if (waiting[i] != 0) continue;
     for (std::uint32_t c = std::uint32_t(i);;) {
       waiting[c] = kDone;
-      const std::uint32_t r = d.receiver[c];
+      const std::uint32_t r = d.receiver(c);
       if (r == c) break;
       d.drained[r] += d.drained[c];
       if (--waiting[r] != 0) break;
@@ -146,20 +145,20 @@ Drainage drain(std::span<const Real> z, int width, int height, double cell) {
 }
 
 std::vector<std::uint32_t> stack_order(const Drainage& d) {
-  const std::size_t n = d.receiver.size();
+  const std::size_t n = d.size();
   std::vector<std::uint32_t> first(n + 1, 0), donors(n), stack;
   for (std::size_t i = 0; i < n; ++i)
-    if (d.receiver[i] != i) ++first[d.receiver[i] + 1];
+    if (d.receiver(i) != i) ++first[d.receiver(i) + 1];
   for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
   {
     std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
     for (std::size_t i = 0; i < n; ++i)
-      if (d.receiver[i] != i) donors[fill[d.receiver[i]]++] = std::uint32_t(i);
+      if (d.receiver(i) != i) donors[fill[d.receiver(i)]++] = std::uint32_t(i);
   }
   stack.reserve(n);
   std::vector<std::uint32_t> todo;
   for (std::size_t o = 0; o < n; ++o) {
-    if (d.receiver[o] != o) continue;
+    if (d.receiver(o) != o) continue;
     todo.push_back(std::uint32_t(o));
     while (!todo.empty()) {
       const std::uint32_t c = todo.back();

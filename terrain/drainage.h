@@ -19,20 +19,27 @@ inline constexpr int kD8y[8] = {0, 0, 1, -1, 1, 1, -1, -1};
 
 struct Drainage {
   int width = 0, height = 0;
-  double cell = 1.0;                    // metres
-  std::vector<std::uint32_t> receiver;  // an outlet is its own receiver
+  double cell = 1.0;  // metres
+  // Where each cell's water goes as one byte: k for the neighbour (kD8x[k],
+  // kD8y[k]), kOutlet where it stays (an outlet is its own receiver). A big
+  // world's drainage is held world-wide; a cell index would take 4 bytes.
+  static constexpr std::uint8_t kOutlet = 8;
+  std::vector<std::uint8_t> direction;
+  std::size_t size() const { return direction.size(); }
+  std::uint32_t receiver(std::size_t i) const {
+    const std::uint8_t k = direction[i];
+    if (k == kOutlet) return std::uint32_t(i);
+    return std::uint32_t(std::int64_t(i) + std::int64_t(kD8y[k]) * width + kD8x[k]);
+  }
   // The cells draining through each cell, its own included: a count, so the
   // area is exact whatever the order of the sums, in 4 bytes a cell.
   std::vector<std::uint32_t> drained;
   double area(std::size_t i) const { return double(drained[i]) * (cell * cell); }  // m²
-  // Metres to the receiver (0 at an outlet), from the receiver's place: not
-  // stored, since a big world's drainage is held world-wide.
+  // Metres to the receiver (0 at an outlet).
   float length(std::size_t i) const {
-    const std::uint32_t r = receiver[i];
-    if (r == i) return 0.0f;
-    const bool diagonal =
-        i % std::size_t(width) != r % std::size_t(width) && i / std::size_t(width) != r / std::size_t(width);
-    return float(diagonal ? cell * std::sqrt(2.0) : cell);
+    const std::uint8_t k = direction[i];
+    if (k == kOutlet) return 0.0f;
+    return float(k >= 4 ? cell * std::sqrt(2.0) : cell);
   }
 };
 
@@ -44,7 +51,7 @@ template <typename Real>
 std::vector<Real> priority_flood(std::span<const Real> heights, int width, int height);
 
 // Receivers by steepest descent over the filled surface and the cells each
-// drains. O(n) after the fill; 9 bytes a cell at its peak.
+// drains. O(n) after the fill; 6 bytes a cell at its peak.
 template <typename Real>
 Drainage drain(std::span<const Real> filled, int width, int height, double cell);
 

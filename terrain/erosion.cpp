@@ -132,18 +132,18 @@ void stream_power_step(std::vector<double>& h, const std::vector<double>& filled
   const std::vector<double> before = h;
   std::vector<double> f(n, 0.0), sediment(n);
   for (std::size_t i = 0; i < n; ++i)
-    if (d.receiver[i] != i) f[i] = k_dt[i] * std::pow(d.area(i), m) / d.length(i);
+    if (d.receiver(i) != i) f[i] = k_dt[i] * std::pow(d.area(i), m) / d.length(i);
   const std::vector<std::uint32_t> stack = stack_order(d);
   const double cell_area = d.cell * d.cell;
   for (int iteration = 0; iteration < 3; ++iteration) {
     std::fill(sediment.begin(), sediment.end(), 0.0);
     for (std::size_t s = n; s-- > 0;) {  // upstream first
       const std::uint32_t i = stack[s];
-      if (d.receiver[i] != i) sediment[d.receiver[i]] += sediment[i] + (before[i] - h[i]) * cell_area;
+      if (d.receiver(i) != i) sediment[d.receiver(i)] += sediment[i] + (before[i] - h[i]) * cell_area;
     }
     for (std::size_t s = 0; s < n; ++s) {  // downstream first: each receiver already has its new height
       const std::uint32_t i = stack[s];
-      const std::uint32_t r = d.receiver[i];
+      const std::uint32_t r = d.receiver(i);
       if (r == i) continue;
       const double base = before[i] + g[i] * std::max(0.0, sediment[i]) / d.area(i);
       if (base > h[r])

@@ -148,10 +148,10 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   auto fit = [&](double lo, std::vector<Landform::SlopeAreaBin>* used) {
     std::map<int, std::vector<float>> bins;  // by tenths of a decade of area
     for (std::size_t i = 0; i < n; ++i) {
-      if (d.receiver[i] == i || d.area(i) < lo || double(filled[i]) - double(h.data()[i]) > 0.01) continue;
+      if (d.receiver(i) == i || d.area(i) < lo || double(filled[i]) - double(h.data()[i]) > 0.01) continue;
       const int bin = int(std::floor(10.0 * std::log10(d.area(i))));
       if (bin >= top_bin) continue;
-      const double s = (double(h.data()[i]) - double(h.data()[d.receiver[i]])) / d.length(i);
+      const double s = (double(h.data()[i]) - double(h.data()[d.receiver(i)])) / d.length(i);
       if (s <= 0) continue;
       bins[bin].push_back(float(s));
     }

@@ -2,6 +2,7 @@
 // material paints scree, river beds and alluvium with.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -24,13 +25,20 @@ std::vector<Mask> terrain_masks(const mesh::Heightfield& heights, const ErosionR
 
 // The same masks made apart, each as soon as what it reads is final, so that
 // a big world need not hold the erosion's floats and drainage until the
-// heights are (2 bytes a sample each, in place of 4 and 8):
+// heights are; and each a grid row at a time as it is written, with no array
+// of its own (a big world's is half a gigabyte): `info` has no values,
+// row(j, out) writes grid row j's width values. It reads what it was made
+// from, which must outlive it.
+struct MaskRows {
+  Mask info;
+  std::function<void(int j, std::uint16_t* out)> row;
+};
 // flow from the drainage area of `spacing`-metre cells (0s when it is empty),
-Mask flow_mask(const Drainage& drainage, double spacing, std::size_t samples);
+MaskRows flow_mask_rows(const Drainage& drainage, double spacing, int width, std::size_t samples);
 // erosion and deposition from the heights before and after it (the same
 // values as from erosion_result's depths, without their 8 bytes a sample),
-std::vector<Mask> depth_masks(const mesh::Heightfield& blended, const mesh::Heightfield& eroded);
+std::vector<MaskRows> depth_mask_rows(const mesh::Heightfield& blended, const mesh::Heightfield& eroded);
 // slope and curvature from the heights as written.
-std::vector<Mask> shape_masks(const mesh::Heightfield& heights);
+std::vector<MaskRows> shape_mask_rows(const mesh::Heightfield& heights);
 
 }  // namespace worldsmith::terrain

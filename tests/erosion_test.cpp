@@ -48,12 +48,12 @@ TEST(Drainage, EveryCellDrainsToTheEdgeAfterItsReceiver) {
     raised += s.filled[i] > h.data()[i] + 0.5f;
     const int x = int(i % 97), y = int(i / 97);
     const bool edge = x == 0 || y == 0 || x == 96 || y == 96;
-    if (d.receiver[i] == i) {
+    if (d.receiver(i) == i) {
       EXPECT_TRUE(edge) << "an inner cell " << i << " has no receiver";
       outlet_area += d.area(i);
     } else {
-      EXPECT_LT(position[d.receiver[i]], position[i]);
-      EXPECT_LT(s.filled[d.receiver[i]], s.filled[i]);  // strictly down the filled surface
+      EXPECT_LT(position[d.receiver(i)], position[i]);
+      EXPECT_LT(s.filled[d.receiver(i)], s.filled[i]);  // strictly down the filled surface
     }
   }
   EXPECT_GT(raised, 0u) << "the test surface should have pits";
@@ -61,7 +61,7 @@ TEST(Drainage, EveryCellDrainsToTheEdgeAfterItsReceiver) {
   // Each cell drains itself and all its donors: summed up the stack, the counts agree.
   std::vector<std::uint32_t> up(n, 1);
   for (std::size_t k = n; k-- > 0;)
-    if (d.receiver[stack[k]] != stack[k]) up[d.receiver[stack[k]]] += up[stack[k]];
+    if (d.receiver(stack[k]) != stack[k]) up[d.receiver(stack[k])] += up[stack[k]];
   EXPECT_EQ(up, d.drained);
 }
 
@@ -106,8 +106,8 @@ TEST(Erosion, CutsAndFillsIdenticallyOnOneAndTwoThreads) {
   ASSERT_EQ(masks.size(), 5u);
   for (const auto& m : masks) EXPECT_EQ(m.values.size(), h1.size()) << m.name;
   const auto& d = e1.surface.drainage;
-  for (std::size_t i = 0; i < d.receiver.size(); ++i) {
-    if (d.receiver[i] != i) EXPECT_LE(masks[0].values[i], masks[0].values[d.receiver[i]]);
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (d.receiver(i) != i) EXPECT_LE(masks[0].values[i], masks[0].values[d.receiver(i)]);
   }
 }
 

@@ -114,7 +114,7 @@ TEST(Preview, DownsamplesToAtMostMaxSizeNorthUp) {
   const auto t = terrain::generate_terrain(pipeline::terrain_params(spec), 64);
   const auto dir = wstest::scratch("preview");
   OutputDir out(dir.string());
-  write_previews(out, t.heights, {{255, 0, 0}, {0, 0, 255}}, t.layers, 50);
+  write_previews(out, preview_maps(t.heights, {{255, 0, 0}, {0, 0, 255}}, t.layers, 50));
   for (const char* f : {"preview/preview.png", "preview/biotopes.png"}) {
     const Image img = read_png((dir / f).string());
     ASSERT_EQ(img.width, 43) << f;

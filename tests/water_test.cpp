@@ -182,6 +182,17 @@ TEST(Water, DistanceTransformIsExactAgainstBruteForce) {
       EXPECT_FLOAT_EQ(d[std::size_t(j) * w + std::size_t(i)], float(best)) << i << " " << j;
     }
   EXPECT_TRUE(std::isinf(mesh::distance_to_mask(std::vector<std::uint8_t>(6, 0), 3, 2, 1.0)[0]));
+  // The band test gives what the distances give, bounds included (the bands
+  // below fall on distances that occur: 2, 2 sqrt 2, 4, ...).
+  for (const auto& [lo, hi] : std::vector<std::pair<double, double>>{{0, 4}, {2, 1e300}, {-1e300, 0}, {4, 4}}) {
+    const auto in = mesh::within_distance(mask, w, h, 2.0, lo, hi);
+    std::size_t inside = 0;
+    for (std::size_t k = 0; k < d.size(); ++k) {
+      ASSERT_EQ(in[k], d[k] >= lo && d[k] <= hi) << k << " in [" << lo << ", " << hi << "]";
+      inside += in[k];
+    }
+    EXPECT_GT(inside, 0u) << lo << " " << hi;
+  }
 }
 
 // A river ribbon round a hairpin and a corner tighter than its half-width,

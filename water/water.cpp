@@ -179,15 +179,26 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
                 heights.origin_y() + double(k / std::size_t(w)) * spacing};
   };
 
+  // What each sample is under, a byte a sample (a big world's water is its
+  // build's peak); which lake, from the lakes' sorted cells where asked.
+  enum : std::uint8_t { kDry, kSea, kLake };
+  std::vector<std::uint8_t> under(n, kDry);
+  std::vector<std::vector<std::uint32_t>> lake_cells;  // sorted; the sea's are not kept
+  auto lake_at = [&](std::uint32_t c) {
+    if (under[c] == kSea) return 0;
+    for (std::size_t l = 0; l < lake_cells.size(); ++l)
+      if (std::binary_search(lake_cells[l].begin(), lake_cells[l].end(), c)) return int(l);
+    return -1;
+  };
+
   // The sea: ground below sea level reached from the world's edge.
-  std::vector<int> lake_of(n, -1);
   if (p.sea_level) {
     Lake sea;
     sea.sea = true, sea.level = *p.sea_level;
     std::vector<std::uint32_t> todo;
     auto visit = [&](int x, int y) {
       const std::size_t k = std::size_t(y) * std::size_t(w) + std::size_t(x);
-      if (lake_of[k] < 0 && double(h[k]) < sea.level) lake_of[k] = 0, todo.push_back(std::uint32_t(k));
+      if (under[k] == kDry && double(h[k]) < sea.level) under[k] = kSea, todo.push_back(std::uint32_t(k));
     };
     for (int i = 0; i < w; ++i) visit(i, 0), visit(i, ht - 1);
     for (int j = 0; j < ht; ++j) visit(0, j), visit(w - 1, j);
@@ -205,15 +216,14 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
   }
 
   // Declared lakes: each region of ground below the level, 4-connected to a seed, one lake.
-  std::vector<std::vector<std::uint32_t>> lake_cells(out.lakes.size());
+  lake_cells.resize(out.lakes.size());
   for (const auto& decl : p.declared)
     for (std::uint32_t seed : decl.seeds) {
-      if (seed >= n || lake_of[seed] >= 0 || !(double(h[seed]) < decl.level)) continue;
+      if (seed >= n || under[seed] != kDry || !(double(h[seed]) < decl.level)) continue;
       Lake lake;
       lake.level = decl.level;
-      const int id = int(out.lakes.size());
       std::vector<std::uint32_t> cells, todo{seed};
-      lake_of[seed] = id;
+      under[seed] = kLake;
       while (!todo.empty()) {
         const std::uint32_t c = todo.back();
         todo.pop_back();
@@ -230,7 +240,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
         for (int k = 0; k < 4; ++k) {
           const std::size_t m =
               std::size_t(cy + terrain::kD8y[k]) * std::size_t(w) + std::size_t(cx + terrain::kD8x[k]);
-          if (lake_of[m] < 0 && double(h[m]) < lake.level) lake_of[m] = id, todo.push_back(std::uint32_t(m));
+          if (under[m] == kDry && double(h[m]) < lake.level) under[m] = kLake, todo.push_back(std::uint32_t(m));
         }
       }
       std::sort(cells.begin(), cells.end());
@@ -241,12 +251,12 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
 
   // Lakes in the large, deep depressions outside those; the rest filled to their spill level.
   for (Depression& dep : depressions(h, filled, w, ht)) {
-    if (std::any_of(dep.cells.begin(), dep.cells.end(), [&](std::uint32_t c) { return lake_of[c] >= 0; })) continue;
+    if (std::any_of(dep.cells.begin(), dep.cells.end(), [&](std::uint32_t c) { return under[c] != kDry; })) continue;
     const double area = double(dep.cells.size()) * cell_area;
     if (area >= p.lake_min_area && dep.depth >= p.lake_min_depth) {
       Lake lake;
       lake.level = dep.level, lake.area = area, lake.max_depth = dep.depth;
-      for (std::uint32_t c : dep.cells) lake_of[c] = int(out.lakes.size());
+      for (std::uint32_t c : dep.cells) under[c] = kLake;
       out.lakes.push_back(lake);
       lake_cells.push_back(std::move(dep.cells));
     } else {
@@ -257,7 +267,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
 
   // Rivers: the channels (enough drainage, not in a lake), each from a source
   // down to where it meets a larger one, a lake, the sea or the edge.
-  auto channel = [&](std::size_t k) { return d.area(k) >= p.river_min_area && lake_of[k] < 0; };
+  auto channel = [&](std::size_t k) { return d.area(k) >= p.river_min_area && under[k] == kDry; };
   // The tables below are the channels' alone, in index order, not world-sized:
   // a big world's water is its build's peak.
   std::vector<std::uint32_t> channels;
@@ -272,13 +282,13 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
   std::vector<std::uint32_t> main_donor(channels.size(), kNone);
   std::map<std::uint32_t, std::uint32_t> lake_donor;
   for (std::size_t k = 0; k < n; ++k) {
-    const std::uint32_t r = d.receiver[k];
+    const std::uint32_t r = d.receiver(k);
     if (r == k) continue;
     if (channel(k)) {
-      if (lake_of[r] >= 0) continue;
+      if (under[r] != kDry) continue;
       std::uint32_t& best = main_donor[slot(r)];
       if (best == kNone || d.area(k) > d.area(best)) best = std::uint32_t(k);
-    } else if (lake_of[k] >= 0 && channel(r)) {
+    } else if (under[k] != kDry && channel(r)) {
       const auto [at, first] = lake_donor.try_emplace(r, std::uint32_t(k));
       if (!first && d.area(k) > d.area(at->second)) at->second = std::uint32_t(k);
     }
@@ -299,10 +309,10 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
     for (std::uint32_t c = s;;) {
       path.cells.push_back(c);
       owner[slot(c)] = std::uint32_t(paths.size());
-      const std::uint32_t r = d.receiver[c];
+      const std::uint32_t r = d.receiver(c);
       if (r == c) break;
-      if (lake_of[r] >= 0) {
-        path.end = out.lakes[std::size_t(lake_of[r])].sea ? River::End::sea : River::End::lake;
+      if (under[r] != kDry) {
+        path.end = under[r] == kSea ? River::End::sea : River::End::lake;
         path.cells.push_back(r), path.mouth = r;
         break;
       }
@@ -336,7 +346,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
     River& river = out.rivers[k];
     river.end = path.end;
     if (path.end == River::End::lake || path.end == River::End::sea)
-      river.into = lake_of[path.mouth];
+      river.into = lake_at(path.mouth);
     else if (path.end == River::End::river)
       river.into = int(owner[slot(path.mouth)]);
     const int stride = std::max(1, int(std::lround(6.0 / spacing)));
@@ -498,7 +508,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
           auto rings_at = [&](double level) {
             auto f = [&](int i, int j) {
               if (!near[std::size_t(j - box.y0) * std::size_t(bw) + std::size_t(i - box.x0)]) return 1.0;
-              return lake.sea && lake_of[std::size_t(j) * std::size_t(w) + std::size_t(i)] != int(l)
+              return lake.sea && under[std::size_t(j) * std::size_t(w) + std::size_t(i)] != kSea
                          ? 1.0
                          : h[std::size_t(j) * std::size_t(w) + std::size_t(i)] - level;
             };
@@ -532,7 +542,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
             if (double(h[k]) < lake.level) out.mask[k] = 255, out.wet.push_back({k, float(lake.level), {0.0f, 0.0f}});
           };
           for (std::size_t k = 0; k < n && lake.sea; ++k)
-            if (lake_of[k] == int(l)) flood(std::uint32_t(k));
+            if (under[k] == kSea) flood(std::uint32_t(k));
           for (std::uint32_t k : lake_cells[l]) flood(k);
         }
 
@@ -552,7 +562,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
   // What is left: closed depressions deeper than 0.5 m outside the water.
   {
     std::size_t deep = 0;
-    for (std::size_t k = 0; k < n; ++k) deep += !out.mask[k] && lake_of[k] < 0 && double(after[k]) - h[k] > 0.5;
+    for (std::size_t k = 0; k < n; ++k) deep += !out.mask[k] && under[k] == kDry && double(after[k]) - h[k] > 0.5;
     out.pit_area_outside_water = double(deep) / double(n);
   }
   return out;
