@@ -361,7 +361,7 @@ void landscape_stage(Build& b) {
     if (b.roads.under_bridges[i]) roads[i] = 255;
   b.preview = exporters::preview_maps(b.terrain.heights, b.biotope_colors, b.terrain.layers,
                                       spec.exports.preview_max_size, roads, b.water.mask);
-  roads = {};
+  std::vector<std::uint8_t>().swap(roads);  // freed (= {} would only clear it)
   if (!spec.erosion) return;
   const auto shape = terrain::shape_mask_rows(b.terrain.heights);
   tbb::parallel_invoke([&] { write_mask(b, shape[0]); }, [&] { write_mask(b, shape[1]); });
