@@ -6,7 +6,8 @@
 Runs the command with --log-format json, follows the stages in its log and
 reads the process's VmRSS every 0.1 s. The log's peak_memory_mib is the peak
 so far, which hides a stage that holds less than one before it; this gives
-each stage's own. Time between stages is listed as "after <stage>".
+each stage's own. Time between stages is listed as "after <stage>"; the
+last line is the whole run's wall time and peak (VmHWM, the kernel's own).
 """
 import json
 import subprocess
@@ -20,14 +21,18 @@ def main():
         sys.exit(__doc__)
     proc = subprocess.Popen(sys.argv[1:] + ["--log-format", "json"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
+    started = time.monotonic()
     stage = ["start"]
     peak, order, seconds = {}, [], {}
+    hwm = [0]
 
     def sample():
         while proc.poll() is None:
             try:
                 with open(f"/proc/{proc.pid}/status") as status:
                     for line in status:
+                        if line.startswith("VmHWM:"):
+                            hwm[0] = max(hwm[0], int(line.split()[1]))
                         if line.startswith("VmRSS:"):
                             kib = int(line.split()[1])
                             if stage[0] not in peak:
@@ -54,6 +59,7 @@ def main():
     sampler.join()
     for s in order:
         print(f"{s:32} {peak[s] / 1024:8.0f} MiB {seconds.get(s, 0.0):8.1f} s")
+    print(f"{'whole run':32} {hwm[0] / 1024:8.0f} MiB {time.monotonic() - started:8.1f} s (peak {hwm[0]} kB)")
     sys.exit(proc.returncode)
 
 
