@@ -39,7 +39,8 @@ std::vector<scatter::Asset> load_scatter_assets(const WorldSpec& spec);
 
 // Makes each species' density map from the biotope weights, noise and mask,
 // and places every species on the ground.
-// Instances stand on the meshes (their Instance::position); ue_z puts them on `landscape`.
+// Instances stand on the meshes (their Instance::position); ue_z puts them on the Landscape
+// as UE draws it from the heights, `encoding` and `import` (made once the maps are gone).
 // water_mask (per sample, may be empty): none stands in water or one sample from it.
 // bridges_mask (per sample, may be empty): none stands there (under a bridge).
 ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> assets, const terrain::Terrain& terrain,
