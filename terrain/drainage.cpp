@@ -3,8 +3,6 @@
 #include <cmath>
 #include <limits>
 #include <bit>
-#include <cstring>
-#include <queue>
 
 namespace worldsmith::terrain {
 
@@ -12,14 +10,28 @@ namespace {
 
 // Heights as unsigned integers in the same order (the IEEE bits, sign folded).
 inline std::uint32_t ordered_key(float v) {
-  std::uint32_t u;
-  std::memcpy(&u, &v, 4);
+  const auto u = std::bit_cast<std::uint32_t>(v);
   return (u & 0x80000000u) ? ~u : u | 0x80000000u;
 }
 inline std::uint64_t ordered_key(double v) {
-  std::uint64_t u;
-  std::memcpy(&u, &v, 8);
+  const auto u = std::bit_cast<std::uint64_t>(v);
   return (u & 0x8000000000000000ull) ? ~u : u | 0x8000000000000000ull;
+}
+template <typename Real, typename Key>
+inline Real from_key(Key k) {
+  constexpr Key sign = Key(1) << (sizeof(Key) * 8 - 1);
+  return std::bit_cast<Real>((k & sign) ? Key(k & ~sign) : Key(~k));
+}
+
+// std::nextafter(v, +inf), inline: the flood takes one a cell. The bits of a
+// finite float step by one away from or towards zero.
+template <typename Real>
+inline Real next_up(Real v) {
+  using Bits = decltype(ordered_key(v));
+  if (!std::isfinite(v)) return std::nextafter(v, std::numeric_limits<Real>::infinity());
+  if (v == Real(0)) return std::numeric_limits<Real>::denorm_min();
+  const auto u = std::bit_cast<Bits>(v);
+  return std::bit_cast<Real>(v > 0 ? Bits(u + 1) : Bits(u - 1));
 }
 
 // A radix heap (Ahuja, Mehlhorn, Orlin & Tarjan 1990): a priority queue for
@@ -29,12 +41,17 @@ inline std::uint64_t ordered_key(double v) {
 template <typename Key>
 class RadixHeap {
  public:
+  struct Entry {
+    Key key;
+    std::uint32_t cell;
+  };
   bool empty() const { return size_ == 0; }
   void push(Key key, std::uint32_t cell) {
     buckets_[bucket(key)].push_back({key, cell});
     ++size_;
   }
-  std::uint32_t pop() {
+  // The least entry; pop() takes it.
+  const Entry& top() {
     if (buckets_[0].empty()) {
       std::size_t b = 1;
       while (buckets_[b].empty()) ++b;
@@ -44,58 +61,106 @@ class RadixHeap {
       for (const auto& e : buckets_[b]) buckets_[bucket(e.key)].push_back(e);
       buckets_[b].clear();
     }
-    const std::uint32_t cell = buckets_[0].back().cell;
+    return buckets_[0].back();
+  }
+  void pop() {
     buckets_[0].pop_back();
     --size_;
-    return cell;
   }
+  // The next entry top() will give if no key is pushed before, or null when
+  // finding it would sort a bucket (which must wait for those pushes).
+  const Entry* peek() const { return buckets_[0].empty() ? nullptr : &buckets_[0].back(); }
 
  private:
-  struct Entry {
-    Key key;
-    std::uint32_t cell;
-  };
   std::size_t bucket(Key key) const { return key == last_ ? 0 : std::size_t(std::bit_width(Key(key ^ last_))); }
   std::vector<Entry> buckets_[sizeof(Key) * 8 + 1];
   Key last_ = 0;
   std::size_t size_ = 0;
 };
 
+// One bit a cell: a big world's flood is bound by memory, and the bits of
+// three rows stay in cache where bytes would not.
+class CellBits {
+ public:
+  explicit CellBits(std::size_t n) : words_((n + 63) / 64, 0) {}
+  bool test(std::size_t i) const { return (words_[i >> 6] >> (i & 63)) & 1u; }
+  void set(std::size_t i) { words_[i >> 6] |= std::uint64_t(1) << (i & 63); }
+  const void* word(std::size_t i) const { return &words_[i >> 6]; }
+
+ private:
+  mesh::BigVector<std::uint64_t> words_;
+};
+
 }  // namespace
 
+// The cells are taken in exactly the order of the plain loop (pit first, then
+// the radix heap's least), so the ε steps land where they always have; what
+// is saved is memory traffic: closed flags as bits, an open cell's height
+// read from its key, and the next cell's rows fetched while this one's run.
 template <typename Real>
-std::vector<Real> priority_flood(std::span<const Real> heights, int width, int height) {
+mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, int height) {
+  using Key = decltype(ordered_key(Real()));
   const std::size_t n = std::size_t(width) * std::size_t(height);
-  std::vector<Real> z(heights.begin(), heights.end());
-  std::vector<std::uint8_t> closed(n, 0);
-  RadixHeap<decltype(ordered_key(Real()))> open;
-  std::queue<std::uint32_t> pit;  // cells raised to a spill level, taken before the open ones
+  mesh::BigVector<Real> z(heights.begin(), heights.end());
+  CellBits closed(n);
+  RadixHeap<Key> open;
+  std::vector<std::uint32_t> pit;  // cells raised to a spill level, taken before the open ones (a FIFO)
+  std::size_t pit_head = 0;
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x)
       if (x == 0 || y == 0 || x == width - 1 || y == height - 1) {
         const std::uint32_t i = std::uint32_t(std::size_t(y) * std::size_t(width) + std::size_t(x));
-        closed[i] = 1;
+        closed.set(i);
         open.push(ordered_key(z[i]), i);
       }
-  while (!open.empty() || !pit.empty()) {
-    std::uint32_t c;
-    if (!pit.empty()) {
-      c = pit.front();
-      pit.pop();
-    } else {
-      c = open.pop();
+  std::ptrdiff_t offset[8];
+  for (int k = 0; k < 8; ++k) offset[k] = std::ptrdiff_t(kD8y[k]) * width + kD8x[k];
+  const std::size_t row = std::size_t(width);
+  auto fetch = [&](std::size_t c) {
+    for (std::size_t r : {c - row, c, c + row}) {
+      if (r >= n) continue;
+      __builtin_prefetch(&z[r]);
+      __builtin_prefetch(closed.word(r));
     }
+  };
+  while (!open.empty() || pit_head < pit.size()) {
+    std::uint32_t c;
+    Real zc;
+    if (pit_head < pit.size()) {
+      c = pit[pit_head++];
+      zc = z[c];
+      if (pit_head == pit.size()) {
+        pit.clear(), pit_head = 0;
+      } else if (pit_head >= 65536 && 2 * pit_head >= pit.size()) {  // a sea's flood holds its front, not its cells
+        pit.erase(pit.begin(), pit.begin() + std::ptrdiff_t(pit_head));
+        pit_head = 0;
+      }
+    } else {
+      const auto& e = open.top();
+      c = e.cell;
+      zc = from_key<Real>(e.key);
+      open.pop();
+    }
+    // The next cell is the pit's next, or else the heap's least if no
+    // neighbour of this one goes into the pit: fetch its rows now.
+    if (pit_head < pit.size())
+      fetch(pit[pit_head]);
+    else if (const auto* e = open.peek())
+      fetch(e->cell);
+    const Real spill = next_up(zc);
     const int cx = int(c % std::uint32_t(width)), cy = int(c / std::uint32_t(width));
-    const Real spill = std::nextafter(z[c], std::numeric_limits<Real>::infinity());
+    const bool inside = cx > 0 && cy > 0 && cx < width - 1 && cy < height - 1;
     for (int k = 0; k < 8; ++k) {
-      const int x = cx + kD8x[k], y = cy + kD8y[k];
-      if (x < 0 || y < 0 || x >= width || y >= height) continue;
-      const std::uint32_t i = std::uint32_t(std::size_t(y) * std::size_t(width) + std::size_t(x));
-      if (closed[i]) continue;
-      closed[i] = 1;
+      if (!inside) {
+        const int x = cx + kD8x[k], y = cy + kD8y[k];
+        if (x < 0 || y < 0 || x >= width || y >= height) continue;
+      }
+      const std::uint32_t i = std::uint32_t(std::ptrdiff_t(c) + offset[k]);
+      if (closed.test(i)) continue;
+      closed.set(i);
       if (z[i] <= spill) {
         z[i] = spill;
-        pit.push(i);
+        pit.push_back(i);
       } else {
         open.push(ordered_key(z[i]), i);
       }
@@ -177,8 +242,8 @@ SurfaceDrainage drain_surface(std::span<const float> heights, int width, int hei
   return s;
 }
 
-template std::vector<float> priority_flood<float>(std::span<const float>, int, int);
-template std::vector<double> priority_flood<double>(std::span<const double>, int, int);
+template mesh::BigVector<float> priority_flood<float>(std::span<const float>, int, int);
+template mesh::BigVector<double> priority_flood<double>(std::span<const double>, int, int);
 template Drainage drain<float>(std::span<const float>, int, int, double);
 template Drainage drain<double>(std::span<const double>, int, int, double);
 

@@ -11,6 +11,8 @@
 #include <span>
 #include <vector>
 
+#include "mesh/huge_pages.h"
+
 namespace worldsmith::terrain {
 
 // The 8 neighbours: the four sides first, then the diagonals (the tie order).
@@ -48,7 +50,7 @@ struct Drainage {
 // directions exist everywhere (Barnes, Lehman & Mulla 2014, Priority-Flood+ε).
 // O(n log n); heights below the edges' lowest drain to the nearest outlet.
 template <typename Real>
-std::vector<Real> priority_flood(std::span<const Real> heights, int width, int height);
+mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, int height);
 
 // Receivers by steepest descent over the filled surface and the cells each
 // drains. O(n) after the fill; 6 bytes a cell at its peak.
@@ -62,7 +64,7 @@ std::vector<std::uint32_t> stack_order(const Drainage& d);
 // A heightfield's filled surface and its drainage, as the masks and the
 // landform measures read them.
 struct SurfaceDrainage {
-  std::vector<float> filled;
+  mesh::BigVector<float> filled;
   Drainage drainage;
 };
 SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell);

@@ -126,7 +126,7 @@ void diffuse(std::vector<double>& h, int w, int ht, double cell, double kappa_dt
 // One implicit stream-power step with deposition (Yuan et al. 2019, their
 // Gauss-Seidel form): the sediment a cell receives is the net erosion of the
 // cells upstream in the previous iterate.
-void stream_power_step(std::vector<double>& h, const std::vector<double>& filled, const Drainage& d,
+void stream_power_step(std::vector<double>& h, std::span<const double> filled, const Drainage& d,
                        const std::vector<double>& k_dt, const std::vector<double>& g, double m) {
   const std::size_t n = h.size();
   const std::vector<double> before = h;
@@ -264,7 +264,7 @@ CoarseErosion CoarseGrid::erode(const std::function<void(double)>& progress) {
   std::vector<double> hc = coarse_raw;
   for (int step = 0; step < p.steps; ++step) {
     for (std::size_t c = 0; c < uplift.size(); ++c) hc[c] += uplift[c];
-    const std::vector<double> filled = priority_flood<double>(hc, cw, ch);
+    const auto filled = priority_flood<double>(hc, cw, ch);
     const Drainage d = drain<double>(filled, cw, ch, cell);
     stream_power_step(hc, filled, d, n.k_dt, n.g, p.area_exponent);
     diffuse(hc, cw, ch, cell, p.diffusion);

@@ -99,7 +99,7 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
 
   SurfaceDrainage own;
   if (!surface) own = drain_surface(h.data(), w, ht, h.spacing()), surface = &own;
-  const std::vector<float>& filled = surface->filled;
+  const auto& filled = surface->filled;
   std::size_t pits = 0;
   for (std::size_t i = 0; i < n; ++i) pits += double(filled[i]) - double(h.data()[i]) > 0.5;
   f.pit_area = double(pits) / double(n);

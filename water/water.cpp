@@ -25,7 +25,7 @@ struct Depression {
   double level = 0.0, depth = 0.0;
 };
 
-std::vector<Depression> depressions(std::span<const float> h, const std::vector<float>& filled, int w, int ht) {
+std::vector<Depression> depressions(std::span<const float> h, std::span<const float> filled, int w, int ht) {
   const std::size_t n = h.size();
   std::vector<std::uint8_t> seen(n, 0);
   std::vector<Depression> out;
@@ -171,7 +171,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
   if (w < 3 || ht < 3) return out;
   const double spacing = heights.spacing(), cell_area = spacing * spacing;
   if (surface.filled.empty()) surface = terrain::drain_surface(heights.data(), w, ht, spacing);
-  const std::vector<float>& filled = surface.filled;
+  const auto& filled = surface.filled;
   const terrain::Drainage& d = surface.drainage;
   std::span<float> h = heights.data();
   auto world = [&](std::size_t k) {
@@ -476,7 +476,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
 
   // The carved ground flooded once more for the last measure, on one core,
   // while the other traces the lake outlines (both only read the heights now).
-  std::vector<float> after;
+  mesh::BigVector<float> after;
   tbb::parallel_invoke(
       [&] { after = terrain::priority_flood<float>(heights.data(), w, ht); },
       [&] {
