@@ -9,7 +9,7 @@ target_link_libraries(worldsmith_pipeline
   PUBLIC worldsmith_mesh worldsmith_terrain worldsmith_roads worldsmith_water worldsmith_scatter worldsmith_exporters worldsmith_tables worldsmith_qa
   PRIVATE hwy::hwy TBB::tbb nlohmann_json::nlohmann_json)
 
-add_executable(worldsmith main.cpp)
+add_executable(worldsmith main.cpp big_allocations.cpp)
 target_link_libraries(worldsmith PRIVATE worldsmith_pipeline CLI11::CLI11 TBB::tbb)
 set_target_properties(worldsmith PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 

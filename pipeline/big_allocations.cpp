@@ -1,0 +1,38 @@
+// The command line's operator new: every big block in transparent huge pages.
+// A big world's stages first-touch gigabytes of fresh arrays (the drainage,
+// the water's tables, the masks' rows, the scatter's maps); in 4 KB pages the
+// kernel's faults cost the 8,161² build a tenth of its wall time.
+// Small blocks come from malloc as before. Sanitizer builds keep their own.
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#include <sys/mman.h>
+
+#include <cstdlib>
+#include <new>
+
+namespace {
+
+constexpr std::size_t kPage = std::size_t(2) << 20;
+constexpr std::size_t kBig = 8 * kPage;
+
+void* allocate(std::size_t n) {
+  if (n < kBig) return std::malloc(n ? n : 1);
+  const std::size_t rounded = (n + kPage - 1) / kPage * kPage;
+  void* p = std::aligned_alloc(kPage, rounded);
+  if (p) madvise(p, rounded, MADV_HUGEPAGE);  // advice: without huge pages nothing changes
+  return p;
+}
+
+}  // namespace
+
+// new[], the nothrow forms and the sized deletes of libstdc++ call these two.
+void* operator new(std::size_t n) {
+  for (;;) {
+    if (void* p = allocate(n)) return p;
+    const std::new_handler handler = std::get_new_handler();
+    if (!handler) throw std::bad_alloc();
+    handler();
+  }
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
