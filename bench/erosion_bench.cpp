@@ -121,9 +121,9 @@ void fine_pass(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(flood_radix_heap)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(flood_reference)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(drain_area)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(flood_radix_heap)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(flood_reference)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(drain_area)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(drain_stack)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(coarse_steps)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(fine_pass)->Args({2017, 1})->Args({2017, 2})->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -1,5 +1,9 @@
 #include "terrain/drainage.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <bit>
@@ -176,18 +180,20 @@ Drainage drain(std::span<const Real> z, int width, int height, double cell) {
   const std::size_t n = std::size_t(width) * std::size_t(height);
   d.direction.assign(n, Drainage::kOutlet);
   const double diag = cell * std::sqrt(2.0);
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x) {
-      const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
-      if (x == 0 || y == 0 || x == width - 1 || y == height - 1) continue;
-      double best = 0.0;
-      for (int k = 0; k < 8; ++k) {
-        const std::size_t j = std::size_t(y + kD8y[k]) * std::size_t(width) + std::size_t(x + kD8x[k]);
-        const double l = k < 4 ? cell : diag;
-        const double s = (double(z[i]) - double(z[j])) / l;
-        if (s > best) best = s, d.direction[i] = std::uint8_t(k);
+  // Each cell's direction reads only the filled surface: rows in parallel.
+  tbb::parallel_for(tbb::blocked_range<int>(1, std::max(1, height - 1), 64), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y < rows.end(); ++y)
+      for (int x = 1; x < width - 1; ++x) {
+        const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
+        double best = 0.0;
+        for (int k = 0; k < 8; ++k) {
+          const std::size_t j = std::size_t(y + kD8y[k]) * std::size_t(width) + std::size_t(x + kD8x[k]);
+          const double l = k < 4 ? cell : diag;
+          const double s = (double(z[i]) - double(z[j])) / l;
+          if (s > best) best = s, d.direction[i] = std::uint8_t(k);
+        }
       }
-    }
+  });
   // The counts by chains down from every source: a cell goes on down once its
   // last donor has reached it. Only the donors still to come are kept.
   std::vector<std::uint8_t> waiting(n, 0);

@@ -4,7 +4,7 @@
 //
 // Grids are row-major, `width * height` cells of `cell` metres; row 0 south,
 // like mesh::Heightfield. The edge cells are the outlets. Every function is
-// sequential and deterministic: ties go to the lower cell index.
+// deterministic, the same bits at any thread count: ties go to the lower cell index.
 #pragma once
 #include <cmath>
 #include <cstdint>
