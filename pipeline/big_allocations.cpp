@@ -1,8 +1,9 @@
-// The command line's operator new: every big block in transparent huge pages.
-// A big world's stages first-touch gigabytes of fresh arrays (the drainage,
-// the water's tables, the masks' rows, the scatter's maps); in 4 KB pages the
-// kernel's faults cost the 8,161² build a tenth of its wall time.
-// Small blocks come from malloc as before. Sanitizer builds keep their own.
+// The command line's operator new: every block of 16 MB or more in
+// transparent huge pages. A big world's stages first-touch gigabytes of fresh
+// arrays (the drainage, the water's tables, the scatter's maps): in 4 KB pages
+// the kernel took 8 % of the 8,161² build's CPU, most of it in page faults,
+// and in 2 MB pages its system time halved. Small blocks come from malloc as
+// before. Sanitizer builds keep their own allocator.
 #if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 #include <sys/mman.h>
 
