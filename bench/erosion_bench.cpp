@@ -5,14 +5,13 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
-#include <limits>
 #include <map>
 #include <span>
-#include <queue>
 
 #include "bench/fbm.h"
 #include "terrain/drainage.h"
 #include "terrain/erosion.h"
+#include "terrain/flood_reference.h"
 
 using namespace worldsmith;
 
@@ -23,43 +22,6 @@ const mesh::Heightfield& field(int size) {
   auto it = fields.find(size);
   if (it == fields.end()) it = fields.emplace(size, bench::fbm_field(size, 400.0)).first;
   return it->second;
-}
-
-// Priority-Flood+epsilon on a binary heap: the reference.
-std::vector<float> flood_binary_heap(std::span<const float> heights, int w, int h) {
-  std::vector<float> z(heights.begin(), heights.end());
-  std::vector<std::uint8_t> closed(z.size(), 0);
-  using Open = std::pair<float, std::uint32_t>;
-  std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
-  std::queue<std::uint32_t> pit;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (x == 0 || y == 0 || x == w - 1 || y == h - 1) {
-        const std::uint32_t i = std::uint32_t(y * w + x);
-        closed[i] = 1, open.push({z[i], i});
-      }
-  while (!open.empty() || !pit.empty()) {
-    std::uint32_t c;
-    if (!pit.empty())
-      c = pit.front(), pit.pop();
-    else
-      c = open.top().second, open.pop();
-    const float spill = std::nextafter(z[c], std::numeric_limits<float>::infinity());
-    const int cx = int(c % std::uint32_t(w)), cy = int(c / std::uint32_t(w));
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int x = cx + dx, y = cy + dy;
-        if (x < 0 || y < 0 || x >= w || y >= h) continue;
-        const std::uint32_t i = std::uint32_t(y * w + x);
-        if (closed[i]) continue;
-        closed[i] = 1;
-        if (z[i] <= spill)
-          z[i] = spill, pit.push(i);
-        else
-          open.push({z[i], i});
-      }
-  }
-  return z;
 }
 
 void set_cells(benchmark::State& state, double cells_per_iteration) {
@@ -74,7 +36,7 @@ void flood_radix_heap(benchmark::State& state) {
 
 void flood_reference(benchmark::State& state) {
   const auto& f = field(int(state.range(0)));
-  for (auto _ : state) benchmark::DoNotOptimize(flood_binary_heap(f.data(), f.width(), f.height()));
+  for (auto _ : state) benchmark::DoNotOptimize(terrain::textbook_flood<float>(f.data(), f.width(), f.height()));
   set_cells(state, double(f.size()));
 }
 

@@ -7,24 +7,33 @@
 #include <cstdlib>
 #include <memory>
 #include <new>
+#include <vector>
 
 namespace worldsmith::mesh {
+
+inline constexpr std::size_t kHugePage = std::size_t(2) << 20;
+
+// `bytes` rounded up to whole huge pages, aligned to one, the kernel advised
+// to back them with huge pages; null when the memory is not there. free() it.
+inline void* allocate_huge(std::size_t bytes) {
+  const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  void* p = std::aligned_alloc(kHugePage, rounded);
+  if (p) madvise(p, rounded, MADV_HUGEPAGE);  // advice: where the kernel has no huge pages, nothing changes
+  return p;
+}
 
 template <class T>
 struct HugePageAllocator {
   using value_type = T;
-  static constexpr std::size_t kPage = std::size_t(2) << 20;
-  static constexpr std::size_t kMinBytes = 4 * kPage;  // smaller buffers come from the heap as usual
+  static constexpr std::size_t kMinBytes = 4 * kHugePage;  // smaller buffers come from the heap as usual
   HugePageAllocator() = default;
   template <class U>
   HugePageAllocator(const HugePageAllocator<U>&) {}
   T* allocate(std::size_t n) {
     const std::size_t bytes = n * sizeof(T);
     if (bytes < kMinBytes) return std::allocator<T>().allocate(n);
-    const std::size_t rounded = (bytes + kPage - 1) / kPage * kPage;
-    void* p = std::aligned_alloc(kPage, rounded);
+    void* p = allocate_huge(bytes);
     if (!p) throw std::bad_alloc();
-    madvise(p, rounded, MADV_HUGEPAGE);  // advice: where the kernel has no huge pages, nothing changes
     return static_cast<T*>(p);
   }
   void deallocate(T* p, std::size_t n) {

@@ -5,23 +5,16 @@
 // and in 2 MB pages its system time halved. Small blocks come from malloc as
 // before. Sanitizer builds keep their own allocator.
 #if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
-#include <sys/mman.h>
-
 #include <cstdlib>
 #include <new>
 
+#include "mesh/huge_pages.h"
+
 namespace {
 
-constexpr std::size_t kPage = std::size_t(2) << 20;
-constexpr std::size_t kBig = 8 * kPage;
+constexpr std::size_t kBig = 8 * worldsmith::mesh::kHugePage;
 
-void* allocate(std::size_t n) {
-  if (n < kBig) return std::malloc(n ? n : 1);
-  const std::size_t rounded = (n + kPage - 1) / kPage * kPage;
-  void* p = std::aligned_alloc(kPage, rounded);
-  if (p) madvise(p, rounded, MADV_HUGEPAGE);  // advice: without huge pages nothing changes
-  return p;
-}
+void* allocate(std::size_t n) { return n < kBig ? std::malloc(n ? n : 1) : worldsmith::mesh::allocate_huge(n); }
 
 }  // namespace
 

@@ -8,12 +8,12 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
-#include <queue>
 #include <random>
 
 #include "exporters/landscape.h"
 #include "terrain/drainage.h"
 #include "terrain/erosion.h"
+#include "terrain/flood_reference.h"
 #include "terrain/landform.h"
 #include "terrain/masks.h"
 
@@ -82,43 +82,6 @@ TEST(Drainage, APitFillsToItsSpillPoint) {
   EXPECT_EQ(f[0], 10.0);
 }
 
-// Priority-Flood+ε as Barnes, Lehman & Mulla (2014) write it: a binary heap,
-// a byte a closed cell, std::nextafter. With no two heights equal it takes the
-// cells in one order only, so ours, tuned for memory, must give the same bits.
-template <typename Real>
-std::vector<Real> textbook_flood(std::vector<Real> z, int w, int h) {
-  std::vector<std::uint8_t> closed(z.size(), 0);
-  using Open = std::pair<Real, std::uint32_t>;
-  std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
-  std::queue<std::uint32_t> pit;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (x == 0 || y == 0 || x == w - 1 || y == h - 1) {
-        const auto i = std::uint32_t(y * w + x);
-        closed[i] = 1, open.push({z[i], i});
-      }
-  while (!open.empty() || !pit.empty()) {
-    std::uint32_t c;
-    if (!pit.empty())
-      c = pit.front(), pit.pop();
-    else
-      c = open.top().second, open.pop();
-    const Real spill = std::nextafter(z[c], std::numeric_limits<Real>::infinity());
-    for (int k = 0; k < 8; ++k) {
-      const int x = int(c) % w + terrain::kD8x[k], y = int(c) / w + terrain::kD8y[k];
-      if (x < 0 || y < 0 || x >= w || y >= h) continue;
-      const auto i = std::uint32_t(y * w + x);
-      if (closed[i]) continue;
-      closed[i] = 1;
-      if (z[i] <= spill)
-        z[i] = spill, pit.push(i);
-      else
-        open.push({z[i], i});
-    }
-  }
-  return z;
-}
-
 template <typename A, typename B>
 bool same_bits(const A& a, const B& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
@@ -130,7 +93,8 @@ void expect_textbook_flood(int w, int h, unsigned seed) {
   for (std::size_t i = 0; i < z.size(); ++i) z[i] = Real(0.37) * Real(i) - Real(40);  // below, at and above 0
   std::mt19937 rng(seed);
   std::shuffle(z.begin(), z.end(), rng);  // pits everywhere
-  EXPECT_TRUE(same_bits(terrain::priority_flood<Real>(z, w, h), textbook_flood(z, w, h))) << w << " x " << h;
+  EXPECT_TRUE(same_bits(terrain::priority_flood<Real>(z, w, h), terrain::textbook_flood<Real>(z, w, h)))
+      << w << " x " << h;
 }
 
 TEST(Drainage, TheFloodGivesTheTextbookBits) {
@@ -146,7 +110,7 @@ TEST(Drainage, TheFloodGivesTheTextbookBits) {
   for (int k = 0; k < n; ++k)
     for (std::size_t e : {std::size_t(k), std::size_t(n - 1) * n + k, std::size_t(k) * n, std::size_t(k) * n + n - 1})
       sea[e] = 100.0f + 0.5f * float(e);
-  EXPECT_TRUE(same_bits(terrain::priority_flood<float>(sea, n, n), textbook_flood(sea, n, n)));
+  EXPECT_TRUE(same_bits(terrain::priority_flood<float>(sea, n, n), terrain::textbook_flood<float>(sea, n, n)));
   // Raised cells near zero step through the subnormals and across zero.
   std::vector<float> bowl(25, 1.0f);
   for (int y = 1; y < 4; ++y)
@@ -154,7 +118,7 @@ TEST(Drainage, TheFloodGivesTheTextbookBits) {
   const float tiny = std::numeric_limits<float>::denorm_min();
   bowl[2] = 0.0f, bowl[10] = -tiny;  // the spill point, west
   const auto ours = terrain::priority_flood<float>(bowl, 5, 5);
-  EXPECT_TRUE(same_bits(ours, textbook_flood(bowl, 5, 5)));
+  EXPECT_TRUE(same_bits(ours, terrain::textbook_flood<float>(bowl, 5, 5)));
   EXPECT_TRUE(ours[11] == 0.0f && std::signbit(ours[11]));  // one step up from -tiny is -0
   EXPECT_EQ(ours[12], tiny);                                // and the next is +tiny
 }
