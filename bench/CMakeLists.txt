@@ -1,4 +1,4 @@
-add_executable(worldsmith_bench noise_bench.cpp terrain_bench.cpp erosion_bench.cpp mesh_bench.cpp roads_bench.cpp scatter_bench.cpp)
+add_executable(worldsmith_bench noise_bench.cpp terrain_bench.cpp erosion_bench.cpp mesh_bench.cpp roads_bench.cpp scatter_bench.cpp png_bench.cpp)
 target_include_directories(worldsmith_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(worldsmith_bench PRIVATE worldsmith_pipeline TBB::tbb benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(worldsmith_bench PRIVATE WORLDSMITH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -6,10 +6,14 @@
 Runs the command with --log-format json, follows the stages in its log and
 reads the process's VmRSS every 0.1 s. The log's peak_memory_mib is the peak
 so far, which hides a stage that holds less than one before it; this gives
-each stage's own. Time between stages is listed as "after <stage>"; the
-last line is the whole run's wall time and peak (VmHWM, the kernel's own).
+each stage's own. It also gives each stage's CPU seconds (user + system,
+read at the same times), so a stage that keeps one core busy shows as CPU
+about equal to its wall time. Time between stages is listed as "after
+<stage>"; the last line is the whole run's wall time and peak (VmHWM, the
+kernel's own).
 """
 import json
+import os
 import subprocess
 import sys
 import threading
@@ -25,10 +29,21 @@ def main():
     stage = ["start"]
     peak, order, seconds = {}, [], {}
     hwm = [0]
+    cpu = {}  # stage -> CPU seconds spent while it was the current one
+    tick = os.sysconf("SC_CLK_TCK")
+
+    def cpu_seconds():
+        with open(f"/proc/{proc.pid}/stat") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / tick  # utime, stime
 
     def sample():
+        last = 0.0
         while proc.poll() is None:
             try:
+                now = cpu_seconds()
+                cpu[stage[0]] = cpu.get(stage[0], 0.0) + now - last
+                last = now
                 with open(f"/proc/{proc.pid}/status") as status:
                     for line in status:
                         if line.startswith("VmHWM:"):
@@ -58,7 +73,7 @@ def main():
     proc.wait()
     sampler.join()
     for s in order:
-        print(f"{s:32} {peak[s] / 1024:8.0f} MiB {seconds.get(s, 0.0):8.1f} s")
+        print(f"{s:32} {peak[s] / 1024:8.0f} MiB {seconds.get(s, 0.0):8.1f} s {cpu.get(s, 0.0):8.1f} s cpu")
     print(f"{'whole run':32} {hwm[0] / 1024:8.0f} MiB {time.monotonic() - started:8.1f} s (peak {hwm[0]} kB)")
     sys.exit(proc.returncode)
 

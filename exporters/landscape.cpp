@@ -162,7 +162,7 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
   };
   tbb::task_group files;
   files.run([&] {
-    out.write("landscape/heightmap.png", encode_png_gray16(w, h, values));
+    out.write("landscape/heightmap.png", encode_png_gray16(w, h, values, PngContent::smooth));
     finished();
   });
   files.run([&] {  // little-endian 16-bit: the values' own bytes on a little-endian machine
@@ -179,7 +179,8 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
   });
   for (std::size_t b = 0; b < layers.size(); ++b)
     files.run([&, b] {
-      out.write("landscape/layers/" + layer_names[b] + ".png", encode_png_gray8_grid(w, h, layers[b]));
+      out.write("landscape/layers/" + layer_names[b] + ".png",
+                encode_png_gray8_grid(w, h, layers[b], PngContent::ramps));
       finished();
     });
 
@@ -190,11 +191,11 @@ void write_landscape(OutputDir& out, const mesh::Heightfield& heights, const Hei
         files.run([&, tx, ty, tw, th] {  // tw, th by value: the tasks outlive this scope
           const std::string suffix = "_x" + std::to_string(tx) + "_y" + std::to_string(ty) + ".png";
           out.write("landscape/tiles/heightmap" + suffix,
-                    encode_png_gray16(tw, th, crop(values, w, tx * tw, ty * th, tw, th)));
+                    encode_png_gray16(tw, th, crop(values, w, tx * tw, ty * th, tw, th), PngContent::smooth));
           finished();
           for (std::size_t b = 0; b < layers.size(); ++b) {
             out.write("landscape/tiles/" + layer_names[b] + suffix,
-                      encode_png_gray8(tw, th, crop(layers[b], w, tx * tw, ty * th, tw, th, h)));
+                      encode_png_gray8(tw, th, crop(layers[b], w, tx * tw, ty * th, tw, th, h), PngContent::ramps));
             finished();
           }
         });

@@ -2,13 +2,16 @@
 
 #include <fcntl.h>
 #include <png.h>
+#include <zlib.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 
 #include "exporters/input_file.h"
 #include "mesh/image.h"
@@ -34,9 +37,18 @@ void append(png_structp png, png_bytep data, png_size_t n) {
 }
 void flush(png_structp) {}
 
+// A PNG's row filter (libpng's PNG_FILTER_* bits: one fixed, or several for
+// its adaptive choice per row) and zlib strategy (none: libpng's, Z_FILTERED
+// for filtered rows); level 4 throughout, files a little larger than level
+// 6's, written twice as fast.
+struct Compression {
+  int filters = PNG_ALL_FILTERS;
+  std::optional<int> strategy;
+};
+
 // row(y): the bytes of image row y (top first), valid until the next call.
 template <class Row>
-std::vector<std::uint8_t> encode(int width, int height, int color_type, int depth, Row row) {
+std::vector<std::uint8_t> encode_with(int width, int height, int color_type, int depth, Compression c, Row row) {
   std::vector<std::uint8_t> out;
   ErrorState st;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &st, on_error, on_warning);
@@ -55,13 +67,67 @@ std::vector<std::uint8_t> encode(int width, int height, int color_type, int dept
   png_set_write_fn(png, &out, append, flush);
   png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), depth, color_type, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_set_compression_level(png, 4);  // files a little larger than level 6, written twice as fast
+  png_set_compression_level(png, 4);
+  if (c.strategy) png_set_compression_strategy(png, *c.strategy);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, c.filters);
   png_write_info(png, info);
   if (depth == 16) png_set_swap(png);  // our samples are little-endian, PNG's are big-endian
   for (int y = 0; y < height; ++y) png_write_row(png, row(y));
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
   return out;
+}
+
+// Up or Paeth for a smooth image, whichever packs sample bands of its rows
+// (8 bands of 64 rows spread over it, each as an image of its own, or the
+// whole of a small one) smaller. Up wins on our worlds' dense heightmaps and
+// depths by 3 to 12 %, Paeth on a coarse DEM (30 m samples) by 6 %. Decided by
+// the rows alone, so the same rows give the same file.
+template <class Row>
+int smooth_filter(int width, int height, int color_type, int depth, Row& row) {
+  constexpr int kBand = 64, kBands = 8;
+  const std::size_t channels = color_type == PNG_COLOR_TYPE_RGB ? 3 : 1;
+  const std::size_t row_bytes = std::size_t(width) * channels * std::size_t(depth / 8);
+  const int band = std::min(height, kBand), bands = height <= kBand * kBands ? (height + band - 1) / band : kBands;
+  std::vector<std::uint8_t> sample(std::size_t(band) * row_bytes);
+  std::size_t up = 0, paeth = 0;
+  for (int b = 0; b < bands; ++b) {
+    const int first = height <= kBand * kBands ? b * band : int(std::int64_t(height - band) * b / (bands - 1));
+    const int n = std::min(band, height - first);
+    for (int r = 0; r < n; ++r) std::memcpy(sample.data() + std::size_t(r) * row_bytes, row(first + r), row_bytes);
+    auto size = [&](int filter) {
+      return encode_with(width, n, color_type, depth, {filter, std::nullopt},
+                         [&](int y) { return sample.data() + std::size_t(y) * row_bytes; })
+          .size();
+    };
+    up += size(PNG_FILTER_UP), paeth += size(PNG_FILTER_PAETH);
+  }
+  return paeth < up ? PNG_FILTER_PAETH : PNG_FILTER_UP;
+}
+
+template <class Row>
+std::vector<std::uint8_t> encode(int width, int height, int color_type, int depth, PngContent content, Row row) {
+  Compression c;
+  switch (content) {
+    case PngContent::picture:
+      break;
+    case PngContent::smooth:
+      c.filters = smooth_filter(width, height, color_type, depth, row);
+      break;
+    case PngContent::ramps:
+      c.filters = PNG_FILTER_SUB;
+      break;
+    case PngContent::levels:
+      c.filters = PNG_FILTER_NONE;
+      break;
+    case PngContent::binary:
+      c = {PNG_FILTER_NONE, Z_RLE};
+      break;
+    case PngContent::noisy:
+      c = {PNG_FILTER_PAETH, Z_RLE};
+      break;
+  }
+  return encode_with(width, height, color_type, depth, c, row);
 }
 
 // Rows of an array in image order, or turned north row first from grid order.
@@ -76,28 +142,36 @@ auto grid_rows_of(const void* data, std::size_t row_bytes, int height) {
 
 }  // namespace
 
-std::vector<std::uint8_t> encode_png_gray16(int width, int height, std::span<const std::uint16_t> values) {
-  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16, rows_of(values.data(), std::size_t(width) * 2));
+std::vector<std::uint8_t> encode_png_gray16(int width, int height, std::span<const std::uint16_t> values,
+                                            PngContent content) {
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16, content, rows_of(values.data(), std::size_t(width) * 2));
 }
-std::vector<std::uint8_t> encode_png_gray8(int width, int height, std::span<const std::uint8_t> values) {
-  return encode(width, height, PNG_COLOR_TYPE_GRAY, 8, rows_of(values.data(), std::size_t(width)));
+std::vector<std::uint8_t> encode_png_gray8(int width, int height, std::span<const std::uint8_t> values,
+                                           PngContent content) {
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 8, content, rows_of(values.data(), std::size_t(width)));
 }
-std::vector<std::uint8_t> encode_png_rgb8(int width, int height, std::span<const std::uint8_t> rgb) {
-  return encode(width, height, PNG_COLOR_TYPE_RGB, 8, rows_of(rgb.data(), std::size_t(width) * 3));
+std::vector<std::uint8_t> encode_png_rgb8(int width, int height, std::span<const std::uint8_t> rgb,
+                                          PngContent content) {
+  return encode(width, height, PNG_COLOR_TYPE_RGB, 8, content, rows_of(rgb.data(), std::size_t(width) * 3));
 }
-std::vector<std::uint8_t> encode_png_gray16_grid(int width, int height, std::span<const std::uint16_t> grid) {
-  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16, grid_rows_of(grid.data(), std::size_t(width) * 2, height));
+std::vector<std::uint8_t> encode_png_gray16_grid(int width, int height, std::span<const std::uint16_t> grid,
+                                                 PngContent content) {
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16, content,
+                grid_rows_of(grid.data(), std::size_t(width) * 2, height));
 }
-std::vector<std::uint8_t> encode_png_gray8_grid(int width, int height, std::span<const std::uint8_t> grid) {
-  return encode(width, height, PNG_COLOR_TYPE_GRAY, 8, grid_rows_of(grid.data(), std::size_t(width), height));
+std::vector<std::uint8_t> encode_png_gray8_grid(int width, int height, std::span<const std::uint8_t> grid,
+                                                PngContent content) {
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 8, content, grid_rows_of(grid.data(), std::size_t(width), height));
 }
 std::vector<std::uint8_t> encode_png_rgb8_rows(int width, int height,
-                                               const std::function<const std::uint8_t*(int y)>& row) {
-  return encode(width, height, PNG_COLOR_TYPE_RGB, 8, row);
+                                               const std::function<const std::uint8_t*(int y)>& row,
+                                               PngContent content) {
+  return encode(width, height, PNG_COLOR_TYPE_RGB, 8, content, row);
 }
 std::vector<std::uint8_t> encode_png_gray16_rows(int width, int height,
-                                                 const std::function<const std::uint16_t*(int y)>& row) {
-  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16,
+                                                 const std::function<const std::uint16_t*(int y)>& row,
+                                                 PngContent content) {
+  return encode(width, height, PNG_COLOR_TYPE_GRAY, 16, content,
                 [&](int y) { return reinterpret_cast<const std::uint8_t*>(row(y)); });
 }
 

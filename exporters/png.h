@@ -44,17 +44,39 @@ class PngRowReader {
   bool indexed_ = false;
 };
 
-std::vector<std::uint8_t> encode_png_gray16(int width, int height, std::span<const std::uint16_t> values);
-std::vector<std::uint8_t> encode_png_gray8(int width, int height, std::span<const std::uint8_t> values);
-std::vector<std::uint8_t> encode_png_rgb8(int width, int height, std::span<const std::uint8_t> rgb);
+// What an image holds, which decides how its rows are filtered and deflated
+// (zlib level 4 throughout). Each choice is the smallest file of those tried
+// on our own worlds' images, or within 3 % of it and much faster
+// (docs/PERFORMANCE.md, "PNG filters by content"). Any PNG decoder reads
+// every one of them: the five filters and deflate's run-length-only blocks
+// are all baseline PNG.
+enum class PngContent {
+  picture,  // previews: libpng's adaptive choice per row
+  smooth,   // heightmaps, erosion and deposition depths: Up or Paeth, whichever packs sample rows smaller
+  ramps,    // 8-bit paint layers: long runs and gentle ramps along a row (Sub)
+  levels,   // few distinct values in long runs, the drainage's flow and water's flow (None)
+  binary,   // 0 or 255 masks: no filter and run-length matches only
+  noisy,    // 16-bit slope and curvature, whose low bytes are noise: Paeth and run-length matches only
+};
+
+std::vector<std::uint8_t> encode_png_gray16(int width, int height, std::span<const std::uint16_t> values,
+                                            PngContent content = PngContent::picture);
+std::vector<std::uint8_t> encode_png_gray8(int width, int height, std::span<const std::uint8_t> values,
+                                           PngContent content = PngContent::picture);
+std::vector<std::uint8_t> encode_png_rgb8(int width, int height, std::span<const std::uint8_t> rgb,
+                                          PngContent content = PngContent::picture);
 // The same from a grid-order array (row 0 south), written north row first as
 // images are, with no turned copy: a big world's is gigabytes.
-std::vector<std::uint8_t> encode_png_gray16_grid(int width, int height, std::span<const std::uint16_t> grid);
-std::vector<std::uint8_t> encode_png_gray8_grid(int width, int height, std::span<const std::uint8_t> grid);
+std::vector<std::uint8_t> encode_png_gray16_grid(int width, int height, std::span<const std::uint16_t> grid,
+                                                 PngContent content = PngContent::picture);
+std::vector<std::uint8_t> encode_png_gray8_grid(int width, int height, std::span<const std::uint8_t> grid,
+                                                PngContent content = PngContent::picture);
 // Rows made as they are written: row(y), top first, valid until the next call.
 std::vector<std::uint8_t> encode_png_rgb8_rows(int width, int height,
-                                               const std::function<const std::uint8_t*(int y)>& row);
+                                               const std::function<const std::uint8_t*(int y)>& row,
+                                               PngContent content = PngContent::picture);
 std::vector<std::uint8_t> encode_png_gray16_rows(int width, int height,
-                                                 const std::function<const std::uint16_t*(int y)>& row);
+                                                 const std::function<const std::uint16_t*(int y)>& row,
+                                                 PngContent content = PngContent::picture);
 
 }  // namespace worldsmith::exporters

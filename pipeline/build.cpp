@@ -158,13 +158,16 @@ void erosion_coarse_stage(Build& b) {
 // big world's masks are half a gigabyte each. The callers keep its name and
 // meaning (Build::masks) for the manifest.
 std::string mask_path(const terrain::Mask& m) { return "landscape/masks/" + m.name + ".png"; }
-void write_mask(Build& b, const terrain::MaskRows& m) {
+void write_mask(Build& b, const terrain::MaskRows& m, exporters::PngContent content) {
   const int w = b.terrain.heights.width(), h = b.terrain.heights.height();
   std::vector<std::uint16_t> row(static_cast<std::size_t>(w));
-  b.out.write(mask_path(m.info), exporters::encode_png_gray16_rows(w, h, [&](int y) {
-                m.row(mesh::grid_row(y, h), row.data());
-                return row.data();
-              }));
+  b.out.write(mask_path(m.info), exporters::encode_png_gray16_rows(
+                                     w, h,
+                                     [&](int y) {
+                                       m.row(mesh::grid_row(y, h), row.data());
+                                       return row.data();
+                                     },
+                                     content));
 }
 
 // The erosion and deposition masks, then the drainage and its flow mask, once
@@ -174,11 +177,12 @@ void finish_erosion(Build& b, mesh::Heightfield blended) {
   const mesh::Heightfield& f = b.terrain.heights;
   {
     const auto depth = terrain::depth_mask_rows(blended, f);
-    tbb::parallel_invoke([&] { write_mask(b, depth[0]); }, [&] { write_mask(b, depth[1]); });
+    tbb::parallel_invoke([&] { write_mask(b, depth[0], exporters::PngContent::smooth); },
+                         [&] { write_mask(b, depth[1], exporters::PngContent::smooth); });
     blended = {};
     b.drainage = terrain::drain_surface(f.data(), f.width(), f.height(), f.spacing());
     const auto flow = terrain::flow_mask_rows(b.drainage.drainage, f.spacing(), f.width(), f.size());
-    write_mask(b, flow);
+    write_mask(b, flow, exporters::PngContent::levels);
     b.masks = {flow.info, depth[0].info, depth[1].info};
   }
   encode_landscape(b);
@@ -326,10 +330,12 @@ void landscape_stage(Build& b) {
                              b.landscape.tiling, b.progress());
   const int w = spec.width, h = spec.height;
   if (!b.roads.empty())  // a mask of its own, outside the biotope weights
-    b.out.write("landscape/layers/road_mask.png", exporters::encode_png_gray8_grid(w, h, b.roads.mask));
+    b.out.write("landscape/layers/road_mask.png",
+                exporters::encode_png_gray8_grid(w, h, b.roads.mask, exporters::PngContent::binary));
   if (spec.water) {
     const auto& wm = b.water;
-    b.out.write("landscape/masks/water.png", exporters::encode_png_gray8_grid(w, h, wm.mask));
+    b.out.write("landscape/masks/water.png",
+                exporters::encode_png_gray8_grid(w, h, wm.mask, exporters::PngContent::binary));
     b.manifest.masks.push_back({{"path", "landscape/masks/water.png"},
                                 {"meaning", "lakes, the sea and rivers"},
                                 {"encoding", "8-bit: 255 water, 0 dry"}});
@@ -348,7 +354,8 @@ void landscape_stage(Build& b) {
       }
       return row.data();
     };
-    b.out.write("landscape/masks/water_flow.png", exporters::encode_png_rgb8_rows(w, h, flow_row));
+    b.out.write("landscape/masks/water_flow.png",
+                exporters::encode_png_rgb8_rows(w, h, flow_row, exporters::PngContent::levels));
     b.manifest.masks.push_back(
         {{"path", "landscape/masks/water_flow.png"},
          {"meaning", "rivers' downstream direction (world X east, Y north)"},
@@ -364,7 +371,8 @@ void landscape_stage(Build& b) {
   std::vector<std::uint8_t>().swap(roads);  // freed (= {} would only clear it)
   if (!spec.erosion) return;
   const auto shape = terrain::shape_mask_rows(b.terrain.heights);
-  tbb::parallel_invoke([&] { write_mask(b, shape[0]); }, [&] { write_mask(b, shape[1]); });
+  tbb::parallel_invoke([&] { write_mask(b, shape[0], exporters::PngContent::noisy); },
+                       [&] { write_mask(b, shape[1], exporters::PngContent::noisy); });
   for (const auto& m : shape) b.masks.push_back(m.info);
   for (const auto& m : b.masks)
     b.manifest.masks.push_back({{"path", mask_path(m)}, {"meaning", m.meaning}, {"encoding", m.encoding}});

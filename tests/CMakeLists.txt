@@ -2,7 +2,7 @@ include(GoogleTest)
 file(GLOB WORLDSMITH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(worldsmith_tests ${WORLDSMITH_TEST_SOURCES})
 target_link_libraries(worldsmith_tests PRIVATE worldsmith_pipeline worldsmith_exporters worldsmith_roads hwy::hwy TBB::tbb
-  nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+  nlohmann_json::nlohmann_json ZLIB::ZLIB GTest::gtest GTest::gtest_main)
 target_compile_definitions(worldsmith_tests PRIVATE
   WORLDSMITH_BINARY="$<TARGET_FILE:worldsmith>"
   WORLDSMITH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

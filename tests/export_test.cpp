@@ -2,8 +2,11 @@
 // PNG and .r16 files, the import settings, layers, tiles; PNG-fed layouts.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 #include <nlohmann/json.hpp>
+#include <zlib.h>
 
 #include "exporters/landscape.h"
 #include "exporters/png.h"
@@ -196,5 +199,91 @@ TEST(Png, GridOrderArraysAreWrittenNorthRowFirstWithTheImageOrderBytes) {
     EXPECT_EQ(img.values[std::size_t(x)], grid16[std::size_t(h - 1) * w + std::size_t(x)]);
     EXPECT_EQ(img.values[std::size_t(h - 1) * w + std::size_t(x)], grid16[std::size_t(x)]);
   }
+  std::filesystem::remove_all(dir);
+}
+
+// Each row's filter type (0 None, 1 Sub, 2 Up, 3 Average, 4 Paeth), read
+// back from the file's inflated image data.
+std::vector<int> row_filters(const std::vector<std::uint8_t>& png, std::size_t row_bytes, int height) {
+  std::vector<std::uint8_t> idat;
+  for (std::size_t at = 8; at + 12 <= png.size();) {
+    const std::size_t n =
+        std::size_t(png[at]) << 24 | std::size_t(png[at + 1]) << 16 | std::size_t(png[at + 2]) << 8 | png[at + 3];
+    if (std::equal(png.begin() + std::ptrdiff_t(at + 4), png.begin() + std::ptrdiff_t(at + 8), "IDAT"))
+      idat.insert(idat.end(), png.begin() + std::ptrdiff_t(at + 8), png.begin() + std::ptrdiff_t(at + 8 + n));
+    at += n + 12;
+  }
+  std::vector<std::uint8_t> raw((row_bytes + 1) * std::size_t(height));
+  uLongf size = uLongf(raw.size());
+  EXPECT_EQ(uncompress(raw.data(), &size, idat.data(), uLong(idat.size())), Z_OK);
+  EXPECT_EQ(size, raw.size());
+  std::vector<int> out;
+  for (int y = 0; y < height; ++y) out.push_back(raw[std::size_t(y) * (row_bytes + 1)]);
+  return out;
+}
+
+TEST(Png, EachContentFiltersEveryRowItsOwnWay) {
+  const auto dem = read_png(WORLDSMITH_SOURCE_DIR "/tests/data/dem/jacksboro_fault_dem.png");  // 30 m samples
+  std::vector<std::uint16_t> coarse(dem.values.begin(), dem.values.end());
+  const int w = dem.width, h = dem.height;
+  std::vector<std::uint16_t> dense(coarse.size());  // a gentle ramp of 0.1 m samples
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      dense[std::size_t(y) * w + std::size_t(x)] =
+          std::uint16_t(20000 + 9000 * std::sin(x / 97.0) * std::cos(y / 61.0) + 3 * x + 2 * y);
+  std::vector<std::uint8_t> eight(coarse.size());
+  for (std::size_t k = 0; k < coarse.size(); ++k) eight[k] = std::uint8_t(coarse[k] >> 8);
+  auto all = [&](const std::vector<std::uint8_t>& png, std::size_t bytes_per_sample, int filter) {
+    const auto f = row_filters(png, std::size_t(w) * bytes_per_sample, h);
+    return std::count(f.begin(), f.end(), filter) == h;
+  };
+  // Smooth: Paeth for the coarse DEM, whose rows differ a lot, Up for the dense ramp.
+  EXPECT_TRUE(all(encode_png_gray16(w, h, coarse, PngContent::smooth), 2, 4));
+  EXPECT_TRUE(all(encode_png_gray16(w, h, dense, PngContent::smooth), 2, 2));
+  EXPECT_TRUE(all(encode_png_gray8(w, h, eight, PngContent::ramps), 1, 1));
+  EXPECT_TRUE(all(encode_png_gray8(w, h, eight, PngContent::levels), 1, 0));
+  EXPECT_TRUE(all(encode_png_gray8(w, h, eight, PngContent::binary), 1, 0));
+  EXPECT_TRUE(all(encode_png_gray16(w, h, coarse, PngContent::noisy), 2, 4));
+  const auto adaptive = row_filters(encode_png_gray16(w, h, coarse, PngContent::picture), std::size_t(w) * 2, h);
+  EXPECT_GT(std::set<int>(adaptive.begin(), adaptive.end()).size(), 1u);  // libpng's choice per row
+}
+
+TEST(Png, EveryContentsFilterAndDeflateDecodeToTheSameSamples) {
+  // A smooth ramp, runs of equal values and noise: every filter has rows to
+  // work on and the run-length-only deflate has runs and non-runs.
+  const int w = 53, h = 41;
+  std::vector<std::uint16_t> v16(std::size_t(w) * h);
+  std::vector<std::uint8_t> v8(v16.size()), rgb(v16.size() * 3);
+  std::uint32_t noise = 12345;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t k = std::size_t(y) * w + std::size_t(x);
+      noise = noise * 1664525u + 1013904223u;
+      v16[k] = y < 14   ? std::uint16_t(x * 1000 + y * 37)
+               : y < 28 ? std::uint16_t(x < 20 ? 0 : 65535)
+                        : std::uint16_t(noise >> 16);
+      v8[k] = std::uint8_t(v16[k] >> 8);
+    }
+  for (std::size_t k = 0; k < rgb.size(); ++k) rgb[k] = std::uint8_t(v16[k / 3] >> (k % 3 * 4));
+  const auto dir = wstest::scratch("png_contents");
+  std::set<std::vector<std::uint8_t>> distinct;
+  for (PngContent c : {PngContent::picture, PngContent::smooth, PngContent::ramps, PngContent::levels,
+                       PngContent::binary, PngContent::noisy}) {
+    const auto e16 = encode_png_gray16(w, h, v16, c), e8 = encode_png_gray8(w, h, v8, c),
+               e3 = encode_png_rgb8(w, h, rgb, c);
+    distinct.insert(e16);
+    write_file_atomic((dir / "16.png").string(), e16);
+    write_file_atomic((dir / "8.png").string(), e8);
+    write_file_atomic((dir / "3.png").string(), e3);
+    const Image i16 = read_png((dir / "16.png").string()), i8 = read_png((dir / "8.png").string()),
+                i3 = read_png((dir / "3.png").string());
+    ASSERT_EQ(i16.values.size(), v16.size());
+    EXPECT_TRUE(std::equal(v16.begin(), v16.end(), i16.values.begin())) << int(c);
+    ASSERT_EQ(i8.values.size(), v8.size());
+    EXPECT_TRUE(std::equal(v8.begin(), v8.end(), i8.values.begin())) << int(c);
+    ASSERT_EQ(i3.values.size(), rgb.size());
+    EXPECT_TRUE(std::equal(rgb.begin(), rgb.end(), i3.values.begin())) << int(c);
+  }
+  EXPECT_EQ(distinct.size(), 6u);  // each content is encoded its own way
   std::filesystem::remove_all(dir);
 }
