@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <zlib.h>
 
 #include "exporters/files.h"
 #include "exporters/landscape.h"
@@ -58,6 +59,16 @@ class Writer {
     bytes_.append(reinterpret_cast<const char*>(v), n * sizeof(T));
   }
   void put_int(std::int32_t v) { put(&v, 1); }
+  // `raw` deflated (zlib, level 1), after its size and the deflated size.
+  void put_deflated(const std::vector<std::uint8_t>& raw) {
+    uLongf packed = compressBound(uLong(raw.size()));
+    std::vector<std::uint8_t> z(packed);
+    if (compress2(z.data(), &packed, raw.data(), uLong(raw.size()), 1) != Z_OK)
+      throw std::runtime_error("zlib: cannot deflate a tile's weights");
+    const std::uint64_t sizes[2] = {raw.size(), packed};
+    put(sizes, 2);
+    put(z.data(), std::size_t(packed));
+  }
   const std::string& bytes() const { return bytes_; }
 
  private:
@@ -81,6 +92,17 @@ class Reader {
     get(&v, 1);
     return v;
   }
+  // What put_deflated wrote, which must inflate to raw.size() bytes.
+  void get_inflated(std::vector<std::uint8_t>& raw) {
+    std::uint64_t sizes[2];
+    get(sizes, 2);
+    if (sizes[0] != raw.size() || sizes[1] > bytes_.size() - at_) throw InputError(path_ + ": not the size it says");
+    uLongf n = uLongf(raw.size());
+    if (uncompress(raw.data(), &n, reinterpret_cast<const Bytef*>(bytes_.data() + at_), uLong(sizes[1])) != Z_OK ||
+        n != raw.size())
+      throw InputError(path_ + ": damaged (its weights do not inflate)");
+    at_ += std::size_t(sizes[1]);
+  }
   void expect_end() const {
     if (at_ != bytes_.size()) throw InputError(path_ + ": longer than its header says");
   }
@@ -92,7 +114,8 @@ class Reader {
 };
 
 constexpr char kCoarseMagic[9] = "WSCOARS2";  // 2: with the restricted heights and drainage
-constexpr char kTileMagic[9] = "WSTILE01";
+constexpr char kTileMagic[9] = "WSTILE02";    // 2: the weights deflated
+constexpr const char* kTileFormat = "worldsmith tile result 2";
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -191,7 +214,8 @@ TileRecords tile_records(const JobPlan& plan, const std::optional<GlobalResult>&
       continue;
     }
     ojson j = ojson::parse(*text, nullptr, false);
-    if (!j.is_discarded() && j.is_object() && j.value("plan_sha256", "") == plan.sha256 && global &&
+    if (!j.is_discarded() && j.is_object() && j.value("format", "") == kTileFormat &&
+        j.value("plan_sha256", "") == plan.sha256 && global &&
         j.value("coarse_erosion_sha256", "") == global->coarse_sha256)
       r.current[std::size_t(t.index)] = std::move(j);
     else
@@ -407,20 +431,29 @@ void run_tile_job(const std::string& dir, int tile, Log& log) {
     end_stage(log, stages, "erosion: full resolution", seconds_since(t0));
   }
 
-  // The owned samples, row by row: blended heights, eroded heights, each biotope's weights.
+  // The owned samples, row by row: blended heights, eroded heights, then each
+  // biotope's weights, deflated (a big world's tiles are a third smaller: the
+  // weights are 0 or 255 but in the blend bands, and deflate to a few percent).
   Writer out(kTileMagic);
   for (int v : {owned.x0, owned.y0, owned.x1, owned.y1, int(t.layers.size()), spec.erosion ? 1 : 0}) out.put_int(v);
   const int ow = owned.width(), x0 = owned.x0 - at[0];
   for (int j = owned.y0; j < owned.y1; ++j) out.put(&t.heights.at(x0, j - at[1]), std::size_t(ow));
   if (spec.erosion)
     for (int j = owned.y0; j < owned.y1; ++j) out.put(&eroded.at(x0, j - at[1]), std::size_t(ow));
-  for (const auto& layer : t.layers)
-    for (int j = owned.y0; j < owned.y1; ++j)
-      out.put(layer.data() + std::size_t(j - at[1]) * std::size_t(window.width()) + std::size_t(x0), std::size_t(ow));
+  {
+    std::vector<std::uint8_t> weights;
+    weights.reserve(t.layers.size() * std::size_t(ow) * std::size_t(owned.height()));
+    for (const auto& layer : t.layers)
+      for (int j = owned.y0; j < owned.y1; ++j) {
+        const auto* row = layer.data() + std::size_t(j - at[1]) * std::size_t(window.width()) + std::size_t(x0);
+        weights.insert(weights.end(), row, row + ow);
+      }
+    out.put_deflated(weights);
+  }
   std::error_code ec;
   fs::create_directories(jobs_path(dir, "tiles"), ec);
   exporters::write_file_atomic(jobs_path(dir, tile_name(tile) + ".bin"), out.bytes());
-  const ojson record{{"format", "worldsmith tile result 1"},
+  const ojson record{{"format", kTileFormat},
                      {"tile", tile},
                      {"plan_sha256", plan.sha256},
                      {"coarse_erosion_sha256", global.coarse_sha256},
@@ -465,9 +498,12 @@ void merge_jobs(const std::string& dir, Log& log) {
     for (int j = o.y0; j < o.y1; ++j) in.get(&blended.at(o.x0, j), std::size_t(o.width()));
     if (spec.erosion)
       for (int j = o.y0; j < o.y1; ++j) in.get(&r.terrain.heights.at(o.x0, j), std::size_t(o.width()));
+    std::vector<std::uint8_t> weights(nb * std::size_t(o.width()) * std::size_t(o.height()));
+    in.get_inflated(weights);
+    const std::uint8_t* from = weights.data();
     for (auto& layer : r.terrain.layers)
-      for (int j = o.y0; j < o.y1; ++j)
-        in.get(layer.data() + std::size_t(j) * std::size_t(w) + std::size_t(o.x0), std::size_t(o.width()));
+      for (int j = o.y0; j < o.y1; ++j, from += o.width())
+        std::copy_n(from, o.width(), layer.data() + std::size_t(j) * std::size_t(w) + std::size_t(o.x0));
     in.expect_end();
   });
   std::vector<int> stale;

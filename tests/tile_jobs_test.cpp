@@ -138,6 +138,16 @@ TEST(TileJobs, RunAndMergeGiveTheBuildsBytesAndRefuseWhatIsMissing) {
   EXPECT_FALSE(fs::exists(dir / "pack/manifest.json"));
   ASSERT_EQ(wstest::run("run " + jobs + " --tile 1 -q").status, 0);
   ASSERT_EQ(wstest::run("run " + jobs + " --tile 1 -q").status, 0);  // run again: the same result
+  {  // a tile in an older format (weights not deflated) is stale, not misread
+    const fs::path record = dir / "pack/jobs/tiles/tile_1.json";
+    json r = json::parse(wstest::read_file(record));
+    r["format"] = "worldsmith tile result 1";
+    wstest::write_file(record, r.dump());
+    const auto old = wstest::run("merge " + jobs + " -q");
+    EXPECT_EQ(old.status, 2);
+    EXPECT_NE(old.output.find("damaged: " + tile_core(1, 126, 0, 252, 126) + ";"), std::string::npos) << old.output;
+    ASSERT_EQ(wstest::run("run " + jobs + " --tile 1 -q").status, 0);
+  }
   const auto merged = wstest::run("merge " + jobs + " -q");
   ASSERT_EQ(merged.status, 0) << merged.output;
 
