@@ -10,6 +10,7 @@
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <memory>
 #include <optional>
 
@@ -78,31 +79,29 @@ std::vector<std::uint8_t> encode_with(int width, int height, int color_type, int
   return out;
 }
 
-// Up or Paeth for a smooth image, whichever packs sample bands of its rows
-// (8 bands of 64 rows spread over it, each as an image of its own, or the
-// whole of a small one) smaller. Up wins on our worlds' dense heightmaps and
-// depths by 3 to 12 %, Paeth on a coarse DEM (30 m samples) by 6 %. Decided by
+// Of `candidates` (one filter each), the one that packs sample bands of the
+// image's rows (8 bands of 64 rows spread over it, each as an image of its
+// own, or the whole of a small one) smallest; the first of equals. Decided by
 // the rows alone, so the same rows give the same file.
 template <class Row>
-int smooth_filter(int width, int height, int color_type, int depth, Row& row) {
+int best_filter(int width, int height, int color_type, int depth, Row& row, std::initializer_list<int> candidates) {
   constexpr int kBand = 64, kBands = 8;
   const std::size_t channels = color_type == PNG_COLOR_TYPE_RGB ? 3 : 1;
   const std::size_t row_bytes = std::size_t(width) * channels * std::size_t(depth / 8);
   const int band = std::min(height, kBand), bands = height <= kBand * kBands ? (height + band - 1) / band : kBands;
   std::vector<std::uint8_t> sample(std::size_t(band) * row_bytes);
-  std::size_t up = 0, paeth = 0;
+  std::vector<std::size_t> size(candidates.size(), 0);
   for (int b = 0; b < bands; ++b) {
     const int first = height <= kBand * kBands ? b * band : int(std::int64_t(height - band) * b / (bands - 1));
     const int n = std::min(band, height - first);
     for (int r = 0; r < n; ++r) std::memcpy(sample.data() + std::size_t(r) * row_bytes, row(first + r), row_bytes);
-    auto size = [&](int filter) {
-      return encode_with(width, n, color_type, depth, {filter, std::nullopt},
-                         [&](int y) { return sample.data() + std::size_t(y) * row_bytes; })
-          .size();
-    };
-    up += size(PNG_FILTER_UP), paeth += size(PNG_FILTER_PAETH);
+    std::size_t c = 0;
+    for (int filter : candidates)
+      size[c++] += encode_with(width, n, color_type, depth, {filter, std::nullopt}, [&](int y) {
+                     return sample.data() + std::size_t(y) * row_bytes;
+                   }).size();
   }
-  return paeth < up ? PNG_FILTER_PAETH : PNG_FILTER_UP;
+  return candidates.begin()[std::min_element(size.begin(), size.end()) - size.begin()];
 }
 
 template <class Row>
@@ -111,11 +110,11 @@ std::vector<std::uint8_t> encode(int width, int height, int color_type, int dept
   switch (content) {
     case PngContent::picture:
       break;
-    case PngContent::smooth:
-      c.filters = smooth_filter(width, height, color_type, depth, row);
+    case PngContent::smooth:  // Up for our worlds' dense heightmaps (3-12 % smaller), Paeth for a 30 m DEM (6 %)
+      c.filters = best_filter(width, height, color_type, depth, row, {PNG_FILTER_UP, PNG_FILTER_PAETH});
       break;
-    case PngContent::ramps:
-      c.filters = PNG_FILTER_SUB;
+    case PngContent::ramps:  // Sub at 1 m and 0.25 m samples, Paeth or Sub at 0.125 m
+      c.filters = best_filter(width, height, color_type, depth, row, {PNG_FILTER_SUB, PNG_FILTER_UP, PNG_FILTER_PAETH});
       break;
     case PngContent::levels:
       c.filters = PNG_FILTER_NONE;

@@ -45,15 +45,16 @@ class PngRowReader {
 };
 
 // What an image holds, which decides how its rows are filtered and deflated
-// (zlib level 4 throughout). Each choice is the smallest file of those tried
-// on our own worlds' images, or within 3 % of it and much faster
-// (docs/PERFORMANCE.md, "PNG filters by content"). Any PNG decoder reads
-// every one of them: the five filters and deflate's run-length-only blocks
-// are all baseline PNG.
+// (zlib level 4 throughout): one filter for all rows, or the best of a few on
+// sample rows of the image, rather than libpng's trial of all five on every
+// row. Each is within 3 % of the smallest file of those tried on our worlds'
+// images and a real DEM, and faster (docs/PERFORMANCE.md, "PNG filters by
+// content"). Any PNG decoder reads every one of them: the five filters and
+// deflate's run-length-only blocks are all baseline PNG.
 enum class PngContent {
   picture,  // previews: libpng's adaptive choice per row
   smooth,   // heightmaps, erosion and deposition depths: Up or Paeth, whichever packs sample rows smaller
-  ramps,    // 8-bit paint layers: long runs and gentle ramps along a row (Sub)
+  ramps,    // 8-bit paint layers, long runs and gentle ramps: Sub, Up or Paeth, whichever packs sample rows smallest
   levels,   // few distinct values in long runs, the drainage's flow and water's flow (None)
   binary,   // 0 or 255 masks: no filter and run-length matches only
   noisy,    // 16-bit slope and curvature, whose low bytes are noise: Paeth and run-length matches only

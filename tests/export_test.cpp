@@ -240,7 +240,15 @@ TEST(Png, EachContentFiltersEveryRowItsOwnWay) {
   // Smooth: Paeth for the coarse DEM, whose rows differ a lot, Up for the dense ramp.
   EXPECT_TRUE(all(encode_png_gray16(w, h, coarse, PngContent::smooth), 2, 4));
   EXPECT_TRUE(all(encode_png_gray16(w, h, dense, PngContent::smooth), 2, 2));
-  EXPECT_TRUE(all(encode_png_gray8(w, h, eight, PngContent::ramps), 1, 1));
+  // Ramps: Sub for ramps along the rows (each row its own offset), Up for ramps down the columns.
+  std::vector<std::uint8_t> along(coarse.size()), down(coarse.size());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t k = std::size_t(y) * w + std::size_t(x);
+      along[k] = std::uint8_t(3 * x + (y * 7919) % 251), down[k] = std::uint8_t(3 * y + (x * 7919) % 251);
+    }
+  EXPECT_TRUE(all(encode_png_gray8(w, h, along, PngContent::ramps), 1, 1));
+  EXPECT_TRUE(all(encode_png_gray8(w, h, down, PngContent::ramps), 1, 2));
   EXPECT_TRUE(all(encode_png_gray8(w, h, eight, PngContent::levels), 1, 0));
   EXPECT_TRUE(all(encode_png_gray8(w, h, eight, PngContent::binary), 1, 0));
   EXPECT_TRUE(all(encode_png_gray16(w, h, coarse, PngContent::noisy), 2, 4));
