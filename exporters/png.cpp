@@ -80,19 +80,23 @@ std::vector<std::uint8_t> encode_with(int width, int height, int color_type, int
 }
 
 // Of `candidates` (one filter each), the one that packs sample bands of the
-// image's rows (8 bands of 64 rows spread over it, each as an image of its
-// own, or the whole of a small one) smallest; the first of equals. Decided by
-// the rows alone, so the same rows give the same file.
+// image's rows smallest, the first of equals: bands of 64 rows, each as an
+// image of its own (shorter ones favour the filters that need no row above),
+// one in the middle of each sixteenth of the image, two to eight of them (a
+// small image: all its rows). Decided by the rows alone, so the same rows
+// give the same file.
 template <class Row>
 int best_filter(int width, int height, int color_type, int depth, Row& row, std::initializer_list<int> candidates) {
-  constexpr int kBand = 64, kBands = 8;
+  constexpr int kBand = 64;
   const std::size_t channels = color_type == PNG_COLOR_TYPE_RGB ? 3 : 1;
   const std::size_t row_bytes = std::size_t(width) * channels * std::size_t(depth / 8);
-  const int band = std::min(height, kBand), bands = height <= kBand * kBands ? (height + band - 1) / band : kBands;
+  const bool whole = height <= 4 * kBand;
+  const int band = std::min(height, kBand),
+            bands = whole ? (height + band - 1) / band : std::clamp(height / 1024, 2, 8);
   std::vector<std::uint8_t> sample(std::size_t(band) * row_bytes);
   std::vector<std::size_t> size(candidates.size(), 0);
   for (int b = 0; b < bands; ++b) {
-    const int first = height <= kBand * kBands ? b * band : int(std::int64_t(height - band) * b / (bands - 1));
+    const int first = whole ? b * band : int(std::int64_t(height) * (2 * b + 1) / (2 * bands)) - band / 2;
     const int n = std::min(band, height - first);
     for (int r = 0; r < n; ++r) std::memcpy(sample.data() + std::size_t(r) * row_bytes, row(first + r), row_bytes);
     std::size_t c = 0;
