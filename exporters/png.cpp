@@ -82,9 +82,9 @@ std::vector<std::uint8_t> encode_with(int width, int height, int color_type, int
 // Of `candidates` (one filter each), the one that packs sample bands of the
 // image's rows smallest, the first of equals: bands of 64 rows, each as an
 // image of its own (shorter ones favour the filters that need no row above),
-// one in the middle of each sixteenth of the image, two to eight of them (a
-// small image: all its rows). Decided by the rows alone, so the same rows
-// give the same file.
+// one in the middle of each of two to eight equal slices of the image (one
+// per 1024 rows; a small image: all its rows). Decided by the rows alone, so
+// the same rows give the same file.
 template <class Row>
 int best_filter(int width, int height, int color_type, int depth, Row& row, std::initializer_list<int> candidates) {
   constexpr int kBand = 64;

@@ -433,7 +433,7 @@ void run_tile_job(const std::string& dir, int tile, Log& log) {
 
   // The owned samples, row by row: blended heights, eroded heights, then each
   // biotope's weights, deflated (a big world's tiles are a third smaller: the
-  // weights are 0 or 255 but in the blend bands, and deflate to a few percent).
+  // weights are 0 or 255 but in the blend bands, and deflate to about a tenth).
   Writer out(kTileMagic);
   for (int v : {owned.x0, owned.y0, owned.x1, owned.y1, int(t.layers.size()), spec.erosion ? 1 : 0}) out.put_int(v);
   const int ow = owned.width(), x0 = owned.x0 - at[0];
