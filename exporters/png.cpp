@@ -47,6 +47,11 @@ struct Compression {
   std::optional<int> strategy;
 };
 
+// Bytes of one row of samples (8-bit or 16-bit gray, or RGB), before its filter byte.
+std::size_t row_bytes_of(int width, int color_type, int depth) {
+  return std::size_t(width) * (color_type == PNG_COLOR_TYPE_RGB ? 3 : 1) * std::size_t(depth / 8);
+}
+
 // row(y): the bytes of image row y (top first), valid until the next call.
 template <class Row>
 std::vector<std::uint8_t> encode_with(int width, int height, int color_type, int depth, Compression c, Row row) {
@@ -62,8 +67,7 @@ std::vector<std::uint8_t> encode_with(int width, int height, int color_type, int
   // Room for the stored size (deflate and the chunks add well under 1 %), so
   // the bytes are never copied to a larger buffer: the pages never written to
   // are never resident.
-  const std::size_t channels = color_type == PNG_COLOR_TYPE_RGB ? 3 : 1;
-  const std::size_t raw = (std::size_t(width) * channels * std::size_t(depth / 8) + 1) * std::size_t(height);
+  const std::size_t raw = (row_bytes_of(width, color_type, depth) + 1) * std::size_t(height);
   out.reserve(raw + raw / 64 + 4096);
   png_set_write_fn(png, &out, append, flush);
   png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), depth, color_type, PNG_INTERLACE_NONE,
@@ -88,8 +92,7 @@ std::vector<std::uint8_t> encode_with(int width, int height, int color_type, int
 template <class Row>
 int best_filter(int width, int height, int color_type, int depth, Row& row, std::initializer_list<int> candidates) {
   constexpr int kBand = 64;
-  const std::size_t channels = color_type == PNG_COLOR_TYPE_RGB ? 3 : 1;
-  const std::size_t row_bytes = std::size_t(width) * channels * std::size_t(depth / 8);
+  const std::size_t row_bytes = row_bytes_of(width, color_type, depth);
   const bool whole = height <= 4 * kBand;
   const int band = std::min(height, kBand),
             bands = whole ? (height + band - 1) / band : std::clamp(height / 1024, 2, 8);
