@@ -34,6 +34,13 @@ void flood_radix_heap(benchmark::State& state) {
   set_cells(state, double(f.size()));
 }
 
+// The same without ε: each depression flat at its spill level.
+void fill_exact(benchmark::State& state) {
+  const auto& f = field(int(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(terrain::fill_depressions<float>(f.data(), f.width(), f.height()));
+  set_cells(state, double(f.size()));
+}
+
 void flood_reference(benchmark::State& state) {
   const auto& f = field(int(state.range(0)));
   for (auto _ : state) benchmark::DoNotOptimize(terrain::textbook_flood<float>(f.data(), f.width(), f.height()));
@@ -44,6 +51,15 @@ void flood_reference(benchmark::State& state) {
 void drain_area(benchmark::State& state) {
   const auto& f = field(int(state.range(0)));
   const auto filled = terrain::priority_flood<float>(f.data(), f.width(), f.height());
+  for (auto _ : state) benchmark::DoNotOptimize(terrain::drain<float>(filled, f.width(), f.height(), 1.0));
+  set_cells(state, double(f.size()));
+}
+
+// The same over the exact fill, whose flats drain by their own gradients
+// (what drain_surface makes for the masks, landform and water).
+void drain_area_flats(benchmark::State& state) {
+  const auto& f = field(int(state.range(0)));
+  const auto filled = terrain::fill_depressions<float>(f.data(), f.width(), f.height());
   for (auto _ : state) benchmark::DoNotOptimize(terrain::drain<float>(filled, f.width(), f.height(), 1.0));
   set_cells(state, double(f.size()));
 }
@@ -84,8 +100,10 @@ void fine_pass(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(flood_radix_heap)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(fill_exact)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(flood_reference)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(drain_area)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(drain_area_flats)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(drain_stack)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(coarse_steps)->Arg(2017)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(fine_pass)->Args({2017, 1})->Args({2017, 2})->Unit(benchmark::kMillisecond)->UseRealTime();

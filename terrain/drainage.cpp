@@ -101,8 +101,9 @@ class CellBits {
 // the radix heap's least), so the ε steps land where they always have; what
 // is saved is memory traffic: closed flags as bits, an open cell's height
 // read from its key, and the next cell's rows fetched while this one's run.
-template <typename Real>
-mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, int height) {
+// Without ε a cell is raised to its spill level itself, which no order changes.
+template <typename Real, bool kEpsilon>
+mesh::BigVector<Real> flood(std::span<const Real> heights, int width, int height) {
   using Key = decltype(ordered_key(Real()));
   const std::size_t n = std::size_t(width) * std::size_t(height);
   mesh::BigVector<Real> z(heights.begin(), heights.end());
@@ -151,7 +152,7 @@ mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, i
       fetch(pit[pit_head]);
     else if (const auto* e = open.peek())
       fetch(e->cell);
-    const Real spill = next_up(zc);
+    const Real spill = kEpsilon ? next_up(zc) : zc;
     const int cx = int(c % std::uint32_t(width)), cy = int(c / std::uint32_t(width));
     const bool inside = cx > 0 && cy > 0 && cx < width - 1 && cy < height - 1;
     for (int k = 0; k < 8; ++k) {
@@ -174,6 +175,169 @@ mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, i
 }
 
 template <typename Real>
+mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, int height) {
+  return flood<Real, true>(heights, width, height);
+}
+
+template <typename Real>
+mesh::BigVector<Real> fill_depressions(std::span<const Real> heights, int width, int height) {
+  return flood<Real, false>(heights, width, height);
+}
+
+namespace {
+
+// While one flat is worked on, its cells' directions say kInFlat.
+constexpr std::uint8_t kInFlat = Drainage::kOutlet + 1;
+
+// A flat's cells, in the order they were found, and each one's position
+// among them in `slot`: a world-sized scratch array, read only at the flat's
+// cells (the drainage counts' array, before they are made).
+class FlatCells {
+ public:
+  static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+  FlatCells(const std::vector<std::uint32_t>& cells, const Drainage& d, std::span<std::uint32_t> slot)
+      : cells_(cells), direction_(d.direction.data()), slot_(slot) {
+    for (std::size_t p = 0; p < cells.size(); ++p) slot[cells[p]] = std::uint32_t(p);
+    for (int k = 0; k < 8; ++k) offset_[k] = std::ptrdiff_t(kD8y[k]) * d.width + kD8x[k];
+  }
+  std::size_t size() const { return cells_.size(); }
+  std::uint32_t cell(std::size_t p) const { return cells_[p]; }
+  // The position of the neighbour (kD8x[k], kD8y[k]) of the cell at p, or
+  // kNone where that is not in the flat (a flat's cells are all inner ones).
+  std::uint32_t neighbour(std::size_t p, int k) const {
+    const std::size_t i = std::size_t(std::ptrdiff_t(cells_[p]) + offset_[k]);
+    return direction_[i] == kInFlat ? slot_[i] : kNone;
+  }
+
+ private:
+  const std::vector<std::uint32_t>& cells_;
+  const std::uint8_t* direction_;
+  std::span<std::uint32_t> slot_;
+  std::ptrdiff_t offset_[8];
+};
+
+// Chamfer distances over the flat, 5 a side step and 7 a diagonal one (in
+// fifths of a cell, within 2 % of Euclidean along a straight line), from the
+// cells of `start` at their own distances (5 to 7); kFar where not reached.
+// The weights are small integers, so Dial's buckets order the cells exactly.
+constexpr std::uint32_t kFar = std::numeric_limits<std::uint32_t>::max();
+constexpr std::uint32_t step_length(int k) { return k < 4 ? 5 : 7; }
+struct Start {
+  std::uint32_t at, distance;
+};
+std::vector<std::uint32_t> chamfer_from(const FlatCells& flat, const std::vector<Start>& start) {
+  std::vector<std::uint32_t> dist(flat.size(), kFar);
+  std::vector<std::uint32_t> ring[8];  // the cells at distance d, in ring[d % 8]: none is more than 7 ahead
+  std::size_t pending = 0;
+  for (const Start& s : start)
+    if (s.distance < dist[s.at]) dist[s.at] = s.distance, ring[s.distance % 8].push_back(s.at), ++pending;
+  for (std::uint32_t d = 0; pending > 0; ++d) {
+    std::vector<std::uint32_t>& now = ring[d % 8];
+    for (std::uint32_t p : now) {  // what this pass pushes lands 5 or 7 buckets on
+      --pending;
+      if (dist[p] != d) continue;  // reached sooner since it was pushed
+      for (int k = 0; k < 8; ++k) {
+        const std::uint32_t q = flat.neighbour(p, k);
+        if (q == FlatCells::kNone || dist[q] <= d + step_length(k)) continue;
+        dist[q] = d + step_length(k), ring[dist[q] % 8].push_back(q), ++pending;
+      }
+    }
+    now.clear();
+  }
+  return dist;
+}
+
+// Directions across flats: interior cells with no lower neighbour, a filled
+// depression or level ground (Barnes, Lehman & Mulla 2014, "An efficient
+// assignment of drainage direction over flat surfaces"). Each cell drains
+// down a gradient towards the flat's outlets, the cells of its height that
+// drain, plus half as much away from the higher ground round it, so the flow
+// gathers down the flat's middle instead of running in parallel lines. It
+// reads the heights alone, so no order of filling changes it. A flat with no
+// outlet (ground not filled) keeps its cells as outlets.
+template <typename Real>
+void drain_flats(std::span<const Real> z, int width, int height, Drainage& d, std::span<std::uint32_t> slot) {
+  const auto interior = [&](std::size_t i) {
+    const std::size_t x = i % std::size_t(width), y = i / std::size_t(width);
+    return x > 0 && y > 0 && x + 1 < std::size_t(width) && y + 1 < std::size_t(height);
+  };
+  std::ptrdiff_t offset[8];
+  for (int k = 0; k < 8; ++k) offset[k] = std::ptrdiff_t(kD8y[k]) * width + kD8x[k];
+  std::vector<std::uint32_t> cells, todo;
+  for (std::size_t s = 0; s < d.size(); ++s) {
+    if (d.direction[s] != Drainage::kOutlet || !interior(s)) continue;
+    const Real level = z[s];
+    cells.clear();
+    todo.assign(1, std::uint32_t(s));
+    d.direction[s] = kInFlat;
+    bool drains = false;
+    while (!todo.empty()) {
+      const std::uint32_t c = todo.back();
+      todo.pop_back();
+      cells.push_back(c);
+      for (int k = 0; k < 8; ++k) {
+        const std::size_t i = std::size_t(std::ptrdiff_t(c) + offset[k]);
+        if (z[i] != level) continue;
+        if (d.direction[i] == Drainage::kOutlet && interior(i))
+          d.direction[i] = kInFlat, todo.push_back(std::uint32_t(i));
+        else if (d.direction[i] != kInFlat)
+          drains = true;
+      }
+    }
+    const FlatCells flat(cells, d, slot);
+    if (!drains) {
+      for (std::size_t p = 0; p < flat.size(); ++p) d.direction[flat.cell(p)] = Drainage::kOutlet;
+      continue;
+    }
+    // Where the flat meets its outlets and where it meets higher ground: a
+    // side step away, or else a diagonal one.
+    std::vector<Start> low, high;
+    for (std::size_t p = 0; p < flat.size(); ++p) {
+      const std::uint32_t c = flat.cell(p);
+      std::uint32_t to_low = kFar, to_high = kFar;
+      for (int k = 0; k < 8; ++k) {
+        const std::size_t i = std::size_t(std::ptrdiff_t(c) + offset[k]);
+        if (z[i] > level) to_high = std::min(to_high, step_length(k));
+        if (z[i] == level && d.direction[i] != kInFlat) to_low = std::min(to_low, step_length(k));
+      }
+      if (to_low != kFar) low.push_back({std::uint32_t(p), to_low});
+      if (to_high != kFar) high.push_back({std::uint32_t(p), to_high});
+    }
+    // Twice the distance to an outlet, plus what is left of the flat's
+    // greatest distance from higher ground. A neighbour one step nearer an
+    // outlet is at most that step farther from higher ground, so it is lower
+    // in this: every cell has a neighbour lower than itself, or an outlet (0).
+    std::vector<std::uint32_t> gradient = chamfer_from(flat, high);
+    const std::uint32_t farthest = high.empty() ? 0 : *std::max_element(gradient.begin(), gradient.end());
+    {
+      const std::vector<std::uint32_t> to_low = chamfer_from(flat, low);
+      for (std::size_t p = 0; p < flat.size(); ++p)
+        gradient[p] = 2 * to_low[p] + (high.empty() ? 0 : farthest - gradient[p]);
+    }
+    // Each cell to its steepest neighbour down the gradient, per unit of
+    // length; ties to the first in the neighbour order. Written once all are
+    // chosen: until then a flat cell is told from an outlet by kInFlat.
+    std::vector<std::uint8_t> to(flat.size(), Drainage::kOutlet);
+    for (std::size_t p = 0; p < flat.size(); ++p) {
+      const std::uint32_t c = flat.cell(p);
+      std::uint64_t best_drop = 0, best_length = 1;
+      for (int k = 0; k < 8; ++k) {
+        const std::size_t i = std::size_t(std::ptrdiff_t(c) + offset[k]);
+        if (z[i] != level) continue;
+        const std::uint32_t q = flat.neighbour(p, k);
+        const std::uint32_t g = q == FlatCells::kNone ? 0 : gradient[q];
+        if (g >= gradient[p]) continue;
+        const std::uint64_t drop = gradient[p] - g, length = step_length(k);
+        if (drop * best_length > best_drop * length) best_drop = drop, best_length = length, to[p] = std::uint8_t(k);
+      }
+    }
+    for (std::size_t p = 0; p < flat.size(); ++p) d.direction[flat.cell(p)] = to[p];
+  }
+}
+
+}  // namespace
+
+template <typename Real>
 Drainage drain(std::span<const Real> z, int width, int height, double cell) {
   Drainage d;
   d.width = width, d.height = height, d.cell = cell;
@@ -194,6 +358,8 @@ Drainage drain(std::span<const Real> z, int width, int height, double cell) {
         }
       }
   });
+  d.drained.resize(n);  // scratch for the flats, then the counts
+  drain_flats<Real>(z, width, height, d, d.drained);
   // The counts by chains down from every source: a cell goes on down once its
   // last donor has reached it. Only the donors still to come are kept.
   std::vector<std::uint8_t> waiting(n, 0);
@@ -243,13 +409,15 @@ std::vector<std::uint32_t> stack_order(const Drainage& d) {
 
 SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell) {
   SurfaceDrainage s;
-  s.filled = priority_flood<float>(heights, width, height);
+  s.filled = fill_depressions<float>(heights, width, height);
   s.drainage = drain<float>(s.filled, width, height, cell);
   return s;
 }
 
 template mesh::BigVector<float> priority_flood<float>(std::span<const float>, int, int);
 template mesh::BigVector<double> priority_flood<double>(std::span<const double>, int, int);
+template mesh::BigVector<float> fill_depressions<float>(std::span<const float>, int, int);
+template mesh::BigVector<double> fill_depressions<double>(std::span<const double>, int, int);
 template Drainage drain<float>(std::span<const float>, int, int, double);
 template Drainage drain<double>(std::span<const double>, int, int, double);
 

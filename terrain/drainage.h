@@ -1,6 +1,6 @@
 // Drainage of a height grid: where every cell's water goes (D8 receivers over
-// a priority-flooded surface, so that every cell reaches the grid's edge), the
-// drainage area, and the order that visits each cell after its receiver.
+// a filled surface, so that every cell reaches the grid's edge), the drainage
+// area, and the order that visits each cell after its receiver.
 //
 // Grids are row-major, `width * height` cells of `cell` metres; row 0 south,
 // like mesh::Heightfield. The edge cells are the outlets. Every function is
@@ -52,8 +52,17 @@ struct Drainage {
 template <typename Real>
 mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, int height);
 
-// Receivers by steepest descent over the filled surface and the cells each
-// drains. O(n) after the fill; 6 bytes a cell at its peak.
+// The surface with every depression filled exactly to its spill height, flat
+// (Barnes, Lehman & Mulla 2014, Priority-Flood). Unlike the ε fill it is the
+// one surface with no depressions that no order of flooding changes.
+template <typename Real>
+mesh::BigVector<Real> fill_depressions(std::span<const Real> heights, int width, int height);
+
+// Receivers by steepest descent over a filled surface, and across its flats
+// (filled depressions, level ground) down a gradient towards their outlets
+// and away from the higher ground round them, so flow gathers as it would
+// in a lake and not in parallel lines; and the cells each drains. O(n) after
+// the fill; 6 bytes a cell at its peak, and 13 a cell of the largest flat.
 template <typename Real>
 Drainage drain(std::span<const Real> filled, int width, int height, double cell);
 
@@ -61,8 +70,8 @@ Drainage drain(std::span<const Real> filled, int width, int height, double cell)
 // order, each followed depth-first by its donors.
 std::vector<std::uint32_t> stack_order(const Drainage& d);
 
-// A heightfield's filled surface and its drainage, as the masks and the
-// landform measures read them.
+// A heightfield's exactly filled surface and its drainage, as the masks, the
+// landform measures and the water read them.
 struct SurfaceDrainage {
   mesh::BigVector<float> filled;
   Drainage drainage;

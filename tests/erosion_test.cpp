@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -55,7 +56,8 @@ TEST(Drainage, EveryCellDrainsToTheEdgeAfterItsReceiver) {
       outlet_area += d.area(i);
     } else {
       EXPECT_LT(position[d.receiver(i)], position[i]);
-      EXPECT_LT(s.filled[d.receiver(i)], s.filled[i]);  // strictly down the filled surface
+      EXPECT_LE(s.filled[d.receiver(i)], s.filled[i]);  // down the filled surface, or across a flat
+      if (s.filled[i] == h.data()[i]) EXPECT_LT(s.filled[d.receiver(i)], s.filled[i]) << "cell " << i;
     }
   }
   EXPECT_GT(raised, 0u) << "the test surface should have pits";
@@ -65,6 +67,60 @@ TEST(Drainage, EveryCellDrainsToTheEdgeAfterItsReceiver) {
   for (std::size_t k = n; k-- > 0;)
     if (d.receiver(stack[k]) != stack[k]) up[d.receiver(stack[k])] += up[stack[k]];
   EXPECT_EQ(up, d.drained);
+}
+
+TEST(Drainage, TheExactFillIsTheOneSurfaceWithoutPitsWhateverTheOrder) {
+  const int w = 61, h = 47;
+  std::vector<float> z(std::size_t(w) * h);
+  for (std::size_t i = 0; i < z.size(); ++i) z[i] = 0.5f * float(i % 40);  // level ground as well as pits
+  std::shuffle(z.begin(), z.end(), std::mt19937(7));
+  const auto f = terrain::fill_depressions<float>(z, w, h);
+  std::size_t raised = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = std::size_t(y) * w + x;
+      raised += f[i] > z[i];
+      if (x == 0 || y == 0 || x == w - 1 || y == h - 1) {
+        EXPECT_EQ(f[i], z[i]);
+        continue;
+      }
+      float lowest = std::numeric_limits<float>::max();
+      for (int k = 0; k < 8; ++k)
+        lowest = std::min(lowest, f[i + std::size_t(terrain::kD8y[k] * w + terrain::kD8x[k])]);
+      EXPECT_EQ(f[i], std::max(z[i], lowest)) << "cell " << i << " is a pit or raised too far";
+    }
+  EXPECT_GT(raised, 100u);
+  // Transposed, the flood meets the cells in another order: the same surface.
+  std::vector<float> zt(z.size());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) zt[std::size_t(x) * h + y] = z[std::size_t(y) * w + x];
+  const auto ft = terrain::fill_depressions<float>(zt, h, w);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) ASSERT_EQ(ft[std::size_t(x) * h + y], f[std::size_t(y) * w + x]);
+}
+
+TEST(Drainage, AFlatDrainsToItsOutletGatheringDownItsMiddle) {
+  // Walls 10 m high round a level floor of 41 x 21 cells at 0 m, which opens
+  // through one cell in the middle of its east wall onto the world's edge.
+  const int w = 45, h = 25;
+  std::vector<float> z(std::size_t(w) * h, 10.0f);
+  auto at = [&](int x, int y) { return std::size_t(y) * w + x; };
+  for (int y = 2; y <= 22; ++y)
+    for (int x = 2; x <= 42; ++x) z[at(x, y)] = 0.0f;
+  z[at(43, 12)] = z[at(44, 12)] = 0.0f;
+  const auto s = terrain::drain_surface(z, w, h, 1.0);
+  const auto& d = s.drainage;
+  for (int y = 1; y < h - 1; ++y)
+    for (int x = 1; x < w - 1; ++x) {
+      std::uint32_t c = std::uint32_t(at(x, y));
+      for (std::size_t steps = 0; d.receiver(c) != c && steps < z.size(); ++steps) c = d.receiver(c);
+      if (z[at(x, y)] == 0.0f) EXPECT_EQ(c, at(44, 12)) << "floor cell " << x << ", " << y;
+    }
+  // The western half's water gathers on the middle row rather than running
+  // east in parallel lines: by the floor's middle it is nearly all there.
+  const std::uint32_t west = 20 * 21;
+  EXPECT_GE(d.drained[at(22, 12)], west * 8 / 10);
+  EXPECT_GE(d.drained[at(44, 12)], 41u * 21u + 1u);
 }
 
 TEST(Drainage, APitFillsToItsSpillPoint) {

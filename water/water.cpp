@@ -39,7 +39,7 @@ std::vector<Depression> depressions(std::span<const float> h, std::span<const fl
       const std::uint32_t c = todo.back();
       todo.pop_back();
       d.cells.push_back(c);
-      d.level = std::min(d.level, double(filled[c]));  // the spill height; the rest is Priority-Flood's epsilon
+      d.level = std::min(d.level, double(filled[c]));  // the spill height (nested pits that touch: the lower)
       d.depth = std::max(d.depth, double(filled[c]) - double(h[c]));
       const int cx = int(c % std::uint32_t(w)), cy = int(c / std::uint32_t(w));
       for (int k = 0; k < 8; ++k) {
@@ -478,7 +478,7 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
   // while the other traces the lake outlines (both only read the heights now).
   mesh::BigVector<float> after;
   tbb::parallel_invoke(
-      [&] { after = terrain::priority_flood<float>(heights.data(), w, ht); },
+      [&] { after = terrain::fill_depressions<float>(heights.data(), w, ht); },
       [&] {
         // Lake outlines, on the ground as carved.
         for (std::size_t l = 0; l < out.lakes.size(); ++l) {
