@@ -180,7 +180,7 @@ void finish_erosion(Build& b, mesh::Heightfield blended) {
     tbb::parallel_invoke([&] { write_mask(b, depth[0], exporters::PngContent::smooth); },
                          [&] { write_mask(b, depth[1], exporters::PngContent::smooth); });
     blended = {};
-    b.drainage = terrain::drain_surface(f.data(), f.width(), f.height(), f.spacing());
+    b.drainage = terrain::drain_surface_in_place(b.terrain.heights.data(), f.width(), f.height(), f.spacing());
     const auto flow = terrain::flow_mask_rows(b.drainage.drainage, f.spacing(), f.width(), f.size());
     write_mask(b, flow, exporters::PngContent::levels);
     b.masks = {flow.info, depth[0].info, depth[1].info};

@@ -95,18 +95,17 @@ class CellBits {
   mesh::BigVector<std::uint64_t> words_;
 };
 
-}  // namespace
-
 // The cells are taken in exactly the order of the plain loop (pit first, then
 // the radix heap's least), so the ε steps land where they always have; what
 // is saved is memory traffic: closed flags as bits, an open cell's height
 // read from its key, and the next cell's rows fetched while this one's run.
 // Without ε a cell is raised to its spill level itself, which no order changes.
+// `z` is flooded in place. `raised`, if given, gets each cell the flood
+// raised above its height, with that height, in the order they were raised.
 template <typename Real, bool kEpsilon>
-mesh::BigVector<Real> flood(std::span<const Real> heights, int width, int height) {
+void flood_in_place(std::span<Real> z, int width, int height, std::vector<RaisedCell>* raised) {
   using Key = decltype(ordered_key(Real()));
   const std::size_t n = std::size_t(width) * std::size_t(height);
-  mesh::BigVector<Real> z(heights.begin(), heights.end());
   CellBits closed(n);
   RadixHeap<Key> open;
   std::vector<std::uint32_t> pit;  // cells raised to a spill level, taken before the open ones (a FIFO)
@@ -164,6 +163,7 @@ mesh::BigVector<Real> flood(std::span<const Real> heights, int width, int height
       if (closed.test(i)) continue;
       closed.set(i);
       if (z[i] <= spill) {
+        if (raised && z[i] < spill) raised->push_back({i, float(z[i])});
         z[i] = spill;
         pit.push_back(i);
       } else {
@@ -171,8 +171,16 @@ mesh::BigVector<Real> flood(std::span<const Real> heights, int width, int height
       }
     }
   }
+}
+
+template <typename Real, bool kEpsilon>
+mesh::BigVector<Real> flood(std::span<const Real> heights, int width, int height) {
+  mesh::BigVector<Real> z(heights.begin(), heights.end());
+  flood_in_place<Real, kEpsilon>(z, width, height, nullptr);
   return z;
 }
+
+}  // namespace
 
 template <typename Real>
 mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, int height) {
@@ -407,11 +415,33 @@ std::vector<std::uint32_t> stack_order(const Drainage& d) {
   return stack;
 }
 
-SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell) {
+FilledSurface::FilledSurface(std::size_t n, std::span<const RaisedCell> raised, std::span<const float> filled)
+    : bits_((n + 63) / 64, 0), before_(bits_.size() + 1, 0), levels_(raised.size()) {
+  for (const RaisedCell& r : raised) bits_[r.cell >> 6] |= std::uint64_t(1) << (r.cell & 63);
+  for (std::size_t w = 0; w < bits_.size(); ++w) before_[w + 1] = before_[w] + std::uint32_t(std::popcount(bits_[w]));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bits_.size(), 4096), [&](const auto& words) {
+    for (std::size_t w = words.begin(); w < words.end(); ++w) {
+      std::uint32_t at = before_[w];
+      for (std::uint64_t b = bits_[w]; b; b &= b - 1) levels_[at++] = filled[w * 64 + std::size_t(std::countr_zero(b))];
+    }
+  });
+}
+
+SurfaceDrainage drain_surface_in_place(std::span<float> heights, int width, int height, double cell) {
+  std::vector<RaisedCell> raised;
+  flood_in_place<float, false>(heights, width, height, &raised);
   SurfaceDrainage s;
-  s.filled = fill_depressions<float>(heights, width, height);
-  s.drainage = drain<float>(s.filled, width, height, cell);
+  s.drainage = drain<float>(heights, width, height, cell);
+  s.filled = FilledSurface(heights.size(), raised, heights);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, raised.size(), 65536), [&](const auto& r) {
+    for (std::size_t k = r.begin(); k < r.end(); ++k) heights[raised[k].cell] = raised[k].ground;
+  });
   return s;
+}
+
+SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell) {
+  mesh::BigVector<float> copy(heights.begin(), heights.end());
+  return drain_surface_in_place(copy, width, height, cell);
 }
 
 template mesh::BigVector<float> priority_flood<float>(std::span<const float>, int, int);

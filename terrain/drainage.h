@@ -6,6 +6,7 @@
 // like mesh::Heightfield. The edge cells are the outlets. Every function is
 // deterministic, the same bits at any thread count: ties go to the lower cell index.
 #pragma once
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -70,12 +71,45 @@ Drainage drain(std::span<const Real> filled, int width, int height, double cell)
 // order, each followed depth-first by its donors.
 std::vector<std::uint32_t> stack_order(const Drainage& d);
 
+// A cell the fill raised, and its height before.
+struct RaisedCell {
+  std::uint32_t cell;
+  float ground;
+};
+
+// An exactly filled surface where it differs from the ground: the raised
+// cells as a bit a cell, their levels in cell order. The whole surface would
+// take 4 bytes a cell; this takes a fifth of one, and 4 a raised cell.
+class FilledSurface {
+ public:
+  FilledSurface() = default;
+  // `filled` at the cells of `raised` (any order); nothing else is read.
+  FilledSurface(std::size_t n, std::span<const RaisedCell> raised, std::span<const float> filled);
+  bool raised(std::size_t i) const { return (bits_[i >> 6] >> (i & 63)) & 1u; }
+  // The level of a raised cell.
+  float level(std::size_t i) const {
+    const std::uint64_t below = bits_[i >> 6] & ((std::uint64_t(1) << (i & 63)) - 1);
+    return levels_[before_[i >> 6] + std::uint32_t(std::popcount(below))];
+  }
+  // The filled surface at cell i, whose ground is `ground`.
+  float at(std::size_t i, float ground) const { return raised(i) ? level(i) : ground; }
+  std::size_t raised_cells() const { return levels_.size(); }
+
+ private:
+  mesh::BigVector<std::uint64_t> bits_;
+  mesh::BigVector<std::uint32_t> before_;  // the raised cells before each word of bits
+  mesh::BigVector<float> levels_;
+};
+
 // A heightfield's exactly filled surface and its drainage, as the masks, the
 // landform measures and the water read them.
 struct SurfaceDrainage {
-  mesh::BigVector<float> filled;
+  FilledSurface filled;
   Drainage drainage;
 };
-SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell);
+// The heights are filled in place while they are drained, then put back, so
+// nothing world-sized is held twice.
+SurfaceDrainage drain_surface_in_place(std::span<float> heights, int width, int height, double cell);
+SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell);  // on a copy
 
 }  // namespace worldsmith::terrain

@@ -139,7 +139,8 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
   std::atomic<std::size_t> pits = 0;
   in_bands(ht, [&](int j0, int j1) {
     std::size_t p = 0;
-    for (std::size_t i = row(j0); i < row(j1); ++i) p += double(filled[i]) - double(h.data()[i]) > 0.5;
+    for (std::size_t i = row(j0); i < row(j1); ++i)
+      p += filled.raised(i) && double(filled.level(i)) - double(h.data()[i]) > 0.5;
     pits += p;
   });
   f.pit_area = double(pits) / double(n);
@@ -150,7 +151,7 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
     std::size_t outside = 0, lake = 0;
     const double cell_area = h.spacing() * h.spacing();
     for (std::size_t s0 = 0; s0 < n; ++s0) {
-      if (seen[s0] || !(filled[s0] > h.data()[s0])) continue;
+      if (seen[s0] || !filled.raised(s0)) continue;
       members.clear();
       todo.push_back(std::uint32_t(s0)), seen[s0] = 1;
       double depth = 0.0;
@@ -158,19 +159,19 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
         const std::size_t c = todo.back();
         todo.pop_back();
         members.push_back(std::uint32_t(c));
-        depth = std::max(depth, double(filled[c]) - double(h.data()[c]));
+        depth = std::max(depth, double(filled.level(c)) - double(h.data()[c]));
         const int cx = int(c % std::size_t(w)), cy = int(c / std::size_t(w));
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) {
             const int x = cx + dx, y = cy + dy;
             if (x < 0 || y < 0 || x >= w || y >= ht) continue;
             const std::size_t m = std::size_t(y) * std::size_t(w) + std::size_t(x);
-            if (!seen[m] && filled[m] > h.data()[m]) seen[m] = 1, todo.push_back(std::uint32_t(m));
+            if (!seen[m] && filled.raised(m)) seen[m] = 1, todo.push_back(std::uint32_t(m));
           }
       }
       const bool is_lake = double(members.size()) * cell_area >= 1e4 && depth >= 1.0;
       std::size_t deep = 0;
-      for (std::size_t c : members) deep += double(filled[c]) - double(h.data()[c]) > 0.5;
+      for (std::size_t c : members) deep += double(filled.level(c)) - double(h.data()[c]) > 0.5;
       if (is_lake)
         ++f.lake_candidates, lake += members.size();
       else
@@ -191,7 +192,9 @@ Landform measure_landform(const mesh::Heightfield& h, const std::vector<std::vec
     in_bands(ht, [&](int j0, int j1) {
       Bins& mine = found.local();
       for (std::size_t i = row(j0); i < row(j1); ++i) {
-        if (d.receiver(i) == i || d.area(i) < lo || double(filled[i]) - double(h.data()[i]) > 0.01) continue;
+        if (d.receiver(i) == i || d.area(i) < lo ||
+            (filled.raised(i) && double(filled.level(i)) - double(h.data()[i]) > 0.01))
+          continue;
         const int bin = int(std::floor(10.0 * std::log10(d.area(i))));
         if (bin >= top_bin) continue;
         const double s = (double(h.data()[i]) - double(h.data()[d.receiver(i)])) / d.length(i);

@@ -47,8 +47,9 @@ TEST(Drainage, EveryCellDrainsToTheEdgeAfterItsReceiver) {
   std::size_t raised = 0;
   for (std::size_t i = 0; i < n; ++i) {
     ASSERT_LT(position[i], n) << "cell " << i << " is not in the stack";
-    EXPECT_GE(s.filled[i], h.data()[i]);
-    raised += s.filled[i] > h.data()[i] + 0.5f;
+    const float filled = s.filled.at(i, h.data()[i]);
+    EXPECT_EQ(s.filled.raised(i), filled > h.data()[i]);
+    raised += filled > h.data()[i] + 0.5f;
     const int x = int(i % 97), y = int(i / 97);
     const bool edge = x == 0 || y == 0 || x == 96 || y == 96;
     if (d.receiver(i) == i) {
@@ -56,8 +57,9 @@ TEST(Drainage, EveryCellDrainsToTheEdgeAfterItsReceiver) {
       outlet_area += d.area(i);
     } else {
       EXPECT_LT(position[d.receiver(i)], position[i]);
-      EXPECT_LE(s.filled[d.receiver(i)], s.filled[i]);  // down the filled surface, or across a flat
-      if (s.filled[i] == h.data()[i]) EXPECT_LT(s.filled[d.receiver(i)], s.filled[i]) << "cell " << i;
+      const std::size_t r = d.receiver(i);
+      EXPECT_LE(s.filled.at(r, h.data()[r]), filled);  // down the filled surface, or across a flat
+      if (!s.filled.raised(i)) EXPECT_LT(s.filled.at(r, h.data()[r]), filled) << "cell " << i;
     }
   }
   EXPECT_GT(raised, 0u) << "the test surface should have pits";

@@ -25,13 +25,13 @@ struct Depression {
   double level = 0.0, depth = 0.0;
 };
 
-std::vector<Depression> depressions(std::span<const float> h, std::span<const float> filled, int w, int ht) {
+std::vector<Depression> depressions(std::span<const float> h, const terrain::FilledSurface& filled, int w, int ht) {
   const std::size_t n = h.size();
   std::vector<std::uint8_t> seen(n, 0);
   std::vector<Depression> out;
   std::vector<std::uint32_t> todo;
   for (std::size_t s0 = 0; s0 < n; ++s0) {
-    if (seen[s0] || !(filled[s0] > h[s0])) continue;
+    if (seen[s0] || !filled.raised(s0)) continue;
     Depression d;
     d.level = std::numeric_limits<double>::max();
     todo.push_back(std::uint32_t(s0)), seen[s0] = 1;
@@ -39,14 +39,14 @@ std::vector<Depression> depressions(std::span<const float> h, std::span<const fl
       const std::uint32_t c = todo.back();
       todo.pop_back();
       d.cells.push_back(c);
-      d.level = std::min(d.level, double(filled[c]));  // the spill height (nested pits that touch: the lower)
-      d.depth = std::max(d.depth, double(filled[c]) - double(h[c]));
+      d.level = std::min(d.level, double(filled.level(c)));  // the spill height (nested pits that touch: the lower)
+      d.depth = std::max(d.depth, double(filled.level(c)) - double(h[c]));
       const int cx = int(c % std::uint32_t(w)), cy = int(c / std::uint32_t(w));
       for (int k = 0; k < 8; ++k) {
         const int x = cx + terrain::kD8x[k], y = cy + terrain::kD8y[k];
         if (x < 0 || y < 0 || x >= w || y >= ht) continue;
         const std::size_t m = std::size_t(y) * std::size_t(w) + std::size_t(x);
-        if (!seen[m] && filled[m] > h[m]) seen[m] = 1, todo.push_back(std::uint32_t(m));
+        if (!seen[m] && filled.raised(m)) seen[m] = 1, todo.push_back(std::uint32_t(m));
       }
     }
     std::sort(d.cells.begin(), d.cells.end());
@@ -170,7 +170,8 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
   const std::size_t n = heights.size();
   if (w < 3 || ht < 3) return out;
   const double spacing = heights.spacing(), cell_area = spacing * spacing;
-  if (surface.filled.empty()) surface = terrain::drain_surface(heights.data(), w, ht, spacing);
+  if (surface.drainage.size() != heights.size())
+    surface = terrain::drain_surface_in_place(heights.data(), w, ht, spacing);
   const auto& filled = surface.filled;
   const terrain::Drainage& d = surface.drainage;
   std::span<float> h = heights.data();
@@ -261,7 +262,10 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
       lake_cells.push_back(std::move(dep.cells));
     } else {
       ++out.filled_pits;
-      for (std::uint32_t c : dep.cells) out.filled_volume += (double(filled[c]) - h[c]) * cell_area, h[c] = filled[c];
+      for (std::uint32_t c : dep.cells) {
+        const float level = filled.level(c);
+        out.filled_volume += (double(level) - h[c]) * cell_area, h[c] = level;
+      }
     }
   }
 
@@ -395,7 +399,8 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
       pt.width = std::max(p.min_width, hydraulic(p.width_coefficient, p.width_exponent, q));
       pt.depth = hydraulic(p.depth_coefficient, p.depth_exponent, q);
       pt.velocity = q / (pt.width * pt.depth);
-      double z = (1 - f) * filled[path.cells[c]] + f * filled[path.cells[c1]];
+      double z =
+          (1 - f) * filled.at(path.cells[c], h[path.cells[c]]) + f * filled.at(path.cells[c1], h[path.cells[c1]]);
       for (double side : {0.0, 0.5, -0.5})
         z = std::min(z, roads::ground_height(heights, s.position[0] + side * pt.width * s.normal[0],
                                              s.position[1] + side * pt.width * s.normal[1]));
