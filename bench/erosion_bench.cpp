@@ -41,6 +41,13 @@ void fill_exact(benchmark::State& state) {
   set_cells(state, double(f.size()));
 }
 
+// The same by tiles of 512 to 1023 cells in parallel, joined by their watersheds' levels.
+void fill_tiled(benchmark::State& state) {
+  const auto& f = field(int(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(terrain::fill_depressions_tiled(f.data(), f.width(), f.height(), 512));
+  set_cells(state, double(f.size()));
+}
+
 void flood_reference(benchmark::State& state) {
   const auto& f = field(int(state.range(0)));
   for (auto _ : state) benchmark::DoNotOptimize(terrain::textbook_flood<float>(f.data(), f.width(), f.height()));
@@ -101,6 +108,7 @@ void fine_pass(benchmark::State& state) {
 
 BENCHMARK(flood_radix_heap)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(fill_exact)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(fill_tiled)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(flood_reference)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(drain_area)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(drain_area_flats)->Arg(2017)->Arg(4097)->Unit(benchmark::kMillisecond)->UseRealTime();

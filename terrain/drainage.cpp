@@ -2,10 +2,13 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <queue>
+#include <unordered_map>
 #include <bit>
 
 namespace worldsmith::terrain {
@@ -100,22 +103,40 @@ class CellBits {
 // is saved is memory traffic: closed flags as bits, an open cell's height
 // read from its key, and the next cell's rows fetched while this one's run.
 // Without ε a cell is raised to its spill level itself, which no order changes.
+// The watersheds of a tile's edge cells (each its own, numbered in row
+// order) as the flood spreads them, and the lowest level at which each pair
+// of them meets: the filled heights of two cells side by side, the higher.
+struct Watersheds {
+  std::vector<std::uint16_t> label;                // per cell
+  std::unordered_map<std::uint32_t, float> spill;  // (a << 16 | b), a < b
+  void meet(std::uint16_t a, std::uint16_t b, float level) {
+    const std::uint32_t key = a < b ? std::uint32_t(a) << 16 | b : std::uint32_t(b) << 16 | a;
+    const auto [at, first] = spill.try_emplace(key, level);
+    if (!first) at->second = std::min(at->second, level);
+  }
+};
+
 // `z` is flooded in place. `raised`, if given, gets each cell the flood
-// raised above its height, with that height, in the order they were raised.
+// raised above its height, with that height, in the order they were raised;
+// `sheds`, if given, the watersheds of the edge cells.
 template <typename Real, bool kEpsilon>
-void flood_in_place(std::span<Real> z, int width, int height, std::vector<RaisedCell>* raised) {
+void flood_in_place(std::span<Real> z, int width, int height, std::vector<RaisedCell>* raised,
+                    Watersheds* sheds = nullptr) {
   using Key = decltype(ordered_key(Real()));
   const std::size_t n = std::size_t(width) * std::size_t(height);
   CellBits closed(n);
   RadixHeap<Key> open;
   std::vector<std::uint32_t> pit;  // cells raised to a spill level, taken before the open ones (a FIFO)
   std::size_t pit_head = 0;
+  if (sheds) sheds->label.assign(n, 0);
+  std::size_t seeds = 0;
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x)
       if (x == 0 || y == 0 || x == width - 1 || y == height - 1) {
         const std::uint32_t i = std::uint32_t(std::size_t(y) * std::size_t(width) + std::size_t(x));
         closed.set(i);
         open.push(ordered_key(z[i]), i);
+        if (sheds) sheds->label[i] = std::uint16_t(seeds++);
       }
   std::ptrdiff_t offset[8];
   for (int k = 0; k < 8; ++k) offset[k] = std::ptrdiff_t(kD8y[k]) * width + kD8x[k];
@@ -160,8 +181,13 @@ void flood_in_place(std::span<Real> z, int width, int height, std::vector<Raised
         if (x < 0 || y < 0 || x >= width || y >= height) continue;
       }
       const std::uint32_t i = std::uint32_t(std::ptrdiff_t(c) + offset[k]);
-      if (closed.test(i)) continue;
+      if (closed.test(i)) {
+        if (sheds && sheds->label[i] != sheds->label[c])
+          sheds->meet(sheds->label[c], sheds->label[i], float(std::max(zc, z[i])));
+        continue;
+      }
       closed.set(i);
+      if (sheds) sheds->label[i] = sheds->label[c];
       if (z[i] <= spill) {
         if (raised && z[i] < spill) raised->push_back({i, float(z[i])});
         z[i] = spill;
@@ -171,6 +197,151 @@ void flood_in_place(std::span<Real> z, int width, int height, std::vector<Raised
       }
     }
   }
+}
+
+// The exact fill by tiles in parallel (Barnes, Lehman & Mulla 2016,
+// "Parallel Priority-Flood depression filling for trillion cell digital
+// elevation models"). Each tile is flooded from its own edge, which gives
+// every cell the tile-edge cell its water reaches and each pair of those
+// watersheds the level they meet at. On that small graph, with the cells
+// beside each other across tile borders and the world's edge, the least
+// level at which each watershed reaches the world's edge; a cell's fill is
+// the higher of its tile's and its watershed's. The fill is unique, so this
+// gives the one flood's bits whatever the tiles.
+constexpr int kFillTile = 512;
+
+std::uint32_t edge_cells(int tw, int th) { return std::uint32_t(2 * tw + 2 * (th - 2)); }
+// A tile-edge cell's number: its place in row order, as the flood seeds them.
+std::uint32_t edge_index(int lx, int ly, int tw, int th) {
+  if (ly == 0) return std::uint32_t(lx);
+  if (ly == th - 1) return std::uint32_t(tw + 2 * (th - 2) + lx);
+  return std::uint32_t(tw + 2 * (ly - 1) + (lx == 0 ? 0 : 1));
+}
+
+void fill_in_place_tiled(std::span<float> z, int width, int height, int tile, std::vector<RaisedCell>* raised) {
+  // Tiles of `tile` to 2 * tile - 1 cells a side, at most 8000 (15-bit watershed numbers).
+  auto bounds = [&](int size) {
+    const int count = std::max({1, size / std::max(3, tile), (size + 7999) / 8000});
+    std::vector<int> b(std::size_t(count) + 1);
+    for (int k = 0; k <= count; ++k) b[std::size_t(k)] = int(std::int64_t(k) * size / count);
+    return b;
+  };
+  const std::vector<int> xs = bounds(width), ys = bounds(height);
+  const int cols = int(xs.size()) - 1, rows = int(ys.size()) - 1;
+  if (width < 3 || height < 3 || cols * rows == 1) return flood_in_place<float, false>(z, width, height, raised);
+  const std::size_t tiles = std::size_t(cols) * std::size_t(rows), n = z.size();
+  struct Tile {
+    int x0, y0, w, h;
+  };
+  std::vector<Tile> tile_at(tiles);
+  std::vector<std::uint32_t> base(tiles + 1, 0);  // the first graph node of each tile's edge cells
+  for (std::size_t t = 0; t < tiles; ++t) {
+    const int c = int(t) % cols, r = int(t) / cols;
+    tile_at[t] = {xs[std::size_t(c)], ys[std::size_t(r)], xs[std::size_t(c) + 1] - xs[std::size_t(c)],
+                  ys[std::size_t(r) + 1] - ys[std::size_t(r)]};
+    base[t + 1] = base[t] + edge_cells(tile_at[t].w, tile_at[t].h);
+  }
+  constexpr std::uint16_t kRaised = 0x8000;  // raised by its own tile's flood
+  std::vector<std::uint16_t> label(n);       // 2 bytes a cell while the fill runs
+  std::vector<std::vector<RaisedCell>> tile_raised(tiles);
+  struct Edge {
+    std::uint32_t a, b;
+    float level;
+  };
+  std::vector<std::vector<Edge>> tile_edges(tiles);
+  tbb::parallel_for(std::size_t(0), tiles, [&](std::size_t t) {
+    const Tile& T = tile_at[t];
+    std::vector<float> local(std::size_t(T.w) * std::size_t(T.h));
+    for (int y = 0; y < T.h; ++y)
+      std::copy_n(z.begin() + std::ptrdiff_t(std::size_t(T.y0 + y) * std::size_t(width) + std::size_t(T.x0)), T.w,
+                  local.begin() + std::ptrdiff_t(std::size_t(y) * std::size_t(T.w)));
+    Watersheds sheds;
+    flood_in_place<float, false>(std::span<float>(local), T.w, T.h, nullptr, &sheds);
+    for (int y = 0; y < T.h; ++y)
+      for (int x = 0; x < T.w; ++x) {
+        const std::size_t i = std::size_t(y) * std::size_t(T.w) + std::size_t(x);
+        const std::size_t g = std::size_t(T.y0 + y) * std::size_t(width) + std::size_t(T.x0 + x);
+        std::uint16_t l = sheds.label[i];
+        if (local[i] > z[g]) {
+          if (raised) tile_raised[t].push_back({std::uint32_t(g), z[g]});
+          z[g] = local[i], l |= kRaised;
+        }
+        label[g] = l;
+      }
+    for (const auto& [key, level] : sheds.spill)
+      tile_edges[t].push_back({base[t] + (key >> 16), base[t] + (key & 0xffff), level});
+  });
+
+  // The graph: the watersheds' meetings inside tiles, their edge cells'
+  // across tile borders, and the world's edge cells at their own heights.
+  std::vector<int> col_of(static_cast<std::size_t>(width)), row_of(static_cast<std::size_t>(height));
+  for (int c = 0; c < cols; ++c)
+    for (int x = xs[std::size_t(c)]; x < xs[std::size_t(c) + 1]; ++x) col_of[std::size_t(x)] = c;
+  for (int r = 0; r < rows; ++r)
+    for (int y = ys[std::size_t(r)]; y < ys[std::size_t(r) + 1]; ++y) row_of[std::size_t(y)] = r;
+  const std::uint32_t nodes = base[tiles];
+  std::vector<float> level(nodes, std::numeric_limits<float>::infinity());
+  using Open = std::pair<float, std::uint32_t>;
+  std::priority_queue<Open, std::vector<Open>, std::greater<Open>> open;
+  std::vector<Edge> across;
+  for (std::size_t t = 0; t < tiles; ++t) {
+    const Tile& T = tile_at[t];
+    auto visit = [&](int lx, int ly) {
+      const int gx = T.x0 + lx, gy = T.y0 + ly;
+      const std::uint32_t a = base[t] + edge_index(lx, ly, T.w, T.h);
+      const float za = z[std::size_t(gy) * std::size_t(width) + std::size_t(gx)];
+      if (gx == 0 || gy == 0 || gx == width - 1 || gy == height - 1) level[a] = za, open.push({za, a});
+      for (int k = 0; k < 8; ++k) {
+        const int x = gx + kD8x[k], y = gy + kD8y[k];
+        if (x < 0 || y < 0 || x >= width || y >= height) continue;
+        const std::size_t u =
+            std::size_t(row_of[std::size_t(y)]) * std::size_t(cols) + std::size_t(col_of[std::size_t(x)]);
+        if (u <= t) continue;  // inside this tile, or met from the other side already
+        const Tile& U = tile_at[u];
+        const std::uint32_t b = base[u] + edge_index(x - U.x0, y - U.y0, U.w, U.h);
+        across.push_back({a, b, std::max(za, z[std::size_t(y) * std::size_t(width) + std::size_t(x)])});
+      }
+    };
+    for (int x = 0; x < T.w; ++x) visit(x, 0), visit(x, T.h - 1);
+    for (int y = 1; y < T.h - 1; ++y) visit(0, y), visit(T.w - 1, y);
+  }
+  std::vector<std::uint32_t> first(std::size_t(nodes) + 1, 0);
+  auto each_edge = [&](auto&& f) {
+    for (const auto& edges : tile_edges)
+      for (const Edge& e : edges) f(e);
+    for (const Edge& e : across) f(e);
+  };
+  each_edge([&](const Edge& e) { ++first[e.a + 1], ++first[e.b + 1]; });
+  for (std::uint32_t v = 0; v < nodes; ++v) first[v + 1] += first[v];
+  std::vector<std::pair<std::uint32_t, float>> next(first[nodes]);
+  {
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    each_edge([&](const Edge& e) { next[fill[e.a]++] = {e.b, e.level}, next[fill[e.b]++] = {e.a, e.level}; });
+  }
+  tile_edges = {}, across = {};
+  while (!open.empty()) {
+    const auto [l, v] = open.top();
+    open.pop();
+    if (l != level[v]) continue;
+    for (std::uint32_t k = first[v]; k < first[v + 1]; ++k) {
+      const float reach = std::max(l, next[k].second);
+      if (reach < level[next[k].first]) level[next[k].first] = reach, open.push({reach, next[k].first});
+    }
+  }
+
+  tbb::parallel_for(std::size_t(0), tiles, [&](std::size_t t) {
+    const Tile& T = tile_at[t];
+    for (int y = T.y0; y < T.y0 + T.h; ++y)
+      for (int x = T.x0; x < T.x0 + T.w; ++x) {
+        const std::size_t g = std::size_t(y) * std::size_t(width) + std::size_t(x);
+        const float l = level[base[t] + (label[g] & ~kRaised)];
+        if (!(l > z[g])) continue;
+        if (raised && !(label[g] & kRaised)) tile_raised[t].push_back({std::uint32_t(g), z[g]});
+        z[g] = l;
+      }
+  });
+  if (raised)
+    for (auto& r : tile_raised) raised->insert(raised->end(), r.begin(), r.end());
 }
 
 template <typename Real, bool kEpsilon>
@@ -190,6 +361,12 @@ mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, i
 template <typename Real>
 mesh::BigVector<Real> fill_depressions(std::span<const Real> heights, int width, int height) {
   return flood<Real, false>(heights, width, height);
+}
+
+mesh::BigVector<float> fill_depressions_tiled(std::span<const float> heights, int width, int height, int tile) {
+  mesh::BigVector<float> z(heights.begin(), heights.end());
+  fill_in_place_tiled(z, width, height, tile, nullptr);
+  return z;
 }
 
 namespace {
@@ -429,7 +606,7 @@ FilledSurface::FilledSurface(std::size_t n, std::span<const RaisedCell> raised, 
 
 SurfaceDrainage drain_surface_in_place(std::span<float> heights, int width, int height, double cell) {
   std::vector<RaisedCell> raised;
-  flood_in_place<float, false>(heights, width, height, &raised);
+  fill_in_place_tiled(heights, width, height, kFillTile, &raised);
   SurfaceDrainage s;
   s.drainage = drain<float>(heights, width, height, cell);
   s.filled = FilledSurface(heights.size(), raised, heights);

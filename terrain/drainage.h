@@ -59,6 +59,11 @@ mesh::BigVector<Real> priority_flood(std::span<const Real> heights, int width, i
 template <typename Real>
 mesh::BigVector<Real> fill_depressions(std::span<const Real> heights, int width, int height);
 
+// The same surface by tiles of `tile` to 2 * tile - 1 cells a side, flooded
+// in parallel and joined by the levels their watersheds meet at (Barnes,
+// Lehman & Mulla 2016): the same bits whatever the tiles.
+mesh::BigVector<float> fill_depressions_tiled(std::span<const float> heights, int width, int height, int tile);
+
 // Receivers by steepest descent over a filled surface, and across its flats
 // (filled depressions, level ground) down a gradient towards their outlets
 // and away from the higher ground round them, so flow gathers as it would

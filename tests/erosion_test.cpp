@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -99,6 +100,35 @@ TEST(Drainage, TheExactFillIsTheOneSurfaceWithoutPitsWhateverTheOrder) {
   const auto ft = terrain::fill_depressions<float>(zt, h, w);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) ASSERT_EQ(ft[std::size_t(x) * h + y], f[std::size_t(y) * w + x]);
+}
+
+TEST(Drainage, TheFillByTilesHasTheOneFloodsBits) {
+  auto expect_same = [](const std::vector<float>& z, int w, int h, int tile) {
+    const auto whole = terrain::fill_depressions<float>(z, w, h);
+    const auto tiled = terrain::fill_depressions_tiled(z, w, h, tile);
+    EXPECT_TRUE(
+        std::equal(whole.begin(), whole.end(), tiled.begin(), tiled.end(),
+                   [](float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }))
+        << w << " x " << h << " in tiles of " << tile;
+  };
+  for (auto [w, h] : {std::pair{61, 47}, {200, 7}, {7, 200}, {3, 3}, {64, 64}})
+    for (int tile : {3, 4, 5, 8, 13, 1024}) {
+      std::vector<float> z(std::size_t(w) * h);
+      for (std::size_t i = 0; i < z.size(); ++i) z[i] = 0.5f * float(i % 40);  // pits and level ground
+      std::shuffle(z.begin(), z.end(), std::mt19937(unsigned(w * 31 + h + tile)));
+      expect_same(z, w, h, tile);
+    }
+  // Smooth ground with pits, and one depression of 88,804 cells across 25 tiles.
+  const mesh::Heightfield b = bumpy(97);
+  expect_same(std::vector<float>(b.data().begin(), b.data().end()), 97, 97, 16);
+  const int n = 300;
+  std::vector<float> sea(std::size_t(n) * n);
+  for (std::size_t i = 0; i < sea.size(); ++i) sea[i] = -1000.0f + 0.01f * float(i);
+  std::shuffle(sea.begin(), sea.end(), std::mt19937(3));
+  for (int k = 0; k < n; ++k)
+    for (std::size_t e : {std::size_t(k), std::size_t(n - 1) * n + k, std::size_t(k) * n, std::size_t(k) * n + n - 1})
+      sea[e] = 100.0f + 0.5f * float(e);
+  expect_same(sea, n, n, 60);
 }
 
 TEST(Drainage, AFlatDrainsToItsOutletGatheringDownItsMiddle) {
