@@ -492,13 +492,12 @@ void drain_flats(std::span<const Real> z, int width, int height, Drainage& d, st
     // greatest distance from higher ground. A neighbour one step nearer an
     // outlet is at most that step farther from higher ground, so it is lower
     // in this: every cell has a neighbour lower than itself, or an outlet (0).
-    std::vector<std::uint32_t> gradient = chamfer_from(flat, high);
+    std::vector<std::uint32_t> gradient, to_low;
+    tbb::parallel_invoke([&] { gradient = chamfer_from(flat, high); }, [&] { to_low = chamfer_from(flat, low); });
     const std::uint32_t farthest = high.empty() ? 0 : *std::max_element(gradient.begin(), gradient.end());
-    {
-      const std::vector<std::uint32_t> to_low = chamfer_from(flat, low);
-      for (std::size_t p = 0; p < flat.size(); ++p)
-        gradient[p] = 2 * to_low[p] + (high.empty() ? 0 : farthest - gradient[p]);
-    }
+    for (std::size_t p = 0; p < flat.size(); ++p)
+      gradient[p] = 2 * to_low[p] + (high.empty() ? 0 : farthest - gradient[p]);
+    to_low = {};
     // Each cell to its steepest neighbour down the gradient, per unit of
     // length; ties to the first in the neighbour order. Written once all are
     // chosen: until then a flat cell is told from an outlet by kInFlat.
