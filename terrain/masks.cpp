@@ -23,7 +23,7 @@ MaskRows flow_mask_rows(const Drainage& d, double spacing, int width, std::size_
   const double a0 = spacing * spacing, decades = std::max(1e-9, std::log10(a0 * double(n) / a0));
   return {{"flow",
            "drainage area: the ground whose water passes each sample (steepest descent over the "
-           "depression-filled surface)",
+           "depression-filled surface; across its flats, towards their outlets)",
            "log scale: area = spacing² * 10^(value / 65535 * " + std::to_string(decades) +
                "), from one sample's area to the whole world's",
            {}},
