@@ -98,11 +98,6 @@ class CellBits {
   mesh::BigVector<std::uint64_t> words_;
 };
 
-// The cells are taken in exactly the order of the plain loop (pit first, then
-// the radix heap's least), so the ε steps land where they always have; what
-// is saved is memory traffic: closed flags as bits, an open cell's height
-// read from its key, and the next cell's rows fetched while this one's run.
-// Without ε a cell is raised to its spill level itself, which no order changes.
 // The watersheds of a tile's edge cells (each its own, numbered in row
 // order) as the flood spreads them, and the lowest level at which each pair
 // of them meets: the filled heights of two cells side by side, the higher.
@@ -116,6 +111,11 @@ struct Watersheds {
   }
 };
 
+// The cells are taken in exactly the order of the plain loop (pit first, then
+// the radix heap's least), so the ε steps land where they always have; what
+// is saved is memory traffic: closed flags as bits, an open cell's height
+// read from its key, and the next cell's rows fetched while this one's run.
+// Without ε a cell is raised to its spill level itself, which no order changes.
 // `z` is flooded in place. `raised`, if given, gets each cell the flood
 // raised above its height, with that height, in the order they were raised;
 // `sheds`, if given, the watersheds of the edge cells.
@@ -603,15 +603,30 @@ FilledSurface::FilledSurface(std::size_t n, std::span<const RaisedCell> raised, 
   });
 }
 
-SurfaceDrainage drain_surface_in_place(std::span<float> heights, int width, int height, double cell) {
+namespace {
+
+// The heights filled in place; `use` reads them so; then the ground is put back.
+template <typename Use>
+FilledSurface fill_and_restore(std::span<float> heights, int width, int height, Use&& use) {
   std::vector<RaisedCell> raised;
   fill_in_place_tiled(heights, width, height, kFillTile, &raised);
-  SurfaceDrainage s;
-  s.drainage = drain<float>(heights, width, height, cell);
-  s.filled = FilledSurface(heights.size(), raised, heights);
+  use();
+  FilledSurface filled(heights.size(), raised, heights);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, raised.size(), 65536), [&](const auto& r) {
     for (std::size_t k = r.begin(); k < r.end(); ++k) heights[raised[k].cell] = raised[k].ground;
   });
+  return filled;
+}
+
+}  // namespace
+
+FilledSurface fill_surface_in_place(std::span<float> heights, int width, int height) {
+  return fill_and_restore(heights, width, height, [] {});
+}
+
+SurfaceDrainage drain_surface_in_place(std::span<float> heights, int width, int height, double cell) {
+  SurfaceDrainage s;
+  s.filled = fill_and_restore(heights, width, height, [&] { s.drainage = drain<float>(heights, width, height, cell); });
   return s;
 }
 

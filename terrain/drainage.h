@@ -112,8 +112,9 @@ struct SurfaceDrainage {
   FilledSurface filled;
   Drainage drainage;
 };
-// The heights are filled in place while they are drained, then put back, so
+// The heights are filled in place while they are read, then put back, so
 // nothing world-sized is held twice.
+FilledSurface fill_surface_in_place(std::span<float> heights, int width, int height);
 SurfaceDrainage drain_surface_in_place(std::span<float> heights, int width, int height, double cell);
 SurfaceDrainage drain_surface(std::span<const float> heights, int width, int height, double cell);  // on a copy
 

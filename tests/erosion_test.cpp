@@ -131,6 +131,25 @@ TEST(Drainage, TheFillByTilesHasTheOneFloodsBits) {
   expect_same(sea, n, n, 60);
 }
 
+TEST(Drainage, TheSurfaceFilledInPlaceIsKeptWhereRaisedAndTheGroundPutBack) {
+  const int w = 1100, h = 1030;  // 2 x 2 of the fill's tiles
+  std::vector<float> z(std::size_t(w) * h);
+  for (std::size_t i = 0; i < z.size(); ++i) z[i] = 0.25f * float(i % 97);
+  std::shuffle(z.begin(), z.end(), std::mt19937(11));
+  std::vector<float> ground = z;
+  const terrain::FilledSurface f = terrain::fill_surface_in_place(ground, w, h);
+  EXPECT_TRUE(ground == z) << "the ground is not put back";
+  const auto whole = terrain::fill_depressions<float>(z, w, h);
+  std::size_t raised = 0, wrong = 0;
+  for (std::size_t i = 0; i < z.size(); ++i) {
+    raised += whole[i] > z[i];
+    wrong += f.raised(i) != (whole[i] > z[i]) || f.at(i, z[i]) != whole[i];
+  }
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_EQ(f.raised_cells(), raised);
+  EXPECT_GT(raised, z.size() / 10);
+}
+
 TEST(Drainage, AFlatDrainsToItsOutletGatheringDownItsMiddle) {
   // Walls 10 m high round a level floor of 41 x 21 cells at 0 m, which opens
   // through one cell in the middle of its east wall onto the world's edge.

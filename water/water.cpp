@@ -11,8 +11,6 @@
 #include "mesh/error.h"
 #include "roads/road.h"
 
-#include <tbb/parallel_invoke.h>
-
 namespace worldsmith::water {
 
 namespace {
@@ -479,95 +477,92 @@ Water build_water(mesh::Heightfield& heights, const WaterParams& p, terrain::Sur
   surface = {};
   carved = {};
 
-  // The carved ground flooded once more for the last measure, on one core,
-  // while the other traces the lake outlines (both only read the heights now).
-  mesh::BigVector<float> after;
-  tbb::parallel_invoke(
-      [&] { after = terrain::fill_depressions<float>(heights.data(), w, ht); },
-      [&] {
-        // Lake outlines, on the ground as carved.
-        for (std::size_t l = 0; l < out.lakes.size(); ++l) {
-          Lake& lake = out.lakes[l];
-          mesh::Rect box{w, ht, -1, -1};
-          auto grow = [&](int x, int y) {
-            box.x0 = std::min(box.x0, x), box.y0 = std::min(box.y0, y);
-            box.x1 = std::max(box.x1, x), box.y1 = std::max(box.y1, y);
-          };
-          std::vector<std::uint8_t> near;  // the lake's samples and two rings round them, over its box
-          if (lake.sea) {
-            box = {0, 0, w - 1, ht - 1};
-          } else {
-            for (std::uint32_t c : lake_cells[l]) grow(int(c % std::uint32_t(w)), int(c / std::uint32_t(w)));
-            box = {std::max(0, box.x0 - 2), std::max(0, box.y0 - 2), std::min(w - 1, box.x1 + 2),
-                   std::min(ht - 1, box.y1 + 2)};
-          }
-          const int bw = box.x1 - box.x0 + 1;
-          near.assign(std::size_t(bw) * std::size_t(box.y1 - box.y0 + 1), lake.sea ? 1 : 0);
-          if (!lake.sea)
-            for (std::uint32_t c : lake_cells[l]) {
-              const int cx = int(c % std::uint32_t(w)), cy = int(c / std::uint32_t(w));
-              for (int y = std::max(box.y0, cy - 2); y <= std::min(box.y1, cy + 2); ++y)
-                for (int x = std::max(box.x0, cx - 2); x <= std::min(box.x1, cx + 2); ++x)
-                  near[std::size_t(y - box.y0) * std::size_t(bw) + std::size_t(x - box.x0)] = 1;
-            }
-          auto rings_at = [&](double level) {
-            auto f = [&](int i, int j) {
-              if (!near[std::size_t(j - box.y0) * std::size_t(bw) + std::size_t(i - box.x0)]) return 1.0;
-              return lake.sea && under[std::size_t(j) * std::size_t(w) + std::size_t(i)] != kSea
-                         ? 1.0
-                         : h[std::size_t(j) * std::size_t(w) + std::size_t(i)] - level;
-            };
-            auto rings = contour(f, box, lake.sea ? std::nullopt : std::optional<double>(1.0));
-            std::vector<std::vector<Vec2>> kept;
-            for (auto& ring : rings) {  // the sea's rings run round the world's edge, up to a sample outside it
-              std::vector<Vec2> r;
-              for (auto& q : ring) {
-                // On the meshes' 1/256 m grid, which Draco then keeps exactly.
-                const Vec2 c{heights.origin_x() + std::round(q[0] * spacing * 256) / 256,
-                             heights.origin_y() + std::round(q[1] * spacing * 256) / 256};
-                if (r.empty() || c != r.back()) r.push_back(c);
-              }
-              while (r.size() > 1 && r.front() == r.back()) r.pop_back();
-              if (r.size() >= 3 && signed_area(r) != 0) kept.push_back(std::move(r));
-            }
-            return kept;
-          };
-          lake.outline = rings_at(lake.level);
-          lake.surface = rings_at(lake.level + p.shore_overlap);
-          double cx = 0, cy = 0, area = 0;
-          for (const auto& ring : lake.outline)
-            for (std::size_t k = 0; k < ring.size(); ++k) {
-              const Vec2& a = ring[k];
-              const Vec2& b = ring[(k + 1) % ring.size()];
-              const double cr = a[0] * b[1] - b[0] * a[1];
-              area += cr, cx += (a[0] + b[0]) * cr, cy += (a[1] + b[1]) * cr;
-            }
-          if (area != 0) lake.centroid = {cx / (3 * area), cy / (3 * area)};
-          auto flood = [&](std::uint32_t k) {
-            if (double(h[k]) < lake.level) out.mask[k] = 255, out.wet.push_back({k, float(lake.level), {0.0f, 0.0f}});
-          };
-          for (std::size_t k = 0; k < n && lake.sea; ++k)
-            if (under[k] == kSea) flood(std::uint32_t(k));
-          for (std::uint32_t k : lake_cells[l]) flood(k);
+  // Lake outlines, on the ground as carved.
+  for (std::size_t l = 0; l < out.lakes.size(); ++l) {
+    Lake& lake = out.lakes[l];
+    mesh::Rect box{w, ht, -1, -1};
+    auto grow = [&](int x, int y) {
+      box.x0 = std::min(box.x0, x), box.y0 = std::min(box.y0, y);
+      box.x1 = std::max(box.x1, x), box.y1 = std::max(box.y1, y);
+    };
+    std::vector<std::uint8_t> near;  // the lake's samples and two rings round them, over its box
+    if (lake.sea) {
+      box = {0, 0, w - 1, ht - 1};
+    } else {
+      for (std::uint32_t c : lake_cells[l]) grow(int(c % std::uint32_t(w)), int(c / std::uint32_t(w)));
+      box = {std::max(0, box.x0 - 2), std::max(0, box.y0 - 2), std::min(w - 1, box.x1 + 2),
+             std::min(ht - 1, box.y1 + 2)};
+    }
+    const int bw = box.x1 - box.x0 + 1;
+    near.assign(std::size_t(bw) * std::size_t(box.y1 - box.y0 + 1), lake.sea ? 1 : 0);
+    if (!lake.sea)
+      for (std::uint32_t c : lake_cells[l]) {
+        const int cx = int(c % std::uint32_t(w)), cy = int(c / std::uint32_t(w));
+        for (int y = std::max(box.y0, cy - 2); y <= std::min(box.y1, cy + 2); ++y)
+          for (int x = std::max(box.x0, cx - 2); x <= std::min(box.x1, cx + 2); ++x)
+            near[std::size_t(y - box.y0) * std::size_t(bw) + std::size_t(x - box.x0)] = 1;
+      }
+    auto rings_at = [&](double level) {
+      auto f = [&](int i, int j) {
+        if (!near[std::size_t(j - box.y0) * std::size_t(bw) + std::size_t(i - box.x0)]) return 1.0;
+        return lake.sea && under[std::size_t(j) * std::size_t(w) + std::size_t(i)] != kSea
+                   ? 1.0
+                   : h[std::size_t(j) * std::size_t(w) + std::size_t(i)] - level;
+      };
+      auto rings = contour(f, box, lake.sea ? std::nullopt : std::optional<double>(1.0));
+      std::vector<std::vector<Vec2>> kept;
+      for (auto& ring : rings) {  // the sea's rings run round the world's edge, up to a sample outside it
+        std::vector<Vec2> r;
+        for (auto& q : ring) {
+          // On the meshes' 1/256 m grid, which Draco then keeps exactly.
+          const Vec2 c{heights.origin_x() + std::round(q[0] * spacing * 256) / 256,
+                       heights.origin_y() + std::round(q[1] * spacing * 256) / 256};
+          if (r.empty() || c != r.back()) r.push_back(c);
         }
+        while (r.size() > 1 && r.front() == r.back()) r.pop_back();
+        if (r.size() >= 3 && signed_area(r) != 0) kept.push_back(std::move(r));
+      }
+      return kept;
+    };
+    lake.outline = rings_at(lake.level);
+    lake.surface = rings_at(lake.level + p.shore_overlap);
+    double cx = 0, cy = 0, area = 0;
+    for (const auto& ring : lake.outline)
+      for (std::size_t k = 0; k < ring.size(); ++k) {
+        const Vec2& a = ring[k];
+        const Vec2& b = ring[(k + 1) % ring.size()];
+        const double cr = a[0] * b[1] - b[0] * a[1];
+        area += cr, cx += (a[0] + b[0]) * cr, cy += (a[1] + b[1]) * cr;
+      }
+    if (area != 0) lake.centroid = {cx / (3 * area), cy / (3 * area)};
+    auto flood = [&](std::uint32_t k) {
+      if (double(h[k]) < lake.level) out.mask[k] = 255, out.wet.push_back({k, float(lake.level), {0.0f, 0.0f}});
+    };
+    for (std::size_t k = 0; k < n && lake.sea; ++k)
+      if (under[k] == kSea) flood(std::uint32_t(k));
+    for (std::uint32_t k : lake_cells[l]) flood(k);
+  }
 
-        // By sample; where a river runs into a lake, the lake's level (pushed last).
-        std::stable_sort(out.wet.begin(), out.wet.end(),
-                         [](const Water::Wet& a, const Water::Wet& b) { return a.sample < b.sample; });
-        std::vector<Water::Wet> unique;
-        for (const auto& e : out.wet) {
-          if (!unique.empty() && unique.back().sample == e.sample)
-            unique.back() = e;
-          else
-            unique.push_back(e);
-        }
-        out.wet = std::move(unique);
-      });
+  // By sample; where a river runs into a lake, the lake's level (pushed last).
+  std::stable_sort(out.wet.begin(), out.wet.end(),
+                   [](const Water::Wet& a, const Water::Wet& b) { return a.sample < b.sample; });
+  std::vector<Water::Wet> unique;
+  for (const auto& e : out.wet) {
+    if (!unique.empty() && unique.back().sample == e.sample)
+      unique.back() = e;
+    else
+      unique.push_back(e);
+  }
+  out.wet = std::move(unique);
 
-  // What is left: closed depressions deeper than 0.5 m outside the water.
+  // What is left: closed depressions deeper than 0.5 m outside the water, on
+  // the carved ground filled once more, in place and put back (a filled copy
+  // would take 4 bytes a sample at the water's peak).
   {
+    const terrain::FilledSurface after = terrain::fill_surface_in_place(heights.data(), w, ht);
     std::size_t deep = 0;
-    for (std::size_t k = 0; k < n; ++k) deep += !out.mask[k] && under[k] == kDry && double(after[k]) - h[k] > 0.5;
+    for (std::size_t k = 0; k < n; ++k)
+      deep += after.raised(k) && !out.mask[k] && under[k] == kDry && double(after.level(k)) - h[k] > 0.5;
     out.pit_area_outside_water = double(deep) / double(n);
   }
   return out;
