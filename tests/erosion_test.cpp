@@ -5,7 +5,6 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -31,6 +30,23 @@ mesh::Heightfield bumpy(int n, double spacing = 4.0) {
       h.at(i, j) = float(40.0 * std::sin(i * 0.11) * std::cos(j * 0.07) + 25.0 * std::sin((i + 2 * j) * 0.031) +
                          60.0 * std::exp(-((i - n / 2.0) * (i - n / 2.0) + (j - n / 3.0) * (j - n / 3.0)) / 400.0));
   return h;
+}
+
+// An n x n grid of distinct heights shuffled far below its edge: one pit of
+// (n - 2)² cells, full of smaller ones.
+std::vector<float> one_big_pit(int n) {
+  std::vector<float> z(std::size_t(n) * n);
+  for (std::size_t i = 0; i < z.size(); ++i) z[i] = -1000.0f + 0.01f * float(i);
+  std::shuffle(z.begin(), z.end(), std::mt19937(3));
+  for (int k = 0; k < n; ++k)
+    for (std::size_t e : {std::size_t(k), std::size_t(n - 1) * n + k, std::size_t(k) * n, std::size_t(k) * n + n - 1})
+      z[e] = 100.0f + 0.5f * float(e);
+  return z;
+}
+
+template <typename A, typename B>
+bool same_bits(const A& a, const B& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
 }
 
 }  // namespace
@@ -106,10 +122,7 @@ TEST(Drainage, TheFillByTilesHasTheOneFloodsBits) {
   auto expect_same = [](const std::vector<float>& z, int w, int h, int tile) {
     const auto whole = terrain::fill_depressions<float>(z, w, h);
     const auto tiled = terrain::fill_depressions_tiled(z, w, h, tile);
-    EXPECT_TRUE(
-        std::equal(whole.begin(), whole.end(), tiled.begin(), tiled.end(),
-                   [](float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }))
-        << w << " x " << h << " in tiles of " << tile;
+    EXPECT_TRUE(same_bits(whole, tiled)) << w << " x " << h << " in tiles of " << tile;
   };
   for (auto [w, h] : {std::pair{61, 47}, {200, 7}, {7, 200}, {3, 3}, {64, 64}})
     for (int tile : {3, 4, 5, 8, 13, 1024}) {
@@ -122,12 +135,7 @@ TEST(Drainage, TheFillByTilesHasTheOneFloodsBits) {
   const mesh::Heightfield b = bumpy(97);
   expect_same(std::vector<float>(b.data().begin(), b.data().end()), 97, 97, 16);
   const int n = 300;
-  std::vector<float> sea(std::size_t(n) * n);
-  for (std::size_t i = 0; i < sea.size(); ++i) sea[i] = -1000.0f + 0.01f * float(i);
-  std::shuffle(sea.begin(), sea.end(), std::mt19937(3));
-  for (int k = 0; k < n; ++k)
-    for (std::size_t e : {std::size_t(k), std::size_t(n - 1) * n + k, std::size_t(k) * n, std::size_t(k) * n + n - 1})
-      sea[e] = 100.0f + 0.5f * float(e);
+  const std::vector<float> sea = one_big_pit(n);
   expect_same(sea, n, n, 60);
 }
 
@@ -189,11 +197,6 @@ TEST(Drainage, APitFillsToItsSpillPoint) {
   EXPECT_EQ(f[0], 10.0);
 }
 
-template <typename A, typename B>
-bool same_bits(const A& a, const B& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
-}
-
 template <typename Real>
 void expect_textbook_flood(int w, int h, unsigned seed) {
   std::vector<Real> z(std::size_t(w) * std::size_t(h));
@@ -211,12 +214,7 @@ TEST(Drainage, TheFloodGivesTheTextbookBits) {
   }
   // One pit of 88,804 cells: the flood's queue of raised cells runs long.
   const int n = 300;
-  std::vector<float> sea(std::size_t(n) * n);
-  for (std::size_t i = 0; i < sea.size(); ++i) sea[i] = -1000.0f + 0.01f * float(i);
-  std::shuffle(sea.begin(), sea.end(), std::mt19937(3));
-  for (int k = 0; k < n; ++k)
-    for (std::size_t e : {std::size_t(k), std::size_t(n - 1) * n + k, std::size_t(k) * n, std::size_t(k) * n + n - 1})
-      sea[e] = 100.0f + 0.5f * float(e);
+  const std::vector<float> sea = one_big_pit(n);
   EXPECT_TRUE(same_bits(terrain::priority_flood<float>(sea, n, n), terrain::textbook_flood<float>(sea, n, n)));
   // Raised cells near zero step through the subnormals and across zero.
   std::vector<float> bowl(25, 1.0f);
