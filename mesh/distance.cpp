@@ -44,14 +44,15 @@ void squared_distance_1d(const std::vector<double>& f, std::vector<double>& d, s
 }
 
 // The transform, handing each sample's distance in metres to emit(sample, d).
-template <class Emit>
-void distances(std::span<const std::uint8_t> mask, int w, int h, double spacing, Emit emit) {
+// Steps: a type that holds a row's length.
+template <class Steps, class Emit>
+void distances_held_as(std::span<const std::uint8_t> mask, int w, int h, double spacing, Emit emit) {
   const std::size_t n = std::size_t(w) * std::size_t(h);
   const double inf = std::numeric_limits<double>::infinity();
   // After the rows: the distance in samples to the row's nearest set sample (or
-  // none), a whole number, held as such (4 bytes a sample, not a double's 8).
-  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
-  std::vector<std::uint32_t> g(n);
+  // none), a whole number, held as such (2 or 4 bytes a sample, not a double's 8).
+  constexpr Steps kNone = std::numeric_limits<Steps>::max();
+  std::vector<Steps> g(n);
   const int longest = std::max(w, h);
   std::vector<double> f, d;
   std::vector<int> v(static_cast<std::size_t>(longest));
@@ -63,17 +64,25 @@ void distances(std::span<const std::uint8_t> mask, int w, int h, double spacing,
     squared_distance_1d(f, d, v, z);
     for (int i = 0; i < w; ++i)
       g[std::size_t(j) * std::size_t(w) + std::size_t(i)] =
-          d[std::size_t(i)] == inf ? kNone : std::uint32_t(std::lround(std::sqrt(d[std::size_t(i)])));
+          d[std::size_t(i)] == inf ? kNone : Steps(std::lround(std::sqrt(d[std::size_t(i)])));
   }
   for (int i = 0; i < w; ++i) {  // then along each column
     f.assign(std::size_t(h), inf), d.assign(std::size_t(h), inf);
     for (int j = 0; j < h; ++j)
-      if (const std::uint32_t q = g[std::size_t(j) * std::size_t(w) + std::size_t(i)]; q != kNone)
+      if (const Steps q = g[std::size_t(j) * std::size_t(w) + std::size_t(i)]; q != kNone)
         f[std::size_t(j)] = double(q) * q;
     squared_distance_1d(f, d, v, z);
     for (int j = 0; j < h; ++j)
       emit(std::size_t(j) * std::size_t(w) + std::size_t(i), float(std::sqrt(d[std::size_t(j)]) * spacing));
   }
+}
+
+template <class Emit>
+void distances(std::span<const std::uint8_t> mask, int w, int h, double spacing, Emit emit) {
+  if (w < std::numeric_limits<std::uint16_t>::max())
+    distances_held_as<std::uint16_t>(mask, w, h, spacing, emit);
+  else
+    distances_held_as<std::uint32_t>(mask, w, h, spacing, emit);
 }
 
 }  // namespace

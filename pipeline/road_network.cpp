@@ -26,23 +26,18 @@ const char* planner_name(RoadPlanner p) {
   }
 }
 
-// Cost multipliers per sample for the biotopes a road avoids, by their blend weights.
-std::vector<float> avoid_penalty(const RoadSpec& r, const terrain::Terrain& t) {
+// Cost multipliers for the biotopes a road avoids, by their blend weights, a
+// row at a time (the planner's box means read them once per level).
+std::function<void(int, std::span<float>)> avoid_penalty(const RoadSpec& r, const terrain::Terrain& t) {
   if (r.avoid.empty()) return {};
-  std::vector<float> p(t.heights.size(), 1.0f);
-  for (std::size_t s = 0; s < p.size(); ++s) {
-    double m = 1.0;
-    for (const auto& [b, mult] : r.avoid) m += (mult - 1.0) * t.layers[std::size_t(b)][s] / 255.0;
-    p[s] = float(m);
-  }
-  return p;
-}
-
-// The samples where a road's deck would lie over water (water within its
-// outer half-width and a sample, as plan_bridges sees it): the planner bridges them.
-std::vector<std::uint8_t> deck_over_water(const RoadSpec& r, const mesh::Heightfield& f, const water::Water* water) {
-  if (!water || water->mask.empty()) return {};
-  return mesh::grow_mask(water->mask, f.width(), f.height(), int(std::ceil(r.params.outer() / f.spacing())) + 1);
+  return [&r, &t](int j, std::span<float> row) {
+    const std::size_t first = std::size_t(j) * row.size();
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      double m = 1.0;
+      for (const auto& [b, mult] : r.avoid) m += (mult - 1.0) * t.layers[std::size_t(b)][first + i] / 255.0;
+      row[i] = float(m);
+    }
+  };
 }
 
 // The highest water surface within a radius of a point (a disc of samples).
@@ -198,9 +193,9 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
         c.smoothing_m = rs.params.smoothing;
         c.edge_margin = rs.params.width / 2 + rs.params.verge + rs.params.shoulder;
         c.bridge_cost = rs.bridge_cost;
-        const auto penalty = avoid_penalty(rs, terrain);
-        const auto wet = deck_over_water(rs, f, water);
-        roads::PlanInputs in{&f, penalty, existing, wet};
+        roads::PlanInputs in{&f, avoid_penalty(rs, terrain), existing, {}, 0};
+        if (water && !water->mask.empty())  // the deck over water within its outer half-width and a sample
+          in.water = water->mask, in.water_reach = int(std::ceil(rs.params.outer() / f.spacing())) + 1;
         const std::vector<roads::Vec2> through(rs.points.begin(), rs.points.end());
         // 16 headings first; a steep world may need the finer masks to find its switchbacks.
         const std::vector<int> masks = rs.headings ? std::vector<int>{*rs.headings == 16   ? 2

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 
 #include "exporters/gltf.h"
 #include "exporters/instance_files.h"
@@ -92,35 +93,34 @@ scatter::Asset load_asset(const SpeciesSpec& s, std::size_t k, const std::string
   return a;
 }
 
-// The density factor of one species per sample: its biotopes' blended weights,
-// times the noise and the mask.
-std::vector<float> density_map(const WorldSpec& spec, const SpeciesSpec& s, const terrain::Terrain& t) {
+// The density factor of one species at samples i0 .. i1 - 1 of row j: its
+// biotopes' blended weights, times the noise and the mask.
+void density_row(const WorldSpec& spec, const SpeciesSpec& s, const terrain::Terrain& t, int j, int i0, int i1,
+                 float* row) {
   const int w = spec.width, h = spec.height;
-  std::vector<float> map(std::size_t(w) * std::size_t(h), 0.0f);
+  const auto n = std::size_t(i1 - i0);
   const auto& f = t.heights;
-  tbb::parallel_for(0, h, [&](int j) {
-    float* row = map.data() + std::size_t(j) * std::size_t(w);
-    for (const auto& [b, factor] : s.biotopes) {
-      const std::uint8_t* layer = t.layers[std::size_t(b)].data() + std::size_t(j) * std::size_t(w);
-      for (int i = 0; i < w; ++i) row[i] += float(factor) * float(layer[i]) * (1.0f / 255.0f);
+  std::fill(row, row + n, 0.0f);
+  const std::size_t first = std::size_t(j) * std::size_t(w) + std::size_t(i0);
+  for (const auto& [b, factor] : s.biotopes) {
+    const std::uint8_t* layer = t.layers[std::size_t(b)].data() + first;
+    for (std::size_t k = 0; k < n; ++k) row[k] += float(factor) * float(layer[k]) * (1.0f / 255.0f);
+  }
+  if (s.density_noise) {
+    std::vector<float> xs(n), ys(n, float(f.y_of(j))), noise(n, 0.0f);
+    for (std::size_t k = 0; k < n; ++k) xs[k] = float(f.x_of(i0 + int(k)));
+    terrain::add_noise_layer(*s.density_noise, xs.data(), ys.data(), n, noise.data());
+    for (std::size_t k = 0; k < n; ++k) row[k] *= std::clamp(0.5f + noise[k], 0.0f, 1.0f);
+  }
+  if (const mesh::Image16& m = s.density_mask_raster; m.width > 0) {  // stretched over the world, north row first
+    const double v = (h > 1 ? double(mesh::grid_row(j, h)) / double(h - 1) : 0.0) * double(m.height - 1);
+    auto at = [&](int c, int r) { return m.at(c, r); };
+    for (std::size_t k = 0; k < n; ++k) {
+      const double u = (w > 1 ? double(i0 + int(k)) / double(w - 1) : 0.0) * double(m.width - 1);
+      row[k] *= float(mesh::bilinear(at, u, v, m.width, m.height) / 65535.0);
     }
-    if (s.density_noise) {
-      std::vector<float> xs(std::size_t(w), 0.0f), ys(std::size_t(w), float(f.y_of(j))), n(std::size_t(w), 0.0f);
-      for (int i = 0; i < w; ++i) xs[std::size_t(i)] = float(f.x_of(i));
-      terrain::add_noise_layer(*s.density_noise, xs.data(), ys.data(), std::size_t(w), n.data());
-      for (int i = 0; i < w; ++i) row[i] *= std::clamp(0.5f + n[std::size_t(i)], 0.0f, 1.0f);
-    }
-    if (const mesh::Image16& m = s.density_mask_raster; m.width > 0) {  // stretched over the world, north row first
-      const double v = (h > 1 ? double(mesh::grid_row(j, h)) / double(h - 1) : 0.0) * double(m.height - 1);
-      auto at = [&](int c, int r) { return m.at(c, r); };
-      for (int i = 0; i < w; ++i) {
-        const double u = (w > 1 ? double(i) / double(w - 1) : 0.0) * double(m.width - 1);
-        row[i] *= float(mesh::bilinear(at, u, v, m.width, m.height) / 65535.0);
-      }
-    }
-    for (int i = 0; i < w; ++i) row[i] = std::min(row[i], 1.0f);
-  });
-  return map;
+  }
+  for (std::size_t k = 0; k < n; ++k) row[k] = std::min(row[k], 1.0f);
 }
 
 }  // namespace
@@ -215,28 +215,29 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     r.seed = std::uint64_t(s.seed) ^ mesh::fnv1a64(s.name);
     in.species.push_back(r);
   }
-  // Each species' map, with what the world rules out zeroed. A big world's
-  // scatter is near its build's peak: the per-sample tables beside the map are
-  // a byte each, made for the species that asks.
-  in.density = [&](std::size_t k) {
+  // Each species' density, with what the world rules out zeroed, made where
+  // the scatter asks: beside the world's arrays it holds a byte a sample at
+  // most (how far water is, for a species that asks).
+  in.density = [&](std::size_t k) -> scatter::DensityRow {
     const SpeciesSpec& s = spec.scatter.species[k];
     const scatter::Interval& near = s.water_distance;
-    std::vector<std::uint8_t> by_water;  // before the map: the transform's own arrays are not held beside it
+    std::shared_ptr<const std::vector<std::uint8_t>> by_water;
     if (!water_mask.empty() && (near.min > 0 || near.max < 1e300))
-      by_water = mesh::within_distance(water_mask, w, ht, terrain.heights.spacing(), near.min, near.max);
-    std::vector<float> map = density_map(spec, s, terrain);
-    // Dry ground: no sample of water within one sample (the density is bilinear between samples).
-    for (int j = 0; j < ht && !water_mask.empty(); ++j)
-      for (int i = 0; i < w; ++i)
-        if (water_mask[std::size_t(j) * std::size_t(w) + std::size_t(i)])
-          for (int y = std::max(0, j - 1); y <= std::min(ht - 1, j + 1); ++y)
-            for (int x = std::max(0, i - 1); x <= std::min(w - 1, i + 1); ++x)
-              map[std::size_t(y) * std::size_t(w) + std::size_t(x)] = 0.0f;
-    for (std::size_t i = 0; i < bridges_mask.size(); ++i)  // nothing grows under a bridge
-      if (bridges_mask[i]) map[i] = 0.0f;
-    for (std::size_t i = 0; i < by_water.size(); ++i)
-      if (!by_water[i]) map[i] = 0.0f;
-    return map;
+      by_water = std::make_shared<const std::vector<std::uint8_t>>(
+          mesh::within_distance(water_mask, w, ht, terrain.heights.spacing(), near.min, near.max));
+    return [&spec, &s, &terrain, &water_mask, &bridges_mask, by_water, w, ht](int j, int i0, int i1, float* out) {
+      density_row(spec, s, terrain, j, i0, i1, out);
+      const auto at = [w](int i, int y) { return std::size_t(y) * std::size_t(w) + std::size_t(i); };
+      for (int i = i0; i < i1; ++i) {
+        float& v = out[i - i0];
+        // Dry ground: no sample of water within one sample (the density is bilinear between samples).
+        for (int y = std::max(0, j - 1); y <= std::min(ht - 1, j + 1) && !water_mask.empty(); ++y)
+          for (int x = std::max(0, i - 1); x <= std::min(w - 1, i + 1); ++x)
+            if (water_mask[at(x, y)]) v = 0.0f;
+        if (!bridges_mask.empty() && bridges_mask[at(i, j)]) v = 0.0f;  // nothing grows under a bridge
+        if (by_water && !(*by_water)[at(i, j)]) v = 0.0f;
+      }
+    };
   };
   const auto t0 = std::chrono::steady_clock::now();
   const scatter::GroundScene ground(ground_triangles(lod0_glb, "terrain LOD0"),

@@ -74,6 +74,32 @@ std::vector<float> box_mean(const mesh::Heightfield& f, const Level& L, Get get)
   return out;
 }
 
+// Per node: whether a set sample of `mask` lies within `reach` samples (along
+// both axes) of the node's box_mean box. That is the box mean of the mask grown
+// by reach being above 0, without a grown copy of the world's mask.
+std::vector<std::uint8_t> any_in_box(const mesh::Heightfield& f, const Level& L, std::span<const std::uint8_t> mask,
+                                     int reach) {
+  const int W = f.width(), H = f.height(), r = L.k / 2 + reach;
+  std::vector<std::uint8_t> rows(std::size_t(H) * L.nx), out(std::size_t(L.nx) * L.ny);
+  std::vector<int> prefix(std::size_t(std::max(W, H)) + 1, 0);  // set samples before each
+  for (int j = 0; j < H; ++j) {
+    const std::uint8_t* m = mask.data() + std::size_t(j) * std::size_t(W);
+    for (int i = 0; i < W; ++i) prefix[std::size_t(i) + 1] = prefix[std::size_t(i)] + (m[i] != 0);
+    for (int I = 0; I < L.nx; ++I) {
+      const int lo = std::max(0, I * L.k - r), hi = std::min(W - 1, I * L.k + r);
+      rows[std::size_t(j) * L.nx + I] = prefix[std::size_t(hi) + 1] > prefix[std::size_t(lo)];
+    }
+  }
+  for (int I = 0; I < L.nx; ++I) {
+    for (int j = 0; j < H; ++j) prefix[std::size_t(j) + 1] = prefix[std::size_t(j)] + rows[std::size_t(j) * L.nx + I];
+    for (int J = 0; J < L.ny; ++J) {
+      const int lo = std::max(0, J * L.k - r), hi = std::min(H - 1, J * L.k + r);
+      out[std::size_t(J) * L.nx + I] = prefix[std::size_t(hi) + 1] > prefix[std::size_t(lo)];
+    }
+  }
+  return out;
+}
+
 Level make_level(const PlanInputs& in, const PlanCosts& costs, int k) {
   const mesh::Heightfield& f = *in.field;
   Level L;
@@ -86,16 +112,23 @@ Level make_level(const PlanInputs& in, const PlanCosts& costs, int k) {
   const std::size_t W = std::size_t(f.width());
   const auto h = f.data();
   L.z = box_mean(f, L, [&](int i, int j) { return h[j * W + i]; });
-  if (!in.water.empty()) {
-    const auto w = box_mean(f, L, [&](int i, int j) { return in.water[j * W + i] ? 1.0f : 0.0f; });
-    L.bridged.resize(w.size());
-    for (std::size_t n = 0; n < w.size(); ++n) L.bridged[n] = w[n] > 0;
-  }
-  const bool wet = std::isfinite(costs.water_level), pen = !in.penalty.empty(), road = !in.existing.empty();
+  if (!in.water.empty()) L.bridged = any_in_box(f, L, in.water, in.water_reach);
+  const bool wet = std::isfinite(costs.water_level), pen = bool(in.penalty), road = !in.existing.empty();
   if (!wet && !pen && !road) return L;
   L.mult.assign(L.z.size(), 1.0f);
   if (pen) {
-    const auto p = box_mean(f, L, [&](int i, int j) { return in.penalty[j * W + i]; });
+    std::vector<float> row(W);  // box_mean reads the rows in order
+    int at = -1;
+    const auto p = box_mean(f, L, [&](int i, int j) {
+      if (j != at) {
+        in.penalty(j, row);
+        for (const float m : row)
+          if (!(m > 0) || !std::isfinite(m))
+            throw std::invalid_argument("plan_astar: penalty multipliers must be positive and finite");
+        at = j;
+      }
+      return row[std::size_t(i)];
+    });
     for (std::size_t n = 0; n < p.size(); ++n) L.mult[n] *= p[n];
   }
   if (wet) {  // the wet fraction of the box, so a coarse cell half in a lake costs half the penalty
@@ -500,17 +533,14 @@ std::vector<Vec2> plan_astar(const PlanInputs& in, std::span<const Vec2> through
   if (!in.field || in.field->width() < 2 || in.field->height() < 2)
     throw std::invalid_argument("plan_astar: needs a heightfield of at least 2 x 2 samples");
   const mesh::Heightfield& f = *in.field;
-  if ((!in.penalty.empty() && in.penalty.size() != f.size()) ||
-      (!in.existing.empty() && in.existing.size() != f.size()) || (!in.water.empty() && in.water.size() != f.size()))
-    throw std::invalid_argument("plan_astar: penalty, existing-road and water masks must match the heightfield's size");
+  if ((!in.existing.empty() && in.existing.size() != f.size()) || (!in.water.empty() && in.water.size() != f.size()))
+    throw std::invalid_argument("plan_astar: existing-road and water masks must match the heightfield's size");
+  if (in.water_reach < 0) throw std::invalid_argument("plan_astar: water_reach must not be negative");
   if (!(costs.max_grade > 0) || !(costs.reuse_factor > 0) || !(costs.water_penalty > 0) || costs.grade_weight < 0 ||
       costs.curvature_weight < 0 || !(costs.bridge_cost >= 0))
     throw std::invalid_argument(
         "plan_astar: max_grade, reuse_factor and water_penalty must be positive, weights and bridge_cost not negative");
   if (costs.mask < 1 || costs.mask > 5) throw std::invalid_argument("plan_astar: mask must be 1..5");
-  for (float p : in.penalty)
-    if (!(p > 0) || !std::isfinite(p))
-      throw std::invalid_argument("plan_astar: penalty multipliers must be positive and finite");
   if (through.size() < 2) throw std::invalid_argument("plan_astar: needs a start and an end");
   for (std::size_t n = 0; n < through.size(); ++n) {
     if (!inside(f, through[n]))

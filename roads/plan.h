@@ -5,6 +5,7 @@
 // road_profile's business.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <span>
 #include <stdexcept>
@@ -42,18 +43,22 @@ struct PlanCosts {
   double edge_margin = 0;
 };
 
-// penalty: per-sample cost multipliers (1 neutral), row-major like the field, or empty.
+// penalty: fills one row j (row 0 = south) of per-sample cost multipliers (1
+// neutral, positive), or empty. Asked for each row in turn, once per planning
+// level: a world's multipliers are never held.
 // existing: per-sample mask of existing roads (nonzero = road), or empty.
-// water: per-sample mask (nonzero) of where the deck would lie over water, or
-// empty. The road crosses it on a bridge: a fine-grid node whose box holds
-// water is left straight on (no turn), a sub-step touching such a node is exempt from
-// the grade limit and costs water_penalty per metre, and each entry into
-// water from a dry node costs bridge_cost.
+// water: per-sample mask (nonzero) of water, or empty; the deck lies over it
+// within water_reach samples (along both axes: the deck's half-width and a
+// sample). The road crosses it on a bridge: a fine-grid node whose box holds
+// such a sample is left straight on (no turn), a sub-step touching such a node
+// is exempt from the grade limit and costs water_penalty per metre, and each
+// entry into water from a dry node costs bridge_cost.
 struct PlanInputs {
   const mesh::Heightfield* field = nullptr;
-  std::span<const float> penalty;
+  std::function<void(int j, std::span<float> row)> penalty;
   std::span<const std::uint8_t> existing;
   std::span<const std::uint8_t> water;
+  int water_reach = 0;
 };
 
 // No path within the grade limit. what() names the grade limit in percent and the

@@ -375,17 +375,21 @@ struct Candidate {
   std::optional<GroundHit> hit;
 };
 
-// The density map (one value per field sample) at world (x, y), edges clamped; no map: 1.
-double density_at(const std::vector<float>& map, const mesh::Heightfield& f, double x, double y) {
-  if (map.empty()) return 1.0;
-  auto at = [&](int i, int j) { return map[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)]; };
+// The density at world (x, y), bilinear between samples, edges clamped; none: 1.
+double density_at(const DensityRow& density, const mesh::Heightfield& f, double x, double y) {
+  if (!density) return 1.0;
+  auto at = [&](int i, int j) {
+    float v = 0.0f;
+    density(j, i, i + 1, &v);
+    return v;
+  };
   return mesh::bilinear(at, (x - f.origin_x()) / f.spacing(), (y - f.origin_y()) / f.spacing(), f.width(), f.height());
 }
 
 // Candidates of one species: a jittered grid whose cells each hold the expected
 // number of points (one more with the fractional chance), thinned by the density
 // map. Cells are only a way to count: the points carry no trace of them.
-BigVector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>& map, const mesh::Heightfield& f,
+BigVector<Candidate> candidates(const SpeciesRules& s, const DensityRow& density, const mesh::Heightfield& f,
                                 double per_m2) {
   if (!(per_m2 > 0.0)) return {};
   // A Poisson-disk set of this spacing holds at most about 0.7 per spacing^2:
@@ -412,7 +416,7 @@ BigVector<Candidate> candidates(const SpeciesRules& s, const std::vector<float>&
         c.x = x0 + (double(i) + unit(hash(s.seed, cell, std::uint64_t(k), kX))) * g;
         c.y = y0 + (double(j) + unit(hash(s.seed, cell, std::uint64_t(k), kY))) * g;
         if (c.x > x1 || c.y > y1) continue;
-        if (unit(hash(s.seed, cell, std::uint64_t(k), kThin)) >= density_at(map, f, c.x, c.y)) continue;
+        if (unit(hash(s.seed, cell, std::uint64_t(k), kThin)) >= density_at(density, f, c.x, c.y)) continue;
         c.rank = hash(s.seed, cell, std::uint64_t(k), kRank);
         c.key = (cell << 16) | std::uint64_t(k);
         out.push_back(c);
@@ -516,18 +520,20 @@ class PhaseClock {
   clock_type::time_point start_, last_;
 };
 
-std::vector<float> density_map(const ScatterInput& in, std::size_t si) {
-  return in.density ? in.density(si) : std::vector<float>{};  // empty: everywhere 1
-}
-
 // The density to draw candidates at: the species' own, or with a count, twice
-// the count over the area the map allows.
-double candidates_per_m2(const SpeciesRules& s, const std::vector<float>& map, const mesh::Heightfield& f) {
+// the count over the area the density allows (summed row after row, in order).
+double candidates_per_m2(const SpeciesRules& s, const DensityRow& density, const mesh::Heightfield& f) {
   if (s.count < 0) return s.density;
+  const int w = f.width(), h = f.height();
   double area = 0.0;
-  for (int j = 0; j < f.height(); ++j)
-    for (int i = 0; i < f.width(); ++i)
-      area += map.empty() ? 1.0 : double(map[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)]);
+  if (!density) area = double(w) * double(h);
+  constexpr int kBand = 64;  // rows made side by side, then added in order
+  std::vector<float> band(density ? std::size_t(kBand) * std::size_t(w) : 0);
+  for (int j0 = 0; density && j0 < h; j0 += kBand) {
+    const int j1 = std::min(h, j0 + kBand);
+    tbb::parallel_for(j0, j1, [&](int j) { density(j, 0, w, band.data() + std::size_t(j - j0) * std::size_t(w)); });
+    for (std::size_t k = 0; k < std::size_t(j1 - j0) * std::size_t(w); ++k) area += double(band[k]);
+  }
   area *= f.spacing() * f.spacing();
   return area > 0.0 ? 2.0 * double(s.count) / area : 0.0;
 }
@@ -812,8 +818,8 @@ SpeciesOut place_species(const World& w, std::size_t si, Placed& placed, Species
   const SpeciesRules& s = w.in.species[si];
   BigVector<Candidate> cand;
   {
-    const std::vector<float> map = density_map(w.in, si);
-    cand = candidates(s, map, w.f, candidates_per_m2(s, map, w.f));
+    const DensityRow density = w.in.density ? w.in.density(si) : DensityRow{};
+    cand = candidates(s, density, w.f, candidates_per_m2(s, density, w.f));
   }
   st.candidates = cand.size();
   clock.lap(0);

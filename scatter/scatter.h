@@ -71,6 +71,12 @@ struct SpeciesStats {
   std::array<double, 5> phase_seconds{};
 };
 
+// row(j, i0, i1, out): the density factors of samples i0 .. i1 - 1 of row j
+// (row 0 = south) into out, from any thread. The scatter asks for the four
+// samples round each candidate (and, for a species with a count, for every
+// row once to sum them): no map of the world is made.
+using DensityRow = std::function<void(int j, int i0, int i1, float* out)>;
+
 struct ScatterInput {
   const mesh::Heightfield* heights = nullptr;  // the carved field: extent, relative heights
   // The shipped terrain and road meshes. Road distances are measured to the
@@ -78,12 +84,11 @@ struct ScatterInput {
   const GroundScene* ground = nullptr;
   std::vector<Asset> assets;
   std::vector<SpeciesRules> species;
-  // A species' density factor per heightfield sample (row 0 = south), 0..1,
-  // interpolated bilinearly: the blended biotope weights times noise and masks.
-  // Asked for once per species, when it is placed, and dropped after its
-  // candidates: one map held at a time, 4 bytes a sample. Not set, or empty
-  // for a species: 1 everywhere.
-  std::function<std::vector<float>(std::size_t species)> density;
+  // A species' density factor, 0..1, on the heightfield's samples, read
+  // bilinearly between them: the blended biotope weights times noise and
+  // masks. Asked for once per species, when it is placed; the DensityRow is
+  // dropped after its candidates. Not set, or an empty DensityRow: 1 everywhere.
+  std::function<DensityRow(std::size_t species)> density;
   bool keep_rejected = false;
 };
 

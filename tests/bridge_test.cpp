@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 
+#include "mesh/distance.h"
 #include "mesh/error.h"
 #include "roads/bridge.h"
 #include "roads/plan.h"
@@ -192,4 +193,31 @@ TEST(Bridge, ThePlannerCrossesWaterStraightAndWhereItIsNarrow) {
   const double dx = wet.back()[0] - wet.front()[0], dy = wet.back()[1] - wet.front()[1];
   EXPECT_LT(std::abs(std::atan2(dx, dy)) * 180 / 3.14159265358979, 10.0) << dx << " " << dy;
   EXPECT_LT(std::hypot(dx, dy), 12.0);
+}
+
+// The deck's reach over water (water_reach) plans as the water mask grown by
+// it would, on one planning level and on two, without growing the mask.
+TEST(Bridge, ThePlannersWaterReachIsTheGrownMask) {
+  const int n = 301;
+  mesh::Heightfield f(n, n, 1.0, 0.0, 0.0);
+  std::vector<std::uint8_t> water(f.size(), 0);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      f.at(i, j) = float(0.02 * i + 2.0 * std::sin(i / 30.0) * std::cos(j / 40.0));
+      if (std::abs(j - 150.0 - 25.0 * std::sin(i / 35.0)) <= (i < 150 ? 4.0 : 1.0))
+        water[std::size_t(j) * n + std::size_t(i)] = 1;
+    }
+  const std::vector<Vec2> through{{30, 20}, {270, 280}};
+  for (const int coarse : {1, 4}) {
+    roads::PlanCosts c;
+    c.max_grade = 0.1;
+    c.coarse_factor = coarse;
+    c.cell_m = 2.0;
+    const int reach = 5;
+    const auto grown = mesh::grow_mask(water, n, n, reach);
+    const auto by_mask = roads::plan_astar({&f, {}, {}, grown}, through, c);
+    const auto by_reach = roads::plan_astar({&f, {}, {}, water, reach}, through, c);
+    EXPECT_EQ(by_reach, by_mask) << coarse;
+    EXPECT_NE(roads::plan_astar({&f, {}, {}, water}, through, c), by_mask) << coarse;  // the reach tells
+  }
 }

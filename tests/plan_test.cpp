@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
+#include <span>
 #include <stdexcept>
 
 #include "terrain/noise.h"
@@ -113,9 +115,7 @@ TEST(PlanAstar, RidgesTakeThePassWhereTheStraightLineCannot) {
 // margin the whole road (deck, verges, shoulders) keeps off it.
 TEST(PlanAstar, KeepsItsMarginFromTheWorldsEdge) {
   const auto f = make_field([](double, double) { return 0.0; });
-  std::vector<float> penalty(f.size(), 20.0f);
-  for (int j = 0; j < 3; ++j)
-    for (int i = 0; i < f.width(); ++i) penalty[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)] = 1.0f;
+  auto penalty = [](int j, std::span<float> row) { std::fill(row.begin(), row.end(), j < 3 ? 1.0f : 20.0f); };
   const std::vector<Vec2> through{{40, 40}, {470, 40}};
   auto nearest_edge = [&](const roads::PlanCosts& c) {
     double d = 1e300;
@@ -238,9 +238,16 @@ TEST(PlanAstar, RejectsBadInput) {
   EXPECT_THROW(plan(f, {-1, 10}, {100, 100}), std::invalid_argument);
   EXPECT_THROW(plan(f, {10, 10}, {100, 600}), std::invalid_argument);
   EXPECT_THROW(plan(f, {10, 10}, {10, 10}), std::invalid_argument);
-  std::vector<float> short_penalty(10, 1.0f);
   const std::vector<Vec2> through{{10, 10}, {100, 100}};
-  EXPECT_THROW(roads::plan_astar({&f, short_penalty, {}}, through, {}), std::invalid_argument);
+  for (const float bad : {0.0f, -1.0f, std::numeric_limits<float>::quiet_NaN()}) {
+    auto penalty = [&](int j, std::span<float> row) { std::fill(row.begin(), row.end(), j == 200 ? bad : 1.0f); };
+    EXPECT_THROW(roads::plan_astar({&f, penalty, {}}, through, {}), std::invalid_argument) << bad;
+  }
+  const std::vector<std::uint8_t> short_mask(10, 0);
+  EXPECT_THROW(roads::plan_astar({&f, {}, short_mask}, through, {}), std::invalid_argument);
+  EXPECT_THROW(roads::plan_astar({&f, {}, {}, short_mask}, through, {}), std::invalid_argument);
+  roads::PlanInputs negative{&f, {}, {}, {}, -1};
+  EXPECT_THROW(roads::plan_astar(negative, through, {}), std::invalid_argument);
 }
 
 namespace {

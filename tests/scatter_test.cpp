@@ -268,7 +268,11 @@ TEST(Scatter, CountAndDensityMapAreHonoured) {
   std::vector<float> map(std::size_t(kSize) * kSize, 0.0f);
   for (int j = 0; j < kSize; ++j)
     for (int i = kSize / 2 + 1; i < kSize; ++i) map[std::size_t(j) * kSize + std::size_t(i)] = 1.0f;
-  in.density = [&](std::size_t) { return map; };
+  in.density = [&](std::size_t) -> scatter::DensityRow {
+    return [&](int j, int i0, int i1, float* out) {
+      std::copy(map.begin() + j * kSize + i0, map.begin() + j * kSize + i1, out);
+    };
+  };
   const auto res = scatter::scatter(in);
   EXPECT_EQ(res.instances.size(), 300u);
   for (const auto& i : res.instances) EXPECT_GE(i.position[0], w.heights.x_of(kSize / 2));

@@ -193,6 +193,17 @@ TEST(Water, DistanceTransformIsExactAgainstBruteForce) {
     }
     EXPECT_GT(inside, 0u) << lo << " " << hi;
   }
+  // Rows longer than 2-byte steps hold: the same distances, row by row. Two
+  // set samples 66,000 apart in the first row, and none in the second.
+  const int long_w = 70000;
+  std::vector<std::uint8_t> wide(std::size_t(long_w) * 3, 0);
+  wide[100] = wide[66100] = 1;
+  const auto dw = mesh::distance_to_mask(wide, long_w, 3, 0.5);
+  for (const int i : {0, 100, 33099, 33100, 33101, 66100, long_w - 1})
+    for (int j = 0; j < 3; ++j) {
+      const double a = std::hypot(i - 100, j), b = std::hypot(i - 66100, j);
+      EXPECT_FLOAT_EQ(dw[std::size_t(j) * long_w + std::size_t(i)], float(0.5 * std::min(a, b))) << i << " " << j;
+    }
 }
 
 // A river ribbon round a hairpin and a corner tighter than its half-width,
