@@ -4,9 +4,11 @@
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
+#include <cmath>
 #include <memory>
 
 #include "bench/fbm.h"
+#include "mesh/distance.h"
 #include "scatter/scatter.h"
 
 using namespace worldsmith;
@@ -80,3 +82,23 @@ static void BM_Scatter2kmMillion(benchmark::State& state) {
   state.counters["max_rounds"] = double(rounds);
 }
 BENCHMARK(BM_Scatter2kmMillion)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+
+// How far water is from each sample (a species' water_distance) on a 4097²
+// field with a round lake and a winding river, on 1 and 2 threads.
+void BM_WaterDistance4097(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(0)));
+  const int n = 4097;
+  std::vector<std::uint8_t> water(std::size_t(n) * n, 0);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      water[std::size_t(j) * n + std::size_t(i)] =
+          std::hypot(i - 1200.0, j - 2500.0) < 400.0 || std::abs(j - 1500.0 - 300.0 * std::sin(i / 400.0)) < 6.0;
+  std::size_t near = 0;
+  for (auto _ : state) {
+    const auto in = mesh::within_distance(water, n, n, 0.5, 0.0, 5.0);
+    near = 0;
+    for (const auto v : in) near += v;
+  }
+  state.counters["within_5m"] = double(near);
+}
+BENCHMARK(BM_WaterDistance4097)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();

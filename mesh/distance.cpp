@@ -1,5 +1,8 @@
 #include "mesh/distance.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -43,8 +46,8 @@ void squared_distance_1d(const std::vector<double>& f, std::vector<double>& d, s
   }
 }
 
-// The transform, handing each sample's distance in metres to emit(sample, d).
-// Steps: a type that holds a row's length.
+// The transform, handing each sample's distance in metres to emit(sample, d),
+// from several threads (each sample once). Steps: a type that holds a row's length.
 template <class Steps, class Emit>
 void distances_held_as(std::span<const std::uint8_t> mask, int w, int h, double spacing, Emit emit) {
   const std::size_t n = std::size_t(w) * std::size_t(h);
@@ -54,27 +57,56 @@ void distances_held_as(std::span<const std::uint8_t> mask, int w, int h, double 
   constexpr Steps kNone = std::numeric_limits<Steps>::max();
   std::vector<Steps> g(n);
   const int longest = std::max(w, h);
-  std::vector<double> f, d;
-  std::vector<int> v(static_cast<std::size_t>(longest));
-  std::vector<double> z(static_cast<std::size_t>(longest) + 1);
-  for (int j = 0; j < h; ++j) {  // along each row
-    f.assign(std::size_t(w), inf), d.assign(std::size_t(w), inf);
-    for (int i = 0; i < w; ++i)
-      if (mask[std::size_t(j) * std::size_t(w) + std::size_t(i)]) f[std::size_t(i)] = 0.0;
-    squared_distance_1d(f, d, v, z);
-    for (int i = 0; i < w; ++i)
-      g[std::size_t(j) * std::size_t(w) + std::size_t(i)] =
-          d[std::size_t(i)] == inf ? kNone : Steps(std::lround(std::sqrt(d[std::size_t(i)])));
-  }
-  for (int i = 0; i < w; ++i) {  // then along each column
-    f.assign(std::size_t(h), inf), d.assign(std::size_t(h), inf);
-    for (int j = 0; j < h; ++j)
-      if (const Steps q = g[std::size_t(j) * std::size_t(w) + std::size_t(i)]; q != kNone)
-        f[std::size_t(j)] = double(q) * q;
-    squared_distance_1d(f, d, v, z);
-    for (int j = 0; j < h; ++j)
-      emit(std::size_t(j) * std::size_t(w) + std::size_t(i), float(std::sqrt(d[std::size_t(j)]) * spacing));
-  }
+  struct Scratch {  // one 1-D transform's
+    std::vector<double> f, d, z;
+    std::vector<int> v;
+    explicit Scratch(int longest)
+        : f(std::size_t(longest)), d(std::size_t(longest)), z(std::size_t(longest) + 1), v(std::size_t(longest)) {}
+    void run(int m) {
+      f.resize(std::size_t(m)), d.resize(std::size_t(m));
+      squared_distance_1d(f, d, v, z);
+    }
+  };
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 16), [&](const tbb::blocked_range<int>& rows) {
+    Scratch s(longest);
+    for (int j = rows.begin(); j < rows.end(); ++j) {  // along each row
+      s.f.assign(std::size_t(w), inf);
+      for (int i = 0; i < w; ++i)
+        if (mask[std::size_t(j) * std::size_t(w) + std::size_t(i)]) s.f[std::size_t(i)] = 0.0;
+      s.run(w);
+      for (int i = 0; i < w; ++i)
+        g[std::size_t(j) * std::size_t(w) + std::size_t(i)] =
+            s.d[std::size_t(i)] == inf ? kNone : Steps(std::lround(std::sqrt(s.d[std::size_t(i)])));
+    }
+  });
+  // Then along each column, kColumns at a time read and written row by row:
+  // a column alone would touch a cache line a sample.
+  constexpr int kColumns = 32;
+  tbb::parallel_for(tbb::blocked_range<int>(0, (w + kColumns - 1) / kColumns), [&](const tbb::blocked_range<int>& r) {
+    Scratch s(longest);
+    std::vector<Steps> block(std::size_t(kColumns) * std::size_t(h));
+    std::vector<float> out(block.size());
+    for (int c = r.begin(); c < r.end(); ++c) {
+      const int i0 = c * kColumns, m = std::min(kColumns, w - i0);
+      for (int j = 0; j < h; ++j)
+        for (int b = 0; b < m; ++b)
+          block[std::size_t(b) * std::size_t(h) + std::size_t(j)] =
+              g[std::size_t(j) * std::size_t(w) + std::size_t(i0 + b)];
+      for (int b = 0; b < m; ++b) {
+        const Steps* col = block.data() + std::size_t(b) * std::size_t(h);
+        s.f.assign(std::size_t(h), inf);
+        for (int j = 0; j < h; ++j)
+          if (col[j] != kNone) s.f[std::size_t(j)] = double(col[j]) * col[j];
+        s.run(h);
+        for (int j = 0; j < h; ++j)
+          out[std::size_t(b) * std::size_t(h) + std::size_t(j)] = float(std::sqrt(s.d[std::size_t(j)]) * spacing);
+      }
+      for (int j = 0; j < h; ++j)
+        for (int b = 0; b < m; ++b)
+          emit(std::size_t(j) * std::size_t(w) + std::size_t(i0 + b),
+               out[std::size_t(b) * std::size_t(h) + std::size_t(j)]);
+    }
+  });
 }
 
 template <class Emit>
