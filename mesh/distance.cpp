@@ -132,19 +132,46 @@ std::vector<std::uint8_t> within_distance(std::span<const std::uint8_t> mask, in
   return out;
 }
 
-std::vector<std::uint8_t> grow_mask(std::span<const std::uint8_t> mask, int w, int h, int radius) {
-  std::vector<std::uint8_t> rows(mask.size(), 0), out(mask.size(), 0);
-  for (int j = 0; j < h; ++j)
-    for (int i = 0; i < w; ++i)
-      if (mask[std::size_t(j) * std::size_t(w) + std::size_t(i)])
-        for (int x = std::max(0, i - radius); x <= std::min(w - 1, i + radius); ++x)
-          rows[std::size_t(j) * std::size_t(w) + std::size_t(x)] = 1;
-  for (int j = 0; j < h; ++j)
-    for (int i = 0; i < w; ++i)
-      if (rows[std::size_t(j) * std::size_t(w) + std::size_t(i)])
-        for (int y = std::max(0, j - radius); y <= std::min(h - 1, j + radius); ++y)
-          out[std::size_t(y) * std::size_t(w) + std::size_t(i)] = 1;
-  return out;
+void grow_mask(std::span<std::uint8_t> mask, int w, int h, int radius) {
+  const auto W = std::size_t(w);
+  if (radius <= 0) {
+    for (auto& v : mask) v = v != 0;
+    return;
+  }
+  // Along the rows, each on its own: a count of the set samples within radius.
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 64), [&](const tbb::blocked_range<int>& rows) {
+    std::vector<std::uint8_t> was(W);
+    for (int j = rows.begin(); j < rows.end(); ++j) {
+      std::uint8_t* row = mask.data() + std::size_t(j) * W;
+      std::copy(row, row + W, was.begin());
+      int count = 0;
+      for (int i = 0; i <= std::min(radius, w - 1); ++i) count += was[std::size_t(i)] != 0;
+      for (int i = 0; i < w; ++i) {
+        row[i] = count > 0;
+        if (i + radius + 1 < w) count += was[std::size_t(i + radius + 1)] != 0;
+        if (i - radius >= 0) count -= was[std::size_t(i - radius)] != 0;
+      }
+    }
+  });
+  // Then down the columns, row after row: a count per column over the rows
+  // within radius, the last radius + 1 rows kept as the row pass left them.
+  std::vector<int> count(W, 0);
+  const auto ring = std::size_t(radius) + 1;
+  std::vector<std::uint8_t> kept(ring * W);
+  for (int j = 0; j <= std::min(radius, h - 1); ++j)
+    for (std::size_t i = 0; i < W; ++i) count[i] += mask[std::size_t(j) * W + i];
+  for (int j = 0; j < h; ++j) {
+    std::uint8_t* row = mask.data() + std::size_t(j) * W;
+    std::uint8_t* keep = kept.data() + (std::size_t(j) % ring) * W;
+    std::copy(row, row + W, keep);
+    for (std::size_t i = 0; i < W; ++i) row[i] = count[i] > 0;
+    if (j + radius + 1 < h)
+      for (std::size_t i = 0; i < W; ++i) count[i] += mask[std::size_t(j + radius + 1) * W + i];
+    if (j - radius >= 0) {
+      const std::uint8_t* gone = kept.data() + (std::size_t(j - radius) % ring) * W;
+      for (std::size_t i = 0; i < W; ++i) count[i] -= gone[i];
+    }
+  }
 }
 
 }  // namespace worldsmith::mesh

@@ -16,8 +16,9 @@ std::vector<float> distance_to_mask(std::span<const std::uint8_t> mask, int w, i
 std::vector<std::uint8_t> within_distance(std::span<const std::uint8_t> mask, int w, int h, double spacing, double min,
                                           double max);
 
-// The mask grown by `radius` samples in a square (1 wherever a set sample lies
-// within radius along both axes); a pass along the rows, then the columns.
-std::vector<std::uint8_t> grow_mask(std::span<const std::uint8_t> mask, int w, int h, int radius);
+// The mask grown in place by `radius` samples in a square (1 wherever a set
+// sample lies within radius along both axes, else 0); a pass along the rows,
+// then one down the columns, beside radius + 1 rows.
+void grow_mask(std::span<std::uint8_t> mask, int w, int h, int radius);
 
 }  // namespace worldsmith::mesh

@@ -296,7 +296,8 @@ RoadNetwork build_road_network(const WorldSpec& spec, terrain::Terrain& terrain,
     for (const auto& b : net.bridges)
       roads::for_each_sample_under(
           b.mesh, f, 0.0, [&](int i, int j) { under[std::size_t(j) * std::size_t(f.width()) + std::size_t(i)] = 1; });
-    net.under_bridges = mesh::grow_mask(under, f.width(), f.height(), 1);
+    mesh::grow_mask(under, f.width(), f.height(), 1);
+    net.under_bridges = std::move(under);
   }
   net.distance = roads::carve_roads(f, net.roads);
   net.mask = roads::road_mask(f, net.distance);

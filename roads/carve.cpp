@@ -123,25 +123,28 @@ void check_outlines(std::span<const Road> roads) {
     }
 }
 
-// Which road's deck covers each sample (road index + 1, 0 for none). Two
-// roads' decks on one sample would need a crossing surface: refuse clearly.
-std::vector<std::uint16_t> deck_owners(const mesh::Heightfield& field, std::span<const Road> roads) {
-  std::vector<std::uint16_t> owner(field.size(), 0);
+// Which road's deck covers each sample (road index + 1, 0 for none), held
+// for the decks' samples alone. Two roads' decks on one sample would need a
+// crossing surface: refuse clearly.
+openvdb::Int32Grid deck_owners(const mesh::Heightfield& field, std::span<const Road> roads) {
+  openvdb::Int32Grid owner(0);
+  auto at = owner.getAccessor();
   for (std::size_t r = 0; r < roads.size(); ++r)
     // Shrunk a little, so decks that only touch (a junction) share no sample.
     for_each_deck_sample(roads[r], field, 1e-4, [&](int x, int y) {
-      auto& o = owner[std::size_t(y) * std::size_t(field.width()) + std::size_t(x)];
-      if (o != 0 && o != r + 1) {
+      const openvdb::Coord c(x, y, 0);
+      const int o = at.getValue(c);
+      if (o != 0 && o != int(r) + 1) {
         std::ostringstream s;
         s.setf(std::ios::fixed);
         s.precision(1);
-        s << "roads \"" << roads[o - 1].params.name << "\" and \"" << roads[r].params.name << "\" overlap near ("
-          << field.x_of(x) << ", " << field.y_of(y)
+        s << "roads \"" << roads[std::size_t(o - 1)].params.name << "\" and \"" << roads[r].params.name
+          << "\" overlap near (" << field.x_of(x) << ", " << field.y_of(y)
           << "); roads may end on or cross an earlier road (its deck is the junction), but their decks may not run "
              "into each other otherwise";
         throw InputError(s.str());
       }
-      o = std::uint16_t(r + 1);
+      at.setValue(c, int(r) + 1);
     });
   return owner;
 }
@@ -231,7 +234,7 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
   std::call_once(init, [] { openvdb::initialize(); });
   if (roads.size() > 65534) throw InputError("too many roads");
   check_outlines(roads);
-  const std::vector<std::uint16_t> on_deck = deck_owners(field, roads);
+  const openvdb::Int32Grid on_deck = deck_owners(field, roads);
 
   const double h = field.spacing();
   double reach = 0.0;
@@ -250,15 +253,15 @@ RoadDistance carve_roads(mesh::Heightfield& field, std::span<const Road> roads) 
   // unsigned one, and the heightfield is carved. Each voxel writes only its
   // own sample, so the leaves run in parallel.
   openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
-  const int w = field.width();
   leaves.foreach ([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
     auto idx = index.getConstAccessor();
+    auto decks = on_deck.getConstAccessor();
     for (auto v = leaf.beginValueOn(); v; ++v) {
       const openvdb::Coord c = v.getCoord();
       auto [ri, seg] = owner[std::size_t(idx.getValue(c))];  // the band holds samples of the field only
       const double x = field.x_of(c.x()), y = field.y_of(c.y());
       // On a deck the sample follows that road, even where another centerline is nearer (a junction).
-      const int deck = int(on_deck[std::size_t(c.y()) * std::size_t(w) + std::size_t(c.x())]) - 1;
+      const int deck = decks.getValue(c) - 1;
       if (deck >= 0 && deck != ri) {
         ri = deck;
         const auto& cl = roads[std::size_t(ri)].centerline;

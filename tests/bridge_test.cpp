@@ -214,7 +214,8 @@ TEST(Bridge, ThePlannersWaterReachIsTheGrownMask) {
     c.coarse_factor = coarse;
     c.cell_m = 2.0;
     const int reach = 5;
-    const auto grown = mesh::grow_mask(water, n, n, reach);
+    auto grown = water;
+    mesh::grow_mask(grown, n, n, reach);
     const auto by_mask = roads::plan_astar({&f, {}, {}, grown}, through, c);
     const auto by_reach = roads::plan_astar({&f, {}, {}, water, reach}, through, c);
     EXPECT_EQ(by_reach, by_mask) << coarse;

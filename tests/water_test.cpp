@@ -167,6 +167,28 @@ TEST(Water, GroundBelowSeaLevelOpenToTheEdgeIsSeaAndRiversEndInIt) {
   for (const auto& m : water::water_meshes(w)) EXPECT_FALSE(m.triangles.empty()) << m.name;
 }
 
+// Grown in place, in a square: what a look round each sample gives, for
+// radii from none to more than the grid, on grids down to one sample wide.
+TEST(Water, MaskGrowsInPlaceAsABruteForceLookRound) {
+  std::uint32_t x = 777;
+  for (const auto& [w, h] : std::vector<std::pair<int, int>>{{37, 23}, {1, 9}, {9, 1}, {64, 65}, {3, 3}})
+    for (const int radius : {0, 1, 2, 5, 40}) {
+      std::vector<std::uint8_t> mask(std::size_t(w) * std::size_t(h));
+      for (auto& m : mask) x = x * 1664525u + 1013904223u, m = (x >> 24) < 4 ? std::uint8_t(1 + (x & 7)) : 0;
+      auto grown = mask;
+      mesh::grow_mask(grown, w, h, radius);
+      for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i) {
+          std::uint8_t any = 0;
+          for (int b = std::max(0, j - radius); b <= std::min(h - 1, j + radius); ++b)
+            for (int a = std::max(0, i - radius); a <= std::min(w - 1, i + radius); ++a)
+              any |= mask[std::size_t(b) * std::size_t(w) + std::size_t(a)] != 0;
+          ASSERT_EQ(grown[std::size_t(j) * std::size_t(w) + std::size_t(i)], any)
+              << w << " x " << h << " radius " << radius << " at " << i << ", " << j;
+        }
+    }
+}
+
 TEST(Water, DistanceTransformIsExactAgainstBruteForce) {
   const int w = 37, h = 23;
   std::vector<std::uint8_t> mask(std::size_t(w) * h, 0);
