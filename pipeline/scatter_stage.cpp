@@ -216,8 +216,8 @@ ScatterOutput run_scatter(const WorldSpec& spec, std::vector<scatter::Asset> ass
     in.species.push_back(r);
   }
   // Each species' density, with what the world rules out zeroed, made where
-  // the scatter asks: beside the world's arrays it holds a byte a sample at
-  // most (how far water is, for a species that asks).
+  // the scatter asks. For a species with a water distance, how far water is
+  // is held beside the world's arrays: a byte a sample (three while made).
   in.density = [&](std::size_t k) -> scatter::DensityRow {
     const SpeciesSpec& s = spec.scatter.species[k];
     const scatter::Interval& near = s.water_distance;
