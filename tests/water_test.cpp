@@ -216,7 +216,7 @@ TEST(Water, DistanceTransformIsExactAgainstBruteForce) {
     EXPECT_GT(inside, 0u) << lo << " " << hi;
   }
   // Rows longer than 2-byte steps hold: the same distances, row by row. Two
-  // set samples 66,000 apart in the first row, and none in the second.
+  // set samples 66,000 apart in the first row, and none in the other two.
   const int long_w = 70000;
   std::vector<std::uint8_t> wide(std::size_t(long_w) * 3, 0);
   wide[100] = wide[66100] = 1;
