@@ -62,8 +62,8 @@ void distances_held_as(std::span<const std::uint8_t> mask, int w, int h, double 
     std::vector<int> v;
     explicit Scratch(int longest)
         : f(std::size_t(longest)), d(std::size_t(longest)), z(std::size_t(longest) + 1), v(std::size_t(longest)) {}
-    void run(int m) {
-      f.resize(std::size_t(m)), d.resize(std::size_t(m));
+    void run() {  // over f as assigned
+      d.resize(f.size());
       squared_distance_1d(f, d, v, z);
     }
   };
@@ -73,7 +73,7 @@ void distances_held_as(std::span<const std::uint8_t> mask, int w, int h, double 
       s.f.assign(std::size_t(w), inf);
       for (int i = 0; i < w; ++i)
         if (mask[std::size_t(j) * std::size_t(w) + std::size_t(i)]) s.f[std::size_t(i)] = 0.0;
-      s.run(w);
+      s.run();
       for (int i = 0; i < w; ++i)
         g[std::size_t(j) * std::size_t(w) + std::size_t(i)] =
             s.d[std::size_t(i)] == inf ? kNone : Steps(std::lround(std::sqrt(s.d[std::size_t(i)])));
@@ -97,7 +97,7 @@ void distances_held_as(std::span<const std::uint8_t> mask, int w, int h, double 
         s.f.assign(std::size_t(h), inf);
         for (int j = 0; j < h; ++j)
           if (col[j] != kNone) s.f[std::size_t(j)] = double(col[j]) * col[j];
-        s.run(h);
+        s.run();
         for (int j = 0; j < h; ++j)
           out[std::size_t(b) * std::size_t(h) + std::size_t(j)] = float(std::sqrt(s.d[std::size_t(j)]) * spacing);
       }

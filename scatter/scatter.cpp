@@ -525,14 +525,16 @@ class PhaseClock {
 double candidates_per_m2(const SpeciesRules& s, const DensityRow& density, const mesh::Heightfield& f) {
   if (s.count < 0) return s.density;
   const int w = f.width(), h = f.height();
-  double area = 0.0;
-  if (!density) area = double(w) * double(h);
-  constexpr int kBand = 64;  // rows made side by side, then added in order
-  std::vector<float> band(density ? std::size_t(kBand) * std::size_t(w) : 0);
-  for (int j0 = 0; density && j0 < h; j0 += kBand) {
-    const int j1 = std::min(h, j0 + kBand);
-    tbb::parallel_for(j0, j1, [&](int j) { density(j, 0, w, band.data() + std::size_t(j - j0) * std::size_t(w)); });
-    for (std::size_t k = 0; k < std::size_t(j1 - j0) * std::size_t(w); ++k) area += double(band[k]);
+  double area = double(w) * double(h);
+  if (density) {
+    area = 0.0;
+    constexpr int kBand = 64;  // rows made side by side, then added in order
+    std::vector<float> band(std::size_t(kBand) * std::size_t(w));
+    for (int j0 = 0; j0 < h; j0 += kBand) {
+      const int j1 = std::min(h, j0 + kBand);
+      tbb::parallel_for(j0, j1, [&](int j) { density(j, 0, w, band.data() + std::size_t(j - j0) * std::size_t(w)); });
+      for (std::size_t k = 0; k < std::size_t(j1 - j0) * std::size_t(w); ++k) area += double(band[k]);
+    }
   }
   area *= f.spacing() * f.spacing();
   return area > 0.0 ? 2.0 * double(s.count) / area : 0.0;
